@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ptz_common</name>
+  <version>0.1.0</version>
+  <description>Thin ROS 2 adapter helpers shared by the ptz-network nodes: parameter declaration with ranges, input-rejection diagnostics, message conversions, node entry point.</description>
+  <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>ptz_core</exec_depend>
+  <exec_depend>ptz_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,58 @@
+"""Message <-> core conversions shared by the nodes (times, PTZ settings, covariance arrays)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from ptz_msgs.msg import PtzSetting
+
+_NS = 1_000_000_000
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * _NS + int(stamp.nanosec)
+
+
+def stamp_to_s(stamp: Time) -> float:
+    """builtin_interfaces/Time -> float seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def ns_to_stamp(t_ns: int) -> Time:
+    """Integer nanoseconds (>= 0) -> builtin_interfaces/Time."""
+    t_ns = max(int(t_ns), 0)
+    return Time(sec=t_ns // _NS, nanosec=t_ns % _NS)
+
+
+def s_to_stamp(t_s: float) -> Time:
+    """Float seconds (>= 0, finite) -> builtin_interfaces/Time, rounded to the nanosecond."""
+    if not math.isfinite(t_s):
+        raise ValueError(f"time must be finite, got {t_s}")
+    return ns_to_stamp(round(t_s * _NS))
+
+
+def ptz_setting_msg(pan_rad: float, tilt_rad: float, zoom: float, hfov_rad: float) -> PtzSetting:
+    """Build a ptz_msgs/PtzSetting."""
+    return PtzSetting(pan_rad=float(pan_rad), tilt_rad=float(tilt_rad), zoom=float(zoom),
+                      hfov_rad=float(hfov_rad))
+
+
+def ptz_setting_tuple(msg: PtzSetting) -> tuple[float, float, float]:
+    """ptz_msgs/PtzSetting -> (pan_rad, tilt_rad, zoom)."""
+    return (msg.pan_rad, msg.tilt_rad, msg.zoom)
+
+
+def matrix_to_row_major(m: np.ndarray) -> list[float]:
+    """(n, n) array -> flat row-major list, as message covariance fields hold it."""
+    return [float(v) for v in np.asarray(m, dtype=float).ravel()]
+
+
+def row_major_to_matrix(values, n: int) -> np.ndarray:
+    """Flat row-major sequence of n*n floats -> (n, n) array (ValueError on a wrong length)."""
+    arr = np.asarray(values, dtype=float)
+    if arr.size != n * n:
+        raise ValueError(f"expected {n * n} covariance values, got {arr.size}")
+    return arr.reshape(n, n)

@@ -1,0 +1,1 @@
+"""ROS-free shared models of ptz-network: camera geometry, motion models, Kalman steps, geodesy, scenarios. Never imports rclpy."""

@@ -1,0 +1,383 @@
+"""The one PTZ camera model of ptz-network (shared by simulator, tracker and planner).
+
+Pinhole projection ``Proj = K [Rot | Tr]`` (Ilie & Welch 2012, Eq. 9-13) with the camera's mounting pose
+and the pan/tilt rotation applied about the mount's axes, zoom as an x-factor
+(``hfov = max_hfov / zoom``), plumb_bob lens distortion (k1 k2 p1 p2 k3, OpenCV's model, so that real
+calibrations can be used) and the analytic 2x3 measurement Jacobian ``H = d(u', v') / d(x, y, z)``
+(Eq. 14) including the distortion.
+
+Frames (docs/CONTRACTS.md):
+- map: local ENU, metres.
+- mount: the fixed base of the camera; x forward (pan = tilt = 0 looks along +x), y left, z up.
+  ``R_map_mount`` maps mount-frame vectors into the map frame (``v_map = R_map_mount @ v_mount``).
+- head: the mount rotated by pan about mount z (CCW seen from above), then by tilt about the panned y
+  axis with positive tilt looking up (REP-103): ``R_mount_head = Rz(pan) @ Ry(-tilt)``.
+- optical: z forward, x right, y down (OpenCV). The optical centre sits at ``position_m`` (pan and tilt
+  rotate about it; the small offset of a real PTZ head's nodal point is ignored).
+
+All methods broadcast over a leading "settings" shape S: pan, tilt and zoom may be scalars or arrays of
+any mutually broadcastable shape S; points are (N, 3). Outputs are S + (N, ...).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+# Columns are the optical axes (x right, y down, z forward) expressed in the head frame (x fwd, y left, z up).
+R_HEAD_OPTICAL: FloatArray = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+
+#: Points closer than this in front of the optical centre (optical z, m) are treated as not projectable.
+MIN_DEPTH_M = 1e-6
+
+
+def rot_x(angle_rad: ArrayLike) -> FloatArray:
+    """Rotation about x by ``angle_rad`` (right-handed), shape S + (3, 3)."""
+    a = np.asarray(angle_rad, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+
+
+def rot_y(angle_rad: ArrayLike) -> FloatArray:
+    """Rotation about y by ``angle_rad`` (right-handed), shape S + (3, 3)."""
+    a = np.asarray(angle_rad, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+
+
+def rot_z(angle_rad: ArrayLike) -> FloatArray:
+    """Rotation about z by ``angle_rad`` (right-handed), shape S + (3, 3)."""
+    a = np.asarray(angle_rad, dtype=float)
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+
+
+def rotation_from_rpy(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
+    """REP-103 fixed-axis roll/pitch/yaw: ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``, shape (3, 3).
+
+    Used for a camera's mounting pose (R_map_mount); with REP-103 a positive pitch points x down.
+    """
+    return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
+
+
+def _as_vec(value: ArrayLike, n: int, name: str) -> FloatArray:
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must have {n} elements, got shape {np.shape(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+@dataclass
+class PtzCamera:
+    """A pan-tilt-zoom camera: mounting pose, intrinsics as a function of zoom, limits and slew speeds.
+
+    Intrinsics at zoom ``z``: ``hfov = max_hfov / z``, ``fx = (width_px / 2) / tan(hfov / 2)``,
+    ``fy = fx * pixel_aspect`` (fy / fx; 1 for square pixels), principal point (cx, cy) fixed
+    (default the image centre). The distortion coefficients are applied at every zoom (a calibration is
+    taken at one zoom; real zoom lenses change distortion, which this model ignores).
+    """
+
+    camera_id: str
+    position_m: FloatArray
+    R_map_mount: FloatArray = field(default_factory=lambda: np.eye(3))
+    width_px: int = 1280
+    height_px: int = 720
+    max_hfov_deg: float = 90.0
+    pan_limits_rad: FloatArray = field(default_factory=lambda: np.array([-np.pi, np.pi]))
+    tilt_limits_rad: FloatArray = field(default_factory=lambda: np.radians([-90.0, 30.0]))
+    zoom_limits: FloatArray = field(default_factory=lambda: np.array([1.0, 20.0]))
+    max_pan_speed_rad_s: float = float(np.radians(90.0))
+    max_tilt_speed_rad_s: float = float(np.radians(60.0))
+    zoom_speed_per_s: float = 5.0
+    distortion: FloatArray = field(default_factory=lambda: np.zeros(5))
+    principal_point_px: FloatArray | None = None
+    pixel_aspect: float = 1.0
+
+    def __post_init__(self) -> None:
+        self.camera_id = str(self.camera_id)
+        if not self.camera_id:
+            raise ValueError("camera_id must be a non-empty string")
+        self.position_m = _as_vec(self.position_m, 3, "position_m")
+        R = np.asarray(self.R_map_mount, dtype=float)
+        if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+            raise ValueError("R_map_mount must be a proper 3x3 rotation matrix")
+        self.R_map_mount = R
+        self.width_px = int(self.width_px)
+        self.height_px = int(self.height_px)
+        if self.width_px <= 0 or self.height_px <= 0:
+            raise ValueError(f"image size must be positive, got {self.width_px}x{self.height_px}")
+        self.max_hfov_deg = float(self.max_hfov_deg)
+        if not 0.0 < self.max_hfov_deg < 180.0:
+            raise ValueError(f"max_hfov_deg must be in (0, 180), got {self.max_hfov_deg}")
+        self.pan_limits_rad = _as_vec(self.pan_limits_rad, 2, "pan_limits_rad")
+        self.tilt_limits_rad = _as_vec(self.tilt_limits_rad, 2, "tilt_limits_rad")
+        self.zoom_limits = _as_vec(self.zoom_limits, 2, "zoom_limits")
+        for name in ("pan_limits_rad", "tilt_limits_rad", "zoom_limits"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"{name} must be [min, max] with min <= max, got [{lo}, {hi}]")
+        if self.zoom_limits[0] < 1.0:
+            raise ValueError(f"zoom is an x-factor >= 1, got zoom_limits {self.zoom_limits.tolist()}")
+        if not -np.pi / 2 - 1e-9 <= self.tilt_limits_rad[0] and self.tilt_limits_rad[1] <= np.pi / 2 + 1e-9:
+            raise ValueError("tilt_limits_rad must lie within [-pi/2, pi/2]")
+        for name in ("max_pan_speed_rad_s", "max_tilt_speed_rad_s", "zoom_speed_per_s", "pixel_aspect"):
+            v = float(getattr(self, name))
+            if not (np.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} must be positive, got {v}")
+            setattr(self, name, v)
+        d = np.asarray(self.distortion, dtype=float).reshape(-1)
+        if d.size < 5:
+            d = np.concatenate([d, np.zeros(5 - d.size)])
+        if d.size != 5 or not np.all(np.isfinite(d)):
+            raise ValueError(f"distortion must be plumb_bob [k1, k2, p1, p2, k3], got {d.tolist()}")
+        self.distortion = d
+        if self.principal_point_px is None:
+            self.principal_point_px = np.array([self.width_px / 2.0, self.height_px / 2.0])
+        self.principal_point_px = _as_vec(self.principal_point_px, 2, "principal_point_px")
+
+    # ------------------------------------------------------------------ intrinsics
+    @property
+    def max_hfov_rad(self) -> float:
+        return float(np.radians(self.max_hfov_deg))
+
+    @property
+    def cx(self) -> float:
+        return float(self.principal_point_px[0])
+
+    @property
+    def cy(self) -> float:
+        return float(self.principal_point_px[1])
+
+    @property
+    def optical_frame(self) -> str:
+        return f"{self.camera_id}_optical"
+
+    @property
+    def has_distortion(self) -> bool:
+        return bool(np.any(self.distortion != 0.0))
+
+    def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
+        """Horizontal field of view, rad, shape S: ``max_hfov / zoom``."""
+        return self.max_hfov_rad / np.asarray(zoom, dtype=float)
+
+    def focal_px(self, zoom: ArrayLike) -> FloatArray:
+        """Horizontal focal length fx, px, shape S: ``(width / 2) / tan(hfov / 2)``."""
+        return (self.width_px / 2.0) / np.tan(self.hfov_rad(zoom) / 2.0)
+
+    def vfov_rad(self, zoom: ArrayLike) -> FloatArray:
+        """Vertical field of view, rad, shape S (pinhole, from fy and the image height)."""
+        return 2.0 * np.arctan((self.height_px / 2.0) / (self.focal_px(zoom) * self.pixel_aspect))
+
+    def K(self, zoom: ArrayLike) -> FloatArray:
+        """Intrinsic matrix (Eq. 13, zero skew), shape S + (3, 3)."""
+        fx = self.focal_px(zoom)
+        K = np.zeros((*np.shape(fx), 3, 3))
+        K[..., 0, 0] = fx
+        K[..., 1, 1] = fx * self.pixel_aspect
+        K[..., 0, 2] = self.cx
+        K[..., 1, 2] = self.cy
+        K[..., 2, 2] = 1.0
+        return K
+
+    def zoom_for_hfov(self, hfov_rad: ArrayLike, clip: bool = True) -> FloatArray:
+        """Zoom x-factor giving horizontal FoV ``hfov_rad`` (shape S); clipped to zoom_limits by default."""
+        zoom = self.max_hfov_rad / np.asarray(hfov_rad, dtype=float)
+        return np.clip(zoom, *self.zoom_limits) if clip else zoom
+
+    # ------------------------------------------------------------------ extrinsics
+    def R_mount_head(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
+        """Rotation head -> mount, ``Rz(pan) @ Ry(-tilt)``, shape S + (3, 3)."""
+        pan, tilt = np.broadcast_arrays(np.asarray(pan, dtype=float), np.asarray(tilt, dtype=float))
+        return rot_z(pan) @ rot_y(-tilt)
+
+    def R_cam_map(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
+        """Rotation map -> optical (the paper's Rot, Eq. 12), shape S + (3, 3)."""
+        R_map_opt = self.R_map_mount @ self.R_mount_head(pan, tilt) @ R_HEAD_OPTICAL
+        return np.swapaxes(R_map_opt, -1, -2)
+
+    def t_cam_map(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
+        """Translation of map -> optical (the paper's Tr, Eq. 12), shape S + (3,)."""
+        return -self.R_cam_map(pan, tilt) @ self.position_m
+
+    def optical_axis_map(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
+        """Unit viewing direction in the map frame, shape S + (3,)."""
+        return self.R_cam_map(pan, tilt)[..., 2, :]
+
+    def to_camera(self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
+        """Points (N, 3) map -> optical frame, shape S + (N, 3)."""
+        P = np.asarray(points_m, dtype=float).reshape(-1, 3)
+        R = self.R_cam_map(pan, tilt)
+        return np.einsum("...ij,nj->...ni", R, P - self.position_m)
+
+    # ------------------------------------------------------------------ projection
+    def _distort(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
+        k1, k2, p1, p2, k3 = self.distortion
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        return xd, yd
+
+    def project(
+        self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        """Project map points (N, 3) to pixels (Eq. 9-11 plus plumb_bob distortion).
+
+        Returns ``uv_px`` S + (N, 2) and ``depth_m`` S + (N,) (optical z). Points at or behind the optical
+        centre (depth <= MIN_DEPTH_M) get NaN uv: they never project.
+        """
+        pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
+        Pc = self.to_camera(points_m, pan, tilt)
+        X, Y, Z = Pc[..., 0], Pc[..., 1], Pc[..., 2]
+        front = Z > MIN_DEPTH_M
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Zs = np.where(front, Z, np.nan)
+            x, y = X / Zs, Y / Zs
+        if self.has_distortion:
+            x, y = self._distort(x, y)
+        fx = self.focal_px(zoom)[..., None]
+        uv = np.stack([fx * x + self.cx, fx * self.pixel_aspect * y + self.cy], axis=-1)
+        return uv, Z
+
+    def jacobian(self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike) -> FloatArray:
+        """Analytic measurement Jacobian ``d(u, v) / d(x, y, z)`` (Eq. 14) incl. distortion, S + (N, 2, 3).
+
+        Chain rule: pixel <- distorted normalised <- normalised <- optical point <- map point.
+        Points that do not project get NaN.
+        """
+        pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
+        R = self.R_cam_map(pan, tilt)  # S+(3,3)
+        P = np.asarray(points_m, dtype=float).reshape(-1, 3)
+        Pc = np.einsum("...ij,nj->...ni", R, P - self.position_m)
+        X, Y, Z = Pc[..., 0], Pc[..., 1], Pc[..., 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+        x, y = X * iz, Y * iz
+        # d(x, y)/d(Pc): [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]]
+        zero = np.zeros_like(iz)
+        dn_dPc = np.stack(
+            [np.stack([iz, zero, -x * iz], -1), np.stack([zero, iz, -y * iz], -1)], -2
+        )  # S+(N,2,3)
+        if self.has_distortion:
+            k1, k2, p1, p2, k3 = self.distortion
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            dradial_dr2 = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
+            dxd_dx = radial + 2.0 * x * x * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x
+            dxd_dy = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
+            dyd_dx = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
+            dyd_dy = radial + 2.0 * y * y * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x
+            dd_dn = np.stack([np.stack([dxd_dx, dxd_dy], -1), np.stack([dyd_dx, dyd_dy], -1)], -2)
+            dn_dPc = dd_dn @ dn_dPc
+        fx = self.focal_px(zoom)[..., None]
+        scale = np.stack([fx, fx * self.pixel_aspect], -1)[..., None]  # S+(N or 1,2,1)
+        return (scale * dn_dPc) @ R[..., None, :, :]
+
+    def in_frustum(
+        self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, margin_px: float = 0.0
+    ) -> NDArray[np.bool_]:
+        """True where a point projects inside the image shrunk by ``margin_px``, shape S + (N,).
+
+        With distortion, points whose normalised radius lies beyond the first turning point of the
+        radial polynomial are rejected: far off-axis points can fold back into the image there.
+        """
+        uv, depth = self.project(points_m, pan, tilt, zoom)
+        u, v = uv[..., 0], uv[..., 1]
+        with np.errstate(invalid="ignore"):
+            inside = (
+                (depth > MIN_DEPTH_M)
+                & (u >= margin_px)
+                & (u <= self.width_px - margin_px)
+                & (v >= margin_px)
+                & (v <= self.height_px - margin_px)
+            )
+        if self.has_distortion:
+            k1, k2, _, _, k3 = self.distortion
+            Pc = self.to_camera(points_m, pan, tilt)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r2 = (Pc[..., 0] ** 2 + Pc[..., 1] ** 2) / np.where(depth > MIN_DEPTH_M, depth, np.nan) ** 2
+                # d(r * radial(r)) / dr > 0: still on the monotonic branch of the radial distortion
+                monotonic = 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
+            inside &= monotonic
+        return inside
+
+    # ------------------------------------------------------------------ settings
+    def clip_setting(
+        self, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Clip a setting (shape S each) to the camera's pan, tilt and zoom limits."""
+        return (
+            np.clip(np.asarray(pan, dtype=float), *self.pan_limits_rad),
+            np.clip(np.asarray(tilt, dtype=float), *self.tilt_limits_rad),
+            np.clip(np.asarray(zoom, dtype=float), *self.zoom_limits),
+        )
+
+    def within_limits(self, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, tol: float = 1e-9) -> NDArray:
+        """True where the setting lies inside all limits (shape S)."""
+        p, t, z = (np.asarray(a, dtype=float) for a in (pan, tilt, zoom))
+        return (
+            (p >= self.pan_limits_rad[0] - tol)
+            & (p <= self.pan_limits_rad[1] + tol)
+            & (t >= self.tilt_limits_rad[0] - tol)
+            & (t <= self.tilt_limits_rad[1] + tol)
+            & (z >= self.zoom_limits[0] - tol)
+            & (z <= self.zoom_limits[1] + tol)
+        )
+
+    def look_at(self, point_m: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Pan and tilt (rad, unclipped) that put a map point (..., 3) on the optical axis, shape (...)."""
+        d = (np.asarray(point_m, dtype=float) - self.position_m) @ self.R_map_mount  # mount frame
+        pan = np.arctan2(d[..., 1], d[..., 0])
+        tilt = np.arctan2(d[..., 2], np.hypot(d[..., 0], d[..., 1]))
+        return pan, tilt
+
+    @property
+    def axis_speeds(self) -> FloatArray:
+        """Max slew speed per axis [pan rad/s, tilt rad/s, zoom x/s], shape (3,)."""
+        return np.array([self.max_pan_speed_rad_s, self.max_tilt_speed_rad_s, self.zoom_speed_per_s])
+
+    def transition_time_s(self, from_ptz: ArrayLike, to_ptz: ArrayLike) -> FloatArray:
+        """Time of a move, s, shape S: max over axes of |distance| / max speed (axes move at once).
+
+        ``from_ptz`` and ``to_ptz`` are S + (3,) [pan_rad, tilt_rad, zoom]. Pan does not wrap (real
+        heads have end stops; the limits say where).
+        """
+        delta = np.abs(np.asarray(to_ptz, dtype=float) - np.asarray(from_ptz, dtype=float))
+        return np.max(delta / self.axis_speeds, axis=-1)
+
+    # ------------------------------------------------------------------ (de)serialisation
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data description (degrees for angles) for YAML files and logs."""
+        return {
+            "id": self.camera_id,
+            "position_m": self.position_m.tolist(),
+            "R_map_mount": self.R_map_mount.tolist(),
+            "image_size_px": [self.width_px, self.height_px],
+            "max_hfov_deg": self.max_hfov_deg,
+            "pan_limits_deg": np.degrees(self.pan_limits_rad).tolist(),
+            "tilt_limits_deg": np.degrees(self.tilt_limits_rad).tolist(),
+            "zoom_limits": self.zoom_limits.tolist(),
+            "max_pan_speed_deg_s": float(np.degrees(self.max_pan_speed_rad_s)),
+            "max_tilt_speed_deg_s": float(np.degrees(self.max_tilt_speed_rad_s)),
+            "zoom_speed_per_s": self.zoom_speed_per_s,
+            "distortion": self.distortion.tolist(),
+            "principal_point_px": self.principal_point_px.tolist(),
+            "pixel_aspect": self.pixel_aspect,
+        }
+
+    def opencv_extrinsics(self, pan: float, tilt: float) -> tuple[FloatArray, FloatArray]:
+        """(rvec (3,), tvec (3,)) for cv2.projectPoints at one pan/tilt."""
+        import cv2  # local: only tests, benchmarks and calibration import need OpenCV
+
+        rvec, _ = cv2.Rodrigues(self.R_cam_map(pan, tilt))
+        return rvec.reshape(3), self.t_cam_map(pan, tilt)

@@ -1,0 +1,101 @@
+"""Batched Kalman filter steps shared by the tracker and the planner's metric.
+
+Ilie & Welch 2012, section 3.2: predict (Eq. 15-16), EKF correct (Eq. 17-19), the sequential
+per-sensor form (Eq. 20-28: call ``update`` once per sensor, feeding each output into the next), and
+the zero-innovation covariance update of the metric (Eq. 29, with the success-probability mixture of
+Eq. 31).  Every function broadcasts over leading batch dimensions ``...`` with plain ``np.matmul``
+and ``np.linalg.solve`` on stacked arrays: no per-item Python loops, so the planner can evaluate
+thousands of (plan, step, point) covariances in one call.
+
+Shapes: x (..., n), P (..., n, n), z / z_pred (..., m), H (..., m, n), R (..., m, m).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+
+def _sym(P: np.ndarray) -> np.ndarray:
+    return 0.5 * (P + np.swapaxes(P, -1, -2))
+
+
+def predict(x: ArrayLike, P: ArrayLike, F: ArrayLike, Q: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Time update: x- = F x (Eq. 15), P- = F P F^T + Q (Eq. 16).  Returns (x (..., n), P (..., n, n))."""
+    x = np.asarray(x, dtype=float)
+    P = np.asarray(P, dtype=float)
+    F = np.asarray(F, dtype=float)
+    x_new = np.matmul(F, x[..., None])[..., 0]
+    P_new = np.matmul(np.matmul(F, P), np.swapaxes(F, -1, -2)) + Q
+    return x_new, _sym(P_new)
+
+
+def innovation_covariance(P: ArrayLike, H: ArrayLike, R: ArrayLike) -> np.ndarray:
+    """S = H P H^T + R (the bracket of Eq. 17), (..., m, m)."""
+    H = np.asarray(H, dtype=float)
+    return _sym(np.matmul(np.matmul(H, P), np.swapaxes(H, -1, -2)) + R)
+
+
+def gain(P: ArrayLike, H: ArrayLike, S: ArrayLike) -> np.ndarray:
+    """Kalman gain K = P H^T S^-1 (Eq. 17), (..., n, m), via a solve (S symmetric)."""
+    P = np.asarray(P, dtype=float)
+    H = np.asarray(H, dtype=float)
+    PHt = np.matmul(P, np.swapaxes(H, -1, -2))  # (..., n, m)
+    # K^T = S^-1 (P H^T)^T  (S, P symmetric)
+    Kt = np.linalg.solve(S, np.swapaxes(PHt, -1, -2))
+    return np.swapaxes(Kt, -1, -2)
+
+
+def update(
+    x: ArrayLike, P: ArrayLike, z: ArrayLike, z_pred: ArrayLike, H: ArrayLike, R: ArrayLike
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """EKF correct step (Eq. 17-19) about the linearisation z ~ z_pred + H (x' - x).
+
+    Returns (x+ (..., n), P+ (..., n, n), innovation y = z - z_pred (..., m), S (..., m, m)).
+    The covariance uses the Joseph form (I-KH) P (I-KH)^T + K R K^T, algebraically Eq. 19 but
+    positive semi-definite under round-off, which matters over thousands of sequential updates.
+    """
+    x = np.asarray(x, dtype=float)
+    P = np.asarray(P, dtype=float)
+    H = np.asarray(H, dtype=float)
+    R = np.asarray(R, dtype=float)
+    y = np.asarray(z, dtype=float) - np.asarray(z_pred, dtype=float)
+    S = innovation_covariance(P, H, R)
+    K = gain(P, H, S)
+    x_new = x + np.matmul(K, y[..., None])[..., 0]
+    n = P.shape[-1]
+    IKH = np.eye(n) - np.matmul(K, H)
+    P_new = np.matmul(np.matmul(IKH, P), np.swapaxes(IKH, -1, -2)) + np.matmul(
+        np.matmul(K, R), np.swapaxes(K, -1, -2)
+    )
+    return x_new, _sym(P_new), y, S
+
+
+def update_covariance(
+    P: ArrayLike, H: ArrayLike, R: ArrayLike, success_prob: ArrayLike | None = None
+) -> np.ndarray:
+    """Zero-innovation covariance update of the metric (Eq. 29 keeps x; Eq. 19 / Eq. 31 for P).
+
+    P (..., n, n), H (..., m, n), R (..., m, m) -> P+ (..., n, n) = P - ms K H P, with ms the
+    measurement success probability (..., ) (None: 1, i.e. plain Eq. 19).  Uses the same gain as
+    ``update``; for ms = 1 the result equals ``update``'s covariance up to round-off.
+    """
+    P = np.asarray(P, dtype=float)
+    H = np.asarray(H, dtype=float)
+    S = innovation_covariance(P, H, R)
+    K = gain(P, H, S)
+    KHP = np.matmul(K, np.matmul(H, P))
+    if success_prob is not None:
+        KHP = np.asarray(success_prob, dtype=float)[..., None, None] * KHP
+    return _sym(P - KHP)
+
+
+def mahalanobis_sq(y: ArrayLike, S: ArrayLike) -> np.ndarray:
+    """Squared Mahalanobis distance y^T S^-1 y, y (..., m), S (..., m, m) -> (...)."""
+    y = np.asarray(y, dtype=float)
+    return np.einsum("...i,...i->...", y, np.linalg.solve(S, y[..., None])[..., 0])
+
+
+def nees(x_true: ArrayLike, x_est: ArrayLike, P: ArrayLike) -> np.ndarray:
+    """Normalised estimation error squared (x - x^)^T P^-1 (x - x^), used for consistency checks."""
+    return mahalanobis_sq(np.asarray(x_true, dtype=float) - np.asarray(x_est, dtype=float), P)

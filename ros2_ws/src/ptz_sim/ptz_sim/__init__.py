@@ -1,0 +1,1 @@
+"""Simulated world, simulated PTZ camera drivers, and rosbag record/replay nodes."""

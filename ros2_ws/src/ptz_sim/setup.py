@@ -1,0 +1,33 @@
+"""Build script of ptz_sim (ament_python)."""
+
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "ptz_sim"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="ptz-network developers",
+    maintainer_email="ptz-network@example.com",
+    description="Simulated world, simulated PTZ camera drivers, and rosbag record/replay nodes.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "world_node = ptz_sim.world_node:main",
+            "camera_driver_node = ptz_sim.camera_driver_node:main",
+            "replay_node = ptz_sim.replay_node:main",
+            "record_node = ptz_sim.record_node:main",
+            "scenario_tool = ptz_sim.scenario_tool:main",
+        ],
+    },
+)

@@ -1,0 +1,1 @@
+"""Kalman multi-target tracker fusing PTZ camera detections and GPS."""

@@ -1,0 +1,13 @@
+# Source this file (bash) to use the built workspace: venv + ROS 2 Jazzy environment + ptz-network.
+#   source scripts/env.sh
+_ptz_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export VIRTUAL_ENV="$_ptz_root/.venv"
+export PATH="$VIRTUAL_ENV/bin:$PATH"
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
+export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
+# colcon's setup.bash chains nothing here (the venv is not a colcon prefix), so it only adds our packages.
+# shellcheck disable=SC1091
+source "$_ptz_root/ros2_ws/install/setup.bash"
+export PTZ_ROOT="$_ptz_root"
+unset _ptz_root

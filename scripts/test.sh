@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Run every test of ptz-network against the built workspace (sets it up first when needed).
+# Usage: ./scripts/test.sh [pytest args...]     e.g. ./scripts/test.sh tests/core -k camera
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+"$ROOT/scripts/setup.sh"
+# shellcheck disable=SC1091
+source "$ROOT/scripts/env.sh"
+cd "$ROOT"
+echo "[test] ruff check"
+ruff check --quiet . || { echo "[test] ERROR: ruff found problems (see above)" >&2; exit 1; }
+echo "[test] pytest"
+set +e
+python -m pytest "$@"
+rc=$?
+set -e
+if [ $rc -eq 5 ]; then echo "[test] ERROR: no tests were collected" >&2; exit 1; fi
+exit $rc

@@ -1,0 +1,27 @@
+"""Shared pytest fixtures: `ros`, an isolated ROS 2 environment per test (see ptz_testing)."""
+
+from __future__ import annotations
+
+import pytest
+from ptz_testing import RosHarness
+
+
+@pytest.fixture
+def ros(request, tmp_path):
+    """A RosHarness with its own ROS domain, localhost discovery and a background executor."""
+    harness = RosHarness(tmp_path)
+    try:
+        yield harness
+    finally:
+        logs = harness.shutdown()
+        rep = getattr(request.node, "rep_call", None)
+        if logs and rep is not None and rep.failed:
+            print(f"\n===== node output for {request.node.nodeid} =====\n{logs}")
+
+
+@pytest.hookimpl(tryfirst=True, hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Keep each phase's report on the item so fixtures can tell whether the test failed."""
+    outcome = yield
+    rep = outcome.get_result()
+    setattr(item, f"rep_{rep.when}", rep)

@@ -1,0 +1,95 @@
+"""Shared Kalman steps: agree with filterpy, batch correctly, and zero-innovation update == update."""
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+from ptz_core import kalman
+from ptz_core.motion import MotionModel
+
+
+def _spd(rng, n, batch=()):
+    A = rng.normal(size=(*batch, n, n))
+    return A @ np.swapaxes(A, -1, -2) + n * np.eye(n)
+
+
+def test_predict_update_match_filterpy():
+    rng = np.random.default_rng(1)
+    m = MotionModel("PV", q=0.5)
+    x0 = rng.normal(size=6)
+    P0 = _spd(rng, 6)
+    kf = KalmanFilter(dim_x=6, dim_z=3)
+    kf.x = x0.copy()
+    kf.P = P0.copy()
+    kf.F = m.F(0.1)
+    kf.Q = m.Q(0.1)
+    kf.predict()
+    x, P = kalman.predict(x0, P0, m.F(0.1), m.Q(0.1))
+    np.testing.assert_allclose(x, kf.x, rtol=1e-12)
+    np.testing.assert_allclose(P, kf.P, rtol=1e-12)
+    H = rng.normal(size=(2, 6))
+    R = _spd(rng, 2)
+    z = rng.normal(size=2)
+    ekf = ExtendedKalmanFilter(dim_x=6, dim_z=2)
+    ekf.x = x.copy()
+    ekf.P = P.copy()
+    ekf.update(z, HJacobian=lambda _x: H, Hx=lambda xx: H @ xx, R=R)
+    x1, P1, _y, S = kalman.update(x, P, z, H @ x, H, R)
+    np.testing.assert_allclose(x1, ekf.x, rtol=1e-9)
+    np.testing.assert_allclose(P1, ekf.P, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(S, H @ P @ H.T + R, rtol=1e-12)
+
+
+def test_batched_equals_loop_and_zero_innovation():
+    rng = np.random.default_rng(2)
+    B = (4, 5)
+    P = _spd(rng, 6, B)
+    H = rng.normal(size=(*B, 2, 6))
+    R = _spd(rng, 2, B)
+    x = rng.normal(size=(*B, 6))
+    z = rng.normal(size=(*B, 2))
+    x1, P1, _, _ = kalman.update(x, P, z, np.zeros((*B, 2)), H, R)
+    Pc = kalman.update_covariance(P, H, R)
+    np.testing.assert_allclose(Pc, P1, rtol=1e-8, atol=1e-10)
+    for i in range(B[0]):
+        for j in range(B[1]):
+            xi, Pi, _, _ = kalman.update(x[i, j], P[i, j], z[i, j], np.zeros(2), H[i, j], R[i, j])
+            np.testing.assert_allclose(x1[i, j], xi, rtol=1e-10)
+            np.testing.assert_allclose(P1[i, j], Pi, rtol=1e-10)
+    # a covariance update always shrinks (or keeps) uncertainty
+    assert np.all(np.trace(Pc, axis1=-2, axis2=-1) < np.trace(P, axis1=-2, axis2=-1))
+
+
+def test_success_probability_mixture_eq31():
+    rng = np.random.default_rng(3)
+    P = _spd(rng, 6, (3,))
+    H = rng.normal(size=(3, 2, 6))
+    R = _spd(rng, 2, (3,))
+    ms = np.array([0.0, 0.4, 1.0])
+    Pm = kalman.update_covariance(P, H, R, success_prob=ms)
+    Pplus = kalman.update_covariance(P, H, R)
+    np.testing.assert_allclose(Pm[0], P[0], rtol=1e-12)
+    np.testing.assert_allclose(Pm[1], 0.4 * Pplus[1] + 0.6 * P[1], rtol=1e-10)
+    np.testing.assert_allclose(Pm[2], Pplus[2], rtol=1e-12)
+
+
+def test_sequential_updates_equal_stacked_update():
+    """Eq. 20-28: sequential per-sensor updates equal one stacked update for independent sensors."""
+    rng = np.random.default_rng(4)
+    P = _spd(rng, 6)
+    x = rng.normal(size=6)
+    H1, H2 = rng.normal(size=(2, 6)), rng.normal(size=(3, 6))
+    R1, R2 = _spd(rng, 2), _spd(rng, 3)
+    z1, z2 = rng.normal(size=2), rng.normal(size=3)
+    xa, Pa, _, _ = kalman.update(x, P, z1, H1 @ x, H1, R1)
+    xa, Pa, _, _ = kalman.update(xa, Pa, z2, H2 @ xa, H2, R2)
+    H = np.vstack([H1, H2])
+    R = np.zeros((5, 5))
+    R[:2, :2], R[2:, 2:] = R1, R2
+    xb, Pb, _, _ = kalman.update(x, P, np.concatenate([z1, z2]), H @ x, H, R)
+    np.testing.assert_allclose(xa, xb, rtol=1e-9)
+    np.testing.assert_allclose(Pa, Pb, rtol=1e-9, atol=1e-12)
+
+
+def test_mahalanobis_and_nees():
+    S = np.diag([4.0, 9.0])
+    assert kalman.mahalanobis_sq(np.array([2.0, 3.0]), S) == 2.0
+    assert kalman.nees(np.zeros(2), np.array([2.0, 0.0]), S) == 1.0
