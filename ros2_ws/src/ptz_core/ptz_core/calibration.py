@@ -80,7 +80,9 @@ def _distortion(values: FloatArray, where: str) -> FloatArray:
 
 def _check_K(K: FloatArray, where: str) -> None:
     if K[0, 0] <= 0 or K[1, 1] <= 0 or K[2, 2] != 1.0 or K[1, 0] != 0 or K[2, 0] != 0 or K[2, 1] != 0:
-        raise CalibrationError(f"{where}: camera_matrix must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]], fx, fy > 0")
+        raise CalibrationError(
+            f"{where}: camera_matrix must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]] with fx, fy > 0"
+        )
 
 
 def load_camera_info_yaml(path: str | Path) -> Calibration:

@@ -1,0 +1,121 @@
+"""Per-cycle planning context: predicted ROI trajectories, model points and visibilities.
+
+Everything here is independent of the cameras' plans and so computed once per planning cycle:
+the predicted means (zero innovation, Eq. 29: the mean follows the process model alone), the
+surrogate model points of every ROI at every tick, and the static + dynamic visibility of every
+model point from every camera (the paper's precomputed ``c.Visib.``, Algorithm 5, and the dynamic
+occlusions of Algorithm 4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from ptz_control.model import PlannerConfig, ROIEstimate
+from ptz_core import occlusion, surrogate
+from ptz_core.camera import PtzCamera
+
+
+@dataclass
+class Occluders:
+    """Static axis-aligned box occluders: box_min_m, box_max_m (B, 3)."""
+
+    box_min_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    box_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @classmethod
+    def from_boxes(cls, boxes) -> Occluders:
+        """From objects with min_m / max_m (ptz_core.scenario.BoxOccluder) or (min, max) pairs."""
+        mins, maxs = [], []
+        for b in boxes:
+            lo, hi = (b.min_m, b.max_m) if hasattr(b, "min_m") else b
+            mins.append(np.asarray(lo, float))
+            maxs.append(np.asarray(hi, float))
+        if not mins:
+            return cls()
+        return cls(np.array(mins).reshape(-1, 3), np.array(maxs).reshape(-1, 3))
+
+
+class PlanningContext:
+    """Predictions for one cycle. Shapes: C cameras, R ROIs, T = H + 1 ticks (0..H), 2 model points."""
+
+    def __init__(
+        self,
+        cameras: list[PtzCamera],
+        rois: list[ROIEstimate],
+        config: PlannerConfig,
+        occluders: Occluders | None = None,
+        dynamic_occlusion: bool = True,
+    ) -> None:
+        self.cameras = list(cameras)
+        self.camera_ids = [c.camera_id for c in self.cameras]
+        self.cam_index = {cid: i for i, cid in enumerate(self.camera_ids)}
+        self.rois = list(rois)
+        self.roi_ids = [r.id for r in self.rois]
+        self.roi_index = {rid: i for i, rid in enumerate(self.roi_ids)}
+        self.config = config
+        self.occluders = occluders or Occluders()
+        model = config.motion
+        self.model = model
+        H = config.horizon_steps
+        self.H = H
+        n = model.state_dim
+        self.F = model.F(config.dt_s)
+        self.Q = model.Q(config.dt_s)
+        R = len(self.rois)
+        self.x0 = np.array([r.x for r in self.rois], dtype=float).reshape(R, n)
+        self.P0 = np.array([r.P for r in self.rois], dtype=float).reshape(R, n, n)
+        static = np.array([r.static for r in self.rois], dtype=bool)
+        # predicted means x_t = F^t x_0 (Eq. 29), ticks 0..H: (R, T, n)
+        traj = np.empty((R, H + 1, n))
+        x = self.x0.copy()
+        traj[:, 0] = x
+        for t in range(1, H + 1):
+            x = x @ self.F.T
+            x[static] = self.x0[static]
+            traj[:, t] = x
+        self.traj = traj
+        self.pos = traj[..., model.position_index]  # (R, T, 3)
+        self.points = np.moveaxis(surrogate.cube_centers_m(self.pos), 2, 1)  # (R, 2, T, 3)
+        top, bottom = surrogate.top_bottom_points_m(self.pos)  # (R, T, 3) each
+        self.enclose_points = np.stack([top, bottom], axis=2)  # (R, T, 2, 3) for Algorithm 8
+        self.u = np.array([r.importance for r in self.rois], dtype=float)  # (R,)
+        self.v = np.full(H, 1.0 / H)  # equal time weights (section 3.3)
+        self.w = np.full(surrogate.N_CUBES, 1.0 / surrogate.N_CUBES)
+        gps_period = np.array([r.gps_period_steps for r in self.rois], dtype=int)
+        ticks = np.arange(1, H + 1)
+        self.gps_mask = (gps_period[:, None] > 0) & (ticks[None, :] % np.maximum(gps_period, 1)[:, None] == 0)
+        self.gps_sigma_m = np.array([r.gps_sigma_m for r in self.rois], dtype=float)
+        self.R_pix = np.eye(2) * config.pixel_noise_px**2
+        self.dynamic_occlusion = dynamic_occlusion
+        self._cache: dict = {}
+
+    @cached_property
+    def visibility(self) -> np.ndarray:
+        """Visibility in [0, 1] of each model point: (C, R, 2, T) (section 6.1.1, 7 sample points)."""
+        C, R, T = len(self.cameras), len(self.rois), self.H + 1
+        if C == 0 or R == 0:
+            return np.ones((C, R, 2, T))
+        cam_pos = np.array([c.position_m for c in self.cameras])
+        out = np.empty((C, R, 2, T))
+        for t in range(T):
+            out[..., t] = occlusion.cube_visibility(
+                cam_pos, self.pos[:, t], self.occluders.box_min_m, self.occluders.box_max_m,
+                dynamic=self.dynamic_occlusion,
+            )
+        return out
+
+    @cached_property
+    def visible(self) -> np.ndarray:
+        """Model point not occluded: (C, R, 2, T) bool (visibility >= threshold)."""
+        return self.visibility >= self.config.occlusion_threshold
+
+    def agency_visible(self, cam: int, roi_idx: tuple[int, ...]) -> np.ndarray:
+        """(T,) bool: at least one model point of the agency's ROIs is unoccluded for the camera."""
+        key = ("vis", cam, roi_idx)
+        if key not in self._cache:
+            self._cache[key] = self.visible[cam, list(roi_idx)].any(axis=(0, 1))
+        return self._cache[key]

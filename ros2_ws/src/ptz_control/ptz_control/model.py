@@ -1,0 +1,187 @@
+"""Core data types of the planner (ROS-free): configuration, ROI estimates, camera states, plans.
+
+Time is discretised in planning cycles ("ticks") of ``PlannerConfig.dt_s`` seconds (Ilie & Welch 2012
+section 4: one complete optimisation per 1 s cycle).  Tick 0 is the cycle's start time; the metric
+evaluates ticks 1 .. H (H = ``horizon_steps``).  A plan step occupies a transition [transition_start,
+dwell_start) and a dwell [dwell_start, dwell_end) in ticks; the camera captures at the dwell's ticks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ptz_core.motion import MotionModel
+
+PURPOSE_CAPTURE = 0
+PURPOSE_SURVEY = 1
+PURPOSE_PARK = 2
+
+SEARCH_MODES = ("heuristic", "selective", "exhaustive")
+
+
+@dataclass
+class PlannerConfig:
+    """Tunables of the Ilie-Welch planner (paper values where it gives them)."""
+
+    dt_s: float = 1.0  # planning cycle (section 4)
+    horizon_steps: int = 20  # H, 10-28 in section 6.1.2
+    min_dwell_steps: int = 2  # c.UninterruptibleDwellDuration (ticks)
+    max_dwell_steps: int = 10  # longest capture explored ("predefined number of seconds")
+    occlusion_threshold: float = 0.75  # section 6.1.1
+    detection_probability: float = 0.95  # ms of a visible, in-frustum, dwelling point (Eq. 30-31)
+    pixel_noise_px: float = 2.0  # camera measurement noise sigma (R = sigma^2 I2)
+    fov_margin: float = 0.1  # fractional FoV margin of ComputeSettings (Algorithm 8)
+    cluster_diameter_m: float = 10.0  # D of Algorithm 2
+    cluster_hysteresis: float = 0.25  # an agency splits only beyond D (1 + hysteresis)
+    max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
+    search_mode: str = "selective"
+    selective_choices: int = 3  # first-step end choices per camera in selective mode
+    max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
+    budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
+    global_period_cycles: int = 1  # global assignment every N cycles (section 4)
+    switch_margin: float = 0.01  # a camera changes agency only for a relative gain above this
+    motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
+    chunk_plans: int = 512  # metric batch size (memory vs overhead)
+
+    def __post_init__(self) -> None:
+        if self.search_mode not in SEARCH_MODES:
+            raise ValueError(f"search_mode must be one of {SEARCH_MODES}, got {self.search_mode!r}")
+        if self.horizon_steps < 1 or self.dt_s <= 0:
+            raise ValueError("horizon_steps >= 1 and dt_s > 0 required")
+        if self.min_dwell_steps < 1 or self.max_dwell_steps < self.min_dwell_steps:
+            raise ValueError("need 1 <= min_dwell_steps <= max_dwell_steps")
+
+    def with_(self, **kw) -> PlannerConfig:
+        """A copy with some fields changed."""
+        return replace(self, **kw)
+
+
+@dataclass(frozen=True)
+class ROIEstimate:
+    """A region of interest: the tracker's current estimate of one person (or a static entry zone).
+
+    x (n,) state [x, y, z, vx, vy, vz] (m, m/s) of the person's centre; P (n, n) its covariance.
+    importance is u_r of Eq. 32; gps_period_steps > 0 adds a 3D GPS measurement every that many
+    ticks (section 6.1.1, "incorporated directly into the metric") with noise gps_sigma_m.
+    """
+
+    id: str
+    x: np.ndarray
+    P: np.ndarray
+    importance: float = 1.0
+    gps_period_steps: int = 0
+    gps_sigma_m: float = 3.0
+    static: bool = False  # entry-zone ROI (section 5.4): no motion prediction beyond its model
+
+
+@dataclass(frozen=True)
+class CameraState:
+    """What a camera reports: its current setting and whether it is mid-transition."""
+
+    camera_id: str
+    pan_rad: float
+    tilt_rad: float
+    zoom: float
+    transitioning: bool = False
+    time_to_goal_s: float = 0.0
+    goal: tuple[float, float, float] | None = None
+
+    @property
+    def setting(self) -> np.ndarray:
+        return np.array([self.pan_rad, self.tilt_rad, self.zoom])
+
+
+@dataclass(frozen=True)
+class Step:
+    """One planning step: transition [transition_start, dwell_start), dwell [dwell_start, dwell_end)."""
+
+    transition_start: int
+    dwell_start: int
+    dwell_end: int
+    pan_rad: float
+    tilt_rad: float
+    zoom: float
+    agency_id: str | None = None
+    purpose: int = PURPOSE_CAPTURE
+
+    @property
+    def setting(self) -> np.ndarray:
+        return np.array([self.pan_rad, self.tilt_rad, self.zoom])
+
+    def shifted(self, ticks: int) -> Step:
+        return replace(
+            self,
+            transition_start=self.transition_start - ticks,
+            dwell_start=self.dwell_start - ticks,
+            dwell_end=self.dwell_end - ticks,
+        )
+
+
+@dataclass(frozen=True)
+class CameraPlan:
+    """The plan of one camera up to the horizon: consecutive steps."""
+
+    camera_id: str
+    agency_id: str | None
+    steps: tuple[Step, ...]
+
+    def timeline(self, horizon_steps: int, hold_setting: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Settings (H, 3) [pan, tilt, zoom] and capture flags (H,) at ticks 1..H.
+
+        Ticks not covered by any step hold ``hold_setting`` (or the last step's setting) and capture:
+        a camera that is not moving still measures what it sees.
+        """
+        H = horizon_steps
+        settings = np.empty((H, 3))
+        settings[:] = hold_setting
+        capture = np.ones(H, dtype=bool)
+        ticks = np.arange(1, H + 1)
+        for s in self.steps:
+            moving = (ticks >= s.transition_start) & (ticks < s.dwell_start)
+            capture[moving] = False
+            after = ticks >= s.dwell_start
+            settings[after] = s.setting
+        return settings, capture
+
+    def shifted(self, ticks: int) -> CameraPlan:
+        """The same plan seen one or more cycles later (ticks relative to the new cycle start)."""
+        return CameraPlan(self.camera_id, self.agency_id, tuple(s.shifted(ticks) for s in self.steps))
+
+    def step_at(self, tick: int) -> Step | None:
+        """The step whose transition or dwell contains ``tick``."""
+        for s in self.steps:
+            if s.transition_start <= tick < s.dwell_end:
+                return s
+        return None
+
+
+@dataclass
+class AgencyInfo:
+    """An agency (section 4.2): ROIs planned together, and the cameras assigned to them."""
+
+    id: str
+    members: list[str]
+    camera_ids: list[str] = field(default_factory=list)
+    centroid_m: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    diameter_m: float = 0.0
+
+
+@dataclass
+class PlanResult:
+    """Outcome of one planning cycle."""
+
+    t_s: float
+    plans: dict[str, CameraPlan]
+    agencies: list[AgencyInfo]
+    metric: float
+    policy: str = "ilie_welch"
+    mode_requested: str = "selective"
+    mode_used: str = "selective"
+    budget_fallback: bool = False
+    global_assignment_ran: bool = False
+    plans_evaluated: int = 0
+    compute_time_s: float = 0.0
+    commands: dict[str, Step] = field(default_factory=dict)  # steps whose transition starts now
+    agency_metrics: dict[str, float] = field(default_factory=dict)
