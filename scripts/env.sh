@@ -7,7 +7,11 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 export CMAKE_PREFIX_PATH="$VIRTUAL_ENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
 # colcon's setup.bash chains nothing here (the venv is not a colcon prefix), so it only adds our packages.
+# colcon's scripts read unset variables: allow that while sourcing, even under `set -u`.
+case $- in *u*) _ptz_nounset=1; set +u ;; *) _ptz_nounset=0 ;; esac
 # shellcheck disable=SC1091
 source "$_ptz_root/ros2_ws/install/setup.bash"
+[ "$_ptz_nounset" = 1 ] && set -u
+unset _ptz_nounset
 export PTZ_ROOT="$_ptz_root"
 unset _ptz_root

@@ -7,12 +7,15 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$ROOT/scripts/env.sh"
 cd "$ROOT"
-echo "[test] ruff check"
-ruff check --quiet . || { echo "[test] ERROR: ruff found problems (see above)" >&2; exit 1; }
 echo "[test] pytest"
 set +e
 python -m pytest "$@"
 rc=$?
+echo "[test] ruff check"
+ruff check --quiet .
+lint=$?
 set -e
 if [ $rc -eq 5 ]; then echo "[test] ERROR: no tests were collected" >&2; exit 1; fi
-exit $rc
+if [ $rc -ne 0 ]; then echo "[test] FAILED: pytest exit code $rc" >&2; exit $rc; fi
+if [ $lint -ne 0 ]; then echo "[test] FAILED: ruff found problems (above)" >&2; exit 1; fi
+echo "[test] all passed"

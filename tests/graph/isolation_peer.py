@@ -14,8 +14,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ptz_testing import RosHarness
 from std_msgs.msg import String
+
+from ptz_testing import RosHarness
 
 
 def main() -> None:

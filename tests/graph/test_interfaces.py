@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 from builtin_interfaces.msg import Time
+
 from msg_fill import all_ptz_message_classes, filled
 from ptz_msgs.srv import Seek, SetRate
 

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
+
 from ptz_msgs.msg import PtzSetting
 
 _NS = 1_000_000_000

@@ -33,8 +33,6 @@ def _measurement_terms(
     flat = settings.reshape(-1, 3)
     uniq, inv = np.unique(flat, axis=0, return_inverse=True)
     inv = inv.reshape(K, H)
-    J = camera.jacobian(pts.reshape(-1, 3), uniq[:, 0], uniq[:, 1], uniq[:, 2]).reshape(Rr, 2, H, 2, 3)
-    J = J if uniq.shape[0] > 1 or J.ndim == 5 else J
     J = camera.jacobian(pts.reshape(-1, 3), uniq[:, 0], uniq[:, 1], uniq[:, 2]).reshape(
         uniq.shape[0], Rr, 2, H, 2, 3
     )
@@ -152,7 +150,9 @@ def metric_reference(
                     if ctx.gps_mask[r, t]:
                         Hg = np.zeros((3, n))
                         Hg[:, pos_i] = np.eye(3)
+                        kf.dim_z = 3
                         kf.update(Hg @ kf.x, R=np.eye(3) * ctx.gps_sigma_m[r] ** 2, H=Hg)
+                        kf.dim_z = 2
                     d = np.diag(kf.P)[pos_i]
                     m_t += np.sqrt(d.max()) * ctx.w[p]
                 m_r += m_t * ctx.v[t]

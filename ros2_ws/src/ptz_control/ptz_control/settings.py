@@ -1,0 +1,92 @@
+"""ComputeSettings (Ilie & Welch 2012, section 4.4, Algorithm 8) and the widest-FoV capture time.
+
+Pan and tilt come from the 2.5D angular extent of the agency's predicted top and bottom surrogate
+points over the dwell, seen from the camera (alpha = azimuth, beta = elevation in the mount frame,
+Algorithm 8).  The zoom then encloses every point exactly: with the head at (pan, tilt) each point's
+normalised image coordinates |X/Z|, |Y/Z| must fit inside tan(hfov/2) and tan(vfov/2), which also
+respects the aspect ratio (the paper's HFoV / VFoV test).  A fractional margin is added; the result
+is clipped to the camera's limits.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ptz_core.camera import PtzCamera
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def angles_mount(cam: PtzCamera, points_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Azimuth alpha and elevation beta (rad) of points (..., 3) in the camera's mount frame."""
+    d = (np.asarray(points_m, float) - cam.position_m) @ cam.R_map_mount
+    return np.arctan2(d[..., 1], d[..., 0]), np.arctan2(d[..., 2], np.hypot(d[..., 0], d[..., 1]))
+
+
+def compute_settings(
+    cam: PtzCamera, points_m: np.ndarray, margin: float = 0.1
+) -> tuple[float, float, float, bool]:
+    """Algorithm 8: (pan_rad, tilt_rad, zoom, fits) enclosing points (N, 3) in the frustum.
+
+    fits is False when even the widest FoV (or the pan/tilt limits) cannot enclose them all.
+    """
+    pts = np.asarray(points_m, float).reshape(-1, 3)
+    alpha, beta = angles_mount(cam, pts)
+    ref = np.arctan2(np.sin(alpha).mean(), np.cos(alpha).mean())
+    rel = _wrap(alpha - ref)
+    pan = float(_wrap(ref + 0.5 * (rel.min() + rel.max())))
+    tilt = float(0.5 * (beta.min() + beta.max()))
+    pan_c, tilt_c, _ = cam.clip_setting(pan, tilt, 1.0)
+    fits = bool(abs(pan_c - pan) < 1e-9 and abs(tilt_c - tilt) < 1e-9)
+    Pc = cam.to_camera(pts, pan_c, tilt_c)  # (N, 3) optical frame
+    Z = Pc[:, 2]
+    if np.any(Z <= 1e-3):
+        return float(pan_c), float(tilt_c), float(cam.zoom_limits[0]), False
+    tx = np.max(np.abs(Pc[:, 0] / Z))
+    ty = np.max(np.abs(Pc[:, 1] / Z)) * cam.width_px * cam.pixel_aspect / cam.height_px
+    tan_half = max(tx, ty, 1e-6) * (1.0 + margin)
+    zoom = cam.max_hfov_rad / (2.0 * np.arctan(tan_half))
+    fits = fits and zoom >= cam.zoom_limits[0] - 1e-12
+    zoom = float(np.clip(zoom, *cam.zoom_limits))
+    return float(pan_c), float(tilt_c), zoom, fits
+
+
+def required_hfov_cumulative(cam: PtzCamera, points_m: np.ndarray, margin: float = 0.1) -> np.ndarray:
+    """2.5D HFoV (rad) needed to enclose points of ticks t0..t for every t: points (T, N, 3) -> (T,).
+
+    Used by WidestFoVCaptureTime: the longest dwell whose points still fit the widest FoV.
+    """
+    alpha, beta = angles_mount(cam, points_m)  # (T, N)
+    ref = np.arctan2(np.sin(alpha[0]).mean(), np.cos(alpha[0]).mean())
+    rel = _wrap(alpha - ref)
+    a_lo = np.minimum.accumulate(rel.min(axis=1))
+    a_hi = np.maximum.accumulate(rel.max(axis=1))
+    b_lo = np.minimum.accumulate(beta.min(axis=1))
+    b_hi = np.maximum.accumulate(beta.max(axis=1))
+    aspect = cam.width_px * cam.pixel_aspect / cam.height_px
+    # angle spans -> the FoV that holds them (tangent form of the aspect ratio)
+    hspan = 2.0 * np.tan(0.5 * (a_hi - a_lo))
+    vspan = 2.0 * np.tan(0.5 * (b_hi - b_lo)) * aspect
+    tan_half = 0.5 * np.maximum(hspan, vspan) * (1.0 + margin)
+    return 2.0 * np.arctan(tan_half)
+
+
+def widest_fov_capture_end(
+    cam: PtzCamera, points_m: np.ndarray, start: int, stop: int, min_len: int, max_len: int,
+    margin: float = 0.1,
+) -> int:
+    """WidestFoVCaptureTime (Algorithm 4/7): the end tick e (exclusive) of the longest dwell from
+    ``start`` whose predicted points (ticks start..e-1 of points_m (T, N, 3)) fit the widest FoV.
+
+    At least min(start + min_len, stop), at most min(start + max_len, stop).
+    """
+    lo = min(start + min_len, stop)
+    hi = min(start + max_len, stop)
+    if hi <= start:
+        return stop
+    need = required_hfov_cumulative(cam, points_m[start:hi], margin)
+    fits = need <= cam.max_hfov_rad / cam.zoom_limits[0] + 1e-12
+    n_fit = int(np.argmin(fits)) if not fits.all() else fits.size
+    return max(lo, start + n_fit)
