@@ -89,7 +89,7 @@ def package_config(package: str, filename: str) -> Path | None:
 
     try:
         path = Path(get_package_share_directory(package)) / "config" / filename
-    except Exception:
+    except Exception:  # noqa: BLE001 - a missing package is reported when its node starts
         return None
     return path if path.exists() else None
 

@@ -24,7 +24,7 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception as exc:
+    except Exception as exc:  # noqa: BLE001 - report why the node stopped, exit non-zero
         if node is not None:
             node.get_logger().fatal(f"stopped by an unexpected error: {exc!r}")
         else:
