@@ -443,6 +443,11 @@ def cmd_live(args: argparse.Namespace) -> int:
     return run_graph(specs, args, args.duration, use_sim_time=False, label="live")
 
 
+def cmd_record(args: argparse.Namespace) -> int:
+    args.record = args.bag_dir
+    return cmd_live(args) if args.live else cmd_sim(args)
+
+
 def recorder_spec(args: argparse.Namespace) -> NodeSpec:
     params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario}
     if args.topics:
@@ -501,6 +506,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("live", help="tracker + planner for a real camera network")
     graph_opts(sp, sim=False)
     sp.set_defaults(func=cmd_live)
+    sp = sub.add_parser("record", help="`sim` (or `live` with --live) while recording topics to a bag")
+    sp.add_argument("bag_dir", help="output bag directory (must not exist)")
+    sp.add_argument("--live", action="store_true", help="record a live network (tracker + planner only)")
+    graph_opts(sp, sim=True)
+    sp.set_defaults(func=cmd_record)
     sp = sub.add_parser("replay", help="replay a bag into the tracker (and planner)")
     sp.add_argument("bag")
     graph_opts(sp, sim=False)

@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+
 from ptz_core.calibration import (
     CalibrationError,
     camera_from_calibration,

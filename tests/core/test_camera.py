@@ -3,6 +3,7 @@
 import cv2
 import numpy as np
 import pytest
+
 from ptz_core.camera import PtzCamera, rotation_from_rpy
 
 
@@ -193,3 +194,13 @@ def test_invalid_construction_is_rejected_with_clear_message():
         PtzCamera("c", position_m=[0, 0, 0], zoom_limits=[0.5, 2])
     with pytest.raises(ValueError, match="max_pan_speed"):
         PtzCamera("c", position_m=[0, 0, 0], max_pan_speed_rad_s=0)
+
+
+def test_R_cam_map_equals_composition_of_mount_pan_tilt_and_optical_axes():
+    from ptz_core.camera import R_HEAD_OPTICAL
+
+    rng = np.random.default_rng(5)
+    cam = random_camera(rng)
+    pan, tilt = rng.uniform(-3, 3, 6), rng.uniform(-1.5, 1.5, 6)
+    expected = np.swapaxes(cam.R_map_mount @ cam.R_mount_head(pan, tilt) @ R_HEAD_OPTICAL, -1, -2)
+    np.testing.assert_allclose(cam.R_cam_map(pan, tilt), expected, atol=1e-12)

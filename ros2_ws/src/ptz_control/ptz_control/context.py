@@ -89,24 +89,76 @@ class PlanningContext:
         ticks = np.arange(1, H + 1)
         self.gps_mask = (gps_period[:, None] > 0) & (ticks[None, :] % np.maximum(gps_period, 1)[:, None] == 0)
         self.gps_sigma_m = np.array([r.gps_sigma_m for r in self.rois], dtype=float)
-        self.R_pix = np.eye(2) * config.pixel_noise_px**2
+        cam_pos = np.array([c.position_m for c in self.cameras]).reshape(-1, 3)
+        ray = self.points[None] - cam_pos[:, None, None, None, :]  # (C, R, 2, T, 3)
+        self.range_m = np.maximum(np.linalg.norm(ray, axis=-1), 1e-6)  # (C, R, 2, T)
+        det = config.detection
+        cos_alpha = np.hypot(ray[..., 0], ray[..., 1]) / self.range_m
+        # per-point pixel noise variance (px^2): detector base + distance term (ptz_core.measurement)
+        self.r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * self.range_m**2 * cos_alpha
         self.dynamic_occlusion = dynamic_occlusion
         self._cache: dict = {}
 
+    def success_probability(self, cam: int, focal_px: np.ndarray, roi_idx) -> np.ndarray:
+        """ms of Eq. 30-31 for in-frustum, dwelling points: detection probability by apparent height
+        (person_height * focal / range, the simulator's ramp) times the occlusion test.
+        focal_px (U,) -> (U, R', 2, H) for ticks 1..H.
+        """
+        det = self.config.detection
+        h_px = focal_px[:, None, None, None] * self.config.person_height_m / self.range_m[cam][roi_idx][None, ..., 1:]
+        ramp = np.clip((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0.0, 1.0)
+        return det.p_detect_max * ramp * self.visible[cam][roi_idx][None, ..., 1:]
+
     @cached_property
     def visibility(self) -> np.ndarray:
-        """Visibility in [0, 1] of each model point: (C, R, 2, T) (section 6.1.1, 7 sample points)."""
+        """Visibility in [0, 1] of each model point: (C, R, 2, T) (section 6.1.1, 7 sample points).
+
+        Static boxes and (dynamic_occlusion) the other ROIs' predicted cubes at the same tick occlude;
+        computed for all ticks at once, in chunks of cameras to bound memory.
+        """
         C, R, T = len(self.cameras), len(self.rois), self.H + 1
         if C == 0 or R == 0:
             return np.ones((C, R, 2, T))
         cam_pos = np.array([c.position_m for c in self.cameras])
+        pos_t = np.swapaxes(self.pos, 0, 1)  # (T, R, 3)
+        pts = surrogate.sample_points_m(pos_t)  # (T, R, 2, 7, 3)
+        dmin, dmax = surrogate.cube_boxes_m(pos_t)  # (T, R, 2, 3)
         out = np.empty((C, R, 2, T))
-        for t in range(T):
-            out[..., t] = occlusion.cube_visibility(
-                cam_pos, self.pos[:, t], self.occluders.box_min_m, self.occluders.box_max_m,
-                dynamic=self.dynamic_occlusion,
-            )
+        for c in range(C):
+            o = cam_pos[c]
+            blocked = np.zeros((T, R, 2, 7), dtype=bool)
+            if self.occluders.box_min_m.size:
+                blocked |= occlusion.segments_hit_boxes(o, pts, self.occluders.box_min_m, self.occluders.box_max_m)
+            if self.dynamic_occlusion and R > 1:
+                blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax)
+            out[c] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
         return out
+
+    @staticmethod
+    def _dynamic_blocked(o, pos_t, pts, dmin, dmax) -> np.ndarray:
+        """Sample points (T, R, 2, 7) hidden by another ROI's cubes, testing only the (tick, target,
+        occluder) triples whose bounding spheres (radius 1.22 m around the centre) can overlap the
+        line of sight: an exact result at a fraction of the all-pairs cost.
+        """
+        T, R = pos_t.shape[:2]
+        rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
+        ray = pos_t - o  # (T, R, 3)
+        d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, R)
+        u = ray / d[..., None]
+        cosang = np.clip(np.einsum("tik,tjk->tij", u, u), -1.0, 1.0)
+        half = np.arcsin(np.clip(rad / d, 0.0, 1.0))  # (T, R)
+        near = np.arccos(cosang) <= half[:, :, None] + half[:, None, :] + 1e-6
+        in_front = d[:, None, :] - rad < d[:, :, None] + rad
+        cand = near & in_front & ~np.eye(R, dtype=bool)[None]
+        blocked = np.zeros((T, R, 2, 7), dtype=bool)
+        t_i, i_i, j_i = np.nonzero(cand)
+        if t_i.size:
+            hits = occlusion.segment_box_hits(
+                o, pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
+                dmin[t_i, j_i][:, None, None], dmax[t_i, j_i][:, None, None],
+            ).any(axis=-1)  # (P, 2, 7)
+            np.logical_or.at(blocked, (t_i, i_i), hits)
+        return blocked
 
     @cached_property
     def visible(self) -> np.ndarray:

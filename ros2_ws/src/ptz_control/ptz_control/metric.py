@@ -18,34 +18,46 @@ from ptz_control.context import PlanningContext
 from ptz_core import kalman
 
 
+def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
+    """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3), ms (U, R', 2, H) before frustum and
+    capture, in-frustum flags (U, R', 2, H).  Cached per cycle by (camera, ROIs, setting)."""
+    camera = ctx.cameras[cam]
+    rkey = roi_idx.tobytes()
+    cache = ctx._cache.setdefault(("terms", cam, rkey), {})
+    keys = [u.tobytes() for u in uniq]
+    missing = [i for i, k in enumerate(keys) if k not in cache]
+    if missing:
+        sub = uniq[missing]
+        pts = ctx.points[roi_idx][:, :, 1:, :]  # (R', 2, H, 3)
+        Rr, H = pts.shape[0], pts.shape[2]
+        flat = pts.reshape(-1, 3)
+        J = camera.jacobian(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H, 2, 3)
+        inf = camera.in_frustum(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H)
+        ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx) * inf
+        J = np.where((ms > 0)[..., None, None], J, 0.0)
+        for n_i, i in enumerate(missing):
+            cache[keys[i]] = (J[n_i], ms[n_i])
+    J = np.stack([cache[k][0] for k in keys])
+    ms = np.stack([cache[k][1] for k in keys])
+    return J, ms
+
+
 def _measurement_terms(
     ctx: PlanningContext, roi_idx: np.ndarray, cam: int, settings: np.ndarray, capture: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Jacobians and success probabilities of one camera for K plans.
 
-    settings (K, H, 3), capture (K, H) -> J (K, H, R', 2, 2, 3) (NaN-free: zero where ms = 0),
-    ms (K, H, R', 2).  The Jacobian is evaluated once per distinct setting of the camera.
+    settings (K, H, 3), capture (K, H) -> J (K, H, R', 2, 2, 3) (zero where ms = 0),
+    ms (K, H, R', 2).  The camera model is evaluated once per distinct setting.
     """
-    camera = ctx.cameras[cam]
     K, H = capture.shape
-    pts = ctx.points[roi_idx][:, :, 1:, :]  # (R', 2, H, 3)
-    Rr = pts.shape[0]
-    flat = settings.reshape(-1, 3)
-    uniq, inv = np.unique(flat, axis=0, return_inverse=True)
+    roi_idx = np.asarray(roi_idx, dtype=int)
+    uniq, inv = np.unique(settings.reshape(-1, 3), axis=0, return_inverse=True)
     inv = inv.reshape(K, H)
-    J = camera.jacobian(pts.reshape(-1, 3), uniq[:, 0], uniq[:, 1], uniq[:, 2]).reshape(
-        uniq.shape[0], Rr, 2, H, 2, 3
-    )
-    inf = camera.in_frustum(pts.reshape(-1, 3), uniq[:, 0], uniq[:, 1], uniq[:, 2]).reshape(
-        uniq.shape[0], Rr, 2, H
-    )
+    J, ms_u = _setting_terms(ctx, roi_idx, cam, uniq)
     t_idx = np.arange(H)[None, :]
     Jg = J[inv, :, :, t_idx]  # (K, H, R', 2, 2, 3)
-    infg = inf[inv, :, :, t_idx]  # (K, H, R', 2)
-    vis = np.moveaxis(ctx.visible[cam][roi_idx][:, :, 1:], -1, 0)  # (H, R', 2)
-    ok = infg & vis[None] & capture[:, :, None, None]
-    ms = ok * ctx.config.detection_probability
-    Jg = np.where(ok[..., None, None], Jg, 0.0)
+    ms = ms_u[inv, :, :, t_idx] * capture[:, :, None, None]  # (K, H, R', 2)
     return Jg, ms
 
 
@@ -61,6 +73,10 @@ def evaluate(
 
     settings (K, C', H, 3) [pan rad, tilt rad, zoom] at ticks 1..H; capture (K, C', H) bool (False
     while transitioning).  Returns (K,) metres, or (K, R') per-ROI terms u_r * m_r with per_roi.
+
+    Sequential filter (Eq. 20-28), cameras in cam_idx order: at each tick the updates run in
+    "rounds"; round q applies, to every filter at once, the q-th camera that measures it, so each
+    filter sees its cameras in order while one kalman.update_covariance call serves all cameras.
     """
     roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
     cam_idx = np.asarray(cam_idx, dtype=int).reshape(-1)
@@ -74,26 +90,36 @@ def evaluate(
     model = ctx.model
     n = model.state_dim
     pos_i = model.position_index
-    terms = [_measurement_terms(ctx, roi_idx, c, settings[:, j], capture[:, j]) for j, c in enumerate(cam_idx)]
-    Hfull = []
-    for J, ms in terms:
-        Hs = np.zeros((*J.shape[:-1], n))
-        Hs[..., pos_i] = J
-        Hfull.append((Hs, ms))
+    Cn = cam_idx.size
+    J_all = np.zeros((Cn, K, H, Rr, 2, 2, 3))
+    ms_all = np.zeros((Cn, K, H, Rr, 2))
+    for j, c in enumerate(cam_idx):
+        J_all[j], ms_all[j] = _measurement_terms(ctx, roi_idx, c, settings[:, j], capture[:, j])
+    # R per camera, ROI, point and tick (px^2): (C', R', 2, H)
+    r_all = ctx.r_px2[cam_idx][:, roi_idx][..., 1:]
+    live_all = ms_all > 0
+    rank_all = np.cumsum(live_all, axis=0) - 1  # order of each camera among a filter's cameras
     P = np.broadcast_to(ctx.P0[roi_idx][None, :, None], (K, Rr, 2, n, n)).copy()
     x_dummy = np.zeros(n)
     gps_mask = ctx.gps_mask[roi_idx]  # (R', H)
     H_gps = model.H_from_position(np.eye(3))  # (3, n)
     R_gps = ctx.gps_sigma_m[roi_idx][:, None, None] ** 2 * np.eye(3)  # (R', 3, 3)
+    eye2 = np.eye(2)
     acc = np.zeros((K, Rr))
     w = ctx.w
     for t in range(H):
         _, P = kalman.predict(x_dummy, P, ctx.F, ctx.Q)
-        for Hs, ms in Hfull:
-            mst = ms[:, t]  # (K, R', 2)
-            if not mst.any():
-                continue
-            P = kalman.update_covariance(P, Hs[:, t], ctx.R_pix, success_prob=mst)
+        live = live_all[:, :, t]  # (C', K, R', 2)
+        if live.any():
+            rank = rank_all[:, :, t]
+            for q in range(int(rank[live].max()) + 1):
+                c_i, k_i, r_i, p_i = np.nonzero(live & (rank == q))
+                Hs = np.zeros((c_i.size, 2, n))
+                Hs[..., pos_i] = J_all[c_i, k_i, t, r_i, p_i]
+                Rm = r_all[c_i, r_i, p_i, t][:, None, None] * eye2
+                P[k_i, r_i, p_i] = kalman.update_covariance(
+                    P[k_i, r_i, p_i], Hs, Rm, success_prob=ms_all[c_i, k_i, t, r_i, p_i]
+                )
         g = gps_mask[:, t]
         if g.any():
             P[:, g] = kalman.update_covariance(P[:, g], H_gps, R_gps[g][None, :, None])
@@ -101,6 +127,14 @@ def evaluate(
         acc += ctx.v[t] * (np.sqrt(np.max(diag, axis=-1)) @ w)
     out = acc * ctx.u[roi_idx]
     return out if per_roi else out.sum(axis=1)
+
+
+def evaluate_with(ctx: PlanningContext, roi_idx, cam_idx, settings, capture, per_roi: bool = False):
+    """Evaluate with the context's objective (``ctx.objective``, policies.Objective) or Eq. 32."""
+    obj = getattr(ctx, "objective", None)
+    if obj is None:
+        return evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
+    return obj.evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
 
 
 def metric_reference(
@@ -140,12 +174,20 @@ def metric_reference(
                             continue
                         if not cam.in_frustum(point[None], pan, tilt, zoom)[0]:
                             continue
-                        ms = cfg.detection_probability
+                        det = cfg.detection
+                        rng = float(np.linalg.norm(point - cam.position_m))
+                        h_px = float(cam.focal_px(zoom)) * cfg.person_height_m / rng
+                        ramp = min(max((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0), 1)
+                        ms = det.p_detect_max * ramp
+                        if ms <= 0:
+                            continue
+                        cos_a = float(np.hypot(*(point - cam.position_m)[:2])) / rng
+                        r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * rng**2 * cos_a
                         J = cam.jacobian(point[None], pan, tilt, zoom)[0]
                         H = np.zeros((2, n))
                         H[:, pos_i] = J
                         P_prior = kf.P.copy()
-                        kf.update(H @ kf.x, R=ctx.R_pix, H=H)  # zero innovation (Eq. 29)
+                        kf.update(H @ kf.x, R=np.eye(2) * r_px2, H=H)  # zero innovation (Eq. 29)
                         kf.P = ms * kf.P + (1.0 - ms) * P_prior  # Eq. 31
                     if ctx.gps_mask[r, t]:
                         Hg = np.zeros((3, n))

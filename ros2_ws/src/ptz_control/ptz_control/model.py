@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ptz_core.measurement import DetectionModel
 from ptz_core.motion import MotionModel
 
 PURPOSE_CAPTURE = 0
@@ -30,8 +31,10 @@ class PlannerConfig:
     min_dwell_steps: int = 2  # c.UninterruptibleDwellDuration (ticks)
     max_dwell_steps: int = 10  # longest capture explored ("predefined number of seconds")
     occlusion_threshold: float = 0.75  # section 6.1.1
-    detection_probability: float = 0.95  # ms of a visible, in-frustum, dwelling point (Eq. 30-31)
-    pixel_noise_px: float = 2.0  # camera measurement noise sigma (R = sigma^2 I2)
+    # measurement model shared with the simulator (ptz_core.measurement): ms ramps with the person's
+    # apparent height (Eq. 30-31), R grows with distance (section 3.1.2, the 2008 paper's factors)
+    detection: DetectionModel = field(default_factory=DetectionModel)
+    person_height_m: float = 1.8
     fov_margin: float = 0.1  # fractional FoV margin of ComputeSettings (Algorithm 8)
     cluster_diameter_m: float = 10.0  # D of Algorithm 2
     cluster_hysteresis: float = 0.25  # an agency splits only beyond D (1 + hysteresis)

@@ -67,8 +67,8 @@ def required_hfov_cumulative(cam: PtzCamera, points_m: np.ndarray, margin: float
     b_hi = np.maximum.accumulate(beta.max(axis=1))
     aspect = cam.width_px * cam.pixel_aspect / cam.height_px
     # angle spans -> the FoV that holds them (tangent form of the aspect ratio)
-    hspan = 2.0 * np.tan(0.5 * (a_hi - a_lo))
-    vspan = 2.0 * np.tan(0.5 * (b_hi - b_lo)) * aspect
+    hspan = 2.0 * np.tan(0.5 * np.minimum(a_hi - a_lo, 3.0))
+    vspan = 2.0 * np.tan(0.5 * np.minimum(b_hi - b_lo, 3.0)) * aspect
     tan_half = 0.5 * np.maximum(hspan, vspan) * (1.0 + margin)
     return 2.0 * np.arctan(tan_half)
 
@@ -90,3 +90,45 @@ def widest_fov_capture_end(
     fits = need <= cam.max_hfov_rad / cam.zoom_limits[0] + 1e-12
     n_fit = int(np.argmin(fits)) if not fits.all() else fits.size
     return max(lo, start + n_fit)
+
+
+def compute_settings_windows(
+    cam: PtzCamera, points_m: np.ndarray, starts: np.ndarray, ends: np.ndarray, margin: float = 0.1
+) -> tuple[np.ndarray, np.ndarray]:
+    """Algorithm 8 for many dwell windows at once.
+
+    points_m (T, N, 3): the points to enclose at each tick; window w covers ticks
+    starts[w] .. ends[w] - 1.  Returns settings (W, 3) [pan, tilt, zoom] and fits (W,) bool, equal to
+    calling compute_settings on each window's points (one camera-model call for all windows).
+    """
+    pts = np.asarray(points_m, float)
+    T, N = pts.shape[:2]
+    starts = np.asarray(starts, int)
+    ends = np.asarray(ends, int)
+    alpha, beta = angles_mount(cam, pts)  # (T, N)
+    ref = np.arctan2(np.sin(alpha).mean(), np.cos(alpha).mean())
+    rel = _wrap(alpha - ref)
+    ticks = np.arange(T)
+    inwin = (ticks[None, :] >= starts[:, None]) & (ticks[None, :] < ends[:, None])  # (W, T)
+    big = np.inf
+    a_lo = np.where(inwin, rel.min(axis=1)[None], big).min(axis=1)
+    a_hi = np.where(inwin, rel.max(axis=1)[None], -big).max(axis=1)
+    b_lo = np.where(inwin, beta.min(axis=1)[None], big).min(axis=1)
+    b_hi = np.where(inwin, beta.max(axis=1)[None], -big).max(axis=1)
+    pan = _wrap(ref + 0.5 * (a_lo + a_hi))
+    tilt = 0.5 * (b_lo + b_hi)
+    pan_c, tilt_c, _ = cam.clip_setting(pan, tilt, 1.0)
+    fits = (np.abs(pan_c - pan) < 1e-9) & (np.abs(tilt_c - tilt) < 1e-9)
+    Pc = cam.to_camera(pts.reshape(-1, 3), pan_c, tilt_c).reshape(len(starts), T, N, 3)
+    Z = Pc[..., 2]
+    behind = np.any((Z <= 1e-3) & inwin[..., None], axis=(1, 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nx = np.where(inwin[..., None], np.abs(Pc[..., 0] / Z), 0.0)
+        ny = np.where(inwin[..., None], np.abs(Pc[..., 1] / Z), 0.0)
+    tx = nx.reshape(len(starts), -1).max(axis=1)
+    ty = ny.reshape(len(starts), -1).max(axis=1) * cam.width_px * cam.pixel_aspect / cam.height_px
+    tan_half = np.maximum(np.maximum(tx, ty), 1e-6) * (1.0 + margin)
+    zoom = cam.max_hfov_rad / (2.0 * np.arctan(tan_half))
+    fits &= (zoom >= cam.zoom_limits[0] - 1e-12) & ~behind
+    zoom = np.where(behind, cam.zoom_limits[0], np.clip(zoom, *cam.zoom_limits))
+    return np.stack([pan_c, tilt_c, zoom], axis=-1), fits

@@ -201,9 +201,18 @@ class PtzCamera:
         return rot_z(pan) @ rot_y(-tilt)
 
     def R_cam_map(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
-        """Rotation map -> optical (the paper's Rot, Eq. 12), shape S + (3, 3)."""
-        R_map_opt = self.R_map_mount @ self.R_mount_head(pan, tilt) @ R_HEAD_OPTICAL
-        return np.swapaxes(R_map_opt, -1, -2)
+        """Rotation map -> optical (the paper's Rot, Eq. 12), shape S + (3, 3).
+
+        Equals ``(R_map_mount @ R_mount_head(pan, tilt) @ R_HEAD_OPTICAL).T``, written out because it is
+        on every hot path: the rows are the optical x (right), y (down) and z (forward) axes in the mount.
+        """
+        pan, tilt = np.broadcast_arrays(np.asarray(pan, dtype=float), np.asarray(tilt, dtype=float))
+        cp, sp, ct, st = np.cos(pan), np.sin(pan), np.cos(tilt), np.sin(tilt)
+        R = np.empty((*pan.shape, 3, 3))
+        R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = sp, -cp, 0.0
+        R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = cp * st, sp * st, -ct
+        R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = cp * ct, sp * ct, st
+        return R @ self.R_map_mount.T
 
     def t_cam_map(self, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
         """Translation of map -> optical (the paper's Tr, Eq. 12), shape S + (3,)."""

@@ -37,13 +37,29 @@ def innovation_covariance(P: ArrayLike, H: ArrayLike, R: ArrayLike) -> np.ndarra
 
 
 def gain(P: ArrayLike, H: ArrayLike, S: ArrayLike) -> np.ndarray:
-    """Kalman gain K = P H^T S^-1 (Eq. 17), (..., n, m), via a solve (S symmetric)."""
+    """Kalman gain K = P H^T S^-1 (Eq. 17), (..., n, m)."""
     P = np.asarray(P, dtype=float)
     H = np.asarray(H, dtype=float)
     PHt = np.matmul(P, np.swapaxes(H, -1, -2))  # (..., n, m)
-    # K^T = S^-1 (P H^T)^T  (S, P symmetric)
-    Kt = np.linalg.solve(S, np.swapaxes(PHt, -1, -2))
-    return np.swapaxes(Kt, -1, -2)
+    return np.matmul(PHt, inv_spd(S))
+
+
+def inv_spd(S: ArrayLike) -> np.ndarray:
+    """Inverse of symmetric positive-definite (..., m, m) matrices; closed form for m <= 2 (fast path)."""
+    S = np.asarray(S, dtype=float)
+    m = S.shape[-1]
+    if m == 1:
+        return 1.0 / S
+    if m == 2:
+        a, b, c, d = S[..., 0, 0], S[..., 0, 1], S[..., 1, 0], S[..., 1, 1]
+        det = a * d - b * c
+        out = np.empty_like(S)
+        out[..., 0, 0] = d / det
+        out[..., 0, 1] = -b / det
+        out[..., 1, 0] = -c / det
+        out[..., 1, 1] = a / det
+        return out
+    return np.linalg.inv(S)
 
 
 def update(
@@ -93,7 +109,7 @@ def update_covariance(
 def mahalanobis_sq(y: ArrayLike, S: ArrayLike) -> np.ndarray:
     """Squared Mahalanobis distance y^T S^-1 y, y (..., m), S (..., m, m) -> (...)."""
     y = np.asarray(y, dtype=float)
-    return np.einsum("...i,...i->...", y, np.linalg.solve(S, y[..., None])[..., 0])
+    return np.einsum("...i,...i->...", y, np.matmul(inv_spd(S), y[..., None])[..., 0])
 
 
 def nees(x_true: ArrayLike, x_est: ArrayLike, P: ArrayLike) -> np.ndarray:

@@ -75,6 +75,17 @@ class MotionModel:
         self._frozen = np.zeros(self.n_axes, dtype=bool)
         if self.ground_plane_z is not None:
             self._frozen[2] = True
+        # full-state coefficient / exponent tables: M(dt) = coef * dt**exp (one vectorised expression)
+        ones = np.ones((self.n_axes, 1, 1))
+        f_blocks = ones * self._f_coef
+        if self._frozen.any():
+            frozen = np.zeros((self.n_derivs, self.n_derivs))
+            frozen[0, 0] = 1.0
+            f_blocks[self._frozen] = frozen
+        self._F_coef = self._expand(f_blocks)
+        self._F_exp = self._expand(ones * self._f_exp)
+        self._Q_coef = self._expand(self._q_coef * self.q[:, None, None])
+        self._Q_exp = self._expand(ones * self._q_exp)
 
     # ------------------------------------------------------------------ matrices
     def _expand(self, blocks: np.ndarray) -> np.ndarray:
@@ -89,21 +100,12 @@ class MotionModel:
     def F(self, dt_s: float | ArrayLike) -> np.ndarray:
         """State transition over dt_s (scalar or shape S) -> S+(n, n) (Eq. 3, e^{A_c dt})."""
         dt = np.asarray(dt_s, dtype=float)
-        blk = self._f_coef * dt[..., None, None] ** self._f_exp  # S+(d,d)
-        blocks = np.broadcast_to(blk[..., None, :, :], (*dt.shape, self.n_axes, self.n_derivs, self.n_derivs))
-        blocks = blocks.copy()
-        if self._frozen.any():
-            frozen = np.zeros((self.n_derivs, self.n_derivs))
-            frozen[0, 0] = 1.0
-            blocks[..., self._frozen, :, :] = frozen
-        return self._expand(blocks)
+        return self._F_coef * dt[..., None, None] ** self._F_exp
 
     def Q(self, dt_s: float | ArrayLike) -> np.ndarray:
         """Discrete process noise over dt_s (scalar or shape S) -> S+(n, n) (Eq. 5, Table I)."""
         dt = np.abs(np.asarray(dt_s, dtype=float))
-        blk = self._q_coef * dt[..., None, None] ** self._q_exp  # S+(d,d)
-        blocks = blk[..., None, :, :] * self.q[:, None, None]  # S+(A,d,d)
-        return self._expand(blocks)
+        return self._Q_coef * dt[..., None, None] ** self._Q_exp
 
     # ------------------------------------------------------------------ helpers
     def H_from_position(self, J_pos: ArrayLike) -> np.ndarray:

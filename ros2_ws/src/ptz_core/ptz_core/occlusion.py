@@ -19,15 +19,18 @@ def segment_box_hits(
 ) -> np.ndarray:
     """Which boxes each open segment origin -> point crosses.
 
-    origins (..., 3) and points (..., 3) broadcast to a segment shape L; box_min, box_max (B, 3).
-    Returns bool L + (B,). The segment's end points themselves (within eps of the segment
+    origins (..., 3) and points (..., 3) broadcast to a segment shape L; box_min, box_max (B, 3), or
+    (..., B, 3) with leading dimensions broadcastable against L (per-segment-group boxes, e.g. the
+    other people's cubes at each time step).  Returns bool L + (B,). The segment's end points themselves (within eps of the segment
     parameter 0 or 1) do not count, so a point on a box face is not hidden by that box;
     a point strictly inside a box is hidden by it.
     """
     o = np.asarray(origins, dtype=float)[..., None, :]
     d = np.asarray(points, dtype=float)[..., None, :] - o
-    bmin = np.asarray(box_min, dtype=float).reshape(-1, 3)
-    bmax = np.asarray(box_max, dtype=float).reshape(-1, 3)
+    bmin = np.asarray(box_min, dtype=float)
+    bmax = np.asarray(box_max, dtype=float)
+    if bmin.ndim < 2:
+        bmin, bmax = bmin.reshape(-1, 3), bmax.reshape(-1, 3)
     parallel = np.abs(d) < _EPS
     safe_d = np.where(parallel, 1.0, d)
     t1 = (bmin - o) / safe_d
@@ -44,8 +47,10 @@ def segments_hit_boxes(
     origins: np.ndarray, points: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, eps: float = 1e-6
 ) -> np.ndarray:
     """True where the segment origin -> point crosses any box. Shapes as segment_box_hits; -> bool L."""
-    box_min = np.asarray(box_min, dtype=float).reshape(-1, 3)
-    if box_min.shape[0] == 0:
+    box_min = np.asarray(box_min, dtype=float)
+    if box_min.ndim < 2:
+        box_min = box_min.reshape(-1, 3)
+    if box_min.shape[-2] == 0:
         return np.zeros(np.broadcast_shapes(np.shape(origins), np.shape(points))[:-1], dtype=bool)
     return segment_box_hits(origins, points, box_min, box_max, eps).any(axis=-1)
 

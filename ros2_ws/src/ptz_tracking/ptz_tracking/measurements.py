@@ -74,7 +74,10 @@ def detection_validity(frame: CameraFrame) -> tuple[np.ndarray, dict[str, int]]:
     uv = np.asarray(frame.uv_px, dtype=float).reshape(-1, 2)
     cov = np.asarray(frame.cov_px2, dtype=float).reshape(-1, 2, 2)
     finite = np.all(np.isfinite(uv), axis=1)
-    spd = _is_spd(cov)
+    # 2x2 SPD in closed form: symmetric, a > 0, det > 0 (NaN compares False)
+    a, b, c, d = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 0], cov[:, 1, 1]
+    with np.errstate(invalid="ignore"):
+        spd = (np.abs(b - c) <= 1e-9 * (1.0 + np.abs(b))) & (a > 0) & (a * d - b * c > 0) & np.isfinite(d)
     reasons: dict[str, int] = {}
     if (~finite).any():
         reasons["nan_pixel"] = int((~finite).sum())

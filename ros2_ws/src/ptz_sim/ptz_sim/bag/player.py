@@ -61,8 +61,11 @@ def select_topics(bag: Bag, opts: PlaybackOptions) -> tuple[list[int], list[str]
             notes.append(f"requested topic {n} is not in the bag")
     chosen = []
     for t in bag.topics:
-        included = (not opts.topics and inc_re is None) or t.name in opts.topics or bool(
-            inc_re and inc_re.search(t.name))
+        included = (
+            (not opts.topics and inc_re is None)
+            or t.name in opts.topics
+            or bool(inc_re and inc_re.search(t.name))
+        )
         excluded = t.name in opts.exclude_topics or bool(exc_re and exc_re.search(t.name))
         if included and not excluded and t.unplayable is None:
             chosen.append(t.index)
@@ -97,9 +100,16 @@ class Player:
     t_ns: (K,) int64 bag times of the planned messages. `now_ns` is the wall clock (monotonic).
     """
 
-    def __init__(self, t_ns: np.ndarray, *, rate: float = 1.0, loop: bool = False,
-                 paused: bool = False, begin_ns: int | None = None,
-                 now_ns: Callable[[], int] | None = None) -> None:
+    def __init__(
+        self,
+        t_ns: np.ndarray,
+        *,
+        rate: float = 1.0,
+        loop: bool = False,
+        paused: bool = False,
+        begin_ns: int | None = None,
+        now_ns: Callable[[], int] | None = None,
+    ) -> None:
         import time
 
         self.t_ns = np.asarray(t_ns, dtype=np.int64)
@@ -127,6 +137,12 @@ class Player:
     def _reanchor(self, bag_ns: int) -> None:
         self._bag_anchor = int(bag_ns)
         self._wall_anchor = self._now()
+
+    @property
+    def anchor(self) -> tuple[int, int]:
+        """(wall ns, bag ns) of the current timing anchor: message k is due at
+        wall + (t_k - bag) / rate."""
+        return self._wall_anchor, self._bag_anchor
 
     @property
     def finished(self) -> bool:

@@ -16,10 +16,21 @@ import yaml
 # rmw enum numbering (rmw/types.h), used by metadata versions <= 8.
 HISTORY_NAMES = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
 RELIABILITY_NAMES = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
-DURABILITY_NAMES = {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown",
-                    4: "best_available"}
-LIVELINESS_NAMES = {0: "system_default", 1: "automatic", 2: "manual_by_node", 3: "manual_by_topic",
-                    4: "unknown", 5: "best_available"}
+DURABILITY_NAMES = {
+    0: "system_default",
+    1: "transient_local",
+    2: "volatile",
+    3: "unknown",
+    4: "best_available",
+}
+LIVELINESS_NAMES = {
+    0: "system_default",
+    1: "automatic",
+    2: "manual_by_node",
+    3: "manual_by_topic",
+    4: "unknown",
+    5: "best_available",
+}
 _INFINITE_S = {2147483647, 9223372036}
 DEFAULT_DEPTH = 10
 
@@ -50,11 +61,17 @@ class QosSpec:
                 return {"sec": 9223372036, "nsec": 854775807}
             return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
 
-        return {"history": self.history, "depth": self.depth, "reliability": self.reliability,
-                "durability": self.durability, "deadline": dur(self.deadline_ns),
-                "lifespan": dur(self.lifespan_ns), "liveliness": self.liveliness,
-                "liveliness_lease_duration": dur(self.liveliness_lease_ns),
-                "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions}
+        return {
+            "history": self.history,
+            "depth": self.depth,
+            "reliability": self.reliability,
+            "durability": self.durability,
+            "deadline": dur(self.deadline_ns),
+            "lifespan": dur(self.lifespan_ns),
+            "liveliness": self.liveliness,
+            "liveliness_lease_duration": dur(self.liveliness_lease_ns),
+            "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions,
+        }
 
 
 def _enum(value: Any, names: dict[int, str], field: str) -> str:
@@ -105,18 +122,21 @@ def parse_offered_qos(value: Any) -> list[QosSpec]:
         if not isinstance(item, dict):
             raise QosError(f"offered_qos_profiles: expected a mapping, got {item!r}")
         try:
-            out.append(QosSpec(
-                history=_enum(item.get("history", 1), HISTORY_NAMES, "history"),
-                depth=int(item.get("depth", 0)),
-                reliability=_enum(item.get("reliability", 1), RELIABILITY_NAMES, "reliability"),
-                durability=_enum(item.get("durability", 2), DURABILITY_NAMES, "durability"),
-                deadline_ns=_duration_ns(item.get("deadline"), "deadline"),
-                lifespan_ns=_duration_ns(item.get("lifespan"), "lifespan"),
-                liveliness=_enum(item.get("liveliness", 0), LIVELINESS_NAMES, "liveliness"),
-                liveliness_lease_ns=_duration_ns(item.get("liveliness_lease_duration"),
-                                                 "liveliness_lease_duration"),
-                avoid_ros_namespace_conventions=bool(item.get("avoid_ros_namespace_conventions", False)),
-            ))
+            out.append(
+                QosSpec(
+                    history=_enum(item.get("history", 1), HISTORY_NAMES, "history"),
+                    depth=int(item.get("depth", 0)),
+                    reliability=_enum(item.get("reliability", 1), RELIABILITY_NAMES, "reliability"),
+                    durability=_enum(item.get("durability", 2), DURABILITY_NAMES, "durability"),
+                    deadline_ns=_duration_ns(item.get("deadline"), "deadline"),
+                    lifespan_ns=_duration_ns(item.get("lifespan"), "lifespan"),
+                    liveliness=_enum(item.get("liveliness", 0), LIVELINESS_NAMES, "liveliness"),
+                    liveliness_lease_ns=_duration_ns(
+                        item.get("liveliness_lease_duration"), "liveliness_lease_duration"
+                    ),
+                    avoid_ros_namespace_conventions=bool(item.get("avoid_ros_namespace_conventions", False)),
+                )
+            )
         except (TypeError, ValueError) as exc:
             if isinstance(exc, QosError):
                 raise
@@ -147,21 +167,28 @@ def playback_qos(offered: list[QosSpec], override: dict[str, Any] | None = None)
         if durability not in ("transient_local", "volatile"):
             durability = "volatile"
         keep_all = any(q.history == "keep_all" for q in offered)
-        depth = max((q.depth for q in offered if q.history == "keep_last"), default=0)
-        spec = QosSpec(history="keep_all" if keep_all else "keep_last",
-                       depth=depth if depth > 0 else DEFAULT_DEPTH,
-                       reliability=reliability, durability=durability)
+        depth = max((q.depth for q in offered if q.history != "keep_all"), default=0)
+        spec = QosSpec(
+            history="keep_all" if keep_all else "keep_last",
+            depth=depth if depth > 0 else DEFAULT_DEPTH,
+            reliability=reliability,
+            durability=durability,
+        )
     if override:
         clean = {}
         for key, val in override.items():
             if key == "depth":
                 clean[key] = int(val)
             elif key in ("history", "reliability", "durability"):
-                names = {"history": HISTORY_NAMES, "reliability": RELIABILITY_NAMES,
-                         "durability": DURABILITY_NAMES}[key]
+                names = {
+                    "history": HISTORY_NAMES,
+                    "reliability": RELIABILITY_NAMES,
+                    "durability": DURABILITY_NAMES,
+                }[key]
                 clean[key] = _enum(val, names, key)
             else:
-                raise QosError(f"QoS override: unsupported key {key!r} (history, depth, reliability, "
-                               "durability)")
+                raise QosError(
+                    f"QoS override: unsupported key {key!r} (history, depth, reliability, durability)"
+                )
         spec = replace(spec, **clean)
     return spec, note

@@ -1,0 +1,61 @@
+"""Decision time per planning cycle of every issue-7 policy on a scenario (issue 7, acceptance 5).
+
+    python bench/bench_policies.py                     # exercise, 20 cycles from t = 10 s
+    python bench/bench_policies.py --scenario lab --cycles 40 --policies mi_2010,potential_game
+
+Tracks are the scenario's ground truth with a fixed covariance (the tracker is not in the loop), so
+the figures are the policies' own compute time; cameras report the setting chosen in the previous cycle.
+Prints median / p90 / max per cycle, side by side.  Run by hand; nothing here is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from ptz_control.context import Occluders
+from ptz_control.model import CameraState, ROIEstimate
+from ptz_control.rule_policies import available_policies, make_policy
+from ptz_core.motion import MotionModel
+from ptz_core.scenario import load_scenario
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--scenario", default="exercise")
+    ap.add_argument("--cycles", type=int, default=20)
+    ap.add_argument("--t0", type=float, default=10.0)
+    ap.add_argument("--dt", type=float, default=1.0)
+    ap.add_argument("--policies", default=None, help="comma list (default: all registered)")
+    args = ap.parse_args()
+    sc = load_scenario(args.scenario)
+    cams = [c.model for c in sc.cameras]
+    occ = Occluders.from_boxes(sc.occluders)
+    mm = MotionModel("PV", q=1.0)
+    P = mm.initial_covariance(np.eye(3) * 0.3**2)
+    names = available_policies() if args.policies is None else args.policies.split(",")
+    print(f"scenario {sc.name}: {len(cams)} cameras, {len(sc.targets)} targets, {args.cycles} cycles of {args.dt} s")
+    print(f"{'policy':<22}{'median ms':>10}{'p90 ms':>10}{'max ms':>10}{'people':>8}")
+    for name in names:
+        pol = make_policy(name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m)
+        current = np.tile([0.0, 0.0, 1.0], (len(cams), 1))
+        times = []
+        people = []
+        for k in range(args.cycles):
+            t = args.t0 + k * args.dt
+            ids, pos, vel = sc.target_states(t)
+            rois = [ROIEstimate(i, np.r_[p, v], P) for i, p, v in zip(ids, pos, vel, strict=True)]
+            states = [CameraState(c.camera_id, *current[j]) for j, c in enumerate(cams)]
+            t0 = time.perf_counter()
+            res = pol.plan(t, rois, states)
+            times.append(time.perf_counter() - t0)
+            people.append(len(rois))
+            current = pol.settings(res)
+        ms = np.array(times) * 1000
+        print(f"{name:<22}{np.median(ms):>10.1f}{np.percentile(ms, 90):>10.1f}{ms.max():>10.1f}{np.mean(people):>8.1f}")
+
+
+if __name__ == "__main__":
+    main()

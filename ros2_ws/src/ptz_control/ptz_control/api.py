@@ -1,0 +1,123 @@
+"""The planner's one-call Python API (no ROS): build cameras, occluders and ROI estimates in code,
+call ``plan_network`` (one cycle) or step a ``Planner`` (a stateful loop), get the plans and metric.
+
+Example::
+
+    import numpy as np
+    from ptz_core.camera import PtzCamera
+    from ptz_control import api
+
+    cams = [PtzCamera("cam0", np.array([-20.0, 0.0, 6.0])),
+            PtzCamera("cam1", np.array([20.0, 0.0, 6.0]), R_map_mount=np.diag([-1.0, -1.0, 1.0]))]
+    rois = [api.make_roi("p1", [0.0, 1.0, 0.9], [1.0, 0.0, 0.0], sigma_m=0.5),
+            api.make_roi("p2", [3.0, -2.0, 0.9])]
+    boxes = [([5.0, -1.0, 0.0], [7.0, 1.0, 3.0])]           # (min, max) corners, metres
+    result = api.plan_network(cams, rois, occluders=boxes)
+    result.metric                                            # metres (Eq. 32), smaller is better
+    result.plans["cam0"].steps[0]                            # first step: setting and ticks
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from ptz_control.context import Occluders
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
+from ptz_control.policies import Policy, PlanningProblem, make_policy
+from ptz_control.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
+from ptz_core.camera import PtzCamera
+from ptz_core.motion import MotionModel
+
+
+def make_roi(
+    roi_id: str,
+    position_m,
+    velocity_m_s=(0.0, 0.0, 0.0),
+    sigma_m: float = 0.5,
+    velocity_sigma_m_s: float = 0.5,
+    importance: float = 1.0,
+    gps_period_steps: int = 0,
+    gps_sigma_m: float = 3.0,
+    model: MotionModel | None = None,
+) -> ROIEstimate:
+    """A ROI estimate from a position (the person's centre, m), a velocity and isotropic sigmas."""
+    model = model or PlannerConfig().motion
+    x = model.initial_state(np.asarray(position_m, float), np.asarray(velocity_m_s, float))
+    P = model.initial_covariance(np.eye(3) * sigma_m**2, velocity_sigma_m_s=velocity_sigma_m_s)
+    return ROIEstimate(roi_id, x, P, importance=importance, gps_period_steps=gps_period_steps,
+                       gps_sigma_m=gps_sigma_m)
+
+
+def _occluders(occluders) -> Occluders:
+    if occluders is None:
+        return Occluders()
+    if isinstance(occluders, Occluders):
+        return occluders
+    return Occluders.from_boxes(occluders)
+
+
+class Planner:
+    """A stateful planning loop over one policy (agencies, assignments and plans persist).
+
+    ``step`` plans one cycle at time t_s; call it every ``config.dt_s`` seconds.
+    """
+
+    def __init__(
+        self,
+        cameras: Iterable[PtzCamera],
+        occluders=None,
+        config: PlannerConfig | None = None,
+        policy: str | Policy = "ilie_welch",
+        scene_center_m=None,
+        entry_zones: Iterable[EntryZoneSpec] = (),
+        entry_zone_importance: float = 0.3,
+        importance: dict[str, float] | None = None,
+        follow_id: str | None = None,
+        follow_importance: float = 10.0,
+    ) -> None:
+        self.cameras = list(cameras)
+        self.config = config or PlannerConfig()
+        self.policy = policy if isinstance(policy, Policy) else make_policy(policy, self.config)
+        self.occluders = _occluders(occluders)
+        if scene_center_m is None:
+            pos = np.array([c.position_m for c in self.cameras]) if self.cameras else np.zeros((1, 3))
+            scene_center_m = np.array([*pos[:, :2].mean(axis=0), 0.9])
+        self.scene_center_m = np.asarray(scene_center_m, float)
+        self.entry_zones = list(entry_zones)
+        self.entry_zone_importance = entry_zone_importance
+        self.importance = importance
+        self.follow_id = follow_id
+        self.follow_importance = follow_importance
+
+    def step(
+        self,
+        t_s: float,
+        rois: Iterable[ROIEstimate],
+        camera_states: dict[str, CameraState] | None = None,
+        cameras: Iterable[PtzCamera] | None = None,
+    ) -> PlanResult:
+        """Plan one cycle. ``cameras`` restricts planning to the cameras currently reporting."""
+        rois = apply_importance(list(rois), self.importance, self.follow_id, self.follow_importance)
+        if self.entry_zones:
+            pos = np.array([r.x[:3] for r in rois]).reshape(-1, 3)
+            rois = rois + entry_zone_rois(self.entry_zones, pos, self.config.motion, self.entry_zone_importance)
+        cams = self.cameras if cameras is None else list(cameras)
+        problem = PlanningProblem(float(t_s), cams, rois, dict(camera_states or {}), self.occluders,
+                                  self.scene_center_m)
+        return self.policy.plan(problem)
+
+
+def plan_network(
+    cameras: Iterable[PtzCamera],
+    rois: Iterable[ROIEstimate],
+    occluders=None,
+    camera_states: dict[str, CameraState] | None = None,
+    config: PlannerConfig | None = None,
+    policy: str = "ilie_welch",
+    t_s: float = 0.0,
+    **planner_kw,
+) -> PlanResult:
+    """Plan one cycle from scratch (no memory): the plan of every camera and the network metric."""
+    return Planner(cameras, occluders, config, policy, **planner_kw).step(t_s, rois, camera_states)

@@ -1,0 +1,266 @@
+"""Global assignment: BuildPlan (Algorithm 4) and greedy camera-to-agency assignment (Algorithm 3).
+
+BuildPlan assumes the worst case: transition, then capture for as long as the widest FoV holds the
+agency's predicted points (WidestFoVCaptureTime, capped by the maximum dwell), with settings from
+ComputeSettings (Algorithm 8); when an occlusion of the agency is predicted first, the capture ends
+there and the next transition is planned to end when the occlusion ends (transitions during
+occlusions).  Static occlusions and dynamic ones (other people) come from PlanningContext.
+
+GreedyAssignment tries each available camera on every nearby agency (IsClose: range and a visible
+tick) and on "no agency" (settings left unchanged), evaluating the network metric of each option
+in one batch: since every option has the same m_before, the paper's smallest ratio m_after /
+m_before is the smallest m_after.  The camera stays on its current option unless another is better
+by more than ``switch_margin`` (hysteresis).  The result is applied only if it beats prolonging the
+current plans.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ptz_control import metric
+from ptz_control.context import PlanningContext
+from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, CameraPlan, Step
+from ptz_control.plans import hold_plan, prolong_capture, timelines, transition_ticks
+from ptz_control.settings import compute_settings, compute_settings_windows
+
+
+def _window_row(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int) -> tuple[np.ndarray, np.ndarray]:
+    """ComputeSettings for the dwells (d, d + 1) .. (d, d + max_dwell) in one batch, cached per cycle:
+    settings (L, 3) and fits (L,) (row l is the window ending at d + 1 + l)."""
+    key = ("row", cam, roi_idx, d)
+    if key not in ctx._cache:
+        T = ctx.H + 1
+        e = np.arange(d + 1, min(d + ctx.config.max_dwell_steps, T) + 1)
+        pts = ctx.enclose_points[list(roi_idx)].transpose(1, 0, 2, 3).reshape(T, -1, 3)
+        lo = d
+        S, fits = compute_settings_windows(ctx.cameras[cam], pts[lo:e[-1]], np.zeros_like(e), e - lo,
+                                           ctx.config.fov_margin)
+        ctx._cache[key] = (S, fits)
+    return ctx._cache[key]
+
+
+def settings_for(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int, e: int) -> np.ndarray:
+    """ComputeSettings(c, a, d, e) (Algorithm 8) for ticks d..e-1 (clamped to the horizon)."""
+    T = ctx.H + 1
+    d = min(max(d, 0), T - 1)
+    e = min(max(e, d + 1), T)
+    if e - d <= ctx.config.max_dwell_steps:
+        return _window_row(ctx, cam, roi_idx, d)[0][e - d - 1]
+    key = ("set", cam, roi_idx, d, e)
+    if key not in ctx._cache:
+        pts = ctx.enclose_points[list(roi_idx), d:e].reshape(-1, 3)
+        p, t, z, _ = compute_settings(ctx.cameras[cam], pts, ctx.config.fov_margin)
+        ctx._cache[key] = np.array([p, t, z])
+    return ctx._cache[key]
+
+
+def widest_end(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int, stop: int) -> int:
+    """WidestFoVCaptureTime(c, a, d, stop): end of the longest dwell from d (at most the maximum
+    dwell) whose predicted points all fit the camera's widest FoV; at least the minimum dwell.
+    """
+    cfg = ctx.config
+    lo = min(d + cfg.min_dwell_steps, stop)
+    if d >= ctx.H + 1:
+        return lo
+    fits = _window_row(ctx, cam, roi_idx, d)[1]
+    n = min(len(fits), stop - d)
+    ok = fits[:n]
+    n_fit = int(np.argmin(ok)) if not ok.all() else n
+    return max(lo, d + n_fit)
+
+
+def next_occlusion_start(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], t: int, stop: int) -> int:
+    """First tick >= t at which the whole agency is occluded for the camera (stop if none)."""
+    vis = ctx.agency_visible(cam, roi_idx)[t:stop]
+    occ = np.flatnonzero(~vis)
+    return t + int(occ[0]) if occ.size else stop
+
+
+def next_occlusion_end(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], t: int, stop: int) -> int:
+    """First tick >= t at which some of the agency is visible again (stop if none)."""
+    vis = ctx.agency_visible(cam, roi_idx)[t:stop]
+    ok = np.flatnonzero(vis)
+    return t + int(ok[0]) if ok.size else stop
+
+
+def build_plan(
+    ctx: PlanningContext,
+    cam: int,
+    roi_idx: tuple[int, ...],
+    agency_id: str | None,
+    start: int,
+    from_setting: np.ndarray,
+    prolong_step: Step | None = None,
+    first_steps: tuple[Step, ...] = (),
+    purpose: int = PURPOSE_CAPTURE,
+) -> CameraPlan:
+    """BuildPlan(c, a, start, stop = H + 1, prolong) (Algorithm 4).
+
+    ``prolong_step`` (the current capture) is prolonged first when given; ``first_steps`` are kept
+    verbatim before planning (local planning's explored first step).
+    """
+    cfg = ctx.config
+    stop = ctx.H + 1
+    camera_id = ctx.camera_ids[cam]
+    steps: list[Step] = list(first_steps)
+    t = start
+    setting = np.asarray(from_setting, dtype=float)
+    if prolong_step is not None:
+        s = prolong_capture(ctx, cam, prolong_step, roi_idx, stop)
+        steps.append(s)
+        t, setting = s.dwell_end, s.setting
+    elif steps:
+        t, setting = steps[-1].dwell_end, steps[-1].setting
+    if not roi_idx:
+        return CameraPlan(camera_id, agency_id, tuple(steps))
+    guard = 0
+    while t < stop and guard < 4 * stop:
+        guard += 1
+        aim = settings_for(ctx, cam, roi_idx, t, t + cfg.min_dwell_steps)
+        tr = transition_ticks(ctx, cam, setting, aim)
+        d = min(t + tr, stop)
+        if d >= stop:
+            steps.append(Step(t, stop, stop, *map(float, aim), agency_id, purpose))
+            break
+        occ_start = next_occlusion_start(ctx, cam, roi_idx, d, stop)
+        if occ_start == d:  # occluded when the dwell would start: move so it ends with the occlusion
+            occ_end = next_occlusion_end(ctx, cam, roi_idx, d, stop)
+            if occ_end >= stop:
+                break
+            t = max(t + 1, occ_end - tr)
+            continue
+        t_fov = widest_end(ctx, cam, roi_idx, d, stop)
+        e = max(min(t_fov, occ_start), min(d + cfg.min_dwell_steps, stop))
+        new = settings_for(ctx, cam, roi_idx, d, e)
+        tr2 = transition_ticks(ctx, cam, setting, new)
+        if tr2 > tr:
+            d = min(t + tr2, stop)
+            e = max(e, min(d + cfg.min_dwell_steps, stop))
+        if t_fov < occ_start or occ_start >= stop:
+            nxt = e
+        else:
+            occ_end = next_occlusion_end(ctx, cam, roi_idx, occ_start, stop)
+            nxt = max(e, occ_end - tr2) if occ_end < stop else stop
+        steps.append(Step(t, d, nxt, *map(float, new), agency_id, purpose))
+        setting, t = new, nxt
+    return CameraPlan(camera_id, agency_id, tuple(steps))
+
+
+def network_metric(
+    ctx: PlanningContext, plans: list[list[CameraPlan]], holds: list[np.ndarray], per_roi: bool = False
+) -> np.ndarray:
+    """Metric of K network plans (each a plan per camera of ctx) over all ROIs: (K,)."""
+    C = len(ctx.cameras)
+    K = len(plans)
+    S = np.empty((K, C, ctx.H, 3))
+    cap = np.empty((K, C, ctx.H), dtype=bool)
+    for k, row in enumerate(plans):
+        S[k], cap[k] = timelines(row, holds, ctx.H)
+    return metric.evaluate_with(ctx, np.arange(len(ctx.rois)), np.arange(C), S, cap, per_roi=per_roi)
+
+
+def is_close(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...]) -> bool:
+    """IsClose(c, a, H): the agency is within range and visible from the camera at some tick."""
+    camera = ctx.cameras[cam]
+    dist = np.linalg.norm(ctx.pos[list(roi_idx), 0] - camera.position_m, axis=-1).min()
+    return bool(dist <= ctx.config.max_range_m and ctx.agency_visible(cam, roi_idx)[1:].any())
+
+
+def plan_for(
+    ctx: PlanningContext,
+    cam: int,
+    agency_id: str | None,
+    agency_rois: dict[str, tuple[int, ...]],
+    from_setting: np.ndarray,
+    cur_step: Step | None,
+    available: bool,
+    current_agency: str | None,
+    purposes: dict[str, int] | None = None,
+) -> CameraPlan:
+    """The heuristic plan of one camera for one option (an agency, or None = leave unchanged)."""
+    camera_id = ctx.camera_ids[cam]
+    if agency_id is None:
+        if not available and cur_step is not None:
+            return CameraPlan(camera_id, None, (cur_step,))
+        return hold_plan(camera_id, from_setting, ctx.H, None, PURPOSE_PARK)
+    rois = agency_rois[agency_id]
+    purpose = (purposes or {}).get(agency_id, PURPOSE_CAPTURE)
+    keep = cur_step if cur_step is not None and (not available or agency_id == current_agency) else None
+    if keep is not None and keep.agency_id != agency_id and not available:
+        keep = Step(keep.transition_start, keep.dwell_start, keep.dwell_end, keep.pan_rad, keep.tilt_rad,
+                    keep.zoom, agency_id, keep.purpose)
+    return build_plan(ctx, cam, rois, agency_id, 0, from_setting, prolong_step=keep, purpose=purpose)
+
+
+def greedy_assignment(
+    ctx: PlanningContext,
+    agency_rois: dict[str, tuple[int, ...]],
+    assignment: dict[str, str | None],
+    available: dict[str, bool],
+    from_settings: dict[str, np.ndarray],
+    cur_steps: dict[str, Step | None],
+    purposes: dict[str, int] | None = None,
+) -> tuple[dict[str, str | None], dict[str, CameraPlan], int]:
+    """GreedyAssignment(A, C, H) (Algorithm 3). Returns (assignment, heuristic plans, plans evaluated)."""
+    ids = ctx.camera_ids
+    holds = [from_settings[c] for c in ids]
+    assign = {c: (a if a in agency_rois else None) for c, a in ((c, assignment.get(c)) for c in ids)}
+
+    def option_plan(c: str, a: str | None) -> CameraPlan:
+        i = ctx.cam_index[c]
+        return plan_for(ctx, i, a, agency_rois, from_settings[c], cur_steps.get(c), available[c],
+                        assign_current[c], purposes)
+
+    assign_current = dict(assign)
+    p_current = {c: option_plan(c, assign[c]) for c in ids}
+    p_greedy = dict(p_current)
+    n_eval = 0
+    margin = ctx.config.switch_margin
+    options: dict[str, list[str | None]] = {}
+    cands: dict[str, list[CameraPlan]] = {}
+    for c in ids:
+        if not available[c]:
+            continue
+        i = ctx.cam_index[c]
+        opts: list[str | None] = [assign[c]]
+        if assign[c] is not None:
+            opts.append(None)
+        opts += [a for a in agency_rois if a != assign[c] and is_close(ctx, i, agency_rois[a])]
+        if len(opts) > 1:
+            options[c] = opts
+            cands[c] = [p_current[c]] + [option_plan(c, a) for a in opts[1:]]
+    # The cameras are decided in order, each against the plans chosen so far (Algorithm 3).  All
+    # pending cameras' options are evaluated in one batch; results stay exact until a camera changes
+    # its plan, after which the remaining cameras are re-evaluated against the new plans.
+    pending = list(options)
+    m_cur = m_greedy = None
+    while pending:
+        rows, spans = [], []
+        for c in pending:
+            start = len(rows)
+            for plan in cands[c]:
+                rows.append([plan if cid == c else p_greedy[cid] for cid in ids])
+            spans.append((start, len(rows)))
+        m = network_metric(ctx, rows, holds)
+        n_eval += len(rows)
+        if m_cur is None:
+            m_cur = float(m[0])  # row 0 of the first batch is the prolonged current plans
+        consumed = 0
+        for c, (a0, a1) in zip(pending, spans, strict=True):
+            consumed += 1
+            mc = m[a0:a1]
+            best = 0
+            for k in range(1, len(mc)):
+                if mc[k] < mc[best] * (1.0 - margin) - 1e-12:
+                    best = k
+            assign[c] = options[c][best]
+            p_greedy[c] = cands[c][best]
+            m_greedy = float(mc[best])  # the network metric with every decision so far
+            if best != 0:
+                break
+        pending = pending[consumed:]
+    # apply the greedy assignment only if it beats prolonging the current plans (Algorithm 3)
+    if m_cur is None or m_greedy <= m_cur:
+        return assign, p_greedy, n_eval
+    return assign_current, p_current, n_eval

@@ -1,0 +1,140 @@
+"""ROS-free closed loop of a policy on a scenario (for evaluations and benchmarks).
+
+ROI estimates each cycle: the ground-truth position and velocity (ptz_core.scenario) with a
+covariance carried by a per-target Kalman filter using the shared ptz_core.kalman code: predict
+over the cycle, then the zero-innovation update (Eq. 29-31) by every camera that was dwelling at its
+executed setting with the target in its frustum and unoccluded (same ms and R as the metric), and
+the GPS fix at its rate.  This isolates the planner from tracker noise: the planner sees what the
+tracker's covariance would be under the cameras it commanded.  The cameras execute the plan: at
+each tick a camera has the setting and capture flag of its plan's timeline.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ptz_control import api, metric
+from ptz_control.context import Occluders, PlanningContext
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
+from ptz_control.policies import Policy, default_setting
+from ptz_control.tasks import EntryZoneSpec
+from ptz_core import kalman
+
+
+@dataclass
+class LoopRecord:
+    t_s: float
+    result: PlanResult
+    shadow: dict[str, PlanResult] = field(default_factory=dict)  # other modes on the same inputs
+
+
+def scenario_planner(scenario, config: PlannerConfig | None = None, policy: str | Policy = "ilie_welch",
+                     entry_zones: bool = False) -> api.Planner:
+    """A Planner for a ptz_core.scenario.Scenario (its cameras, occluders and entry zones)."""
+    cams = [c.model for c in scenario.cameras]
+    ext = np.asarray(scenario.extent_m, float)
+    center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
+    zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
+    return api.Planner(cams, Occluders.from_boxes(scenario.occluders), config, policy, scene_center_m=center,
+                       entry_zones=zones)
+
+
+def run_loop(
+    scenario,
+    planner: api.Planner,
+    n_cycles: int | None = None,
+    shadow_modes: tuple[str, ...] = (),
+    init_sigma_m: float = 1.0,
+    t0_s: float = 0.0,
+) -> list[LoopRecord]:
+    """Run the closed loop for n_cycles (default: the scenario's duration / dt)."""
+    cfg = planner.config
+    dt = cfg.dt_s
+    n_cycles = int(scenario.duration_s / dt) if n_cycles is None else n_cycles
+    model = cfg.motion
+    gps = {g.target_id: g for g in scenario.gps_units}
+    P_of: dict[str, np.ndarray] = {}
+    cams = planner.cameras
+    ids = [c.camera_id for c in cams]
+    states: dict[str, CameraState] = {}
+    for spec in scenario.cameras:
+        p, t, z = spec.initial_ptz
+        states[spec.id] = CameraState(spec.id, float(p), float(t), float(z))
+    executed: dict[str, tuple[np.ndarray, bool]] = {c: (states[c].setting, True) for c in ids}
+    records = []
+    for k in range(n_cycles):
+        t_s = t0_s + k * dt
+        tid, pos, vel = scenario.target_states(t_s)
+        # covariance of each present target after the last cycle's measurements
+        rois = []
+        if tid:
+            x = model.initial_state(pos, vel)
+            Ps = []
+            for i, t in enumerate(tid):
+                if t not in P_of:
+                    P_of[t] = model.initial_covariance(np.eye(3) * init_sigma_m**2, velocity_sigma_m_s=1.0)
+                Ps.append(P_of[t])
+            for i, t in enumerate(tid):
+                g = gps.get(t)
+                period = max(1, round(1.0 / (g.rate_hz * dt))) if g is not None and g.rate_hz > 0 else 0
+                rois.append(ROIEstimate(t, x[i], Ps[i], gps_period_steps=period,
+                                        gps_sigma_m=g.noise_std_m if g is not None else 3.0))
+        rec = LoopRecord(t_s, None)
+        for mode in shadow_modes:
+            shadow = copy.deepcopy(planner)
+            shadow.policy.config = shadow.config = cfg.with_(search_mode=mode)
+            rec.shadow[mode] = shadow.step(t_s, rois, states)
+        res = planner.step(t_s, rois, states)
+        rec.result = res
+        records.append(rec)
+        # execute tick 1 of the plans; propagate the targets' covariances to the next cycle
+        nxt = {}
+        for c in ids:
+            hold = states[c].setting
+            S, cap = res.plans[c].timeline(1, hold)
+            nxt[c] = (S[0], bool(cap[0]))
+            goal_step = res.plans[c].step_at(1)
+            goal = tuple(goal_step.setting) if goal_step is not None else tuple(S[0])
+            states[c] = CameraState(c, *map(float, S[0]), transitioning=not cap[0], goal=goal)
+        executed = nxt
+        if tid:
+            _propagate(cams, planner.occluders, cfg, rois, executed, P_of)
+    return records
+
+
+def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], executed, P_of) -> None:
+    """One cycle of the per-target covariance filter under the executed camera settings (Eq. 16, 31)."""
+    one = cfg.with_(horizon_steps=1)
+    ctx = PlanningContext(cams, rois, one, occluders)
+    ids = [c.camera_id for c in cams]
+    S = np.array([[executed[c][0]] for c in ids])[None]  # (1, C, 1, 3)
+    cap = np.array([[executed[c][1]] for c in ids])[None]  # (1, C, 1)
+    n = one.motion.state_dim
+    P = ctx.P0[:, None].repeat(2, axis=1)[None]  # (1, R, 2, n, n)
+    _, P = kalman.predict(np.zeros(n), P, ctx.F, ctx.Q)
+    R_pix = ctx.r_px2[..., 1:, None, None] * np.eye(2)  # (C, R, 2, 1, 2, 2)
+    for j in range(len(ids)):
+        J, ms = metric._measurement_terms(ctx, np.arange(len(rois)), j, S[:, j], cap[:, j])
+        if not ms.any():
+            continue
+        Hs = np.zeros((*J.shape[:-1], n))
+        Hs[..., one.motion.position_index] = J
+        P = kalman.update_covariance(P, Hs[:, 0], R_pix[j][:, :, 0], success_prob=ms[:, 0])  # Eq. 31
+    g = ctx.gps_mask[:, 0]
+    if g.any():
+        Hg = one.motion.H_from_position(np.eye(3))
+        Rg = ctx.gps_sigma_m[g][:, None, None] ** 2 * np.eye(3)
+        P[:, g] = kalman.update_covariance(P[:, g], Hg, Rg[None, :, None])
+    # the person's state: keep the better-observed cube's covariance (both cubes share the state)
+    score = np.trace(P[0][..., :3, :3], axis1=-2, axis2=-1)  # (R, 2)
+    best = np.argmin(score, axis=1)
+    for i, r in enumerate(rois):
+        P_of[r.id] = P[0, i, best[i]]
+
+
+def static_settings(planner: api.Planner) -> dict[str, np.ndarray]:
+    """The static baseline's settings (zoomed out at the scene centre), for reference."""
+    return {c.camera_id: default_setting(c, planner.scene_center_m) for c in planner.cameras}

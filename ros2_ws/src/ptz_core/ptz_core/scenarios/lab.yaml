@@ -1,0 +1,65 @@
+# The UNC laboratory experiment of Ilie & Welch 2012, section 6.2 (Figures 12-13): a 7.5 m x 9 m room
+# with part of a street (south, y < 3.5) and an alley between two buildings (north). Building walls were
+# cloth on posts, assumed tall enough to occlude everything behind them; here they are 6.5 m boxes.
+# Eight Axis 233D PTZ cameras on the 7 m ceiling. Four Marines patrol the street, cross the danger zone
+# at the alley's mouth and cordon and search a civilian who comes down the alley to join two waiting
+# civilians. The OptiTrack positions served as 3D "GPS" in the paper: here GPS units with 5 cm noise.
+name: lab
+description: "Ilie & Welch 2012 section 6.2: 8 ceiling cameras (7 m) over a 7.5 m x 9 m room, 7 participants"
+duration_s: 90.0
+extent_m: [0.0, 7.5, 0.0, 9.0]
+datum: [35.9095, -79.0530, 150.0]           # Chapel Hill, NC (approximate)
+
+camera_defaults:
+  # Axis 233D: 4CIF images, 35x optical zoom (55.8 deg wide), pan/tilt up to 450 deg/s
+  image_size_px: [704, 480]
+  max_hfov_deg: 55.8
+  zoom_limits: [1.0, 35.0]
+  max_pan_speed_deg_s: 450.0
+  max_tilt_speed_deg_s: 450.0
+  zoom_speed_per_s: 12.0
+  tilt_limits_deg: [-90.0, 0.0]
+  pan_limits_deg: [-180.0, 180.0]
+  frame_rate_hz: 15.0
+  pixel_noise_px: 1.0
+  detection: {min_height_px: 10.0, full_height_px: 30.0}
+
+cameras:
+  - {id: cam1, position_m: [0.3, 0.3, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam2, position_m: [3.75, 0.3, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam3, position_m: [7.2, 0.3, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam4, position_m: [7.2, 4.5, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam5, position_m: [7.2, 8.7, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam6, position_m: [3.75, 8.7, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam7, position_m: [0.3, 8.7, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+  - {id: cam8, position_m: [0.3, 4.5, 7.0], mount_yaw_toward_m: [3.75, 4.5]}
+
+occluders:
+  # the two building walls along the alley (x 3.0-4.5), from the street's edge to the north wall
+  - {id: wall_west, min_m: [2.9, 3.5, 0.0], max_m: [3.0, 9.0, 6.5]}
+  - {id: wall_east, min_m: [4.5, 3.5, 0.0], max_m: [4.6, 9.0, 6.5]}
+  # the buildings' street-side faces
+  - {id: front_west, min_m: [0.0, 3.5, 0.0], max_m: [2.9, 3.6, 6.5]}
+  - {id: front_east, min_m: [4.6, 3.5, 0.0], max_m: [7.5, 3.6, 6.5]}
+
+targets:
+  - {id: marine1, role: marine, height_m: 1.80, waypoints: [[0, 0.4, 1.6], [12, 2.6, 1.6], [14, 4.9, 1.6], [22, 6.2, 1.0], [60, 6.2, 1.0], [75, 7.3, 2.6]]}
+  - {id: marine2, role: marine, height_m: 1.75, waypoints: [[2, 0.4, 2.4], [14, 2.6, 2.4], [16, 4.9, 2.4], [24, 5.4, 3.1], [60, 5.4, 3.1], [77, 7.3, 1.8]]}
+  - {id: marine3, role: marine, height_m: 1.85, waypoints: [[4, 0.4, 1.2], [16, 2.6, 1.2], [18, 4.9, 1.2], [26, 6.9, 3.1], [60, 6.9, 3.1], [79, 7.3, 1.0]]}
+  - {id: marine4, role: marine, height_m: 1.78, waypoints: [[6, 0.4, 2.0], [18, 2.6, 2.0], [20, 4.9, 2.0], [28, 5.6, 1.4], [60, 5.6, 1.4], [81, 7.3, 0.5]]}
+  # the civilian comes down the alley and heads for the two waiting civilians; searched at (6.2, 2.3)
+  - {id: civilian1, role: civilian, height_m: 1.70, waypoints: [[0, 3.75, 8.8], [14, 3.75, 3.2], [20, 6.2, 2.3], [62, 6.2, 2.3], [72, 6.8, 2.4], [90, 6.9, 2.2]]}
+  - {id: civilian2, role: civilian, height_m: 1.65, waypoints: [[0, 6.8, 2.9], [90, 6.8, 2.9]], leaves_at_end: false}
+  - {id: civilian3, role: civilian, height_m: 1.72, waypoints: [[0, 7.1, 1.9], [90, 7.1, 1.9]], leaves_at_end: false}
+
+gps_defaults: {rate_hz: 2.0, noise_std_m: 0.05, vertical_noise_std_m: 0.05, dropout_prob: 0.0}
+gps_units:
+  - {id: gps_marine1, target_id: marine1}
+  - {id: gps_marine2, target_id: marine2}
+  - {id: gps_marine3, target_id: marine3}
+  - {id: gps_marine4, target_id: marine4}
+  - {id: gps_civilian1, target_id: civilian1}
+
+entry_zones:
+  - {id: street_west, center_m: [0.4, 1.8], radius_m: 1.0}
+  - {id: alley_north, center_m: [3.75, 8.6], radius_m: 0.7}

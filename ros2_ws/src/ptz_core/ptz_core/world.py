@@ -1,0 +1,142 @@
+"""ROS-free ground truth stepping and GPS fix simulation of a scenario (used by the world node and by
+in-process evaluation loops).
+
+GPS (Ilie & Welch 2012 section 3.1.2: the GPS measurement is a geodetic point turned into local ENU by
+a linear transform): each unit reports its carrier's reference point (centre) every 1 / rate_hz s while
+the carrier is present, with independent Gaussian noise (horizontal noise_std_m per axis, vertical
+vertical_noise_std_m), and drops a fix with probability dropout_prob. Fixes are converted to WGS-84
+about the scenario's datum; the covariance is reported in ENU (as NavSatFix, REP-145, expects).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ptz_core import geodesy, surrogate
+from ptz_core.camera import FloatArray
+from ptz_core.measurement import target_visibility
+from ptz_core.scenario import Scenario
+
+
+@dataclass
+class GroundTruth:
+    """All present targets at one time."""
+
+    t_s: float
+    ids: list[str]
+    positions_m: FloatArray  # (M, 3) centres
+    velocities_m_s: FloatArray  # (M, 3)
+    heights_m: FloatArray  # (M,)
+
+
+@dataclass
+class GpsFix:
+    """One simulated GPS fix."""
+
+    unit_id: str
+    target_id: str
+    t_s: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    enu_m: FloatArray  # (3,) the noisy position in the map frame
+    covariance_enu_m2: FloatArray  # (3, 3)
+
+
+class GpsSimulator:
+    """Emits the fixes of every GPS unit of a scenario in time order (deterministic for a seed)."""
+
+    def __init__(self, scenario: Scenario, seed: int = 0) -> None:
+        self.scenario = scenario
+        self.units = list(scenario.gps_units)
+        self._rngs = [np.random.default_rng([int(seed), 7, k]) for k in range(len(self.units))]
+        self._next_k = [0] * len(self.units)
+        self.dropped = 0
+
+    def reset(self) -> None:
+        self._next_k = [0] * len(self.units)
+
+    def next_fix_time_s(self, unit_index: int) -> float:
+        return self._next_k[unit_index] / self.units[unit_index].rate_hz
+
+    def fixes_until(self, t_s: float, time_map: Callable[[float], float] | None = None) -> list[GpsFix]:
+        """All fixes due at times <= t_s since the last call, sorted by time.
+
+        time_map: elapsed time -> scenario time (World.scenario_time_s when looping); identity if None.
+        """
+        out: list[GpsFix] = []
+        for k, unit in enumerate(self.units):
+            rng = self._rngs[k]
+            while self.next_fix_time_s(k) <= t_s:
+                tf = self.next_fix_time_s(k)
+                self._next_k[k] += 1
+                fix = self._fix(unit, tf, tf if time_map is None else time_map(tf), rng)
+                if fix is not None:
+                    out.append(fix)
+        out.sort(key=lambda f: f.t_s)
+        return out
+
+    def _fix(self, unit, t_s: float, scenario_t_s: float, rng: np.random.Generator) -> GpsFix | None:
+        ids, pos, _ = self.scenario.target_states(scenario_t_s)
+        # draw the random numbers first so that presence does not shift the stream of other fixes
+        drop = rng.random() < unit.dropout_prob
+        noise = rng.standard_normal(3) * [unit.noise_std_m, unit.noise_std_m, unit.vertical_noise_std_m]
+        if unit.target_id not in ids:
+            return None
+        if drop:
+            self.dropped += 1
+            return None
+        enu = pos[ids.index(unit.target_id)] + noise
+        lat, lon, alt = geodesy.enu_to_wgs84(enu, self.scenario.datum)
+        cov = np.diag([unit.noise_std_m**2, unit.noise_std_m**2, unit.vertical_noise_std_m**2])
+        return GpsFix(unit.id, unit.target_id, t_s, float(lat), float(lon), float(alt), enu, cov)
+
+
+class World:
+    """Ground truth of a scenario at any time, plus which cameras see which target."""
+
+    def __init__(self, scenario: Scenario, seed: int = 0, loop: bool = False) -> None:
+        self.scenario = scenario
+        self.loop = loop
+        self.gps = GpsSimulator(scenario, seed)
+
+    def scenario_time_s(self, t_s: float) -> float:
+        """Scenario time of elapsed time t_s (wraps when looping)."""
+        if self.loop and t_s >= self.scenario.duration_s:
+            return float(t_s % self.scenario.duration_s)
+        return float(t_s)
+
+    def ground_truth(self, t_s: float) -> GroundTruth:
+        ts = self.scenario_time_s(t_s)
+        ids, pos, vel, h = self.scenario.target_states_with_heights(ts)
+        return GroundTruth(t_s, ids, pos, vel, h)
+
+    def visible_from(
+        self,
+        truth: GroundTruth,
+        camera_settings: dict[str, tuple[float, float, float]],
+        threshold: float = surrogate.DEFAULT_OCCLUSION_THRESHOLD,
+    ) -> list[list[str]]:
+        """For each target (M), the ids of cameras whose frustum holds its centre with surrogate
+        visibility >= threshold at the given settings (camera id -> (pan, tilt, zoom))."""
+        out: list[list[str]] = [[] for _ in truth.ids]
+        if not truth.ids:
+            return out
+        sc = self.scenario
+        for cid, (pan, tilt, zoom) in camera_settings.items():
+            try:
+                cam = sc.camera(cid).model
+            except KeyError:
+                continue
+            centre_in = cam.in_frustum(truth.positions_m, pan, tilt, zoom)
+            if not np.any(centre_in):
+                continue
+            vis = target_visibility(
+                cam, pan, tilt, zoom, truth.positions_m, sc.occluder_min_m, sc.occluder_max_m
+            )
+            for i in np.flatnonzero(centre_in & (vis >= threshold)):
+                out[i].append(cid)
+        return out

@@ -1,0 +1,96 @@
+"""`ptz_eval`: run a scenario per policy in-process (or read a bag) and write the comparison report.
+
+    ptz_eval --scenario exercise --seed 0 --policies static,selective --out runs/eval [--duration S]
+    ptz_eval --scenario exercise --bag runs/bag1 --out runs/eval_bag          # a recorded graph run
+    ptz_eval --list-policies
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ptz_eval", description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenario", default="exercise", help="built-in scenario name or YAML path")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policies", default=None,
+                   help="comma-separated policy names; default (or 'all'): static, heuristic, selective, "
+                        "exhaustive and every registered policy")
+    p.add_argument("--out", default="runs/eval", help="output directory (report.md, summary.json, plots, runs/)")
+    p.add_argument("--duration", type=float, default=None, help="sim seconds per run (default: the scenario's)")
+    p.add_argument("--bag", action="append", default=None,
+                   help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)")
+    p.add_argument("--max-distance", type=float, default=1.0, help="MOT matching threshold, m (> 0)")
+    p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
+    p.add_argument("--metric-horizon", type=int, default=1,
+                   help="cycles of executed settings the realised metric looks ahead (>= 1)")
+    p.add_argument("--seen-hold", type=float, default=0.5,
+                   help="a detection makes its target count as seen for this long, s (> 0)")
+    p.add_argument("--list-policies", action="store_true", help="print the policy names and exit")
+    p.add_argument("--quiet", action="store_true")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from ptz_eval import compare, metrics, report, runner
+
+    log = (lambda _m: None) if args.quiet else (lambda m: print(f"[ptz_eval] {m}", flush=True))
+    if args.list_policies:
+        print("\n".join(runner.available_policies()))
+        return 0
+    for name, v, ok in (("--max-distance", args.max_distance, args.max_distance > 0),
+                        ("--eval-period", args.eval_period, args.eval_period > 0),
+                        ("--metric-horizon", args.metric_horizon, args.metric_horizon >= 1),
+                        ("--seen-hold", args.seen_hold, args.seen_hold > 0),
+                        ("--duration", args.duration, args.duration is None or args.duration > 0)):
+        if not ok:
+            print(f"ptz_eval: {name} out of range: {v}", file=sys.stderr)
+            return 2
+    params = metrics.EvalParams(max_distance_m=args.max_distance, eval_period_s=args.eval_period,
+                                metric_horizon_steps=args.metric_horizon, seen_hold_s=args.seen_hold)
+    try:
+        from ptz_core.scenario import load_scenario
+
+        sc = load_scenario(args.scenario, seed=args.seed)
+    except Exception as exc:  # a bad scenario name or file: say so, exit non-zero
+        print(f"ptz_eval: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    if args.bag:
+        from ptz_eval.bag import read_bag
+
+        logs, paths = {}, {}
+        for item in args.bag:
+            name, _, path = item.rpartition("=") if "=" in item else ("", "", item)
+            lg = read_bag(path, [c.camera_id for c in sc.cameras],
+                          meta={"scenario": sc.name, "seed": args.seed,
+                                "max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras]})
+            name = name or lg.meta.get("reported_policy") or Path(path).name
+            (out / "runs").mkdir(parents=True, exist_ok=True)
+            paths[name] = lg.save(out / "runs" / f"{name}.npz")
+            logs[name] = lg
+            log(f"read {path}: {lg.gt_t_s.size} ground-truth, {lg.trk_t_s.size} track, "
+                f"{lg.plan_t_s.size} plan messages")
+        comp = compare.compare_logs(args.scenario, args.seed, logs, params, paths)
+    else:
+        known = runner.available_policies()
+        names = known if args.policies in (None, "", "all") else [s.strip() for s in args.policies.split(",") if s.strip()]
+        bad = [n for n in names if n not in known and not n.startswith("ilie_welch_")]
+        if bad:
+            print(f"ptz_eval: unknown policies {bad}; known: {', '.join(known)}", file=sys.stderr)
+            return 2
+        comp = compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, log=log)
+    path = report.write_report(comp, out, sc)
+    log(f"report: {path}")
+    if not args.quiet:
+        print(compare.markdown_table(comp))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,148 @@
+"""Policy comparison on the same scenario and seed: run (or read) each policy, log it, score it.
+
+Every run's log is saved as ``<out>/runs/<policy>.npz``; the comparison's numbers are computed from
+those logs by ptz_eval.metrics.summarize only, so anyone can recompute the table from the files.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ptz_eval import metrics
+from ptz_eval.runlog import RunLog
+
+# (key in the summary row, column header, format); the report's table shows these, in this order
+TABLE_COLUMNS: list[tuple[str, str, str]] = [
+    ("metric_mean", "metric (m)", "{:.4f}"),
+    ("metric_per_target_mean", "metric / target (m)", "{:.4f}"),
+    ("reported_metric_mean", "reported objective", "{:.4f}"),
+    ("mota", "MOTA", "{:.4f}"),
+    ("motp_m", "MOTP (m)", "{:.4f}"),
+    ("idsw", "IDSW", "{:d}"),
+    ("fp", "FP", "{:d}"),
+    ("fn", "FN", "{:d}"),
+    ("rmse_m", "RMSE (m)", "{:.4f}"),
+    ("coverage2_gt", "coverage >=2 (gt)", "{:.4f}"),
+    ("coverage2_det", "coverage >=2 (det)", "{:.4f}"),
+    ("resolution", "resolution", "{:.4f}"),
+    ("latency_s", "latency (s)", "{:.4f}"),
+    ("fragmentation", "fragmentation", "{:.4f}"),
+    ("sim_per_wall", "sim s / wall s", "{:.2f}"),
+]
+
+
+@dataclass
+class PolicyRun:
+    """One policy's run: its log, its table row and its metric time series."""
+
+    policy: str
+    log: RunLog
+    row: dict[str, float]
+    series: dict[str, np.ndarray]
+    log_path: Path | None = None
+
+
+@dataclass
+class Comparison:
+    scenario: str
+    seed: int
+    duration_s: float
+    params: metrics.EvalParams
+    runs: dict[str, PolicyRun] = field(default_factory=dict)
+
+    @property
+    def policies(self) -> list[str]:
+        return list(self.runs)
+
+
+def score(log: RunLog, scenario, params: metrics.EvalParams, policy: str | None = None,
+          log_path: Path | None = None) -> PolicyRun:
+    """Summarise one log (the table row adds the run's speed when the log has it)."""
+    row, series = metrics.summarize(log, scenario, params)
+    if "sim_per_wall" in log.meta:
+        row["sim_per_wall"] = float(log.meta["sim_per_wall"])
+        row["wall_time_s"] = float(log.meta["wall_time_s"])
+    return PolicyRun(policy or str(log.meta.get("policy", "run")), log, row, series, log_path)
+
+
+def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: str | Path,
+                   duration_s: float | None = None, params: metrics.EvalParams | None = None,
+                   run_config=None, log: Callable[[str], None] = print) -> Comparison:
+    """Run every policy in-process on the same scenario and seed; save each log; score each."""
+    from ptz_core.scenario import load_scenario
+    from ptz_eval.runner import RunConfig, run_inprocess
+
+    params = params or metrics.EvalParams()
+    sc = load_scenario(scenario_name, seed=seed)
+    rc = run_config or RunConfig()
+    if duration_s is not None:
+        rc.duration_s = float(duration_s)
+    dur = float(rc.duration_s if rc.duration_s is not None else sc.duration_s)
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    comp = Comparison(sc.name, seed, dur, params)
+    for name in policies:
+        log(f"running {name} on {sc.name} (seed {seed}, {dur:.0f} s of sim time)")
+
+        def progress(t, total, name=name):
+            log(f"  {name}: {t:5.0f}/{total:.0f} s")
+
+        run = run_inprocess(scenario_name, name, seed, rc, progress=progress)
+        path = run.save(out / "runs" / f"{name}.npz")
+        comp.runs[name] = score(run, sc, params, name, path)
+        log(f"  {name}: done in {run.meta['wall_time_s']:.1f} s wall "
+            f"(x{run.meta['sim_per_wall']:.1f} real time)")
+    return comp
+
+
+def compare_logs(scenario_name: str, seed: int, logs: dict[str, RunLog], params: metrics.EvalParams | None = None,
+                 paths: dict[str, Path] | None = None) -> Comparison:
+    """A Comparison of already recorded logs (e.g. read from bags)."""
+    from ptz_core.scenario import load_scenario
+
+    params = params or metrics.EvalParams()
+    sc = load_scenario(scenario_name, seed=seed)
+    dur = max((float(lg.gt_t_s.max()) if lg.gt_t_s.size else 0.0) for lg in logs.values()) if logs else 0.0
+    comp = Comparison(sc.name, seed, dur, params)
+    for name, lg in logs.items():
+        comp.runs[name] = score(lg, sc, params, name, (paths or {}).get(name))
+    return comp
+
+
+def format_cell(value, fmt: str) -> str:
+    """A table cell: NaN / missing as 'n/a', integers and floats per the column's format."""
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "n/a"
+    if fmt == "{:d}":
+        return str(int(value))
+    return fmt.format(float(value))
+
+
+def markdown_table(comp: Comparison) -> str:
+    """The comparison table (Markdown), one row per policy, TABLE_COLUMNS as columns."""
+    head = "| policy | " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |"
+    sep = "|---|" + "|".join("---:" for _ in TABLE_COLUMNS) + "|"
+    lines = [head, sep]
+    for name, run in comp.runs.items():
+        cells = [format_cell(run.row.get(k), f) for k, _, f in TABLE_COLUMNS]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def parse_markdown_table(text: str) -> dict[str, dict[str, str]]:
+    """Inverse of markdown_table on a report's text: {policy: {column key: cell text}}."""
+    keys = [k for k, _, _ in TABLE_COLUMNS]
+    header = "| policy | " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |"
+    lines = text.splitlines()
+    start = lines.index(header)
+    out = {}
+    for line in lines[start + 2:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        out[cells[0]] = dict(zip(keys, cells[1:], strict=True))
+    return out

@@ -1,0 +1,314 @@
+"""The run log: everything the metrics need from one run, as flat numpy arrays (ROS-free).
+
+Both ways of running a policy fill the same log: the in-process runner (ptz_eval.runner) appends
+what its loop produces, and the bag reader (ptz_eval.bag) appends what the ROS graph published
+(/ground_truth, /tracks, /plan, /<cam>/ptz/state, /<cam>/detections).  Metrics read only this log,
+so the two ways are evaluated by the same code.
+
+Layout (ragged per-time data flattened with a row index into the time array):
+
+- ground truth, at G instants: ``gt_t_s`` (G,); per (instant, target) N rows: ``gt_row`` (N,) index
+  into gt_t_s, ``gt_target`` (N,) index into ``meta["target_ids"]``, ``gt_pos_m`` (N, 3) centre
+  positions, ``gt_vel_m_s`` (N, 3), ``gt_visible`` (N, C) bool, visible_from per camera.
+- tracks, at T tracker outputs: ``trk_t_s`` (T,); rows ``trk_row``, ``trk_track`` (index into
+  ``meta["track_ids"]``), ``trk_pos_m`` (., 3), ``trk_vel_m_s`` (., 3), ``trk_cov`` (., 6, 6),
+  ``trk_status`` (uint8, Track.STATUS_*), ``trk_existence``, ``trk_gt`` (target index or -1).
+- plans, at P cycles: ``plan_t_s``, ``plan_metric`` (the policy's reported objective),
+  ``plan_mode_used`` (uint8), ``plan_budget_fallback``, ``plan_compute_s``, ``plan_n_agencies``;
+  agencies: ``ag_row`` (index into plan_t_s), ``ag_centroid_m`` (., 3), ``ag_diameter_m``,
+  ``ag_cameras`` (., C) bool, ``ag_n_members``.
+- camera states (one row per PtzState): ``cs_t_s``, ``cs_cam`` (camera index), ``cs_pan_rad``,
+  ``cs_tilt_rad``, ``cs_zoom``, ``cs_hfov_rad``, ``cs_mode`` (uint8, PtzState.MODE_*).
+- detection frames (one row per DetectionArray): ``fr_t_s`` (exposure), ``fr_cam``, ``fr_pan_rad``,
+  ``fr_tilt_rad``, ``fr_zoom``, ``fr_hfov_rad``, ``fr_n``; detections: ``det_frame`` (index into
+  frames), ``det_gt`` (target index, -1 = clutter / unknown), ``det_uv_px`` (., 2),
+  ``det_height_px``, ``det_width_px``.
+
+``meta`` (JSON-able dict): scenario, seed, policy, source ("inprocess" | "bag"), duration_s,
+camera_ids, target_ids, track_ids, max_hfov_rad (per camera), cycle_s and free-form extras.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+MODE_IDLE = 0
+MODE_TRANSITIONING = 1
+MODE_DWELLING = 2
+MODE_FAULT = 3
+
+STATUS_TENTATIVE = 0
+STATUS_CONFIRMED = 1
+STATUS_COASTING = 2
+
+# (name, dtype, trailing shape; "C" = number of cameras)
+_FIELDS: dict[str, tuple[str, tuple]] = {
+    "gt_t_s": ("f8", ()),
+    "gt_row": ("i8", ()),
+    "gt_target": ("i8", ()),
+    "gt_pos_m": ("f8", (3,)),
+    "gt_vel_m_s": ("f8", (3,)),
+    "gt_visible": ("?", ("C",)),
+    "trk_t_s": ("f8", ()),
+    "trk_row": ("i8", ()),
+    "trk_track": ("i8", ()),
+    "trk_pos_m": ("f8", (3,)),
+    "trk_vel_m_s": ("f8", (3,)),
+    "trk_cov": ("f8", (6, 6)),
+    "trk_status": ("u1", ()),
+    "trk_existence": ("f8", ()),
+    "trk_gt": ("i8", ()),
+    "plan_t_s": ("f8", ()),
+    "plan_metric": ("f8", ()),
+    "plan_mode_used": ("u1", ()),
+    "plan_budget_fallback": ("?", ()),
+    "plan_compute_s": ("f8", ()),
+    "plan_n_agencies": ("i8", ()),
+    "ag_row": ("i8", ()),
+    "ag_centroid_m": ("f8", (3,)),
+    "ag_diameter_m": ("f8", ()),
+    "ag_cameras": ("?", ("C",)),
+    "ag_n_members": ("i8", ()),
+    "cs_t_s": ("f8", ()),
+    "cs_cam": ("i8", ()),
+    "cs_pan_rad": ("f8", ()),
+    "cs_tilt_rad": ("f8", ()),
+    "cs_zoom": ("f8", ()),
+    "cs_hfov_rad": ("f8", ()),
+    "cs_mode": ("u1", ()),
+    "fr_t_s": ("f8", ()),
+    "fr_cam": ("i8", ()),
+    "fr_pan_rad": ("f8", ()),
+    "fr_tilt_rad": ("f8", ()),
+    "fr_zoom": ("f8", ()),
+    "fr_hfov_rad": ("f8", ()),
+    "fr_n": ("i8", ()),
+    "det_frame": ("i8", ()),
+    "det_gt": ("i8", ()),
+    "det_uv_px": ("f8", (2,)),
+    "det_height_px": ("f8", ()),
+    "det_width_px": ("f8", ()),
+}
+
+
+@dataclass
+class RunLog:
+    """One run's logged data: ``meta`` plus the arrays of ``_FIELDS`` (see the module docstring)."""
+
+    meta: dict[str, Any]
+    arrays: dict[str, np.ndarray]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        arrays = self.__dict__.get("arrays")
+        if arrays is not None and name in arrays:
+            return arrays[name]
+        raise AttributeError(name)
+
+    @property
+    def camera_ids(self) -> list[str]:
+        return list(self.meta["camera_ids"])
+
+    @property
+    def target_ids(self) -> list[str]:
+        return list(self.meta["target_ids"])
+
+    @property
+    def track_ids(self) -> list[str]:
+        return list(self.meta["track_ids"])
+
+    @property
+    def n_cameras(self) -> int:
+        return len(self.meta["camera_ids"])
+
+    def save(self, path: str | Path) -> Path:
+        """Write ``<path>`` (.npz, meta stored as a JSON string under ``meta_json``)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(path, meta_json=np.array(json.dumps(self.meta)), **self.arrays)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
+    @classmethod
+    def load(cls, path: str | Path) -> RunLog:
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta_json"]))
+            arrays = {k: z[k] for k in z.files if k != "meta_json"}
+        C = len(meta["camera_ids"])
+        for name, (dtype, shape) in _FIELDS.items():  # logs from older versions: missing fields empty
+            if name not in arrays:
+                arrays[name] = np.zeros((0, *[C if s == "C" else s for s in shape]), dtype=dtype)
+        return cls(meta, arrays)
+
+    def frames_of_camera(self, cam_index: int) -> np.ndarray:
+        """Indices of the detection frames of one camera, in time order."""
+        idx = np.flatnonzero(self.arrays["fr_cam"] == cam_index)
+        return idx[np.argsort(self.arrays["fr_t_s"][idx], kind="stable")]
+
+    def gt_at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Ground truth at instant k: (target indices (M,), positions (M, 3), visible (M, C))."""
+        sel = self.arrays["gt_row"] == k
+        return self.arrays["gt_target"][sel], self.arrays["gt_pos_m"][sel], self.arrays["gt_visible"][sel]
+
+    def tracks_at(self, k: int) -> np.ndarray:
+        """Row indices of tracker output k."""
+        return np.flatnonzero(self.arrays["trk_row"] == k)
+
+    def camera_setting_at(self, t_s: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+        """Zero-order hold of the logged camera states at times t_s (K,).
+
+        Returns (settings (K, C, 3) [pan, tilt, zoom], mode (K, C) uint8); before a camera's first
+        state: NaN settings and MODE_FAULT.
+        """
+        t = np.atleast_1d(np.asarray(t_s, dtype=float))
+        C = self.n_cameras
+        out = np.full((t.size, C, 3), np.nan)
+        mode = np.full((t.size, C), MODE_FAULT, dtype=np.uint8)
+        a = self.arrays
+        for c in range(C):
+            idx = np.flatnonzero(a["cs_cam"] == c)
+            if idx.size == 0:
+                continue
+            idx = idx[np.argsort(a["cs_t_s"][idx], kind="stable")]
+            j = np.searchsorted(a["cs_t_s"][idx], t + 1e-9, side="right") - 1
+            ok = j >= 0
+            rows = idx[np.clip(j, 0, None)]
+            out[ok, c, 0] = a["cs_pan_rad"][rows][ok]
+            out[ok, c, 1] = a["cs_tilt_rad"][rows][ok]
+            out[ok, c, 2] = a["cs_zoom"][rows][ok]
+            mode[ok, c] = a["cs_mode"][rows][ok]
+        return out, mode
+
+
+@dataclass
+class RunLogBuilder:
+    """Collects a run's data row by row; ``finish()`` turns it into a RunLog."""
+
+    camera_ids: list[str]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self._cols: dict[str, list] = {k: [] for k in _FIELDS}
+        self._cam_index = {c: i for i, c in enumerate(self.camera_ids)}
+        self._targets: dict[str, int] = {}
+        self._tracks: dict[str, int] = {}
+
+    # -- id tables --------------------------------------------------------------------------
+    def target_index(self, target_id: str) -> int:
+        """Index of a ground-truth id ('' -> -1), registering new ids in order of appearance."""
+        if not target_id:
+            return -1
+        return self._targets.setdefault(target_id, len(self._targets))
+
+    def _track_index(self, track_id: str) -> int:
+        return self._tracks.setdefault(track_id, len(self._tracks))
+
+    def camera_index(self, camera_id: str) -> int | None:
+        return self._cam_index.get(camera_id)
+
+    def _visible_mask(self, cameras: list[str]) -> list[bool]:
+        m = [False] * len(self.camera_ids)
+        for c in cameras:
+            i = self._cam_index.get(c)
+            if i is not None:
+                m[i] = True
+        return m
+
+    # -- appenders --------------------------------------------------------------------------
+    def add_ground_truth(self, t_s: float, ids: list[str], positions_m: np.ndarray,
+                         velocities_m_s: np.ndarray, visible_from: list[list[str]]) -> None:
+        """One ground-truth instant: M targets' ids, positions (M, 3), velocities (M, 3), visibility."""
+        k = len(self._cols["gt_t_s"])
+        self._cols["gt_t_s"].append(float(t_s))
+        pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        vel = np.asarray(velocities_m_s, dtype=float).reshape(-1, 3)
+        for i, tid in enumerate(ids):
+            self._cols["gt_row"].append(k)
+            self._cols["gt_target"].append(self.target_index(tid))
+            self._cols["gt_pos_m"].append(pos[i])
+            self._cols["gt_vel_m_s"].append(vel[i])
+            self._cols["gt_visible"].append(self._visible_mask(list(visible_from[i])))
+
+    def add_tracks(self, t_s: float, ids: list[str], positions_m: np.ndarray, velocities_m_s: np.ndarray,
+                   covariances: np.ndarray, status: list[int], existence: list[float],
+                   gt_ids: list[str]) -> None:
+        """One tracker output (TrackArray): per track id, position (3,), velocity, 6x6 covariance..."""
+        k = len(self._cols["trk_t_s"])
+        self._cols["trk_t_s"].append(float(t_s))
+        pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+        vel = np.asarray(velocities_m_s, dtype=float).reshape(-1, 3)
+        cov = np.asarray(covariances, dtype=float).reshape(-1, 6, 6)
+        for i, tid in enumerate(ids):
+            self._cols["trk_row"].append(k)
+            self._cols["trk_track"].append(self._track_index(tid))
+            self._cols["trk_pos_m"].append(pos[i])
+            self._cols["trk_vel_m_s"].append(vel[i])
+            self._cols["trk_cov"].append(cov[i])
+            self._cols["trk_status"].append(int(status[i]))
+            self._cols["trk_existence"].append(float(existence[i]))
+            self._cols["trk_gt"].append(self.target_index(gt_ids[i]))
+
+    def add_plan(self, t_s: float, metric: float, mode_used: int, budget_fallback: bool,
+                 compute_time_s: float, agencies: list[tuple[np.ndarray, float, list[str], int]]) -> None:
+        """One planning cycle; agencies as (centroid_m (3,), diameter_m, camera_ids, n_members)."""
+        k = len(self._cols["plan_t_s"])
+        self._cols["plan_t_s"].append(float(t_s))
+        self._cols["plan_metric"].append(float(metric))
+        self._cols["plan_mode_used"].append(int(mode_used))
+        self._cols["plan_budget_fallback"].append(bool(budget_fallback))
+        self._cols["plan_compute_s"].append(float(compute_time_s))
+        self._cols["plan_n_agencies"].append(len(agencies))
+        for centroid, diameter, cams, n_members in agencies:
+            self._cols["ag_row"].append(k)
+            self._cols["ag_centroid_m"].append(np.asarray(centroid, dtype=float).reshape(3))
+            self._cols["ag_diameter_m"].append(float(diameter))
+            self._cols["ag_cameras"].append(self._visible_mask(list(cams)))
+            self._cols["ag_n_members"].append(int(n_members))
+
+    def add_camera_state(self, t_s: float, camera_id: str, pan_rad: float, tilt_rad: float, zoom: float,
+                         hfov_rad: float, mode: int) -> None:
+        """One PtzState of one camera (unknown cameras are ignored)."""
+        c = self._cam_index.get(camera_id)
+        if c is None:
+            return
+        for k, v in (("cs_t_s", t_s), ("cs_cam", c), ("cs_pan_rad", pan_rad), ("cs_tilt_rad", tilt_rad),
+                     ("cs_zoom", zoom), ("cs_hfov_rad", hfov_rad), ("cs_mode", mode)):
+            self._cols[k].append(v)
+
+    def add_frame(self, t_s: float, camera_id: str, pan_rad: float, tilt_rad: float, zoom: float,
+                  hfov_rad: float, gt_ids: list[str], uv_px: np.ndarray, height_px: np.ndarray,
+                  width_px: np.ndarray) -> None:
+        """One DetectionArray: the camera's setting at exposure and its D detections."""
+        c = self._cam_index.get(camera_id)
+        if c is None:
+            return
+        f = len(self._cols["fr_t_s"])
+        for k, v in (("fr_t_s", t_s), ("fr_cam", c), ("fr_pan_rad", pan_rad), ("fr_tilt_rad", tilt_rad),
+                     ("fr_zoom", zoom), ("fr_hfov_rad", hfov_rad), ("fr_n", len(gt_ids))):
+            self._cols[k].append(v)
+        uv = np.asarray(uv_px, dtype=float).reshape(-1, 2)
+        h = np.asarray(height_px, dtype=float).reshape(-1)
+        w = np.asarray(width_px, dtype=float).reshape(-1)
+        for i, g in enumerate(gt_ids):
+            self._cols["det_frame"].append(f)
+            self._cols["det_gt"].append(self.target_index(g))
+            self._cols["det_uv_px"].append(uv[i])
+            self._cols["det_height_px"].append(h[i])
+            self._cols["det_width_px"].append(w[i])
+
+    def finish(self) -> RunLog:
+        C = len(self.camera_ids)
+        arrays = {}
+        for name, (dtype, shape) in _FIELDS.items():
+            shp = tuple(C if s == "C" else s for s in shape)
+            col = self._cols[name]
+            arrays[name] = (np.array(col, dtype=dtype).reshape((-1, *shp)) if col
+                            else np.zeros((0, *shp), dtype=dtype))
+        meta = dict(self.meta)
+        meta["camera_ids"] = list(self.camera_ids)
+        meta["target_ids"] = list(self._targets)
+        meta["track_ids"] = list(self._tracks)
+        return RunLog(meta, arrays)

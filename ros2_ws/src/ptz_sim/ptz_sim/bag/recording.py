@@ -1,0 +1,277 @@
+"""ROS-free part of the recorder: topic choice, message definitions, split bags written with rosbags.
+
+A recording is one rosbag2 folder (metadata version 9, MCAP storage) written with rosbags' Writer.
+Splitting by size or duration: each split is written by its own Writer into a hidden sub-folder,
+then its .mcap is moved up as `<name>_<k>.mcap` and one metadata.yaml describing all files (as
+rosbag2 writes for split bags) replaces the per-split ones when the recording is closed.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosbags.typesys.base import Nodetype
+
+from .qos import QosSpec
+
+# Topics the ROS graph always has; recorded only when asked for by name.
+HIDDEN_DEFAULT = ("/rosout", "/parameter_events")
+
+
+@dataclass
+class TopicFilter:
+    """Which topics to record: exact names, a regex, or all (minus exclusions)."""
+
+    names: list[str] = field(default_factory=list)
+    regex: str = ""
+    all_topics: bool = False
+    exclude_regex: str = ""
+    include_hidden: bool = False  # record /rosout, /parameter_events and hidden '_' topics with all
+
+    def __post_init__(self) -> None:
+        self._re = re.compile(self.regex) if self.regex else None
+        self._ex = re.compile(self.exclude_regex) if self.exclude_regex else None
+
+    def wants(self, topic: str) -> bool:
+        if topic in self.names:
+            return True
+        if self._ex and self._ex.search(topic):
+            return False
+        if self._re and self._re.search(topic):
+            return True
+        if self.all_topics:
+            hidden = topic in HIDDEN_DEFAULT or any(part.startswith("_") for part in topic.split("/"))
+            return self.include_hidden or not hidden
+        return False
+
+
+class TypeCatalog:
+    """Message definitions (ros2msg text) and RIHS01 hashes for any installed message type.
+
+    Starts from rosbags' Jazzy typestore; a type it lacks (ptz_msgs, test_msgs, ...) is parsed from
+    the package's installed `share/<pkg>/msg/<Type>.msg`, with its dependencies, on first use.
+    """
+
+    def __init__(self, share_dir_of: Any | None = None) -> None:
+        self.store = get_typestore(Stores.ROS2_JAZZY)
+        self._share_dir_of = share_dir_of
+
+    def _share(self, pkg: str) -> Path:
+        if self._share_dir_of is not None:
+            return Path(self._share_dir_of(pkg))
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory(pkg))
+
+    def _ensure(self, msgtype: str, depth: int = 0) -> None:
+        if msgtype in self.store.fielddefs:
+            return
+        if depth > 32:
+            raise ValueError(f"type nesting too deep at {msgtype}")
+        pkg, kind, name = msgtype.split("/")
+        path = self._share(pkg) / kind / f"{name}.msg"
+        if not path.exists():
+            raise FileNotFoundError(f"no definition {path} for {msgtype}")
+        types = get_types_from_msg(path.read_text(), msgtype)
+        for _, fields in types.values():
+            for _, (node, detail) in fields:
+                for dep in _names(node, detail):
+                    self._ensure(dep, depth + 1)
+        self.store.register(types)
+
+    def definition(self, msgtype: str) -> tuple[str, str]:
+        """(ros2msg definition text incl. dependencies, RIHS01 hash) of `msgtype`."""
+        self._ensure(msgtype)
+        msgdef, _ = self.store.generate_msgdef(msgtype, ros_version=2)
+        return msgdef, self.store.hash_rihs01(msgtype)
+
+
+def _names(node: Any, detail: Any) -> Iterable[str]:
+    if node == Nodetype.NAME:
+        yield detail
+    elif node in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        (sub_node, sub_detail), _ = detail
+        yield from _names(sub_node, sub_detail)
+
+
+def to_rosbags_qos(spec: QosSpec) -> Qos:
+    """QosSpec -> rosbags' Qos (written to metadata v9 as names)."""
+
+    def t(ns: int | None) -> QosTime:
+        if ns is None:
+            return QosTime(9223372036, 854775807)
+        return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+    return Qos(
+        QosHistory[spec.history.upper()],
+        spec.depth,
+        QosReliability[spec.reliability.upper()],
+        QosDurability[spec.durability.upper()],
+        t(spec.deadline_ns),
+        t(spec.lifespan_ns),
+        QosLiveliness[spec.liveliness.upper()],
+        t(spec.liveliness_lease_ns),
+        spec.avoid_ros_namespace_conventions,
+    )
+
+
+@dataclass
+class _Conn:
+    topic: str
+    msgtype: str
+    msgdef: str
+    rihs01: str
+    qos: list[Qos]
+
+
+class SplitBagWriter:
+    """Writes raw CDR messages to a (possibly split) Jazzy MCAP bag folder with rosbags' Writer.
+
+    max_bytes / max_duration_ns: start a new file when the current one exceeds either (0 = never).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        max_bytes: int = 0,
+        max_duration_ns: int = 0,
+        custom_data: dict[str, str] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise FileExistsError(f"{self.path} exists already; the recorder never overwrites a bag")
+        self.path.mkdir(parents=True)
+        self.max_bytes = max_bytes
+        self.max_duration_ns = max_duration_ns
+        self.custom_data = dict(custom_data or {})
+        self.conns: dict[str, _Conn] = {}
+        self.split_index = -1
+        self._writer: Writer | None = None
+        self._wconns: dict[str, Any] = {}
+        self._split_start_ns: int | None = None
+        self._split_bytes = 0
+        self.files: list[str] = []
+        self.counts: dict[str, int] = {}
+        self.total = 0
+        self.closed = False
+        self._split_meta: list[dict[str, Any]] = []
+
+    def add_topic(self, topic: str, msgtype: str, msgdef: str, rihs01: str, qos: list[Qos]) -> None:
+        """Declare a topic (before or between messages); it is added to the current and later splits."""
+        if topic in self.conns:
+            return
+        self.conns[topic] = _Conn(topic, msgtype, msgdef, rihs01, list(qos))
+        self.counts.setdefault(topic, 0)
+        if self._writer is not None:
+            self._add_conn(self.conns[topic])
+
+    def _add_conn(self, c: _Conn) -> None:
+        assert self._writer is not None
+        self._wconns[c.topic] = self._writer.add_connection(
+            c.topic, c.msgtype, msgdef=c.msgdef, rihs01=c.rihs01, offered_qos_profiles=c.qos
+        )
+
+    def _open_split(self) -> None:
+        self.split_index += 1
+        sub = self.path / f".split_{self.split_index}"
+        self._writer = Writer(sub, version=9, storage_plugin=StoragePlugin.MCAP)
+        for k, v in self.custom_data.items():
+            self._writer.set_custom_data(k, v)
+        self._writer.open()
+        self._wconns = {}
+        for c in self.conns.values():
+            self._add_conn(c)
+        self._split_start_ns = None
+        self._split_bytes = 0
+
+    def _close_split(self) -> None:
+        if self._writer is None:
+            return
+        self._writer.close()
+        sub = self._writer.path
+        self._writer = None
+        src = next(sub.glob("*.mcap"))
+        name = f"{self.path.name}_{self.split_index}.mcap"
+        shutil.move(str(src), self.path / name)
+        self.files.append(name)
+        meta = yaml.safe_load((sub / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        self._split_meta.append(meta)
+        shutil.rmtree(sub)
+
+    def write(self, topic: str, t_ns: int, data: bytes) -> None:
+        """Append one message (topic must have been added)."""
+        if self._writer is None:
+            self._open_split()
+        elif self._split_start_ns is not None and (
+            (self.max_bytes and self._split_bytes >= self.max_bytes)
+            or (self.max_duration_ns and t_ns - self._split_start_ns >= self.max_duration_ns)
+        ):
+            self._close_split()
+            self._open_split()
+        assert self._writer is not None
+        self._writer.write(self._wconns[topic], t_ns, data)
+        if self._split_start_ns is None:
+            self._split_start_ns = t_ns
+        self._split_bytes += len(data) + 32  # + MCAP message record header
+        self.counts[topic] += 1
+        self.total += 1
+
+    def close(self) -> Path:
+        """Finish the last split and write the folder's metadata.yaml (version 9). Returns the path."""
+        if self.closed:
+            return self.path
+        if self._writer is None and not self.files:
+            self._open_split()  # an empty bag still gets a valid (empty) storage file
+        self._close_split()
+        self.closed = True
+        metas = self._split_meta
+        topics: dict[str, dict[str, Any]] = {}
+        for m in metas:
+            for entry in m["topics_with_message_count"]:
+                name = entry["topic_metadata"]["name"]
+                if name in topics:
+                    topics[name]["message_count"] += entry["message_count"]
+                else:
+                    topics[name] = {
+                        "topic_metadata": entry["topic_metadata"],
+                        "message_count": entry["message_count"],
+                    }
+        files = []
+        for name, m in zip(self.files, metas, strict=True):
+            f = dict(m["files"][0])
+            f["path"] = name
+            files.append(f)
+        nonempty = [m for m in metas if m["message_count"]]
+        start = min((m["starting_time"]["nanoseconds_since_epoch"] for m in nonempty), default=0)
+        end = max(
+            (m["starting_time"]["nanoseconds_since_epoch"] + m["duration"]["nanoseconds"] for m in nonempty),
+            default=0,
+        )
+        info = {
+            "version": 9,
+            "storage_identifier": "mcap",
+            "relative_file_paths": list(self.files),
+            "duration": {"nanoseconds": max(0, end - start)},
+            "starting_time": {"nanoseconds_since_epoch": start},
+            "message_count": sum(m["message_count"] for m in metas),
+            "topics_with_message_count": list(topics.values()),
+            "compression_format": "",
+            "compression_mode": "",
+            "files": files,
+            "custom_data": self.custom_data or None,
+            "ros_distro": "jazzy",
+        }
+        tmp = self.path / "metadata.yaml.tmp"
+        tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
+        tmp.replace(self.path / "metadata.yaml")
+        return self.path

@@ -1,0 +1,338 @@
+"""Simulated PTZ camera driver, one per camera, namespaced by camera id (issue 3).
+
+In (relative to the namespace, /<camera_id>/ when the node runs in the root namespace):
+``ptz/command`` (ptz_msgs/PtzCommand) and the world's ``/ground_truth``.
+Out: ``ptz/state`` (ptz_msgs/PtzState), ``joint_states`` (<id>_pan, <id>_tilt, <id>_zoom) and
+``camera_info`` (intrinsics at the current zoom) at state_rate_hz; ``detections`` (ptz_msgs/DetectionArray,
+one per captured frame, none while the head is transitioning); optionally ``image`` (a rendered view).
+
+The axes move per ptz_sim.driver_core (plan step honoured); frames are simulated by
+ptz_core.measurement.simulate_frame from the latest ground truth extrapolated to the exposure time.
+Bad commands (NaN, out of limits, for another camera) are clipped or rejected, counted, never fatal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+
+from ptz_common import params
+from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_core.calibration import camera_info_fields
+from ptz_core.measurement import simulate_frame
+from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
+from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, PtzCommand, PtzState
+from ptz_sim.driver_core import MODE_FAULT, PtzAxes
+
+MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
+
+
+class CameraDriverNode(Node):
+    """Thin adapter: parameters, messages <-> PtzAxes / simulate_frame, timers, diagnostics."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("camera_driver", **kwargs)
+        self.health = NodeHealth(self)
+        h = self.health
+        self.scenario_name = params.declare(
+            self, "scenario", "exercise", "Scenario name or YAML path (camera and occluders come from it).",
+            health=h)  # fmt: skip
+        self.seed = params.declare(
+            self,
+            "seed",
+            0,
+            "Random seed of detections (mixed with the camera id).",
+            min_value=0,
+            max_value=2**31 - 1,
+            health=h,
+        )
+        cid = params.declare(
+            self, "camera_id", "", "Camera id in the scenario; empty = the node's namespace.", health=h
+        )
+        self.state_rate_hz = params.declare(
+            self,
+            "state_rate_hz",
+            20.0,
+            "Rate of ptz/state, joint_states and camera_info, Hz (>= 10).",
+            min_value=10.0,
+            max_value=200.0,
+            health=h,
+        )
+        frame_rate = params.declare(
+            self,
+            "frame_rate_hz",
+            0.0,
+            "Frame (detection) rate, Hz; 0 = the scenario's.",
+            min_value=0.0,
+            max_value=240.0,
+            health=h,
+        )
+        self.gt_timeout_s = params.declare(
+            self, "ground_truth_timeout_s", 1.0, "Ground truth older than this, s, is not used.",
+            min_value=0.01, max_value=60.0, health=h)  # fmt: skip
+        self.autofocus = params.declare(
+            self,
+            "autofocus",
+            True,
+            "Focus on the person nearest the image centre (others blur, 2008 Eq. 14); false = all in focus.",
+            health=h,
+        )
+        fp = params.declare(
+            self,
+            "false_positives_per_frame",
+            -1.0,
+            "Override of the scenario's false-positive rate (mean per frame); negative = the scenario's.",
+            max_value=100.0,
+            health=h,
+        )
+        self.publish_image = params.declare(
+            self, "publish_image", False, "Publish a rendered view on image.", health=h
+        )
+        self.image_rate_hz = params.declare(
+            self,
+            "image_rate_hz",
+            2.0,
+            "Rate of the rendered view, Hz.",
+            min_value=0.1,
+            max_value=30.0,
+            health=h,
+        )
+        self.image_scale = params.declare(
+            self,
+            "image_scale",
+            0.5,
+            "Rendered view size / image size.",
+            min_value=0.05,
+            max_value=1.0,
+            health=h,
+        )
+        ns = self.get_namespace().strip("/")
+        self.camera_id = cid or ns.split("/")[-1]
+        self.fault_reason = ""
+        self.spec: CameraSpec | None = None
+        self.scenario: Scenario | None = None
+        if not self.camera_id:
+            self.fault_reason = "no camera_id parameter and no namespace"
+        else:
+            try:
+                self.scenario = load_scenario(self.scenario_name, seed=self.seed)
+                self.spec = self.scenario.camera(self.camera_id)
+            except (ScenarioError, KeyError) as exc:
+                self.fault_reason = str(exc)
+        prefix = "" if ns else f"/{self.camera_id or 'unknown_camera'}/"
+        self.state_pub = self.create_publisher(PtzState, prefix + "ptz/state", 10)
+        if self.spec is None:
+            self.get_logger().error(f"camera driver in fault: {self.fault_reason}")
+            h.reject("bad_configuration", self.fault_reason)
+            h.set_value("fault", self.fault_reason)
+            self.create_timer(1.0 / self.state_rate_hz, self._publish_fault)
+            return
+        self.cam = self.spec.model
+        self.model = self.spec.detection
+        if fp >= 0:
+            from dataclasses import replace
+
+            self.model = replace(self.model, false_positives_per_frame=float(fp))
+        self.frame_rate_hz = frame_rate if frame_rate > 0 else self.spec.frame_rate_hz
+        self.rng = np.random.default_rng([self.seed, *self.camera_id.encode()])
+        self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self._now_s())
+        self.frame_index = 0
+        self.goal_hfov = float(self.cam.hfov_rad(self.axes.goal_ptz[2]))
+        self._truth: GroundTruthArray | None = None
+        self._truth_t_s = 0.0
+        self.joint_names = [f"{self.camera_id}_pan", f"{self.camera_id}_tilt", f"{self.camera_id}_zoom"]
+        self.joint_pub = self.create_publisher(JointState, prefix + "joint_states", 10)
+        self.info_pub = self.create_publisher(CameraInfo, prefix + "camera_info", 10)
+        self.det_pub = self.create_publisher(DetectionArray, prefix + "detections", 10)
+        self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
+        self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
+        self.create_timer(1.0 / self.state_rate_hz, self._publish_state)
+        self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
+        if self.publish_image:
+            self.image_pub = self.create_publisher(Image, prefix + "image", 2)
+            self.create_timer(1.0 / self.image_rate_hz, self._publish_image)
+        self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
+        h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})
+        self.get_logger().info(
+            f"camera '{self.camera_id}' of '{self.scenario.name}' at {self.cam.position_m.tolist()}, "
+            f"{self.frame_rate_hz:g} Hz frames, state {self.state_rate_hz:g} Hz"
+        )
+
+    # ------------------------------------------------------------------ helpers
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _publish_fault(self) -> None:
+        msg = PtzState(camera_id=self.camera_id, mode=MODE_FAULT, fault_reason=self.fault_reason[:500])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.state_pub.publish(msg)
+
+    # ------------------------------------------------------------------ inputs
+    def _on_truth(self, msg: GroundTruthArray) -> None:
+        t = stamp_to_s(msg.header.stamp)
+        if t < self._truth_t_s:
+            self.health.reject("stale_ground_truth", f"stamp {t:.3f} older than {self._truth_t_s:.3f}")
+            return
+        self._truth, self._truth_t_s = msg, t
+
+    def _on_command(self, msg: PtzCommand) -> None:
+        h = self.health
+        if msg.camera_id and msg.camera_id != self.camera_id:
+            h.reject("unknown_camera", f"command for '{msg.camera_id}' sent to '{self.camera_id}'")
+            return
+        g = msg.goal
+        pan, tilt, zoom = g.pan_rad, g.tilt_rad, g.zoom
+        if zoom == 0.0 and np.isfinite(g.hfov_rad) and g.hfov_rad > 0.0:
+            zoom = float(self.cam.zoom_for_hfov(g.hfov_rad, clip=False))  # goal given as a field of view
+        if not all(np.isfinite([pan, tilt, zoom])):
+            h.reject("non_finite_goal", f"pan={pan} tilt={tilt} zoom={zoom}")
+            return
+        speeds = np.array([msg.pan_speed_rad_s, msg.tilt_speed_rad_s, msg.zoom_speed_per_s], dtype=float)
+        if np.any(~np.isfinite(speeds) | (speeds < 0)):
+            h.reject("bad_speed", f"speeds {speeds.tolist()} (max speed used)")
+        now = self._now_s()
+        step = msg.step
+        start = stamp_to_s(step.transition_start) if stamp_to_ns(step.transition_start) > 0 else None
+        if start is not None and start > now + MAX_FUTURE_STEP_S:
+            h.reject("bad_step", f"transition_start {start - now:.0f} s in the future")
+            return
+        dwell_end = stamp_to_s(step.dwell_end) if stamp_to_ns(step.dwell_end) > 0 else None
+        res = self.axes.command([pan, tilt, zoom], now, speeds, start, dwell_end)
+        if res.clipped:
+            h.reject(
+                "out_of_limit", f"goal ({pan:.3f}, {tilt:.3f}, {zoom:.3f}) clipped to {res.goal_ptz.round(3)}"
+            )
+        self.goal_hfov = float(self.cam.hfov_rad(res.goal_ptz[2]))
+        h.count("commands_accepted")
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_state(self) -> None:
+        now = self._now_s()
+        stamp = s_to_stamp(now) if now > 0 else self.get_clock().now().to_msg()
+        pan, tilt, zoom = (float(v) for v in self.axes.setting_at(now))
+        goal = self.axes.goal_ptz
+        msg = PtzState(camera_id=self.camera_id, mode=self.axes.mode_at(now))
+        msg.header.stamp = stamp
+        msg.header.frame_id = f"{self.camera_id}_mount"
+        msg.current = ptz_setting_msg(pan, tilt, zoom, float(self.cam.hfov_rad(zoom)))
+        msg.goal = ptz_setting_msg(goal[0], goal[1], goal[2], self.goal_hfov)
+        msg.time_to_goal_s = self.axes.time_to_goal_s(now)
+        if msg.mode == 2 and self.axes.dwell_end_s > 0:
+            msg.dwell_end = s_to_stamp(self.axes.dwell_end_s)
+        self.state_pub.publish(msg)
+        dt = 1e-3
+        vel = (self.axes.setting_at(now + dt) - self.axes.setting_at(now)) / dt
+        js = JointState(name=self.joint_names, position=[pan, tilt, zoom], velocity=[float(v) for v in vel])
+        js.header.stamp = stamp
+        self.joint_pub.publish(js)
+        f = camera_info_fields(self.cam, zoom)
+        info = CameraInfo(
+            width=f["width"],
+            height=f["height"],
+            distortion_model=f["distortion_model"],
+            d=f["d"],
+            k=f["k"],
+            r=f["r"],
+            p=f["p"],
+        )
+        info.header.stamp = stamp
+        info.header.frame_id = self.cam.optical_frame
+        self.info_pub.publish(info)
+
+    def _truth_at(self, t_s: float) -> tuple[list[str], np.ndarray, np.ndarray]:
+        msg = self._truth
+        if msg is None or abs(t_s - self._truth_t_s) > self.gt_timeout_s:
+            return [], np.zeros((0, 3)), np.zeros(0)
+        n = len(msg.targets)
+        ids = [tg.id for tg in msg.targets]
+        pos = np.array([[tg.position.x, tg.position.y, tg.position.z] for tg in msg.targets]).reshape(n, 3)
+        vel = np.array([[tg.velocity.x, tg.velocity.y, tg.velocity.z] for tg in msg.targets]).reshape(n, 3)
+        heights = np.array([tg.height_m for tg in msg.targets])
+        return ids, pos + vel * (t_s - self._truth_t_s), heights
+
+    def _capture_frame(self) -> None:
+        t = self._now_s()
+        if t <= 0.0:
+            return
+        if self.axes.transitioning(t):
+            self.health.count("frames_skipped_transitioning")
+            return
+        pan, tilt, zoom = (float(v) for v in self.axes.setting_at(t))
+        ids, pos, heights = self._truth_at(t)
+        fr = simulate_frame(
+            self.cam,
+            self.model,
+            pan,
+            tilt,
+            zoom,
+            ids,
+            pos,
+            heights,
+            *self._static,
+            self.rng,
+            autofocus=self.autofocus,
+        )
+        msg = DetectionArray(
+            camera_id=self.camera_id,
+            width_px=self.cam.width_px,
+            height_px=self.cam.height_px,
+            frame_index=self.frame_index,
+        )
+        msg.header.stamp = s_to_stamp(t)
+        msg.header.frame_id = self.cam.optical_frame
+        msg.ptz = ptz_setting_msg(pan, tilt, zoom, float(self.cam.hfov_rad(zoom)))
+        uv, cov = fr.uv_px.tolist(), fr.covariance_px2.reshape(-1, 4).tolist()
+        hpx, wpx, conf = fr.height_px.tolist(), fr.width_px.tolist(), fr.confidence.tolist()
+        msg.detections = [
+            Detection(
+                u_px=uv[k][0],
+                v_px=uv[k][1],
+                covariance_px2=cov[k],
+                height_px=hpx[k],
+                width_px=wpx[k],
+                confidence=conf[k],
+                ground_truth_id=fr.ground_truth_ids[k],
+            )
+            for k in range(len(fr))
+        ]
+        self.det_pub.publish(msg)
+        self.frame_index += 1
+        self.health.count("frames_published")
+        self.health.count("detections_published", len(fr))
+
+    def _publish_image(self) -> None:
+        from ptz_sim.render import render_view
+
+        t = self._now_s()
+        pan, tilt, zoom = (float(v) for v in self.axes.setting_at(t))
+        ids, pos, heights = self._truth_at(t)
+        img = render_view(
+            self.cam,
+            pan,
+            tilt,
+            zoom,
+            pos,
+            heights,
+            ids,
+            *self._static,
+            scale=self.image_scale,
+            transitioning=self.axes.transitioning(t),
+        )
+        msg = Image(
+            height=img.shape[0],
+            width=img.shape[1],
+            encoding="bgr8",
+            is_bigendian=0,
+            step=img.shape[1] * 3,
+            data=img.tobytes(),
+        )
+        msg.header.stamp = s_to_stamp(t) if t > 0 else self.get_clock().now().to_msg()
+        msg.header.frame_id = self.cam.optical_frame
+        self.image_pub.publish(msg)
+
+
+def main(args=None) -> int:
+    return run_node(CameraDriverNode, args)

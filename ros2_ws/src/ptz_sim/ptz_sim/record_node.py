@@ -1,0 +1,266 @@
+"""Recorder node: writes chosen topics as raw CDR to a Jazzy rosbag2 bag (metadata v9, MCAP).
+
+Topics by exact names, a regex, or all; new topics are discovered periodically. Each topic is
+subscribed raw (`raw=True`, no deserialisation) with a QoS compatible with every publisher found, and
+its real offered QoS profiles (node.get_publishers_info_by_topic) go into the bag's metadata, so a
+replay re-offers them (latched topics stay latched). The scenario and any custom key=value pairs are
+stored in metadata custom_data. Splits by size or duration on request. Never loses messages silently:
+middleware message-lost events and publisher sequence-number gaps are counted as drops and reported
+(log at close, diagnostics), as are write failures.
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ptz_common import params
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_sim.bag.qos import QosSpec
+from ptz_sim.bag.recording import SplitBagWriter, TopicFilter, TypeCatalog, to_rosbags_qos
+from ptz_sim.replay_node import load_msg_type
+
+_INFINITE_NS = 2**62
+
+
+def _ns(duration: Any) -> int | None:
+    ns = int(getattr(duration, "nanoseconds", 0))
+    return None if ns <= 0 or ns >= _INFINITE_NS else ns
+
+
+def spec_from_profile(q: QoSProfile) -> QosSpec:
+    """An rclpy QoSProfile (as a publisher offers it) -> QosSpec."""
+
+    def name(policy: Any, default: str) -> str:
+        n = getattr(policy, "name", "") or default
+        return n.lower()
+
+    return QosSpec(
+        history=name(q.history, "keep_last"),
+        depth=int(q.depth),
+        reliability=name(q.reliability, "reliable"),
+        durability=name(q.durability, "volatile"),
+        deadline_ns=_ns(q.deadline),
+        lifespan_ns=_ns(q.lifespan),
+        liveliness=name(q.liveliness, "system_default"),
+        liveliness_lease_ns=_ns(q.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions),
+    )
+
+
+def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
+    """A request every offer satisfies: reliable/transient_local only when all publishers offer it."""
+    reliable = bool(offers) and all(o.reliability == "reliable" for o in offers)
+    latched = bool(offers) and all(o.durability == "transient_local" for o in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
+
+class RecordNode(Node):
+    """Records topics to a bag; see the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("record", **kwargs)
+        self.health = NodeHealth(self, period_s=1.0)
+        h = self.health
+        p = lambda *a, **k: params.declare(self, *a, health=h, **k)  # noqa: E731
+        output = p("output", "", "Bag folder to create (must not exist); empty = ./record_<UTC time>.")
+        names = [t for t in p("topics", [""], "Topics to record (exact names).") if t]
+        regex = p("topics_regex", "", "Also record topics matching this regex (Python re).")
+        all_topics = p("all_topics", False, "Record every topic (except hidden ones unless include_hidden).")
+        exclude = p(
+            "exclude_regex",
+            "",
+            "Never record topics matching this regex (names given in `topics` are always recorded).",
+        )
+        include_hidden = p(
+            "include_hidden", False, "With all_topics, also /rosout, /parameter_events and hidden topics."
+        )
+        discovery_s = p(
+            "discovery_period_s", 0.5, "Period of topic discovery [s].", min_value=0.05, max_value=60.0
+        )
+        max_bytes = p(
+            "max_bag_size_bytes", 0, "Split when a file exceeds this size [bytes] (0 = never).", min_value=0
+        )
+        max_dur = p(
+            "max_bag_duration_s",
+            0.0,
+            "Split when a file spans this much time [s] (0 = never).",
+            min_value=0.0,
+        )
+        scenario = p("scenario", "", "Scenario name or YAML text stored as custom_data 'scenario'.")
+        custom = [c for c in p("custom_data", [""], "More 'key=value' pairs for custom_data.") if c]
+        self.depth = p(
+            "queue_depth", 1000, "Subscription queue depth (keep_last).", min_value=1, max_value=100000
+        )
+        try:
+            self.filter = TopicFilter(names, regex, all_topics, exclude, include_hidden)
+        except Exception as exc:  # noqa: BLE001 - a bad regex must not kill the node
+            h.reject("bad_parameter", f"topic regex: {exc}")
+            self.filter = TopicFilter(names, "", all_topics, "", include_hidden)
+        if not (names or regex or all_topics):
+            self.get_logger().warning(
+                "no topics chosen (topics, topics_regex or all_topics): recording nothing"
+            )
+        custom_data = {}
+        if scenario:
+            custom_data["scenario"] = scenario
+        for item in custom:
+            k, sep, v = item.partition("=")
+            if not sep or not k:
+                h.reject("bad_parameter", f"custom_data item {item!r} is not key=value")
+                continue
+            custom_data[k.strip()] = v
+        path = Path(output) if output else Path(f"record_{datetime.now(UTC):%Y%m%d_%H%M%S}")
+        self.writer = SplitBagWriter(
+            path.expanduser(),
+            max_bytes=max_bytes,
+            max_duration_ns=round(max_dur * 1e9),
+            custom_data=custom_data,
+        )
+        self.catalog = TypeCatalog()
+        self.subs: dict[str, Any] = {}
+        self.ignored: dict[str, str] = {}
+        self.lost_events: dict[str, int] = {}
+        self.seq_gaps: dict[str, int] = {}
+        self.write_errors = 0
+        self._last_seq: dict[str, int] = {}
+        self._single_pub: set[str] = set()
+        self.received = 0
+        h.add_provider(self._stats)
+        self._discover()
+        self.create_timer(discovery_s, self._discover)
+        self.get_logger().info(f"recording to {self.writer.path}")
+
+    # --- discovery --------------------------------------------------------------------------
+    def _discover(self) -> None:
+        for topic in self.subs:
+            if self.count_publishers(topic) == 1:
+                self._single_pub.add(topic)
+            else:
+                self._single_pub.discard(topic)
+                self._last_seq.pop(topic, None)
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subs or topic in self.ignored or not self.filter.wants(topic):
+                continue
+            if len(types) != 1:
+                self.get_logger().warning(f"topic {topic} has several types {types}; recording {types[0]}")
+            msgtype = types[0]
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue  # subscribers only so far; look again next period
+            offers = [spec_from_profile(i.qos_profile) for i in infos]
+            try:
+                msg_cls = load_msg_type(msgtype)
+                msgdef, rihs01 = self.catalog.definition(msgtype)
+            except Exception as exc:  # noqa: BLE001 - an unknown type is skipped, never fatal
+                self.ignored[topic] = f"type {msgtype} unavailable ({exc})"
+                self.get_logger().warning(f"not recording {topic}: type {msgtype} unavailable ({exc})")
+                self.health.count("skipped_topics")
+                continue
+            self.writer.add_topic(topic, msgtype, msgdef, rihs01, [to_rosbags_qos(o) for o in offers])
+            events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info))
+            self.subs[topic] = self.create_subscription(
+                msg_cls,
+                topic,
+                lambda data, info, t=topic: self._on_msg(t, data, info),
+                subscription_qos(offers, self.depth),
+                raw=True,
+                event_callbacks=events,
+            )
+            if len(infos) == 1:
+                self._single_pub.add(topic)
+            self.get_logger().info(f"recording {topic} [{msgtype}] from {len(infos)} publisher(s)")
+
+    # --- messages ---------------------------------------------------------------------------
+    def _on_msg(self, topic: str, data: bytes, info: Any) -> None:
+        t_ns = self.get_clock().now().nanoseconds
+        self.received += 1
+        # Sequence numbers are per publisher and rclpy gives no publisher id, so gaps are only
+        # meaningful on topics with a single publisher (checked at each discovery period).
+        seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
+        if topic in self._single_pub and isinstance(seq, int) and 0 < seq < 2**63:
+            last = self._last_seq.get(topic)
+            if last is not None and seq > last + 1:
+                self.seq_gaps[topic] = self.seq_gaps.get(topic, 0) + (seq - last - 1)
+                self.health.reject("dropped", f"{topic}: {seq - last - 1} messages missed (sequence gap)")
+            self._last_seq[topic] = seq
+        try:
+            self.writer.write(topic, t_ns, data)
+        except Exception as exc:  # noqa: BLE001 - counted and reported, the recording goes on
+            self.write_errors += 1
+            self.health.reject("write_failed", f"{topic}: {exc!r}")
+
+    def _on_lost(self, topic: str, info: Any) -> None:
+        n = int(getattr(info, "total_count_change", 1) or 1)
+        self.lost_events[topic] = self.lost_events.get(topic, 0) + n
+        self.health.reject("dropped", f"{topic}: middleware reports {n} lost message(s)")
+
+    @property
+    def dropped(self) -> int:
+        """Messages known lost: middleware events + sequence gaps + write failures."""
+        return sum(self.lost_events.values()) + sum(self.seq_gaps.values()) + self.write_errors
+
+    def _stats(self) -> dict[str, object]:
+        return {
+            "recorded": self.writer.total,
+            "topics": len(self.subs),
+            "dropped": self.dropped,
+            "files": self.writer.split_index + 1,
+            "path": str(self.writer.path),
+        }
+
+    def close(self) -> None:
+        """Finish the bag (idempotent) and report counts and drops."""
+        if self.writer.closed:
+            return
+        for s in list(self.subs.values()):
+            self.destroy_subscription(s)
+        path = self.writer.close()
+        log = self.get_logger()
+        log.info(
+            f"bag {path}: {self.writer.total} messages on {len(self.writer.counts)} topics in "
+            f"{len(self.writer.files)} file(s)"
+        )
+        if self.dropped:
+            log.error(
+                f"{self.dropped} message(s) were lost: middleware {self.lost_events}, sequence gaps "
+                f"{self.seq_gaps}, write failures {self.write_errors}"
+            )
+        for topic, why in self.ignored.items():
+            log.warning(f"topic {topic} was not recorded: {why}")
+
+    def destroy_node(self) -> None:
+        try:
+            self.close()
+        finally:
+            super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point (console script record_node); exit code 1 when messages were lost."""
+    holder: dict[str, RecordNode] = {}
+
+    def factory() -> RecordNode:
+        holder["node"] = RecordNode()
+        return holder["node"]
+
+    code = run_node(factory, args)
+    node = holder.get("node")
+    if code == 0 and node is not None and node.dropped:
+        code = 1
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,415 @@
+"""Replay node: plays a rosbag2 bag (MCAP or sqlite3, metadata v4-9, or a single .mcap/.db3).
+
+Thin adapter over ptz_sim.bag: messages are published as the bag's raw CDR bytes
+(`publisher.publish(bytes)`, no deserialisation) with the recorded timing divided by `rate`, from a
+dedicated playback thread (so timing does not depend on executor load). QoS per topic comes from the
+recorded offered profiles (latched topics stay transient_local) with overrides. Services (node
+private): ~/pause, ~/resume, ~/play_next (std_srvs/Trigger), ~/seek (ptz_msgs/Seek),
+~/set_rate (ptz_msgs/SetRate). With publish_clock, /clock (rosgraph_msgs/Clock) carries the bag time
+for nodes on use_sim_time. A bag with problems (truncated, corrupt, unsupported serialization) plays
+what is readable, then the node reports the problems and exits non-zero.
+"""
+
+from __future__ import annotations
+
+import importlib
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import rclpy
+import yaml
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from ptz_common import params
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_msgs.srv import Seek, SetRate
+from ptz_sim.bag import (
+    BagError,
+    PlaybackOptions,
+    Player,
+    QosError,
+    QosSpec,
+    open_bag,
+    parse_remaps,
+    plan_indices,
+    playback_qos,
+    select_topics,
+    window_ns,
+)
+
+NS = 1_000_000_000
+
+
+def load_msg_type(type_name: str) -> Any:
+    """'pkg/msg/Type' (or 'pkg/srv/Type_Event', 'pkg/Type') -> the installed Python message class."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ImportError(f"malformed type name {type_name!r}")
+    pkg, kind, name = parts
+    module = importlib.import_module(f"{pkg}.{kind}")
+    if hasattr(module, name):
+        return getattr(module, name)
+    base, _, suffix = name.rpartition("_")
+    if base and hasattr(module, base) and hasattr(getattr(module, base), suffix):
+        return getattr(getattr(module, base), suffix)  # e.g. test_msgs.srv.BasicTypes.Event
+    raise ImportError(f"{pkg}.{kind} has no {name}")
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    """QosSpec (names) -> rclpy QoSProfile."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if spec.history == "keep_all" else HistoryPolicy.KEEP_LAST,
+        depth=max(1, spec.depth),
+        reliability=(
+            ReliabilityPolicy.BEST_EFFORT if spec.reliability == "best_effort" else ReliabilityPolicy.RELIABLE
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL
+            if spec.durability == "transient_local"
+            else DurabilityPolicy.VOLATILE
+        ),
+    )
+
+
+class ReplayNode(Node):
+    """Publishes a bag's messages; see the module docstring."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("replay", **kwargs)
+        self.health = NodeHealth(self, period_s=1.0)
+        h = self.health
+        p = lambda *a, **k: params.declare(self, *a, health=h, **k)  # noqa: E731
+        bag_path = p("bag_path", "", "rosbag2 folder, or a single .mcap/.db3 file, to play.")
+        self.opts = PlaybackOptions(
+            topics=[t for t in p("topics", [""], "Topics to play (exact names); empty = all.") if t],
+            topics_regex=p("topics_regex", "", "Also play topics matching this regex (Python re)."),
+            exclude_topics=[t for t in p("exclude_topics", [""], "Topics never played.") if t],
+            exclude_regex=p("exclude_regex", "", "Do not play topics matching this regex."),
+            start_offset_s=p(
+                "start_offset_s", 0.0, "Start this many seconds after the bag start.", min_value=0.0
+            ),
+            duration_s=p("duration_s", 0.0, "Play this many bag seconds (0 = to the end).", min_value=0.0),
+            until_ns=p(
+                "until_ns", 0, "Stop at this bag time, ns since the epoch (0 = no limit).", min_value=0
+            ),
+            loop=p("loop", False, "Start over at the end."),
+            rate=p(
+                "rate",
+                1.0,
+                "Playback rate factor (1 = recorded timing, 0 = as fast as possible).",
+                min_value=0.0,
+                max_value=1000.0,
+            ),
+            start_paused=p("start_paused", False, "Start paused (use ~/resume or ~/play_next)."),
+        )
+        remap_items = p("remap", [""], "Topic remaps 'from:=to' applied to published topics.")
+        self.publish_clock = p("publish_clock", False, "Publish the bag time on /clock.")
+        clock_hz = p(
+            "clock_hz", 100.0, "Rate of /clock messages while playing [Hz].", min_value=1.0, max_value=10000.0
+        )
+        qos_path = p(
+            "qos_overrides_path",
+            "",
+            "YAML file {topic: {reliability, durability, history,"
+            " depth}} overriding the recorded QoS (like ros2 bag play's).",
+        )
+        qos_yaml = p("qos_overrides_yaml", "", "The same overrides inline, as a YAML string.")
+        progress_s = p(
+            "progress_period_s",
+            1.0,
+            "Period of the progress log line [s] (0 = off).",
+            min_value=0.0,
+            max_value=3600.0,
+        )
+        self.exit_on_end = p("exit_on_end", True, "Shut the process down when playback ends.")
+        delay_s = p(
+            "delay_s", 0.0, "Wall seconds to wait before playing (discovery).", min_value=0.0, max_value=600.0
+        )
+        try:
+            self.opts.remap = parse_remaps(remap_items)
+        except ValueError as exc:
+            h.reject("bad_parameter", str(exc))
+        if not bag_path:
+            raise BagError("parameter bag_path is empty: give the bag folder or .mcap/.db3 file")
+
+        self.bag = open_bag(Path(bag_path).expanduser())
+        log = self.get_logger()
+        for w in self.bag.warnings:
+            log.warning(f"bag: {w}")
+        for prob in self.bag.problems:
+            log.error(f"bag problem: {prob}")
+        if self.bag.problems:
+            log.error(
+                f"bag {bag_path} has {len(self.bag.problems)} problem(s): playing what is "
+                "readable, then exiting non-zero"
+            )
+        overrides = self._load_overrides(qos_path, qos_yaml)
+
+        topic_ids, notes = select_topics(self.bag, self.opts)
+        for n in notes:
+            log.warning(n)
+        self.publishers_by_topic: dict[int, Any] = {}
+        self.qos_used: dict[str, QosSpec] = {}  # bag topic name -> QoS published with
+        self.skipped: dict[str, str] = {}
+        for info in self.bag.topics:
+            if info.unplayable is not None and info.index not in topic_ids:
+                self.skipped[info.name] = info.unplayable
+        for ti in topic_ids:
+            info = self.bag.topics[ti]
+            try:
+                msg_type = load_msg_type(info.type)
+            except (ImportError, AttributeError, ValueError) as exc:
+                self.skipped[info.name] = f"type {info.type} cannot be loaded ({exc})"
+                log.warning(f"skipping topic {info.name}: type {info.type} cannot be loaded ({exc})")
+                h.count("skipped_topics")
+                continue
+            out_name = self.opts.remap.get(info.name, info.name)
+            try:
+                spec, note = playback_qos(
+                    info.offered_qos, overrides.get(info.name) or overrides.get(out_name)
+                )
+            except QosError as exc:
+                h.reject("bad_qos_override", f"{info.name}: {exc}")
+                spec, note = playback_qos(info.offered_qos)
+            if note:
+                log.warning(f"topic {info.name}: {note}")
+            try:
+                self.publishers_by_topic[ti] = self.create_publisher(msg_type, out_name, qos_profile(spec))
+            except Exception as exc:  # noqa: BLE001 - e.g. an invalid topic name after remap
+                self.skipped[info.name] = f"cannot publish on {out_name!r} ({exc})"
+                log.error(f"skipping topic {info.name}: cannot publish on {out_name!r} ({exc})")
+                continue
+            self.qos_used[info.name] = spec
+        self.plan = plan_indices(self.bag, list(self.publishers_by_topic), self.opts)
+        begin_ns, end_ns = window_ns(self.bag, self.opts)
+        self.window = (begin_ns, end_ns)
+        self.player = Player(
+            self.bag.t_ns[self.plan],
+            rate=self.opts.rate,
+            loop=self.opts.loop,
+            paused=self.opts.start_paused,
+            begin_ns=begin_ns,
+        )
+        self.published = 0
+        self.publish_log: list[tuple[int, int]] = []  # (plan position, wall monotonic ns) for tests
+        self.exit_code = 0
+        self.done = threading.Event()
+        self._cond = threading.Condition()
+        self._stop = False
+        self._last_clock_ns = 0
+        self._clock_pub = (
+            self.create_publisher(Clock, "/clock", QoSProfile(depth=1)) if self.publish_clock else None
+        )
+        if self._clock_pub is not None:
+            self.create_timer(1.0 / clock_hz, self._on_clock_timer)
+        if progress_s > 0:
+            self.create_timer(progress_s, self._log_progress)
+        self.create_service(Trigger, "~/pause", self._srv_pause)
+        self.create_service(Trigger, "~/resume", self._srv_resume)
+        self.create_service(Trigger, "~/play_next", self._srv_play_next)
+        self.create_service(Seek, "~/seek", self._srv_seek)
+        self.create_service(SetRate, "~/set_rate", self._srv_set_rate)
+        h.add_provider(
+            lambda: {
+                "published": self.published,
+                "planned": len(self.plan),
+                "skipped_topics": len(self.skipped),
+                "bag_problems": len(self.bag.problems),
+                "paused": self.player.paused,
+                "rate": self.player.rate,
+            }
+        )
+        log.info(
+            f"playing {bag_path}: {len(self.plan)} of {self.bag.message_count} messages on "
+            f"{len(self.publishers_by_topic)} topics, storage {self.bag.storage_id}, metadata "
+            f"version {self.bag.version}, rate {self.opts.rate:g}"
+            f"{', looping' if self.opts.loop else ''}{', paused' if self.opts.start_paused else ''}"
+        )
+        self._delay_s = delay_s
+        self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
+        self._thread.start()
+
+    # --- configuration ----------------------------------------------------------------------
+    def _load_overrides(self, path: str, text: str) -> dict[str, dict[str, Any]]:
+        out: dict[str, dict[str, Any]] = {}
+        for src, content in (
+            ("qos_overrides_path", Path(path).read_text() if path and Path(path).exists() else None),
+            ("qos_overrides_yaml", text or None),
+        ):
+            if src == "qos_overrides_path" and path and content is None:
+                self.health.reject("bad_parameter", f"qos_overrides_path {path} does not exist")
+            if not content:
+                continue
+            try:
+                doc = yaml.safe_load(content) or {}
+                if not isinstance(doc, dict) or not all(isinstance(v, dict) for v in doc.values()):
+                    raise ValueError("expected {topic: {policy: value}}")
+                out.update({str(k): v for k, v in doc.items()})
+            except (yaml.YAMLError, ValueError) as exc:
+                self.health.reject("bad_parameter", f"{src}: {exc}")
+        return out
+
+    # --- playback thread --------------------------------------------------------------------
+    def _run(self) -> None:
+        if self._delay_s > 0:
+            with self._cond:
+                self._cond.wait_for(lambda: self._stop, timeout=self._delay_s)
+                if not self._stop:
+                    self.player.seek(self.player.begin_ns)  # re-anchor after the delay
+        while True:
+            with self._cond:
+                if self._stop:
+                    return
+                wait = self.player.wait_s()
+                if wait is None:
+                    if self.player.finished:
+                        break
+                    self._cond.wait(0.5)  # paused: woken by a service call
+                    continue
+                if wait > 0:
+                    self._cond.wait(min(wait, 0.5))
+                    continue
+                pos = self.player.pop()
+            self._publish(pos)
+        self._finish()
+
+    def _publish(self, pos: int) -> None:
+        idx = int(self.plan[pos])
+        t_ns = int(self.bag.t_ns[idx])
+        if self._clock_pub is not None:
+            self._send_clock(t_ns)
+        try:
+            self.publishers_by_topic[int(self.bag.topic_index[idx])].publish(self.bag.data[idx])
+        except Exception as exc:  # noqa: BLE001 - a failed publish (e.g. at shutdown) is counted, not fatal
+            self.health.reject("publish_failed", repr(exc))
+            return
+        self.publish_log.append((pos, time.monotonic_ns()))
+        self.published += 1
+
+    def _send_clock(self, bag_ns: int) -> None:
+        bag_ns = max(bag_ns, self._last_clock_ns)  # /clock never goes back (except on seek/loop)
+        self._last_clock_ns = bag_ns
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(bag_ns, NS)
+        try:
+            self._clock_pub.publish(msg)
+        except Exception as exc:  # noqa: BLE001
+            self.health.reject("publish_failed", repr(exc))
+
+    def _on_clock_timer(self) -> None:
+        with self._cond:
+            if self.player.paused and self._last_clock_ns:
+                return
+            now = self.player.bag_now_ns()
+        self._send_clock(now)
+
+    def _finish(self) -> None:
+        log = self.get_logger()
+        log.info(f"playback finished: {self.published} messages published")
+        for name, why in self.skipped.items():
+            log.warning(f"topic {name} was not played: {why}")
+        if self.bag.problems:
+            log.error(
+                f"bag {self.bag.path} had {len(self.bag.problems)} problem(s); played what was "
+                "readable:\n  " + "\n  ".join(self.bag.problems)
+            )
+            self.exit_code = 1
+        elif not self.publishers_by_topic and self.bag.message_count:
+            log.error("no topic of the bag could be played (see the warnings above)")
+            self.exit_code = 1
+        self.done.set()
+        if self.exit_on_end:
+            rclpy.try_shutdown(context=self.context)
+
+    def _log_progress(self) -> None:
+        with self._cond:
+            pl = self.player
+            pos, now = pl.cursor, pl.bag_now_ns()
+            paused, rate = pl.paused, pl.rate
+        begin, _ = self.window
+        end = int(self.bag.t_ns[self.plan[-1]]) if len(self.plan) else begin
+        span = max(end - begin, 1)
+        frac = min(max((now - begin) / span, 0.0), 1.0)
+        self.get_logger().info(
+            f"[{'paused' if paused else 'playing'}] bag time {(now - begin) / NS:8.2f} / {span / NS:.2f} s "
+            f"({100 * frac:5.1f} %), {pos}/{len(self.plan)} msgs, rate {rate:g}x"
+        )
+
+    # --- services ---------------------------------------------------------------------------
+    def _control(self, fn) -> tuple[bool, str]:
+        with self._cond:
+            try:
+                msg = fn()
+            except ValueError as exc:
+                return False, str(exc)
+            self._cond.notify_all()
+        return True, msg or "ok"
+
+    def _srv_pause(self, _req, resp):
+        resp.success, resp.message = self._control(lambda: self.player.pause())
+        return resp
+
+    def _srv_resume(self, _req, resp):
+        resp.success, resp.message = self._control(lambda: self.player.resume())
+        return resp
+
+    def _srv_play_next(self, _req, resp):
+        with self._cond:
+            if not self.player.paused:
+                resp.success, resp.message = False, "play_next works only while paused"
+                return resp
+            pos = self.player.play_next()
+        if pos is None:
+            resp.success, resp.message = False, "no message left to play"
+            return resp
+        self._publish(pos)
+        resp.success, resp.message = True, f"published message {pos + 1}/{len(self.plan)}"
+        if self.player.finished and self.player.cursor >= len(self.plan):
+            with self._cond:
+                self._cond.notify_all()
+        return resp
+
+    def _srv_seek(self, req, resp):
+        t_ns = int(req.time.sec) * NS + int(req.time.nanosec)
+        resp.success, resp.message = self._control(lambda: self.player.seek(t_ns))
+        if resp.success:
+            resp.message = f"now at message {self.player.cursor + 1}/{len(self.plan)}"
+        return resp
+
+    def _srv_set_rate(self, req, resp):
+        resp.success, resp.message = self._control(lambda: self.player.set_rate(float(req.rate)))
+        return resp
+
+    def destroy_node(self) -> None:
+        with self._cond:
+            self._stop = True
+            self._cond.notify_all()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point (console script replay_node); exit code 1 when the bag had problems."""
+    holder: dict[str, ReplayNode] = {}
+
+    def factory() -> ReplayNode:
+        holder["node"] = ReplayNode()
+        return holder["node"]
+
+    code = run_node(factory, args)
+    if code == 0 and "node" in holder:
+        code = holder["node"].exit_code
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

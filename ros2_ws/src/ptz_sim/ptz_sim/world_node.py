@@ -1,0 +1,208 @@
+"""World node: advances a scenario's ground truth and publishes it with simulated GPS (issue 3).
+
+Publishes ``/ground_truth`` (ptz_msgs/GroundTruthArray, evaluation only), ``/gps/<unit_id>/fix``
+(sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance) and, with ``publish_clock``, ``/clock`` so
+the graph (started with use_sim_time) runs at ``rate`` x real time. Subscribes to every scenario
+camera's ``/<camera_id>/ptz/state`` to fill TargetState.visible_from.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import NavSatFix, NavSatStatus
+
+from ptz_common import params
+from ptz_common.conversions import s_to_stamp
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_core.scenario import ScenarioError, load_scenario
+from ptz_core.world import GpsFix, World
+from ptz_msgs.msg import GroundTruthArray, PtzState, TargetState
+from ptz_msgs.srv import SetRate
+
+
+class WorldNode(Node):
+    """Thin adapter around ptz_core.world.World (ground truth, GPS) with an optional sim clock."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("world", **kwargs)
+        self.health = NodeHealth(self)
+        h = self.health
+        self.scenario_name = params.declare(
+            self, "scenario", "exercise",
+            "Scenario: built-in name (exercise, lab, hallway), 'generated:cameras=8,targets=30,...' "
+            "or a YAML path.",
+            health=h)  # fmt: skip
+        self.seed = params.declare(
+            self,
+            "seed",
+            0,
+            "Random seed of GPS noise and dropouts.",
+            min_value=0,
+            max_value=2**31 - 1,
+            health=h,
+        )
+        self.rate = params.declare(
+            self,
+            "rate",
+            1.0,
+            "Sim-time factor with publish_clock (1 = real time).",
+            min_value=0.01,
+            max_value=100.0,
+            health=h,
+        )
+        self.publish_clock = params.declare(
+            self, "publish_clock", False, "Publish /clock (sim time) for nodes running with use_sim_time.",
+            health=h)  # fmt: skip
+        self.clock_rate_hz = params.declare(
+            self,
+            "clock_rate_hz",
+            100.0,
+            "Wall-clock rate of /clock ticks, Hz.",
+            min_value=1.0,
+            max_value=1000.0,
+            health=h,
+        )
+        self.clock_start_s = params.declare(
+            self, "clock_start_s", 0.0,
+            "ROS time (s) of scenario t = 0 with publish_clock; 0 = the wall-clock time at start.",
+            min_value=0.0, health=h)  # fmt: skip
+        self.gt_rate_hz = params.declare(
+            self,
+            "ground_truth_rate_hz",
+            30.0,
+            "Rate of /ground_truth, Hz.",
+            min_value=1.0,
+            max_value=200.0,
+            health=h,
+        )
+        self.loop = params.declare(self, "loop", False, "Restart the scenario when it ends.", health=h)
+        self.visibility_threshold = params.declare(
+            self, "visibility_threshold", 0.75, "Surrogate visibility to list a camera in visible_from.",
+            min_value=0.0, max_value=1.0, health=h)  # fmt: skip
+        self.world: World | None = None
+        try:
+            sc = load_scenario(self.scenario_name, seed=self.seed)
+            self.world = World(sc, seed=self.seed, loop=self.loop)
+        except ScenarioError as exc:
+            self.get_logger().error(f"cannot load scenario: {exc}")
+            h.reject("bad_scenario", str(exc))
+            h.set_value("fault", str(exc))
+            return
+        clock = f"sim x{self.rate}" if self.publish_clock else "ROS"
+        self.get_logger().info(
+            f"scenario '{sc.name}': {len(sc.cameras)} cameras, {len(sc.targets)} targets, "
+            f"{len(sc.gps_units)} GPS units, {sc.duration_s:.0f} s; clock {clock}"
+        )
+        self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth", 10)
+        self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"/gps/{u.id}/fix", 10) for u in sc.gps_units}
+        self.camera_settings: dict[str, tuple[float, float, float]] = {}
+        for c in sc.cameras:
+            self.create_subscription(
+                PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), 10
+            )
+        self._next_gt_s = 0.0
+        self._t0_ros_s: float | None = None
+        if self.publish_clock:
+            if self.get_parameter("use_sim_time").value:
+                self.get_logger().warning(
+                    "publish_clock with use_sim_time: the world is the clock; use_sim_time off"
+                )
+                self.set_parameters([Parameter("use_sim_time", value=False)])
+            self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
+            self._t0_ros_s = self.clock_start_s if self.clock_start_s > 0 else time.time()
+            self._wall0 = time.monotonic()
+            self._sim_at_wall0 = 0.0
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.create_timer(1.0 / self.clock_rate_hz, self._tick_clock, clock=steady)
+        else:
+            self.create_timer(1.0 / max(self.gt_rate_hz, 10.0), self._tick_ros)
+        self._last_t_s = 0.0
+        self.create_service(SetRate, "~/set_rate", self._on_set_rate)
+        h.add_provider(lambda: {"sim_time_s": f"{self._last_t_s:.3f}", "gps_dropped": self.world.gps.dropped})
+
+    # ------------------------------------------------------------------ time
+    def _sim_t_s(self) -> float:
+        return self._sim_at_wall0 + self.rate * (time.monotonic() - self._wall0)
+
+    def _tick_clock(self) -> None:
+        t = self._sim_t_s()
+        self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s + t)))
+        self._step(t)
+
+    def _tick_ros(self) -> None:
+        now = self.get_clock().now().nanoseconds * 1e-9
+        if now <= 0.0:  # sim time not started yet
+            return
+        if self._t0_ros_s is None:
+            self._t0_ros_s = now
+        self._step(now - self._t0_ros_s)
+
+    def _on_set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
+        if not self.publish_clock:
+            response.success, response.message = False, "rate applies only with publish_clock"
+        elif not (np.isfinite(request.rate) and 0.01 <= request.rate <= 100.0):
+            response.success, response.message = False, f"rate must be in [0.01, 100], got {request.rate}"
+            self.health.reject("bad_rate", response.message)
+        else:
+            self._sim_at_wall0, self._wall0 = self._sim_t_s(), time.monotonic()
+            self.rate = float(request.rate)
+            response.success, response.message = True, f"rate {self.rate}"
+        return response
+
+    # ------------------------------------------------------------------ publishing
+    def _on_state(self, camera_id: str, msg: PtzState) -> None:
+        c = msg.current
+        vals = (c.pan_rad, c.tilt_rad, c.zoom)
+        if not all(np.isfinite(vals)) or c.zoom < 1.0:
+            self.health.reject("bad_ptz_state", f"{camera_id}: {vals}")
+            return
+        self.camera_settings[camera_id] = vals
+
+    def _step(self, t_s: float) -> None:
+        self._last_t_s = t_s
+        assert self.world is not None
+        if t_s >= self._next_gt_s:
+            self._publish_ground_truth(t_s)
+            self._next_gt_s = max(self._next_gt_s + 1.0 / self.gt_rate_hz, t_s)
+        for fix in self.world.gps.fixes_until(t_s, time_map=self.world.scenario_time_s):
+            self._publish_fix(fix)
+
+    def _stamp(self, t_s: float):
+        return s_to_stamp(self._t0_ros_s + t_s)
+
+    def _publish_ground_truth(self, t_s: float) -> None:
+        truth = self.world.ground_truth(t_s)
+        vis = self.world.visible_from(truth, dict(self.camera_settings), self.visibility_threshold)
+        msg = GroundTruthArray()
+        msg.header.stamp = self._stamp(t_s)
+        msg.header.frame_id = "map"
+        for i, tid in enumerate(truth.ids):
+            ts = TargetState(id=tid, height_m=float(truth.heights_m[i]), visible_from=vis[i])
+            ts.position.x, ts.position.y, ts.position.z = (float(v) for v in truth.positions_m[i])
+            ts.velocity.x, ts.velocity.y, ts.velocity.z = (float(v) for v in truth.velocities_m_s[i])
+            msg.targets.append(ts)
+        self.gt_pub.publish(msg)
+        self.health.count("ground_truth_published")
+
+    def _publish_fix(self, fix: GpsFix) -> None:
+        msg = NavSatFix()
+        msg.header.stamp = self._stamp(fix.t_s)
+        msg.header.frame_id = fix.unit_id
+        msg.status.status = NavSatStatus.STATUS_FIX
+        msg.status.service = NavSatStatus.SERVICE_GPS
+        msg.latitude, msg.longitude, msg.altitude = fix.lat_deg, fix.lon_deg, fix.alt_m
+        msg.position_covariance = [float(v) for v in fix.covariance_enu_m2.ravel()]
+        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+        self.gps_pubs[fix.unit_id].publish(msg)
+        self.health.count("gps_fixes_published")
+
+
+def main(args=None) -> int:
+    return run_node(WorldNode, args)

@@ -1,0 +1,148 @@
+"""In-process evaluation of the tracker core on a scenario (no ROS): simulate, track, score.
+
+Detections come from the simulator's ROS-free ptz_core.measurement.simulate_frame (the driver node
+uses the same function), GPS fixes from the scenario's GpsUnitSpec (rate, horizontal/vertical noise,
+dropout).  Cameras are "wide static": zoom 1, each aimed at the centre of the scenario's extent.
+Scores: position RMSE over matched (track, target) pairs and CLEAR-MOT (MOTA, MOTP, IDSW, FP, FN)
+computed with py-motmetrics against ground truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ptz_core import geodesy
+from ptz_core.measurement import simulate_frame
+from ptz_core.scenario import Scenario
+from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
+from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
+
+
+def wide_static_settings(sc: Scenario) -> dict[str, tuple[float, float, float]]:
+    """Zoom-1 setting of each camera aimed at the extent's centre at person height (clipped to limits)."""
+    xmin, xmax, ymin, ymax = (float(v) for v in sc.extent_m)
+    centre = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, sc.ground_z_m + 0.9])
+    out = {}
+    for spec in sc.cameras:
+        cam = spec.model
+        pan, tilt = cam.look_at(centre)
+        p, t, z = cam.clip_setting(float(pan), float(tilt), 1.0)
+        out[cam.camera_id] = (float(p), float(t), float(z))
+    return out
+
+
+@dataclass
+class EvalResult:
+    """Outcome of one evaluation run."""
+
+    rmse_m: float
+    n_matched: int
+    mota: float
+    motp_m: float
+    idsw: int
+    fp: int
+    fn: int
+    n_gt: int
+    summary: dict = field(default_factory=dict)
+    tracker: Tracker | None = None
+
+
+def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int,
+                       settings: dict[str, tuple[float, float, float]] | None = None,
+                       duration_s: float | None = None) -> list[CameraFrame | GpsFix]:
+    """Time-ordered camera frames and GPS fixes of the scenario."""
+    rng = np.random.default_rng(seed)
+    settings = settings or wide_static_settings(sc)
+    T = float(duration_s if duration_s is not None else sc.duration_s)
+    events: list[tuple[float, int, object]] = []
+    if use_cameras:
+        for ci, spec in enumerate(sc.cameras):
+            pan, tilt, zoom = settings[spec.id]
+            phase = rng.uniform(0, 1.0 / spec.frame_rate_hz)
+            for k, t in enumerate(np.arange(phase, T, 1.0 / spec.frame_rate_hz)):
+                events.append((float(t), ci, ("cam", spec, k, pan, tilt, zoom)))
+    if use_gps:
+        for ui, unit in enumerate(sc.gps_units):
+            phase = rng.uniform(0, 1.0 / unit.rate_hz)
+            for t in np.arange(phase, T, 1.0 / unit.rate_hz):
+                events.append((float(t), 1000 + ui, ("gps", unit)))
+    events.sort(key=lambda e: (e[0], e[1]))
+    out: list[CameraFrame | GpsFix] = []
+    for t, _, ev in events:
+        ids, pos, _, heights = sc.target_states_with_heights(t)
+        if ev[0] == "cam":
+            _, spec, k, pan, tilt, zoom = ev
+            fd = simulate_frame(spec.model, spec.detection, pan, tilt, zoom, ids, pos, heights,
+                                sc.occluder_min_m, sc.occluder_max_m, rng)
+            out.append(CameraFrame(spec.id, t, pan, tilt, zoom, fd.uv_px, fd.covariance_px2,
+                                   list(fd.ground_truth_ids), k))
+        else:
+            unit = ev[1]
+            if unit.target_id not in ids or rng.random() < unit.dropout_prob:
+                continue
+            p = pos[ids.index(unit.target_id)]
+            sig = np.array([unit.noise_std_m, unit.noise_std_m, unit.vertical_noise_std_m])
+            enu = p + sig * rng.standard_normal(3)
+            lat, lon, alt = geodesy.enu_to_wgs84(enu, sc.datum)
+            out.append(GpsFix(unit.id, t, float(lat), float(lon), float(alt), np.diag(sig**2),
+                              COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, unit.target_id))
+    return out
+
+
+def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed: int = 0,
+             config: TrackerConfig | None = None, eval_rate_hz: float = 5.0, match_distance_m: float = 2.0,
+             duration_s: float | None = None, confirmed_only: bool = True) -> EvalResult:
+    """Run the tracker on the scenario and score it with py-motmetrics (Euclidean distance, metres)."""
+    import motmetrics as mm
+
+    cfg = config or TrackerConfig(seed=seed)
+    settings = wide_static_settings(sc)
+    tr = Tracker([c.model for c in sc.cameras], cfg, datum=tuple(float(v) for v in sc.datum))
+    stream = measurement_stream(sc, use_cameras, use_gps, seed, settings, duration_s)
+    acc = mm.MOTAccumulator(auto_id=True)
+    T = float(duration_s if duration_s is not None else sc.duration_s)
+    eval_times = list(np.arange(1.0, T, 1.0 / eval_rate_hz))
+    gt_num: dict[str, int] = {}
+    hyp_num: dict[str, int] = {}
+    k = 0
+    for t_eval in eval_times:
+        while k < len(stream) and stream[k].t_s <= t_eval:
+            m = stream[k]
+            if isinstance(m, CameraFrame):
+                tr.add_camera_frame(m)
+            else:
+                tr.add_gps_fix(m)
+            k += 1
+        ids, pos, _ = sc.target_states(t_eval)
+        tracks = [t for t in tr.tracks(t_eval) if not (confirmed_only and t.status == STATUS_TENTATIVE)]
+        tp = np.array([t.position_m for t in tracks]).reshape(-1, 3)
+        if len(ids) and len(tracks):
+            d = np.linalg.norm(pos[:, None, :] - tp[None], axis=-1)
+            dist = np.where(d <= match_distance_m, d, np.nan)
+        else:
+            dist = np.zeros((len(ids), len(tracks)))
+        # motmetrics wants numeric ids
+        oids = [gt_num.setdefault(i, len(gt_num)) for i in ids]
+        hids = [hyp_num.setdefault(t.id, len(hyp_num)) for t in tracks]
+        acc.update(oids, hids, dist)
+    ev = acc.mot_events
+    matched = ev[ev.Type.isin(["MATCH", "SWITCH"])]
+    err2 = [float(v) ** 2 for v in matched.D.values if np.isfinite(v)]
+    mh = mm.metrics.create()
+    s = mh.compute(acc, metrics=["mota", "motp", "num_switches", "num_false_positives", "num_misses",
+                                 "num_objects", "num_matches"], name="run")
+    row = s.loc["run"]
+    return EvalResult(
+        rmse_m=float(np.sqrt(np.mean(err2))) if err2 else float("nan"),
+        n_matched=len(err2),
+        mota=float(row["mota"]),
+        motp_m=float(row["motp"]),
+        idsw=int(row["num_switches"]),
+        fp=int(row["num_false_positives"]),
+        fn=int(row["num_misses"]),
+        n_gt=int(row["num_objects"]),
+        summary={k2: float(v) for k2, v in row.items()},
+        tracker=tr,
+    )

@@ -1,0 +1,738 @@
+"""ROS-free multi-target tracker fusing PTZ camera detections and GPS (Ilie & Welch 2012, section 3.2).
+
+One extended Kalman filter per track over the shared motion model (ptz_core.motion, Table I) with the
+shared batched filter steps (ptz_core.kalman: the planner's metric runs exactly the same predict and
+covariance update).  All tracks share one filter time; every measurement (a whole camera frame or one
+GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), applied in time order:
+
+- camera frame: predict all tracks to the exposure time, project them through the camera at its
+  PTZ setting at exposure (PtzCamera.project / .jacobian, Eq. 9-14), gate with the chi-square bound
+  on the squared Mahalanobis distance of the innovation, assign by global nearest neighbour
+  (scipy.optimize.linear_sum_assignment on d^2 + ln det S), then a batched EKF update of every
+  assigned track (Eq. 17-19); unexplained detections start tracks (two-camera triangulation, or one
+  camera plus the ground-plane assumption);
+- GPS fix: WGS-84 -> local ENU about the datum (first good fix if none is given), linear update
+  (H selects position, section 3.1.2) of the track that carries the unit (bound on first association,
+  by gating or by birth), 2D when the altitude is NaN.
+
+Track management: tentative -> confirmed when M of the last N observation opportunities (frames whose
+frustum holds the track, GPS fixes) were hits; confirmed -> coasting after ``coast_after_s`` without
+update; deletion on silence or when the position uncertainty (sqrt of the max diagonal, as the paper's
+SqrtMaxDiag) grows beyond ``max_position_sigma_m``; tentative duplicates of an existing track merged.
+Ids are random RFC 4122 UUIDs, never reused.
+
+Out-of-order input: measurements older than the filter time but within ``max_lag_s`` are applied in
+time order by buffer and replay (restore the newest state snapshot before the measurement, re-apply
+the logged measurements after it); births redone during a replay keep their original UUIDs (keyed by
+the detections that caused them).  Older measurements are dropped and counted ("too_old").
+"""
+
+from __future__ import annotations
+
+import bisect
+import copy
+import math
+import random
+import uuid
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+from scipy.stats import chi2
+
+from ptz_core import geodesy, kalman
+from ptz_core.camera import PtzCamera
+from ptz_core.motion import MotionModel
+from ptz_tracking.geometry import intersect_plane_z, numeric_point_jacobian, pixel_rays, triangulate_two_rays
+from ptz_tracking.measurements import (
+    COVARIANCE_TYPE_DIAGONAL_KNOWN,
+    COVARIANCE_TYPE_UNKNOWN,
+    CameraFrame,
+    GpsFix,
+    detection_validity,
+    validate_frame_header,
+    validate_gps,
+)
+
+STATUS_TENTATIVE = 0
+STATUS_CONFIRMED = 1
+STATUS_COASTING = 2
+
+_BIG_COST = 1e9
+
+
+@dataclass
+class TrackerConfig:
+    """Tracker parameters (the node declares each with a description and range)."""
+
+    motion_order: str = "PV"
+    q_horizontal_m2_s3: float = 1.0  # white-noise density of the highest derivative, x and y
+    q_vertical_m2_s3: float = 0.05  # ... and z (people keep their height)
+    ground_plane: bool = False  # fix z at target_center_height_m in the motion model
+    target_center_height_m: float = 0.85  # reference point (centre) height above ground
+    center_height_sigma_m: float = 0.15  # spread of that height (ground-plane birth)
+    gate_probability: float = 0.9973  # chi-square gate for camera innovations (2 dof)
+    birth_suppress_probability: float = 0.99999  # a detection this close to a track never births
+    gps_gate_probability: float = 0.9999  # chi-square gate for GPS association (3 dof)
+    confirm_hits: int = 3  # M
+    confirm_window: int = 5  # N
+    coast_after_s: float = 0.5
+    delete_after_s: float = 3.0
+    tentative_delete_after_s: float = 0.5
+    max_position_sigma_m: float = 5.0
+    max_lag_s: float = 0.5
+    max_future_s: float = 0.5
+    max_age_s: float = 5.0  # with a clock (now_s): stamps older than now - max_age_s are dropped
+    snapshot_period_s: float = 0.1
+    gps_default_sigma_m: float = 3.0
+    gps_birth_confirmed: bool = True
+    gps_score_forgetting: float = 0.7  # per-fix forgetting of the unit -> track association score
+    birth_from_gps: bool = True
+    birth_triangulation: bool = True
+    birth_ground_plane: bool = True
+    birth_window_s: float = 0.25
+    birth_max_ray_gap_m: float = 0.5
+    birth_min_depth_m: float = 0.5
+    birth_max_depth_m: float = 300.0
+    initial_velocity_sigma_m_s: float = 1.5
+    merge_gate_probability: float = 0.99
+    seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
+
+
+@dataclass
+class TrackEstimate:
+    """A track as published (state predicted to the requested time)."""
+
+    id: str
+    status: int
+    existence_probability: float
+    position_m: np.ndarray  # (3,)
+    velocity_m_s: np.ndarray  # (3,)
+    covariance: np.ndarray  # (6, 6) of [x, y, z, vx, vy, vz]
+    last_update_s: float
+    updated_by: list[str]
+    ground_truth_id: str
+    born_s: float
+
+
+@dataclass
+class _Meta:
+    id: str
+    born_s: float
+    status: int = STATUS_TENTATIVE
+    history: list[bool] = field(default_factory=list)  # last N opportunities, hit or miss
+    n_hits: int = 0
+    last_update_s: float = 0.0
+    updated_by: dict[str, float] = field(default_factory=dict)
+    gt_counts: Counter = field(default_factory=Counter)
+    gps_unit: str | None = None
+
+    def copy(self) -> _Meta:
+        return _Meta(
+            self.id,
+            self.born_s,
+            self.status,
+            list(self.history),
+            self.n_hits,
+            self.last_update_s,
+            dict(self.updated_by),
+            Counter(self.gt_counts),
+            self.gps_unit,
+        )
+
+
+@dataclass
+class _Pending:
+    """An unexplained detection waiting for a partner from another camera (triangulation birth)."""
+
+    t_s: float
+    camera_id: str
+    origin_m: np.ndarray
+    dir_m: np.ndarray
+    key: tuple
+    gt_id: str
+    uv_px: np.ndarray
+    cov_px2: np.ndarray
+    pan: float
+    tilt: float
+    zoom: float
+
+
+def _with_pose_cache(cam: PtzCamera) -> PtzCamera:
+    """A shallow copy of cam whose R_cam_map remembers its last scalar (pan, tilt).
+
+    project, jacobian and the birth back-projection of one frame all rebuild the same rotation; for a
+    static or dwelling camera it is the same for many frames.  The copy leaves the caller's object alone.
+    """
+    c = copy.copy(cam)
+    base = type(cam).R_cam_map
+    memo: dict[tuple[float, float], np.ndarray] = {}
+
+    def R_cam_map(pan, tilt):
+        if np.ndim(pan) == 0 and np.ndim(tilt) == 0:
+            key = (float(pan), float(tilt))
+            R = memo.get(key)
+            if R is None:
+                if len(memo) > 64:
+                    memo.clear()
+                R = memo[key] = base(c, pan, tilt)
+            return R
+        return base(c, pan, tilt)
+
+    c.R_cam_map = R_cam_map
+    return c
+
+
+class Tracker:
+    """Multi-target tracker core.  Feed ``add_camera_frame`` / ``add_gps_fix``; read ``tracks``."""
+
+    def __init__(
+        self,
+        cameras: dict[str, PtzCamera] | list[PtzCamera] | None = None,
+        config: TrackerConfig | None = None,
+        datum: tuple[float, float, float] | None = None,
+    ) -> None:
+        self.config = cfg = config or TrackerConfig()
+        if isinstance(cameras, list | tuple):
+            cameras = {c.camera_id: c for c in cameras}
+        self.cameras: dict[str, PtzCamera] = {k: _with_pose_cache(c) for k, c in (cameras or {}).items()}
+        self.datum = None if datum is None else tuple(float(v) for v in datum)
+        self.model = MotionModel(
+            cfg.motion_order,
+            q=[cfg.q_horizontal_m2_s3, cfg.q_horizontal_m2_s3, cfg.q_vertical_m2_s3],
+            ground_plane_z=cfg.target_center_height_m if cfg.ground_plane else None,
+            ground_plane_sigma_m=cfg.center_height_sigma_m,
+        )
+        n = self.model.state_dim
+        self._gate2 = float(chi2.ppf(cfg.gate_probability, 2))
+        self._suppress2 = float(chi2.ppf(cfg.birth_suppress_probability, 2))
+        self._gps_gate = {k: float(chi2.ppf(cfg.gps_gate_probability, k)) for k in (2, 3)}
+        self._merge_gate = float(chi2.ppf(cfg.merge_gate_probability, 3))
+        self._rng = random.Random(cfg.seed)
+        self._issued: set[str] = set()
+        # filter state
+        self._t = -math.inf
+        self._X = np.zeros((0, n))
+        self._P = np.zeros((0, n, n))
+        self._meta: list[_Meta] = []
+        self._unit_track: dict[str, str] = {}
+        self._unit_scores: dict[str, dict[str, float]] = {}
+        self._pending: list[_Pending] = []
+        # replay machinery
+        self._log: list[tuple[float, int, object]] = []  # (t_s, seq, measurement), time-ordered
+        self._log_offset = 0  # absolute index of self._log[0]
+        self._snaps: list[tuple[float, int, tuple]] = [(-math.inf, 0, self._state())]
+        self._seq = 0
+        self._birth_ids: dict[tuple, tuple[str, float]] = {}
+        self._replaying = False
+        self.rejections: Counter = Counter()
+        self.stats: Counter = Counter()
+
+    # ------------------------------------------------------------------ public API
+    @property
+    def filter_time_s(self) -> float:
+        return self._t
+
+    @property
+    def n_tracks(self) -> int:
+        return len(self._meta)
+
+    def add_camera(self, cam: PtzCamera) -> None:
+        """Register (or replace, e.g. after a new CameraInfo) a camera model."""
+        self.cameras[cam.camera_id] = _with_pose_cache(cam)
+
+    def add_camera_frame(self, frame: CameraFrame, now_s: float | None = None) -> str | None:
+        """Validate and apply one camera frame.  Returns None or the frame-level rejection reason."""
+        reason = validate_frame_header(frame)
+        if reason is None and frame.camera_id not in self.cameras:
+            reason = "unknown_camera"
+        if reason is None:
+            reason = self._check_time(frame.t_s, now_s)
+        if reason is not None:
+            self.rejections[reason] += 1
+            return reason
+        valid, reasons = detection_validity(frame)
+        self.rejections.update(reasons)
+        if not valid.all():
+            frame = CameraFrame(
+                frame.camera_id,
+                frame.t_s,
+                frame.pan_rad,
+                frame.tilt_rad,
+                frame.zoom,
+                np.asarray(frame.uv_px, dtype=float)[valid],
+                np.asarray(frame.cov_px2, dtype=float)[valid],
+                None if frame.gt_ids is None else [g for g, v in zip(frame.gt_ids, valid, strict=True) if v],
+                frame.frame_index,
+            )
+        self.stats["frames"] += 1
+        self.stats["detections"] += frame.n
+        self._submit(frame.t_s, frame)
+        return None
+
+    def add_gps_fix(self, fix: GpsFix, now_s: float | None = None) -> str | None:
+        """Validate and apply one GPS fix.  Returns None or the rejection reason."""
+        reason = validate_gps(fix) or self._check_time(fix.t_s, now_s)
+        if reason is not None:
+            self.rejections[reason] += 1
+            return reason
+        self.stats["gps_fixes"] += 1
+        self._submit(fix.t_s, fix)
+        return None
+
+    def tracks(
+        self, t_s: float | None = None, include_tentative: bool = True, updated_window_s: float = 0.5
+    ) -> list[TrackEstimate]:
+        """Track estimates predicted to t_s (default: the filter time; never before it).
+
+        updated_by lists the sensors that updated the track within updated_window_s of its last update.
+        """
+        if not self._meta:
+            return []
+        X, P = self._X, self._P
+        t = self._t if t_s is None or t_s <= self._t else float(t_s)
+        if t > self._t:
+            X, P = kalman.predict(X, P, self.model.F(t - self._t), self.model.Q(t - self._t))
+        A = self.model.n_axes
+        nd = self.model.n_derivs
+        out = []
+        for i, m in enumerate(self._meta):
+            if not include_tentative and m.status == STATUS_TENTATIVE:
+                continue
+            cov = np.zeros((6, 6))
+            k = min(2, nd) * A
+            cov[:k, :k] = P[i, :k, :k]
+            vel = X[i, A : 2 * A] if nd >= 2 else np.zeros(3)
+            gt = m.gt_counts.most_common(1)[0][0] if m.gt_counts else ""
+            out.append(
+                TrackEstimate(
+                    m.id,
+                    m.status,
+                    self._existence(m, t),
+                    X[i, :A].copy(),
+                    np.array(vel, dtype=float),
+                    cov,
+                    m.last_update_s,
+                    sorted(s for s, ts in m.updated_by.items() if ts >= m.last_update_s - updated_window_s),
+                    gt,
+                    m.born_s,
+                )
+            )
+        return out
+
+    def state_arrays(self) -> tuple[list[str], np.ndarray, np.ndarray, float]:
+        """(ids, x (N, n), P (N, n, n), filter time): the planner's starting point (x0-, P0-)."""
+        return [m.id for m in self._meta], self._X.copy(), self._P.copy(), self._t
+
+    # ------------------------------------------------------------------ time ordering
+    def _check_time(self, t_s: float, now_s: float | None) -> str | None:
+        if now_s is not None and t_s > now_s + self.config.max_future_s:
+            return "future_stamp"
+        if now_s is not None and t_s < now_s - self.config.max_age_s:
+            return "too_old"  # stale against the clock, even before the filter has started
+        if t_s < self._t - self.config.max_lag_s:
+            return "too_old"
+        return None
+
+    def _submit(self, t_s: float, meas: object) -> None:
+        self._seq += 1
+        if t_s >= self._t:
+            self._maybe_snapshot(t_s)
+            self._apply(meas)
+            self._log.append((t_s, self._seq, meas))
+        else:
+            self._replay_with(t_s, meas)
+        self._trim()
+
+    def _maybe_snapshot(self, t_s: float) -> None:
+        last_t = self._snaps[-1][0]
+        if t_s - last_t >= self.config.snapshot_period_s and self._t > -math.inf:
+            self._snaps.append((self._t, self._log_offset + len(self._log), self._state()))
+
+    def _replay_with(self, t_s: float, meas: object) -> None:
+        """Buffer and replay: restore the newest snapshot at or before t_s, re-apply the log after it."""
+        self.stats["replays"] += 1
+        # the snapshot must precede every log entry later than t_s
+        times = [e[0] for e in self._log]
+        pos = bisect.bisect_right(times, t_s)  # insertion point of the new measurement
+        abs_pos = self._log_offset + pos
+        k = len(self._snaps) - 1
+        while k > 0 and self._snaps[k][1] > abs_pos:
+            k -= 1
+        snap_t, snap_abs, state = self._snaps[k]
+        del self._snaps[k + 1 :]
+        self._restore(state)
+        rel = snap_abs - self._log_offset
+        tail = self._log[rel:pos] + [(t_s, self._seq, meas)] + self._log[pos:]
+        del self._log[rel:]
+        self._replaying = True
+        try:
+            for t_e, seq_e, m_e in tail:
+                self._maybe_snapshot(t_e)
+                self._apply(m_e)
+                self._log.append((t_e, seq_e, m_e))
+        finally:
+            self._replaying = False
+
+    def _trim(self) -> None:
+        """Forget log entries and snapshots that can no longer be needed (older than the lag)."""
+        horizon = self._t - self.config.max_lag_s
+        # keep the newest snapshot at or before the horizon and everything after it
+        k = 0
+        for i, (st, _, _) in enumerate(self._snaps):
+            if st <= horizon:
+                k = i
+        if k > 0:
+            del self._snaps[:k]
+        drop = self._snaps[0][1] - self._log_offset
+        if drop > 0:
+            del self._log[:drop]
+            self._log_offset += drop
+        if len(self._birth_ids) > 256:
+            old = [key for key, (_, bt) in self._birth_ids.items() if bt < horizon - 1.0]
+            for key in old:
+                del self._birth_ids[key]
+
+    def _state(self) -> tuple:
+        return (
+            self._t,
+            self._X.copy(),
+            self._P.copy(),
+            [m.copy() for m in self._meta],
+            dict(self._unit_track),
+            {u: dict(v) for u, v in self._unit_scores.items()},
+            list(self._pending),
+            self.datum,
+        )
+
+    def _restore(self, s: tuple) -> None:
+        self._t, X, P, meta, units, scores, pending, self.datum = s
+        self._unit_scores = {u: dict(v) for u, v in scores.items()}
+        self._X, self._P = X.copy(), P.copy()
+        self._meta = [m.copy() for m in meta]
+        self._unit_track = dict(units)
+        self._pending = list(pending)
+
+    # ------------------------------------------------------------------ filter core
+    def _apply(self, meas: object) -> None:
+        if isinstance(meas, CameraFrame):
+            self._apply_frame(meas)
+        else:
+            self._apply_gps(meas)
+
+    def _advance(self, t_s: float) -> None:
+        """Predict every track to t_s (Eq. 15-16), then delete silent or too uncertain tracks."""
+        if self._meta and t_s > self._t:
+            dt = t_s - self._t
+            self._X, self._P = kalman.predict(self._X, self._P, self.model.F(dt), self.model.Q(dt))
+        if t_s > self._t:
+            self._t = t_s
+        if not self._meta:
+            return
+        cfg = self.config
+        sigma2 = np.max(np.diagonal(self._P[:, :3, :3], axis1=1, axis2=2), axis=1)
+        keep = np.ones(len(self._meta), dtype=bool)
+        for i, m in enumerate(self._meta):
+            silent = t_s - m.last_update_s
+            if m.status == STATUS_TENTATIVE:
+                if silent > cfg.tentative_delete_after_s:
+                    keep[i] = False
+            elif silent > cfg.delete_after_s:
+                keep[i] = False
+            elif silent > cfg.coast_after_s:
+                m.status = STATUS_COASTING
+        keep &= sigma2 <= cfg.max_position_sigma_m**2
+        if not keep.all():
+            self._delete(~keep)
+
+    def _delete(self, mask: np.ndarray) -> None:
+        gone = {m.id for m, d in zip(self._meta, mask, strict=True) if d}
+        self.stats["deleted"] += len(gone)
+        self._X = self._X[~mask]
+        self._P = self._P[~mask]
+        self._meta = [m for m, d in zip(self._meta, mask, strict=True) if not d]
+        self._unit_track = {u: tid for u, tid in self._unit_track.items() if tid not in gone}
+        for sc in self._unit_scores.values():
+            for tid in gone & sc.keys():
+                del sc[tid]
+
+    def _new_id(self, key: tuple, t_s: float) -> str:
+        if key in self._birth_ids:
+            return self._birth_ids[key][0]
+        while True:
+            tid = str(uuid.UUID(int=self._rng.getrandbits(128), version=4))
+            if tid not in self._issued:
+                break
+        self._issued.add(tid)
+        self._birth_ids[key] = (tid, t_s)
+        return tid
+
+    def _birth(self, key: tuple, t_s: float, pos_m: np.ndarray, pos_cov: np.ndarray, status: int,
+               sensor: str, gt_id: str) -> None:
+        x = self.model.initial_state(pos_m)
+        P = self.model.initial_covariance(pos_cov, velocity_sigma_m_s=self.config.initial_velocity_sigma_m_s)
+        m = _Meta(self._new_id(key, t_s), t_s, status, [True], 1, t_s, {sensor: t_s})
+        if gt_id:
+            m.gt_counts[gt_id] += 1
+        self._X = np.concatenate([self._X, x[None]])
+        self._P = np.concatenate([self._P, P[None]])
+        self._meta.append(m)
+        self.stats["births"] += 1
+
+    def _record(self, idx: np.ndarray, hit: np.ndarray, t_s: float, sensor: str,
+                gt_ids: list[str] | None = None) -> None:
+        """Book-keeping of observation opportunities idx (K,) with hit flags; confirmation M of N."""
+        cfg = self.config
+        for k, i in enumerate(idx):
+            m = self._meta[i]
+            h = bool(hit[k])
+            m.history.append(h)
+            if len(m.history) > cfg.confirm_window:
+                del m.history[0]
+            if not h:
+                continue
+            m.n_hits += 1
+            m.last_update_s = t_s
+            m.updated_by[sensor] = t_s
+            if gt_ids is not None and gt_ids[k]:
+                m.gt_counts[gt_ids[k]] += 1
+            if m.status == STATUS_TENTATIVE:
+                if sum(m.history) >= cfg.confirm_hits:
+                    m.status = STATUS_CONFIRMED
+            else:
+                m.status = STATUS_CONFIRMED
+        # tentative tracks that cannot reach M hits in their window any more die
+        dead = np.zeros(len(self._meta), dtype=bool)
+        for i in idx:
+            m = self._meta[i]
+            if (m.status == STATUS_TENTATIVE and len(m.history) >= cfg.confirm_window
+                    and sum(m.history) < cfg.confirm_hits):
+                dead[i] = True
+        if dead.any():
+            self._delete(dead)
+
+    def _apply_frame(self, fr: CameraFrame) -> None:
+        self._advance(fr.t_s)
+        cam = self.cameras[fr.camera_id]
+        Z = np.asarray(fr.uv_px, dtype=float).reshape(-1, 2)
+        R = np.asarray(fr.cov_px2, dtype=float).reshape(-1, 2, 2)
+        M, N = Z.shape[0], len(self._meta)
+        explained = np.zeros(M, dtype=bool)
+        if N:
+            pos = self._X[:, :3]
+            uvp, depth = cam.project(pos, fr.pan_rad, fr.tilt_rad, fr.zoom)
+            ok = np.all(np.isfinite(uvp), axis=1) & (depth > 0.1)
+            inside = ok & (uvp[:, 0] >= 0) & (uvp[:, 0] <= cam.width_px) & (uvp[:, 1] >= 0) & (
+                uvp[:, 1] <= cam.height_px)
+            assigned_t = np.zeros(0, dtype=int)
+            assigned_d = np.zeros(0, dtype=int)
+            if M and ok.any():
+                oi = np.flatnonzero(ok)
+                J = cam.jacobian(pos[oi], fr.pan_rad, fr.tilt_rad, fr.zoom)  # (K,2,3)
+                H = self.model.H_from_position(J)  # (K,2,n)
+                HPH = kalman.innovation_covariance(self._P[oi], H, 0.0)  # (K,2,2)
+                S = HPH[:, None] + R[None]  # (K,M,2,2)
+                y = Z[None] - uvp[oi][:, None]  # (K,M,2)
+                det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
+                d2 = (S[..., 1, 1] * y[..., 0] ** 2 - 2 * S[..., 0, 1] * y[..., 0] * y[..., 1]
+                      + S[..., 0, 0] * y[..., 1] ** 2) / det
+                gated = d2 < self._gate2
+                explained = (d2 < self._suppress2).any(axis=0)
+                if gated.any():
+                    cost = np.where(gated, d2 + np.log(det), _BIG_COST)
+                    r, c = linear_sum_assignment(cost)
+                    good = gated[r, c]
+                    r, c = r[good], c[good]
+                    xs, Ps, _, _ = kalman.update(self._X[oi[r]], self._P[oi[r]], Z[c], uvp[oi[r]], H[r], R[c])
+                    self._X[oi[r]] = xs
+                    self._P[oi[r]] = Ps
+                    assigned_t, assigned_d = oi[r], c
+                    self.stats["camera_updates"] += len(r)
+            # opportunities: tracks inside the frame, plus assigned ones
+            opp = np.union1d(np.flatnonzero(inside), assigned_t)
+            hit = np.isin(opp, assigned_t)
+            gts = None
+            if fr.gt_ids is not None:
+                det_of = dict(zip(assigned_t.tolist(), assigned_d.tolist(), strict=True))
+                gts = [fr.gt_ids[det_of[i]] if i in det_of else "" for i in opp.tolist()]
+            self._record(opp, hit, fr.t_s, fr.camera_id, gts)
+        new = np.flatnonzero(~explained)
+        if new.size:
+            self._births_from_detections(fr, cam, new, Z, R)
+        self._merge_duplicates()
+
+    def _births_from_detections(self, fr: CameraFrame, cam: PtzCamera, idx: np.ndarray, Z: np.ndarray,
+                                R: np.ndarray) -> None:
+        cfg = self.config
+        self._pending = [p for p in self._pending if fr.t_s - p.t_s <= cfg.birth_window_s]
+        dirs = pixel_rays(cam, Z[idx], fr.pan_rad, fr.tilt_rad, fr.zoom)
+        origin = cam.position_m
+        for k, j in enumerate(idx):
+            key = (fr.camera_id, fr.t_s, int(j))
+            gt = fr.gt_ids[j] if fr.gt_ids is not None else ""
+            if cfg.birth_triangulation and self._try_triangulation(fr, cam, key, dirs[k], Z[j], R[j], gt):
+                continue
+            if cfg.birth_ground_plane and self._ground_plane_birth(fr, cam, key, dirs[k], Z[j], R[j], gt):
+                continue
+            if cfg.birth_triangulation:
+                self._pending.append(_Pending(fr.t_s, fr.camera_id, origin, dirs[k], key, gt, Z[j], R[j],
+                                              fr.pan_rad, fr.tilt_rad, fr.zoom))
+
+    def _try_triangulation(self, fr, cam, key, d, z, Rz, gt) -> bool:
+        cfg = self.config
+        cands = [p for p in self._pending if p.camera_id != fr.camera_id]
+        if not cands:
+            return False
+        o1 = np.stack([p.origin_m for p in cands])
+        d1 = np.stack([p.dir_m for p in cands])
+        mid, gap, s1, s2 = triangulate_two_rays(o1, d1, cam.position_m[None], d[None])
+        okm = (gap < cfg.birth_max_ray_gap_m) & (s1 > cfg.birth_min_depth_m) & (s2 > cfg.birth_min_depth_m) & (
+            s1 < cfg.birth_max_depth_m) & (s2 < cfg.birth_max_depth_m)
+        if not okm.any():
+            return False
+        b = int(np.argmin(np.where(okm, gap, np.inf)))
+        p = cands[b]
+        cam1 = self.cameras[p.camera_id]
+        # covariance: propagate both pixel covariances through the triangulation numerically
+        def tri_a(uv):
+            da = pixel_rays(cam1, uv, p.pan, p.tilt, p.zoom)
+            return triangulate_two_rays(cam1.position_m[None], da, cam.position_m[None], d[None])[0]
+
+        def tri_b(uv):
+            db = pixel_rays(cam, uv, fr.pan_rad, fr.tilt_rad, fr.zoom)
+            return triangulate_two_rays(cam1.position_m[None], p.dir_m[None], cam.position_m[None], db)[0]
+
+        Ja = numeric_point_jacobian(tri_a, p.uv_px[None])[0]
+        Jb = numeric_point_jacobian(tri_b, z[None])[0]
+        motion = (cfg.initial_velocity_sigma_m_s * (fr.t_s - p.t_s)) ** 2 + gap[b] ** 2
+        cov = Ja @ p.cov_px2 @ Ja.T + Jb @ Rz @ Jb.T + np.eye(3) * motion
+        self._pending.remove(p)
+        self._birth(("tri", p.key, key), fr.t_s, mid[b], cov, STATUS_TENTATIVE, fr.camera_id, gt)
+        if p.gt_id:
+            self._meta[-1].gt_counts[p.gt_id] += 1
+        self._meta[-1].updated_by[p.camera_id] = p.t_s
+        self.stats["births_triangulation"] += 1
+        return True
+
+    def _ground_plane_birth(self, fr, cam, key, d, z, Rz, gt) -> bool:
+        cfg = self.config
+        h = cfg.target_center_height_m
+        pt, s = intersect_plane_z(cam.position_m, d[None], h)
+        if not (cfg.birth_min_depth_m < s[0] < cfg.birth_max_depth_m):
+            return False
+
+        def on_plane(uv, hh=h):
+            return intersect_plane_z(cam.position_m, pixel_rays(cam, uv, fr.pan_rad, fr.tilt_rad, fr.zoom), hh)[0]
+
+        Ju = numeric_point_jacobian(on_plane, z[None])[0]
+        dh = 0.05
+        Jh = (on_plane(z[None], h + dh) - on_plane(z[None], h - dh))[0] / (2 * dh)
+        cov = Ju @ Rz @ Ju.T + np.outer(Jh, Jh) * cfg.center_height_sigma_m**2 + np.eye(3) * 0.05**2
+        self._birth(("gp", key), fr.t_s, pt[0], cov, STATUS_TENTATIVE, fr.camera_id, gt)
+        self.stats["births_ground_plane"] += 1
+        return True
+
+    def _merge_duplicates(self) -> None:
+        """Delete tracks that duplicate another (3D Mahalanobis gate on the position difference).
+
+        Of a duplicate pair the weaker goes: a tentative track before a confirmed one, then the one with
+        the larger position uncertainty (a coasting copy drifting onto a well-measured track).
+        """
+        N = len(self._meta)
+        if N < 2:
+            return
+        pos = self._X[:, :3]
+        Pp = self._P[:, :3, :3]
+        diff = pos[:, None] - pos[None]  # (N,N,3)
+        d2 = kalman.mahalanobis_sq(diff, Pp[:, None] + Pp[None])
+        np.fill_diagonal(d2, np.inf)
+        if not (d2 < self._merge_gate).any():
+            return
+        tent = np.array([m.status == STATUS_TENTATIVE for m in self._meta], dtype=bool)
+        unc = np.trace(Pp, axis1=1, axis2=2)
+        # weakness rank: tentative first, then larger uncertainty
+        weak = tent[:, None] & ~tent[None] | ((tent[:, None] == tent[None]) & (unc[:, None] > unc[None]))
+        mask = np.zeros(N, dtype=bool)
+        for i, j in zip(*np.nonzero((d2 < self._merge_gate) & weak), strict=True):
+            if not mask[j]:
+                mask[i] = True
+        if mask.any():
+            self.stats["merged"] += int(mask.sum())
+            self._delete(mask)
+
+    def _apply_gps(self, fix: GpsFix) -> None:
+        cfg = self.config
+        self._advance(fix.t_s)
+        if self.datum is None:
+            alt0 = fix.alt_m if np.isfinite(fix.alt_m) else 0.0
+            self.datum = (fix.lat_deg, fix.lon_deg, alt0)
+        has_alt = bool(np.isfinite(fix.alt_m))
+        enu = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, fix.alt_m if has_alt else self.datum[2], self.datum)
+        if fix.covariance_type == COVARIANCE_TYPE_UNKNOWN:
+            C = np.eye(3) * cfg.gps_default_sigma_m**2
+        else:
+            C = np.asarray(fix.cov_enu_m2, dtype=float).reshape(3, 3)
+            if fix.covariance_type == COVARIANCE_TYPE_DIAGONAL_KNOWN:
+                C = np.diag(np.diag(C))
+        rows = [0, 1, 2] if has_alt and self.model.ground_plane_z is None else [0, 1]
+        z = enu[rows]
+        Rm = C[np.ix_(rows, rows)]
+        H = self.model.H_from_position(np.eye(3)[rows])  # (m, n)
+        idx = self._associate_gps(fix.unit_id, z, H, Rm, len(rows))
+        if idx is not None:
+            xs, Ps, _, _ = kalman.update(self._X[idx], self._P[idx], z, H @ self._X[idx], H, Rm)
+            self._X[idx], self._P[idx] = xs, Ps
+            self.stats["gps_updates"] += 1
+            self._record(np.array([idx]), np.array([True]), fix.t_s, fix.unit_id, [fix.gt_id])
+            return
+        if not cfg.birth_from_gps:
+            return
+        pos = enu.copy()
+        cov = C.copy()
+        if not has_alt:
+            pos[2] = cfg.target_center_height_m
+            cov[2, :] = cov[:, 2] = 0.0
+            cov[2, 2] = cfg.center_height_sigma_m**2
+        status = STATUS_CONFIRMED if cfg.gps_birth_confirmed else STATUS_TENTATIVE
+        self._birth(("gps", fix.unit_id, fix.t_s), fix.t_s, pos, cov, status, fix.unit_id, fix.gt_id)
+        self._unit_track[fix.unit_id] = self._meta[-1].id
+        self.stats["births_gps"] += 1
+
+    def _associate_gps(self, unit: str, z: np.ndarray, H: np.ndarray, Rm: np.ndarray, dof: int) -> int | None:
+        """Pick the track a GPS unit's fix updates, or None (then the fix may start a track).
+
+        The unit is carried by one target, so the choice is kept per unit as an exponentially forgotten
+        average of d^2 + ln det S over its fixes (a sequential likelihood test): a single noisy fix cannot
+        swap units between close targets, but a consistently better track wins within a few fixes.
+        Candidates must pass the chi-square gate and not be held by another unit.
+        """
+        if not self._meta:
+            return None
+        lam = self.config.gps_score_forgetting
+        S = kalman.innovation_covariance(self._P, H[None], Rm[None])
+        d2 = kalman.mahalanobis_sq(z[None] - self._X @ H.T, S)
+        cost = d2 + np.log(np.linalg.det(S))
+        ids = [m.id for m in self._meta]
+        old = self._unit_scores.get(unit, {})
+        scores = {tid: (lam * old[tid] + (1.0 - lam) * c) if tid in old else float(c)
+                  for tid, c in zip(ids, cost.tolist(), strict=True)}
+        self._unit_scores[unit] = scores
+        held = {tid for u, tid in self._unit_track.items() if u != unit}
+        gate = self._gps_gate[dof]
+        cands = [i for i in range(len(ids)) if d2[i] < gate and ids[i] not in held]
+        if not cands:
+            return None
+        best = min(cands, key=lambda i: scores[ids[i]])
+        prev = self._unit_track.get(unit)
+        if prev is not None and prev != ids[best]:
+            self.stats["gps_rebound"] += 1
+        self._unit_track[unit] = ids[best]
+        return best
+
+    def _existence(self, m: _Meta, t_s: float) -> float:
+        cfg = self.config
+        frac = (sum(m.history) + 1.0) / (len(m.history) + 2.0)
+        if m.status == STATUS_TENTATIVE:
+            return float(min(0.5, frac * min(1.0, m.n_hits / max(cfg.confirm_hits, 1))))
+        return float(max(0.5, frac) * math.exp(-max(0.0, t_s - m.last_update_s) / cfg.delete_after_s))

@@ -1,0 +1,87 @@
+"""Issue 6 acceptance 1: the report's table and summary are the numbers of the logged runs."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from ptz_core.scenario import load_scenario
+from ptz_eval import cli, compare, metrics, report
+from ptz_eval.runlog import RunLog
+
+POLICIES = ["static", "selective"]
+DURATION_S = 15.0
+
+
+@pytest.fixture(scope="module")
+def eval_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval")
+    rc = cli.main(["--scenario", "exercise", "--seed", "0", "--policies", ",".join(POLICIES),
+                   "--duration", str(DURATION_S), "--out", str(out), "--quiet"])
+    assert rc == 0
+    return out
+
+
+def test_report_files_exist(eval_dir):
+    text = (eval_dir / "report.md").read_text()
+    for png in ["metric_over_time.png", "metric_differences.png"] + [f"snapshots_{p}.png" for p in POLICIES]:
+        data = (eval_dir / png).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000, png
+        assert png in text  # the report links every plot
+    for p in POLICIES:
+        assert (eval_dir / "runs" / f"{p}.npz").exists()
+
+
+def test_table_and_summary_match_numbers_recomputed_from_the_logs(eval_dir):
+    summary = json.loads((eval_dir / "summary.json").read_text())
+    table = compare.parse_markdown_table((eval_dir / "report.md").read_text())
+    assert list(table) == POLICIES
+    sc = load_scenario("exercise")
+    params = metrics.EvalParams(**{k: tuple(v) if isinstance(v, list) else v
+                                   for k, v in summary["params"].items()})
+    for p in POLICIES:
+        log = RunLog.load(eval_dir / "runs" / f"{p}.npz")
+        row, _ = metrics.summarize(log, sc, params)
+        row["sim_per_wall"] = log.meta["sim_per_wall"]
+        got = summary["policies"][p]
+        for key, _, fmt in compare.TABLE_COLUMNS:
+            want = row[key]
+            if isinstance(want, float) and not math.isfinite(want):
+                assert got[key] is None and table[p][key] == "n/a"
+                continue
+            assert got[key] == pytest.approx(want, rel=1e-12, abs=1e-12), (p, key)
+            assert table[p][key] == compare.format_cell(want, fmt), (p, key)
+
+
+def test_some_numbers_against_direct_computations_on_the_raw_arrays(eval_dir):
+    summary = json.loads((eval_dir / "summary.json").read_text())
+    for p in POLICIES:
+        log = RunLog.load(eval_dir / "runs" / f"{p}.npz")
+        got = summary["policies"][p]
+        # reported objective: plain mean of the logged NetworkPlan metrics
+        assert got["reported_metric_mean"] == pytest.approx(float(np.mean(log.plan_metric)))
+        # coverage >= 2 cameras: GT rows are equally spaced (10 Hz), so a plain share of rows
+        assert np.allclose(np.diff(log.gt_t_s), 0.1)
+        assert got["coverage2_gt"] == pytest.approx(float(np.mean(log.gt_visible.sum(axis=1) >= 2)))
+        # every ground-truth object on the grid is missed, matched or matched under a new id; MOTA from them
+        assert got["fn"] + got["num_matches"] + got["idsw"] == got["num_objects"]
+        assert got["mota"] == pytest.approx(1 - (got["fn"] + got["fp"] + got["idsw"]) / got["num_objects"])
+
+
+def test_difference_plot_data_is_zero_for_the_reference(eval_dir):
+    sc = load_scenario("exercise")
+    logs = {p: RunLog.load(eval_dir / "runs" / f"{p}.npz") for p in POLICIES}
+    comp = compare.compare_logs("exercise", 0, logs)
+    ref = report.reference_policy(comp)
+    assert ref == "selective"
+    diffs = report.metric_differences(comp)
+    t, d = diffs[ref]
+    assert np.all((d == 0) | np.isnan(d))
+    m_static = comp.runs["static"].series["metric"]
+    m_ref = comp.runs[ref].series["metric"]
+    ok = np.isfinite(diffs["static"][1])
+    np.testing.assert_allclose(diffs["static"][1][ok], (m_static - m_ref)[ok])
+    assert sc.name == "exercise"

@@ -1,0 +1,80 @@
+"""The in-process run: deterministic for a seed, and its log is consistent with the scenario."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ptz_core.scenario import load_scenario
+from ptz_eval import metrics
+from ptz_eval.runner import RunConfig, available_policies, run_inprocess
+
+WALL_CLOCK_FIELDS = {"plan_compute_s"}
+
+
+@pytest.fixture(scope="module")
+def two_static_runs():
+    cfg = RunConfig(duration_s=6.0)
+    return run_inprocess("exercise", "static", 0, cfg), run_inprocess("exercise", "static", 0, cfg)
+
+
+def test_same_seed_gives_the_same_log_and_numbers(two_static_runs):
+    a, b = two_static_runs
+    for k, v in a.arrays.items():
+        if k in WALL_CLOCK_FIELDS:
+            continue
+        np.testing.assert_array_equal(v, b.arrays[k], err_msg=k)
+    assert a.meta["track_ids"] == b.meta["track_ids"]
+    sc = load_scenario("exercise")
+    ra, _ = metrics.summarize(a, sc)
+    rb, _ = metrics.summarize(b, sc)
+    ra.pop("plan_compute_mean_s")
+    rb.pop("plan_compute_mean_s")
+    assert ra == rb
+
+
+def test_other_seed_changes_the_noise():
+    a = run_inprocess("exercise", "static", 0, RunConfig(duration_s=2.0))
+    b = run_inprocess("exercise", "static", 1, RunConfig(duration_s=2.0))
+    assert a.det_uv_px.size and b.det_uv_px.size
+    assert not (a.det_uv_px.shape == b.det_uv_px.shape and np.allclose(a.det_uv_px, b.det_uv_px))
+
+
+def test_log_follows_the_scenario_rates_and_ground_truth(two_static_runs):
+    log, _ = two_static_runs
+    sc = load_scenario("exercise")
+    assert log.camera_ids == sc.camera_ids
+    # ground truth at 10 Hz over [0, 6] s, positions as the scenario gives them
+    np.testing.assert_allclose(log.gt_t_s, np.arange(61) / 10.0)
+    k = 30
+    tgt, pos, _ = log.gt_at(k)
+    ids, p_sc, _ = sc.target_states(log.gt_t_s[k])
+    assert [log.target_ids[i] for i in tgt] == ids
+    np.testing.assert_allclose(pos, p_sc)
+    # one plan per 1 s cycle; a frame per camera at its rate while the head is not moving
+    np.testing.assert_allclose(log.plan_t_s, np.arange(7.0))
+    for c, spec in enumerate(sc.cameras):
+        n = np.count_nonzero(log.fr_cam == c)
+        assert 0 < n <= int(6.0 * spec.frame_rate_hz) + 1
+    # every detection with a ground-truth id is of a target present at its frame's time
+    real = log.det_gt >= 0
+    present, _ = metrics.gt_on_grid(log, log.fr_t_s[log.det_frame[real]])
+    assert present[np.arange(real.sum()), log.det_gt[real]].all()
+
+
+def test_static_cameras_never_move(two_static_runs):
+    log, _ = two_static_runs
+    for c in range(log.n_cameras):
+        sel = (log.cs_cam == c) & (log.cs_t_s >= 3.0)  # after the first move to the static setting
+        assert np.ptp(log.cs_pan_rad[sel]) < 1e-9
+        assert np.ptp(log.cs_zoom[sel]) < 1e-9
+
+
+def test_policy_list_has_the_papers_baselines_and_the_registry():
+    names = available_policies()
+    assert names[:4] == ["static", "heuristic", "selective", "exhaustive"]
+    from ptz_control import policies
+
+    for n in policies.POLICIES:
+        if n not in ("ilie_welch", "static"):
+            assert n in names

@@ -1,0 +1,68 @@
+"""Acceptance 2 (core level): transition time = slowest axis's distance / speed; plan step honoured."""
+
+import numpy as np
+import pytest
+
+from ptz_core.camera import PtzCamera
+from ptz_sim.driver_core import MODE_DWELLING, MODE_IDLE, MODE_TRANSITIONING, PtzAxes
+
+
+@pytest.fixture
+def cam():
+    return PtzCamera(
+        "c",
+        position_m=[0, 0, 5],
+        max_pan_speed_rad_s=1.0,
+        max_tilt_speed_rad_s=0.5,
+        zoom_speed_per_s=4.0,
+        pan_limits_rad=[-3, 3],
+        tilt_limits_rad=[-1.5, 0.5],
+        zoom_limits=[1, 20],
+    )
+
+
+def test_transition_time_is_slowest_axis(cam):
+    axes = PtzAxes(cam, [0.0, 0.0, 1.0], t_s=10.0)
+    res = axes.command([1.0, -0.8, 5.0], t_now_s=10.0)
+    # pan 1.0 rad @1 = 1 s, tilt 0.8 @0.5 = 1.6 s, zoom 4 @4 = 1 s -> 1.6 s
+    assert res.transition_time_s == pytest.approx(1.6)
+    assert res.transition_time_s == pytest.approx(cam.transition_time_s([0, 0, 1], [1.0, -0.8, 5.0]))
+    assert axes.transitioning(10.0) and axes.transitioning(11.59) and not axes.transitioning(11.6)
+    assert axes.mode_at(11.0) == MODE_TRANSITIONING and axes.mode_at(11.7) == MODE_IDLE
+    np.testing.assert_allclose(axes.setting_at(10.5), [0.5, -0.25, 3.0])
+    np.testing.assert_allclose(axes.setting_at(11.0), [1.0, -0.5, 5.0])  # pan and zoom done, tilt moving
+    np.testing.assert_allclose(axes.setting_at(20.0), [1.0, -0.8, 5.0])
+    assert axes.time_to_goal_s(11.0) == pytest.approx(0.6)
+
+
+def test_plan_step_waits_then_moves_then_dwells(cam):
+    axes = PtzAxes(cam, [0.0, 0.0, 1.0], t_s=0.0)
+    res = axes.command([0.5, 0.0, 1.0], t_now_s=1.0, transition_start_s=3.0, dwell_end_s=8.0)
+    assert res.start_t_s == 3.0 and res.end_t_s == pytest.approx(3.5)
+    assert not axes.transitioning(2.9) and axes.mode_at(2.9) == MODE_IDLE
+    np.testing.assert_allclose(axes.setting_at(2.9), [0, 0, 1])
+    assert axes.transitioning(3.2)
+    assert axes.mode_at(5.0) == MODE_DWELLING and axes.mode_at(8.1) == MODE_IDLE
+    # a past transition start means "now"
+    res = axes.command([0.0, 0.0, 1.0], t_now_s=9.0, transition_start_s=1.0)
+    assert res.start_t_s == 9.0
+
+
+def test_commanded_speeds_and_clipping(cam):
+    axes = PtzAxes(cam, [0.0, 0.0, 1.0])
+    res = axes.command([1.0, 0.0, 1.0], 0.0, speeds=[0.25, 0, 0])
+    assert res.transition_time_s == pytest.approx(4.0)
+    res = axes.command([1.0, 0.0, 1.0], 0.0, speeds=[99, -1, np.nan])  # clipped to max; invalid -> max
+    np.testing.assert_allclose(res.speeds, cam.axis_speeds)
+    res = axes.command([10.0, -5.0, 0.1], 0.0)
+    assert res.clipped and np.allclose(res.goal_ptz, [3.0, -1.5, 1.0])
+    with pytest.raises(ValueError):
+        axes.command([np.nan, 0, 1], 0.0)
+
+
+def test_new_command_mid_transition_starts_from_current_position(cam):
+    axes = PtzAxes(cam, [0.0, 0.0, 1.0])
+    axes.command([2.0, 0.0, 1.0], 0.0)
+    res = axes.command([0.0, 0.0, 1.0], 1.0)  # at pan 1.0
+    assert res.transition_time_s == pytest.approx(1.0)
+    np.testing.assert_allclose(axes.setting_at(1.5), [0.5, 0, 1])

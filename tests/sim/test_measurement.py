@@ -1,0 +1,171 @@
+"""Acceptance 3 and 4 (core level): occlusion, detection probability, noise statistics."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from ptz_core.camera import PtzCamera
+from ptz_core.measurement import (
+    DetectionModel,
+    circle_of_confusion_px,
+    detection_probability,
+    noise_covariance_px2,
+    predicted_pixel_std,
+    simulate_frame,
+    target_visibility,
+)
+
+NO_FP = {"false_positives_per_frame": 0.0}
+
+
+def cam_at_origin(**kw):
+    return PtzCamera("c", position_m=[0.0, 0.0, 3.0], width_px=1280, height_px=720, **kw)
+
+
+def test_target_behind_box_not_detected_and_detected_again_when_out():
+    """Acceptance 3: a person walks along y at x = 20 behind a 4 m wide, 3 m tall box at x = 10."""
+    cam = cam_at_origin()
+    model = DetectionModel(p_detect_max=1.0, **NO_FP)
+    box_min, box_max = np.array([[9.0, -2.0, 0.0]]), np.array([[11.0, 2.0, 3.5]])
+    rng = np.random.default_rng(0)
+    detected = {}
+    for y in np.arange(-8.0, 8.01, 0.5):
+        pos = np.array([[20.0, y, 0.9]])
+        pan, tilt = cam.look_at([20.0, 0.0, 0.9])
+        fr = simulate_frame(cam, model, pan, tilt, 1.5, ["p"], pos, [1.8], box_min, box_max, rng)
+        detected[float(y)] = len(fr) == 1
+        if abs(y) <= 2.0:  # fully hidden (box spans y +-2 at half the distance: shadow +-4 m)
+            assert fr.visibility[0] == 0.0
+    assert not any(detected[y] for y in detected if abs(y) <= 3.0)
+    assert all(detected[y] for y in detected if abs(y) >= 6.0)
+    ys = sorted(detected)
+    # detected, then hidden, then detected again as it walks out
+    flips = sum(detected[a] != detected[b] for a, b in itertools.pairwise(ys))
+    assert flips == 2
+
+
+def test_dynamic_occlusion_by_another_person():
+    cam = cam_at_origin()
+    near, far = np.array([8.0, 0.0, 0.9]), np.array([16.0, 0.0, 0.9])
+    pan, tilt = cam.look_at(far)
+    vis = target_visibility(cam, pan, tilt, 1.0, np.array([near, far]), dynamic=True)
+    assert vis[0] == pytest.approx(1.0) and vis[1] < 0.5
+    vis_static = target_visibility(cam, pan, tilt, 1.0, np.array([near, far]), dynamic=False)
+    assert vis_static[1] == pytest.approx(1.0)
+
+
+def test_frustum_clipping_reduces_visibility_and_centre_outside_is_not_detected():
+    cam = cam_at_origin()
+    p = np.array([[10.0, 0.0, 0.9]])
+    pan, tilt = cam.look_at(p[0])
+    assert target_visibility(cam, pan, tilt, 1.0, p)[0] == pytest.approx(1.0)
+    # at high zoom the 2 m tall surrogate overflows the image: only part of it is visible
+    assert 0.0 < target_visibility(cam, pan, tilt, 12.0, p)[0] < 1.0
+    # looking away: not visible at all and never detected
+    model = DetectionModel(p_detect_max=1.0, **NO_FP)
+    fr = simulate_frame(
+        cam, model, pan + np.pi, tilt, 1.0, ["p"], p, [1.8], None, None, np.random.default_rng(1)
+    )
+    assert len(fr) == 0 and fr.visibility[0] == 0
+
+
+def test_detection_probability_falls_with_size_and_visibility():
+    m = DetectionModel(p_detect_max=0.9, min_height_px=10, full_height_px=30, min_visibility=0.2)
+    p = detection_probability(m, np.array([5.0, 10.0, 20.0, 30.0, 100.0]), np.ones(5))
+    np.testing.assert_allclose(p, [0, 0, 0.45, 0.9, 0.9])
+    p = detection_probability(m, np.full(4, 100.0), np.array([0.1, 0.2, 0.6, 1.0]))
+    np.testing.assert_allclose(p, [0, 0, 0.45, 0.9])
+    # a far (small) person is detected less often than a near one
+    cam = cam_at_origin()
+    rng = np.random.default_rng(2)
+    counts = []
+    for x in (15.0, 120.0):
+        pos = np.array([[x, 0.0, 0.9]])
+        pan, tilt = cam.look_at(pos[0])
+        counts.append(
+            sum(
+                len(
+                    simulate_frame(
+                        cam, DetectionModel(**NO_FP), pan, tilt, 1.0, ["p"], pos, [1.8], None, None, rng
+                    )
+                )
+                for _ in range(300)
+            )
+        )
+    assert counts[0] > 250 and counts[1] < 150
+
+
+def test_pixel_error_std_matches_model_prediction_over_10000_detections():
+    """Acceptance 4: over 10,000 detections the pixel error std is within 10% of the prediction."""
+    cam = cam_at_origin()
+    model = DetectionModel(p_detect_max=1.0, base_noise_px=0.5, dynamic_occlusion=False, **NO_FP)
+    rng = np.random.default_rng(3)
+    errors, stds = [], []
+    # many people at 8-60 m, various off-axis angles, an out-of-focus lens (focus at 20 m)
+    pos = np.column_stack([rng.uniform(8, 60, 50), rng.uniform(-3, 3, 50), np.full(50, 0.9)])
+    pos[:, 1] *= pos[:, 0] / 10
+    pan, tilt = cam.look_at([30.0, 0.0, 0.9])
+    ids = [f"p{i}" for i in range(50)]
+    while sum(len(e) for e in errors) < 10_000:
+        fr = simulate_frame(
+            cam, model, pan, tilt, 1.0, ids, pos, np.full(50, 1.8), None, None, rng, focus_distance_m=20.0
+        )
+        k = fr.target_index
+        errors.append(fr.uv_px - fr.truth_uv_px[k])
+        stds.append(predicted_pixel_std(cam, model, pan, tilt, 1.0, pos[k], focus_distance_m=20.0))
+        np.testing.assert_allclose(fr.covariance_px2[:, 0, 0], stds[-1][:, 0] ** 2)
+    e, s = np.concatenate(errors), np.concatenate(stds)
+    assert len(e) >= 10_000
+    assert s.min() < 0.6 * s.max()  # the prediction really varies across detections
+    measured = e.std(axis=0)
+    predicted = np.sqrt((s**2).mean(axis=0))
+    assert np.all(np.abs(measured / predicted - 1) < 0.10), (measured, predicted)
+    z = e / s  # normalised errors: unit std on each axis
+    assert np.all(np.abs(z.std(axis=0) - 1) < 0.10)
+
+
+def test_noise_factors_follow_the_2008_paper():
+    cam = cam_at_origin()
+    m = DetectionModel(base_noise_px=0.0, distance_noise_px2_per_m2=1e-2, ccd_noise=1e-3)
+    pan, tilt = 0.0, 0.0
+    pts = np.array([[10.0, 0.0, 3.0], [20.0, 0.0, 3.0]])
+    R = noise_covariance_px2(cam, m, pan, tilt, 1.0, pts)
+    # on the optical axis: R_uu = k D^2 cos(alpha) + (ccd w)^2 with alpha = 0 (horizontal ray)
+    np.testing.assert_allclose(R[:, 0, 0], 1e-2 * np.array([100, 400]) + (1e-3 * 1280) ** 2)
+    np.testing.assert_allclose(R[:, 1, 1], 1e-2 * np.array([100, 400]) + (1e-3 * 720) ** 2)
+    # focus: no blur at the focus distance, more blur the further away from it, more at high zoom
+    cc = circle_of_confusion_px(cam, m, 1.0, np.array([10.0, 20.0, 40.0]), 20.0)
+    assert cc[1] == 0 and cc[0] > 0 and cc[2] > 0
+    assert circle_of_confusion_px(cam, m, 10.0, np.array([10.0]), 20.0)[0] > 10 * cc[0]
+
+
+def test_false_positives_have_no_ground_truth_and_rate_is_poisson():
+    cam = cam_at_origin()
+    m = DetectionModel(false_positives_per_frame=0.5)
+    rng = np.random.default_rng(4)
+    n = 0
+    for _ in range(2000):
+        fr = simulate_frame(cam, m, 0.0, 0.0, 1.0, [], np.zeros((0, 3)), np.zeros(0), None, None, rng)
+        assert all(g == "" for g in fr.ground_truth_ids) and np.all(fr.target_index == -1)
+        assert np.all((fr.uv_px >= 0) & (fr.uv_px <= [1280, 720]))
+        n += len(fr)
+    assert 900 < n < 1100
+
+
+def test_culled_dynamic_occlusion_equals_the_shared_all_pairs_test():
+    """The pair culling must not change the answer of ptz_core.occlusion.cube_visibility."""
+    from ptz_core import occlusion, surrogate
+
+    rng = np.random.default_rng(6)
+    cam = PtzCamera("c", position_m=[0.0, 0.0, 4.0], max_hfov_deg=120)
+    for _ in range(10):
+        pos = np.column_stack([rng.uniform(3, 20, 25), rng.uniform(-6, 6, 25), np.full(25, 0.9)])
+        bmin, bmax = np.array([[8.0, -1.0, 0.0]]), np.array([[9.0, 1.0, 2.0]])
+        pan, tilt = cam.look_at([10.0, 0.0, 0.9])
+        ours = target_visibility(cam, pan, tilt, 1.0, pos, bmin, bmax, dynamic=True)
+        ref = occlusion.cube_visibility(cam.position_m[None], pos, bmin, bmax, dynamic=True)[0].mean(-1)
+        in_view = cam.in_frustum(surrogate.sample_points_m(pos).reshape(-1, 3), pan, tilt, 1.0)
+        in_view = in_view.reshape(25, 14).all(-1)
+        np.testing.assert_allclose(ours[in_view], ref[in_view])
+        assert np.any(ref[in_view] < 1)  # some people really hide others
