@@ -36,10 +36,15 @@ def main() -> None:
     mm = MotionModel("PV", q=1.0)
     P = mm.initial_covariance(np.eye(3) * 0.3**2)
     names = available_policies() if args.policies is None else args.policies.split(",")
-    print(f"scenario {sc.name}: {len(cams)} cameras, {len(sc.targets)} targets, {args.cycles} cycles of {args.dt} s")
+    print(
+        f"scenario {sc.name}: {len(cams)} cameras, {len(sc.targets)} targets, "
+        f"{args.cycles} cycles of {args.dt} s"
+    )
     print(f"{'policy':<22}{'median ms':>10}{'p90 ms':>10}{'max ms':>10}{'people':>8}")
     for name in names:
-        pol = make_policy(name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m)
+        pol = make_policy(
+            name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m
+        )
         current = np.tile([0.0, 0.0, 1.0], (len(cams), 1))
         times = []
         people = []
@@ -54,7 +59,10 @@ def main() -> None:
             people.append(len(rois))
             current = pol.settings(res)
         ms = np.array(times) * 1000
-        print(f"{name:<22}{np.median(ms):>10.1f}{np.percentile(ms, 90):>10.1f}{ms.max():>10.1f}{np.mean(people):>8.1f}")
+        print(
+            f"{name:<22}{np.median(ms):>10.1f}{np.percentile(ms, 90):>10.1f}"
+            f"{ms.max():>10.1f}{np.mean(people):>8.1f}"
+        )
 
 
 if __name__ == "__main__":

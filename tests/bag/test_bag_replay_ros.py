@@ -174,7 +174,7 @@ def test_services_clock_seek_rate(ros):
     raw = [d for _, _, d in sorted(raw_messages(bag), key=lambda m: m[1])]
     ros.wait_until(lambda: probe.count() >= 1 + len(raw) - 3, 5.0, "messages after the seek")
     got = probe.got["topic1"]
-    assert got == [raw[0]] + raw[3:], "play_next then seek(t[3]) must give msg 0, then 3.."
+    assert got == [raw[0], *raw[3:]], "play_next then seek(t[3]) must give msg 0, then 3.."
     clock_ns = [m.clock.sec * 10**9 + m.clock.nanosec for m in clocks.messages]
     assert max(clock_ns) >= t[-1] and min(clock_ns) >= t[0]
 

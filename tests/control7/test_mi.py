@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from ptz_control.mi_policy import DetectorModel, MiPolicy, existence_probability, joint_gain
@@ -67,19 +69,27 @@ def test_round_robin_attention_over_three_static_targets():
     # after the start-up, every cycle is a close-up of a single target ...
     assert all(a >= 0 for a in late), attended
     # ... never the same one twice in a row, and each target in every window of three cycles
-    assert all(a != b for a, b in zip(late, late[1:], strict=False)), attended
+    assert all(a != b for a, b in itertools.pairwise(late)), attended
     for k in range(len(late) - 2):
         assert set(late[k : k + 3]) == {0, 1, 2}, attended
 
 
 def _closed_loop(zeta: float, seed: int, n_cycles: int = 60):
-    """One camera, people appearing over time: returns (mean detection latency s, mean zoom on tracked people)."""
+    """One camera, people appearing over time: -> (mean detection latency s, mean zoom on tracked people)."""
     rng = np.random.default_rng(seed)
     cam = PtzCamera("cam1", np.array([0.0, 0.0, 5.0]), pan_limits_rad=np.radians([-60, 60]))
     extent = (3.0, 27.0, -12.0, 12.0)
     q = 0.05
-    policy = MiPolicy([cam], extent_m=extent, zeta=zeta, dt_s=1.0, q=q, look_spacing_m=6.0, birth_rate_hz=0.05,
-                      zoom_levels=(1.0, 2.0, 4.0))
+    policy = MiPolicy(
+        [cam],
+        extent_m=extent,
+        zeta=zeta,
+        dt_s=1.0,
+        q=q,
+        look_spacing_m=6.0,
+        birth_rate_hz=0.05,
+        zoom_levels=(1.0, 2.0, 4.0),
+    )
     mm = MotionModel("PV", q=q)
     F, Q = mm.F(1.0), mm.Q(1.0)
     n_t = 6

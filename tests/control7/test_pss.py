@@ -95,7 +95,7 @@ def test_second_camera_scores_higher_as_view_angle_grows(hallway):
     """Fig. 3: camera 1 fixed; the partner sits at the same range, rotated about the person by phi.
 
     One person (the other would occlude it at some angles, a separate effect the paper notes too)."""
-    s, cams, pos = hallway
+    _s, cams, pos = hallway
     pos = pos[:1]
     c1 = cams[0]
     centre = pos.mean(axis=0)

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from ptz_eval import metrics
-from ptz_eval.runlog import MODE_DWELLING, MODE_TRANSITIONING, STATUS_CONFIRMED, STATUS_TENTATIVE, RunLog, RunLogBuilder
+from ptz_eval.runlog import (
+    MODE_DWELLING,
+    MODE_TRANSITIONING,
+    STATUS_CONFIRMED,
+    STATUS_TENTATIVE,
+    RunLog,
+    RunLogBuilder,
+)
 
 EYE6 = np.eye(6)
 
@@ -122,7 +129,8 @@ def test_latency_to_first_detection():
         b.add_ground_truth(t, ids, np.zeros((len(ids), 3)), np.zeros((len(ids), 3)), [[]] * len(ids))
     b.add_frame(1.0, "c1", 0, 0, 1, math.pi / 2, ["A"], np.zeros((1, 2)), [1.0], [1.0])  # A found after 1 s
     b.add_frame(4.0, "c1", 0, 0, 1, math.pi / 2, ["A", ""], np.zeros((2, 2)), [1, 1], [1, 1])  # B never
-    b.add_tracks(2.5, ["t1"], np.zeros((1, 3)), np.zeros((1, 3)), EYE6[None], [STATUS_CONFIRMED], [1.0], ["A"])
+    b.add_tracks(2.5, ["t1"], np.zeros((1, 3)), np.zeros((1, 3)), EYE6[None], [STATUS_CONFIRMED], [1.0],
+                 ["A"])
     lat = metrics.latency(b.finish())
     assert lat["latency_s"] == pytest.approx(1.0)
     assert lat["never_detected"] == 1
@@ -143,7 +151,7 @@ def test_fragmentation_counts_reacquisitions_after_a_gap():
     ts = np.round(np.arange(0, 41) * 0.1, 10)
     for t in ts:
         vis = [["c1"]] if (t <= 1.0 or t >= 3.0) else [[]]
-        b.add_ground_truth(float(t), ["A", "B"], np.zeros((2, 3)), np.zeros((2, 3)), vis + [[]])
+        b.add_ground_truth(float(t), ["A", "B"], np.zeros((2, 3)), np.zeros((2, 3)), [*vis, []])
     # A detected every 0.1 s in [0, 1] and [3, 4], with one missed frame at 0.5 (inside the hold)
     for t in ts:
         if (t <= 1.0 and not np.isclose(t, 0.5)) or t >= 3.0:

@@ -13,7 +13,7 @@ from ptz_eval import cli, compare, metrics, report
 from ptz_eval.runlog import RunLog
 
 POLICIES = ["static", "selective"]
-DURATION_S = 15.0
+DURATION_S = 12.0
 
 
 @pytest.fixture(scope="module")
@@ -78,10 +78,37 @@ def test_difference_plot_data_is_zero_for_the_reference(eval_dir):
     ref = report.reference_policy(comp)
     assert ref == "selective"
     diffs = report.metric_differences(comp)
-    t, d = diffs[ref]
+    _t, d = diffs[ref]
     assert np.all((d == 0) | np.isnan(d))
     m_static = comp.runs["static"].series["metric"]
     m_ref = comp.runs[ref].series["metric"]
     ok = np.isfinite(diffs["static"][1])
     np.testing.assert_allclose(diffs["static"][1][ok], (m_static - m_ref)[ok])
     assert sc.name == "exercise"
+
+
+def test_unknown_policy_is_refused(tmp_path, capsys):
+    assert cli.main(["--policies", "static,no_such_policy", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "no_such_policy" in capsys.readouterr().err
+
+
+def test_a_failing_policy_is_reported_and_the_others_kept(tmp_path, monkeypatch):
+    from ptz_eval import runner
+
+    real = runner.run_inprocess
+
+    def flaky(scenario, policy, *a, **kw):
+        if policy == "selective":
+            raise RuntimeError("planner exploded")
+        return real(scenario, policy, *a, **kw)
+
+    monkeypatch.setattr(runner, "run_inprocess", flaky)
+    comp = compare.run_comparison("exercise", 0, ["static", "selective"], tmp_path, duration_s=2.0,
+                                  log=lambda _m: None)
+    assert list(comp.runs) == ["static"]
+    assert "planner exploded" in comp.failures["selective"]
+    report.write_report(comp, tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert list(summary["policies"]) == ["static"]
+    assert "planner exploded" in summary["failures"]["selective"]
+    assert "planner exploded" in (tmp_path / "report.md").read_text()

@@ -22,21 +22,18 @@ from ptz_control import metric
 from ptz_control.context import PlanningContext
 from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, CameraPlan, Step
 from ptz_control.plans import hold_plan, prolong_capture, timelines, transition_ticks
-from ptz_control.settings import compute_settings, compute_settings_windows
+from ptz_control.settings import compute_settings, compute_settings_table
 
 
-def _window_row(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int) -> tuple[np.ndarray, np.ndarray]:
-    """ComputeSettings for the dwells (d, d + 1) .. (d, d + max_dwell) in one batch, cached per cycle:
-    settings (L, 3) and fits (L,) (row l is the window ending at d + 1 + l)."""
-    key = ("row", cam, roi_idx, d)
+def _window_table(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """ComputeSettings for every dwell (d, d + 1 .. d + max_dwell) of the agency, one batch per
+    (camera, agency) and cycle: settings (T, L, 3) and fits (T, L) ([d, l] ends at d + l + 1)."""
+    key = ("table", cam, roi_idx)
     if key not in ctx._cache:
         T = ctx.H + 1
-        e = np.arange(d + 1, min(d + ctx.config.max_dwell_steps, T) + 1)
         pts = ctx.enclose_points[list(roi_idx)].transpose(1, 0, 2, 3).reshape(T, -1, 3)
-        lo = d
-        S, fits = compute_settings_windows(ctx.cameras[cam], pts[lo:e[-1]], np.zeros_like(e), e - lo,
-                                           ctx.config.fov_margin)
-        ctx._cache[key] = (S, fits)
+        ctx._cache[key] = compute_settings_table(ctx.cameras[cam], pts, ctx.config.max_dwell_steps,
+                                                 ctx.config.fov_margin)
     return ctx._cache[key]
 
 
@@ -46,7 +43,7 @@ def settings_for(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: in
     d = min(max(d, 0), T - 1)
     e = min(max(e, d + 1), T)
     if e - d <= ctx.config.max_dwell_steps:
-        return _window_row(ctx, cam, roi_idx, d)[0][e - d - 1]
+        return _window_table(ctx, cam, roi_idx)[0][d, e - d - 1]
     key = ("set", cam, roi_idx, d, e)
     if key not in ctx._cache:
         pts = ctx.enclose_points[list(roi_idx), d:e].reshape(-1, 3)
@@ -63,7 +60,7 @@ def widest_end(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int,
     lo = min(d + cfg.min_dwell_steps, stop)
     if d >= ctx.H + 1:
         return lo
-    fits = _window_row(ctx, cam, roi_idx, d)[1]
+    fits = _window_table(ctx, cam, roi_idx)[1][d]
     n = min(len(fits), stop - d)
     ok = fits[:n]
     n_fit = int(np.argmin(ok)) if not ok.all() else n
@@ -193,6 +190,27 @@ def plan_for(
     return build_plan(ctx, cam, rois, agency_id, 0, from_setting, prolong_step=keep, purpose=purpose)
 
 
+def agency_metrics_batch(
+    ctx: PlanningContext,
+    roi_idx: tuple[int, ...],
+    rows: list[dict[str, CameraPlan]],
+    holds: dict[str, np.ndarray],
+) -> np.ndarray:
+    """Metric({a}, P_a) of one agency for K alternative sets of its cameras' plans (Algorithm 1 over
+    the agency's ROIs, only the agency's cameras measuring): rows[k] maps camera id -> plan."""
+    ids = ctx.camera_ids
+    K = len(rows)
+    S = np.empty((K, len(ids), ctx.H, 3))
+    cap = np.zeros((K, len(ids), ctx.H), dtype=bool)
+    for k, row in enumerate(rows):
+        for j, c in enumerate(ids):
+            if c in row:
+                S[k, j], cap[k, j] = row[c].timeline(ctx.H, holds[c])
+            else:
+                S[k, j] = holds[c]
+    return metric.evaluate_with(ctx, list(roi_idx), np.arange(len(ids)), S, cap)
+
+
 def greedy_assignment(
     ctx: PlanningContext,
     agency_rois: dict[str, tuple[int, ...]],
@@ -202,65 +220,103 @@ def greedy_assignment(
     cur_steps: dict[str, Step | None],
     purposes: dict[str, int] | None = None,
 ) -> tuple[dict[str, str | None], dict[str, CameraPlan], int]:
-    """GreedyAssignment(A, C, H) (Algorithm 3). Returns (assignment, heuristic plans, plans evaluated)."""
+    """GreedyAssignment(A, C, H) (Algorithm 3). Returns (assignment, heuristic plans, plans evaluated).
+
+    Metric(A, P) = sum over agencies of Metric({a}, P_a): only a camera's own agency counts its
+    measurements, so an unassigned camera contributes nothing.  Each available camera, in order, is
+    tried on every nearby agency (BuildPlan, prolonging its current capture on its own agency); it
+    goes where the metric improves most (the smallest m_after / m_before), stays on its agency
+    unless another is better by more than ``switch_margin``, and is left unassigned (settings
+    unchanged) when it improves no agency.  The greedy result is applied only if it beats
+    prolonging the current plans.
+    """
     ids = ctx.camera_ids
-    holds = [from_settings[c] for c in ids]
+    holds = dict(from_settings)
     assign = {c: (a if a in agency_rois else None) for c, a in ((c, assignment.get(c)) for c in ids)}
+    for c in ids:  # an available camera that cannot see its agency at all over the horizon leaves it
+        a = assign[c]
+        if a is not None and available[c] and not is_close(ctx, ctx.cam_index[c], agency_rois[a]):
+            assign[c] = None
+    assign_current = dict(assign)
 
     def option_plan(c: str, a: str | None) -> CameraPlan:
         i = ctx.cam_index[c]
         return plan_for(ctx, i, a, agency_rois, from_settings[c], cur_steps.get(c), available[c],
                         assign_current[c], purposes)
 
-    assign_current = dict(assign)
     p_current = {c: option_plan(c, assign[c]) for c in ids}
     p_greedy = dict(p_current)
     n_eval = 0
     margin = ctx.config.switch_margin
-    options: dict[str, list[str | None]] = {}
-    cands: dict[str, list[CameraPlan]] = {}
-    for c in ids:
-        if not available[c]:
-            continue
-        i = ctx.cam_index[c]
-        opts: list[str | None] = [assign[c]]
-        if assign[c] is not None:
-            opts.append(None)
-        opts += [a for a in agency_rois if a != assign[c] and is_close(ctx, i, agency_rois[a])]
-        if len(opts) > 1:
-            options[c] = opts
-            cands[c] = [p_current[c]] + [option_plan(c, a) for a in opts[1:]]
-    # The cameras are decided in order, each against the plans chosen so far (Algorithm 3).  All
-    # pending cameras' options are evaluated in one batch; results stay exact until a camera changes
-    # its plan, after which the remaining cameras are re-evaluated against the new plans.
-    pending = list(options)
-    m_cur = m_greedy = None
+    eps = 1e-9
+    close = {
+        c: [a for a in agency_rois if a != assign[c] and is_close(ctx, ctx.cam_index[c], agency_rois[a])]
+        for c in ids if available[c]
+    }
+    trial = {c: {a: option_plan(c, a) for a in close[c]} for c in close}
+
+    def members(a: str, asg: dict[str, str | None], plans: dict[str, CameraPlan]) -> dict[str, CameraPlan]:
+        return {c: plans[c] for c in ids if asg[c] == a}
+
+    pending = [c for c in close if close[c] or assign[c] is not None]
+    m_cur_total = None
+    m_greedy_total = None
     while pending:
-        rows, spans = [], []
-        for c in pending:
-            start = len(rows)
-            for plan in cands[c]:
-                rows.append([plan if cid == c else p_greedy[cid] for cid in ids])
-            spans.append((start, len(rows)))
-        m = network_metric(ctx, rows, holds)
-        n_eval += len(rows)
-        if m_cur is None:
-            m_cur = float(m[0])  # row 0 of the first batch is the prolonged current plans
+        # one batch per agency: its metric now, without each pending member, with each pending candidate
+        base_m: dict[str, float] = {}
+        without: dict[tuple[str, str], float] = {}
+        with_c: dict[tuple[str, str], float] = {}
+        for a, rois in agency_rois.items():
+            base = members(a, assign, p_greedy)
+            rows = [base]
+            keys: list[tuple[str, str, str]] = [("base", "", a)]
+            for c in pending:
+                if assign[c] == a:
+                    rows.append({k: v for k, v in base.items() if k != c})
+                    keys.append(("without", c, a))
+                elif a in trial[c]:
+                    rows.append({**base, c: trial[c][a]})
+                    keys.append(("with", c, a))
+            m = agency_metrics_batch(ctx, rois, rows, holds)
+            n_eval += len(rows)
+            for (kind, c, aa), v in zip(keys, m, strict=True):
+                if kind == "base":
+                    base_m[aa] = float(v)
+                elif kind == "without":
+                    without[(c, aa)] = float(v)
+                else:
+                    with_c[(c, aa)] = float(v)
+        total = sum(base_m.values())
+        if m_cur_total is None:
+            m_cur_total = total
+        m_greedy_total = total
         consumed = 0
-        for c, (a0, a1) in zip(pending, spans, strict=True):
+        for c in pending:
             consumed += 1
-            mc = m[a0:a1]
-            best = 0
-            for k in range(1, len(mc)):
-                if mc[k] < mc[best] * (1.0 - margin) - 1e-12:
-                    best = k
-            assign[c] = options[c][best]
-            p_greedy[c] = cands[c][best]
-            m_greedy = float(mc[best])  # the network metric with every decision so far
-            if best != 0:
-                break
+            cur = assign[c]
+            # total metric with camera c removed from its agency, then with c on each option
+            m_without = total - (base_m[cur] - without[(c, cur)] if cur is not None else 0.0)
+            opts: dict[str | None, float] = {None: m_without}
+            if cur is not None:
+                opts[cur] = total
+            for a in trial[c]:
+                opts[a] = m_without - base_m[a] + with_c[(c, a)]
+            best = min(opts, key=lambda a: opts[a])
+            # hysteresis: keep the current option unless the best is better by the margin
+            if best != cur and opts[best] > opts[cur] - margin * opts[cur] - eps:
+                best = cur
+            if best is not None and opts[best] > m_without - eps * max(1.0, m_without):
+                best = None  # improves no agency: left unassigned, settings unchanged
+            if best == cur:
+                continue
+            assign[c] = best
+            p_greedy[c] = trial[c][best] if best is not None and best in trial[c] else (
+                p_current[c] if best == assign_current[c] else plan_for(
+                    ctx, ctx.cam_index[c], None, agency_rois, from_settings[c], cur_steps.get(c), available[c],
+                    assign_current[c], purposes))
+            m_greedy_total = opts[best]
+            break
         pending = pending[consumed:]
-    # apply the greedy assignment only if it beats prolonging the current plans (Algorithm 3)
-    if m_cur is None or m_greedy <= m_cur:
+    if m_cur_total is None or m_greedy_total is None or m_greedy_total <= m_cur_total:
         return assign, p_greedy, n_eval
     return assign_current, p_current, n_eval

@@ -157,20 +157,33 @@ def local_planning(
     if m_used == "heuristic" or n_total == 1:
         pass  # BuildPlan's plans (Algorithm 4); scored in the network metric
     elif m_used == "selective":
-        # the base plans, then every single camera's alternatives (the others on their base plan),
-        # then the combination of each camera's best alternative
-        base = (0,) * n_cams
-        rows = [base] + [
-            tuple(k if jj == j else 0 for jj in range(n_cams)) for j in range(n_cams) for k in range(1, len(cands[j]))
-        ]
-        m = run(rows)
-        pick = []
-        for j in range(n_cams):
-            sel = [0] + [i for i, r in enumerate(rows) if r[j] != 0]
-            pick.append(rows[min(sel, key=lambda i: m[i])][j])
-        combo = tuple(pick)
-        if sum(1 for k in combo if k) > 1:
-            run([combo])
+        # coordinate descent over the cameras' first steps: from the base plans, every single
+        # camera's alternatives with the others fixed (one batch), then the combination of each
+        # camera's best; repeated from the new best for up to selective_rounds rounds
+        cur = (0,) * n_cams
+        seen: set[tuple[int, ...]] = set()
+        for _ in range(max(1, cfg.selective_rounds)):
+            rows = [cur] + [
+                tuple(k if jj == j else cur[jj] for jj in range(n_cams))
+                for j in range(n_cams) for k in range(len(cands[j])) if k != cur[j]
+            ]
+            rows = [r for r in rows if r not in seen]
+            if not rows:
+                break
+            m = run(rows)
+            seen.update(rows)
+            val = dict(zip(rows, m, strict=True))
+            pick = []
+            for j in range(n_cams):
+                opts = [r for r in rows if all(r[jj] == cur[jj] for jj in range(n_cams) if jj != j)]
+                pick.append(min(opts, key=lambda r: val[r])[j] if opts else cur[j])
+            combo = tuple(pick)
+            if combo not in seen:
+                run([combo])
+                seen.add(combo)
+            if best["combo"] == cur:
+                break
+            cur = best["combo"]
     else:
         combos = itertools.product(*[range(len(c)) for c in cands])
         while True:

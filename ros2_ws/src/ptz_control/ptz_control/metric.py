@@ -95,37 +95,49 @@ def evaluate(
     ms_all = np.zeros((Cn, K, H, Rr, 2))
     for j, c in enumerate(cam_idx):
         J_all[j], ms_all[j] = _measurement_terms(ctx, roi_idx, c, settings[:, j], capture[:, j])
-    # R per camera, ROI, point and tick (px^2): (C', R', 2, H)
-    r_all = ctx.r_px2[cam_idx][:, roi_idx][..., 1:]
-    live_all = ms_all > 0
+    # One filter per (plan, ROI, model point).  Filters whose measurement sequences are identical
+    # (e.g. a ROI that the camera being varied never sees) give identical results: run them once.
+    ms_f = ms_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
+    J_f = J_all.transpose(1, 3, 4, 0, 2, 5, 6).reshape(K * Rr * 2, Cn * H * 6)
+    rp = np.broadcast_to(np.arange(Rr * 2, dtype=float)[None, :], (K, Rr * 2)).reshape(-1, 1)
+    keys = np.ascontiguousarray(np.concatenate([rp, ms_f, J_f], axis=1))
+    void = keys.view(np.dtype((np.void, keys.dtype.itemsize * keys.shape[1]))).ravel()
+    _, first, inverse = np.unique(void, return_index=True, return_inverse=True)
+    Fn = first.size
+    f_k, f_rp = np.divmod(first, Rr * 2)
+    f_r, f_p = np.divmod(f_rp, 2)
+    ms_u = ms_all[:, f_k, :, f_r, f_p]  # (F, C', H) (advanced indices first)
+    J_u = J_all[:, f_k, :, f_r, f_p]  # (F, C', H, 2, 3)
+    ms_u = np.moveaxis(ms_u, 0, 1)  # (C', F, H)
+    J_u = np.moveaxis(J_u, 0, 1)  # (C', F, H, 2, 3)
+    r_u = ctx.r_px2[cam_idx][:, roi_idx[f_r], f_p][..., 1:]  # (C', F, H) px^2
+    live_all = ms_u > 0
     rank_all = np.cumsum(live_all, axis=0) - 1  # order of each camera among a filter's cameras
-    P = np.broadcast_to(ctx.P0[roi_idx][None, :, None], (K, Rr, 2, n, n)).copy()
+    P = ctx.P0[roi_idx[f_r]].copy()  # (F, n, n)
     x_dummy = np.zeros(n)
-    gps_mask = ctx.gps_mask[roi_idx]  # (R', H)
+    gps_mask = ctx.gps_mask[roi_idx[f_r]]  # (F, H)
     H_gps = model.H_from_position(np.eye(3))  # (3, n)
-    R_gps = ctx.gps_sigma_m[roi_idx][:, None, None] ** 2 * np.eye(3)  # (R', 3, 3)
+    R_gps = ctx.gps_sigma_m[roi_idx[f_r]][:, None, None] ** 2 * np.eye(3)  # (F, 3, 3)
     eye2 = np.eye(2)
-    acc = np.zeros((K, Rr))
-    w = ctx.w
+    acc = np.zeros(Fn)
     for t in range(H):
         _, P = kalman.predict(x_dummy, P, ctx.F, ctx.Q)
-        live = live_all[:, :, t]  # (C', K, R', 2)
+        live = live_all[:, :, t]  # (C', F)
         if live.any():
             rank = rank_all[:, :, t]
             for q in range(int(rank[live].max()) + 1):
-                c_i, k_i, r_i, p_i = np.nonzero(live & (rank == q))
+                c_i, f_i = np.nonzero(live & (rank == q))
                 Hs = np.zeros((c_i.size, 2, n))
-                Hs[..., pos_i] = J_all[c_i, k_i, t, r_i, p_i]
-                Rm = r_all[c_i, r_i, p_i, t][:, None, None] * eye2
-                P[k_i, r_i, p_i] = kalman.update_covariance(
-                    P[k_i, r_i, p_i], Hs, Rm, success_prob=ms_all[c_i, k_i, t, r_i, p_i]
-                )
+                Hs[..., pos_i] = J_u[c_i, f_i, t]
+                Rm = r_u[c_i, f_i, t][:, None, None] * eye2
+                P[f_i] = kalman.update_covariance(P[f_i], Hs, Rm, success_prob=ms_u[c_i, f_i, t])
         g = gps_mask[:, t]
         if g.any():
-            P[:, g] = kalman.update_covariance(P[:, g], H_gps, R_gps[g][None, :, None])
-        diag = np.diagonal(P[..., pos_i, :][..., :, pos_i], axis1=-2, axis2=-1)  # (K, R', 2, 3)
-        acc += ctx.v[t] * (np.sqrt(np.max(diag, axis=-1)) @ w)
-    out = acc * ctx.u[roi_idx]
+            P[g] = kalman.update_covariance(P[g], H_gps, R_gps[g])
+        diag = np.diagonal(P[:, pos_i][:, :, pos_i], axis1=-2, axis2=-1)  # (F, 3)
+        acc += ctx.v[t] * np.sqrt(diag.max(axis=-1))
+    per = acc[inverse].reshape(K, Rr, 2) @ ctx.w  # (K, R')
+    out = per * ctx.u[roi_idx]
     return out if per_roi else out.sum(axis=1)
 
 

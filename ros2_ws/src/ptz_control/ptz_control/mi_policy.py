@@ -75,7 +75,9 @@ class DetectorModel:
         h = np.maximum(np.asarray(height_px, float), 1e-3)
         bump = np.exp(-0.5 * (np.log(h / self.favoured_height_px) / self.log_width) ** 2)
         tp = self.tp_min + (self.tp_max - self.tp_min) * bump
-        fp = self.fp_min + (self.fp_max - self.fp_min) / (1.0 + np.exp(-(h - self.fp_height_px) / (0.2 * self.fp_height_px)))
+        fp = self.fp_min + (self.fp_max - self.fp_min) / (
+            1.0 + np.exp(-(h - self.fp_height_px) / (0.2 * self.fp_height_px))
+        )
         return tp, fp
 
     def mutual_information(self, p_e: np.ndarray, height_px: np.ndarray) -> np.ndarray:
@@ -88,7 +90,9 @@ class DetectorModel:
 class ExplorationGrid:
     """Ground cells with the birth-death existence model (Eq. 2) and joint detection tables (Eq. 4-5)."""
 
-    def __init__(self, extent_m: np.ndarray, cell_m: float, z_m: float, rate_hz: float, alpha0: float = 0.5) -> None:
+    def __init__(
+        self, extent_m: np.ndarray, cell_m: float, z_m: float, rate_hz: float, alpha0: float = 0.5
+    ) -> None:
         ext = np.asarray(extent_m, float)
         self.cells_m = ground_grid(ext, cell_m, z_m)  # (G, 3), x-major
         self.nx = np.arange(ext[0] + cell_m / 2, ext[1], cell_m).size
@@ -105,7 +109,9 @@ class ExplorationGrid:
         dt = np.where(np.isfinite(self.t_obs_s), t_s - self.t_obs_s, np.inf)
         return existence_probability(self.alpha, np.maximum(dt, 0.0), self.rate_hz)
 
-    def observe(self, t_s: float, idx: np.ndarray, tp: np.ndarray, fp: np.ndarray, detected: np.ndarray) -> None:
+    def observe(
+        self, t_s: float, idx: np.ndarray, tp: np.ndarray, fp: np.ndarray, detected: np.ndarray
+    ) -> None:
         """Bayes update of observed cells idx (K,) with a detection outcome each; resets t (Eq. 2's alpha)."""
         p = self.prior(t_s)[idx]
         like1 = np.where(detected, tp, 1 - tp)
@@ -118,9 +124,10 @@ class ExplorationGrid:
 def joint_gain(p_e: np.ndarray, a1: np.ndarray, a0: np.ndarray, tp: np.ndarray, fp: np.ndarray) -> np.ndarray:
     """Extra information of one more detection given the previous ones' joint outcome table (Eq. 4-5).
 
-    p_e (...,) prior; a1, a0 (..., T) probabilities of the previous outcomes given e = 1 / e = 0 (zero-padded);
+    p_e (...,) prior; a1, a0 (..., T) probabilities of the previous outcomes given e = 1 / 0 (zero-padded);
     tp, fp (...,) the new camera's rates.  Returns H(D, d) - H(D) - H^(d | e), nats.
     """
+
     def H(b1: np.ndarray, b0: np.ndarray) -> np.ndarray:
         q = p_e[..., None] * b1 + (1 - p_e[..., None]) * b0
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -149,6 +156,8 @@ class MiConfig:
     max_range_m: float = 80.0
     q: float = 1.0  # PV process noise of the prediction to the next cycle (m^2/s^3)
     frame_targets: bool = True  # add a framing setting per target to the candidates
+    max_cells: int = 600  # large sites get coarser cells (compute bound: candidates x cells per camera)
+    max_look_points: int = 40  # and a coarser look-at lattice
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.zeta <= 1.0:
@@ -162,8 +171,14 @@ class MiPolicy(SettingsPolicy):
 
     name = "mi_2010"
 
-    def __init__(self, cameras: Sequence[PtzCamera], *, config: MiConfig | None = None,
-                 detector: DetectorModel | None = None, **kw: Any) -> None:
+    def __init__(
+        self,
+        cameras: Sequence[PtzCamera],
+        *,
+        config: MiConfig | None = None,
+        detector: DetectorModel | None = None,
+        **kw: Any,
+    ) -> None:
         own = {k: kw.pop(k) for k in list(kw) if k in MiConfig.__dataclass_fields__}
         self.config = config or MiConfig(**own)
         self.detector = detector or DetectorModel()
@@ -178,14 +193,22 @@ class MiPolicy(SettingsPolicy):
     def reset(self) -> None:
         super().reset()
         cfg = self.config
-        self.grid = ExplorationGrid(self.extent_m, cfg.cell_m, self.ground_z_m, cfg.birth_rate_hz)
+        ext = self.extent_m
+        area = (ext[1] - ext[0]) * (ext[3] - ext[2])
+        self.cell_m = max(cfg.cell_m, float(np.sqrt(area / max(cfg.max_cells, 1))))
+        self.look_spacing_m = max(cfg.look_spacing_m, float(np.sqrt(area / max(cfg.max_look_points, 1))))
+        self.grid = ExplorationGrid(self.extent_m, self.cell_m, self.ground_z_m, cfg.birth_rate_hz)
         G = self.grid.cells_m.shape[0]
         self._cell_hidden = np.zeros((len(self.cameras), G), bool)
         if self.occluders.box_min_m.shape[0]:
             for k, cam in enumerate(self.cameras):
                 self._cell_hidden[k] = occlusion.segments_hit_boxes(
-                    cam.position_m, self.grid.cells_m + [0, 0, 0.9], self.occluders.box_min_m, self.occluders.box_max_m)
-        self._lattice = ground_grid(self.extent_m, self.config.look_spacing_m, self.ground_z_m + 0.9)
+                    cam.position_m,
+                    self.grid.cells_m + np.array([0.0, 0.0, 0.9]),
+                    self.occluders.box_min_m,
+                    self.occluders.box_max_m,
+                )
+        self._lattice = ground_grid(self.extent_m, self.look_spacing_m, self.ground_z_m + 0.9)
 
     # -- candidates -----------------------------------------------------------------------------
     def candidates(self, k: int, target_pos: np.ndarray) -> np.ndarray:
@@ -214,7 +237,7 @@ class MiPolicy(SettingsPolicy):
 
     # -- per-camera terms ------------------------------------------------------------------------
     def _visibility(self, k: int, cands: np.ndarray, samples: np.ndarray, hidden: np.ndarray) -> np.ndarray:
-        """Expected visibility w (A, M) of Eq. 7: fraction of position samples (M, K, 3) in view, unoccluded."""
+        """Expected visibility w (A, M) of Eq. 7: fraction of samples (M, K, 3) in view, unoccluded."""
         cam = self.cameras[k]
         M, K = samples.shape[:2]
         inf = cam.in_frustum(samples.reshape(-1, 3), cands[:, 0], cands[:, 1], cands[:, 2]).reshape(-1, M, K)
@@ -230,7 +253,9 @@ class MiPolicy(SettingsPolicy):
         tp, fp = self.detector.rates(h_px)
         return seen, tp, fp
 
-    def decide(self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray) -> tuple[np.ndarray, float]:
+    def decide(
+        self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
+    ) -> tuple[np.ndarray, float]:
         cfg = self.config
         C = len(self.cameras)
         dt = self.dt_s
@@ -256,8 +281,9 @@ class MiPolicy(SettingsPolicy):
             cands = self.candidates(k, pos)
             hidden = np.zeros(samples.shape[:2], bool)
             if M and self.occluders.box_min_m.shape[0]:
-                hidden = occlusion.segments_hit_boxes(cam.position_m, samples, self.occluders.box_min_m,
-                                                      self.occluders.box_max_m)
+                hidden = occlusion.segments_hit_boxes(
+                    cam.position_m, samples, self.occluders.box_min_m, self.occluders.box_max_m
+                )
             w = self._visibility(k, cands, samples, hidden) if M else np.zeros((cands.shape[0], 0))
             H = np.zeros((cands.shape[0], M, 2, 4))
             if M:
@@ -278,14 +304,18 @@ class MiPolicy(SettingsPolicy):
             ld1 = np.linalg.slogdet(Pn)[1]
             return 0.5 * (ld0 - ld1).sum(axis=-1), Pn
 
-        T = 2 ** cfg.max_joint_cameras
+        T = 2**cfg.max_joint_cameras
         G = p_e.size
 
-        def explore_gain(a1: np.ndarray, a0: np.ndarray, seen: np.ndarray, tp: np.ndarray, fp: np.ndarray) -> np.ndarray:
+        def explore_gain(
+            a1: np.ndarray, a0: np.ndarray, seen: np.ndarray, tp: np.ndarray, fp: np.ndarray
+        ) -> np.ndarray:
             """Gain (A,) of each candidate's seen cells given the joint tables a1, a0 (G, T)."""
             A = seen.shape[0]
             ai, gi = np.nonzero(seen)
-            room = a1[gi, T // 2:].sum(axis=-1) + a0[gi, T // 2:].sum(axis=-1) == 0  # cell has < max cameras
+            room = (
+                a1[gi, T // 2 :].sum(axis=-1) + a0[gi, T // 2 :].sum(axis=-1) == 0
+            )  # cell has < max cameras
             ai, gi = ai[room], gi[room]
             g = joint_gain(p_e[gi], a1[gi, : T // 2], a0[gi, : T // 2], tp[ai, gi], fp[ai, gi])
             return np.bincount(ai, weights=g, minlength=A)
@@ -295,7 +325,7 @@ class MiPolicy(SettingsPolicy):
         a1[:, 0] = a0[:, 0] = 1.0
         # pass 1: every camera alone (normalisers of Eq. 12, and the independent variant)
         alone = []
-        for cands, w, H, seen, tp, fp in per_cam:
+        for _cands, w, H, seen, tp, fp in per_cam:
             alone.append((tracking_gain(P_pred, w, H)[0], explore_gain(a1, a0, seen, tp, fp)))
         IT_max = max((float(g[0].max()) for g in alone), default=0.0)
         IN_max = max((float(g[1].max()) for g in alone), default=0.0)
@@ -324,7 +354,7 @@ class MiPolicy(SettingsPolicy):
                 if M:
                     P_cur = Pn[best]
                 cells = np.nonzero(seen[best])[0]
-                free = a1[cells, T // 2:].sum(axis=-1) + a0[cells, T // 2:].sum(axis=-1) == 0
+                free = a1[cells, T // 2 :].sum(axis=-1) + a0[cells, T // 2 :].sum(axis=-1) == 0
                 cells = cells[free]
                 h = T // 2
                 t1, f1 = tp[best, cells][:, None], fp[best, cells][:, None]

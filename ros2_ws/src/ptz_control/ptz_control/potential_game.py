@@ -101,7 +101,7 @@ class GameState:
         """Phi per sample (..., M, K) -> (..., K) (Eq. 8, 12-14)."""
         cfg = self.config
         if info.shape[-2] == 0:
-            return np.zeros(info.shape[:-2] + (self.n_samples,))
+            return np.zeros((*info.shape[:-2], self.n_samples))
         UT = (self.prior_trace[:, None] + info).mean(axis=-2)  # (..., K)
         g = 1.0 / (1.0 + np.exp(np.clip(cfg.kappa * (cfg.p_bar - UT), -60, 60)))
         return UT + g * cfg.imaging_weight * img.sum(axis=-2)
@@ -129,9 +129,10 @@ class GameState:
             return cur
         return best
 
-    def best_response_rounds(self, choice: Sequence[int], max_rounds: int | None = None
-                             ) -> tuple[list[int], list[float], bool]:
-        """Rounds of sequential best responses.  Returns (choice, V after each round (first = start), converged)."""
+    def best_response_rounds(
+        self, choice: Sequence[int], max_rounds: int | None = None
+    ) -> tuple[list[int], list[float], bool]:
+        """Rounds of sequential best responses.  -> (choice, V per round (first = start), converged)."""
         a = list(choice)
         rounds = self.config.max_rounds if max_rounds is None else max_rounds
         values = [self.value(a)]
@@ -167,8 +168,13 @@ def resolution_coefficient(r_px: np.ndarray, r_min: float, r_bar: float) -> np.n
     return np.clip(np.where(r <= r_bar, up, down), 0.0, 1.0)
 
 
-def camera_candidates(cam: PtzCamera, target_pos: np.ndarray, zoom_levels: Sequence[float],
-                      current: np.ndarray | None, max_range_m: float) -> np.ndarray:
+def camera_candidates(
+    cam: PtzCamera,
+    target_pos: np.ndarray,
+    zoom_levels: Sequence[float],
+    current: np.ndarray | None,
+    max_range_m: float,
+) -> np.ndarray:
     """(A, 3): look at each target and at their centroid at each zoom level, a framing of each target,
     the current setting.  Only reachable targets within range are considered."""
     out = []
@@ -190,10 +196,17 @@ def camera_candidates(cam: PtzCamera, target_pos: np.ndarray, zoom_levels: Seque
     return np.concatenate(out)
 
 
-def build_game(cameras: Sequence[PtzCamera], rois: Sequence[ROIEstimate], config: GameConfig,
-               dt_s: float, current: np.ndarray | None = None, best_angle_rad: dict[str, float] | None = None,
-               box_min_m: np.ndarray | None = None, box_max_m: np.ndarray | None = None,
-               heights_m: np.ndarray | None = None) -> GameState:
+def build_game(
+    cameras: Sequence[PtzCamera],
+    rois: Sequence[ROIEstimate],
+    config: GameConfig,
+    dt_s: float,
+    current: np.ndarray | None = None,
+    best_angle_rad: dict[str, float] | None = None,
+    box_min_m: np.ndarray | None = None,
+    box_max_m: np.ndarray | None = None,
+    heights_m: np.ndarray | None = None,
+) -> GameState:
     """Precompute every camera's terms for one cycle (each node does this for all cameras: it needs the
     others' contributions for V(a) and V(a_-i))."""
     cfg = config
@@ -225,8 +238,9 @@ def build_game(cameras: Sequence[PtzCamera], rois: Sequence[ROIEstimate], config
     terms = []
     for i, cam in enumerate(cameras):
         cur = None if current is None else current[i]
-        cands = camera_candidates(cam, samples[:, 0] if M else np.zeros((0, 3)), cfg.zoom_levels, cur,
-                                  cfg.max_range_m)
+        cands = camera_candidates(
+            cam, samples[:, 0] if M else np.zeros((0, 3)), cfg.zoom_levels, cur, cfg.max_range_m
+        )
         A = cands.shape[0]
         if M == 0:
             e = np.zeros((A, 0, K))
@@ -245,12 +259,18 @@ def build_game(cameras: Sequence[PtzCamera], rois: Sequence[ROIEstimate], config
         face[..., 2] += heights[:, None] / 2.0 - cfg.face_m / 2.0
         to_cam = cam.position_m - face  # target -> camera (theta = 0: walking towards the camera)
         dist = np.linalg.norm(to_cam, axis=-1)
-        cos_t = np.einsum("mki,mi->mk", to_cam[..., :2], heading) / np.maximum(np.linalg.norm(to_cam[..., :2], axis=-1), 1e-9)
+        cos_t = np.einsum("mki,mi->mk", to_cam[..., :2], heading) / np.maximum(
+            np.linalg.norm(to_cam[..., :2], axis=-1), 1e-9
+        )
         theta = np.arccos(np.clip(cos_t, -1.0, 1.0))  # (M, K)
-        m_theta = np.where(heading_ok[:, None], view_angle_coefficient(theta, prev[:, None], cfg.theta_bar_rad), 0.0)
+        m_theta = np.where(
+            heading_ok[:, None], view_angle_coefficient(theta, prev[:, None], cfg.theta_bar_rad), 0.0
+        )
         r_px = cam.focal_px(cands[:, 2])[:, None, None] * cfg.face_m / np.maximum(dist, 0.1)[None]
         face_in = cam.in_frustum(face.reshape(-1, 3), cands[:, 0], cands[:, 1], cands[:, 2]).reshape(A, M, K)
-        imaging = np.where(face_in, m_theta[None] * resolution_coefficient(r_px, cfg.r_min_px, cfg.r_bar_px), 0.0)
+        imaging = np.where(
+            face_in, m_theta[None] * resolution_coefficient(r_px, cfg.r_min_px, cfg.r_bar_px), 0.0
+        )
         terms.append(CameraTerms(cands, seen, info_trace, imaging))
     return GameState(terms=terms, prior_trace=prior_trace, n_samples=K, config=cfg)
 
@@ -282,9 +302,19 @@ class PotentialGamePolicy(SettingsPolicy):
         self.last_converged = True
         self.last_rounds = 0
 
-    def decide(self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray) -> tuple[np.ndarray, float]:
-        game = build_game(self.cameras, rois, self.config, self.dt_s, current, self.best_angle_rad,
-                          self.occluders.box_min_m, self.occluders.box_max_m)
+    def decide(
+        self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
+    ) -> tuple[np.ndarray, float]:
+        game = build_game(
+            self.cameras,
+            rois,
+            self.config,
+            self.dt_s,
+            current,
+            self.best_angle_rad,
+            self.occluders.box_min_m,
+            self.occluders.box_max_m,
+        )
         start = [0] * len(self.cameras)  # candidate 0 is each camera's current setting
         choice, values, converged = game.best_response_rounds(start)
         self.last_values, self.last_converged, self.last_rounds = values, converged, len(values) - 1
@@ -306,7 +336,9 @@ class PotentialGamePolicy(SettingsPolicy):
                     cam = self.cameras[i]
                     d = cam.position_m[:2] - r.x[:2]
                     th = float(np.arccos(np.clip(d @ v / max(np.linalg.norm(d) * sp, 1e-9), -1, 1)))
-                    if abs(th - cfg.theta_bar_rad) < abs(self.best_angle_rad.get(r.id, np.pi) - cfg.theta_bar_rad):
+                    if abs(th - cfg.theta_bar_rad) < abs(
+                        self.best_angle_rad.get(r.id, np.pi) - cfg.theta_bar_rad
+                    ):
                         self.best_angle_rad[r.id] = th
 
 

@@ -58,8 +58,13 @@ def hamiltonian(A: ArrayLike, Q: ArrayLike, M: ArrayLike) -> np.ndarray:
     return Psi
 
 
-def dare_eigenstructure(A: ArrayLike, Q: ArrayLike, H: ArrayLike | None = None, R: ArrayLike | None = None,
-                        M: ArrayLike | None = None) -> np.ndarray:
+def dare_eigenstructure(
+    A: ArrayLike,
+    Q: ArrayLike,
+    H: ArrayLike | None = None,
+    R: ArrayLike | None = None,
+    M: ArrayLike | None = None,
+) -> np.ndarray:
     """Steady-state a-priori covariance P_inf of Eq. 4 by the eigenstructure method (Eq. 6-8).
 
     Give either H (..., m, n) and R (..., m, m), or the information M = H^T R^-1 H (..., n, n)
@@ -90,8 +95,9 @@ def dare_reference(A: ArrayLike, Q: ArrayLike, H: ArrayLike, R: ArrayLike) -> np
     """Test oracle: the same P_inf from scipy.linalg.solve_discrete_are (dual form a=A^T, b=H^T)."""
     from scipy.linalg import solve_discrete_are
 
-    return solve_discrete_are(np.asarray(A, float).T, np.asarray(H, float).T, np.asarray(Q, float),
-                              np.asarray(R, float))
+    return solve_discrete_are(
+        np.asarray(A, float).T, np.asarray(H, float).T, np.asarray(Q, float), np.asarray(R, float)
+    )
 
 
 # ----------------------------------------------------------------------------- configuration
@@ -134,7 +140,7 @@ _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0]], float)
 
 
 def person_points(positions_m: ArrayLike, kind: str = "surface") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Surrogate points of people (section 3.4): positions (M, 3) -> (points (N, 3), normals (N, 3), owner (N,)).
+    """Surrogate points (section 3.4): positions (M, 3) -> (points (N, 3), normals (N, 3), owner (N,)).
 
     "surface": per person 10 exterior face centres of the two 1 m cubes (4 sides each, top of the
     upper, bottom of the lower) with outward normals, plus the 2 cube centres (normal 0: never
@@ -181,20 +187,30 @@ class PssMetric:
     cameras: list of PtzCamera (C); box_min_m, box_max_m (B, 3) static occluders.
     """
 
-    def __init__(self, cameras: list[PtzCamera], config: PssConfig | None = None,
-                 box_min_m: ArrayLike | None = None, box_max_m: ArrayLike | None = None) -> None:
+    def __init__(
+        self,
+        cameras: list[PtzCamera],
+        config: PssConfig | None = None,
+        box_min_m: ArrayLike | None = None,
+        box_max_m: ArrayLike | None = None,
+    ) -> None:
         self.cameras = list(cameras)
         self.config = config or PssConfig()
-        self.box_min_m = np.zeros((0, 3)) if box_min_m is None else np.asarray(box_min_m, float).reshape(-1, 3)
-        self.box_max_m = np.zeros((0, 3)) if box_max_m is None else np.asarray(box_max_m, float).reshape(-1, 3)
+        self.box_min_m = (
+            np.zeros((0, 3)) if box_min_m is None else np.asarray(box_min_m, float).reshape(-1, 3)
+        )
+        self.box_max_m = (
+            np.zeros((0, 3)) if box_max_m is None else np.asarray(box_max_m, float).reshape(-1, 3)
+        )
         model = self.config.motion
         self.A = model.F(self.config.dt_s)
         self.Q = model.Q(self.config.dt_s)
         self.n = model.state_dim
 
     # -- geometry that does not depend on the settings --------------------------------------
-    def _hidden(self, cam: PtzCamera, pts: np.ndarray, normals: np.ndarray, owner: np.ndarray,
-                people_m: np.ndarray) -> np.ndarray:
+    def _hidden(
+        self, cam: PtzCamera, pts: np.ndarray, normals: np.ndarray, owner: np.ndarray, people_m: np.ndarray
+    ) -> np.ndarray:
         """(N,) bool: occluded or self-occluded from the camera's optical centre."""
         cfg = self.config
         hidden = np.zeros(pts.shape[0], bool)
@@ -206,14 +222,22 @@ class PssMetric:
             M = people_m.shape[0]
             if M > 1:
                 dmin, dmax = surrogate.cube_boxes_m(people_m)  # (M, 2, 3)
-                hits = occlusion.segment_box_hits(cam.position_m, pts, dmin.reshape(-1, 3), dmax.reshape(-1, 3))
+                hits = occlusion.segment_box_hits(
+                    cam.position_m, pts, dmin.reshape(-1, 3), dmax.reshape(-1, 3)
+                )
                 hits = hits.reshape(-1, M, 2).any(axis=-1)  # (N, M)
                 hits[np.arange(pts.shape[0]), owner] = False  # own cubes never hide own points
                 hidden |= hits.any(axis=-1)
         return hidden
 
-    def measurement_noise(self, cam: PtzCamera, pts: np.ndarray, normals: np.ndarray, settings: np.ndarray,
-                          focus_m: np.ndarray | None) -> np.ndarray:
+    def measurement_noise(
+        self,
+        cam: PtzCamera,
+        pts: np.ndarray,
+        normals: np.ndarray,
+        settings: np.ndarray,
+        focus_m: np.ndarray | None,
+    ) -> np.ndarray:
         """Diagonal of R_k = R_k1 + R_k2 + R_k3 (Eq. 11-15): settings (S, 3), focus (S,) -> (S, N, 2) px^2."""
         cfg = self.config
         ray = pts - cam.position_m  # (N, 3)
@@ -232,13 +256,18 @@ class PssMetric:
             f_m = f_px * cfg.pixel_size_m
             d = np.maximum(np.asarray(focus_m, float), f_m * 1.0001)
             aperture_m = f_m / cfg.f_number
-            cc_px = (aperture_m / cfg.pixel_size_m * f_m / (d - f_m))[:, None] * np.abs(D[None] - d[:, None]) / D[None]
+            cc_px = (
+                (aperture_m / cfg.pixel_size_m * f_m / (d - f_m))[:, None]
+                * np.abs(D[None] - d[:, None])
+                / D[None]
+            )
             r = r + (cc_px**2)[..., None]  # Eq. 14-15
         return r
 
     # -- the metric ----------------------------------------------------------------------------
-    def information(self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def information(
+        self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Batch information H^T R^-1 H of the position (Eq. 5), summed over the cameras seeing each point.
 
         settings (S, C, 3); people_m (M, 3) centres; focus_m None or (S, C) / (C,) m.
@@ -248,7 +277,7 @@ class PssMetric:
         if st.ndim == 2:
             st = st[None]
         S, C = st.shape[:2]
-        if C != len(self.cameras):
+        if len(self.cameras) != C:
             raise ValueError(f"settings have {C} cameras, metric has {len(self.cameras)}")
         people = np.asarray(people_m, float).reshape(-1, 3)
         pts, nrm, owner = person_points(people, self.config.points)
@@ -256,39 +285,64 @@ class PssMetric:
         focus = None if focus_m is None else np.broadcast_to(np.asarray(focus_m, float), (S, C))
         info = np.zeros((S, N, 3, 3))
         count = np.zeros((S, N), int)
-        for k, cam in enumerate(self.cameras):
-            s = st[:, k]
-            seen = cam.in_frustum(pts, s[:, 0], s[:, 1], s[:, 2]) & ~self._hidden(cam, pts, nrm, owner, people)
-            if not seen.any():
-                continue
-            J = cam.jacobian(pts, s[:, 0], s[:, 1], s[:, 2])  # (S, N, 2, 3)
-            r = self.measurement_noise(cam, pts, nrm, s, None if focus is None else focus[:, k])
-            Jw = np.where(seen[..., None, None], J / np.sqrt(r)[..., None], 0.0)
-            info += np.swapaxes(Jw, -1, -2) @ Jw
-            count += seen
+        for k in range(C):
+            ik, sk = self.camera_information(k, st[:, k], people, None if focus is None else focus[:, k])
+            info += ik
+            count += sk
         return info, count, pts
 
-    def evaluate(self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None) -> PssResult:
+    def camera_information(
+        self, k: int, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One camera's share of Eq. 5: settings (S, 3), focus (S,) -> (info (S, N, 3, 3), seen (S, N) bool).
+
+        The batch information is additive over cameras, so a search can cache each camera's share.
+        """
+        cam = self.cameras[k]
+        s = np.asarray(settings, float).reshape(-1, 3)
+        people = np.asarray(people_m, float).reshape(-1, 3)
+        pts, nrm, owner = person_points(people, self.config.points)
+        seen = cam.in_frustum(pts, s[:, 0], s[:, 1], s[:, 2]) & ~self._hidden(cam, pts, nrm, owner, people)
+        info = np.zeros((s.shape[0], pts.shape[0], 3, 3))
+        if seen.any():
+            J = cam.jacobian(pts, s[:, 0], s[:, 1], s[:, 2])  # (S, N, 2, 3)
+            r = self.measurement_noise(cam, pts, nrm, s, focus_m)
+            Jw = np.where(seen[..., None, None], J / np.sqrt(r)[..., None], 0.0)
+            info = np.swapaxes(Jw, -1, -2) @ Jw
+        return info, seen
+
+    def evaluate(
+        self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None
+    ) -> PssResult:
         """PSS (Eq. 10) of configurations settings (S, C, 3) (or (C, 3)) for people at people_m (M, 3)."""
+        info, count, _pts = self.information(settings, people_m, focus_m)
+        return self.from_information(info, count)
+
+    def from_information(self, info: np.ndarray, count: np.ndarray) -> PssResult:
+        """Eq. 6-10 from the summed information (S, N, 3, 3) and camera counts (S, N)."""
         cfg = self.config
-        info, count, pts = self.information(settings, people_m, focus_m)
         S, N = count.shape
         sigma = np.full((S, N), np.inf)
         obs = count >= cfg.min_cameras
         if obs.any():
-            Mfull = np.zeros((int(obs.sum()), self.n, self.n))
+            # identical information gives identical P_inf: solve each distinct one once (a search
+            # changing one camera leaves most points' information unchanged)
+            uniq, inverse = np.unique(info[obs].reshape(-1, 9), axis=0, return_inverse=True)
+            Mfull = np.zeros((uniq.shape[0], self.n, self.n))
             pi = cfg.motion.position_index
-            Mfull[:, pi[:, None], pi[None, :]] = info[obs]
-            P = dare_eigenstructure(self.A, self.Q, M=Mfull)  # (V, n, n)
+            Mfull[:, pi[:, None], pi[None, :]] = uniq.reshape(-1, 3, 3)
+            P = dare_eigenstructure(self.A, self.Q, M=Mfull)  # (U, n, n)
             if cfg.sigma_of == "position":
                 P = P[:, pi[:, None], pi[None, :]]
             lam_max = np.linalg.eigvalsh(P)[:, -1]
-            sigma[obs] = np.sqrt(np.maximum(lam_max, 0.0))  # Eq. 9
+            sigma[obs] = np.sqrt(np.maximum(lam_max, 0.0))[inverse.ravel()]  # Eq. 9
         inv = np.where(obs, 1.0 / np.where(obs, sigma, 1.0), 0.0)
         score = inv.sum(axis=1) / max(N, 1)  # Eq. 10
         return PssResult(score=score, sigma_m=sigma, n_cameras=count, observable=obs)
 
-    def __call__(self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None) -> np.ndarray:
+    def __call__(
+        self, settings: ArrayLike, people_m: ArrayLike, focus_m: ArrayLike | None = None
+    ) -> np.ndarray:
         """Score only: (S,), higher is better."""
         return self.evaluate(settings, people_m, focus_m).score
 
@@ -309,14 +363,21 @@ class PssPolicy(_policy_base()):  # type: ignore[misc]
 
     name = "pss_2008"
 
-    def __init__(self, cameras: list[PtzCamera], *, config: PssConfig | None = None,
-                 zoom_levels: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0), sweeps: int = 2,
-                 **kw) -> None:
+    def __init__(
+        self,
+        cameras: list[PtzCamera],
+        *,
+        config: PssConfig | None = None,
+        zoom_levels: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0),
+        sweeps: int = 2,
+        **kw,
+    ) -> None:
         self.zoom_levels = tuple(zoom_levels)
         self.sweeps = int(sweeps)
         super().__init__(cameras, **kw)
-        self.metric = PssMetric(cameras, config or PssConfig(points="centres"),
-                                self.occluders.box_min_m, self.occluders.box_max_m)
+        self.metric = PssMetric(
+            cameras, config or PssConfig(points="centres"), self.occluders.box_min_m, self.occluders.box_max_m
+        )
 
     def candidates(self, k: int, people_m: np.ndarray, current: np.ndarray) -> np.ndarray:
         cam = self.cameras[k]
@@ -331,21 +392,29 @@ class PssPolicy(_policy_base()):  # type: ignore[misc]
             return current.copy(), 0.0
         people = np.array([r.x[:3] + self.dt_s * r.x[3:6] for r in rois], float)
         st = current.copy()
-        best = float(self.metric(st[None], people)[0])
+        C = len(self.cameras)
+        cands = [self.candidates(k, people, st[k]) for k in range(C)]
+        # each camera's information share per candidate (candidate 0 = current setting), computed once
+        shares = [self.metric.camera_information(k, cands[k], people) for k in range(C)]
+        choice = [0] * C
+        total_info = sum(shares[k][0][0] for k in range(C))
+        total_seen = sum(shares[k][1][0].astype(int) for k in range(C))
+        best = float(self.metric.from_information(total_info[None], total_seen[None]).score[0])
         for _ in range(self.sweeps):
             improved = False
-            for k in range(len(self.cameras)):
-                c = self.candidates(k, people, st[k])
-                trial = np.repeat(st[None], c.shape[0], axis=0)
-                trial[:, k] = c
-                s = self.metric(trial, people)
-                i = int(np.argmax(s))
-                if s[i] > best + 1e-12:
-                    best, st = float(s[i]), trial[i]
+            for k in range(C):
+                info_k, seen_k = shares[k]
+                rest_i = total_info - info_k[choice[k]]
+                rest_s = total_seen - seen_k[choice[k]]
+                score = self.metric.from_information(rest_i[None] + info_k, rest_s[None] + seen_k).score
+                i = int(np.argmax(score))
+                if score[i] > best + 1e-12:
+                    best, choice[k] = float(score[i]), i
+                    total_info, total_seen = rest_i + info_k[i], rest_s + seen_k[i]
                     improved = True
             if not improved:
                 break
-        return st, best
+        return np.array([cands[k][choice[k]] for k in range(C)]), best
 
 
 def _register() -> None:

@@ -38,8 +38,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time", type=float, default=None, help="scenario time, s (default: mid-run)")
     ap.add_argument("--zoom", type=float, default=1.0, help="zoom of cameras aimed automatically")
-    ap.add_argument("--setting", action="append", default=[], metavar="CAM=SPEC",
-                    help="pan_deg,tilt_deg,zoom or aim[:zoom]; repeatable")
+    ap.add_argument(
+        "--setting",
+        action="append",
+        default=[],
+        metavar="CAM=SPEC",
+        help="pan_deg,tilt_deg,zoom or aim[:zoom]; repeatable",
+    )
     ap.add_argument("--focus", type=float, default=None, help="focus distance of every camera, m (Eq. 14)")
     ap.add_argument("--sweep-zoom", default=None, help="comma list: score every camera aimed at each zoom")
     ap.add_argument("--points", choices=("surface", "centres"), default="surface")
@@ -65,8 +70,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         zooms = [args.zoom] if args.sweep_zoom is None else [float(z) for z in args.sweep_zoom.split(",")]
         configs = []
         for z in zooms:
-            configs.append(np.array([_parse_setting(given.get(c.camera_id, "aim"), c, centroid, z) for c in cams]))
-        metric = PssMetric(cams, PssConfig(points=args.points, q=args.q), sc.occluder_min_m, sc.occluder_max_m)
+            configs.append(
+                np.array([_parse_setting(given.get(c.camera_id, "aim"), c, centroid, z) for c in cams])
+            )
+        metric = PssMetric(
+            cams, PssConfig(points=args.points, q=args.q), sc.occluder_min_m, sc.occluder_max_m
+        )
         focus = None if args.focus is None else np.full((len(configs), len(cams)), args.focus)
         res = metric.evaluate(np.stack(configs), people, focus)
     except (ValueError, KeyError, OSError) as exc:
@@ -75,23 +84,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = []
     for k, z in enumerate(zooms):
         sig = res.sigma_m[k][res.observable[k]]
-        rows.append({
-            "zoom": z if args.sweep_zoom else None,
-            "pss": float(res.score[k]),
-            "observable_points": int(res.observable[k].sum()),
-            "points": int(res.observable.shape[1]),
-            "mean_sigma_m": float(sig.mean()) if sig.size else None,
-            "settings": {c.camera_id: [float(np.degrees(configs[k][i, 0])), float(np.degrees(configs[k][i, 1])),
-                                       float(configs[k][i, 2])] for i, c in enumerate(cams)},
-        })
+        rows.append(
+            {
+                "zoom": z if args.sweep_zoom else None,
+                "pss": float(res.score[k]),
+                "observable_points": int(res.observable[k].sum()),
+                "points": int(res.observable.shape[1]),
+                "mean_sigma_m": float(sig.mean()) if sig.size else None,
+                "settings": {
+                    c.camera_id: [
+                        float(np.degrees(configs[k][i, 0])),
+                        float(np.degrees(configs[k][i, 1])),
+                        float(configs[k][i, 2]),
+                    ]
+                    for i, c in enumerate(cams)
+                },
+            }
+        )
     if args.json:
-        print(json.dumps({"scenario": sc.name, "t_s": t_s, "people": int(people.shape[0]), "results": rows}, indent=1))
+        print(
+            json.dumps(
+                {"scenario": sc.name, "t_s": t_s, "people": int(people.shape[0]), "results": rows}, indent=1
+            )
+        )
     else:
         print(f"scenario {sc.name}, t = {t_s:.2f} s, {people.shape[0]} people, {len(cams)} cameras")
         for r in rows:
             head = f"zoom {r['zoom']:>5.2f}  " if r["zoom"] is not None else ""
             ms = "-" if r["mean_sigma_m"] is None else f"{r['mean_sigma_m'] * 1000:.2f} mm"
-            print(f"{head}PSS {r['pss']:9.3f}   observable {r['observable_points']}/{r['points']}   mean sigma {ms}")
+            print(
+                f"{head}PSS {r['pss']:9.3f}   observable {r['observable_points']}/{r['points']}"
+                f"   mean sigma {ms}"
+            )
     return 0
 
 

@@ -27,7 +27,15 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ptz_control.context import Occluders
-from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_SURVEY, CameraPlan, CameraState, PlanResult, ROIEstimate, Step
+from ptz_control.model import (
+    PURPOSE_CAPTURE,
+    PURPOSE_SURVEY,
+    CameraPlan,
+    CameraState,
+    PlanResult,
+    ROIEstimate,
+    Step,
+)
 from ptz_control.settings import compute_settings
 from ptz_core import surrogate
 from ptz_core.camera import PtzCamera
@@ -40,9 +48,17 @@ class SettingsPolicy:
 
     name: ClassVar[str] = "base"
 
-    def __init__(self, cameras: Sequence[PtzCamera], *, occluders: Occluders | None = None,
-                 extent_m: Sequence[float] | None = None, dt_s: float = 1.0, ground_z_m: float = 0.0,
-                 seed: int = 0, dwell_steps: int = 1) -> None:
+    def __init__(
+        self,
+        cameras: Sequence[PtzCamera],
+        *,
+        occluders: Occluders | None = None,
+        extent_m: Sequence[float] | None = None,
+        dt_s: float = 1.0,
+        ground_z_m: float = 0.0,
+        seed: int = 0,
+        dwell_steps: int = 1,
+    ) -> None:
         self.cameras = list(cameras)
         self.camera_ids = [c.camera_id for c in self.cameras]
         self.occluders = occluders or Occluders()
@@ -51,7 +67,11 @@ class SettingsPolicy:
             lo, hi = pos.min(axis=0) - 10.0, pos.max(axis=0) + 10.0
             extent_m = (lo[0], hi[0], lo[1], hi[1])
         self.extent_m = np.asarray(extent_m, float)
-        if self.extent_m.shape != (4,) or self.extent_m[1] <= self.extent_m[0] or self.extent_m[3] <= self.extent_m[2]:
+        if (
+            self.extent_m.shape != (4,)
+            or self.extent_m[1] <= self.extent_m[0]
+            or self.extent_m[3] <= self.extent_m[2]
+        ):
             raise ValueError("extent_m must be (xmin, xmax, ymin, ymax) with xmax > xmin, ymax > ymin")
         if dt_s <= 0:
             raise ValueError("dt_s must be > 0")
@@ -66,10 +86,14 @@ class SettingsPolicy:
         self.rng = np.random.default_rng(self.seed)
 
     # subclasses implement this: settings (C, 3) and the objective value
-    def decide(self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray) -> tuple[np.ndarray, float]:
+    def decide(
+        self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
+    ) -> tuple[np.ndarray, float]:
         raise NotImplementedError
 
-    def plan(self, t_s: float, rois: Sequence[ROIEstimate], states: Sequence[CameraState] | None = None) -> PlanResult:
+    def plan(
+        self, t_s: float, rois: Sequence[ROIEstimate], states: Sequence[CameraState] | None = None
+    ) -> PlanResult:
         """One planning cycle -> PlanResult with one single-step plan per camera."""
         current = self.current_settings(states)
         settings, value = self.decide(float(t_s), list(rois), current)
@@ -114,12 +138,14 @@ def make_policy(name: str, cameras: Sequence[PtzCamera], **kwargs: Any) -> Setti
     _load_all()
     if name not in _REGISTRY:
         raise KeyError(f"unknown policy '{name}': known {sorted(_REGISTRY)}")
-    return _REGISTRY[name](cameras, **kwargs)
+    policy = _REGISTRY[name](cameras, **kwargs)
+    policy.name = name  # the registered name (variants share a class)
+    return policy
 
 
 def _load_all() -> None:
-    import ptz_control.mi_policy  # noqa: F401
-    import ptz_control.potential_game  # noqa: F401
+    import ptz_control.mi_policy
+    import ptz_control.potential_game
     import ptz_control.pss  # noqa: F401
 
 
@@ -147,8 +173,9 @@ def ground_grid(extent_m: np.ndarray, cell_m: float, z_m: float) -> np.ndarray:
     return np.stack([X.ravel(), Y.ravel(), np.full(X.size, z_m)], axis=-1)
 
 
-def scan_setpoints(cam: PtzCamera, extent_m: np.ndarray, zoom: float, ground_z_m: float = 0.0,
-                   max_range_m: float = 80.0) -> np.ndarray:
+def scan_setpoints(
+    cam: PtzCamera, extent_m: np.ndarray, zoom: float, ground_z_m: float = 0.0, max_range_m: float = 80.0
+) -> np.ndarray:
     """Scan pattern (K, 3) of one camera at a fixed zoom: look-at points on a ground grid whose spacing is
     the view's ground footprint, reachable and in range, ordered by pan then tilt (boustrophedon)."""
     hfov = float(cam.hfov_rad(zoom))
@@ -197,14 +224,25 @@ class ScanPolicy(SettingsPolicy):
 
     name = "scan"
 
-    def __init__(self, cameras: Sequence[PtzCamera], *, zoom: float = 2.0, scan_dwell_steps: int = 1,
-                 max_range_m: float = 80.0, **kw: Any) -> None:
+    def __init__(
+        self,
+        cameras: Sequence[PtzCamera],
+        *,
+        zoom: float = 2.0,
+        scan_dwell_steps: int = 1,
+        max_range_m: float = 80.0,
+        **kw: Any,
+    ) -> None:
         self.zoom = float(zoom)
         self.scan_dwell_steps = max(int(scan_dwell_steps), 1)
         self.max_range_m = float(max_range_m)
         super().__init__(cameras, **kw)
-        self.patterns = [scan_setpoints(c, self.extent_m, float(np.clip(self.zoom, *c.zoom_limits)),
-                                        self.ground_z_m, self.max_range_m) for c in self.cameras]
+        self.patterns = [
+            scan_setpoints(
+                c, self.extent_m, float(np.clip(self.zoom, *c.zoom_limits)), self.ground_z_m, self.max_range_m
+            )
+            for c in self.cameras
+        ]
 
     def reset(self) -> None:
         super().reset()
@@ -213,16 +251,20 @@ class ScanPolicy(SettingsPolicy):
     def scan_setting(self, k: int, step: int) -> np.ndarray:
         pat = self.patterns[k]
         # cameras start at different phases so they do not scan in lock step
-        return pat[(step // self.scan_dwell_steps + k * max(len(pat) // max(len(self.cameras), 1), 1)) % len(pat)]
+        return pat[
+            (step // self.scan_dwell_steps + k * max(len(pat) // max(len(self.cameras), 1), 1)) % len(pat)
+        ]
 
-    def decide(self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray) -> tuple[np.ndarray, float]:
+    def decide(
+        self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
+    ) -> tuple[np.ndarray, float]:
         out = np.array([self.scan_setting(k, self.cycle) for k in range(len(self.cameras))])
         self.cycle += 1
         return out, 0.0
 
 
 class TargetSelectionPolicy(ScanPolicy):
-    """Scan at zoom 2; when targets are known, zoom onto one for a fixed dwell (the paper's fcfs@2 / random@2).
+    """Scan at zoom 2; when targets are known, zoom onto one for a fixed dwell (fcfs@2 / random@2).
 
     rule "fcfs": the reachable target waiting longest since it was first seen or last served;
     rule "random": a uniformly random reachable target.  Each camera decides alone.
@@ -230,8 +272,15 @@ class TargetSelectionPolicy(ScanPolicy):
 
     name = "fcfs"
 
-    def __init__(self, cameras: Sequence[PtzCamera], *, rule: str = "fcfs", target_dwell_steps: int = 3,
-                 zoom: float = 2.0, **kw: Any) -> None:
+    def __init__(
+        self,
+        cameras: Sequence[PtzCamera],
+        *,
+        rule: str = "fcfs",
+        target_dwell_steps: int = 3,
+        zoom: float = 2.0,
+        **kw: Any,
+    ) -> None:
         if rule not in ("fcfs", "random"):
             raise ValueError("rule must be 'fcfs' or 'random'")
         self.rule = rule
@@ -246,7 +295,9 @@ class TargetSelectionPolicy(ScanPolicy):
         self.busy: list[tuple[str, int] | None] = [None] * len(self.cameras)  # (target id, cycles left)
         self.scan_step = [0] * len(self.cameras)
 
-    def decide(self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray) -> tuple[np.ndarray, float]:
+    def decide(
+        self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
+    ) -> tuple[np.ndarray, float]:
         for r in rois:
             self.first_seen.setdefault(r.id, t_s)
         by_id = {r.id: r for r in rois}
@@ -284,3 +335,62 @@ class TargetSelectionPolicy(ScanPolicy):
 register("scan", ScanPolicy)
 register("fcfs", lambda cams, **kw: TargetSelectionPolicy(cams, rule="fcfs", **kw))
 register("random_target", lambda cams, **kw: TargetSelectionPolicy(cams, rule="random", **kw))
+
+
+# ----------------------------------------------------------------------------- planner registry
+
+
+def _planner_adapter_class():
+    from ptz_control import policies as planner_policies
+
+    class PlannerPolicyAdapter(planner_policies.Policy):
+        """An issue-7 policy behind the planner's ``Policy.plan(PlanningProblem)`` interface.
+
+        The inner policy is (re)built when the set of reporting cameras changes; entry-zone (static)
+        ROIs are left out (the MI policy explores the ground grid itself).
+        """
+
+        policy_name = "issue7"
+
+        def __init__(self, config=None, **kw: Any) -> None:
+            super().__init__(config)
+            self.kw = kw
+            self._inner: SettingsPolicy | None = None
+            self._ids: list[str] | None = None
+            self.name = self.policy_name
+
+        def reset(self) -> None:
+            super().reset()
+            self._inner = None
+
+        def plan(self, problem):
+            ids = [c.camera_id for c in problem.cameras]
+            if self._inner is None or ids != self._ids:
+                self._inner = make_policy(
+                    self.policy_name,
+                    problem.cameras,
+                    occluders=problem.occluders,
+                    dt_s=self.config.dt_s,
+                    **self.kw,
+                )
+                self._ids = ids
+            rois = [r for r in problem.rois if not r.static]
+            res = self._inner.plan(problem.t_s, rois, list(problem.camera_states.values()))
+            res.policy = self.policy_name
+            return res
+
+    return planner_policies, PlannerPolicyAdapter
+
+
+def register_with_planner() -> list[str]:
+    """Add every issue-7 policy to the planner's registry (ptz_control.policies.POLICIES) under its name,
+    so ``policies.make_policy(name, config, **kw)`` and the planner node's ``policy`` parameter find it.
+    Returns the names added."""
+    planner_policies, base = _planner_adapter_class()
+    added = []
+    for name in available_policies():
+        if name in planner_policies.POLICIES:
+            continue
+        planner_policies.POLICIES[name] = type(f"Adapter_{name}", (base,), {"policy_name": name})
+        added.append(name)
+    return added

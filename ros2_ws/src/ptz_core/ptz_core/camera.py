@@ -245,6 +245,19 @@ class PtzCamera:
         Returns ``uv_px`` S + (N, 2) and ``depth_m`` S + (N,) (optical z). Points at or behind the optical
         centre (depth <= MIN_DEPTH_M) get NaN uv: they never project.
         """
+        uv, depth, _ = self._project(points_m, pan, tilt, zoom, need_r2=False)
+        return uv, depth
+
+    def project_in_frustum(
+        self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, margin_px: float = 0.0
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """``project`` and ``in_frustum`` in one pass (hot paths): (uv_px, depth_m, inside)."""
+        uv, depth, r2 = self._project(points_m, pan, tilt, zoom, need_r2=True)
+        return uv, depth, self._inside(uv, depth, r2, margin_px)
+
+    def _project(
+        self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, need_r2: bool
+    ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
         Pc = self.to_camera(points_m, pan, tilt)
         X, Y, Z = Pc[..., 0], Pc[..., 1], Pc[..., 2]
@@ -252,11 +265,28 @@ class PtzCamera:
         with np.errstate(divide="ignore", invalid="ignore"):
             Zs = np.where(front, Z, np.nan)
             x, y = X / Zs, Y / Zs
+        r2 = x * x + y * y if (need_r2 and self.has_distortion) else None
         if self.has_distortion:
             x, y = self._distort(x, y)
         fx = self.focal_px(zoom)[..., None]
         uv = np.stack([fx * x + self.cx, fx * self.pixel_aspect * y + self.cy], axis=-1)
-        return uv, Z
+        return uv, Z, r2
+
+    def _inside(self, uv: FloatArray, depth: FloatArray, r2: FloatArray | None, margin_px: float) -> NDArray:
+        u, v = uv[..., 0], uv[..., 1]
+        with np.errstate(invalid="ignore"):
+            inside = (
+                (depth > MIN_DEPTH_M)
+                & (u >= margin_px)
+                & (u <= self.width_px - margin_px)
+                & (v >= margin_px)
+                & (v <= self.height_px - margin_px)
+            )
+            if r2 is not None:
+                k1, k2, _, _, k3 = self.distortion
+                # d(r * radial(r)) / dr > 0: still on the monotonic branch of the radial distortion
+                inside &= 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
+        return inside
 
     def jacobian(self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike) -> FloatArray:
         """Analytic measurement Jacobian ``d(u, v) / d(x, y, z)`` (Eq. 14) incl. distortion, S + (N, 2, 3).
@@ -300,25 +330,7 @@ class PtzCamera:
         With distortion, points whose normalised radius lies beyond the first turning point of the
         radial polynomial are rejected: far off-axis points can fold back into the image there.
         """
-        uv, depth = self.project(points_m, pan, tilt, zoom)
-        u, v = uv[..., 0], uv[..., 1]
-        with np.errstate(invalid="ignore"):
-            inside = (
-                (depth > MIN_DEPTH_M)
-                & (u >= margin_px)
-                & (u <= self.width_px - margin_px)
-                & (v >= margin_px)
-                & (v <= self.height_px - margin_px)
-            )
-        if self.has_distortion:
-            k1, k2, _, _, k3 = self.distortion
-            Pc = self.to_camera(points_m, pan, tilt)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                r2 = (Pc[..., 0] ** 2 + Pc[..., 1] ** 2) / np.where(depth > MIN_DEPTH_M, depth, np.nan) ** 2
-                # d(r * radial(r)) / dr > 0: still on the monotonic branch of the radial distortion
-                monotonic = 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
-            inside &= monotonic
-        return inside
+        return self.project_in_frustum(points_m, pan, tilt, zoom, margin_px)[2]
 
     # ------------------------------------------------------------------ settings
     def clip_setting(

@@ -166,6 +166,21 @@ def target_visibility(
         return np.zeros(0)
     pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
     seen = cam.in_frustum(pts.reshape(-1, 3), pan, tilt, zoom).reshape(M, 2, 7)
+    return _visibility(cam, pos, pts, seen, occluder_min_m, occluder_max_m, dynamic)
+
+
+def _visibility(
+    cam: PtzCamera,
+    pos: FloatArray,
+    pts: FloatArray,
+    seen: np.ndarray,
+    occluder_min_m: FloatArray | None,
+    occluder_max_m: FloatArray | None,
+    dynamic: bool,
+) -> FloatArray:
+    """Visibility (M,) from the sample points pts (M, 2, 7, 3) and their in-frustum flags seen (M, 2, 7)."""
+    M = len(pos)
+    seen = seen.copy()
     active = seen.any(axis=(1, 2))
     if np.any(active):
         idx = np.flatnonzero(active)
@@ -258,9 +273,14 @@ def autofocus_distance_m(
 ) -> float | None:
     """Focus distance of a contrast-autofocus camera: the visible person nearest the image centre."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    if len(pos) == 0:
+        return None
+    return _autofocus_from(cam, pos, cam.project(pos, pan, tilt, zoom)[0], visibility)
+
+
+def _autofocus_from(cam: PtzCamera, pos: FloatArray, uv: FloatArray, visibility: FloatArray) -> float | None:
     if len(pos) == 0 or not np.any(visibility > 0):
         return None
-    uv, _ = cam.project(pos, pan, tilt, zoom)
     off = np.linalg.norm(uv - cam.principal_point_px, axis=-1)
     off = np.where((visibility > 0) & np.isfinite(off), off, np.inf)
     k = int(np.argmin(off))
@@ -291,16 +311,30 @@ def simulate_frame(
     M = len(pos)
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
     if M:
-        uv_true, _ = cam.project(pos, pan, tilt, zoom)
-        centre_in = cam.in_frustum(pos, pan, tilt, zoom)
-        vis = target_visibility(
-            cam, pan, tilt, zoom, pos, occluder_min_m, occluder_max_m, model.dynamic_occlusion
+        # one projection of everything needed: centres, heads, feet and the 14 surrogate samples each
+        half = np.zeros_like(pos)
+        half[:, 2] = heights / 2.0
+        pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
+        allp = np.concatenate([pos, pos + half, pos - half, pts.reshape(-1, 3)])
+        uv_all, depth_all, inside = cam.project_in_frustum(allp, pan, tilt, zoom)
+        uv_true, centre_in = uv_all[:M], inside[:M]
+        h_px = np.nan_to_num(np.linalg.norm(uv_all[M : 2 * M] - uv_all[2 * M : 3 * M], axis=-1), nan=0.0)
+        d = depth_all[:M]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w_px = np.nan_to_num(np.where(d > 0, cam.focal_px(zoom) * PERSON_WIDTH_M / d, 0.0), nan=0.0)
+        vis = _visibility(
+            cam,
+            pos,
+            pts,
+            inside[3 * M :].reshape(M, 2, 7),
+            occluder_min_m,
+            occluder_max_m,
+            model.dynamic_occlusion,
         )
-        h_px, w_px = apparent_size_px(cam, pan, tilt, zoom, pos, heights)
         p = np.where(centre_in, detection_probability(model, h_px, vis), 0.0)
         detected = rng.random(M) < p
         if focus_distance_m is None and autofocus:
-            focus_distance_m = autofocus_distance_m(cam, pan, tilt, zoom, pos, vis)
+            focus_distance_m = _autofocus_from(cam, pos, uv_true, vis)
     else:
         uv_true, vis, p = np.zeros((0, 2)), np.zeros(0), np.zeros(0)
         h_px = w_px = np.zeros(0)

@@ -153,25 +153,37 @@ class Scenario:
         vel: list[FloatArray] = []
         heights: list[float] = []
         for tg in self.targets:
-            wp = tg.waypoints
-            t0, t1 = wp[0, 0], wp[-1, 0]
-            if t_s < t0 or (tg.leaves_at_end and t_s > t1):
+            state = self._state(tg, t_s)
+            if state is None:
                 continue
-            x = np.interp(t_s, wp[:, 0], wp[:, 1])
-            y = np.interp(t_s, wp[:, 0], wp[:, 2])
-            if t_s >= t1 or len(wp) == 1:
-                v = np.zeros(2)
-            else:
-                k = int(np.clip(np.searchsorted(wp[:, 0], t_s, side="right") - 1, 0, len(wp) - 2))
-                dt = wp[k + 1, 0] - wp[k, 0]
-                v = (wp[k + 1, 1:3] - wp[k, 1:3]) / dt if dt > 0 else np.zeros(2)
             ids.append(tg.id)
-            pos.append(np.array([x, y, self.ground_z_m + tg.height_m / 2.0]))
-            vel.append(np.array([v[0], v[1], 0.0]))
+            pos.append(state[0])
+            vel.append(state[1])
             heights.append(tg.height_m)
         if not ids:
             return [], np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
         return ids, np.array(pos), np.array(vel), np.array(heights)
+
+    def target_state(self, target_id: str, t_s: float) -> tuple[FloatArray, FloatArray] | None:
+        """(position_m (3,), velocity_m_s (3,)) of one target at t_s, or None when it is absent."""
+        return self._state(self.target(target_id), t_s)
+
+    def _state(self, tg: TargetSpec, t_s: float) -> tuple[FloatArray, FloatArray] | None:
+        wp = tg.waypoints
+        t0, t1 = wp[0, 0], wp[-1, 0]
+        if t_s < t0 or (tg.leaves_at_end and t_s > t1):
+            return None
+        if t_s >= t1 or len(wp) == 1:
+            xy, v = wp[-1, 1:3] if t_s >= t1 else wp[0, 1:3], np.zeros(2)
+        else:
+            k = int(np.clip(np.searchsorted(wp[:, 0], t_s, side="right") - 1, 0, len(wp) - 2))
+            dt = wp[k + 1, 0] - wp[k, 0]
+            if dt > 0:
+                v = (wp[k + 1, 1:3] - wp[k, 1:3]) / dt
+                xy = wp[k, 1:3] + v * (t_s - wp[k, 0])
+            else:
+                v, xy = np.zeros(2), wp[k + 1, 1:3]
+        return (np.array([xy[0], xy[1], self.ground_z_m + tg.height_m / 2.0]), np.array([v[0], v[1], 0.0]))
 
 
 # ---------------------------------------------------------------------------------------------- parsing

@@ -80,16 +80,16 @@ class GpsSimulator:
         return out
 
     def _fix(self, unit, t_s: float, scenario_t_s: float, rng: np.random.Generator) -> GpsFix | None:
-        ids, pos, _ = self.scenario.target_states(scenario_t_s)
+        state = self.scenario.target_state(unit.target_id, scenario_t_s)
         # draw the random numbers first so that presence does not shift the stream of other fixes
         drop = rng.random() < unit.dropout_prob
         noise = rng.standard_normal(3) * [unit.noise_std_m, unit.noise_std_m, unit.vertical_noise_std_m]
-        if unit.target_id not in ids:
+        if state is None:
             return None
         if drop:
             self.dropped += 1
             return None
-        enu = pos[ids.index(unit.target_id)] + noise
+        enu = state[0] + noise
         lat, lon, alt = geodesy.enu_to_wgs84(enu, self.scenario.datum)
         cov = np.diag([unit.noise_std_m**2, unit.noise_std_m**2, unit.vertical_noise_std_m**2])
         return GpsFix(unit.id, unit.target_id, t_s, float(lat), float(lon), float(alt), enu, cov)

@@ -16,6 +16,7 @@ import numpy as np
 
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
+
 def _msg_dir() -> Path:
     """The ptz_msgs/msg directory: the source tree next to this package, else the installed share."""
     here = Path(__file__).resolve()

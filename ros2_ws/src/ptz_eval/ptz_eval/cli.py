@@ -20,8 +20,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--policies", default=None,
                    help="comma-separated policy names; default (or 'all'): static, heuristic, selective, "
                         "exhaustive and every registered policy")
-    p.add_argument("--out", default="runs/eval", help="output directory (report.md, summary.json, plots, runs/)")
-    p.add_argument("--duration", type=float, default=None, help="sim seconds per run (default: the scenario's)")
+    p.add_argument("--out", default="runs/eval",
+                   help="output directory (report.md, summary.json, plots, runs/)")
+    p.add_argument("--duration", type=float, default=None,
+                   help="sim seconds per run (default: the scenario's)")
     p.add_argument("--bag", action="append", default=None,
                    help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)")
     p.add_argument("--max-distance", type=float, default=1.0, help="MOT matching threshold, m (> 0)")
@@ -57,7 +59,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ptz_core.scenario import load_scenario
 
         sc = load_scenario(args.scenario, seed=args.seed)
-    except Exception as exc:  # a bad scenario name or file: say so, exit non-zero
+    except (ValueError, OSError, KeyError) as exc:  # a bad scenario name or file: say so, exit non-zero
         print(f"ptz_eval: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)
@@ -79,7 +81,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         comp = compare.compare_logs(args.scenario, args.seed, logs, params, paths)
     else:
         known = runner.available_policies()
-        names = known if args.policies in (None, "", "all") else [s.strip() for s in args.policies.split(",") if s.strip()]
+        if args.policies in (None, "", "all"):
+            names = known
+        else:
+            names = [s.strip() for s in args.policies.split(",") if s.strip()]
         bad = [n for n in names if n not in known and not n.startswith("ilie_welch_")]
         if bad:
             print(f"ptz_eval: unknown policies {bad}; known: {', '.join(known)}", file=sys.stderr)
@@ -89,6 +94,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     log(f"report: {path}")
     if not args.quiet:
         print(compare.markdown_table(comp))
+    if comp.failures:
+        print(f"ptz_eval: {len(comp.failures)} policies failed: {', '.join(comp.failures)}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -53,6 +53,7 @@ class Comparison:
     duration_s: float
     params: metrics.EvalParams
     runs: dict[str, PolicyRun] = field(default_factory=dict)
+    failures: dict[str, str] = field(default_factory=dict)  # policy -> error of a run that failed
 
     @property
     def policies(self) -> list[str]:
@@ -91,7 +92,14 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
         def progress(t, total, name=name):
             log(f"  {name}: {t:5.0f}/{total:.0f} s")
 
-        run = run_inprocess(scenario_name, name, seed, rc, progress=progress)
+        try:
+            run = run_inprocess(scenario_name, name, seed, rc, progress=progress)
+        except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
+            import traceback
+
+            comp.failures[name] = f"{type(exc).__name__}: {exc}"
+            log(f"  {name}: FAILED: {comp.failures[name]}\n{traceback.format_exc(limit=3)}")
+            continue
         path = run.save(out / "runs" / f"{name}.npz")
         comp.runs[name] = score(run, sc, params, name, path)
         log(f"  {name}: done in {run.meta['wall_time_s']:.1f} s wall "
@@ -99,7 +107,8 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
     return comp
 
 
-def compare_logs(scenario_name: str, seed: int, logs: dict[str, RunLog], params: metrics.EvalParams | None = None,
+def compare_logs(scenario_name: str, seed: int, logs: dict[str, RunLog],
+                 params: metrics.EvalParams | None = None,
                  paths: dict[str, Path] | None = None) -> Comparison:
     """A Comparison of already recorded logs (e.g. read from bags)."""
     from ptz_core.scenario import load_scenario

@@ -58,6 +58,8 @@ def plot_metric_over_time(comp: Comparison, path: Path) -> Path:
 
 def metric_differences(comp: Comparison) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Per policy: (t_s, metric - reference metric) at the reference's cycle times (NaN where absent)."""
+    if not comp.runs:
+        return {}
     ref = comp.runs[reference_policy(comp)].series
     if "metric" not in ref:
         return {}
@@ -80,7 +82,7 @@ def metric_differences(comp: Comparison) -> dict[str, tuple[np.ndarray, np.ndarr
 
 def plot_metric_differences(comp: Comparison, path: Path) -> Path:
     plt = _plt()
-    ref = reference_policy(comp)
+    ref = reference_policy(comp) if comp.runs else ""
     fig, ax = plt.subplots(figsize=(9, 4.5))
     for name, (t, d) in metric_differences(comp).items():
         if name == ref:
@@ -135,7 +137,7 @@ def plot_snapshots(log: RunLog, scenario, path: Path, times: list[float] | None 
                 for ci in np.flatnonzero(log.ag_cameras[a]):
                     cam_color[int(ci)] = col
         settings, mode = log.camera_setting_at(t)
-        for ci, cam in enumerate(cams):
+        for cam in cams:
             li = log.camera_ids.index(cam.camera_id) if cam.camera_id in log.camera_ids else None
             if li is None or not np.all(np.isfinite(settings[0, li])):
                 continue
@@ -153,7 +155,8 @@ def plot_snapshots(log: RunLog, scenario, path: Path, times: list[float] | None 
                 pts.append(pos[:2] + L * d2)
             tri_col = "tab:blue" if moving else "tab:green"
             ax.add_patch(Polygon(np.array(pts), closed=True, fill=False, ec=tri_col, lw=1.0))
-            ax.annotate(cam.camera_id, (pos[0], pos[1]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(cam.camera_id, (pos[0], pos[1]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
         # ground truth (interpolated) and tracks (latest output)
         kk = int(np.argmin(np.abs(log.gt_t_s - t))) if log.gt_t_s.size else -1
         if kk >= 0:
@@ -198,6 +201,7 @@ def summary_dict(comp: Comparison) -> dict:
         "reference_policy": reference_policy(comp) if comp.runs else None,
         "columns": [k for k, _, _ in TABLE_COLUMNS],
         "policies": {name: {k: clean(v) for k, v in run.row.items()} for name, run in comp.runs.items()},
+        "failures": dict(comp.failures),
         "run_logs": {name: (str(run.log_path) if run.log_path else None) for name, run in comp.runs.items()},
     }
 
@@ -213,7 +217,8 @@ _DEFINITIONS = """\
   cycles with at least one track. **metric / target**: the same divided by the number of tracks.
 - **reported objective**: mean of what the policy itself reported per cycle (`NetworkPlan.metric`): for the
   Ilie-Welch policies and static, the predicted Eq. 32 value of its chosen plans over the planning horizon
-  (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable across policies).
+  (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable across
+  policies).
 - **MOTA / MOTP / IDSW / FP / FN**: CLEAR-MOT with py-motmetrics on a {P} s grid, 3D distance threshold
   {D} m (tracks extrapolated from the latest tracker output, ground truth interpolated); **RMSE**: root mean
   square 3D position error of the matched pairs.
@@ -238,26 +243,31 @@ def write_report(comp: Comparison, out_dir: str | Path, scenario=None) -> Path:
     sc = scenario or load_scenario(comp.scenario, seed=comp.seed)
     plots = {"metric": plot_metric_over_time(comp, out / "metric_over_time.png"),
              "diff": plot_metric_differences(comp, out / "metric_differences.png")}
-    snaps = {name: plot_snapshots(run.log, sc, out / f"snapshots_{name}.png") for name, run in comp.runs.items()}
+    snaps = {name: plot_snapshots(run.log, sc, out / f"snapshots_{name}.png")
+             for name, run in comp.runs.items()}
     summary = summary_dict(comp)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, sort_keys=False))
     p = comp.params
     lines = [
         f"# Policy comparison: {comp.scenario}, seed {comp.seed}",
         "",
-        f"{len(comp.runs)} policies on the same scenario and seed, {comp.duration_s:.0f} s of simulated time each. "
-        "Every number below is in [summary.json](summary.json) and is recomputed by `ptz_eval.metrics` from the "
-        "run logs in [runs/](runs/).",
+        f"{len(comp.runs)} policies on the same scenario and seed, {comp.duration_s:.0f} s of simulated time "
+        "each. Every number below is in [summary.json](summary.json) and is recomputed by `ptz_eval.metrics` "
+        "from the run logs in [runs/](runs/).",
         "",
         markdown_table(comp),
         "",
+        *(["**Failed runs** (not in the table): "
+           + "; ".join(f"`{k}`: {v}" for k, v in comp.failures.items()), ""] if comp.failures else []),
         "## Plots",
         "",
-        f"- Metric over time per policy (cf. Ilie & Welch 2012 Fig. 9): ![metric over time]({plots['metric'].name})",
-        f"- Differences to `{reference_policy(comp)}` (cf. Fig. 10): ![metric differences]({plots['diff'].name})",
+        "- Metric over time per policy (cf. Ilie & Welch 2012 Fig. 9): "
+        f"![metric over time]({plots['metric'].name})",
+        f"- Differences to `{reference_policy(comp)}` (cf. Fig. 10): "
+        f"![metric differences]({plots['diff'].name})",
         "- Top-down snapshots (cf. Figs. 6-8: occluders grey, cameras as squares in their agency's colour, "
-        "field of view green while capturing and blue while transitioning, agencies as circles, ground truth as "
-        "black rings, tracks as red crosses with 2-sigma circles):",
+        "field of view green while capturing and blue while transitioning, agencies as circles, ground "
+        "truth as black rings, tracks as red crosses with 2-sigma circles):",
     ]
     for name, path in snaps.items():
         lines.append(f"  - {name}: [{path.name}]({path.name})")
@@ -266,8 +276,9 @@ def write_report(comp: Comparison, out_dir: str | Path, scenario=None) -> Path:
     lines += ["## Run logs", ""]
     for name, run in comp.runs.items():
         if run.log_path:
-            lines.append(f"- {name}: `{Path(run.log_path).relative_to(out) if run.log_path.is_relative_to(out) else run.log_path}`"
-                         f" ({run.log.meta.get('source', '')})")
+            lp = Path(run.log_path)
+            shown = lp.relative_to(out) if lp.is_relative_to(out) else lp
+            lines.append(f"- {name}: `{shown}` ({run.log.meta.get('source', '')})")
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path

@@ -1,9 +1,10 @@
 """In-process run of a policy on a scenario: no DDS, one deterministic loop on simulated time.
 
 The same code as the ROS graph, stepped in time order (Ilie & Welch 2012 section 6.1.2 ran its
-parameter sweeps this way): the scenario's ground truth (ptz_core.scenario), the camera heads'
-axis motion (ptz_sim.driver_core.PtzAxes, the driver node's code), the simulated detections
-(ptz_core.measurement.simulate_frame, the driver node's code), GPS fixes, the tracker core
+parameter sweeps this way): the world node's ground truth, visible_from and GPS simulation
+(ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver_core.PtzAxes, the driver
+node's code), the simulated detections (ptz_core.measurement.simulate_frame, the driver node's
+code, with the driver's per-camera seeding), the tracker core
 (ptz_tracking.tracker.Tracker) and the planner core (ptz_control: api.Planner for the policies of
 ptz_control.policies, the SettingsPolicy registry for the issue-7 policies).
 
@@ -11,7 +12,10 @@ Events per tick of the simulated clock, in this order at equal times: ground tru
 frames (each camera at its frame rate, none while its head is transitioning), GPS fixes (each
 unit at its rate, with its dropout), tracker output, planner cycle (every ``cycle_s``; the commands
 it issues are applied to the heads at once), camera state samples.  Everything random is drawn
-from generators seeded from ``seed``, so the same seed gives the same log.
+from generators seeded from ``seed`` as the nodes seed them, and the planner's wall-clock budget is
+off by default, so the same seed gives the same log on any machine.  Differences to the graph:
+no message latency, the drivers see exact ground truth at exposure (the graph's drivers
+extrapolate the latest /ground_truth), and ground truth is logged at ``ground_truth_rate_hz``.
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from ptz_core import geodesy, surrogate
-from ptz_core.measurement import simulate_frame, target_visibility
+from ptz_core import surrogate
+from ptz_core.measurement import simulate_frame
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
@@ -39,7 +43,7 @@ class RunConfig:
     cycle_s: float = 1.0  # planning cycle (section 4)
     tracker_rate_hz: float = 10.0  # TrackArray outputs
     ground_truth_rate_hz: float = 10.0
-    camera_state_rate_hz: float = 10.0
+    camera_state_rate_hz: float = 20.0  # the driver's state_rate_hz
     visibility_threshold: float = surrogate.DEFAULT_OCCLUSION_THRESHOLD  # visible_from (section 6.1.1)
     planner_overrides: dict[str, Any] = field(default_factory=dict)  # PlannerConfig fields
     tracker_overrides: dict[str, Any] = field(default_factory=dict)  # TrackerConfig fields
@@ -52,7 +56,6 @@ class RunConfig:
 def available_policies() -> list[str]:
     """Every policy the comparison runs: the four of section 6.1.2, then every registered one."""
     from ptz_control import policies as pol
-    from ptz_control import rule_policies
 
     names = list(BASE_POLICIES)
     for n in sorted(pol.POLICIES):
@@ -118,7 +121,10 @@ class _PolicyAdapter:
     def plan(self, t_s: float, rois, states: dict):
         if self._planner is not None:
             return self._planner.step(t_s, rois, states)
+        t0 = time.perf_counter()
         res = self._settings.plan(t_s, rois, list(states.values()))
+        if not res.compute_time_s:
+            res.compute_time_s = time.perf_counter() - t0
         # single-step plans whose transition starts now: all of them are commands
         if not res.commands:
             res.commands = {cid: p.steps[0] for cid, p in res.plans.items() if p.steps}
@@ -133,30 +139,15 @@ def _times(rate_hz: float, t_end: float) -> np.ndarray:
     return np.arange(n) / rate_hz
 
 
-def _visible_from(scenario, cams, axes, t_s: float, pos: np.ndarray, threshold: float) -> list[list[str]]:
-    """Ids of the cameras whose frustum (at their current setting) holds each target unoccluded."""
-    out: list[list[str]] = [[] for _ in range(len(pos))]
-    if len(pos) == 0:
-        return out
-    for cam, ax in zip(cams, axes, strict=True):
-        if ax.transitioning(t_s):
-            continue
-        p, t, z = ax.setting_at(t_s)
-        inside = cam.in_frustum(pos, p, t, z)
-        vis = target_visibility(cam, p, t, z, pos, scenario.occluder_min_m, scenario.occluder_max_m)
-        for i in np.flatnonzero(inside & (vis >= threshold)):
-            out[i].append(cam.camera_id)
-    return out
-
-
 def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunConfig | None = None,
                   progress=None) -> RunLog:
     """Run ``policy`` on a scenario in-process and return its RunLog (meta has wall/sim timing)."""
     from ptz_control.model import CameraState, PlannerConfig, ROIEstimate
     from ptz_core.scenario import load_scenario
+    from ptz_core.world import World
     from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
     from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
-    from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
+    from ptz_tracking.tracker import Tracker, TrackerConfig
 
     rc = config or RunConfig()
     sc = load_scenario(scenario_name, seed=seed)
@@ -168,8 +159,8 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     cam_ids = [c.camera_id for c in cams]
     axes = [PtzAxes(c.model, c.initial_ptz, 0.0) for c in sc.cameras]
     tracker = Tracker(cams, replace(TrackerConfig(seed=seed), **rc.tracker_overrides), datum=tuple(sc.datum))
-    cam_rngs = [np.random.default_rng([seed, 1, i]) for i in range(len(cams))]
-    gps_rng = np.random.default_rng([seed, 2])
+    world = World(sc, seed)
+    cam_rngs = [np.random.default_rng([seed, *c.camera_id.encode()]) for c in cams]  # as the driver node
     gps_units = list(sc.gps_units)
     unit_ids = {g.id for g in gps_units}
 
@@ -195,10 +186,10 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
 
     push(_times(rc.ground_truth_rate_hz, t_end), "gt")
     for i, spec in enumerate(sc.cameras):
-        push(_times(spec.frame_rate_hz, t_end), "frame", i)
-    for j, g in enumerate(gps_units):
-        if g.rate_hz > 0:
-            push(_times(g.rate_hz, t_end), "gps", j)
+        push(_times(spec.frame_rate_hz, t_end)[1:], "frame", i)  # the driver captures from t > 0
+    gps_times = [_times(g.rate_hz, t_end) for g in gps_units if g.rate_hz > 0]
+    if gps_times:
+        push(np.unique(np.concatenate(gps_times)), "gps")
     push(_times(rc.tracker_rate_hz, t_end), "tracks")
     push(_times(1.0 / rc.cycle_s, t_end), "plan")
     push(_times(rc.camera_state_rate_hz, t_end), "state")
@@ -211,9 +202,11 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     while events:
         t, _, _, kind, idx = heapq.heappop(events)
         if kind == "gt":
-            ids, pos, vel = sc.target_states(t)
-            builder.add_ground_truth(t, ids, pos, vel,
-                                     _visible_from(sc, cams, axes, t, pos, rc.visibility_threshold))
+            truth = world.ground_truth(t)
+            settings = {c.camera_id: tuple(float(v) for v in ax.setting_at(t)) for c, ax in zip(cams, axes,
+                                                                                              strict=True)}
+            vis = world.visible_from(truth, settings, rc.visibility_threshold)
+            builder.add_ground_truth(t, truth.ids, truth.positions_m, truth.velocities_m_s, vis)
             if progress is not None and t - last_progress >= 10.0:
                 last_progress = t
                 progress(t, t_end)
@@ -225,33 +218,26 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             ids, pos, _vel, heights = sc.target_states_with_heights(t)
             fd = simulate_frame(cam, spec.detection, p, ti, z, ids, pos, heights, sc.occluder_min_m,
                                 sc.occluder_max_m, cam_rngs[idx])
-            frame_index[idx] += 1
             hfov = float(cam.hfov_rad(z))
             builder.add_frame(t, cam.camera_id, p, ti, z, hfov, list(fd.ground_truth_ids), fd.uv_px,
                               fd.height_px, fd.width_px)
+            gts = list(fd.ground_truth_ids)
             tracker.add_camera_frame(CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
-                                                 list(fd.ground_truth_ids), frame_index[idx]))
+                                                 gts if any(gts) else None, frame_index[idx]))
+            frame_index[idx] += 1
         elif kind == "gps":
-            g = gps_units[idx]
-            ids, pos, _vel = sc.target_states(t)
-            if g.target_id not in ids:
-                continue
-            if g.dropout_prob > 0 and gps_rng.random() < g.dropout_prob:
-                continue
-            true = pos[ids.index(g.target_id)]
-            sig = np.array([g.noise_std_m, g.noise_std_m, g.vertical_noise_std_m])
-            enu = true + sig * gps_rng.standard_normal(3)
-            lat, lon, alt = geodesy.enu_to_wgs84(enu, sc.datum)
-            tracker.add_gps_fix(GpsFix(g.id, t, float(lat), float(lon), float(alt), np.diag(sig**2),
-                                       COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, g.target_id))
-        elif kind == "tracks":
-            tr = tracker.tracks(t)
+            for fix in world.gps.fixes_until(t):
+                # a NavSatFix carries no ground-truth id, so the tracker node passes none either
+                tracker.add_gps_fix(GpsFix(fix.unit_id, fix.t_s, fix.lat_deg, fix.lon_deg, fix.alt_m,
+                                           fix.covariance_enu_m2, COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, ""))
+        elif kind == "tracks":  # as the tracker node publishes /tracks: no tentative tracks
+            tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
             builder.add_tracks(t, [x.id for x in tr], np.array([x.position_m for x in tr]).reshape(-1, 3),
                                np.array([x.velocity_m_s for x in tr]).reshape(-1, 3),
                                np.array([x.covariance for x in tr]).reshape(-1, 6, 6), [x.status for x in tr],
                                [x.existence_probability for x in tr], [x.ground_truth_id for x in tr])
         elif kind == "plan":
-            tr = [x for x in tracker.tracks(t) if x.status != STATUS_TENTATIVE]
+            tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
             rois = []
             for x in tr:
                 gps = [s for s in x.updated_by if s in unit_ids]
@@ -264,16 +250,17 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             for cam, ax in zip(cams, axes, strict=True):
                 cur = ax.setting_at(t)
                 moving = ax.mode_at(t) == MODE_TRANSITIONING
-                states[cam.camera_id] = CameraState(cam.camera_id, float(cur[0]), float(cur[1]), float(cur[2]),
-                                                    transitioning=moving, time_to_goal_s=ax.time_to_goal_s(t),
-                                                    goal=tuple(float(v) for v in ax.goal_ptz))
+                states[cam.camera_id] = CameraState(
+                    cam.camera_id, float(cur[0]), float(cur[1]), float(cur[2]), transitioning=moving,
+                    time_to_goal_s=ax.time_to_goal_s(t), goal=tuple(float(v) for v in ax.goal_ptz))
             res = adapter.plan(t, rois, states)
             n_plans += 1
             for cid, step in res.commands.items():
                 k = cam_ids.index(cid)
                 axes[k].command(step.setting, t, transition_start_s=t + step.transition_start * pcfg.dt_s,
                                 dwell_end_s=t + step.dwell_end * pcfg.dt_s)
-            agencies = [(a.centroid_m, a.diameter_m, list(a.camera_ids), len(a.members)) for a in res.agencies]
+            agencies = [(a.centroid_m, a.diameter_m, list(a.camera_ids), len(a.members))
+                        for a in res.agencies]
             builder.add_plan(t, float(res.metric), SEARCH_MODE_CODE.get(res.mode_used, 255),
                              bool(res.budget_fallback), float(res.compute_time_s), agencies)
         else:  # camera state

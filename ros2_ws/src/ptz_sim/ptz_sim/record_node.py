@@ -134,6 +134,8 @@ class RecordNode(Node):
         self.lost_events: dict[str, int] = {}
         self.seq_gaps: dict[str, int] = {}
         self.write_errors = 0
+        self.drain_max = 10_000  # messages taken per callback beyond the first
+        self.drained = 0  # messages taken by draining (not through the executor)
         self._last_seq: dict[str, int] = {}
         self._single_pub: set[str] = set()
         self.received = 0
@@ -183,6 +185,28 @@ class RecordNode(Node):
             self.get_logger().info(f"recording {topic} [{msgtype}] from {len(infos)} publisher(s)")
 
     # --- messages ---------------------------------------------------------------------------
+    def _on_msg_and_drain(self, topic: str, data: bytes, info: Any) -> None:
+        """Handle one message, then take what else is queued on that subscription right away.
+
+        rclpy's executor costs ~0.1-0.5 ms per callback; taking queued messages directly (as the
+        executor itself does, `handle.take_message`) lets a burst be written without that overhead,
+        so the middleware queue does not overflow (which would lose messages).
+        """
+        self._on_msg(topic, data, info)
+        sub = self.subs.get(topic)
+        if sub is None:
+            return
+        for _ in range(self.drain_max):
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+            except Exception:  # noqa: BLE001 - e.g. the subscription is being destroyed
+                return
+            if taken is None:
+                return
+            self.drained += 1
+            self._on_msg(topic, taken[0], taken[1])
+
     def _on_msg(self, topic: str, data: bytes, info: Any) -> None:
         t_ns = self.get_clock().now().nanoseconds
         self.received += 1

@@ -44,6 +44,7 @@ from ptz_sim.bag import (
 )
 
 NS = 1_000_000_000
+PUBLISH_ATTEMPTS = 100  # tries of one message when the middleware refuses it (full reliable history)
 
 
 def load_msg_type(type_name: str) -> Any:
@@ -286,11 +287,19 @@ class ReplayNode(Node):
         t_ns = int(self.bag.t_ns[idx])
         if self._clock_pub is not None:
             self._send_clock(t_ns)
-        try:
-            self.publishers_by_topic[int(self.bag.topic_index[idx])].publish(self.bag.data[idx])
-        except Exception as exc:  # noqa: BLE001 - a failed publish (e.g. at shutdown) is counted, not fatal
-            self.health.reject("publish_failed", repr(exc))
-            return
+        pub = self.publishers_by_topic[int(self.bag.topic_index[idx])]
+        for attempt in range(PUBLISH_ATTEMPTS):
+            try:
+                pub.publish(self.bag.data[idx])
+                break
+            except Exception as exc:  # noqa: BLE001 - a failed publish is retried, then counted
+                # A reliable KEEP_ALL writer whose history is full refuses the sample after its
+                # blocking time (rate 0 with a slow subscriber): wait for acks and try again.
+                if self._stop or attempt == PUBLISH_ATTEMPTS - 1:
+                    self.health.reject("publish_failed", repr(exc))
+                    return
+                self.health.count("publish_retries")
+                time.sleep(0.002)
         self.publish_log.append((pos, time.monotonic_ns()))
         self.published += 1
 

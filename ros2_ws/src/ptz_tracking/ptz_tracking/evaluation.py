@@ -2,7 +2,7 @@
 
 Detections come from the simulator's ROS-free ptz_core.measurement.simulate_frame (the driver node
 uses the same function), GPS fixes from the scenario's GpsUnitSpec (rate, horizontal/vertical noise,
-dropout).  Cameras are "wide static": zoom 1, each aimed at the centre of the scenario's extent.
+dropout).  Cameras are "wide static": zoom 1, each fixed where it sees the most of the scenario's activity.
 Scores: position RMSE over matched (track, target) pairs and CLEAR-MOT (MOTA, MOTP, IDSW, FP, FN)
 computed with py-motmetrics against ground truth.
 """
@@ -20,16 +20,33 @@ from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFram
 from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
 
 
-def wide_static_settings(sc: Scenario) -> dict[str, tuple[float, float, float]]:
-    """Zoom-1 setting of each camera aimed at the extent's centre at person height (clipped to limits)."""
-    xmin, xmax, ymin, ymax = (float(v) for v in sc.extent_m)
-    centre = np.array([(xmin + xmax) / 2, (ymin + ymax) / 2, sc.ground_z_m + 0.9])
+def wide_static_settings(sc: Scenario, sample_period_s: float = 2.0) -> dict[str, tuple[float, float, float]]:
+    """Zoom-1 (widest) fixed setting per camera, aimed like an operator would: the pan/tilt (10 deg grid
+    within the limits) whose frustum holds the most trajectory samples of the scenario's people
+    (every sample_period_s) that no static occluder hides from the camera."""
+    from ptz_core.occlusion import segments_hit_boxes
+
+    pts = []
+    for t in np.arange(0.0, sc.duration_s, sample_period_s):
+        _, pos, _ = sc.target_states(float(t))
+        pts.append(pos)
+    P = np.concatenate(pts) if pts else np.zeros((0, 3))
     out = {}
     for spec in sc.cameras:
         cam = spec.model
-        pan, tilt = cam.look_at(centre)
-        p, t, z = cam.clip_setting(float(pan), float(tilt), 1.0)
-        out[cam.camera_id] = (float(p), float(t), float(z))
+        if len(sc.occluders):
+            hidden = segments_hit_boxes(np.broadcast_to(cam.position_m, P.shape), P, sc.occluder_min_m,
+                                        sc.occluder_max_m)
+            Pv = P[~np.asarray(hidden, dtype=bool)]
+        else:
+            Pv = P
+        pans = np.arange(cam.pan_limits_rad[0], cam.pan_limits_rad[1] + 1e-9, np.radians(10.0))
+        tilts = np.arange(cam.tilt_limits_rad[0], min(cam.tilt_limits_rad[1], 0.0) + 1e-9, np.radians(5.0))
+        pg, tg = np.meshgrid(pans, tilts, indexing="ij")
+        inside = cam.in_frustum(Pv, pg, tg, np.ones_like(pg), margin_px=20.0)  # (Np, Nt, K)
+        score = inside.sum(axis=-1)
+        i, j = np.unravel_index(int(np.argmax(score)), score.shape)
+        out[cam.camera_id] = (float(pg[i, j]), float(tg[i, j]), 1.0)
     return out
 
 

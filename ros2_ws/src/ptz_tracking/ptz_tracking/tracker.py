@@ -362,6 +362,7 @@ class Tracker:
             k -= 1
         snap_t, snap_abs, state = self._snaps[k]
         del self._snaps[k + 1 :]
+        before = ([m.id for m in self._meta], self._X[:, :3].copy(), self._P[:, :3, :3].copy())
         self._restore(state)
         rel = snap_abs - self._log_offset
         tail = self._log[rel:pos] + [(t_s, self._seq, meas)] + self._log[pos:]
@@ -374,6 +375,37 @@ class Tracker:
                 self._log.append((t_e, seq_e, m_e))
         finally:
             self._replaying = False
+        self._keep_ids_across_replay(*before)
+
+    def _keep_ids_across_replay(self, old_ids: list[str], old_pos: np.ndarray, old_P: np.ndarray) -> None:
+        """Give tracks born anew during a replay the id of the pre-replay track they replace.
+
+        A late measurement can change which detection starts a track (so its birth key and UUID), but
+        the track is the same: the id the outside world has seen stays (GNN on position, 3D gate).
+        """
+        new_ids = [m.id for m in self._meta]
+        lost = [i for i, tid in enumerate(old_ids) if tid not in set(new_ids)]
+        fresh = [j for j, tid in enumerate(new_ids) if tid not in set(old_ids)]
+        if not lost or not fresh:
+            return
+        diff = old_pos[lost][:, None] - self._X[fresh][:, None, :3].swapaxes(0, 1)
+        d2 = kalman.mahalanobis_sq(diff, old_P[lost][:, None] + self._P[fresh][None, :, :3, :3])
+        r, c = linear_sum_assignment(np.where(d2 < self._merge_gate, d2, _BIG_COST))
+        for i, j in zip(r, c, strict=True):
+            if d2[i, j] >= self._merge_gate:
+                continue
+            new_id, old_id = new_ids[fresh[j]], old_ids[lost[i]]
+            self._meta[fresh[j]].id = old_id
+            for u, tid in list(self._unit_track.items()):
+                if tid == new_id:
+                    self._unit_track[u] = old_id
+            for sc in self._unit_scores.values():
+                if new_id in sc:
+                    sc[old_id] = sc.pop(new_id)
+            for key, (tid, bt) in list(self._birth_ids.items()):
+                if tid == new_id:
+                    self._birth_ids[key] = (old_id, bt)
+            self.stats["ids_kept_in_replay"] += 1
 
     def _trim(self) -> None:
         """Forget log entries and snapshots that can no longer be needed (older than the lag)."""
@@ -550,8 +582,10 @@ class Tracker:
                     assigned_t, assigned_d = oi[r], c
                     self.stats["camera_updates"] += len(r)
             # opportunities: tracks inside the frame, plus assigned ones
-            opp = np.union1d(np.flatnonzero(inside), assigned_t)
-            hit = np.isin(opp, assigned_t)
+            is_hit = np.zeros(N, dtype=bool)
+            is_hit[assigned_t] = True
+            opp = np.flatnonzero(inside | is_hit)
+            hit = is_hit[opp]
             gts = None
             if fr.gt_ids is not None:
                 det_of = dict(zip(assigned_t.tolist(), assigned_d.tolist(), strict=True))
@@ -605,7 +639,7 @@ class Tracker:
 
         Ja = numeric_point_jacobian(tri_a, p.uv_px[None])[0]
         Jb = numeric_point_jacobian(tri_b, z[None])[0]
-        motion = (cfg.initial_velocity_sigma_m_s * (fr.t_s - p.t_s)) ** 2 + gap[b] ** 2
+        motion = (cfg.initial_velocity_sigma_m_s * (fr.t_s - p.t_s)) ** 2 + gap[b] ** 2 + 0.05**2
         cov = Ja @ p.cov_px2 @ Ja.T + Jb @ Rz @ Jb.T + np.eye(3) * motion
         self._pending.remove(p)
         self._birth(("tri", p.key, key), fr.t_s, mid[b], cov, STATUS_TENTATIVE, fr.camera_id, gt)
@@ -645,8 +679,16 @@ class Tracker:
         pos = self._X[:, :3]
         Pp = self._P[:, :3, :3]
         diff = pos[:, None] - pos[None]  # (N,N,3)
-        d2 = kalman.mahalanobis_sq(diff, Pp[:, None] + Pp[None])
-        np.fill_diagonal(d2, np.inf)
+        # cheap exclusion: d^2 >= |diff|^2 / trace(S), so pairs with |diff|^2 > gate * trace(S) cannot merge
+        tr3 = np.trace(Pp, axis1=1, axis2=2)
+        e2 = np.einsum("ijk,ijk->ij", diff, diff)
+        cand = e2 <= self._merge_gate * (tr3[:, None] + tr3[None])
+        np.fill_diagonal(cand, False)
+        if not cand.any():
+            return
+        ci, cj = np.nonzero(cand)
+        d2 = np.full((N, N), np.inf)
+        d2[ci, cj] = kalman.mahalanobis_sq(diff[ci, cj], Pp[ci] + Pp[cj])
         if not (d2 < self._merge_gate).any():
             return
         tent = np.array([m.status == STATUS_TENTATIVE for m in self._meta], dtype=bool)
@@ -705,7 +747,8 @@ class Tracker:
         The unit is carried by one target, so the choice is kept per unit as an exponentially forgotten
         average of d^2 + ln det S over its fixes (a sequential likelihood test): a single noisy fix cannot
         swap units between close targets, but a consistently better track wins within a few fixes.
-        Candidates must pass the chi-square gate and not be held by another unit.
+        Candidates must pass the chi-square gate; a track held by another unit is taken over when this
+        unit's score for it is clearly lower (the other unit rebinds on its next fix).
         """
         if not self._meta:
             return None
@@ -718,15 +761,25 @@ class Tracker:
         scores = {tid: (lam * old[tid] + (1.0 - lam) * c) if tid in old else float(c)
                   for tid, c in zip(ids, cost.tolist(), strict=True)}
         self._unit_scores[unit] = scores
-        held = {tid for u, tid in self._unit_track.items() if u != unit}
+        holder = {tid: u for u, tid in self._unit_track.items() if u != unit}
         gate = self._gps_gate[dof]
-        cands = [i for i in range(len(ids)) if d2[i] < gate and ids[i] not in held]
+
+        def free_for_me(tid: str) -> bool:
+            # a track held by another unit is taken over only if this unit explains it clearly better
+            v = holder.get(tid)
+            return v is None or self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
+
+        cands = [i for i in range(len(ids)) if d2[i] < gate and free_for_me(ids[i])]
         if not cands:
             return None
         best = min(cands, key=lambda i: scores[ids[i]])
         prev = self._unit_track.get(unit)
         if prev is not None and prev != ids[best]:
             self.stats["gps_rebound"] += 1
+        loser = holder.get(ids[best])
+        if loser is not None:
+            del self._unit_track[loser]
+            self.stats["gps_taken_over"] += 1
         self._unit_track[unit] = ids[best]
         return best
 

@@ -184,10 +184,13 @@ class SplitBagWriter:
     def _open_split(self) -> None:
         self.split_index += 1
         sub = self.path / f".split_{self.split_index}"
-        self._writer = Writer(sub, version=9, storage_plugin=StoragePlugin.MCAP)
+        if sub.exists():  # left by an open interrupted (e.g. Ctrl-C) before it completed
+            shutil.rmtree(sub)
+        writer = Writer(sub, version=9, storage_plugin=StoragePlugin.MCAP)
         for k, v in self.custom_data.items():
-            self._writer.set_custom_data(k, v)
-        self._writer.open()
+            writer.set_custom_data(k, v)
+        writer.open()
+        self._writer = writer  # only a fully opened writer is ever kept
         self._wconns = {}
         for c in self.conns.values():
             self._add_conn(c)
@@ -231,8 +234,11 @@ class SplitBagWriter:
         if self.closed:
             return self.path
         if self._writer is None and not self.files:
+            self.split_index = len(self.files) - 1
             self._open_split()  # an empty bag still gets a valid (empty) storage file
         self._close_split()
+        for leftover in self.path.glob(".split_*"):
+            shutil.rmtree(leftover, ignore_errors=True)
         self.closed = True
         metas = self._split_meta
         topics: dict[str, dict[str, Any]] = {}

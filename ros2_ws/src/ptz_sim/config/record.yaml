@@ -1,0 +1,16 @@
+# Parameters of ptz_sim record_node (rosbag2 recorder, Jazzy MCAP, metadata version 9).
+# Pass with --ros-args --params-file record.yaml; output is usually given: -p output:=runs/bags/run1
+record:
+  ros__parameters:
+    output: ""                # bag folder to create (must not exist); empty = ./record_<UTC time>
+    topics: [""]              # exact topic names
+    topics_regex: ""          # e.g. "^/(cam[0-9]+|tracks|plan|ground_truth)"
+    all_topics: false         # every topic (hidden ones only with include_hidden)
+    exclude_regex: ""
+    include_hidden: false
+    discovery_period_s: 0.5   # how often new topics are looked for
+    max_bag_size_bytes: 0     # split files above this size (0 = never)
+    max_bag_duration_s: 0.0   # split files spanning more than this (0 = never)
+    scenario: ""              # stored in metadata custom_data["scenario"]
+    custom_data: [""]         # more "key=value" pairs for custom_data
+    queue_depth: 1000         # subscription queue depth

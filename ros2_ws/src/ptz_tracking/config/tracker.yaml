@@ -1,0 +1,35 @@
+# Parameters of ptz_tracking/tracker_node (see the node's docstring and README).
+tracker:
+  ros__parameters:
+    scenario: exercise            # camera models and datum; "" for none
+    camera_ids: [""]              # empty: all of the scenario's cameras
+    gps_units: [""]               # empty: the scenario's GPS units
+    discover: true                # also subscribe to /<id>/detections and /gps/<unit>/fix that appear
+    discovery_period_s: 1.0
+    datum: [0.0]                  # [lat_deg, lon_deg, alt_m]; one element: scenario's / first GPS fix
+    publish_rate_hz: 10.0
+    publish_tentative: false
+    marker_sigma: 2.0
+    motion_model: PV              # P | PV | PVA (Ilie & Welch 2012, Table I)
+    q_horizontal: 1.0             # m^2/s^3 for PV
+    q_vertical: 0.05
+    ground_plane: false
+    target_center_height_m: 0.85
+    center_height_sigma_m: 0.15
+    gate_probability: 0.9973
+    gps_gate_probability: 0.9999
+    confirm_hits: 3
+    confirm_window: 5
+    coast_after_s: 0.5
+    delete_after_s: 3.0
+    tentative_delete_after_s: 0.5
+    max_position_sigma_m: 5.0
+    max_lag_s: 0.5
+    max_future_s: 0.5
+    max_age_s: 5.0
+    gps_default_sigma_m: 3.0
+    birth_from_gps: true
+    birth_triangulation: true
+    birth_ground_plane: true
+    birth_window_s: 0.25
+    initial_velocity_sigma_m_s: 1.5

@@ -1,0 +1,354 @@
+"""Tracker node (issue 4): thin ROS adapter around the ROS-free ptz_tracking.tracker.Tracker.
+
+In:  /<camera_id>/detections (ptz_msgs/DetectionArray, one per frame, PTZ setting at exposure),
+     /<camera_id>/camera_info (sensor_msgs/CameraInfo: image size, principal point, distortion),
+     /<camera_id>/ptz/state (ptz_msgs/PtzState: fallback pose when a frame carries no valid setting),
+     /gps/<unit_id>/fix (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance per REP-145).
+Out: /tracks (ptz_msgs/TrackArray) at publish_rate_hz, predicted to the publish time;
+     /tracks/markers (visualization_msgs/MarkerArray: 2-sigma position covariance ellipsoids + ids);
+     /diagnostics (rejected input by reason, counts).
+Cameras: the scenario's (parameter ``scenario``) or the listed ``camera_ids``; with ``discover`` the
+node also subscribes to any /<id>/detections and /gps/<unit>/fix topic that appears (a detection
+from a camera without a model is rejected as unknown_camera).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import CameraInfo, NavSatFix
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ptz_common import params
+from ptz_common.conversions import matrix_to_row_major, s_to_stamp, stamp_to_s
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
+from ptz_tracking.measurements import CameraFrame, GpsFix
+from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
+
+_DET_TOPIC = re.compile(r"^/([A-Za-z0-9_]+)/detections$")
+_GPS_TOPIC = re.compile(r"^/gps/([A-Za-z0-9_]+)/fix$")
+
+
+def frame_from_msg(msg: DetectionArray, camera_id: str, fallback_ptz: tuple[float, float, float] | None
+                   ) -> CameraFrame:
+    """DetectionArray -> CameraFrame (no validation here; the core validates and counts)."""
+    n = len(msg.detections)
+    uv = np.empty((n, 2))
+    cov = np.empty((n, 2, 2))
+    gts = []
+    for k, d in enumerate(msg.detections):
+        uv[k, 0], uv[k, 1] = d.u_px, d.v_px
+        cov[k] = np.reshape(np.asarray(d.covariance_px2, dtype=float), (2, 2))
+        gts.append(d.ground_truth_id)
+    pan, tilt, zoom = msg.ptz.pan_rad, msg.ptz.tilt_rad, msg.ptz.zoom
+    if not zoom >= 1.0 and fallback_ptz is not None:  # no setting in the frame: latest ptz/state
+        pan, tilt, zoom = fallback_ptz
+    return CameraFrame(camera_id, stamp_to_s(msg.header.stamp), float(pan), float(tilt), float(zoom),
+                       uv, cov, gts if any(gts) else None, int(msg.frame_index))
+
+
+def fix_from_msg(msg: NavSatFix, unit_id: str) -> GpsFix:
+    """NavSatFix -> GpsFix (position_covariance is ENU, row-major, m^2)."""
+    return GpsFix(unit_id, stamp_to_s(msg.header.stamp), float(msg.latitude), float(msg.longitude),
+                  float(msg.altitude), np.asarray(msg.position_covariance, dtype=float).reshape(3, 3),
+                  int(msg.position_covariance_type), int(msg.status.status))
+
+
+class TrackerNode(Node):
+    """Parameters -> TrackerConfig; messages -> Tracker; timer -> TrackArray + markers."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("tracker", **kwargs)
+        self.health = h = NodeHealth(self)
+        d = TrackerConfig()
+
+        def p(name, default, desc, **kw):
+            return params.declare(self, name, default, desc, health=h, **kw)
+
+        scenario = p("scenario", "exercise", "Scenario name or YAML path giving camera models and the datum; "
+                     "empty for none.")
+        camera_ids = p("camera_ids", [""], "Camera ids to subscribe to (empty entry/list: all of the scenario's).")
+        self.discover = p("discover", True, "Also subscribe to /<id>/detections and /gps/<unit>/fix topics "
+                          "that appear (checked every discovery_period_s).")
+        discovery_period_s = p("discovery_period_s", 1.0, "Topic discovery period, s.", min_value=0.1,
+                               max_value=60.0)
+        gps_units = p("gps_units", [""], "GPS unit ids to subscribe to (empty: the scenario's).")
+        datum = p("datum", [0.0], "Map datum [lat_deg, lon_deg, alt_m]; one element: the scenario's, "
+                  "else the first good GPS fix.")
+        self.rate_hz = p("publish_rate_hz", 10.0, "Rate of /tracks and /tracks/markers, Hz.", min_value=0.5,
+                         max_value=200.0)
+        self.publish_tentative = p("publish_tentative", False, "Also publish tentative tracks.")
+        self.marker_sigma = p("marker_sigma", 2.0, "Covariance ellipsoid size in standard deviations.",
+                              min_value=0.5, max_value=5.0)
+        cfg = TrackerConfig(
+            motion_order=p("motion_model", d.motion_order, "Motion model (Ilie-Welch 2012 Table I).",
+                           choices=["P", "PV", "PVA"]),
+            q_horizontal_m2_s3=p("q_horizontal", d.q_horizontal_m2_s3, "Process noise density of the "
+                                 "highest derivative in x, y (PV: m^2/s^3).", min_value=0.0, max_value=1e3),
+            q_vertical_m2_s3=p("q_vertical", d.q_vertical_m2_s3, "Process noise density in z.", min_value=0.0,
+                               max_value=1e3),
+            ground_plane=p("ground_plane", d.ground_plane, "Fix z at target_center_height_m (no z estimate)."),
+            target_center_height_m=p("target_center_height_m", d.target_center_height_m, "Height of a "
+                                     "person's reference point (centre) above ground, m.", min_value=0.0,
+                                     max_value=10.0),
+            center_height_sigma_m=p("center_height_sigma_m", d.center_height_sigma_m, "Spread of that "
+                                    "height, m (ground-plane birth).", min_value=0.001, max_value=5.0),
+            gate_probability=p("gate_probability", d.gate_probability, "Chi-square gate of camera "
+                               "innovations.", min_value=0.5, max_value=0.999999),
+            gps_gate_probability=p("gps_gate_probability", d.gps_gate_probability, "Chi-square gate of GPS "
+                                   "association.", min_value=0.5, max_value=0.9999999),
+            confirm_hits=p("confirm_hits", d.confirm_hits, "M of M-of-N confirmation.", min_value=1,
+                           max_value=100),
+            confirm_window=p("confirm_window", d.confirm_window, "N of M-of-N confirmation.", min_value=1,
+                             max_value=100),
+            coast_after_s=p("coast_after_s", d.coast_after_s, "Confirmed -> coasting after this silence, s.",
+                            min_value=0.0, max_value=60.0),
+            delete_after_s=p("delete_after_s", d.delete_after_s, "Delete a track after this silence, s.",
+                             min_value=0.1, max_value=600.0),
+            tentative_delete_after_s=p("tentative_delete_after_s", d.tentative_delete_after_s, "Delete a "
+                                       "tentative track after this silence, s.", min_value=0.05,
+                                       max_value=60.0),
+            max_position_sigma_m=p("max_position_sigma_m", d.max_position_sigma_m, "Delete a track whose "
+                                   "position sigma (sqrt max diagonal) exceeds this, m.", min_value=0.1,
+                                   max_value=1e4),
+            max_lag_s=p("max_lag_s", d.max_lag_s, "Out-of-order window: older input is replayed in time "
+                        "order within it, dropped beyond it, s.", min_value=0.0, max_value=10.0),
+            max_future_s=p("max_future_s", d.max_future_s, "Reject stamps further ahead of the clock, s.",
+                           min_value=0.0, max_value=60.0),
+            max_age_s=p("max_age_s", d.max_age_s, "Reject stamps older than the clock by this, s.",
+                        min_value=0.1, max_value=3600.0),
+            gps_default_sigma_m=p("gps_default_sigma_m", d.gps_default_sigma_m, "GPS sigma when a fix "
+                                  "states no covariance, m.", min_value=0.01, max_value=1e3),
+            birth_from_gps=p("birth_from_gps", d.birth_from_gps, "Start tracks from unassociated GPS fixes."),
+            birth_triangulation=p("birth_triangulation", d.birth_triangulation, "Start tracks by "
+                                  "triangulating unexplained detections of two cameras."),
+            birth_ground_plane=p("birth_ground_plane", d.birth_ground_plane, "Start tracks from one "
+                                 "camera's detection on the ground-plane assumption."),
+            birth_window_s=p("birth_window_s", d.birth_window_s, "Max time between the two detections of "
+                             "a triangulation birth, s.", min_value=0.0, max_value=5.0),
+            initial_velocity_sigma_m_s=p("initial_velocity_sigma_m_s", d.initial_velocity_sigma_m_s,
+                                         "Velocity sigma of a new track, m/s.", min_value=0.01,
+                                         max_value=100.0),
+            seed=None,
+        )
+        self.sc = None
+        if scenario:
+            try:
+                from ptz_core.scenario import load_scenario
+
+                self.sc = load_scenario(scenario)
+            except Exception as exc:  # noqa: BLE001 - a bad scenario must not kill the node
+                h.reject("bad_parameter", f"scenario {scenario!r}: {exc}")
+        cams = [c.model for c in self.sc.cameras] if self.sc is not None else []
+        dat = None
+        if len(datum) == 3 and all(math.isfinite(v) for v in datum):
+            dat = tuple(float(v) for v in datum)
+        elif self.sc is not None:
+            dat = tuple(float(v) for v in self.sc.datum)
+        self.tracker = Tracker(cams, cfg, datum=dat)
+        self.qos = QoSProfile(depth=50)
+        self._ptz: dict[str, tuple[float, float, float]] = {}
+        self._subs: dict[str, object] = {}
+        ids = [c for c in camera_ids if c] or [c.camera_id for c in cams]
+        for cid in ids:
+            self._subscribe_camera(cid)
+        units = [u for u in gps_units if u] or ([u.id for u in self.sc.gps_units] if self.sc else [])
+        for uid in units:
+            self._subscribe_gps(uid)
+        self.pub = self.create_publisher(TrackArray, "/tracks", 10)
+        self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
+        self.create_timer(1.0 / self.rate_hz, self._publish)
+        if self.discover:
+            self.create_timer(discovery_period_s, self._discover)
+        h.add_provider(self._diag_values)
+        self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
+                               f"datum {dat}, publishing at {self.rate_hz} Hz")
+
+    # ------------------------------------------------------------------ subscriptions
+    def _subscribe_camera(self, cid: str) -> None:
+        key = "cam:" + cid
+        if key in self._subs:
+            return
+        self._subs[key] = (
+            self.create_subscription(DetectionArray, f"/{cid}/detections",
+                                     lambda m, c=cid: self._on_detections(m, c), self.qos),
+            self.create_subscription(CameraInfo, f"/{cid}/camera_info",
+                                     lambda m, c=cid: self._on_camera_info(m, c), 10),
+            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_ptz(m, c), 10),
+        )
+
+    def _subscribe_gps(self, uid: str) -> None:
+        key = "gps:" + uid
+        if key not in self._subs:
+            self._subs[key] = self.create_subscription(NavSatFix, f"/gps/{uid}/fix",
+                                                       lambda m, u=uid: self._on_fix(m, u), self.qos)
+
+    def _discover(self) -> None:
+        for name, types in self.get_topic_names_and_types():
+            m = _DET_TOPIC.match(name)
+            if m and "ptz_msgs/msg/DetectionArray" in types:
+                self._subscribe_camera(m.group(1))
+            m = _GPS_TOPIC.match(name)
+            if m and "sensor_msgs/msg/NavSatFix" in types:
+                self._subscribe_gps(m.group(1))
+
+    # ------------------------------------------------------------------ input
+    def _now_s(self) -> float | None:
+        t = self.get_clock().now().nanoseconds * 1e-9
+        return t if t > 0.0 else None  # sim time before the first /clock: no clock check
+
+    def _forward_rejections(self, before: dict[str, int], what: str) -> None:
+        for kind, n in self.tracker.rejections.items():
+            for _ in range(n - before.get(kind, 0)):
+                self.health.reject(kind, what)
+
+    def _on_detections(self, msg: DetectionArray, topic_cid: str) -> None:
+        self.health.count("detection_arrays")
+        cid = msg.camera_id or topic_cid
+        if cid != topic_cid:
+            self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on /{topic_cid}/detections")
+            return
+        before = dict(self.tracker.rejections)
+        try:
+            frame = frame_from_msg(msg, cid, self._ptz.get(cid))
+            self.tracker.add_camera_frame(frame, now_s=self._now_s())
+        except (ValueError, TypeError) as exc:
+            self.health.reject("malformed_detections", f"{cid}: {exc}")
+            return
+        self._forward_rejections(before, f"detections of {cid}")
+
+    def _on_fix(self, msg: NavSatFix, topic_uid: str) -> None:
+        self.health.count("gps_fixes")
+        uid = msg.header.frame_id or topic_uid
+        before = dict(self.tracker.rejections)
+        try:
+            self.tracker.add_gps_fix(fix_from_msg(msg, uid), now_s=self._now_s())
+        except (ValueError, TypeError) as exc:
+            self.health.reject("malformed_fix", f"{uid}: {exc}")
+            return
+        self._forward_rejections(before, f"GPS fix of {uid}")
+
+    def _on_ptz(self, msg: PtzState, cid: str) -> None:
+        c = msg.current
+        if all(math.isfinite(v) for v in (c.pan_rad, c.tilt_rad, c.zoom)) and c.zoom >= 1.0:
+            self._ptz[cid] = (c.pan_rad, c.tilt_rad, c.zoom)
+
+    def _on_camera_info(self, msg: CameraInfo, cid: str) -> None:
+        """Take the image size, principal point and plumb_bob distortion of a known camera."""
+        cam = self.tracker.cameras.get(cid)
+        if cam is None:
+            return
+        try:
+            K = np.asarray(msg.k, dtype=float).reshape(3, 3)
+            D = np.asarray(msg.d, dtype=float)
+            if msg.width <= 0 or msg.height <= 0 or not np.all(np.isfinite(K)) or K[0, 0] <= 0:
+                raise ValueError("bad image size or K")
+            same = (cam.width_px == msg.width and cam.height_px == msg.height
+                    and np.allclose(cam.principal_point_px, K[:2, 2])
+                    and (D.size == 0 or np.allclose(cam.distortion[: D.size], D[:5])))
+            if same:
+                return
+            import dataclasses
+
+            base = {f.name: getattr(cam, f.name) for f in dataclasses.fields(cam)}
+            base.update(width_px=int(msg.width), height_px=int(msg.height), principal_point_px=K[:2, 2].copy())
+            if msg.distortion_model in ("plumb_bob", "rational_polynomial") and D.size >= 5:
+                base["distortion"] = D[:5].copy()
+            self.tracker.add_camera(type(cam)(**base))
+            self.health.count("camera_info_updates")
+        except (ValueError, TypeError) as exc:
+            self.health.reject("bad_camera_info", f"{cid}: {exc}")
+
+    # ------------------------------------------------------------------ output
+    def _publish(self) -> None:
+        now = self._now_s()
+        t_pub = self.tracker.filter_time_s
+        if now is not None and (not math.isfinite(t_pub) or now > t_pub):
+            t_pub = now
+        if not math.isfinite(t_pub):
+            t_pub = 0.0
+        tracks = self.tracker.tracks(t_pub, include_tentative=self.publish_tentative,
+                                     updated_window_s=1.0 / self.rate_hz)
+        out = TrackArray()
+        out.header.stamp = s_to_stamp(max(t_pub, 0.0))
+        out.header.frame_id = "map"
+        markers = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
+        markers.markers[0].header = out.header
+        for k, t in enumerate(tracks):
+            m = Track()
+            m.id = t.id
+            m.status = int(t.status)
+            m.existence_probability = float(t.existence_probability)
+            m.position.x, m.position.y, m.position.z = (float(v) for v in t.position_m)
+            m.velocity.x, m.velocity.y, m.velocity.z = (float(v) for v in t.velocity_m_s)
+            m.covariance = matrix_to_row_major(t.covariance)
+            m.last_update = s_to_stamp(max(t.last_update_s, 0.0))
+            m.updated_by = list(t.updated_by)
+            m.ground_truth_id = t.ground_truth_id
+            out.tracks.append(m)
+            markers.markers.extend(self._markers(out.header, k, t))
+        self.pub.publish(out)
+        self.marker_pub.publish(markers)
+        self.health.count("track_arrays")
+        self.health.set_value("tracks", len(tracks))
+
+    def _markers(self, header, k: int, t) -> list[Marker]:
+        """A 2-sigma ellipsoid of the position covariance (eigen-decomposed) and a text label."""
+        w, V = np.linalg.eigh(t.covariance[:3, :3])
+        if np.linalg.det(V) < 0:
+            V[:, 0] = -V[:, 0]
+        ell = Marker(header=header, ns="track_covariance", id=k, type=Marker.SPHERE, action=Marker.ADD)
+        ell.pose.position.x, ell.pose.position.y, ell.pose.position.z = (float(v) for v in t.position_m)
+        qw, qx, qy, qz = _quat_from_matrix(V)
+        ell.pose.orientation.w, ell.pose.orientation.x = qw, qx
+        ell.pose.orientation.y, ell.pose.orientation.z = qy, qz
+        s = 2.0 * self.marker_sigma * np.sqrt(np.clip(w, 1e-8, None))
+        ell.scale.x, ell.scale.y, ell.scale.z = (float(v) for v in s)
+        tentative = t.status == STATUS_TENTATIVE
+        ell.color.r, ell.color.g, ell.color.b, ell.color.a = (0.9, 0.6, 0.1, 0.4) if tentative else (
+            0.1, 0.7, 0.2, 0.5)
+        txt = Marker(header=header, ns="track_id", id=k, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD)
+        txt.pose.position.x, txt.pose.position.y = float(t.position_m[0]), float(t.position_m[1])
+        txt.pose.position.z = float(t.position_m[2]) + 1.2
+        txt.pose.orientation.w = 1.0
+        txt.scale.z = 0.5
+        txt.color.r = txt.color.g = txt.color.b = txt.color.a = 1.0
+        txt.text = t.id[:8]
+        return [ell, txt]
+
+    def _diag_values(self) -> dict[str, object]:
+        tr = self.tracker
+        vals: dict[str, object] = {f"core.{k}": v for k, v in sorted(tr.stats.items())}
+        vals["n_tracks"] = tr.n_tracks
+        vals["filter_time_s"] = f"{tr.filter_time_s:.3f}"
+        return vals
+
+
+def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
+    """Rotation matrix -> unit quaternion (w, x, y, z)."""
+    tr = np.trace(R)
+    if tr > 0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        return (0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s)
+    i = int(np.argmax(np.diag(R)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
+    q = [0.0, 0.0, 0.0]
+    q[i] = 0.25 * s
+    q[j] = (R[j, i] + R[i, j]) / s
+    q[k] = (R[k, i] + R[i, k]) / s
+    return ((R[k, j] - R[j, k]) / s, q[0], q[1], q[2])
+
+
+def main(args=None) -> int:
+    return run_node(TrackerNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+"""Algorithm 1 / Eq. 29-32: the vectorised metric equals Algorithm 1's plain filterpy loop."""
+
+import numpy as np
+from cases import ring_cameras, roi
+
+from ptz_control import metric
+from ptz_control.context import Occluders, PlanningContext
+from ptz_control.model import PlannerConfig
+from ptz_control.settings import compute_settings
+
+
+def _case(H=6, K=3, seed=0):
+    cams = ring_cameras(3)
+    rois = [roi("a", 0, 0, 1.0, 0, gps_period_steps=3), roi("b", 4, 2, 0, 0.6), roi("c", -9, 6, sigma_m=1.0)]
+    occ = Occluders(np.array([[5.0, -6.0, 0.0]]), np.array([[7.0, -2.0, 4.0]]))
+    ctx = PlanningContext(cams, rois, PlannerConfig(horizon_steps=H), occ)
+    rng = np.random.default_rng(seed)
+    S = np.zeros((K, len(cams), H, 3))
+    for j, c in enumerate(cams):
+        p, t, z, _ = compute_settings(c, ctx.enclose_points[:, 1:4].reshape(-1, 3))
+        S[:, j] = [p, t, z]
+    S[..., 0] += rng.normal(0, 0.15, size=(K, len(cams), 1))  # some plans lose some ROIs
+    S[..., 2] = np.clip(S[..., 2] * rng.uniform(0.5, 2.0, size=(K, len(cams), 1)), 1, 20)
+    cap = rng.uniform(size=(K, len(cams), H)) > 0.25  # transitions: no capture
+    return ctx, S, cap
+
+
+def test_vectorised_metric_equals_filterpy_loop():
+    ctx, S, cap = _case()
+    got = metric.evaluate(ctx, [0, 1, 2], [0, 1, 2], S, cap)
+    ref = metric.metric_reference(ctx, [0, 1, 2], [0, 1, 2], S, cap)
+    assert got.shape == (3,)
+    assert np.all(np.abs(got - ref) <= 1e-9)
+    assert np.ptp(got) > 1e-3  # the plans really differ
+
+
+def test_subsets_of_rois_and_cameras_and_per_roi_terms():
+    ctx, S, cap = _case(K=3, seed=1)
+    got = metric.evaluate(ctx, [2, 0], [1, 2], S[:, 1:], cap[:, 1:], per_roi=True)
+    ref = [metric.metric_reference(ctx, [r], [1, 2], S[:, 1:], cap[:, 1:]) for r in (2, 0)]
+    assert np.allclose(got, np.stack(ref, axis=1), atol=1e-9)
+
+
+def test_metric_units_and_monotonic_behaviour():
+    ctx, S, cap = _case(K=1)
+    none = metric.evaluate(ctx, [1], [0, 1, 2], S, np.zeros_like(cap))
+    some = metric.evaluate(ctx, [1], [0, 1, 2], S, np.ones_like(cap))
+    assert some[0] < none[0]  # measuring lowers the uncertainty
+    # with no camera measuring, the metric is the predicted sqrt max position variance averaged over H
+    P = ctx.P0[1].copy()
+    vals = []
+    for _ in range(ctx.H):
+        P = ctx.F @ P @ ctx.F.T + ctx.Q
+        vals.append(np.sqrt(np.max(np.diag(P)[:3])))
+    assert np.isclose(none[0], np.mean(vals), atol=1e-12)
+
+
+def test_importance_weights_scale_roi_terms():
+    ctx, S, cap = _case(K=2)
+    base = metric.evaluate(ctx, [0, 1], [0, 1, 2], S, cap, per_roi=True)
+    ctx.u[1] = 5.0
+    heavy = metric.evaluate(ctx, [0, 1], [0, 1, 2], S, cap, per_roi=True)
+    assert np.allclose(heavy[:, 1], 5 * base[:, 1]) and np.allclose(heavy[:, 0], base[:, 0])

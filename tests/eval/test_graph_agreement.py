@@ -1,0 +1,62 @@
+"""Issue 6 acceptance 5: the ROS-graph run and the in-process run of `exercise` with the selective
+policy agree (same mean metric within 2 %, same MOTA within 0.01); the speed ratio is printed.
+
+Runs the whole graph (`./scripts/ptz sim ... --record BAG`) on a sim clock, reads the bag back with
+ptz_eval.bag and scores both logs with the same metric code.  Slow (tens of seconds).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ptz_core.scenario import load_scenario
+from ptz_eval import metrics
+from ptz_eval.bag import read_bag
+from ptz_eval.runner import RunConfig, run_inprocess
+
+ROOT = Path(__file__).resolve().parents[2]
+NODES = [
+    ROOT / "ros2_ws/src/ptz_sim/ptz_sim/world_node.py",
+    ROOT / "ros2_ws/src/ptz_sim/ptz_sim/camera_driver_node.py",
+    ROOT / "ros2_ws/src/ptz_tracking/ptz_tracking/tracker_node.py",
+    ROOT / "ros2_ws/src/ptz_control/ptz_control/planner_node.py",
+    ROOT / "ros2_ws/src/ptz_sim/ptz_sim/record_node.py",
+]
+DURATION_S = 40.0
+RATE = 1.0
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.skipif(not all(p.exists() for p in NODES), reason="the whole node graph is not there yet")
+def test_graph_and_inprocess_runs_agree(ros, tmp_path):
+    bag = tmp_path / "bag"
+    cmd = [sys.executable, str(ROOT / "scripts/ptz_network.py"), "sim", "--scenario", "exercise",
+           "--seed", "0", "--policy", "ilie_welch_selective", "--rate", str(RATE),
+           "--duration", str(DURATION_S), "--record", str(bag), "--quiet", "--run-dir", str(tmp_path / "run")]
+    w0 = time.perf_counter()
+    proc = subprocess.run(cmd, env=ros.env, capture_output=True, text=True, timeout=DURATION_S / RATE + 180)
+    graph_wall = time.perf_counter() - w0
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    sc = load_scenario("exercise")
+    g = read_bag(bag, sc.camera_ids, meta={"max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras]})
+    assert g.gt_t_s.size and g.trk_t_s.size and g.plan_t_s.size, "bag lacks ground truth, tracks or plans"
+    w0 = time.perf_counter()
+    ip = run_inprocess("exercise", "selective", 0, RunConfig(duration_s=DURATION_S))
+    ip_wall = time.perf_counter() - w0
+    # the graph's clock starts when the world node starts; align its times to start at 0
+    t0 = float(g.gt_t_s.min())
+    for k in ("gt_t_s", "trk_t_s", "plan_t_s", "cs_t_s", "fr_t_s"):
+        g.arrays[k] = g.arrays[k] - t0
+    rg, _ = metrics.summarize(g, sc)
+    ri, _ = metrics.summarize(ip, sc)
+    print(f"graph: metric {rg['metric_mean']:.4f} MOTA {rg['mota']:.4f} wall {graph_wall:.1f} s; "
+          f"in-process: metric {ri['metric_mean']:.4f} MOTA {ri['mota']:.4f} wall {ip_wall:.1f} s; "
+          f"speed ratio {graph_wall / ip_wall:.1f}")
+    assert rg["metric_mean"] == pytest.approx(ri["metric_mean"], rel=0.02)
+    assert abs(rg["mota"] - ri["mota"]) <= 0.01

@@ -1,0 +1,39 @@
+"""Acceptance 6: the built-in scenarios load and run; the tool writes a top-down PNG of each."""
+
+import matplotlib.image as mpimg
+import pytest
+
+from ptz_core.scenario import BUILTIN_SCENARIOS, load_scenario
+from ptz_sim import scenario_tool
+
+
+@pytest.mark.parametrize(("name", "rate_hz"), [("exercise", 0.25), ("lab", 0.5), ("hallway", 4.0)])
+def test_builtin_scenarios_run_and_every_target_is_detected_and_tracked_by_gps(name, rate_hz):
+    sc = load_scenario(name)
+    stats = scenario_tool.dry_run(sc, rate_hz=rate_hz)
+    for t in sc.targets:
+        assert stats[t.id]["frames_present"] > 0, t.id
+        assert stats[t.id]["detections"] > 0, f"{name}: {t.id} never detected by the static cameras"
+    for g in sc.gps_units:
+        assert stats[g.target_id]["gps_fixes"] > 0
+
+
+@pytest.mark.parametrize("name", BUILTIN_SCENARIOS)
+def test_plot_writes_a_top_down_png(tmp_path, name, capsys):
+    out = tmp_path / f"{name}.png"
+    assert scenario_tool.main(["plot", name, "-o", str(out), "--time", "5"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    img = mpimg.imread(out)
+    assert img.shape[0] > 300 and img.shape[1] > 500
+    assert img[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_cli_list_and_validate(tmp_path, capsys):
+    assert scenario_tool.main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert all(n in out for n in BUILTIN_SCENARIOS)
+    assert scenario_tool.main(["validate", "hallway", "lab", "--ros-args", "-r", "x:=y"]) == 0
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nduration_s: 10\nextent_m: [0, 1, 0, 1]\ndatum: [0, 0, 0]\ncameras: []\n")
+    assert scenario_tool.main(["validate", str(bad)]) == 1
+    assert "bad.yaml: cameras: needs at least one camera" in capsys.readouterr().err

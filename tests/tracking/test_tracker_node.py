@@ -1,0 +1,157 @@
+"""Topic-level tests of tracker_node (acceptance 5, and acceptance 4 through the node)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import NavSatFix, NavSatStatus
+
+from ptz_common.conversions import s_to_stamp
+from ptz_core import geodesy
+from ptz_core.scenario import load_scenario
+from ptz_msgs.msg import Detection, DetectionArray, TrackArray
+from ptz_tracking.evaluation import wide_static_settings
+from ptz_tracking.tracker import STATUS_CONFIRMED
+from ptz_tracking.tracker_node import TrackerNode
+
+pytestmark = pytest.mark.ros
+
+SC = load_scenario("exercise")
+SETTINGS = wide_static_settings(SC)
+TRUTH = {"alpha": np.array([40.0, 25.0, 0.9]), "bravo": np.array([52.0, 30.0, 0.9])}
+SIGMA_PX = 1.0
+
+
+def _tracker(ros, **kw):
+    over = dict(scenario="exercise", publish_rate_hz=20.0, discover=False)
+    over.update(kw)
+    node = TrackerNode(context=ros.context, parameter_overrides=[Parameter(k, value=v) for k, v in over.items()])
+    return ros.add_node(node)
+
+
+def _detections(cam_id: str, t_s: float, rng, uv_override=None, camera_id=None) -> DetectionArray:
+    spec = SC.camera(cam_id)
+    pan, tilt, zoom = SETTINGS[cam_id]
+    msg = DetectionArray(camera_id=camera_id or cam_id)
+    msg.header.stamp = s_to_stamp(t_s)
+    msg.header.frame_id = f"{cam_id}_optical"
+    msg.ptz.pan_rad, msg.ptz.tilt_rad, msg.ptz.zoom = pan, tilt, zoom
+    msg.width_px, msg.height_px = spec.model.width_px, spec.model.height_px
+    P = np.array(list(TRUTH.values()))
+    uv, _ = spec.model.project(P, pan, tilt, zoom)
+    vis = spec.model.in_frustum(P, pan, tilt, zoom)
+    for gid, (u, v), ok in zip(TRUTH, uv, vis, strict=True):
+        if not ok:
+            continue
+        d = Detection(u_px=float(u + SIGMA_PX * rng.standard_normal()), v_px=float(v + SIGMA_PX * rng.standard_normal()),
+                      covariance_px2=[SIGMA_PX**2, 0.0, 0.0, SIGMA_PX**2], confidence=0.9, ground_truth_id=gid)
+        if uv_override is not None:
+            d.u_px, d.v_px = uv_override
+        msg.detections.append(d)
+    return msg
+
+
+def _fix(t_s: float, rng, status=NavSatStatus.STATUS_FIX) -> NavSatFix:
+    enu = TRUTH["alpha"] + 1.0 * rng.standard_normal(3)
+    lat, lon, alt = geodesy.enu_to_wgs84(enu, SC.datum)
+    msg = NavSatFix()
+    msg.header.stamp = s_to_stamp(t_s)
+    msg.header.frame_id = "gps_marine1"
+    msg.status.status = status
+    msg.latitude, msg.longitude, msg.altitude = float(lat), float(lon), float(alt)
+    msg.position_covariance = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
+    msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+    return msg
+
+
+class _Feeder:
+    """Publishes every camera's detections at 15 Hz and a GPS fix at 1 Hz, stamped with the clock."""
+
+    def __init__(self, ros, probe):
+        self.rng = np.random.default_rng(0)
+        self.probe = probe
+        self.pubs = {c.id: probe.create_publisher(DetectionArray, f"/{c.id}/detections", 50) for c in SC.cameras}
+        self.gps = probe.create_publisher(NavSatFix, "/gps/gps_marine1/fix", 10)
+        self.k = 0
+        self.t_first = None
+        self.timer = probe.create_timer(1.0 / 15.0, self.tick)
+
+    def tick(self):
+        t = self.probe.get_clock().now().nanoseconds * 1e-9
+        self.t_first = self.t_first or t
+        for cid, pub in self.pubs.items():
+            pub.publish(_detections(cid, t, self.rng))
+        if self.k % 15 == 0:
+            self.gps.publish(_fix(t, self.rng))
+        self.k += 1
+
+
+def _good_tracks(msgs):
+    """Confirmed tracks of the latest array that match the two truths within 3 sigma per axis."""
+    if not msgs:
+        return {}
+    out = {}
+    for tr in msgs[-1].tracks:
+        if tr.status != STATUS_CONFIRMED:
+            continue
+        p = np.array([tr.position.x, tr.position.y, tr.position.z])
+        sig = np.sqrt(np.diag(np.reshape(tr.covariance, (6, 6)))[:3])
+        for gid, x in TRUTH.items():
+            if np.all(np.abs(p - x) <= 3.0 * sig) and tr.ground_truth_id == gid:
+                out[gid] = tr.id
+    return out
+
+
+def test_confirmed_tracks_within_2s_matching_truth(ros):
+    """Acceptance 5: detections + GPS into the running node give confirmed tracks within 2 s, within 3 sigma."""
+    _tracker(ros)
+    probe = ros.make_node("probe")
+    tracks = ros.collect(probe, TrackArray, "/tracks")
+    for c in SC.cameras:
+        ros.wait_for_publishers(probe, "/tracks")
+    feeder = _Feeder(ros, probe)
+    for pub in feeder.pubs.values():
+        ros.wait_for_subscribers(pub)
+    ros.wait_until(lambda: feeder.t_first is not None, 5.0, "first detections published")
+    ros.wait_until(lambda: len(_good_tracks(tracks.messages)) == 2, 2.0,
+                   "two confirmed tracks within 3 sigma of the truth, 2 s after the first detections")
+    msg = tracks.messages[-1]
+    assert msg.header.frame_id == "map"
+    assert all(len(t.id) == 36 for t in msg.tracks)
+    feeder.timer.cancel()
+
+
+def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
+    node = _tracker(ros, discover=True, discovery_period_s=0.2)
+    probe = ros.make_node("probe")
+    feeder = _Feeder(ros, probe)
+    ros.wait_until(lambda: len([t for t in node.tracker.tracks() if t.status == STATUS_CONFIRMED]) == 2, 10.0,
+                   "two confirmed tracks")
+    feeder.timer.cancel()
+    ros.wait_until(lambda: feeder.timer.is_canceled(), 1.0, "feeder stopped")
+    ids0, x0, P0, t0 = node.tracker.state_arrays()
+    rng = np.random.default_rng(5)
+    now = t0
+    bad_pub = probe.create_publisher(DetectionArray, "/cam9/detections", 10)
+    ros.wait_until(lambda: bad_pub.get_subscription_count() >= 1, 5.0, "tracker discovered /cam9/detections")
+    cases = {
+        "nan_pixel": (feeder.pubs["cam1"], _detections("cam1", now, rng, uv_override=(math.nan, 10.0))),
+        "unknown_camera": (bad_pub, _detections("cam1", now, rng, camera_id="cam9")),
+        "too_old": (feeder.pubs["cam2"], _detections("cam2", now - 10.0, rng)),
+        "future_stamp": (feeder.pubs["cam3"], _detections("cam3", now + 10.0, rng)),
+    }
+    indefinite = _detections("cam4", now, rng)
+    for d in indefinite.detections:
+        d.covariance_px2 = [1.0, 2.0, 2.0, 1.0]
+    cases["bad_covariance"] = (feeder.pubs["cam4"], indefinite)
+    cases["gps_no_fix"] = (feeder.gps, _fix(now, rng, status=NavSatStatus.STATUS_NO_FIX))
+    for kind, (pub, msg) in cases.items():
+        pub.publish(msg)
+        ros.wait_until(lambda k=kind: node.health.rejections.get(k, 0) >= 1, 5.0, f"rejection counted: {kind}")
+    ids1, x1, P1, t1 = node.tracker.state_arrays()
+    assert ids1 == ids0 and t1 == t0
+    np.testing.assert_array_equal(x1, x0)
+    np.testing.assert_array_equal(P1, P0)
