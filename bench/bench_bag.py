@@ -47,7 +47,8 @@ def make_bag(path: Path, n: int, hz: float, size: int) -> Path:
     w.add_topic("/bench/b", "std_msgs/msg/String", msgdef, rihs, [])
     t0 = 1_700_000_000_000_000_000
     for i in range(n):
-        w.write("/bench/a" if i % 2 else "/bench/b", t0 + round(i * 1e9 / hz), cdr_string(f"{i:08d}" + "x" * size))
+        topic = "/bench/a" if i % 2 else "/bench/b"
+        w.write(topic, t0 + round(i * 1e9 / hz), cdr_string(f"{i:08d}" + "x" * size))
     w.close()
     return path
 
@@ -75,8 +76,10 @@ PUBLISHER = textwrap.dedent("""
     from std_msgs.msg import String
     rclpy.init()
     node = rclpy.create_node("bench_pub")
-    pub = node.create_publisher(String, "/bench/rec", QoSProfile(depth=1000))
     n, hz = int(sys.argv[1]), float(sys.argv[2])
+    # hz 0: as fast as possible on a KEEP_ALL reliable writer (flow-controlled by the recorder's acks)
+    qos = QoSProfile(history=HistoryPolicy.KEEP_ALL) if hz == 0 else QoSProfile(depth=1000)
+    pub = node.create_publisher(String, "/bench/rec", qos)
     deadline = time.time() + 10
     while pub.get_subscription_count() < 1 and time.time() < deadline:
         time.sleep(0.01)
@@ -84,10 +87,16 @@ PUBLISHER = textwrap.dedent("""
     msg = String(data="y" * 200)
     t0 = time.perf_counter()
     for i in range(n):  # paced in 5 ms bursts (sleeping, not spinning: the machine has 2 cores)
-        due = t0 + i / hz
-        if due - time.perf_counter() > 0.005:
-            time.sleep(due - time.perf_counter())
-        pub.publish(msg)
+        if hz > 0:
+            due = t0 + i / hz
+            if due - time.perf_counter() > 0.005:
+                time.sleep(due - time.perf_counter())
+        while True:
+            try:
+                pub.publish(msg)
+                break
+            except Exception:  # full KEEP_ALL history: wait for acks
+                time.sleep(0.001)
     print(time.perf_counter() - t0, flush=True)
     time.sleep(0.5)
 """)
@@ -107,7 +116,8 @@ def run_replay(bag: Path, rate: float, expect: int, timeout_s: float) -> tuple[o
         Parameter("bag_path", value=str(bag)), Parameter("rate", value=rate),
         Parameter("exit_on_end", value=False), Parameter("start_paused", value=True),
         Parameter("progress_period_s", value=0.0),
-        Parameter("qos_overrides_yaml", value="{/bench/a: {history: keep_all}, /bench/b: {history: keep_all}}")])
+        Parameter("qos_overrides_yaml",
+                  value="{/bench/a: {history: keep_all}, /bench/b: {history: keep_all}}")])
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(node)
     deadline = time.time() + 10
@@ -180,7 +190,8 @@ def main() -> None:
     b = open_bag(bag)
     dt_ours = time.perf_counter() - t
     assert count == b.message_count == n
-    print(f"read: rosbags Reader {n / dt_rosbags:12,.0f} msgs/s | ptz_sim.bag.open_bag {n / dt_ours:12,.0f} msgs/s")
+    print(f"read: rosbags Reader {n / dt_rosbags:12,.0f} msgs/s | "
+          f"ptz_sim.bag.open_bag {n / dt_ours:12,.0f} msgs/s")
 
     rclpy.init()  # default context, for the type support
     (log, _, _, _), recv = run_replay(bag, 0.0, n, timeout_s=60)
@@ -196,7 +207,8 @@ def main() -> None:
     wall = np.array([w for _, w in log], dtype=np.int64)
     sched = wall0 + (t_ns[plan[pos]] - bag0)
     late_us = (wall - sched) / 1e3
-    print(f"replay rate 1 ({hz:.0f} Hz, {dur:.0f} s): publish lateness p50 {np.percentile(late_us, 50):7.1f} us, "
+    print(f"replay rate 1 ({hz:.0f} Hz, {dur:.0f} s): "
+          f"publish lateness p50 {np.percentile(late_us, 50):7.1f} us, "
           f"p99 {np.percentile(late_us, 99):8.1f} us, max {late_us.max():8.1f} us")
     if len(recv) == len(pos):
         rl = (np.array(recv) - sched) / 1e3
@@ -205,14 +217,16 @@ def main() -> None:
     else:
         print(f"                  subscriber received {len(recv)}/{len(pos)}")
 
-    rows = bench_recorder(root, [1000.0, 2000.0, 4000.0, 8000.0], n=min(n, 8000))
+    rows = bench_recorder(root, [1000.0, 2000.0, 4000.0, 8000.0, 0.0], n=min(n, 8000))
     best = 0.0
     for hz, sent, got, dropped, achieved in rows:
         ok = got == sent and dropped == 0
-        best = max(best, achieved) if ok else best
-        print(f"recorder at {hz:6.0f} Hz target ({achieved:8,.0f} achieved): recorded {got}/{sent}, "
-              f"reported dropped {dropped} {'OK' if ok else 'LOSS'}")
-    print(f"recorder: {best:,.0f} msgs/s recorded without loss (highest rate tried that kept all)")
+        best = max(best, achieved) if ok and hz > 0 else best
+        what = f"at {hz:6.0f} Hz target" if hz > 0 else "KEEP_ALL publisher, flat out"
+        print(f"recorder {what} ({achieved:8,.0f} msgs/s sent): recorded {got}/{sent}, "
+              f"reported dropped {dropped} (recorded + reported = {got + dropped}) {'OK' if ok else 'LOSS'}")
+    print(f"recorder: {best:,.0f} msgs/s recorded without loss from a keep_last(1000) publisher "
+          f"(highest paced rate tried that kept all); flow-controlled: {rows[-1][4]:,.0f} msgs/s")
     rclpy.try_shutdown()
 
 

@@ -1,10 +1,12 @@
-"""Decision time per planning cycle of every issue-7 policy on a scenario (issue 7, acceptance 5).
+"""Decision time per planning cycle of every policy on a scenario (issue 7, acceptance 5).
 
     python bench/bench_policies.py                     # exercise, 20 cycles from t = 10 s
     python bench/bench_policies.py --scenario lab --cycles 40 --policies mi_2010,potential_game
 
 Tracks are the scenario's ground truth with a fixed covariance (the tracker is not in the loop), so
 the figures are the policies' own compute time; cameras report the setting chosen in the previous cycle.
+The planner's own policies (ilie_welch, static, random) run through ptz_control.policies with the
+same inputs, the issue-7 ones through their uniform interface (ptz_control.rule_policies).
 Prints median / p90 / max per cycle, side by side.  Run by hand; nothing here is asserted.
 """
 
@@ -15,6 +17,7 @@ import time
 
 import numpy as np
 
+from ptz_control import policies as planner_policies
 from ptz_control.context import Occluders
 from ptz_control.model import CameraState, ROIEstimate
 from ptz_control.rule_policies import available_policies, make_policy
@@ -35,16 +38,22 @@ def main() -> None:
     occ = Occluders.from_boxes(sc.occluders)
     mm = MotionModel("PV", q=1.0)
     P = mm.initial_covariance(np.eye(3) * 0.3**2)
-    names = available_policies() if args.policies is None else args.policies.split(",")
+    mine = available_policies()
+    planner_names = sorted(planner_policies.POLICIES)
+    names = planner_names + mine if args.policies is None else args.policies.split(",")
     print(
         f"scenario {sc.name}: {len(cams)} cameras, {len(sc.targets)} targets, "
         f"{args.cycles} cycles of {args.dt} s"
     )
     print(f"{'policy':<22}{'median ms':>10}{'p90 ms':>10}{'max ms':>10}{'people':>8}")
+    centre = np.array([(sc.extent_m[0] + sc.extent_m[1]) / 2, (sc.extent_m[2] + sc.extent_m[3]) / 2, 0.9])
     for name in names:
-        pol = make_policy(
-            name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m
-        )
+        if name in mine:
+            pol = make_policy(
+                name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m
+            )
+        else:
+            pol = planner_policies.make_policy(name)
         current = np.tile([0.0, 0.0, 1.0], (len(cams), 1))
         times = []
         people = []
@@ -54,10 +63,20 @@ def main() -> None:
             rois = [ROIEstimate(i, np.r_[p, v], P) for i, p, v in zip(ids, pos, vel, strict=True)]
             states = [CameraState(c.camera_id, *current[j]) for j, c in enumerate(cams)]
             t0 = time.perf_counter()
-            res = pol.plan(t, rois, states)
+            if name in mine:
+                res = pol.plan(t, rois, states)
+            else:
+                problem = planner_policies.PlanningProblem(
+                    t, cams, rois, {s.camera_id: s for s in states}, occ, centre
+                )
+                res = pol.plan(problem)
             times.append(time.perf_counter() - t0)
             people.append(len(rois))
-            current = pol.settings(res)
+            for j, c in enumerate(cams):
+                plan = res.plans.get(c.camera_id)
+                step = plan.step_at(0) if plan is not None else None
+                if step is not None:
+                    current[j] = step.setting
         ms = np.array(times) * 1000
         print(
             f"{name:<22}{np.median(ms):>10.1f}{np.percentile(ms, 90):>10.1f}"

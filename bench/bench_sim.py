@@ -5,7 +5,8 @@
 
 1. Vectorised projection of 10,000 points x 8 cameras (with distortion) by PtzCamera.project, beside
    cv2.projectPoints on the same points (one call per camera), and the largest difference.
-2. One camera driver node (in this process) with 30 targets and 30 Hz frames, fed by a world node
+2. World stepping: ground truth and visible_from per call (the world node's main costs).
+3. One camera driver node (in this process) with 30 targets and 30 Hz frames, fed by a world node
    (a separate process) publishing ground truth at 30 Hz: CPU time of this process (time.process_time)
    over the run / wall time = share of one core. Target: < 25 %.
 """
@@ -81,6 +82,30 @@ def bench_projection(n_points: int = 10_000, n_cameras: int = 8, repeats: int = 
         )
     ratio = results["PtzCamera.project, 8 calls"] / results["cv2.projectPoints, 8 calls"]
     print(f"  time ratio PtzCamera / cv2.projectPoints: {ratio:.2f}  (max |difference| {diff:.2e} px)")
+
+
+def bench_world(repeats: int = 50) -> None:
+    from ptz_core.scenario import load_scenario
+    from ptz_core.world import World
+
+    for name in ("exercise", "generated:cameras=8,targets=30,occluders=4"):
+        sc = load_scenario(name)
+        world = World(sc)
+        settings = {c.id: tuple(c.initial_ptz) for c in sc.cameras}
+        truth = world.ground_truth(sc.duration_s / 2)
+        t0 = time.perf_counter()
+        for _ in range(repeats):
+            world.ground_truth(sc.duration_s / 2)
+        t_gt = (time.perf_counter() - t0) / repeats
+        t0 = time.perf_counter()
+        for _ in range(repeats // 5):
+            world.visible_from(truth, settings)
+        t_vis = (time.perf_counter() - t0) / (repeats // 5)
+        print(
+            f"  {sc.name}: ground truth {t_gt * 1e3:.2f} ms, visible_from ({len(sc.cameras)} cameras, "
+            f"{len(truth.ids)} targets) {t_vis * 1e3:.2f} ms -> world core share at 30 Hz truth + 5 Hz "
+            f"visible_from ~ {100 * (30 * t_gt + 5 * t_vis):.1f} % (plus ROS messaging)"
+        )
 
 
 def bench_driver(seconds: float, n_targets: int = 30, frame_rate_hz: float = 30.0) -> None:
@@ -159,8 +184,10 @@ def main() -> int:
     args = ap.parse_args()
     print("1. projection, 10,000 points x 8 cameras (plumb_bob distortion)")
     bench_projection()
+    print("2. world stepping (ROS-free part of the world node)")
+    bench_world()
     if not args.skip_driver:
-        print(f"2. one camera driver node, 30 targets, 30 Hz frames, {args.seconds:g} s")
+        print(f"3. one camera driver node, 30 targets, 30 Hz frames, {args.seconds:g} s")
         bench_driver(args.seconds)
     return 0
 

@@ -260,3 +260,27 @@ def test_process_exit_codes(ros, tmp_path):
     assert "problem" in res.stderr and "talker.db3" in res.stderr
     missing = run_replay_process(ros, tmp_path / "no_such_bag")
     assert missing.returncode == 1 and "does not exist" in missing.stderr
+
+
+def test_topic_with_unknown_type_is_skipped_with_warning(ros, tmp_path):
+    """A topic whose message package is not installed is skipped; the others still play."""
+    from ptz_sim.bag.recording import SplitBagWriter
+
+    w = SplitBagWriter(tmp_path / "mixed")
+    w.add_topic("/known", "std_msgs/msg/String", "string data\n",
+                "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18", [])
+    w.add_topic("/unknown", "no_such_pkg/msg/Thing", "int32 x\n", "RIHS01_" + "0" * 64, [])
+    payloads = [b"\x00\x01\x00\x00\x02\x00\x00\x00" + bytes([65 + i]) + b"\x00" for i in range(5)]
+    for i, d in enumerate(payloads):
+        w.write("/known", 1000 + 2 * i, d)
+        w.write("/unknown", 1001 + 2 * i, b"\x00\x01\x00\x00\x07\x00\x00\x00")
+    w.close()
+    replay = make_replay(ros, tmp_path / "mixed", start_paused=True, rate=0.0,
+                         qos_overrides_yaml="{/known: {history: keep_all}}")
+    assert "/unknown" in replay.skipped and "no_such_pkg" in replay.skipped["/unknown"]
+    assert len(replay.plan) == 5
+    probe = RawProbe(ros, replay)
+    call(ros, Trigger, "/replay/resume", Trigger.Request())
+    ros.wait_until(replay.done.is_set, 10.0, "end of playback")
+    ros.wait_until(lambda: probe.count() >= 5, 5.0, "the known topic's messages")
+    assert probe.got["/known"] == payloads and replay.exit_code == 0

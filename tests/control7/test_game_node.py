@@ -10,7 +10,7 @@ from rclpy.parameter import Parameter
 from ptz_common.conversions import matrix_to_row_major, s_to_stamp
 from ptz_control.game_node import GameNode
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import GameConfig, build_game
+from ptz_control.potential_game import GameConfig, build_game, nearest_candidate
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import PtzCommand, Track, TrackArray
@@ -73,3 +73,48 @@ def test_game_nodes_converge_and_command_their_cameras(ros):
         g = cmds[cid].messages[0].goal
         assert np.allclose([g.pan_rad, g.tilt_rad, g.zoom], game.terms[j].candidates[choice[j]], atol=1e-9)
     assert len(props.messages) >= len(nodes) * 2  # round 0 plus at least one round each
+    # the potential of the joint proposals on the topic never decreases from round to round
+    by_round: dict[int, dict[str, np.ndarray]] = {}
+    for m in props.messages:
+        by_round.setdefault(m.step_index, {})[m.camera_id] = np.array(
+            [m.goal.pan_rad, m.goal.tilt_rad, m.goal.zoom]
+        )
+    rounds = sorted(by_round)
+    assert rounds == list(range(len(rounds))) and len(rounds) - 1 <= 10
+    v = []
+    for r in rounds:
+        joint = [
+            nearest_candidate(game.terms[j].candidates, by_round[r][cid])
+            for j, cid in enumerate(sc.camera_ids)
+        ]
+        v.append(game.value(joint))
+    assert np.all(np.diff(v) >= -1e-9), v
+    assert v[-1] == pytest.approx(values[-1])
+
+
+@pytest.mark.ros
+def test_game_node_rejects_malformed_tracks_and_still_commands(ros):
+    node = ros.add_node(
+        GameNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("camera_id", value="cam1"),
+                Parameter("scenario", value="hallway"),
+                Parameter("round_timeout_s", value=0.2),
+            ],
+        )
+    )
+    probe = ros.make_node("probe")
+    cmds = ros.collect(probe, PtzCommand, "/cam1/ptz/command")
+    pub = probe.create_publisher(TrackArray, "/tracks", 10)
+    ros.wait_for_subscribers(pub, n=1)
+    msg = TrackArray()
+    msg.header.stamp = s_to_stamp(3.0)
+    bad = Track(id="bad")
+    bad.covariance = [float("nan")] * 36
+    msg.tracks.append(bad)
+    pub.publish(msg)
+    # the other three cameras never answer: the node times out, plays alone, and still commands
+    cmds.wait_for(1, timeout_s=20.0)
+    assert node.health.rejections.get("bad_track", 0) == 1
+    assert node.cycles_done == 1

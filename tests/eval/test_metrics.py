@@ -196,3 +196,74 @@ def test_runlog_save_load_roundtrip(tmp_path):
     for k, v in log.arrays.items():
         np.testing.assert_array_equal(back.arrays[k], v)
     assert metrics.mot_metrics(back) == metrics.mot_metrics(log)
+
+
+def _one_camera_log(mode: int, pan_rad: float, gt_id: str = "") -> RunLog:
+    """A camera at (0, 0, 0.9) and one confirmed track at (10, 0, 0.9), still, covariance I."""
+    b = RunLogBuilder(["c1"], meta={"max_hfov_rad": [math.pi / 2]})
+    b.add_tracks(0.0, ["t1"], np.array([[10.0, 0.0, 0.9]]), np.zeros((1, 3)), EYE6[None], [STATUS_CONFIRMED],
+                 [1.0], [gt_id])
+    b.add_plan(0.0, 1.0, 1, False, 0.0, [])
+    for t in (0.0, 0.5, 1.0, 1.5):
+        b.add_camera_state(t, "c1", pan_rad, 0.0, 1.0, math.pi / 2, mode)
+    if gt_id:
+        b.add_ground_truth(0.0, [gt_id], np.array([[10.0, 0.0, 0.9]]), np.zeros((1, 3)), [[]])
+    return b.finish()
+
+
+def _one_camera_scenario(gps_units=()):
+    from types import SimpleNamespace
+
+    from ptz_core.camera import PtzCamera
+
+    cam = PtzCamera("c1", np.array([0.0, 0.0, 0.9]))
+    return SimpleNamespace(cameras=[SimpleNamespace(model=cam)], occluders=[], gps_units=list(gps_units))
+
+
+def _predicted_position_sigma(gps_sigma_m: float | None = None) -> float:
+    """sqrt(max diag) of the position block after one 1 s prediction from P = I (and a GPS update)."""
+    from ptz_control.model import PlannerConfig
+
+    motion = PlannerConfig().motion
+    F, Q = motion.F(1.0), motion.Q(1.0)
+    P = F @ np.eye(6) @ F.T + Q
+    pp = P[:3, :3]
+    if gps_sigma_m is not None:
+        pp = pp - pp @ np.linalg.inv(pp + gps_sigma_m**2 * np.eye(3)) @ pp
+    return float(np.sqrt(np.max(np.diag(pp))))
+
+
+def test_realised_metric_without_a_measurement_is_the_predicted_uncertainty():
+    sc = _one_camera_scenario()
+    want = _predicted_position_sigma()  # both cubes share the track's covariance
+    for mode, pan in ((MODE_TRANSITIONING, 0.0), (MODE_DWELLING, math.pi)):  # moving, or looking away
+        s = metrics.ilie_welch_series(_one_camera_log(mode, pan), sc)
+        assert s["n_rois"].tolist() == [1]
+        assert s["metric"][0] == pytest.approx(want, rel=1e-9)
+    # one dwelling camera that sees the track measures it in its image plane only (depth stays uncertain)
+    one = metrics.ilie_welch_series(_one_camera_log(MODE_DWELLING, 0.0), sc)["metric"][0]
+    assert one < want - 1e-3
+    # a second camera at right angles measures that depth: the uncertainty collapses
+    from types import SimpleNamespace
+
+    from ptz_core.camera import PtzCamera
+
+    c2 = SimpleNamespace(model=PtzCamera("c2", np.array([10.0, -10.0, 0.9])))
+    sc2 = SimpleNamespace(cameras=[*sc.cameras, c2], occluders=[], gps_units=[])
+    b = RunLogBuilder(["c1", "c2"], meta={"max_hfov_rad": [math.pi / 2] * 2})
+    b.add_tracks(0.0, ["t1"], np.array([[10.0, 0.0, 0.9]]), np.zeros((1, 3)), EYE6[None], [STATUS_CONFIRMED],
+                 [1.0], [""])
+    b.add_plan(0.0, 1.0, 1, False, 0.0, [])
+    b.add_camera_state(0.0, "c1", 0.0, 0.0, 1.0, math.pi / 2, MODE_DWELLING)
+    b.add_camera_state(0.0, "c2", math.pi / 2, 0.0, 1.0, math.pi / 2, MODE_DWELLING)
+    two = metrics.ilie_welch_series(b.finish(), sc2)["metric"][0]
+    assert two < 0.5 * one
+
+
+def test_realised_metric_includes_the_targets_gps():
+    from types import SimpleNamespace
+
+    gps = SimpleNamespace(id="g1", target_id="A", rate_hz=1.0, noise_std_m=1.5)
+    sc = _one_camera_scenario([gps])
+    s = metrics.ilie_welch_series(_one_camera_log(MODE_TRANSITIONING, 0.0, gt_id="A"), sc)
+    assert s["metric"][0] == pytest.approx(_predicted_position_sigma(1.5), rel=1e-9)

@@ -112,3 +112,17 @@ def test_a_failing_policy_is_reported_and_the_others_kept(tmp_path, monkeypatch)
     assert list(summary["policies"]) == ["static"]
     assert "planner exploded" in summary["failures"]["selective"]
     assert "planner exploded" in (tmp_path / "report.md").read_text()
+
+
+def test_config_overrides_reach_the_run_and_bad_ones_are_refused(tmp_path, capsys):
+    assert cli.main(["--policies", "static", "--planner-set", "no_such_field=1", "--out", str(tmp_path),
+                     "--quiet"]) == 2
+    assert "no_such_field" in capsys.readouterr().err
+    # a tracker that may not start tracks: no track at all, so nothing is matched
+    births = [f"birth_{kind}=false" for kind in ("from_gps", "triangulation", "ground_plane")]
+    assert cli.main(["--policies", "static", "--duration", "2", "--out", str(tmp_path), "--quiet",
+                     *[a for b in births for a in ("--tracker-set", b)]]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["policies"]["static"]["num_matches"] == 0
+    assert summary["policies"]["static"]["fn"] == summary["policies"]["static"]["num_objects"] > 0
+    assert RunLog.load(tmp_path / "runs" / "static.npz").trk_row.size == 0

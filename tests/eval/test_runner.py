@@ -78,3 +78,24 @@ def test_policy_list_has_the_papers_baselines_and_the_registry():
     for n in policies.POLICIES:
         if n not in ("ilie_welch", "static"):
             assert n in names
+
+
+def test_planner_commands_move_the_heads_and_no_frame_is_taken_while_moving():
+    log = run_inprocess("exercise", "selective", 0, RunConfig(duration_s=5.0))
+    from ptz_eval.runlog import MODE_TRANSITIONING
+
+    moving = log.cs_mode == MODE_TRANSITIONING
+    assert moving.any(), "the selective planner never moved a camera"
+    assert np.max(log.cs_zoom) > 1.5  # it zooms in on agencies
+    # between two state samples that both say "transitioning", the camera takes no frame
+    for c in range(log.n_cameras):
+        idx = np.flatnonzero(log.cs_cam == c)
+        t, m = log.cs_t_s[idx], moving[idx]
+        ft = log.fr_t_s[log.fr_cam == c]
+        for k in np.flatnonzero(m[:-1] & m[1:]):
+            assert not np.any((ft > t[k]) & (ft < t[k + 1])), (c, t[k])
+    # the frames carry the setting the head had (zero-order hold of the 20 Hz state log, so within
+    # the distance one axis moves in 50 ms at full speed)
+    st, _ = log.camera_setting_at(log.fr_t_s)
+    pan = st[np.arange(log.fr_t_s.size), log.fr_cam, 0]
+    assert np.max(np.abs(pan - log.fr_pan_rad)) <= np.radians(90.0) * 0.05 + 1e-9

@@ -169,3 +169,17 @@ def test_culled_dynamic_occlusion_equals_the_shared_all_pairs_test():
         in_view = in_view.reshape(25, 14).all(-1)
         np.testing.assert_allclose(ours[in_view], ref[in_view])
         assert np.any(ref[in_view] < 1)  # some people really hide others
+
+
+def test_one_pass_visibility_equals_separate_calls():
+    from ptz_core.measurement import centre_in_view_and_visibility
+
+    rng = np.random.default_rng(7)
+    cam = cam_at_origin(distortion=[-0.1, 0.01, 0, 0, 0])
+    pos = np.column_stack([rng.uniform(3, 30, 20), rng.uniform(-15, 15, 20), np.full(20, 0.9)])
+    bmin, bmax = np.array([[8.0, -1.0, 0.0]]), np.array([[9.0, 1.0, 2.0]])
+    pan, tilt = cam.look_at([15.0, 0.0, 0.9])
+    c_in, vis = centre_in_view_and_visibility(cam, pan, tilt, 1.2, pos, bmin, bmax)
+    np.testing.assert_array_equal(c_in, cam.in_frustum(pos, pan, tilt, 1.2))
+    np.testing.assert_allclose(vis, target_visibility(cam, pan, tilt, 1.2, pos, bmin, bmax))
+    assert c_in.any() and not c_in.all()

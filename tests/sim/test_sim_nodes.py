@@ -125,31 +125,42 @@ def test_detections_at_predicted_pixel_with_world_running(ros):
         frames = ros.collect(probe, DetectionArray, "/cam1/detections", qos=100)
         pub = probe.create_publisher(PtzCommand, "/cam1/ptz/command", 10)
         ros.wait_for_subscribers(pub, timeout_s=20)
-        msgs = truth.wait_for(1, timeout_s=20, predicate=lambda m: any(t.id == "H1" for t in m.targets))
+        # wait until H1 is a few metres from the camera (near it, its bearing changes fast)
+        msgs = truth.wait_for(
+            1,
+            timeout_s=30,
+            predicate=lambda m: any(t.id == "H1" and 3.0 < t.position.x < 6.0 for t in m.targets),
+        )
         h1 = next(t for t in msgs[0].targets if t.id == "H1")
-        # aim 1.5 s ahead at zoom 2 (the 90 deg camera sees ~45 deg)
-        p = np.array([h1.position.x, h1.position.y, h1.position.z]) + 1.5 * np.array(
+        # aim 1 s ahead at zoom 1.5 (the 90 deg camera sees 60 deg)
+        p = np.array([h1.position.x, h1.position.y, h1.position.z]) + 1.0 * np.array(
             [h1.velocity.x, h1.velocity.y, 0]
         )
         pan, tilt = cam.look_at(p)
         states = ros.collect(probe, PtzState, "/cam1/ptz/state")
 
         def commanded():  # (re)send until the driver reports the new goal
-            pub.publish(command(pan, tilt, 2.0))
-            return any(m.goal.zoom == 2.0 for m in states.messages)
+            pub.publish(command(pan, tilt, 1.5))
+            return any(m.goal.zoom == 1.5 for m in states.messages)
 
         ros.wait_until(commanded, 10, "the driver to take the command", poll_s=0.2)
         got = frames.wait_for(
-            20,
+            40,
             timeout_s=20,
-            predicate=lambda m: m.ptz.zoom == 2.0 and any(d.ground_truth_id == "H1" for d in m.detections),
+            predicate=lambda m: m.ptz.zoom == 1.5 and any(d.ground_truth_id == "H1" for d in m.detections),
+        )
+        # the world fills visible_from from the driver's ptz/state
+        truth.wait_for(
+            1,
+            timeout_s=5,
+            predicate=lambda m: any(t.id == "H1" and "cam1" in t.visible_from for t in m.targets),
         )
         gt = sorted(truth.messages, key=lambda m: stamp_to_s(m.header.stamp))
         gt_t = np.array([stamp_to_s(m.header.stamp) for m in gt])
         z_scores = []
         for fr in got:
             t = stamp_to_s(fr.header.stamp)
-            assert fr.ptz.zoom == pytest.approx(2.0) and fr.ptz.pan_rad == pytest.approx(pan)
+            assert fr.ptz.zoom == pytest.approx(1.5) and fr.ptz.pan_rad == pytest.approx(pan)
             k = int(np.searchsorted(gt_t, t)) - 1
             if k < 0 or k + 1 >= len(gt):
                 continue
@@ -162,9 +173,12 @@ def test_detections_at_predicted_pixel_with_world_running(ros):
             d = next(d for d in fr.detections if d.ground_truth_id == "H1")
             sigma = np.sqrt([d.covariance_px2[0], d.covariance_px2[3]])
             z_scores.append((np.array([d.u_px, d.v_px]) - uv_pred[0]) / sigma)
-        z = np.abs(np.array(z_scores))
-        assert len(z) >= 15
+        zs = np.array(z_scores)
+        z = np.abs(zs)
+        assert len(z) >= 30
+        # Gaussian errors: ~0.5 % of detections beyond 3 sigma on an axis; allow 5 %, and no bias
         assert np.mean(np.all(z <= 3.0, axis=1)) >= 0.95, z.max(axis=0)
+        assert np.all(np.abs(zs.mean(axis=0)) < 0.6), zs.mean(axis=0)
         assert np.median(z) < 1.5  # really centred on the prediction, not merely somewhere in the image
 
 
@@ -317,3 +331,27 @@ def test_graph_runs_faster_than_real_time_on_the_sim_clock(ros):
     stamps = np.array([stamp_to_s(m.header.stamp) for m in frames.messages[n0:]])
     # ~10 Hz in sim time (a sim-clock tick is 0.04 s of sim time here, and a loaded machine skips ticks)
     assert 0.08 < np.mean(np.diff(stamps)) < 0.135
+
+
+def test_goal_as_field_of_view_or_plan_step_setting(ros):
+    drv = ros.add_node(
+        CameraDriverNode(
+            context=ros.context, parameter_overrides=overrides(scenario="hallway", camera_id="cam3")
+        )
+    )
+    probe = ros.make_node("probe")
+    states = ros.collect(probe, PtzState, "/cam3/ptz/state")
+    pub = probe.create_publisher(PtzCommand, "/cam3/ptz/command", 10)
+    ros.wait_for_subscribers(pub)
+    msg = command(0.1, -0.2, 0.0, camera_id="cam3")
+    msg.goal.hfov_rad = np.radians(30.0)  # 90 / 30 -> zoom 3
+    pub.publish(msg)
+    ros.wait_until(
+        lambda: states.messages and states.messages[-1].goal.zoom == pytest.approx(3.0), 5, "zoom 3"
+    )
+    msg = PtzCommand(camera_id="cam3")
+    msg.step.setting.pan_rad, msg.step.setting.tilt_rad, msg.step.setting.zoom = 0.4, -0.5, 2.0
+    pub.publish(msg)
+    ros.wait_until(lambda: states.messages[-1].goal.pan_rad == pytest.approx(0.4), 5, "the step's setting")
+    assert states.messages[-1].goal.hfov_rad == pytest.approx(np.radians(45.0))
+    assert not drv.health.rejections

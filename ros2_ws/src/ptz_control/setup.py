@@ -24,6 +24,8 @@ setup(
     entry_points={
         "console_scripts": [
             "planner_node = ptz_control.planner_node:main",
+            "game_node = ptz_control.game_node:main",
+            "pss_score = ptz_control.pss_cli:main",
         ],
     },
 )

@@ -9,8 +9,9 @@ Example::
 
     cams = [PtzCamera("cam0", np.array([-20.0, 0.0, 6.0])),
             PtzCamera("cam1", np.array([20.0, 0.0, 6.0]), R_map_mount=np.diag([-1.0, -1.0, 1.0]))]
-    rois = [api.make_roi("p1", [0.0, 1.0, 0.9], [1.0, 0.0, 0.0], sigma_m=0.5),
-            api.make_roi("p2", [3.0, -2.0, 0.9])]
+    # people's centres (m), velocities (m/s), a GPS fix every cycle (section 6.1.1)
+    rois = [api.make_roi("p1", [0.0, 1.0, 0.9], [1.0, 0.0, 0.0], sigma_m=0.5, gps_period_steps=1),
+            api.make_roi("p2", [3.0, -2.0, 0.9], gps_period_steps=1)]
     boxes = [([5.0, -1.0, 0.0], [7.0, 1.0, 3.0])]           # (min, max) corners, metres
     result = api.plan_network(cams, rois, occluders=boxes)
     result.metric                                            # metres (Eq. 32), smaller is better

@@ -125,7 +125,12 @@ def build_plan(
             occ_end = next_occlusion_end(ctx, cam, roi_idx, d, stop)
             if occ_end >= stop:
                 break
-            t = max(t + 1, occ_end - tr)
+            t_next = max(t + 1, occ_end - tr)
+            if steps and steps[-1].dwell_end < t_next:  # hold the previous capture until then
+                last = steps[-1]
+                steps[-1] = Step(last.transition_start, last.dwell_start, t_next, last.pan_rad, last.tilt_rad,
+                                 last.zoom, last.agency_id, last.purpose)
+            t = t_next
             continue
         t_fov = widest_end(ctx, cam, roi_idx, d, stop)
         e = max(min(t_fov, occ_start), min(d + cfg.min_dwell_steps, stop))
@@ -225,9 +230,10 @@ def greedy_assignment(
     Metric(A, P) = sum over agencies of Metric({a}, P_a): only a camera's own agency counts its
     measurements, so an unassigned camera contributes nothing.  Each available camera, in order, is
     tried on every nearby agency (BuildPlan, prolonging its current capture on its own agency); it
-    goes where the metric improves most (the smallest m_after / m_before), stays on its agency
+    goes where the ratio m_after / m_before is smallest provided it is at most bi = 1 + eps (so a
+    camera that does not hurt may join and a second one can then triangulate), stays on its agency
     unless another is better by more than ``switch_margin``, and is left unassigned (settings
-    unchanged) when it improves no agency.  The greedy result is applied only if it beats
+    unchanged) when no nearby agency accepts it (IsClose: none within range and visible).  The greedy result is applied only if it beats
     prolonging the current plans.
     """
     ids = ctx.camera_ids
@@ -301,12 +307,19 @@ def greedy_assignment(
                 opts[cur] = total
             for a in trial[c]:
                 opts[a] = m_without - base_m[a] + with_c[(c, a)]
-            best = min(opts, key=lambda a: opts[a])
-            # hysteresis: keep the current option unless the best is better by the margin
-            if best != cur and opts[best] > opts[cur] - margin * opts[cur] - eps:
+            # bi = 1 + eps (Algorithm 3): an agency is acceptable when m_after <= (1 + eps) m_before,
+            # the smallest ratio wins; ties go to the current agency, then to the agencies' order
+            ok = [a for a in opts if a is not None and opts[a] <= total * (1.0 + 1e-9)]
+            if ok:  # ties (within 1e-9): the current agency, then the one with fewest cameras
+                lo = min(opts[a] for a in ok)
+                tied = [a for a in ok if opts[a] <= lo + 1e-9 * max(1.0, lo)]
+                n_cams = {a: sum(1 for cc in ids if assign[cc] == a) for a in tied}
+                best = min(tied, key=lambda a: (a != cur, n_cams[a]))
+            else:
+                best = None
+            # hysteresis: keep the current agency unless the best is better by the margin
+            if cur is not None and best != cur and opts[best] > total * (1.0 - margin) - eps:
                 best = cur
-            if best is not None and opts[best] > m_without - eps * max(1.0, m_without):
-                best = None  # improves no agency: left unassigned, settings unchanged
             if best == cur:
                 continue
             assign[c] = best

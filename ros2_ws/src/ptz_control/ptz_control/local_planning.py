@@ -22,7 +22,7 @@ from ptz_control import metric
 from ptz_control.assignment import build_plan, settings_for, widest_end
 from ptz_control.context import PlanningContext
 from ptz_control.model import PURPOSE_CAPTURE, SEARCH_MODES, CameraPlan, Step
-from ptz_control.plans import transition_ticks
+from ptz_control.plans import prolong_capture, transition_ticks
 
 
 @dataclass
@@ -84,10 +84,22 @@ def candidate_plans(
     out = [base]
     if not available or mode == "heuristic":
         return out
+    # the lazy decision of section 4.3: keep the current settings (no transition) until e, then
+    # BuildPlan; e from the minimum dwell up to as long as the agency stays in view
+    stop = ctx.H + 1
+    cover = prolong_capture(ctx, cam, Step(0, 0, 1, *map(float, from_setting), agency_id, purpose), roi_idx, stop)
+    keep_ends = list(range(min(ctx.config.min_dwell_steps, stop), max(cover.dwell_end, 1) + 1))
+    if mode == "selective":
+        keep_ends = selective_subset(keep_ends, ctx.config.selective_choices)
+    for e in keep_ends:
+        keep = Step(0, 0, e, *map(float, from_setting), agency_id, purpose)
+        kp = build_plan(ctx, cam, roi_idx, agency_id, 0, from_setting, first_steps=(keep,), purpose=purpose)
+        if all(kp.steps != p.steps for p in out):
+            out.append(kp)
     _, choices = find_choices(ctx, cam, roi_idx, from_setting)
     if mode == "selective":
         choices = selective_subset(choices, ctx.config.selective_choices)
-    seen = {base.steps}
+    seen = {p.steps for p in out}
     for e in choices:
         p = _first_step_plan(ctx, cam, roi_idx, agency_id, from_setting, e, purpose)
         if p.steps not in seen:

@@ -226,10 +226,12 @@ def build_game(
         samples = np.repeat(x[:, None, :3], K, axis=1)
         samples[..., :2] += np.einsum("mij,kj->mki", L, z)  # (M, K, 3) ground-plane samples (Eq. 16)
         vel = x[:, 3:5]
+        means = x[:, :3]
     else:
         prior_trace = np.zeros(0)
         samples = np.zeros((0, K, 3))
         vel = np.zeros((0, 2))
+        means = np.zeros((0, 3))
     heights = np.full(M, 1.8) if heights_m is None else np.asarray(heights_m, float)
     speed = np.linalg.norm(vel, axis=-1)
     heading_ok = speed > cfg.min_speed_m_s
@@ -238,9 +240,7 @@ def build_game(
     terms = []
     for i, cam in enumerate(cameras):
         cur = None if current is None else current[i]
-        cands = camera_candidates(
-            cam, samples[:, 0] if M else np.zeros((0, 3)), cfg.zoom_levels, cur, cfg.max_range_m
-        )
+        cands = camera_candidates(cam, means, cfg.zoom_levels, cur, cfg.max_range_m)
         A = cands.shape[0]
         if M == 0:
             e = np.zeros((A, 0, K))

@@ -280,7 +280,7 @@ class PssMetric:
         if len(self.cameras) != C:
             raise ValueError(f"settings have {C} cameras, metric has {len(self.cameras)}")
         people = np.asarray(people_m, float).reshape(-1, 3)
-        pts, nrm, owner = person_points(people, self.config.points)
+        pts, _nrm, _owner = person_points(people, self.config.points)
         N = pts.shape[0]
         focus = None if focus_m is None else np.broadcast_to(np.asarray(focus_m, float), (S, C))
         info = np.zeros((S, N, 3, 3))

@@ -164,7 +164,7 @@ class PtzCamera:
 
     @property
     def has_distortion(self) -> bool:
-        return bool(np.any(self.distortion != 0.0))
+        return bool(self.distortion.any())
 
     def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Horizontal field of view, rad, shape S: ``max_hfov / zoom``."""

@@ -169,6 +169,27 @@ def target_visibility(
     return _visibility(cam, pos, pts, seen, occluder_min_m, occluder_max_m, dynamic)
 
 
+def centre_in_view_and_visibility(
+    cam: PtzCamera,
+    pan: float,
+    tilt: float,
+    zoom: float,
+    positions_m: FloatArray,
+    occluder_min_m: FloatArray | None = None,
+    occluder_max_m: FloatArray | None = None,
+    dynamic: bool = True,
+) -> tuple[np.ndarray, FloatArray]:
+    """(centre in frustum (M,) bool, target_visibility (M,)) with one projection (world's visible_from)."""
+    pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    M = len(pos)
+    if M == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0)
+    pts = surrogate.sample_points_m(pos)
+    _, _, inside = cam.project_in_frustum(np.concatenate([pos, pts.reshape(-1, 3)]), pan, tilt, zoom)
+    vis = _visibility(cam, pos, pts, inside[M:].reshape(M, 2, 7), occluder_min_m, occluder_max_m, dynamic)
+    return inside[:M], vis
+
+
 def _visibility(
     cam: PtzCamera,
     pos: FloatArray,

@@ -17,7 +17,7 @@ import numpy as np
 
 from ptz_core import geodesy, surrogate
 from ptz_core.camera import FloatArray
-from ptz_core.measurement import target_visibility
+from ptz_core.measurement import centre_in_view_and_visibility
 from ptz_core.scenario import Scenario
 
 
@@ -131,12 +131,10 @@ class World:
                 cam = sc.camera(cid).model
             except KeyError:
                 continue
-            centre_in = cam.in_frustum(truth.positions_m, pan, tilt, zoom)
-            if not np.any(centre_in):
-                continue
-            vis = target_visibility(
+            centre_in, vis = centre_in_view_and_visibility(
                 cam, pan, tilt, zoom, truth.positions_m, sc.occluder_min_m, sc.occluder_max_m
             )
+
             for i in np.flatnonzero(centre_in & (vis >= threshold)):
                 out[i].append(cid)
         return out

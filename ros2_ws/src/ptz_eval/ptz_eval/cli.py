@@ -32,9 +32,30 @@ def build_parser() -> argparse.ArgumentParser:
                    help="cycles of executed settings the realised metric looks ahead (>= 1)")
     p.add_argument("--seen-hold", type=float, default=0.5,
                    help="a detection makes its target count as seen for this long, s (> 0)")
+    p.add_argument("--planner-set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a PlannerConfig field for every run (e.g. horizon_steps=10; repeatable)")
+    p.add_argument("--tracker-set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a TrackerConfig field for every run (repeatable)")
     p.add_argument("--list-policies", action="store_true", help="print the policy names and exit")
     p.add_argument("--quiet", action="store_true")
     return p
+
+
+def _overrides(items: list[str], module: str, cls: str) -> dict:
+    """FIELD=VALUE strings (VALUE parsed as YAML) checked against the config dataclass's fields."""
+    import dataclasses
+    import importlib
+
+    import yaml
+
+    fields = {f.name for f in dataclasses.fields(getattr(importlib.import_module(module), cls))}
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or key not in fields:
+            raise ValueError(f"bad {cls} override {item!r}; fields: {', '.join(sorted(fields))}")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -61,6 +82,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         sc = load_scenario(args.scenario, seed=args.seed)
     except (ValueError, OSError, KeyError) as exc:  # a bad scenario name or file: say so, exit non-zero
         print(f"ptz_eval: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
+        return 2
+    try:
+        overrides = {"planner": _overrides(args.planner_set, "ptz_control.model", "PlannerConfig"),
+                     "tracker": _overrides(args.tracker_set, "ptz_tracking.tracker", "TrackerConfig")}
+    except ValueError as exc:
+        print(f"ptz_eval: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)
     if args.bag:
@@ -89,7 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if bad:
             print(f"ptz_eval: unknown policies {bad}; known: {', '.join(known)}", file=sys.stderr)
             return 2
-        comp = compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, log=log)
+        rc = runner.RunConfig(planner_overrides=overrides["planner"], tracker_overrides=overrides["tracker"])
+        comp = compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc,
+                                      log=log)
     path = report.write_report(comp, out, sc)
     log(f"report: {path}")
     if not args.quiet:

@@ -13,4 +13,4 @@ record:
     max_bag_duration_s: 0.0   # split files spanning more than this (0 = never)
     scenario: ""              # stored in metadata custom_data["scenario"]
     custom_data: [""]         # more "key=value" pairs for custom_data
-    queue_depth: 1000         # subscription queue depth
+    queue_depth: 0            # subscription queue: keep_last N, 0 = keep_all (no overwrite)

@@ -11,3 +11,4 @@ world:
     ground_truth_rate_hz: 30.0
     loop: false                 # restart the scenario at its end
     visibility_threshold: 0.75  # surrogate visibility for TargetState.visible_from (2012 section 6.1.1)
+    visible_from_rate_hz: 5.0   # visible_from is recomputed at this rate (ray casting is the costly part)

@@ -184,6 +184,12 @@ class CameraDriverNode(Node):
             h.reject("unknown_camera", f"command for '{msg.camera_id}' sent to '{self.camera_id}'")
             return
         g = msg.goal
+        if (
+            g.zoom == 0.0
+            and g.hfov_rad == 0.0
+            and (msg.step.setting.zoom != 0.0 or msg.step.setting.hfov_rad != 0.0)
+        ):
+            g = msg.step.setting  # an empty goal: the plan step's setting is the goal
         pan, tilt, zoom = g.pan_rad, g.tilt_rad, g.zoom
         if zoom == 0.0 and np.isfinite(g.hfov_rad) and g.hfov_rad > 0.0:
             zoom = float(self.cam.zoom_for_hfov(g.hfov_rad, clip=False))  # goal given as a field of view

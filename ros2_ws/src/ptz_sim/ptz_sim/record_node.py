@@ -55,12 +55,16 @@ def spec_from_profile(q: QoSProfile) -> QosSpec:
 
 
 def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
-    """A request every offer satisfies: reliable/transient_local only when all publishers offer it."""
+    """A request every offer satisfies: reliable/transient_local only when all publishers offer it.
+
+    depth 0 = KEEP_ALL: with reliable publishers the middleware then holds samples back (flow
+    control) instead of overwriting the oldest when the recorder falls behind.
+    """
     reliable = bool(offers) and all(o.reliability == "reliable" for o in offers)
     latched = bool(offers) and all(o.durability == "transient_local" for o in offers)
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=depth,
+        history=HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST,
+        depth=max(depth, 1),
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
@@ -101,7 +105,8 @@ class RecordNode(Node):
         scenario = p("scenario", "", "Scenario name or YAML text stored as custom_data 'scenario'.")
         custom = [c for c in p("custom_data", [""], "More 'key=value' pairs for custom_data.") if c]
         self.depth = p(
-            "queue_depth", 1000, "Subscription queue depth (keep_last).", min_value=1, max_value=100000
+            "queue_depth", 0, "Subscription queue depth (keep_last N); 0 = keep_all (flow control).",
+            min_value=0, max_value=100000
         )
         try:
             self.filter = TopicFilter(names, regex, all_topics, exclude, include_hidden)
@@ -175,7 +180,7 @@ class RecordNode(Node):
             self.subs[topic] = self.create_subscription(
                 msg_cls,
                 topic,
-                lambda data, info, t=topic: self._on_msg(t, data, info),
+                lambda data, info, t=topic: self._on_msg_and_drain(t, data, info),
                 subscription_qos(offers, self.depth),
                 raw=True,
                 event_callbacks=events,
@@ -200,7 +205,8 @@ class RecordNode(Node):
             try:
                 with sub.handle:
                     taken = sub.handle.take_message(sub.msg_type, True)
-            except Exception:  # noqa: BLE001 - e.g. the subscription is being destroyed
+            except Exception as exc:  # noqa: BLE001 - e.g. the subscription is being destroyed
+                self.health.reject("take_failed", repr(exc))
                 return
             if taken is None:
                 return

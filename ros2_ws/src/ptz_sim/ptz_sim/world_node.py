@@ -86,6 +86,11 @@ class WorldNode(Node):
         self.visibility_threshold = params.declare(
             self, "visibility_threshold", 0.75, "Surrogate visibility to list a camera in visible_from.",
             min_value=0.0, max_value=1.0, health=h)  # fmt: skip
+        self.visible_rate_hz = params.declare(
+            self, "visible_from_rate_hz", 5.0, "Rate of recomputing visible_from (reused in between), Hz.",
+            min_value=0.1, max_value=200.0, health=h)  # fmt: skip
+        self._visible: dict[str, list[str]] = {}
+        self._next_visible_s = 0.0
         self.world: World | None = None
         try:
             sc = load_scenario(self.scenario_name, seed=self.seed)
@@ -179,7 +184,11 @@ class WorldNode(Node):
 
     def _publish_ground_truth(self, t_s: float) -> None:
         truth = self.world.ground_truth(t_s)
-        vis = self.world.visible_from(truth, dict(self.camera_settings), self.visibility_threshold)
+        if t_s >= self._next_visible_s:  # the costly part (ray casting per camera): at a lower rate
+            vis_list = self.world.visible_from(truth, dict(self.camera_settings), self.visibility_threshold)
+            self._visible = dict(zip(truth.ids, vis_list, strict=True))
+            self._next_visible_s = t_s + 1.0 / self.visible_rate_hz
+        vis = [self._visible.get(i, []) for i in truth.ids]
         msg = GroundTruthArray()
         msg.header.stamp = self._stamp(t_s)
         msg.header.frame_id = "map"

@@ -68,7 +68,7 @@ class TrackerConfig:
 
     motion_order: str = "PV"
     q_horizontal_m2_s3: float = 1.0  # white-noise density of the highest derivative, x and y
-    q_vertical_m2_s3: float = 0.05  # ... and z (people keep their height)
+    q_vertical_m2_s3: float = 0.001  # ... and z (people keep their height)
     ground_plane: bool = False  # fix z at target_center_height_m in the motion model
     target_center_height_m: float = 0.85  # reference point (centre) height above ground
     center_height_sigma_m: float = 0.15  # spread of that height (ground-plane birth)
@@ -97,6 +97,7 @@ class TrackerConfig:
     birth_max_depth_m: float = 300.0
     initial_velocity_sigma_m_s: float = 1.5
     merge_gate_probability: float = 0.99
+    merge_max_distance_m: float = 0.6  # confirmed tracks merge only when this close (and inside the gate)
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
 
@@ -671,7 +672,9 @@ class Tracker:
         """Delete tracks that duplicate another (3D Mahalanobis gate on the position difference).
 
         Of a duplicate pair the weaker goes: a tentative track before a confirmed one, then the one with
-        the larger position uncertainty (a coasting copy drifting onto a well-measured track).
+        the larger position uncertainty (a coasting copy drifting onto a well-measured track).  Two
+        confirmed tracks merge only closer than merge_max_distance_m and never when two different GPS
+        units hold them; a GPS binding moves to the survivor.
         """
         N = len(self._meta)
         if N < 2:
@@ -695,10 +698,21 @@ class Tracker:
         unc = np.trace(Pp, axis1=1, axis2=2)
         # weakness rank: tentative first, then larger uncertainty
         weak = tent[:, None] & ~tent[None] | ((tent[:, None] == tent[None]) & (unc[:, None] > unc[None]))
+        # two people cannot stand closer than merge_max_distance_m: beyond that only tentatives merge
+        near = e2 <= self.config.merge_max_distance_m**2
+        ok = (d2 < self._merge_gate) & weak & (near | tent[:, None])
         mask = np.zeros(N, dtype=bool)
-        for i, j in zip(*np.nonzero((d2 < self._merge_gate) & weak), strict=True):
-            if not mask[j]:
-                mask[i] = True
+        unit_of = {tid: u for u, tid in self._unit_track.items()}
+        for i, j in zip(*np.nonzero(ok), strict=True):
+            if mask[j] or mask[i]:
+                continue
+            ui, uj = unit_of.get(self._meta[i].id), unit_of.get(self._meta[j].id)
+            if ui is not None and uj is not None:
+                continue  # carried by two different GPS units: two people
+            if ui is not None:  # the survivor is the same person: it inherits the unit
+                self._unit_track[ui] = self._meta[j].id
+                unit_of[self._meta[j].id] = ui
+            mask[i] = True
         if mask.any():
             self.stats["merged"] += int(mask.sum())
             self._delete(mask)
@@ -732,10 +746,12 @@ class Tracker:
             return
         pos = enu.copy()
         cov = C.copy()
-        if not has_alt:
-            pos[2] = cfg.target_center_height_m
-            cov[2, :] = cov[:, 2] = 0.0
-            cov[2, 2] = cfg.center_height_sigma_m**2
+        # people stand on the ground: fuse the (poor) GPS altitude with the centre-height prior
+        h, vh = cfg.target_center_height_m, cfg.center_height_sigma_m**2
+        vg = cov[2, 2] if has_alt else np.inf
+        pos[2] = h if not np.isfinite(vg) else (pos[2] * vh + h * vg) / (vh + vg)
+        cov[2, :] = cov[:, 2] = 0.0
+        cov[2, 2] = vh if not np.isfinite(vg) else vh * vg / (vh + vg)
         status = STATUS_CONFIRMED if cfg.gps_birth_confirmed else STATUS_TENTATIVE
         self._birth(("gps", fix.unit_id, fix.t_s), fix.t_s, pos, cov, status, fix.unit_id, fix.gt_id)
         self._unit_track[fix.unit_id] = self._meta[-1].id

@@ -56,7 +56,9 @@ def test_fcfs_serves_targets_in_arrival_order_with_fixed_dwell():
 
 def test_random_selection_visits_every_target():
     cam = PtzCamera("c", np.array([0.0, 0.0, 6.0]))
-    pol = TargetSelectionPolicy([cam], rule="random", target_dwell_steps=1, extent_m=(-30, 30, -30, 30), seed=3)
+    pol = TargetSelectionPolicy(
+        [cam], rule="random", target_dwell_steps=1, extent_m=(-30, 30, -30, 30), seed=3
+    )
     pts = np.array([[10.0, -6.0, 0.9], [12.0, 0.0, 0.9], [10.0, 6.0, 0.9]])
     rois = [_roi(f"t{j}", p) for j, p in enumerate(pts)]
     pans = {round(float(pol.decide(float(t), rois, np.zeros((1, 3)))[0][0, 0]), 6) for t in range(30)}
@@ -75,9 +77,15 @@ def test_every_policy_has_the_uniform_interface(exercise):
     rois = [ROIEstimate(i, np.r_[p, v], P0) for i, p, v in zip(ids, pos, vel, strict=True)]
     states = [CameraState(c.camera_id, 0.0, 0.0, 1.0) for c in cams]
     names = available_policies()
-    assert {"pss_2008", "mi_2010", "mi_2010_independent", "potential_game", "scan", "fcfs", "random_target"} <= set(
-        names
-    )
+    assert {
+        "pss_2008",
+        "mi_2010",
+        "mi_2010_independent",
+        "potential_game",
+        "scan",
+        "fcfs",
+        "random_target",
+    } <= set(names)
     for name in names:
         pol = make_policy(name, cams, occluders=Occluders.from_boxes(sc.occluders), extent_m=sc.extent_m)
         res = pol.plan(40.0, rois, states)

@@ -1,0 +1,42 @@
+"""Acceptance 2 on the built-in `exercise` scenario (ROS-free closed loop, ptz_control.offline).
+
+ROI estimates: ground truth positions/velocities with covariances from a per-target Kalman filter
+(the shared ptz_core.kalman code) updated by the cameras' executed settings and the GPS fixes.
+The full >= 150-cycle comparison of the search modes is bench/bench_planner_modes.py (it prints
+the agreement figures); here a shorter run checks the same properties.
+"""
+
+import numpy as np
+import pytest
+
+from ptz_control import offline
+from ptz_control.model import PlannerConfig
+from ptz_core.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def exercise():
+    return load_scenario("exercise")
+
+
+def test_active_control_beats_static_cameras(exercise):
+    n = 30
+    cfg = PlannerConfig(budget_s=1e9)
+    active = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n,
+                              t0_s=20.0)
+    static = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=20.0)
+    m_active = np.mean([r.result.metric for r in active])
+    m_static = np.mean([r.result.metric for r in static])
+    assert m_active < m_static
+    assert all(r.result.agencies for r in active)
+
+
+def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
+    cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=3000)
+    recs = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg), n_cycles=6, t0_s=40.0,
+                            shadow_modes=("heuristic", "exhaustive"))
+    for r in recs:
+        ex, he = r.shadow["exhaustive"], r.shadow["heuristic"]
+        if ex.mode_used == "exhaustive" and not ex.budget_fallback:
+            assert ex.metric <= r.result.metric + 1e-3  # exhaustive explores a superset
+        assert r.result.metric <= he.metric + 1e-3
