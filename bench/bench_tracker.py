@@ -36,8 +36,8 @@ def ring_scenario_file(tmp: Path) -> Path:
     cams = ring_cameras(N_CAMS, radius_m=30.0)
     doc = {"name": "bench_ring", "duration_s": 3600.0, "extent_m": [-30, 30, -30, 30],
            "datum": [35.9049, -79.0469, 80.0],
-           "cameras": [{"id": c.camera_id, "position_m": c.position_m.tolist(), "mount_yaw_toward_m": [0.0, 0.0]}
-                       for c in cams], "targets": []}
+           "cameras": [{"id": c.camera_id, "position_m": c.position_m.tolist(),
+                        "mount_yaw_toward_m": [0.0, 0.0]} for c in cams], "targets": []}
     path = tmp / "bench_ring.yaml"
     path.write_text(yaml.safe_dump(doc))
     return path
@@ -63,19 +63,24 @@ def bench_core(seconds: float, cams) -> None:
     for f in frames[:warm]:
         tr.add_camera_frame(f)
     per = []
+    c0 = time.process_time()
     t0 = time.perf_counter()
     for f in frames[warm:]:
         a = time.perf_counter()
         tr.add_camera_frame(f)
         per.append(time.perf_counter() - a)
     dt = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     n_det = sum(f.n for f in frames[warm:])
     rate = n_det / dt
+    print(f"core CPU time {cpu:.2f} s -> {n_det / cpu:,.0f} detections per CPU-second "
+          f"({n_det / cpu / (N_CAMS * RATE_HZ * N_TARGETS):.1f}x; wall figures below include other load)")
     net = N_CAMS * RATE_HZ * N_TARGETS
     per_ms = np.array(per) * 1e3
     print(f"core: {len(frames) - warm} frames, {n_det} detections in {dt:.2f} s -> {rate:,.0f} detections/s, "
-          f"{rate / net:.1f}x the network's {net:,.0f}/s (bar: 10x); per frame p50 {np.percentile(per_ms, 50):.3f}"
-          f" ms, p99 {np.percentile(per_ms, 99):.3f} ms; tracks {tr.n_tracks}; "
+          f"{rate / net:.1f}x the network's {net:,.0f}/s (bar: 10x); per frame p50 "
+          f"{np.percentile(per_ms, 50):.3f} ms, p99 {np.percentile(per_ms, 99):.3f} ms; "
+          f"tracks {tr.n_tracks}; "
           f"confirmed {len(tr.tracks(include_tentative=False))}")
 
 
@@ -95,14 +100,16 @@ def bench_node(seconds: float, scenario_path: Path, publish_rate_hz: float) -> N
     from ament_index_python.packages import get_package_prefix
 
     exe = Path(get_package_prefix("ptz_tracking")) / "lib" / "ptz_tracking" / "tracker_node"
-    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(params)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
+    proc = subprocess.Popen([str(exe), "--ros-args", "--params-file", str(params)], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT,
                             start_new_session=True)
     rclpy.init()
     node = rclpy.create_node("bench_probe")
     sc = load_scenario(scenario_path)
     cams = [c.model for c in sc.cameras]
     w = make_world(cams)
-    pubs = {c.camera_id: node.create_publisher(DetectionArray, f"/{c.camera_id}/detections", 50) for c in cams}
+    pubs = {c.camera_id: node.create_publisher(DetectionArray, f"/{c.camera_id}/detections", 50)
+            for c in cams}
     sent: list[float] = []
     arrivals: list[tuple[float, float]] = []  # (wall arrival, max last_update in the array)
 

@@ -120,7 +120,8 @@ class ManagedProcess:
     _log_file: Any = field(repr=False, default=None)
 
     def output(self) -> str:
-        self._log_file.flush()
+        if self._log_file is not None and not self._log_file.closed:
+            self._log_file.flush()
         return self.log_path.read_text(errors="replace")
 
     def alive(self) -> bool:

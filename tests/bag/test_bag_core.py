@@ -365,3 +365,36 @@ def test_sqlite_rows_with_unknown_topic_are_reported(tmp_path):
     con.close()
     b = open_bag(bag)
     assert any("unknown topic ids [99]" in p for p in b.problems) and b.message_count == 7
+
+
+@pytest.mark.parametrize("compression", ["zstd", "lz4", "none"])
+def test_mcap_chunk_compressions_match_mcap_library(tmp_path, compression):
+    """The struct-based chunk splitter agrees with the mcap library on compressed chunks."""
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType
+    from mcap.writer import Writer as McapWriter
+
+    path = tmp_path / "c.mcap"
+    with path.open("wb") as fh:
+        w = McapWriter(fh, chunk_size=700, compression=CompressionType[compression.upper()],
+                       enable_data_crcs=True)
+        w.start(profile="ros2", library="test")
+        sid = w.register_schema("std_msgs/msg/String", "ros2msg", STRING_DEF.encode())
+        chans = [w.register_channel(f"/t{k}", "cdr", sid, {"offered_qos_profiles": ""}) for k in range(3)]
+        for i in range(300):
+            w.add_message(chans[i % 3], log_time=10_000 - i * 7 % 500, data=cdr_string("z" * (i % 40)),
+                          publish_time=0, sequence=i)
+        w.finish()
+    b = open_bag(path)
+    with path.open("rb") as fh:
+        ref = [(c.topic, m.log_time, m.data)
+               for _, c, m in make_reader(fh).iter_messages(log_time_order=False)]
+    got = [(b.topics[int(ti)].name, int(t), d)
+           for ti, t, d in zip(b.topic_index, b.t_ns, b.data, strict=True)]
+    assert not b.problems and got == sorted(ref, key=lambda m: m[1])
+    # A flipped byte in the data section is caught (data-section CRC, or zstd's own check): reported.
+    raw = bytearray(path.read_bytes())
+    raw[len(raw) // 3] ^= 0xFF
+    path.write_bytes(bytes(raw))
+    bad = open_bag(path)
+    assert bad.problems and bad.message_count <= 300

@@ -142,6 +142,7 @@ def test_real_rate_timing_is_preserved(ros):
     replay_t0 = time.monotonic()
     call(ros, Trigger, "/replay/resume", Trigger.Request())
     ros.wait_until(replay.done.is_set, 10.0, "end of playback")
+    ros.wait_until(lambda: probe.count() >= len(replay.plan), 5.0, "the last message")
     assert probe.count() == len(replay.plan) >= 4
     wall = np.array([w for _, w in replay.publish_log]) / 1e9
     bag_t = replay.bag.t_ns[replay.plan] / 1e9

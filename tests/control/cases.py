@@ -18,8 +18,16 @@ def camera(cid: str, x: float, y: float, z: float = 6.0, yaw_deg: float = 0.0, *
     return PtzCamera(cid, np.array([x, y, z]), R_map_mount=R, **kw)
 
 
-def roi(rid: str, x: float, y: float, vx: float = 0.0, vy: float = 0.0, sigma_m: float = 0.5,
-        importance: float = 1.0, gps_period_steps: int = 0) -> ROIEstimate:
+def roi(
+    rid: str,
+    x: float,
+    y: float,
+    vx: float = 0.0,
+    vy: float = 0.0,
+    sigma_m: float = 0.5,
+    importance: float = 1.0,
+    gps_period_steps: int = 0,
+) -> ROIEstimate:
     """A person at (x, y) (centre 0.9 m above ground) moving at (vx, vy) m/s."""
     xs = MODEL.initial_state(np.array([x, y, 0.9]), np.array([vx, vy, 0.0]))
     P = MODEL.initial_covariance(np.eye(3) * sigma_m**2, velocity_sigma_m_s=0.5)

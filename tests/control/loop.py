@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ptz_control import api
 from ptz_control.model import CameraState
 
@@ -15,8 +13,12 @@ def run(planner: api.Planner, script, n_cycles: int, sigma_m: float = 0.5, gps_p
     results, executed = [], []
     for k in range(n_cycles):
         t = float(k)
-        rois = [api.make_roi(i, p, v, sigma_m=sigma_m, importance=u, gps_period_steps=gps_period_steps, gps_sigma_m=1.5)
-                for i, p, v, u in script(t)]
+        rois = [
+            api.make_roi(
+                i, p, v, sigma_m=sigma_m, importance=u, gps_period_steps=gps_period_steps, gps_sigma_m=1.5
+            )
+            for i, p, v, u in script(t)
+        ]
         res = planner.step(t, rois, states)
         results.append(res)
         ex = {}

@@ -10,16 +10,22 @@ from ptz_core.camera import PtzCamera
 
 
 def _rois(t):
-    return [api.make_roi("p1", [0.0 + t, 1.0, 0.9], [1.0, 0.0, 0.0], gps_period_steps=1),
-            api.make_roi("p2", [3.0, -2.0, 0.9], gps_period_steps=1),
-            api.make_roi("p3", [-15.0, 10.0 - 0.5 * t, 0.9], [0.0, -0.5, 0.0], gps_period_steps=1)]
+    return [
+        api.make_roi("p1", [0.0 + t, 1.0, 0.9], [1.0, 0.0, 0.0], gps_period_steps=1),
+        api.make_roi("p2", [3.0, -2.0, 0.9], gps_period_steps=1),
+        api.make_roi("p3", [-15.0, 10.0 - 0.5 * t, 0.9], [0.0, -0.5, 0.0], gps_period_steps=1),
+    ]
 
 
 def test_docstring_example_one_call():
-    cams = [PtzCamera("cam0", np.array([-20.0, 0.0, 6.0])),
-            PtzCamera("cam1", np.array([20.0, 0.0, 6.0]), R_map_mount=np.diag([-1.0, -1.0, 1.0]))]
-    rois = [api.make_roi("p1", [0.0, 1.0, 0.9], [1.0, 0.0, 0.0], sigma_m=0.5, gps_period_steps=1),
-            api.make_roi("p2", [3.0, -2.0, 0.9], gps_period_steps=1)]
+    cams = [
+        PtzCamera("cam0", np.array([-20.0, 0.0, 6.0])),
+        PtzCamera("cam1", np.array([20.0, 0.0, 6.0]), R_map_mount=np.diag([-1.0, -1.0, 1.0])),
+    ]
+    rois = [
+        api.make_roi("p1", [0.0, 1.0, 0.9], [1.0, 0.0, 0.0], sigma_m=0.5, gps_period_steps=1),
+        api.make_roi("p2", [3.0, -2.0, 0.9], gps_period_steps=1),
+    ]
     result = api.plan_network(cams, rois, occluders=[([5.0, -1.0, 0.0], [7.0, 1.0, 3.0])])
     assert set(result.plans) == {"cam0", "cam1"}
     assert np.isfinite(result.metric) and result.metric > 0
@@ -34,8 +40,14 @@ def test_same_inputs_same_plans():
         out = []
         for k in range(4):
             r = pl.step(float(k), _rois(k))
-            out.append((r.metric, {c: p.steps for c, p in r.plans.items()}, [(a.id, a.members) for a in r.agencies],
-                        sorted(r.commands)))
+            out.append(
+                (
+                    r.metric,
+                    {c: p.steps for c, p in r.plans.items()},
+                    [(a.id, a.members) for a in r.agencies],
+                    sorted(r.commands),
+                )
+            )
         return out
 
     a, b = run_once(), run_once()
@@ -58,7 +70,7 @@ def test_importance_following_and_entry_zones():
     cam = gate.camera_ids[0]
     assert r.plans[cam].steps[0].purpose == PURPOSE_SURVEY
     # a track inside the zone removes the static ROI
-    inside = _rois(0) + [api.make_roi("new", [0.5, -21.0, 0.9])]
+    inside = [*_rois(0), api.make_roi("new", [0.5, -21.0, 0.9])]
     r2 = api.plan_network(cams, inside, entry_zones=zones)
     assert all("entry:gate" not in a.members for a in r2.agencies)
 

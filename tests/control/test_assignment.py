@@ -1,5 +1,7 @@
 """Algorithm 3 (greedy assignment) and Algorithm 4 (BuildPlan) on hand-made cases."""
 
+import itertools
+
 import numpy as np
 from cases import camera, roi
 
@@ -16,8 +18,12 @@ def _gps(r):
 def test_camera_goes_where_it_helps_most_and_leaves_when_it_helps_nowhere():
     # agency A at the origin already watched by two cameras; agency B at (60, 0) by nobody;
     # cam2 sees both; cam3 sits behind a wall that hides everything from it
-    cams = [camera("cam0", 0, -35, yaw_deg=90), camera("cam1", -35, 0, yaw_deg=0),
-            camera("cam2", 30, -35, yaw_deg=90), camera("cam3", 30, 60, yaw_deg=-90)]
+    cams = [
+        camera("cam0", 0, -35, yaw_deg=90),
+        camera("cam1", -35, 0, yaw_deg=0),
+        camera("cam2", 30, -35, yaw_deg=90),
+        camera("cam3", 30, 60, yaw_deg=-90),
+    ]
     wall = Occluders(np.array([[10.0, 50.0, 0.0]]), np.array([[50.0, 55.0, 20.0]]))
     rois = [_gps(roi("a", 0, 0)), _gps(roi("b", 60, 0))]
     ctx = PlanningContext(cams, rois, PlannerConfig(), wall)
@@ -30,14 +36,19 @@ def test_camera_goes_where_it_helps_most_and_leaves_when_it_helps_nowhere():
     assert new["cam3"] is None  # helps nowhere: left unassigned, settings unchanged
     assert plans["cam3"].steps[0].setting.tolist() == settings["cam3"].tolist()
     assert new["cam0"] == "A" and new["cam1"] == "A"  # unavailable cameras keep their agency
+
     # cam2 goes to the agency where m_after / m_before is smallest: check against the metric itself
     def total(a2):
         out = 0.0
         for a, rr in agencies.items():
-            row = {c: plan_for(ctx, i, a, agencies, settings[c], None, True, None)
-                   for i, c in enumerate(settings) if ({**assign, "cam2": a2}[c] == a)}
+            row = {
+                c: plan_for(ctx, i, a, agencies, settings[c], None, True, None)
+                for i, c in enumerate(settings)
+                if ({**assign, "cam2": a2}[c] == a)
+            }
             out += agency_metrics_batch(ctx, rr, [row], settings)[0]
         return out
+
     m = {a2: total(a2) for a2 in ("A", "B")}
     best = min(m, key=m.get)
     assert new["cam2"] == best == "B"  # B has no camera: that is where cam2 helps most
@@ -49,7 +60,7 @@ def test_camera_leaves_an_agency_that_walks_out_of_its_sight():
     wall = Occluders(np.array([[-20.0, -12.0, 0.0]]), np.array([[20.0, -10.0, 12.0]]))
     ctx = PlanningContext(cams, [_gps(roi("a", 0, 0))], PlannerConfig(), wall)
     s = {"cam0": default_setting(cams[0], np.array([0.0, 0.0, 0.9]))}
-    new, plans, _ = greedy_assignment(ctx, {"A": (0,)}, {"cam0": "A"}, {"cam0": True}, s, {"cam0": None})
+    new, _plans, _ = greedy_assignment(ctx, {"A": (0,)}, {"cam0": "A"}, {"cam0": True}, s, {"cam0": None})
     assert new["cam0"] is None
 
 
@@ -67,7 +78,7 @@ def test_build_plan_transitions_during_predicted_occlusion():
     plan = build_plan(ctx, 0, (0,), "A", 0, default_setting(cams[0], np.array([-8.0, 0, 0.9])))
     steps = plan.steps
     assert all(s.dwell_start <= s.dwell_end for s in steps)
-    assert all(a.dwell_end == b.transition_start for a, b in zip(steps, steps[1:], strict=False))
+    assert all(a.dwell_end == b.transition_start for a, b in itertools.pairwise(steps))
     # no dwell starts inside the occlusion; the step after it ends its transition when it ends
     assert not any(o0 < s.dwell_start < o1 for s in steps)
     after = [s for s in steps if s.transition_start >= o0 - 1 and s.dwell_start >= o1]

@@ -14,8 +14,11 @@ def test_fig6_camera_reassigned_when_its_agency_walks_behind_a_building():
 
     def script(t):
         ax = -12 + 1.5 * t
-        return [("a1", [ax, 0, 0.9], [1.5, 0, 0], 2.0), ("a2", [ax - 1.5, 1, 0.9], [1.5, 0, 0], 2.0),
-                ("b", [-14, 12, 0.9], [0, 0, 0], 1.0)]
+        return [
+            ("a1", [ax, 0, 0.9], [1.5, 0, 0], 2.0),
+            ("a2", [ax - 1.5, 1, 0.9], [1.5, 0, 0], 2.0),
+            ("b", [-14, 12, 0.9], [0, 0, 0], 1.0),
+        ]
 
     planner = api.Planner(cams, building, PlannerConfig(cluster_diameter_m=6.0))
     results, _ = run(planner, script, 18)
@@ -47,14 +50,17 @@ def test_fig7_zooms_out_when_the_target_speeds_up_and_back_in_when_it_stops():
 
 def test_fig8_cameras_sharing_an_agency_do_not_all_transition_at_once():
     d = 35.0
-    cams = [camera("cam0", 0, -d, yaw_deg=90), camera("cam1", -d, 0, yaw_deg=0),
-            camera("cam2", -0.7 * d, -0.7 * d, yaw_deg=45)]
+    cams = [
+        camera("cam0", 0, -d, yaw_deg=90),
+        camera("cam1", -d, 0, yaw_deg=0),
+        camera("cam2", -0.7 * d, -0.7 * d, yaw_deg=45),
+    ]
 
     def script(t):
         return [("s", [0.0, 0.0, 0.9], [0, 0, 0], 1.0), ("s2", [1.0, 1.5, 0.9], [0, 0, 0], 1.0)]
 
     planner = api.Planner(cams, None, PlannerConfig(), scene_center_m=[0, 0, 0.9])
-    results, executed = run(planner, script, 12)
+    _results, executed = run(planner, script, 12)
     capturing = np.array([[e[c][1] for c in ("cam0", "cam1", "cam2")] for e in executed])
     zoom = np.array([[e[c][0][2] for c in ("cam0", "cam1", "cam2")] for e in executed])
     assert (zoom[-1] > 5).all()  # every camera did zoom in on the pair

@@ -22,9 +22,12 @@ def exercise():
 def test_active_control_beats_static_cameras(exercise):
     n = 30
     cfg = PlannerConfig(budget_s=1e9)
-    active = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n,
-                              t0_s=20.0)
-    static = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=20.0)
+    active = offline.run_loop(
+        exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n, t0_s=20.0
+    )
+    static = offline.run_loop(
+        exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=20.0
+    )
     m_active = np.mean([r.result.metric for r in active])
     m_static = np.mean([r.result.metric for r in static])
     assert m_active < m_static
@@ -33,10 +36,15 @@ def test_active_control_beats_static_cameras(exercise):
 
 def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
     cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=3000)
-    recs = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg), n_cycles=6, t0_s=40.0,
-                            shadow_modes=("heuristic", "exhaustive"))
+    recs = offline.run_loop(
+        exercise,
+        offline.scenario_planner(exercise, cfg),
+        n_cycles=6,
+        t0_s=40.0,
+        shadow_modes=("heuristic", "exhaustive"),
+    )
     for r in recs:
         ex, he = r.shadow["exhaustive"], r.shadow["heuristic"]
         if ex.mode_used == "exhaustive" and not ex.budget_fallback:
-            assert ex.metric <= r.result.metric + 1e-3  # exhaustive explores a superset
-        assert r.result.metric <= he.metric + 1e-3
+            assert ex.objective <= r.result.objective + 1e-9  # exhaustive explores a superset
+        assert r.result.objective <= he.objective + 1e-9

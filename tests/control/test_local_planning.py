@@ -13,7 +13,11 @@ from ptz_control.policies import default_setting
 
 
 def _case():
-    cams = [camera("cam0", 0, -35, yaw_deg=90), camera("cam1", -35, 0, yaw_deg=0), camera("cam2", -25, -25, yaw_deg=45)]
+    cams = [
+        camera("cam0", 0, -35, yaw_deg=90),
+        camera("cam1", -35, 0, yaw_deg=0),
+        camera("cam2", -25, -25, yaw_deg=45),
+    ]
     rois = [roi("a", 0, 0, 0.8, 0.2, gps_period_steps=1), roi("b", 2, 1, 0.6, 0.0, gps_period_steps=1)]
     ctx = PlanningContext(cams, rois, PlannerConfig())
     fs = {c.camera_id: default_setting(c, np.array([0.0, 0.0, 0.9])) for c in cams}
@@ -34,8 +38,10 @@ def test_exhaustive_beats_or_equals_selective_beats_or_equals_heuristic():
     ctx, fs, base = _case()
     avail = dict.fromkeys(fs, True)
     far = time.perf_counter() + 60
-    res = {m: local_planning(ctx, "A", (0, 1), [0, 1], base, fs, avail, m, far) for m in
-           ("selective", "exhaustive")}
+    res = {
+        m: local_planning(ctx, "A", (0, 1), [0, 1], base, fs, avail, m, far)
+        for m in ("selective", "exhaustive")
+    }
     m_h = agency_metrics_batch(ctx, (0, 1), [{c: base[c] for c in ("cam0", "cam1")}], fs)[0]
     m_s, m_e = res["selective"].metric, res["exhaustive"].metric
     assert m_e <= m_s + 1e-12 <= m_h + 2e-12

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from ptz_core import geodesy
 
 DATUM = (35.9049, -79.0469, 80.0)  # Chapel Hill

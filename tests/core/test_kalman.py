@@ -2,6 +2,7 @@
 
 import numpy as np
 from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+
 from ptz_core import kalman
 from ptz_core.motion import MotionModel
 

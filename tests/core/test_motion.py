@@ -2,9 +2,10 @@
 
 import numpy as np
 import pytest
-from ptz_core.motion import MotionModel
 from scipy.integrate import quad_vec
 from scipy.linalg import expm
+
+from ptz_core.motion import MotionModel
 
 
 def _q_numeric(model: MotionModel, dt: float) -> np.ndarray:

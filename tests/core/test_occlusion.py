@@ -1,6 +1,7 @@
 """Segment-vs-box occlusion (slab test) and cube visibility."""
 
 import numpy as np
+
 from ptz_core import occlusion
 
 BOX_MIN = np.array([[4.0, -1.0, -1.0]])

@@ -1,6 +1,7 @@
 """Surrogate model: two stacked 1 m cubes, 7 weighted sample points each (Ilie-Welch 2012 6.1.1)."""
 
 import numpy as np
+
 from ptz_core import surrogate
 
 

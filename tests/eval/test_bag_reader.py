@@ -107,3 +107,20 @@ def test_read_bag_fills_every_field(tmp_path, storage):
     m = metrics.mot_metrics(log, metrics.EvalParams(eval_period_s=0.5))
     assert (m["num_matches"], m["fn"], m["fp"]) == (3, 3, 0)
     assert m["motp_m"] == pytest.approx(0.2)
+
+
+def test_cli_scores_a_bag(tmp_path):
+    import json
+
+    from ptz_eval import cli
+
+    bag = tmp_path / "bag"
+    _write_bag(bag, "mcap")
+    out = tmp_path / "out"
+    assert cli.main(["--scenario", "exercise", "--bag", f"graph={bag}", "--time-offset", "0",
+                     "--out", str(out), "--eval-period", "0.5", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    row = summary["policies"]["graph"]
+    assert (row["num_matches"], row["fn"], row["fp"]) == (3, 3, 0)
+    assert row["reported_metric_mean"] == pytest.approx(3.5)
+    assert (out / "runs" / "graph.npz").exists() and (out / "report.md").exists()

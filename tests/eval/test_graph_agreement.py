@@ -16,7 +16,7 @@ import pytest
 
 from ptz_core.scenario import load_scenario
 from ptz_eval import metrics
-from ptz_eval.bag import read_bag
+from ptz_eval.bag import read_bag, shift_times
 from ptz_eval.runner import RunConfig, run_inprocess
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -29,6 +29,7 @@ NODES = [
 ]
 DURATION_S = 40.0
 RATE = 1.0
+T0_S = 1000.0
 
 
 @pytest.mark.ros
@@ -38,7 +39,8 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     bag = tmp_path / "bag"
     cmd = [sys.executable, str(ROOT / "scripts/ptz_network.py"), "sim", "--scenario", "exercise",
            "--seed", "0", "--policy", "ilie_welch_selective", "--rate", str(RATE),
-           "--duration", str(DURATION_S), "--record", str(bag), "--quiet", "--run-dir", str(tmp_path / "run")]
+           "--duration", str(DURATION_S), "--record", str(bag), "--quiet", "--run-dir", str(tmp_path / "run"),
+           "--set", f"world.clock_start_s={T0_S}"]
     w0 = time.perf_counter()
     proc = subprocess.run(cmd, env=ros.env, capture_output=True, text=True, timeout=DURATION_S / RATE + 180)
     graph_wall = time.perf_counter() - w0
@@ -49,10 +51,7 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     w0 = time.perf_counter()
     ip = run_inprocess("exercise", "selective", 0, RunConfig(duration_s=DURATION_S))
     ip_wall = time.perf_counter() - w0
-    # the graph's clock starts when the world node starts; align its times to start at 0
-    t0 = float(g.gt_t_s.min())
-    for k in ("gt_t_s", "trk_t_s", "plan_t_s", "cs_t_s", "fr_t_s"):
-        g.arrays[k] = g.arrays[k] - t0
+    shift_times(g, T0_S)  # the sim clock reads T0_S at scenario time 0
     rg, _ = metrics.summarize(g, sc)
     ri, _ = metrics.summarize(ip, sc)
     print(f"graph: metric {rg['metric_mean']:.4f} MOTA {rg['mota']:.4f} wall {graph_wall:.1f} s; "

@@ -50,7 +50,8 @@ def test_average_position_nees_inside_95_interval(mode):
     lo, hi = chi2.ppf([0.025, 0.975], 3 * STEPS) / STEPS
     runs = [_run(mode, s) for s in SEEDS[mode]]
     avg = float(np.mean([r[0] for r in runs]))
-    print(f"{mode}: average NEES {avg:.3f} in [{lo:.3f}, {hi:.3f}], RMSE {np.mean([r[1] for r in runs]):.3f} m")
+    rmse = np.mean([r[1] for r in runs])
+    print(f"{mode}: average NEES {avg:.3f} in [{lo:.3f}, {hi:.3f}], RMSE {rmse:.3f} m")
     assert lo <= avg <= hi
 
 

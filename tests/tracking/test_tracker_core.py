@@ -13,7 +13,6 @@ from ptz_tracking.measurements import (
     COVARIANCE_TYPE_UNKNOWN,
     NAVSAT_STATUS_NO_FIX,
     CameraFrame,
-    GpsFix,
 )
 from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
 from ptz_tracking.tracker import STATUS_CONFIRMED, STATUS_TENTATIVE, Tracker, TrackerConfig
@@ -74,7 +73,7 @@ def test_tracks_all_targets_with_stable_ids(tracked):
 @pytest.mark.parametrize("case", ["nan_pixel", "unknown_camera", "bad_covariance", "gps_no_fix", "too_old",
                                   "future_stamp"])
 def test_bad_input_rejected_counted_and_harmless(tracked, case):
-    """Acceptance 4: each bad input is rejected, counted under its reason and leaves the tracks as they were."""
+    """Acceptance 4: each bad input is rejected, counted under its reason, and leaves the tracks alone."""
     cams, w, tr = tracked
     tr = copy.deepcopy(tr)
     t_now = tr.filter_time_s

@@ -28,7 +28,8 @@ SIGMA_PX = 1.0
 def _tracker(ros, **kw):
     over = dict(scenario="exercise", publish_rate_hz=20.0, discover=False)
     over.update(kw)
-    node = TrackerNode(context=ros.context, parameter_overrides=[Parameter(k, value=v) for k, v in over.items()])
+    node = TrackerNode(context=ros.context,
+                       parameter_overrides=[Parameter(k, value=v) for k, v in over.items()])
     return ros.add_node(node)
 
 
@@ -46,8 +47,10 @@ def _detections(cam_id: str, t_s: float, rng, uv_override=None, camera_id=None) 
     for gid, (u, v), ok in zip(TRUTH, uv, vis, strict=True):
         if not ok:
             continue
-        d = Detection(u_px=float(u + SIGMA_PX * rng.standard_normal()), v_px=float(v + SIGMA_PX * rng.standard_normal()),
-                      covariance_px2=[SIGMA_PX**2, 0.0, 0.0, SIGMA_PX**2], confidence=0.9, ground_truth_id=gid)
+        nu, nv = SIGMA_PX * rng.standard_normal(2)
+        d = Detection(u_px=float(u + nu), v_px=float(v + nv),
+                      covariance_px2=[SIGMA_PX**2, 0.0, 0.0, SIGMA_PX**2], confidence=0.9,
+                      ground_truth_id=gid)
         if uv_override is not None:
             d.u_px, d.v_px = uv_override
         msg.detections.append(d)
@@ -73,7 +76,8 @@ class _Feeder:
     def __init__(self, ros, probe):
         self.rng = np.random.default_rng(0)
         self.probe = probe
-        self.pubs = {c.id: probe.create_publisher(DetectionArray, f"/{c.id}/detections", 50) for c in SC.cameras}
+        self.pubs = {c.id: probe.create_publisher(DetectionArray, f"/{c.id}/detections", 50)
+                     for c in SC.cameras}
         self.gps = probe.create_publisher(NavSatFix, "/gps/gps_marine1/fix", 10)
         self.k = 0
         self.t_first = None
@@ -106,12 +110,11 @@ def _good_tracks(msgs):
 
 
 def test_confirmed_tracks_within_2s_matching_truth(ros):
-    """Acceptance 5: detections + GPS into the running node give confirmed tracks within 2 s, within 3 sigma."""
+    """Acceptance 5: detections + GPS into the node give confirmed tracks within 2 s, within 3 sigma."""
     _tracker(ros)
     probe = ros.make_node("probe")
     tracks = ros.collect(probe, TrackArray, "/tracks")
-    for c in SC.cameras:
-        ros.wait_for_publishers(probe, "/tracks")
+    ros.wait_for_publishers(probe, "/tracks")
     feeder = _Feeder(ros, probe)
     for pub in feeder.pubs.values():
         ros.wait_for_subscribers(pub)
@@ -150,7 +153,8 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
     cases["gps_no_fix"] = (feeder.gps, _fix(now, rng, status=NavSatStatus.STATUS_NO_FIX))
     for kind, (pub, msg) in cases.items():
         pub.publish(msg)
-        ros.wait_until(lambda k=kind: node.health.rejections.get(k, 0) >= 1, 5.0, f"rejection counted: {kind}")
+        ros.wait_until(lambda k=kind: node.health.rejections.get(k, 0) >= 1, 5.0,
+                       f"rejection counted: {kind}")
     ids1, x1, P1, t1 = node.tracker.state_arrays()
     assert ids1 == ids0 and t1 == t0
     np.testing.assert_array_equal(x1, x0)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ptz_control.context import Occluders
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
-from ptz_control.policies import Policy, PlanningProblem, make_policy
+from ptz_control.policies import PlanningProblem, Policy, make_policy
 from ptz_control.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
@@ -42,13 +42,21 @@ def make_roi(
     gps_period_steps: int = 0,
     gps_sigma_m: float = 3.0,
     model: MotionModel | None = None,
+    gps_vertical_sigma_m: float | None = None,
 ) -> ROIEstimate:
     """A ROI estimate from a position (the person's centre, m), a velocity and isotropic sigmas."""
     model = model or PlannerConfig().motion
     x = model.initial_state(np.asarray(position_m, float), np.asarray(velocity_m_s, float))
     P = model.initial_covariance(np.eye(3) * sigma_m**2, velocity_sigma_m_s=velocity_sigma_m_s)
-    return ROIEstimate(roi_id, x, P, importance=importance, gps_period_steps=gps_period_steps,
-                       gps_sigma_m=gps_sigma_m)
+    return ROIEstimate(
+        roi_id,
+        x,
+        P,
+        importance=importance,
+        gps_period_steps=gps_period_steps,
+        gps_sigma_m=gps_sigma_m,
+        gps_vertical_sigma_m=gps_vertical_sigma_m,
+    )
 
 
 def _occluders(occluders) -> Occluders:
@@ -103,10 +111,13 @@ class Planner:
         rois = apply_importance(list(rois), self.importance, self.follow_id, self.follow_importance)
         if self.entry_zones:
             pos = np.array([r.x[:3] for r in rois]).reshape(-1, 3)
-            rois = rois + entry_zone_rois(self.entry_zones, pos, self.config.motion, self.entry_zone_importance)
+            rois = rois + entry_zone_rois(
+                self.entry_zones, pos, self.config.motion, self.entry_zone_importance
+            )
         cams = self.cameras if cameras is None else list(cameras)
-        problem = PlanningProblem(float(t_s), cams, rois, dict(camera_states or {}), self.occluders,
-                                  self.scene_center_m)
+        problem = PlanningProblem(
+            float(t_s), cams, rois, dict(camera_states or {}), self.occluders, self.scene_center_m
+        )
         return self.policy.plan(problem)
 
 

@@ -32,8 +32,9 @@ def _window_table(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...]) -> t
     if key not in ctx._cache:
         T = ctx.H + 1
         pts = ctx.enclose_points[list(roi_idx)].transpose(1, 0, 2, 3).reshape(T, -1, 3)
-        ctx._cache[key] = compute_settings_table(ctx.cameras[cam], pts, ctx.config.max_dwell_steps,
-                                                 ctx.config.fov_margin)
+        ctx._cache[key] = compute_settings_table(
+            ctx.cameras[cam], pts, ctx.config.max_dwell_steps, ctx.config.fov_margin
+        )
     return ctx._cache[key]
 
 
@@ -128,8 +129,16 @@ def build_plan(
             t_next = max(t + 1, occ_end - tr)
             if steps and steps[-1].dwell_end < t_next:  # hold the previous capture until then
                 last = steps[-1]
-                steps[-1] = Step(last.transition_start, last.dwell_start, t_next, last.pan_rad, last.tilt_rad,
-                                 last.zoom, last.agency_id, last.purpose)
+                steps[-1] = Step(
+                    last.transition_start,
+                    last.dwell_start,
+                    t_next,
+                    last.pan_rad,
+                    last.tilt_rad,
+                    last.zoom,
+                    last.agency_id,
+                    last.purpose,
+                )
             t = t_next
             continue
         t_fov = widest_end(ctx, cam, roi_idx, d, stop)
@@ -190,8 +199,16 @@ def plan_for(
     purpose = (purposes or {}).get(agency_id, PURPOSE_CAPTURE)
     keep = cur_step if cur_step is not None and (not available or agency_id == current_agency) else None
     if keep is not None and keep.agency_id != agency_id and not available:
-        keep = Step(keep.transition_start, keep.dwell_start, keep.dwell_end, keep.pan_rad, keep.tilt_rad,
-                    keep.zoom, agency_id, keep.purpose)
+        keep = Step(
+            keep.transition_start,
+            keep.dwell_start,
+            keep.dwell_end,
+            keep.pan_rad,
+            keep.tilt_rad,
+            keep.zoom,
+            agency_id,
+            keep.purpose,
+        )
     return build_plan(ctx, cam, rois, agency_id, 0, from_setting, prolong_step=keep, purpose=purpose)
 
 
@@ -233,7 +250,8 @@ def greedy_assignment(
     goes where the ratio m_after / m_before is smallest provided it is at most bi = 1 + eps (so a
     camera that does not hurt may join and a second one can then triangulate), stays on its agency
     unless another is better by more than ``switch_margin``, and is left unassigned (settings
-    unchanged) when no nearby agency accepts it (IsClose: none within range and visible).  The greedy result is applied only if it beats
+    unchanged) when no nearby agency accepts it (IsClose: none within range and visible).
+    The greedy result is applied only if it beats
     prolonging the current plans.
     """
     ids = ctx.camera_ids
@@ -247,8 +265,17 @@ def greedy_assignment(
 
     def option_plan(c: str, a: str | None) -> CameraPlan:
         i = ctx.cam_index[c]
-        return plan_for(ctx, i, a, agency_rois, from_settings[c], cur_steps.get(c), available[c],
-                        assign_current[c], purposes)
+        return plan_for(
+            ctx,
+            i,
+            a,
+            agency_rois,
+            from_settings[c],
+            cur_steps.get(c),
+            available[c],
+            assign_current[c],
+            purposes,
+        )
 
     p_current = {c: option_plan(c, assign[c]) for c in ids}
     p_greedy = dict(p_current)
@@ -257,7 +284,8 @@ def greedy_assignment(
     eps = 1e-9
     close = {
         c: [a for a in agency_rois if a != assign[c] and is_close(ctx, ctx.cam_index[c], agency_rois[a])]
-        for c in ids if available[c]
+        for c in ids
+        if available[c]
     }
     trial = {c: {a: option_plan(c, a) for a in close[c]} for c in close}
 
@@ -323,10 +351,25 @@ def greedy_assignment(
             if best == cur:
                 continue
             assign[c] = best
-            p_greedy[c] = trial[c][best] if best is not None and best in trial[c] else (
-                p_current[c] if best == assign_current[c] else plan_for(
-                    ctx, ctx.cam_index[c], None, agency_rois, from_settings[c], cur_steps.get(c), available[c],
-                    assign_current[c], purposes))
+            p_greedy[c] = (
+                trial[c][best]
+                if best is not None and best in trial[c]
+                else (
+                    p_current[c]
+                    if best == assign_current[c]
+                    else plan_for(
+                        ctx,
+                        ctx.cam_index[c],
+                        None,
+                        agency_rois,
+                        from_settings[c],
+                        cur_steps.get(c),
+                        available[c],
+                        assign_current[c],
+                        purposes,
+                    )
+                )
+            )
             m_greedy_total = opts[best]
             break
         pending = pending[consumed:]

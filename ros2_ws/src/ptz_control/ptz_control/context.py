@@ -89,6 +89,14 @@ class PlanningContext:
         ticks = np.arange(1, H + 1)
         self.gps_mask = (gps_period[:, None] > 0) & (ticks[None, :] % np.maximum(gps_period, 1)[:, None] == 0)
         self.gps_sigma_m = np.array([r.gps_sigma_m for r in self.rois], dtype=float)
+        gv = [
+            r.gps_vertical_sigma_m if r.gps_vertical_sigma_m is not None else r.gps_sigma_m for r in self.rois
+        ]
+        self.gps_sigma3_m = (
+            np.stack([self.gps_sigma_m, self.gps_sigma_m, np.asarray(gv, float)], axis=-1)
+            if R
+            else np.zeros((0, 3))
+        )  # (R, 3) per-axis GPS noise sigma
         cam_pos = np.array([c.position_m for c in self.cameras]).reshape(-1, 3)
         ray = self.points[None] - cam_pos[:, None, None, None, :]  # (C, R, 2, T, 3)
         self.range_m = np.maximum(np.linalg.norm(ray, axis=-1), 1e-6)  # (C, R, 2, T)
@@ -105,7 +113,11 @@ class PlanningContext:
         focal_px (U,) -> (U, R', 2, H) for ticks 1..H.
         """
         det = self.config.detection
-        h_px = focal_px[:, None, None, None] * self.config.person_height_m / self.range_m[cam][roi_idx][None, ..., 1:]
+        h_px = (
+            focal_px[:, None, None, None]
+            * self.config.person_height_m
+            / self.range_m[cam][roi_idx][None, ..., 1:]
+        )
         ramp = np.clip((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0.0, 1.0)
         return det.p_detect_max * ramp * self.visible[cam][roi_idx][None, ..., 1:]
 
@@ -128,7 +140,9 @@ class PlanningContext:
             o = cam_pos[c]
             blocked = np.zeros((T, R, 2, 7), dtype=bool)
             if self.occluders.box_min_m.size:
-                blocked |= occlusion.segments_hit_boxes(o, pts, self.occluders.box_min_m, self.occluders.box_max_m)
+                blocked |= occlusion.segments_hit_boxes(
+                    o, pts, self.occluders.box_min_m, self.occluders.box_max_m
+                )
             if self.dynamic_occlusion and R > 1:
                 blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax)
             out[c] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
@@ -154,8 +168,10 @@ class PlanningContext:
         t_i, i_i, j_i = np.nonzero(cand)
         if t_i.size:
             hits = occlusion.segment_box_hits(
-                o, pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
-                dmin[t_i, j_i][:, None, None], dmax[t_i, j_i][:, None, None],
+                o,
+                pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
+                dmin[t_i, j_i][:, None, None],
+                dmax[t_i, j_i][:, None, None],
             ).any(axis=-1)  # (P, 2, 7)
             np.logical_or.at(blocked, (t_i, i_i), hits)
         return blocked

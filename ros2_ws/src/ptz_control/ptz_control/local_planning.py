@@ -61,8 +61,13 @@ def selective_subset(choices: list[int], n: int) -> list[int]:
 
 
 def _first_step_plan(
-    ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], agency_id: str, from_setting: np.ndarray,
-    e: int, purpose: int,
+    ctx: PlanningContext,
+    cam: int,
+    roi_idx: tuple[int, ...],
+    agency_id: str,
+    from_setting: np.ndarray,
+    e: int,
+    purpose: int,
 ) -> CameraPlan:
     """Plan whose first capture ends at e (ComputeSettings over it), completed by BuildPlan."""
     stop = ctx.H + 1
@@ -72,13 +77,29 @@ def _first_step_plan(
     d = min(transition_ticks(ctx, cam, from_setting, new), stop)
     e = min(max(e, d + 1), stop)
     first = Step(0, d, e, *map(float, new), agency_id, purpose)
-    return build_plan(ctx, cam, roi_idx, agency_id, 0, from_setting, prolong_step=None,
-                      first_steps=(first,), purpose=purpose)
+    return build_plan(
+        ctx,
+        cam,
+        roi_idx,
+        agency_id,
+        0,
+        from_setting,
+        prolong_step=None,
+        first_steps=(first,),
+        purpose=purpose,
+    )
 
 
 def candidate_plans(
-    ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], agency_id: str, base: CameraPlan,
-    from_setting: np.ndarray, available: bool, mode: str, purpose: int = PURPOSE_CAPTURE,
+    ctx: PlanningContext,
+    cam: int,
+    roi_idx: tuple[int, ...],
+    agency_id: str,
+    base: CameraPlan,
+    from_setting: np.ndarray,
+    available: bool,
+    mode: str,
+    purpose: int = PURPOSE_CAPTURE,
 ) -> list[CameraPlan]:
     """Candidate plans of one camera: BuildPlan's plan first, then the explored first steps."""
     out = [base]
@@ -87,7 +108,9 @@ def candidate_plans(
     # the lazy decision of section 4.3: keep the current settings (no transition) until e, then
     # BuildPlan; e from the minimum dwell up to as long as the agency stays in view
     stop = ctx.H + 1
-    cover = prolong_capture(ctx, cam, Step(0, 0, 1, *map(float, from_setting), agency_id, purpose), roi_idx, stop)
+    cover = prolong_capture(
+        ctx, cam, Step(0, 0, 1, *map(float, from_setting), agency_id, purpose), roi_idx, stop
+    )
     keep_ends = list(range(min(ctx.config.min_dwell_steps, stop), max(cover.dwell_end, 1) + 1))
     if mode == "selective":
         keep_ends = selective_subset(keep_ends, ctx.config.selective_choices)
@@ -131,8 +154,17 @@ def local_planning(
     while True:
         m_used = order[mode_i]
         cands = [
-            candidate_plans(ctx, c, roi_idx, agency_id, base_plans[cid], from_settings[cid],
-                            available[cid], m_used, purpose)
+            candidate_plans(
+                ctx,
+                c,
+                roi_idx,
+                agency_id,
+                base_plans[cid],
+                from_settings[cid],
+                available[cid],
+                m_used,
+                purpose,
+            )
             for c, cid in zip(cams, ids, strict=True)
         ]
         n_total = int(np.prod([len(c) for c in cands]))
@@ -177,7 +209,9 @@ def local_planning(
         for _ in range(max(1, cfg.selective_rounds)):
             rows = [cur] + [
                 tuple(k if jj == j else cur[jj] for jj in range(n_cams))
-                for j in range(n_cams) for k in range(len(cands[j])) if k != cur[j]
+                for j in range(n_cams)
+                for k in range(len(cands[j]))
+                if k != cur[j]
             ]
             rows = [r for r in rows if r not in seen]
             if not rows:

@@ -117,7 +117,7 @@ def evaluate(
     x_dummy = np.zeros(n)
     gps_mask = ctx.gps_mask[roi_idx[f_r]]  # (F, H)
     H_gps = model.H_from_position(np.eye(3))  # (3, n)
-    R_gps = ctx.gps_sigma_m[roi_idx[f_r]][:, None, None] ** 2 * np.eye(3)  # (F, 3, 3)
+    R_gps = ctx.gps_sigma3_m[roi_idx[f_r]][:, :, None] ** 2 * np.eye(3)  # (F, 3, 3)
     eye2 = np.eye(2)
     acc = np.zeros(Fn)
     for t in range(H):
@@ -189,7 +189,9 @@ def metric_reference(
                         det = cfg.detection
                         rng = float(np.linalg.norm(point - cam.position_m))
                         h_px = float(cam.focal_px(zoom)) * cfg.person_height_m / rng
-                        ramp = min(max((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0), 1)
+                        ramp = min(
+                            max((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0), 1
+                        )
                         ms = det.p_detect_max * ramp
                         if ms <= 0:
                             continue
@@ -205,7 +207,7 @@ def metric_reference(
                         Hg = np.zeros((3, n))
                         Hg[:, pos_i] = np.eye(3)
                         kf.dim_z = 3
-                        kf.update(Hg @ kf.x, R=np.eye(3) * ctx.gps_sigma_m[r] ** 2, H=Hg)
+                        kf.update(Hg @ kf.x, R=np.diag(ctx.gps_sigma3_m[r] ** 2), H=Hg)
                         kf.dim_z = 2
                     d = np.diag(kf.P)[pos_i]
                     m_t += np.sqrt(d.max()) * ctx.w[p]

@@ -78,6 +78,7 @@ class ROIEstimate:
     gps_period_steps: int = 0
     gps_sigma_m: float = 3.0
     static: bool = False  # entry-zone ROI (section 5.4): no motion prediction beyond its model
+    gps_vertical_sigma_m: float | None = None  # GPS altitude noise (None: same as horizontal)
 
 
 @dataclass(frozen=True)
@@ -189,3 +190,6 @@ class PlanResult:
     compute_time_s: float = 0.0
     commands: dict[str, Step] = field(default_factory=dict)  # steps whose transition starts now
     agency_metrics: dict[str, float] = field(default_factory=dict)
+    # Metric(A, P) = sum over agencies of Metric({a}, P_a), what global assignment and local planning
+    # minimise (only an agency's cameras count for it); ``metric`` counts every camera for every ROI
+    objective: float = float("nan")

@@ -31,15 +31,25 @@ class LoopRecord:
     shadow: dict[str, PlanResult] = field(default_factory=dict)  # other modes on the same inputs
 
 
-def scenario_planner(scenario, config: PlannerConfig | None = None, policy: str | Policy = "ilie_welch",
-                     entry_zones: bool = False) -> api.Planner:
+def scenario_planner(
+    scenario,
+    config: PlannerConfig | None = None,
+    policy: str | Policy = "ilie_welch",
+    entry_zones: bool = False,
+) -> api.Planner:
     """A Planner for a ptz_core.scenario.Scenario (its cameras, occluders and entry zones)."""
     cams = [c.model for c in scenario.cameras]
     ext = np.asarray(scenario.extent_m, float)
     center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
     zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
-    return api.Planner(cams, Occluders.from_boxes(scenario.occluders), config, policy, scene_center_m=center,
-                       entry_zones=zones)
+    return api.Planner(
+        cams,
+        Occluders.from_boxes(scenario.occluders),
+        config,
+        policy,
+        scene_center_m=center,
+        entry_zones=zones,
+    )
 
 
 def run_loop(
@@ -73,15 +83,23 @@ def run_loop(
         if tid:
             x = model.initial_state(pos, vel)
             Ps = []
-            for i, t in enumerate(tid):
+            for t in tid:
                 if t not in P_of:
                     P_of[t] = model.initial_covariance(np.eye(3) * init_sigma_m**2, velocity_sigma_m_s=1.0)
                 Ps.append(P_of[t])
             for i, t in enumerate(tid):
                 g = gps.get(t)
                 period = max(1, round(1.0 / (g.rate_hz * dt))) if g is not None and g.rate_hz > 0 else 0
-                rois.append(ROIEstimate(t, x[i], Ps[i], gps_period_steps=period,
-                                        gps_sigma_m=g.noise_std_m if g is not None else 3.0))
+                rois.append(
+                    ROIEstimate(
+                        t,
+                        x[i],
+                        Ps[i],
+                        gps_period_steps=period,
+                        gps_sigma_m=g.noise_std_m if g is not None else 3.0,
+                        gps_vertical_sigma_m=g.vertical_noise_std_m if g is not None else None,
+                    )
+                )
         rec = LoopRecord(t_s, None)
         for mode in shadow_modes:
             shadow = copy.deepcopy(planner)
@@ -126,7 +144,7 @@ def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], exe
     g = ctx.gps_mask[:, 0]
     if g.any():
         Hg = one.motion.H_from_position(np.eye(3))
-        Rg = ctx.gps_sigma_m[g][:, None, None] ** 2 * np.eye(3)
+        Rg = ctx.gps_sigma3_m[g][:, :, None] ** 2 * np.eye(3)
         P[:, g] = kalman.update_covariance(P[:, g], Hg, Rg[None, :, None])
     # the person's state: keep the better-observed cube's covariance (both cubes share the state)
     score = np.trace(P[0][..., :3, :3], axis1=-2, axis2=-1)  # (R, 2)

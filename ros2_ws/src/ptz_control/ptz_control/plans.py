@@ -26,14 +26,21 @@ def transition_ticks(ctx: PlanningContext, cam: int, from_ptz: np.ndarray, to_pt
     return max(1, math.ceil(t_s / ctx.config.dt_s - 1e-9))
 
 
-def hold_plan(camera_id: str, setting: np.ndarray, horizon: int, agency_id: str | None = None,
-              purpose: int = PURPOSE_PARK) -> CameraPlan:
+def hold_plan(
+    camera_id: str,
+    setting: np.ndarray,
+    horizon: int,
+    agency_id: str | None = None,
+    purpose: int = PURPOSE_PARK,
+) -> CameraPlan:
     """Keep the current setting for the whole horizon (settings left unchanged, Algorithm 3)."""
     p, t, z = (float(v) for v in setting)
     return CameraPlan(camera_id, agency_id, (Step(0, 0, horizon + 1, p, t, z, agency_id, purpose),))
 
 
-def timelines(plans: list[CameraPlan], holds: list[np.ndarray], horizon: int) -> tuple[np.ndarray, np.ndarray]:
+def timelines(
+    plans: list[CameraPlan], holds: list[np.ndarray], horizon: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Stack plans into metric inputs: settings (C, H, 3), capture (C, H)."""
     S = np.empty((len(plans), horizon, 3))
     cap = np.empty((len(plans), horizon), dtype=bool)
@@ -75,9 +82,7 @@ def is_available(
     return step.purpose == PURPOSE_PARK
 
 
-def prolong_capture(
-    ctx: PlanningContext, cam: int, step: Step, roi_idx: tuple[int, ...], stop: int
-) -> Step:
+def prolong_capture(ctx: PlanningContext, cam: int, step: Step, roi_idx: tuple[int, ...], stop: int) -> Step:
     """ProlongCurrentCapture (Algorithm 4): extend the current dwell while the agency's predicted
     surrogate points stay in the frustum of its setting, up to the maximum dwell and ``stop``.
     The committed end (minimum dwell) is kept even when coverage ends earlier.
@@ -97,5 +102,13 @@ def prolong_capture(
 
 
 def _with_end(step: Step, end: int) -> Step:
-    return Step(step.transition_start, step.dwell_start, end, step.pan_rad, step.tilt_rad, step.zoom,
-                step.agency_id, step.purpose)
+    return Step(
+        step.transition_start,
+        step.dwell_start,
+        end,
+        step.pan_rad,
+        step.tilt_rad,
+        step.zoom,
+        step.agency_id,
+        step.purpose,
+    )

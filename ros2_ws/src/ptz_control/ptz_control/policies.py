@@ -17,7 +17,7 @@ import numpy as np
 
 from ptz_control import metric
 from ptz_control.agencies import AgencyClustering
-from ptz_control.assignment import greedy_assignment, network_metric, plan_for
+from ptz_control.assignment import agency_metrics_batch, greedy_assignment, network_metric, plan_for
 from ptz_control.context import Occluders, PlanningContext
 from ptz_control.local_planning import local_planning
 from ptz_control.model import (
@@ -116,11 +116,23 @@ class StaticPolicy(Policy):
         t0 = time.perf_counter()
         ctx = self._context(problem)
         settings = [default_setting(c, problem.scene_center_m) for c in ctx.cameras]
-        plans = {c.camera_id: hold_plan(c.camera_id, s, ctx.H) for c, s in zip(ctx.cameras, settings, strict=True)}
+        plans = {
+            c.camera_id: hold_plan(c.camera_id, s, ctx.H) for c, s in zip(ctx.cameras, settings, strict=True)
+        }
         m = float(network_metric(ctx, [[plans[c] for c in ctx.camera_ids]], settings)[0]) if ctx.rois else 0.0
-        return PlanResult(problem.t_s, plans, [], m, policy=self.name, mode_requested="heuristic",
-                          mode_used="heuristic", plans_evaluated=1, compute_time_s=time.perf_counter() - t0,
-                          commands=self._commands(plans))
+        return PlanResult(
+            problem.t_s,
+            plans,
+            [],
+            m,
+            policy=self.name,
+            mode_requested="heuristic",
+            mode_used="heuristic",
+            plans_evaluated=1,
+            compute_time_s=time.perf_counter() - t0,
+            commands=self._commands(plans),
+            objective=m,
+        )
 
 
 class RandomPolicy(Policy):
@@ -149,17 +161,30 @@ class RandomPolicy(Policy):
             if s is None or self.cycle % self.period_steps == 0:
                 target = ctx.pos[self.rng.integers(len(ctx.rois)), 0] if ctx.rois else problem.scene_center_m
                 s = default_setting(c, target)
-                s[2] = float(np.clip(self.rng.uniform(c.zoom_limits[0], min(c.zoom_limits[1], 6.0)),
-                                     *c.zoom_limits))
+                s[2] = float(
+                    np.clip(self.rng.uniform(c.zoom_limits[0], min(c.zoom_limits[1], 6.0)), *c.zoom_limits)
+                )
                 self.current[c.camera_id] = s
             settings.append(s)
         self.cycle += 1
-        plans = {c.camera_id: hold_plan(c.camera_id, s, ctx.H, purpose=PURPOSE_CAPTURE)
-                 for c, s in zip(ctx.cameras, settings, strict=True)}
+        plans = {
+            c.camera_id: hold_plan(c.camera_id, s, ctx.H, purpose=PURPOSE_CAPTURE)
+            for c, s in zip(ctx.cameras, settings, strict=True)
+        }
         m = float(network_metric(ctx, [[plans[c] for c in ctx.camera_ids]], settings)[0]) if ctx.rois else 0.0
-        return PlanResult(problem.t_s, plans, [], m, policy=self.name, mode_requested="heuristic",
-                          mode_used="heuristic", plans_evaluated=1, compute_time_s=time.perf_counter() - t0,
-                          commands=self._commands(plans))
+        return PlanResult(
+            problem.t_s,
+            plans,
+            [],
+            m,
+            policy=self.name,
+            mode_requested="heuristic",
+            mode_used="heuristic",
+            plans_evaluated=1,
+            compute_time_s=time.perf_counter() - t0,
+            commands=self._commands(plans),
+            objective=m,
+        )
 
 
 class IlieWelchPolicy(Policy):
@@ -189,7 +214,7 @@ class IlieWelchPolicy(Policy):
         deadline = t0 + cfg.budget_s
         # carry the previous plans over to this cycle's ticks
         if self.last_t_s is not None:
-            shift = int(round((problem.t_s - self.last_t_s) / cfg.dt_s))
+            shift = round((problem.t_s - self.last_t_s) / cfg.dt_s)
             if shift > 0:
                 self.plans = {c: p.shifted(shift) for c, p in self.plans.items()}
         self.last_t_s = problem.t_s
@@ -214,7 +239,11 @@ class IlieWelchPolicy(Policy):
         # Algorithm 2 (with the predicted trajectories)
         run_global = self.cycle % max(1, cfg.global_period_cycles) == 0
         known = {r for m in self.clustering.agencies.values() for r in m}
-        if run_global or any(r not in known for r in ctx.roi_ids) or any(r not in ctx.roi_index for r in known):
+        if (
+            run_global
+            or any(r not in known for r in ctx.roi_ids)
+            or any(r not in ctx.roi_index for r in known)
+        ):
             agencies = self.clustering.update(ctx.roi_ids, ctx.pos)
             run_global = True
         else:
@@ -224,21 +253,38 @@ class IlieWelchPolicy(Policy):
             a: PURPOSE_SURVEY if all(r.startswith(ENTRY_ZONE_PREFIX) for r in m) else PURPOSE_CAPTURE
             for a, m in agencies.items()
         }
-        assignment = {c: (self.assignment.get(c) if self.assignment.get(c) in agency_rois else None) for c in ids}
+        assignment = {
+            c: (self.assignment.get(c) if self.assignment.get(c) in agency_rois else None) for c in ids
+        }
         available = {
-            c: is_available(ctx, ctx.cam_index[c], problem.camera_states.get(c), self.plans.get(c),
-                            agency_rois.get(assignment[c]) if assignment[c] else None)
+            c: is_available(
+                ctx,
+                ctx.cam_index[c],
+                problem.camera_states.get(c),
+                self.plans.get(c),
+                agency_rois.get(assignment[c]) if assignment[c] else None,
+            )
             for c in ids
         }
         n_eval = 0
         if run_global and ctx.rois:
             assignment, base_plans, n = greedy_assignment(
-                ctx, agency_rois, assignment, available, from_settings, cur_steps, purposes)
+                ctx, agency_rois, assignment, available, from_settings, cur_steps, purposes
+            )
             n_eval += n
         else:
             base_plans = {
-                c: plan_for(ctx, ctx.cam_index[c], assignment[c], agency_rois, from_settings[c], cur_steps[c],
-                            available[c], assignment[c], purposes)
+                c: plan_for(
+                    ctx,
+                    ctx.cam_index[c],
+                    assignment[c],
+                    agency_rois,
+                    from_settings[c],
+                    cur_steps[c],
+                    available[c],
+                    assignment[c],
+                    purposes,
+                )
                 for c in ids
             }
         # Algorithms 5-7 per agency
@@ -250,8 +296,18 @@ class IlieWelchPolicy(Policy):
             cams = [ctx.cam_index[c] for c in ids if assignment[c] == a]
             if not cams:
                 continue
-            res = local_planning(ctx, a, rois, cams, base_plans, from_settings, available, cfg.search_mode,
-                                 deadline, purposes[a])
+            res = local_planning(
+                ctx,
+                a,
+                rois,
+                cams,
+                base_plans,
+                from_settings,
+                available,
+                cfg.search_mode,
+                deadline,
+                purposes[a],
+            )
             final.update(res.plans)
             n_eval += res.plans_evaluated
             fallback |= res.budget_fallback
@@ -263,12 +319,20 @@ class IlieWelchPolicy(Policy):
             m = float(per_roi.sum())
         else:
             per_roi, m = np.zeros(0), 0.0
+        objective = 0.0
+        for a, rois in agency_rois.items():
+            row = {c: final[c] for c in ids if assignment[c] == a}
+            objective += float(agency_metrics_batch(ctx, rois, [row], from_settings)[0]) if rois else 0.0
         infos = []
         for a, members in agencies.items():
             idx = list(agency_rois[a])
             pts = ctx.pos[idx, 0]
             cen = pts.mean(axis=0)
-            diam = float(np.max(np.linalg.norm(pts[:, None, :2] - pts[None, :, :2], axis=-1))) if len(idx) > 1 else 0.0
+            diam = (
+                float(np.max(np.linalg.norm(pts[:, None, :2] - pts[None, :, :2], axis=-1)))
+                if len(idx) > 1
+                else 0.0
+            )
             infos.append(AgencyInfo(a, list(members), [c for c in ids if assignment[c] == a], cen, diam))
         agency_metrics = {a.id: float(per_roi[list(agency_rois[a.id])].sum()) for a in infos}
         for c in ids:
@@ -278,10 +342,20 @@ class IlieWelchPolicy(Policy):
         self.assignment = assignment
         self.cycle += 1
         return PlanResult(
-            problem.t_s, final, infos, m, policy=self.name, mode_requested=cfg.search_mode,
-            mode_used=mode_used, budget_fallback=fallback, global_assignment_ran=run_global,
-            plans_evaluated=n_eval, compute_time_s=time.perf_counter() - t0,
-            commands=self._commands(final), agency_metrics=agency_metrics,
+            problem.t_s,
+            final,
+            infos,
+            m,
+            policy=self.name,
+            mode_requested=cfg.search_mode,
+            mode_used=mode_used,
+            budget_fallback=fallback,
+            global_assignment_ran=run_global,
+            plans_evaluated=n_eval,
+            compute_time_s=time.perf_counter() - t0,
+            commands=self._commands(final),
+            agency_metrics=agency_metrics,
+            objective=objective,
         )
 
 

@@ -74,7 +74,12 @@ def required_hfov_cumulative(cam: PtzCamera, points_m: np.ndarray, margin: float
 
 
 def widest_fov_capture_end(
-    cam: PtzCamera, points_m: np.ndarray, start: int, stop: int, min_len: int, max_len: int,
+    cam: PtzCamera,
+    points_m: np.ndarray,
+    start: int,
+    stop: int,
+    min_len: int,
+    max_len: int,
     margin: float = 0.1,
 ) -> int:
     """WidestFoVCaptureTime (Algorithm 4/7): the end tick e (exclusive) of the longest dwell from

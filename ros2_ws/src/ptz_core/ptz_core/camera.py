@@ -77,7 +77,7 @@ def _as_vec(value: ArrayLike, n: int, name: str) -> FloatArray:
     return arr
 
 
-@dataclass
+@dataclass(eq=False)  # identity equality: hashable, usable as a dict key (array fields have no ==)
 class PtzCamera:
     """A pan-tilt-zoom camera: mounting pose, intrinsics as a function of zoom, limits and slew speeds.
 

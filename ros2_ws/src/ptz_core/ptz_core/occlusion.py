@@ -21,9 +21,9 @@ def segment_box_hits(
 
     origins (..., 3) and points (..., 3) broadcast to a segment shape L; box_min, box_max (B, 3), or
     (..., B, 3) with leading dimensions broadcastable against L (per-segment-group boxes, e.g. the
-    other people's cubes at each time step).  Returns bool L + (B,). The segment's end points themselves (within eps of the segment
-    parameter 0 or 1) do not count, so a point on a box face is not hidden by that box;
-    a point strictly inside a box is hidden by it.
+    other people's cubes at each time step).  Returns bool L + (B,).  The segment's end points
+    themselves (within eps of the segment parameter 0 or 1) do not count, so a point on a box face
+    is not hidden by that box; a point strictly inside a box is hidden by it.
     """
     o = np.asarray(origins, dtype=float)[..., None, :]
     d = np.asarray(points, dtype=float)[..., None, :] - o

@@ -53,6 +53,17 @@ def _xyz(p) -> list[float]:
     return [float(p.x), float(p.y), float(p.z)]
 
 
+TIME_FIELDS = ("gt_t_s", "trk_t_s", "plan_t_s", "cs_t_s", "fr_t_s")
+
+
+def shift_times(log: RunLog, offset_s: float) -> RunLog:
+    """Subtract offset_s from every time of the log (e.g. the sim clock's reading at scenario t = 0)."""
+    for k in TIME_FIELDS:
+        log.arrays[k] = log.arrays[k] - offset_s
+    log.meta["time_offset_s"] = float(log.meta.get("time_offset_s", 0.0)) + float(offset_s)
+    return log
+
+
 def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict | None = None) -> RunLog:
     """Read a bag directory (or single .mcap / .db3) into a RunLog.
 

@@ -26,6 +26,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sim seconds per run (default: the scenario's)")
     p.add_argument("--bag", action="append", default=None,
                    help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)")
+    p.add_argument("--time-offset", type=float, default=None,
+                   help="with --bag: the clock's reading at scenario time 0, s (default: the first "
+                        "recorded ground-truth stamp)")
     p.add_argument("--max-distance", type=float, default=1.0, help="MOT matching threshold, m (> 0)")
     p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
     p.add_argument("--metric-horizon", type=int, default=1,
@@ -91,14 +94,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     out = Path(args.out)
     if args.bag:
-        from ptz_eval.bag import read_bag
+        from ptz_eval.bag import read_bag, shift_times
 
         logs, paths = {}, {}
         for item in args.bag:
             name, _, path = item.rpartition("=") if "=" in item else ("", "", item)
-            lg = read_bag(path, [c.camera_id for c in sc.cameras],
+            lg = read_bag(path, sc.camera_ids,
                           meta={"scenario": sc.name, "seed": args.seed,
                                 "max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras]})
+            if args.time_offset is not None:
+                shift_times(lg, args.time_offset)
+            elif lg.gt_t_s.size:
+                shift_times(lg, float(lg.gt_t_s.min()))
             name = name or lg.meta.get("reported_policy") or Path(path).name
             (out / "runs").mkdir(parents=True, exist_ok=True)
             paths[name] = lg.save(out / "runs" / f"{name}.npz")
@@ -112,7 +119,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             names = known
         else:
             names = [s.strip() for s in args.policies.split(",") if s.strip()]
-        bad = [n for n in names if n not in known and not n.startswith("ilie_welch_")]
+        bad = [n for n in names
+               if n not in known and n != runner.HOLD_POLICY and not n.startswith("ilie_welch_")]
         if bad:
             print(f"ptz_eval: unknown policies {bad}; known: {', '.join(known)}", file=sys.stderr)
             return 2

@@ -365,9 +365,9 @@ def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
 
     H = int(params.metric_horizon_steps)
     cfg = (planner_config or PlannerConfig()).with_(horizon_steps=H, dt_s=params.metric_dt_s)
-    cams = [c.model for c in scenario.cameras]
-    cam_ids = [c.camera_id for c in cams]
-    order = [log.camera_ids.index(c) for c in cam_ids if c in log.camera_ids]
+    # the scenario's cameras that the log knows, and their columns in the log
+    cams = [c.model for c in scenario.cameras if c.model.camera_id in log.camera_ids]
+    order = [log.camera_ids.index(c.camera_id) for c in cams]
     occ = Occluders.from_boxes(scenario.occluders)
     gps_by_target = {g.target_id: g for g in getattr(scenario, "gps_units", [])}
     times = log.plan_t_s if log.plan_t_s.size else eval_grid(log, params.metric_dt_s)

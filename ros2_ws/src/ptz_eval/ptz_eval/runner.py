@@ -33,6 +33,7 @@ from ptz_eval.runlog import RunLog, RunLogBuilder
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
 BASE_POLICIES = ("static", "heuristic", "selective", "exhaustive")
+HOLD_POLICY = "hold"  # no planner: the cameras keep their initial settings (a graph without a planner node)
 
 
 @dataclass
@@ -105,7 +106,10 @@ class _PolicyAdapter:
         self.search_mode = mode or cfg.search_mode
         self._planner = None
         self._settings = None
-        if base in pol.POLICIES:
+        self._hold = name == HOLD_POLICY
+        if self._hold:
+            self.cameras = [c.model for c in scenario.cameras]
+        elif base in pol.POLICIES:
             self._planner = offline.scenario_planner(scenario, cfg, base, entry_zones=entry_zones)
             self.cameras = self._planner.cameras
         elif name in _rule_policy_names():
@@ -119,6 +123,10 @@ class _PolicyAdapter:
             raise ValueError(f"unknown policy {name!r}; known: {available_policies()}")
 
     def plan(self, t_s: float, rois, states: dict):
+        if self._hold:
+            from ptz_control.model import PlanResult
+
+            return PlanResult(t_s=float(t_s), plans={}, agencies=[], metric=float("nan"), policy=HOLD_POLICY)
         if self._planner is not None:
             return self._planner.step(t_s, rois, states)
         t0 = time.perf_counter()

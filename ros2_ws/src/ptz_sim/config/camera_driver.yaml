@@ -1,7 +1,9 @@
 # Parameters of ptz_sim camera_driver_node; one node per camera, namespaced by camera id:
 #   ros2_ws/install/ptz_sim/lib/ptz_sim/camera_driver_node --ros-args -r __ns:=/cam1 \
 #       --params-file ros2_ws/src/ptz_sim/config/camera_driver.yaml
-/**/camera_driver:
+# The key matches any node name, since scripts/ptz renames each driver (e.g. /cam1/driver) and this
+# file is only given to driver processes.
+/**:
   ros__parameters:
     scenario: exercise          # must match the world's scenario (camera model and occluders come from it)
     seed: 0                     # detection randomness (mixed with the camera id)

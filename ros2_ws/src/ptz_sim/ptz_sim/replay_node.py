@@ -331,7 +331,8 @@ class ReplayNode(Node):
                 "readable:\n  " + "\n  ".join(self.bag.problems)
             )
             self.exit_code = 1
-        elif not self.publishers_by_topic and self.bag.message_count:
+        elif not self.publishers_by_topic and any(
+                t.message_count for t in self.bag.topics if t.name in self.skipped):
             log.error("no topic of the bag could be played (see the warnings above)")
             self.exit_code = 1
         self.done.set()

@@ -64,6 +64,7 @@ class EvalResult:
     n_gt: int
     summary: dict = field(default_factory=dict)
     tracker: Tracker | None = None
+    errors_m: dict = field(default_factory=dict)  # (eval frame index, target id) -> position error, m
 
 
 def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int,
@@ -146,7 +147,11 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
         acc.update(oids, hids, dist)
     ev = acc.mot_events
     matched = ev[ev.Type.isin(["MATCH", "SWITCH"])]
-    err2 = [float(v) ** 2 for v in matched.D.values if np.isfinite(v)]
+    gt_name = {v: k2 for k2, v in gt_num.items()}
+    errors = {(int(fid), gt_name[int(o)]): float(d)
+              for (fid, _), o, d in zip(matched.index, matched.OId.values, matched.D.values, strict=True)
+              if np.isfinite(d)}
+    err2 = [e**2 for e in errors.values()]
     mh = mm.metrics.create()
     s = mh.compute(acc, metrics=["mota", "motp", "num_switches", "num_false_positives", "num_misses",
                                  "num_objects", "num_matches"], name="run")
@@ -162,4 +167,13 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
         n_gt=int(row["num_objects"]),
         summary={k2: float(v) for k2, v in row.items()},
         tracker=tr,
+        errors_m=errors,
     )
+
+
+def common_rmse(results: list[EvalResult]) -> tuple[float, ...]:
+    """Position RMSE of each result over the (time, target) samples that every result matched."""
+    common = set.intersection(*(set(r.errors_m) for r in results))
+    rm = [float(np.sqrt(np.mean([r.errors_m[k] ** 2 for k in common]))) if common else float("nan")
+          for r in results]
+    return (*rm, len(common))

@@ -84,7 +84,7 @@ class SyntheticWorld:
     def frame(self, cam: PtzCamera, frame_index: int = 0) -> CameraFrame:
         """Detections of all visible targets by cam at the current truth time (1 px-level noise)."""
         pan, tilt, zoom = self.poses[cam.camera_id]
-        uv, depth = cam.project(self.x[:, :3], pan, tilt, zoom)
+        uv, _ = cam.project(self.x[:, :3], pan, tilt, zoom)
         vis = cam.in_frustum(self.x[:, :3], pan, tilt, zoom)
         uvn = uv[vis] + self.rng.normal(0.0, self.pixel_sigma_px, (int(vis.sum()), 2))
         cov = np.broadcast_to(np.eye(2) * self.pixel_sigma_px**2, (uvn.shape[0], 2, 2)).copy()

@@ -97,7 +97,8 @@ class TrackerConfig:
     birth_max_depth_m: float = 300.0
     initial_velocity_sigma_m_s: float = 1.5
     merge_gate_probability: float = 0.99
-    merge_max_distance_m: float = 0.6  # confirmed tracks merge only when this close (and inside the gate)
+    housekeeping_period_s: float = 0.05  # coasting / deletion / duplicate checks at most this often
+    merge_max_distance_m: float = 2.0  # confirmed tracks merge only when this close (and inside the gate)
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
 
@@ -214,6 +215,8 @@ class Tracker:
         self._issued: set[str] = set()
         # filter state
         self._t = -math.inf
+        self._t_house = -math.inf
+        self._merge_pending = False
         self._X = np.zeros((0, n))
         self._P = np.zeros((0, n, n))
         self._meta: list[_Meta] = []
@@ -361,12 +364,12 @@ class Tracker:
         k = len(self._snaps) - 1
         while k > 0 and self._snaps[k][1] > abs_pos:
             k -= 1
-        snap_t, snap_abs, state = self._snaps[k]
+        _, snap_abs, state = self._snaps[k]
         del self._snaps[k + 1 :]
         before = ([m.id for m in self._meta], self._X[:, :3].copy(), self._P[:, :3, :3].copy())
         self._restore(state)
         rel = snap_abs - self._log_offset
-        tail = self._log[rel:pos] + [(t_s, self._seq, meas)] + self._log[pos:]
+        tail = [*self._log[rel:pos], (t_s, self._seq, meas), *self._log[pos:]]
         del self._log[rel:]
         self._replaying = True
         try:
@@ -437,10 +440,12 @@ class Tracker:
             {u: dict(v) for u, v in self._unit_scores.items()},
             list(self._pending),
             self.datum,
+            self._t_house,
+            self._merge_pending,
         )
 
     def _restore(self, s: tuple) -> None:
-        self._t, X, P, meta, units, scores, pending, self.datum = s
+        self._t, X, P, meta, units, scores, pending, self.datum, self._t_house, self._merge_pending = s
         self._unit_scores = {u: dict(v) for u, v in scores.items()}
         self._X, self._P = X.copy(), P.copy()
         self._meta = [m.copy() for m in meta]
@@ -455,14 +460,17 @@ class Tracker:
             self._apply_gps(meas)
 
     def _advance(self, t_s: float) -> None:
-        """Predict every track to t_s (Eq. 15-16), then delete silent or too uncertain tracks."""
+        """Predict every track to t_s (Eq. 15-16); every housekeeping_period_s also set coasting and
+        delete silent or too uncertain tracks (and ask for a duplicate check)."""
         if self._meta and t_s > self._t:
             dt = t_s - self._t
             self._X, self._P = kalman.predict(self._X, self._P, self.model.F(dt), self.model.Q(dt))
         if t_s > self._t:
             self._t = t_s
-        if not self._meta:
+        if not self._meta or t_s - self._t_house < self.config.housekeeping_period_s:
             return
+        self._t_house = t_s
+        self._merge_pending = True
         cfg = self.config
         sigma2 = np.max(np.diagonal(self._P[:, :3, :3], axis1=1, axis2=2), axis=1)
         keep = np.ones(len(self._meta), dtype=bool)
@@ -512,6 +520,7 @@ class Tracker:
         self._P = np.concatenate([self._P, P[None]])
         self._meta.append(m)
         self.stats["births"] += 1
+        self._merge_pending = True
 
     def _record(self, idx: np.ndarray, hit: np.ndarray, t_s: float, sensor: str,
                 gt_ids: list[str] | None = None) -> None:
@@ -595,7 +604,9 @@ class Tracker:
         new = np.flatnonzero(~explained)
         if new.size:
             self._births_from_detections(fr, cam, new, Z, R)
-        self._merge_duplicates()
+        if self._merge_pending:
+            self._merge_pending = False
+            self._merge_duplicates()
 
     def _births_from_detections(self, fr: CameraFrame, cam: PtzCamera, idx: np.ndarray, Z: np.ndarray,
                                 R: np.ndarray) -> None:
@@ -622,8 +633,8 @@ class Tracker:
         o1 = np.stack([p.origin_m for p in cands])
         d1 = np.stack([p.dir_m for p in cands])
         mid, gap, s1, s2 = triangulate_two_rays(o1, d1, cam.position_m[None], d[None])
-        okm = (gap < cfg.birth_max_ray_gap_m) & (s1 > cfg.birth_min_depth_m) & (s2 > cfg.birth_min_depth_m) & (
-            s1 < cfg.birth_max_depth_m) & (s2 < cfg.birth_max_depth_m)
+        lo, hi = cfg.birth_min_depth_m, cfg.birth_max_depth_m
+        okm = (gap < cfg.birth_max_ray_gap_m) & (s1 > lo) & (s2 > lo) & (s1 < hi) & (s2 < hi)
         if not okm.any():
             return False
         b = int(np.argmin(np.where(okm, gap, np.inf)))
@@ -658,7 +669,8 @@ class Tracker:
             return False
 
         def on_plane(uv, hh=h):
-            return intersect_plane_z(cam.position_m, pixel_rays(cam, uv, fr.pan_rad, fr.tilt_rad, fr.zoom), hh)[0]
+            rays = pixel_rays(cam, uv, fr.pan_rad, fr.tilt_rad, fr.zoom)
+            return intersect_plane_z(cam.position_m, rays, hh)[0]
 
         Ju = numeric_point_jacobian(on_plane, z[None])[0]
         dh = 0.05
@@ -724,7 +736,8 @@ class Tracker:
             alt0 = fix.alt_m if np.isfinite(fix.alt_m) else 0.0
             self.datum = (fix.lat_deg, fix.lon_deg, alt0)
         has_alt = bool(np.isfinite(fix.alt_m))
-        enu = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, fix.alt_m if has_alt else self.datum[2], self.datum)
+        alt = fix.alt_m if has_alt else self.datum[2]
+        enu = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, alt, self.datum)
         if fix.covariance_type == COVARIANCE_TYPE_UNKNOWN:
             C = np.eye(3) * cfg.gps_default_sigma_m**2
         else:

@@ -73,7 +73,7 @@ class TrackerNode(Node):
 
         scenario = p("scenario", "exercise", "Scenario name or YAML path giving camera models and the datum; "
                      "empty for none.")
-        camera_ids = p("camera_ids", [""], "Camera ids to subscribe to (empty entry/list: all of the scenario's).")
+        camera_ids = p("camera_ids", [""], "Camera ids to subscribe to (empty: all of the scenario's).")
         self.discover = p("discover", True, "Also subscribe to /<id>/detections and /gps/<unit>/fix topics "
                           "that appear (checked every discovery_period_s).")
         discovery_period_s = p("discovery_period_s", 1.0, "Topic discovery period, s.", min_value=0.1,
@@ -93,7 +93,7 @@ class TrackerNode(Node):
                                  "highest derivative in x, y (PV: m^2/s^3).", min_value=0.0, max_value=1e3),
             q_vertical_m2_s3=p("q_vertical", d.q_vertical_m2_s3, "Process noise density in z.", min_value=0.0,
                                max_value=1e3),
-            ground_plane=p("ground_plane", d.ground_plane, "Fix z at target_center_height_m (no z estimate)."),
+            ground_plane=p("ground_plane", d.ground_plane, "Fix z at target_center_height_m (no z state)."),
             target_center_height_m=p("target_center_height_m", d.target_center_height_m, "Height of a "
                                      "person's reference point (centre) above ground, m.", min_value=0.0,
                                      max_value=10.0),
@@ -257,7 +257,8 @@ class TrackerNode(Node):
             import dataclasses
 
             base = {f.name: getattr(cam, f.name) for f in dataclasses.fields(cam)}
-            base.update(width_px=int(msg.width), height_px=int(msg.height), principal_point_px=K[:2, 2].copy())
+            base.update(width_px=int(msg.width), height_px=int(msg.height),
+                        principal_point_px=K[:2, 2].copy())
             if msg.distortion_model in ("plumb_bob", "rational_polynomial") and D.size >= 5:
                 base["distortion"] = D[:5].copy()
             self.tracker.add_camera(type(cam)(**base))

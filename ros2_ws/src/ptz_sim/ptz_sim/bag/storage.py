@@ -9,12 +9,20 @@ corrupt file) stops that file: what was read before it is kept, the error is ret
 from __future__ import annotations
 
 import sqlite3
+import struct
+import zlib
 from dataclasses import dataclass, field
+from io import BytesIO
 from pathlib import Path
 
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Metadata, Schema, Statistics
-from mcap.stream_reader import StreamReader
+from mcap.records import Channel, Chunk, Message, Metadata, Schema, Statistics
+from mcap.stream_reader import CRCValidationError, StreamReader
+
+_RECORD_HEAD = struct.Struct("<BQ")  # opcode, length
+_MESSAGE_HEAD = struct.Struct("<HIQQ")  # channel id, sequence, log time, publish time
+_OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE = 0x03, 0x04, 0x05
 
 
 @dataclass
@@ -90,27 +98,73 @@ def read_sqlite3(path: Path) -> StorageContent:
     return out
 
 
+def _chunk_bytes(chunk: Chunk) -> bytes:
+    """Decompressed content of a chunk, CRC-checked when the writer stored a CRC."""
+    if chunk.compression == "zstd":
+        import zstandard
+
+        data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+    elif chunk.compression == "lz4":
+        import lz4.frame
+
+        data = lz4.frame.decompress(chunk.data)
+    elif chunk.compression == "":
+        data = bytes(chunk.data)
+    else:
+        raise McapError(f"unsupported chunk compression {chunk.compression!r}")
+    if chunk.uncompressed_crc != 0 and zlib.crc32(data) != chunk.uncompressed_crc:
+        raise CRCValidationError(chunk.uncompressed_crc, zlib.crc32(data), chunk)
+    return data
+
+
 def read_mcap(path: Path) -> StorageContent:
-    """Read an MCAP file record by record (no summary needed, so truncated files still give data)."""
+    """Read an MCAP file record by record (no summary needed, so truncated files still give data).
+
+    Chunks are split with struct over the decompressed bytes (the mcap library parses each record
+    in Python, ~3x slower); schema and channel records inside chunks use the library's parsers.
+    """
     out = StorageContent(path)
     schemas: dict[int, str] = {}
+    messages = out.messages
+
+    def on_record(rec: object) -> None:
+        if isinstance(rec, Message):
+            messages.append((rec.channel_id, rec.log_time, rec.data))
+        elif isinstance(rec, Channel):
+            typ = schemas.get(rec.schema_id, "")
+            out.topics[rec.id] = StorageTopic(
+                rec.topic, normalize_type(typ), rec.message_encoding,
+                rec.metadata.get("offered_qos_profiles", ""), rec.metadata.get("topic_type_hash", ""))
+        elif isinstance(rec, Schema):
+            schemas[rec.id] = rec.name
+        elif isinstance(rec, Statistics):
+            out.declared_count = rec.message_count
+        elif isinstance(rec, Metadata) and rec.name == "rosbag2":
+            out.embedded_metadata = rec.metadata.get("serialized_metadata")
+
     try:
         with path.open("rb") as fh:
-            reader = StreamReader(fh, validate_crcs=True)
+            reader = StreamReader(fh, emit_chunks=True, validate_crcs=True)
             for rec in reader.records:
-                if isinstance(rec, Message):
-                    out.messages.append((rec.channel_id, rec.log_time, rec.data))
-                elif isinstance(rec, Channel):
-                    typ = schemas.get(rec.schema_id, "")
-                    out.topics[rec.id] = StorageTopic(
-                        rec.topic, normalize_type(typ), rec.message_encoding,
-                        rec.metadata.get("offered_qos_profiles", ""), rec.metadata.get("topic_type_hash", ""))
-                elif isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Statistics):
-                    out.declared_count = rec.message_count
-                elif isinstance(rec, Metadata) and rec.name == "rosbag2":
-                    out.embedded_metadata = rec.metadata.get("serialized_metadata")
+                if not isinstance(rec, Chunk):
+                    on_record(rec)
+                    continue
+                data = _chunk_bytes(rec)
+                pos, n = 0, len(data)
+                while pos < n:
+                    op, length = _RECORD_HEAD.unpack_from(data, pos)
+                    pos += 9
+                    end = pos + length
+                    if end > n:
+                        raise McapError(f"a record overruns its chunk ({end} > {n} bytes)")
+                    if op == _OP_MESSAGE:
+                        channel_id, _, log_time, _ = _MESSAGE_HEAD.unpack_from(data, pos)
+                        messages.append((channel_id, log_time, data[pos + 22:end]))
+                    elif op == _OP_CHANNEL:
+                        on_record(Channel.read(ReadDataStream(BytesIO(data[pos:end]))))
+                    elif op == _OP_SCHEMA:
+                        on_record(Schema.read(ReadDataStream(BytesIO(data[pos:end]))))
+                    pos = end
     except (McapError, ValueError, EOFError, OSError, MemoryError, KeyError) as exc:
         what = type(exc).__name__
         detail = str(exc) or "unexpected end of file"

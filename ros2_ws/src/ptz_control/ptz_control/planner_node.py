@@ -1,0 +1,403 @@
+"""planner_node: thin ROS adapter over the Ilie-Welch planner core (ptz_control.api.Planner).
+
+In:  /tracks (ptz_msgs/TrackArray): the tracker's estimates (the ROIs);
+     /<camera_id>/ptz/state (ptz_msgs/PtzState) for every camera of the scenario.
+Out: /<camera_id>/ptz/command (ptz_msgs/PtzCommand) when a planned step starts;
+     /plan (ptz_msgs/NetworkPlan) every cycle; /plan/markers (visualization_msgs/MarkerArray: fields of
+     view, green capturing / blue transitioning, agencies as discs); /diagnostics (cycle time, plans
+     evaluated, mode used, metric, rejected inputs).
+Cameras whose state is older than state_timeout_s are left out of planning until they report again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point
+from rclpy.node import Node
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ptz_common import params
+from ptz_common.conversions import ptz_setting_msg, s_to_stamp
+from ptz_common.diagnostics import NodeHealth
+from ptz_common.node_main import run_node
+from ptz_control import api
+from ptz_control.context import Occluders
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
+from ptz_control.tasks import EntryZoneSpec
+from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
+
+MODE_ENUM = {
+    "heuristic": NetworkPlan.SEARCH_HEURISTIC,
+    "selective": NetworkPlan.SEARCH_SELECTIVE,
+    "exhaustive": NetworkPlan.SEARCH_EXHAUSTIVE,
+}
+
+
+def roi_from_track(t: Track, gps_period_steps: int, gps_sigma_m: float) -> ROIEstimate | None:
+    """Track -> ROIEstimate, or None when malformed (non-finite, non-symmetric or negative variance)."""
+    x = np.array([t.position.x, t.position.y, t.position.z, t.velocity.x, t.velocity.y, t.velocity.z])
+    P = np.asarray(t.covariance, dtype=float).reshape(6, 6)
+    if not t.id or not np.all(np.isfinite(x)) or not np.all(np.isfinite(P)):
+        return None
+    P = 0.5 * (P + P.T)
+    if np.any(np.diag(P) <= 0.0):
+        return None
+    return ROIEstimate(t.id, x, P, gps_period_steps=gps_period_steps, gps_sigma_m=gps_sigma_m)
+
+
+def state_from_msg(msg: PtzState) -> CameraState | None:
+    """PtzState -> CameraState (None if its setting is not finite)."""
+    c, g = msg.current, msg.goal
+    vals = [c.pan_rad, c.tilt_rad, c.zoom]
+    if not all(math.isfinite(v) for v in vals) or c.zoom < 1.0:
+        return None
+    moving = msg.mode == PtzState.MODE_TRANSITIONING
+    goal = (g.pan_rad, g.tilt_rad, g.zoom) if moving and g.zoom >= 1.0 else None
+    return CameraState(
+        msg.camera_id,
+        *map(float, vals),
+        transitioning=moving,
+        time_to_goal_s=float(msg.time_to_goal_s),
+        goal=goal,
+    )
+
+
+def step_msg(step: Step, t0_s: float, dt_s: float, hfov_rad: float) -> PlanStep:
+    m = PlanStep()
+    m.setting = ptz_setting_msg(step.pan_rad, step.tilt_rad, step.zoom, hfov_rad)
+    m.transition_start = s_to_stamp(t0_s + max(step.transition_start, 0) * dt_s)
+    m.dwell_start = s_to_stamp(t0_s + max(step.dwell_start, 0) * dt_s)
+    m.dwell_end = s_to_stamp(t0_s + max(step.dwell_end, 0) * dt_s)
+    m.agency_id = step.agency_id or ""
+    m.purpose = int(step.purpose)
+    return m
+
+
+class PlannerNode(Node):
+    """Parameters -> PlannerConfig; /tracks + ptz/state -> Planner.step every cycle -> commands, plan."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("planner", **kwargs)
+        self.health = h = NodeHealth(self)
+        d = PlannerConfig()
+
+        def p(name, default, desc, **kw):
+            return params.declare(self, name, default, desc, health=h, **kw)
+
+        scenario = p(
+            "scenario", "exercise", "Scenario name or YAML path: camera models, occluders, entry zones."
+        )
+        policy = p("policy", "ilie_welch", "Planning policy.", choices=["ilie_welch", "static", "random"])
+        cfg = PlannerConfig(
+            dt_s=p(
+                "cycle_period_s", d.dt_s, "Planning cycle (tick) period, s.", min_value=0.1, max_value=10.0
+            ),
+            horizon_steps=p(
+                "horizon_steps", d.horizon_steps, "Planning horizon H in cycles.", min_value=2, max_value=60
+            ),
+            min_dwell_steps=p(
+                "min_dwell_steps",
+                d.min_dwell_steps,
+                "Uninterruptible dwell, cycles.",
+                min_value=1,
+                max_value=30,
+            ),
+            max_dwell_steps=p(
+                "max_dwell_steps",
+                d.max_dwell_steps,
+                "Longest capture explored, cycles.",
+                min_value=1,
+                max_value=60,
+            ),
+            occlusion_threshold=p(
+                "occlusion_threshold",
+                d.occlusion_threshold,
+                "Visibility below which a surrogate cube is occluded.",
+                min_value=0.0,
+                max_value=1.0,
+            ),
+            cluster_diameter_m=p(
+                "cluster_diameter_m",
+                d.cluster_diameter_m,
+                "Agency diameter D, m.",
+                min_value=0.5,
+                max_value=500.0,
+            ),
+            cluster_hysteresis=p(
+                "cluster_hysteresis",
+                d.cluster_hysteresis,
+                "Split only beyond D (1 + this).",
+                min_value=0.0,
+                max_value=2.0,
+            ),
+            search_mode=p(
+                "search_mode",
+                d.search_mode,
+                "Local planning exploration.",
+                choices=["heuristic", "selective", "exhaustive"],
+            ),
+            budget_s=p(
+                "budget_s",
+                d.budget_s,
+                "Compute budget per cycle, s (cheaper mode beyond).",
+                min_value=0.01,
+                max_value=60.0,
+            ),
+            global_period_cycles=p(
+                "global_period_cycles",
+                d.global_period_cycles,
+                "Global assignment every N cycles.",
+                min_value=1,
+                max_value=100,
+            ),
+            max_range_m=p("max_range_m", d.max_range_m, "IsClose range, m.", min_value=1.0, max_value=1e4),
+        )
+        cfg = cfg.with_(max_dwell_steps=max(cfg.max_dwell_steps, cfg.min_dwell_steps))
+        self.gps_period_steps = p(
+            "gps_period_steps",
+            1,
+            "Expected GPS fix period per ROI in cycles for the metric's prediction (0: no GPS).",
+            min_value=0,
+            max_value=100,
+        )
+        self.gps_sigma_m = p(
+            "gps_sigma_m", 1.5, "Expected GPS noise sigma, m.", min_value=0.01, max_value=100.0
+        )
+        self.state_timeout_s = p(
+            "state_timeout_s",
+            2.0,
+            "A camera whose ptz/state is older is not planned.",
+            min_value=0.1,
+            max_value=60.0,
+        )
+        self.track_timeout_s = p(
+            "track_timeout_s",
+            3.0,
+            "Ignore a /tracks message older than this, s.",
+            min_value=0.1,
+            max_value=60.0,
+        )
+        use_zones = p("entry_zones", True, "Survey the scenario's entry zones as static ROIs (section 5.4).")
+        follow = p("follow_track_id", "", "Track id to follow (importance follow_importance); empty: none.")
+        follow_u = p(
+            "follow_importance", 10.0, "Importance of the followed track.", min_value=1.0, max_value=1e3
+        )
+        zone_u = p(
+            "entry_zone_importance", 0.3, "Importance of entry-zone ROIs.", min_value=0.0, max_value=100.0
+        )
+
+        from ptz_core.scenario import load_scenario
+
+        sc = load_scenario(scenario)
+        self.cameras = {c.id: c.model for c in sc.cameras}
+        ext = np.asarray(sc.extent_m, float)
+        center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
+        zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in sc.entry_zones] if use_zones else []
+        self.config = cfg
+        self.planner = api.Planner(
+            list(self.cameras.values()),
+            Occluders.from_boxes(sc.occluders),
+            cfg,
+            policy,
+            scene_center_m=center,
+            entry_zones=zones,
+            entry_zone_importance=zone_u,
+            follow_id=follow or None,
+            follow_importance=follow_u,
+        )
+        self.policy_name = policy
+        self.states: dict[str, tuple[float, CameraState]] = {}
+        self.tracks: TrackArray | None = None
+        self.tracks_rx_s = -1e9
+        self.step_index: dict[str, int] = {}
+        self.cmd_pubs = {
+            cid: self.create_publisher(PtzCommand, f"/{cid}/ptz/command", 10) for cid in self.cameras
+        }
+        for cid in self.cameras:
+            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m), 10)
+        self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
+        self.plan_pub = self.create_publisher(NetworkPlan, "/plan", 10)
+        self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
+        self.timer = self.create_timer(cfg.dt_s, self._cycle)
+        self.last_result: PlanResult | None = None
+        h.set_value("policy", policy)
+        h.set_value("cameras_known", len(self.cameras))
+
+    # ------------------------------------------------------------------ inputs
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_state(self, cid: str, msg: PtzState) -> None:
+        if msg.camera_id and msg.camera_id != cid:
+            self.health.reject("state_wrong_camera", f"{msg.camera_id} on /{cid}/ptz/state")
+            return
+        st = state_from_msg(msg)
+        if st is None:
+            self.health.reject("state_malformed", f"/{cid}/ptz/state")
+            return
+        self.states[cid] = (
+            self._now_s(),
+            CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal),
+        )
+
+    def _on_tracks(self, msg: TrackArray) -> None:
+        self.tracks = msg
+        self.tracks_rx_s = self._now_s()
+
+    # ------------------------------------------------------------------ cycle
+    def _cycle(self) -> None:
+        t0 = time.perf_counter()
+        now = self._now_s()
+        live = [cid for cid, (t_rx, _) in self.states.items() if now - t_rx <= self.state_timeout_s]
+        live = [c for c in self.cameras if c in live]
+        rois: list[ROIEstimate] = []
+        if self.tracks is not None and now - self.tracks_rx_s <= self.track_timeout_s:
+            for t in self.tracks.tracks:
+                if t.status == Track.STATUS_TENTATIVE:
+                    continue
+                r = roi_from_track(t, self.gps_period_steps, self.gps_sigma_m)
+                if r is None:
+                    self.health.reject("track_malformed", t.id)
+                    continue
+                rois.append(r)
+        if not live:
+            self.health.set_value("cameras_planned", 0)
+            return
+        try:
+            res = self.planner.step(
+                now, rois, {c: self.states[c][1] for c in live}, cameras=[self.cameras[c] for c in live]
+            )
+        except Exception as exc:  # noqa: BLE001 - never let a bad cycle kill the node
+            self.health.reject("planning_error", repr(exc))
+            return
+        self.last_result = res
+        for cid, step in res.commands.items():
+            self._command(cid, step, now)
+        self.plan_pub.publish(self._plan_msg(res, now))
+        self.marker_pub.publish(self._markers(res, live))
+        h = self.health
+        h.count("cycles")
+        h.count("plans_evaluated", res.plans_evaluated)
+        h.set_value("cycle_time_s", f"{time.perf_counter() - t0:.4f}")
+        h.set_value("mode_used", res.mode_used)
+        h.set_value("budget_fallback", res.budget_fallback)
+        h.set_value("metric_m", f"{res.metric:.4f}")
+        h.set_value("cameras_planned", len(live))
+        h.set_value("rois", len(rois))
+        if res.budget_fallback:
+            h.count("budget_fallbacks")
+
+    def _command(self, cid: str, step: Step, now: float) -> None:
+        cam = self.cameras[cid]
+        m = PtzCommand()
+        m.header.stamp = s_to_stamp(now)
+        m.header.frame_id = "map"
+        m.camera_id = cid
+        hfov = float(cam.hfov_rad(step.zoom))
+        m.goal = ptz_setting_msg(step.pan_rad, step.tilt_rad, step.zoom, hfov)
+        m.step = step_msg(step, now, self.config.dt_s, hfov)
+        self.step_index[cid] = self.step_index.get(cid, -1) + 1
+        m.step_index = self.step_index[cid]
+        self.cmd_pubs[cid].publish(m)
+        self.health.count("commands")
+
+    def _plan_msg(self, res: PlanResult, now: float) -> NetworkPlan:
+        m = NetworkPlan()
+        m.header.stamp = s_to_stamp(now)
+        m.header.frame_id = "map"
+        m.policy = res.policy
+        for a in res.agencies:
+            am = Agency()
+            am.id = a.id
+            am.member_track_ids = list(a.members)
+            am.camera_ids = list(a.camera_ids)
+            am.centroid = Point(x=float(a.centroid_m[0]), y=float(a.centroid_m[1]), z=float(a.centroid_m[2]))
+            am.diameter_m = float(a.diameter_m)
+            m.agencies.append(am)
+        for cid, plan in res.plans.items():
+            cp = CameraPlan()
+            cp.camera_id = cid
+            cp.agency_id = plan.agency_id or ""
+            cam = self.cameras[cid]
+            cp.steps = [step_msg(s, now, self.config.dt_s, float(cam.hfov_rad(s.zoom))) for s in plan.steps]
+            m.plans.append(cp)
+        m.metric = float(res.metric)
+        m.horizon_s = self.config.horizon_steps * self.config.dt_s
+        m.search_mode_requested = MODE_ENUM.get(res.mode_requested, NetworkPlan.SEARCH_NONE)
+        m.search_mode_used = (
+            MODE_ENUM.get(res.mode_used, NetworkPlan.SEARCH_NONE)
+            if self.policy_name == "ilie_welch"
+            else NetworkPlan.SEARCH_NONE
+        )
+        m.budget_fallback = bool(res.budget_fallback)
+        m.global_assignment_ran = bool(res.global_assignment_ran)
+        m.plans_evaluated = int(res.plans_evaluated)
+        m.compute_time_s = float(res.compute_time_s)
+        return m
+
+    def _markers(self, res: PlanResult, live: list[str]) -> MarkerArray:
+        out = MarkerArray()
+        life = Duration(sec=int(self.config.dt_s * 2), nanosec=0)
+        clear = Marker()
+        clear.action = Marker.DELETEALL
+        out.markers.append(clear)
+        for i, cid in enumerate(live):
+            cam = self.cameras[cid]
+            plan = res.plans.get(cid)
+            step = plan.step_at(0) if plan else None
+            st = self.states[cid][1]
+            pan, tilt, zoom = (st.pan_rad, st.tilt_rad, st.zoom)
+            mk = Marker()
+            mk.header.frame_id = "map"
+            mk.ns, mk.id, mk.type, mk.action = "fov", i, Marker.LINE_LIST, Marker.ADD
+            mk.scale.x = 0.08
+            capturing = not st.transitioning and not (step is not None and step.dwell_start > 0)
+            mk.color = (
+                ColorRGBA(r=0.1, g=0.9, b=0.1, a=0.9) if capturing else ColorRGBA(r=0.2, g=0.4, b=1.0, a=0.9)
+            )
+            mk.lifetime = life
+            R = cam.R_cam_map(pan, tilt)  # map -> optical
+            th, tv = math.tan(float(cam.hfov_rad(zoom)) / 2), math.tan(float(cam.vfov_rad(zoom)) / 2)
+            o = cam.position_m
+            corners = [
+                o + 30.0 * (R.T @ np.array([sx * th, sy * tv, 1.0]))
+                for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+            ]
+            for k, c in enumerate(corners):
+                mk.points += [
+                    Point(x=float(o[0]), y=float(o[1]), z=float(o[2])),
+                    Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
+                ]
+                n = corners[(k + 1) % 4]
+                mk.points += [
+                    Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
+                    Point(x=float(n[0]), y=float(n[1]), z=float(n[2])),
+                ]
+            out.markers.append(mk)
+        for j, a in enumerate(res.agencies):
+            mk = Marker()
+            mk.header.frame_id = "map"
+            mk.ns, mk.id, mk.type, mk.action = "agency", j, Marker.CYLINDER, Marker.ADD
+            mk.pose.position = Point(x=float(a.centroid_m[0]), y=float(a.centroid_m[1]), z=0.05)
+            mk.pose.orientation.w = 1.0
+            dia = max(1.0, a.diameter_m + 1.0)
+            mk.scale.x = mk.scale.y = dia
+            mk.scale.z = 0.1
+            g = 0.3 + 0.6 * ((j * 0.37) % 1.0)
+            mk.color = ColorRGBA(r=g, g=g, b=g, a=0.5)
+            mk.lifetime = life
+            out.markers.append(mk)
+        return out
+
+
+def main(args=None) -> int:
+    return run_node(PlannerNode, args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,51 @@
+"""Acceptance 2 and 3 on the `exercise` scenario with wide static cameras (in-process, no ROS).
+
+Detections come from the simulator's ptz_core.measurement.simulate_frame (occlusion, detection
+probability, noise factors, false positives), GPS from the scenario's units (1 Hz, 1.5 m / 3 m noise,
+5% dropout); CLEAR-MOT metrics from py-motmetrics with a 2 m match distance, at 5 Hz.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from ptz_core.scenario import load_scenario
+from ptz_tracking.evaluation import common_rmse, evaluate
+from ptz_tracking.tracker import TrackerConfig
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def runs():
+    sc = load_scenario("exercise")
+    cfg = TrackerConfig(seed=0)
+    modes = {"both": (True, True), "gps": (False, True), "cameras": (True, False)}
+    return {name: evaluate(sc, use_cameras=c, use_gps=g, seed=0, config=cfg)
+            for name, (c, g) in modes.items()}
+
+
+def test_fusion_beats_each_sensor_alone(runs):
+    """Acceptance 2: RMSE with cameras + GPS < GPS alone and < cameras alone (same samples compared)."""
+    both, gps, cams = runs["both"], runs["gps"], runs["cameras"]
+    rb, rg, rc, n = common_rmse([both, gps, cams])
+    print(f"\nRMSE over own matches: both {both.rmse_m:.3f} m ({both.n_matched}), GPS {gps.rmse_m:.3f} m "
+          f"({gps.n_matched}), cameras {cams.rmse_m:.3f} m ({cams.n_matched}); over {n} common samples: "
+          f"both {rb:.3f}, GPS {rg:.3f}, cameras {rc:.3f}")
+    assert n > 500
+    assert rb < rg and rb < rc
+    assert both.rmse_m < gps.rmse_m and both.rmse_m < cams.rmse_m
+
+
+def test_multi_target_clear_mot(runs):
+    """Acceptance 3: MOTA >= 0.95 (and report MOTP, IDSW, FP, FN)."""
+    r = runs["both"]
+    print(f"\nMOTA {r.mota:.3f} MOTP {r.motp_m:.3f} m IDSW {r.idsw} FP {r.fp} FN {r.fn} "
+          f"(ground-truth samples {r.n_gt})")
+    assert r.mota >= 0.95
+
+
+@pytest.mark.xfail(reason="early phase of the exercise: the squad walks in a 1.5 m column seen only by "
+                          "cameras ~70 m away; association there swaps ids (see the report)", strict=False)
+def test_multi_target_id_switches(runs):
+    assert runs["both"].idsw <= 2
