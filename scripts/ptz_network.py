@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -58,6 +59,8 @@ class NodeSpec:
     extra_args: list[str] = field(default_factory=list)
     ros_args: list[str] = field(default_factory=list)
     critical: bool = True  # the run fails when this node cannot be kept running
+    stage: int = 0  # nodes of one stage start together; a stage starts when the previous one is up
+    ends_run: bool = False  # a finite node (replay): its clean exit ends the run, a failed one fails it
 
     @property
     def fqn(self) -> str:
@@ -172,7 +175,8 @@ class GraphProbe:
         from rosgraph_msgs.msg import Clock
 
         self._rclpy = rclpy
-        rclpy.init(args=None)
+        # The orchestrator handles Ctrl-C itself (it must stop the nodes first), so rclpy must not.
+        rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node("ptz_orchestrator")
         self.sim_time_s: float | None = None
         if use_sim_time:
@@ -199,9 +203,10 @@ class GraphProbe:
         return False
 
     def close(self) -> None:
+        self._rclpy.try_shutdown()  # ends the spin thread with ExternalShutdownException
+        self._thread.join(timeout=5.0)
         self._executor.shutdown(timeout_sec=2.0)
         self.node.destroy_node()
-        self._rclpy.try_shutdown()
 
 
 class Progress:
@@ -251,15 +256,20 @@ class Graph:
         self.quiet = quiet
         self.probe: GraphProbe | None = None
         self.failure: str | None = None
+        self.finished = False
 
     def start(self) -> None:
         self.probe = GraphProbe(self.use_sim_time)
-        for spec in self.specs:
-            sup = Supervised(spec, self.run_dir, self.env, self.max_restarts, self.quiet)
-            self.procs.append(sup)
-            log(f"starting {spec.fqn} ({spec.package}/{spec.executable})")
-            sup.start()
-            self._wait_up(sup)
+        for stage in sorted({s.stage for s in self.specs}):
+            started = []
+            for spec in (s for s in self.specs if s.stage == stage):
+                sup = Supervised(spec, self.run_dir, self.env, self.max_restarts, self.quiet)
+                self.procs.append(sup)
+                log(f"starting {spec.fqn} ({spec.package}/{spec.executable})")
+                sup.start()
+                started.append(sup)
+            for sup in started:
+                self._wait_up(sup)
 
     def _wait_up(self, sup: Supervised) -> None:
         deadline = time.monotonic() + self.start_timeout_s
@@ -275,11 +285,19 @@ class Graph:
         log(f"{sup.spec.fqn} is up")
 
     def supervise_once(self) -> bool:
-        """Restart crashed nodes (bounded); False once a critical node is beyond its restarts."""
+        """Restart crashed nodes (bounded); False once the run is over (finished or failed)."""
         for sup in self.procs:
             code = sup.poll()
             if code is None or sup.stopping:
                 continue
+            if sup.spec.ends_run:
+                sup.stopping = True
+                if code == 0:
+                    log(f"{sup.spec.fqn} finished")
+                    self.finished = True
+                else:
+                    self.failure = f"{sup.spec.fqn} exited with code {code}"
+                return False
             if sup.restarts < self.max_restarts:
                 sup.restarts += 1
                 log(f"{sup.spec.fqn} exited with code {code}; restarting it "
@@ -314,7 +332,7 @@ def scenario_info(scenario: str, seed: int) -> tuple[list[str], float]:
     from ptz_core.scenario import load_scenario
 
     sc = load_scenario(scenario, seed=seed)
-    return [c.camera_id for c in sc.cameras], float(sc.duration_s)
+    return [c.id for c in sc.cameras], float(sc.duration_s)
 
 
 def _user_param_files(args: argparse.Namespace) -> list[Path]:
@@ -358,15 +376,17 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             "publish_clock": sim_time, "use_sim_time": False}), "world.yaml", args, overrides))
         for cam in cameras:
             specs.append(_finish(NodeSpec("driver", "ptz_sim", "camera_driver_node", namespace=f"/{cam}",
+                                          stage=1,
                                           params={**common, "scenario": args.scenario, "seed": args.seed,
                                                   "camera_id": cam}),
                                  "camera_driver.yaml", args, overrides))
-    specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node",
+    specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
                                   params={**common, "scenario": args.scenario}),
                          "tracker.yaml", args, overrides))
     if with_planner:
-        specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node",
-                                      params={**common, "scenario": args.scenario, "policy": args.policy}),
+        specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
+                                      params={**common, "scenario": args.scenario, "policy": args.policy,
+                                              "search_mode": args.search_mode}),
                              "planner.yaml", args, overrides))
     return specs
 
@@ -394,14 +414,14 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
         t_sim0: float | None = None
         while not interrupted:
             if not graph.supervise_once():
-                code = 1
+                code = 0 if graph.finished and not graph.failure else 1
                 break
             if duration_s:
                 if use_sim_time:
                     now = graph.probe.sim_time_s  # type: ignore[union-attr]
                     if now is not None and t_sim0 is None:
                         t_sim0 = now
-                    done = 0.0 if now is None or t_sim0 is None else now
+                    done = 0.0 if now is None or t_sim0 is None else now - t_sim0
                 else:
                     done = time.monotonic() - t_wall0
                 progress.update(done)  # type: ignore[union-attr]
@@ -449,17 +469,24 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def recorder_spec(args: argparse.Namespace) -> NodeSpec:
-    params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario}
-    if args.topics:
-        params["topics"] = list(args.topics)
-    return NodeSpec("recorder", "ptz_sim", "record_node", params=params)
+    params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario,
+                              "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live"}
+    names = [t for t in args.topics or [] if re.fullmatch(r"[A-Za-z0-9_/~]+", t)]
+    patterns = [t for t in args.topics or [] if t not in names]
+    if names:
+        params["topics"] = names
+    if patterns:
+        params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
+    if not names and not patterns:
+        params["all_topics"] = True
+    return NodeSpec("recorder", "ptz_sim", "record_node", params=params, stage=-1)
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     args.rate_sim = True
-    specs = [NodeSpec("replay", "ptz_sim", "replay_node",
-                      params={"bag": str(Path(args.bag).resolve()), "rate": float(args.rate),
-                              "publish_clock": True})]
+    specs = [NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
+                      params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
+                              "publish_clock": True, "exit_on_end": True})]
     specs += compose(args, with_sim=False, with_planner=args.with_planner)
     for s in specs[1:]:
         s.params["use_sim_time"] = True
@@ -484,8 +511,11 @@ def build_parser() -> argparse.ArgumentParser:
     def graph_opts(sp: argparse.ArgumentParser, sim: bool) -> None:
         sp.add_argument("--scenario", default="exercise", help="built-in name or scenario YAML path")
         sp.add_argument("--seed", type=int, default=0)
-        sp.add_argument("--policy", default="ilie_welch_selective",
-                        help="planner policy (planner node's `policy` parameter)")
+        sp.add_argument("--policy", default="ilie_welch",
+                        help="planner policy (the planner node's `policy` parameter)")
+        sp.add_argument("--search-mode", default="selective",
+                        choices=["heuristic", "selective", "exhaustive"],
+                        help="local planning exploration of the ilie_welch policy")
         sp.add_argument("--duration", type=float, default=None,
                         help="stop after this many seconds of (sim) time; default: the scenario's")
         if sim:

@@ -20,13 +20,15 @@ def exercise():
 
 
 def test_active_control_beats_static_cameras(exercise):
-    n = 30
+    # the first 40 s (approach and danger-zone crossing); the full 170 s run is in
+    # bench/bench_planner_modes.py (there too active < static)
+    n = 40
     cfg = PlannerConfig(budget_s=1e9)
     active = offline.run_loop(
-        exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n, t0_s=20.0
+        exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n, t0_s=0.0
     )
     static = offline.run_loop(
-        exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=20.0
+        exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=0.0
     )
     m_active = np.mean([r.result.metric for r in active])
     m_static = np.mean([r.result.metric for r in static])

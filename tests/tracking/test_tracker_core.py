@@ -128,7 +128,9 @@ def test_gps_edge_cases():
     unk.covariance_type, unk.cov_enu_m2 = COVARIANCE_TYPE_UNKNOWN, np.zeros((3, 3))
     assert tr.add_gps_fix(unk) is None
     (t,) = tr.tracks()
-    np.testing.assert_allclose(np.sqrt(np.diag(t.covariance)[:3]), TrackerConfig().gps_default_sigma_m)
+    sig = np.sqrt(np.diag(t.covariance)[:3])
+    np.testing.assert_allclose(sig[:2], TrackerConfig().gps_default_sigma_m)
+    assert sig[2] < TrackerConfig().center_height_sigma_m  # altitude fused with the centre-height prior
     # a 2D fix (NaN altitude) updates x, y only
     w.step(1.0)
     twod = w.gps(0)
@@ -147,7 +149,11 @@ def test_datum_from_first_fix():
     fix = w.gps(0)
     tr.add_gps_fix(fix)
     assert tr.datum == pytest.approx((fix.lat_deg, fix.lon_deg, fix.alt_m))
-    np.testing.assert_allclose(tr.tracks()[0].position_m, 0.0, atol=1e-6)
+    p = tr.tracks()[0].position_m
+    np.testing.assert_allclose(p[:2], 0.0, atol=1e-6)  # the fix is the origin of the map
+    # z: GPS altitude 0 (the datum) fused with the centre-height prior, weighted by their variances
+    vh, vg = TrackerConfig().center_height_sigma_m ** 2, w.gps_sigma_m**2
+    assert p[2] == pytest.approx(TrackerConfig().target_center_height_m * vg / (vh + vg), abs=1e-6)
 
 
 def test_out_of_order_within_lag_equals_in_order():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -134,7 +135,16 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
     ros.wait_until(lambda: len([t for t in node.tracker.tracks() if t.status == STATUS_CONFIRMED]) == 2, 10.0,
                    "two confirmed tracks")
     feeder.timer.cancel()
-    ros.wait_until(lambda: feeder.timer.is_canceled(), 1.0, "feeder stopped")
+    # let frames still queued in the subscriptions drain (they would be replayed, changing the state)
+    seen = {"n": -1, "t": time.monotonic()}
+
+    def quiet():
+        n = node.tracker.stats["frames"] + node.tracker.stats["gps_fixes"]
+        if n != seen["n"]:
+            seen.update(n=n, t=time.monotonic())
+        return time.monotonic() - seen["t"] > 0.5
+
+    ros.wait_until(quiet, 5.0, "no more good input arriving")
     ids0, x0, P0, t0 = node.tracker.state_arrays()
     rng = np.random.default_rng(5)
     now = t0
@@ -159,3 +169,24 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
     assert ids1 == ids0 and t1 == t0
     np.testing.assert_array_equal(x1, x0)
     np.testing.assert_array_equal(P1, P0)
+
+
+def test_node_executable_with_config_file_publishes(ros):
+    """The installed entry point starts with config/tracker.yaml and publishes /tracks and /diagnostics."""
+    from pathlib import Path
+
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    cfg = Path(__file__).resolve().parents[2] / "ros2_ws/src/ptz_tracking/config/tracker.yaml"
+    probe = ros.make_node("probe")
+    tracks = ros.collect(probe, TrackArray, "/tracks")
+    diags = ros.collect(probe, DiagnosticArray, "/diagnostics")
+    proc = ros.launch("ptz_tracking", "tracker_node", param_files=[cfg])
+    try:
+        tracks.wait_for(3, timeout_s=20.0)
+        ros.wait_until(lambda: any(s.name.endswith("tracker") for m in diags.messages for s in m.status),
+                       10.0, "tracker diagnostics")
+        assert proc.alive()
+    except BaseException:
+        print(proc.output())
+        raise

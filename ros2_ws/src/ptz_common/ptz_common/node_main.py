@@ -25,6 +25,9 @@ def run_node(node_factory: Callable[[], Node], args: Sequence[str] | None = None
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: BLE001 - report why the node stopped, exit non-zero
+        if not rclpy.ok():
+            # Errors raised while the context is shutting down (Ctrl-C mid-callback) are a clean stop.
+            return code
         if node is not None:
             node.get_logger().fatal(f"stopped by an unexpected error: {exc!r}")
         else:

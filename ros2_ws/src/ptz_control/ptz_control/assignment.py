@@ -220,17 +220,35 @@ def agency_metrics_batch(
 ) -> np.ndarray:
     """Metric({a}, P_a) of one agency for K alternative sets of its cameras' plans (Algorithm 1 over
     the agency's ROIs, only the agency's cameras measuring): rows[k] maps camera id -> plan."""
+    return agencies_metrics(ctx, [(roi_idx, row) for row in rows], holds)
+
+
+def agencies_metrics(
+    ctx: PlanningContext,
+    rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
+    holds: dict[str, np.ndarray],
+) -> np.ndarray:
+    """Metric({a}, P_a) for K (agency ROIs, {camera id: plan}) rows, all in one metric call: every row
+    is evaluated on the union of the rows' ROIs and only its own agency's ROIs are summed (filters
+    that no row camera measures are identical across rows and computed once by metric.evaluate)."""
     ids = ctx.camera_ids
     K = len(rows)
+    if K == 0:
+        return np.zeros(0)
+    used = sorted({r for rr, _ in rows for r in rr})
+    pos = {r: i for i, r in enumerate(used)}
     S = np.empty((K, len(ids), ctx.H, 3))
     cap = np.zeros((K, len(ids), ctx.H), dtype=bool)
-    for k, row in enumerate(rows):
+    mask = np.zeros((K, len(used)))
+    for k, (rr, row) in enumerate(rows):
+        mask[k, [pos[r] for r in rr]] = 1.0
         for j, c in enumerate(ids):
             if c in row:
                 S[k, j], cap[k, j] = row[c].timeline(ctx.H, holds[c])
             else:
                 S[k, j] = holds[c]
-    return metric.evaluate_with(ctx, list(roi_idx), np.arange(len(ids)), S, cap)
+    per = metric.evaluate_with(ctx, used, np.arange(len(ids)), S, cap, per_roi=True)
+    return (per * mask).sum(axis=1)
 
 
 def greedy_assignment(
@@ -300,26 +318,28 @@ def greedy_assignment(
         base_m: dict[str, float] = {}
         without: dict[tuple[str, str], float] = {}
         with_c: dict[tuple[str, str], float] = {}
+        rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]] = []
+        keys: list[tuple[str, str, str]] = []
         for a, rois in agency_rois.items():
             base = members(a, assign, p_greedy)
-            rows = [base]
-            keys: list[tuple[str, str, str]] = [("base", "", a)]
+            rows.append((rois, base))
+            keys.append(("base", "", a))
             for c in pending:
                 if assign[c] == a:
-                    rows.append({k: v for k, v in base.items() if k != c})
+                    rows.append((rois, {k: v for k, v in base.items() if k != c}))
                     keys.append(("without", c, a))
                 elif a in trial[c]:
-                    rows.append({**base, c: trial[c][a]})
+                    rows.append((rois, {**base, c: trial[c][a]}))
                     keys.append(("with", c, a))
-            m = agency_metrics_batch(ctx, rois, rows, holds)
-            n_eval += len(rows)
-            for (kind, c, aa), v in zip(keys, m, strict=True):
-                if kind == "base":
-                    base_m[aa] = float(v)
-                elif kind == "without":
-                    without[(c, aa)] = float(v)
-                else:
-                    with_c[(c, aa)] = float(v)
+        m = agencies_metrics(ctx, rows, holds)
+        n_eval += len(rows)
+        for (kind, c, aa), v in zip(keys, m, strict=True):
+            if kind == "base":
+                base_m[aa] = float(v)
+            elif kind == "without":
+                without[(c, aa)] = float(v)
+            else:
+                with_c[(c, aa)] = float(v)
         total = sum(base_m.values())
         if m_cur_total is None:
             m_cur_total = total

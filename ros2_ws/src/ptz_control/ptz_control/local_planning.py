@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ptz_control import metric
 from ptz_control.assignment import build_plan, settings_for, widest_end
 from ptz_control.context import PlanningContext
 from ptz_control.model import PURPOSE_CAPTURE, SEARCH_MODES, CameraPlan, Step
@@ -131,6 +130,16 @@ def candidate_plans(
     return out
 
 
+@dataclass
+class AgencyJob:
+    """Local planning input of one agency: its ROIs, cameras and their BuildPlan plans."""
+
+    agency_id: str
+    roi_idx: tuple[int, ...]
+    cams: list[int]
+    purpose: int = PURPOSE_CAPTURE
+
+
 def local_planning(
     ctx: PlanningContext,
     agency_id: str,
@@ -143,102 +152,134 @@ def local_planning(
     deadline_s: float,
     purpose: int = PURPOSE_CAPTURE,
 ) -> LocalResult:
-    """LocalPlanning(C_a, a, h) (Algorithms 5-6) with the time budget's fallback."""
-    ids = [ctx.camera_ids[c] for c in cams]
-    if not cams:
-        return LocalResult({}, 0.0, 0, mode, False)
-    order = list(SEARCH_MODES)
-    mode_i = order.index(mode)
-    fallback = False
+    """LocalPlanning(C_a, a, h) (Algorithms 5-6) of one agency, with the time budget's fallback."""
+    job = AgencyJob(agency_id, roi_idx, cams, purpose)
+    return plan_agencies(ctx, [job], base_plans, from_settings, available, mode, deadline_s)[agency_id]
+
+
+def plan_agencies(
+    ctx: PlanningContext,
+    jobs: list[AgencyJob],
+    base_plans: dict[str, CameraPlan],
+    from_settings: dict[str, np.ndarray],
+    available: dict[str, bool],
+    mode: str,
+    deadline_s: float,
+) -> dict[str, LocalResult]:
+    """Local planning of every agency (independent subproblems, section 4), their metric
+    evaluations batched together: each agency is scored with Metric({a}, P_a) (its own cameras)."""
+    from ptz_control.assignment import agencies_metrics
+
     cfg = ctx.config
-    while True:
-        m_used = order[mode_i]
-        cands = [
-            candidate_plans(
-                ctx,
-                c,
-                roi_idx,
-                agency_id,
-                base_plans[cid],
-                from_settings[cid],
-                available[cid],
-                m_used,
-                purpose,
-            )
-            for c, cid in zip(cams, ids, strict=True)
-        ]
-        n_total = int(np.prod([len(c) for c in cands]))
-        too_many = m_used == "exhaustive" and n_total > cfg.max_exhaustive_plans
-        if mode_i > 0 and (too_many or time.perf_counter() > deadline_s):
-            mode_i -= 1
-            fallback = True
+    order = list(SEARCH_MODES)
+    out: dict[str, LocalResult] = {}
+    state = {}
+    for job in jobs:
+        ids = [ctx.camera_ids[c] for c in job.cams]
+        if not ids:
+            out[job.agency_id] = LocalResult({}, 0.0, 0, mode, False)
             continue
-        break
-    H = ctx.H
-    tl = []
-    for c_list, cid in zip(cands, ids, strict=True):
-        S = np.empty((len(c_list), H, 3))
-        cap = np.empty((len(c_list), H), dtype=bool)
-        for k, p in enumerate(c_list):
-            S[k], cap[k] = p.timeline(H, from_settings[cid])
-        tl.append((S, cap))
-    n_cams = len(cams)
-    best = {"m": np.inf, "combo": (0,) * n_cams}
-    n_eval = 0
+        mode_i = order.index(mode)
+        fallback = False
+        while True:
+            m_used = order[mode_i]
+            cands = [
+                candidate_plans(
+                    ctx,
+                    c,
+                    job.roi_idx,
+                    job.agency_id,
+                    base_plans[cid],
+                    from_settings[cid],
+                    available[cid],
+                    m_used,
+                    job.purpose,
+                )
+                for c, cid in zip(job.cams, ids, strict=True)
+            ]
+            n_total = int(np.prod([len(c) for c in cands]))
+            too_many = m_used == "exhaustive" and n_total > cfg.max_exhaustive_plans
+            if mode_i > 0 and (too_many or time.perf_counter() > deadline_s):
+                mode_i -= 1
+                fallback = True
+                continue
+            break
+        state[job.agency_id] = {
+            "job": job,
+            "ids": ids,
+            "cands": cands,
+            "mode": m_used,
+            "fallback": fallback,
+            "best_m": np.inf,
+            "best": (0,) * len(ids),
+            "n_eval": 0,
+            "n_total": n_total,
+            "seen": {},
+        }
 
-    def run(chunk: list[tuple[int, ...]]) -> np.ndarray:
-        nonlocal n_eval
-        idx = np.array(chunk, dtype=int)  # (K, C')
-        S = np.stack([tl[j][0][idx[:, j]] for j in range(n_cams)], axis=1)
-        cap = np.stack([tl[j][1][idx[:, j]] for j in range(n_cams)], axis=1)
-        m = metric.evaluate_with(ctx, list(roi_idx), cams, S, cap)
-        n_eval += len(chunk)
-        k = int(np.argmin(m))
-        if m[k] < best["m"] - 1e-12:
-            best["m"], best["combo"] = float(m[k]), tuple(chunk[k])
-        return m
+    def run(batch: list[tuple[str, tuple[int, ...]]]) -> None:
+        """Evaluate (agency, combo) rows in one metric call; keep each agency's best."""
+        if not batch:
+            return
+        rows = []
+        for aid, combo in batch:
+            st = state[aid]
+            rows.append(
+                (st["job"].roi_idx, {cid: st["cands"][j][combo[j]] for j, cid in enumerate(st["ids"])})
+            )
+        m = agencies_metrics(ctx, rows, from_settings)
+        for (aid, combo), v in zip(batch, m, strict=True):
+            st = state[aid]
+            st["n_eval"] += 1
+            st["seen"][combo] = float(v)
+            if v < st["best_m"] - 1e-12:
+                st["best_m"], st["best"] = float(v), combo
 
-    if m_used == "heuristic" or n_total == 1:
-        pass  # BuildPlan's plans (Algorithm 4); scored in the network metric
-    elif m_used == "selective":
-        # coordinate descent over the cameras' first steps: from the base plans, every single
-        # camera's alternatives with the others fixed (one batch), then the combination of each
-        # camera's best; repeated from the new best for up to selective_rounds rounds
-        cur = (0,) * n_cams
-        seen: set[tuple[int, ...]] = set()
-        for _ in range(max(1, cfg.selective_rounds)):
+    # selective: coordinate descent (single-camera alternatives, then the combination of the best)
+    sel = [a for a, st in state.items() if st["mode"] == "selective" and st["n_total"] > 1]
+    for _ in range(max(1, cfg.selective_rounds)):
+        batch = []
+        for aid in sel:
+            st = state[aid]
+            cur, n = st["best"], len(st["ids"])
             rows = [cur] + [
-                tuple(k if jj == j else cur[jj] for jj in range(n_cams))
-                for j in range(n_cams)
-                for k in range(len(cands[j]))
+                tuple(k if jj == j else cur[jj] for jj in range(n))
+                for j in range(n)
+                for k in range(len(st["cands"][j]))
                 if k != cur[j]
             ]
-            rows = [r for r in rows if r not in seen]
-            if not rows:
-                break
-            m = run(rows)
-            seen.update(rows)
-            val = dict(zip(rows, m, strict=True))
+            batch += [(aid, r) for r in rows if r not in st["seen"]]
+        if not batch:
+            break
+        starts = {aid: state[aid]["best"] for aid in sel}
+        run(batch)
+        combos = []
+        for aid in sel:
+            st = state[aid]
+            cur, n = starts[aid], len(st["ids"])
             pick = []
-            for j in range(n_cams):
-                opts = [r for r in rows if all(r[jj] == cur[jj] for jj in range(n_cams) if jj != j)]
-                pick.append(min(opts, key=lambda r: val[r])[j] if opts else cur[j])
+            for j in range(n):
+                opts = [r for r in st["seen"] if all(r[jj] == cur[jj] for jj in range(n) if jj != j)]
+                pick.append(min(opts, key=lambda r: st["seen"][r])[j] if opts else cur[j])
             combo = tuple(pick)
-            if combo not in seen:
-                run([combo])
-                seen.add(combo)
-            if best["combo"] == cur:
-                break
-            cur = best["combo"]
-    else:
-        combos = itertools.product(*[range(len(c)) for c in cands])
+            if combo not in st["seen"]:
+                combos.append((aid, combo))
+        run(combos)
+        sel = [aid for aid in sel if state[aid]["best"] != starts[aid]]
+    # exhaustive: every combination (Algorithm 6's backtracking), in chunks, within the budget
+    for aid, st in state.items():
+        if st["mode"] != "exhaustive" or st["n_total"] <= 1:
+            continue
+        combos = itertools.product(*[range(len(c)) for c in st["cands"]])
         while True:
             chunk = list(itertools.islice(combos, cfg.chunk_plans))
             if not chunk:
                 break
-            run(chunk)
-            if time.perf_counter() > deadline_s and n_eval < n_total:
-                fallback = True  # budget exhausted: keep the best found so far (the base plans come first)
+            run([(aid, c) for c in chunk])
+            if time.perf_counter() > deadline_s and st["n_eval"] < st["n_total"]:
+                st["fallback"] = True  # budget exhausted: keep the best found so far
                 break
-    plans = {cid: cands[j][best["combo"][j]] for j, cid in enumerate(ids)}
-    return LocalResult(plans, best["m"], n_eval, m_used, fallback)
+    for aid, st in state.items():
+        plans = {cid: st["cands"][j][st["best"][j]] for j, cid in enumerate(st["ids"])}
+        out[aid] = LocalResult(plans, st["best_m"], st["n_eval"], st["mode"], st["fallback"])
+    return out

@@ -17,9 +17,9 @@ import numpy as np
 
 from ptz_control import metric
 from ptz_control.agencies import AgencyClustering
-from ptz_control.assignment import agency_metrics_batch, greedy_assignment, network_metric, plan_for
+from ptz_control.assignment import agencies_metrics, greedy_assignment, network_metric, plan_for
 from ptz_control.context import Occluders, PlanningContext
-from ptz_control.local_planning import local_planning
+from ptz_control.local_planning import AgencyJob, plan_agencies
 from ptz_control.model import (
     PURPOSE_CAPTURE,
     PURPOSE_PARK,
@@ -292,22 +292,14 @@ class IlieWelchPolicy(Policy):
         mode_used = cfg.search_mode
         fallback = False
         order = ["heuristic", "selective", "exhaustive"]
-        for a, rois in agency_rois.items():
-            cams = [ctx.cam_index[c] for c in ids if assignment[c] == a]
-            if not cams:
-                continue
-            res = local_planning(
-                ctx,
-                a,
-                rois,
-                cams,
-                base_plans,
-                from_settings,
-                available,
-                cfg.search_mode,
-                deadline,
-                purposes[a],
-            )
+        jobs = [
+            AgencyJob(a, rois, [ctx.cam_index[c] for c in ids if assignment[c] == a], purposes[a])
+            for a, rois in agency_rois.items()
+        ]
+        jobs = [j for j in jobs if j.cams]
+        for res in plan_agencies(
+            ctx, jobs, base_plans, from_settings, available, cfg.search_mode, deadline
+        ).values():
             final.update(res.plans)
             n_eval += res.plans_evaluated
             fallback |= res.budget_fallback
@@ -319,10 +311,10 @@ class IlieWelchPolicy(Policy):
             m = float(per_roi.sum())
         else:
             per_roi, m = np.zeros(0), 0.0
-        objective = 0.0
-        for a, rois in agency_rois.items():
-            row = {c: final[c] for c in ids if assignment[c] == a}
-            objective += float(agency_metrics_batch(ctx, rois, [row], from_settings)[0]) if rois else 0.0
+        obj_rows = [
+            (rois, {c: final[c] for c in ids if assignment[c] == a}) for a, rois in agency_rois.items()
+        ]
+        objective = float(agencies_metrics(ctx, obj_rows, from_settings).sum()) if ctx.rois else 0.0
         infos = []
         for a, members in agencies.items():
             idx = list(agency_rois[a])

@@ -68,8 +68,8 @@ def update(
     """EKF correct step (Eq. 17-19) about the linearisation z ~ z_pred + H (x' - x).
 
     Returns (x+ (..., n), P+ (..., n, n), innovation y = z - z_pred (..., m), S (..., m, m)).
-    The covariance uses the Joseph form (I-KH) P (I-KH)^T + K R K^T, algebraically Eq. 19 but
-    positive semi-definite under round-off, which matters over thousands of sequential updates.
+    The covariance is Eq. 19 in its symmetric form P - K S K^T (= (I - KH) P for the optimal gain),
+    symmetrised; ``update_covariance`` is the same expression, so tracker and planner agree.
     """
     x = np.asarray(x, dtype=float)
     P = np.asarray(P, dtype=float)
@@ -79,11 +79,7 @@ def update(
     S = innovation_covariance(P, H, R)
     K = gain(P, H, S)
     x_new = x + np.matmul(K, y[..., None])[..., 0]
-    n = P.shape[-1]
-    IKH = np.eye(n) - np.matmul(K, H)
-    P_new = np.matmul(np.matmul(IKH, P), np.swapaxes(IKH, -1, -2)) + np.matmul(
-        np.matmul(K, R), np.swapaxes(K, -1, -2)
-    )
+    P_new = P - np.matmul(np.matmul(K, S), np.swapaxes(K, -1, -2))
     return x_new, _sym(P_new), y, S
 
 

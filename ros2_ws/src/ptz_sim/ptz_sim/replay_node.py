@@ -15,6 +15,7 @@ from __future__ import annotations
 import importlib
 import threading
 import time
+from collections import deque
 from pathlib import Path
 from typing import Any
 
@@ -200,7 +201,8 @@ class ReplayNode(Node):
             begin_ns=begin_ns,
         )
         self.published = 0
-        self.publish_log: list[tuple[int, int]] = []  # (plan position, wall monotonic ns) for tests
+        # (plan position, wall monotonic ns) of the latest publishes, for tests and the benchmark
+        self.publish_log: deque[tuple[int, int]] = deque(maxlen=200_000)
         self.exit_code = 0
         self.done = threading.Event()
         self._cond = threading.Condition()

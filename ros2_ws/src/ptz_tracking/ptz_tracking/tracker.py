@@ -525,33 +525,30 @@ class Tracker:
     def _record(self, idx: np.ndarray, hit: np.ndarray, t_s: float, sensor: str,
                 gt_ids: list[str] | None = None) -> None:
         """Book-keeping of observation opportunities idx (K,) with hit flags; confirmation M of N."""
-        cfg = self.config
-        for k, i in enumerate(idx):
-            m = self._meta[i]
-            h = bool(hit[k])
-            m.history.append(h)
-            if len(m.history) > cfg.confirm_window:
-                del m.history[0]
-            if not h:
-                continue
-            m.n_hits += 1
-            m.last_update_s = t_s
-            m.updated_by[sensor] = t_s
-            if gt_ids is not None and gt_ids[k]:
-                m.gt_counts[gt_ids[k]] += 1
-            if m.status == STATUS_TENTATIVE:
-                if sum(m.history) >= cfg.confirm_hits:
+        W, M = self.config.confirm_window, self.config.confirm_hits
+        meta = self._meta
+        dead = None
+        gts = gt_ids if gt_ids is not None else [""] * len(idx)
+        for i, h, g in zip(idx.tolist(), hit.tolist(), gts, strict=True):
+            m = meta[i]
+            hist = m.history
+            hist.append(h)
+            if len(hist) > W:
+                del hist[0]
+            if h:
+                m.n_hits += 1
+                m.last_update_s = t_s
+                m.updated_by[sensor] = t_s
+                if g:
+                    m.gt_counts[g] += 1
+                if m.status != STATUS_TENTATIVE or sum(hist) >= M:
                     m.status = STATUS_CONFIRMED
-            else:
-                m.status = STATUS_CONFIRMED
-        # tentative tracks that cannot reach M hits in their window any more die
-        dead = np.zeros(len(self._meta), dtype=bool)
-        for i in idx:
-            m = self._meta[i]
-            if (m.status == STATUS_TENTATIVE and len(m.history) >= cfg.confirm_window
-                    and sum(m.history) < cfg.confirm_hits):
+            elif m.status == STATUS_TENTATIVE and len(hist) >= W and sum(hist) < M:
+                # a tentative track that cannot reach M hits in its window any more dies
+                if dead is None:
+                    dead = np.zeros(len(meta), dtype=bool)
                 dead[i] = True
-        if dead.any():
+        if dead is not None:
             self._delete(dead)
 
     def _apply_frame(self, fr: CameraFrame) -> None:
