@@ -795,11 +795,13 @@ class Tracker:
             v = holder.get(tid)
             return v is None or self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
 
-        cands = [i for i in range(len(ids)) if d2[i] < gate and free_for_me(ids[i])]
+        prev = self._unit_track.get(unit)
+        # the unit's own track keeps a looser gate: one outlying fix must not start a second track
+        cands = [i for i in range(len(ids))
+                 if (d2[i] < gate or (ids[i] == prev and d2[i] < 4.0 * gate)) and free_for_me(ids[i])]
         if not cands:
             return None
         best = min(cands, key=lambda i: scores[ids[i]])
-        prev = self._unit_track.get(unit)
         if prev is not None and prev != ids[best]:
             self.stats["gps_rebound"] += 1
         loser = holder.get(ids[best])

@@ -1,0 +1,102 @@
+"""The orchestration script (scripts/ptz_network.py): full graph start, supervision, restart, clean stop."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ptz_testing import REPO_ROOT, wait_until
+
+SCRIPT = REPO_ROOT / "scripts" / "ptz_network.py"
+
+
+def _children(pid: int) -> list[tuple[int, str]]:
+    """(pid, cmdline) of the direct children of `pid`, read from /proc."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == pid:
+                cmd = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+                out.append((int(entry.name), cmd))
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+def _start(ros, tmp_path: Path, *extra: str) -> tuple[subprocess.Popen, Path]:
+    log_path = tmp_path / "orchestrator.log"
+    proc = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "sim", "--scenario", "hallway", "--quiet",
+         "--run-dir", str(tmp_path / "run"), *extra],
+        env=ros.env, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,  # noqa: SIM115
+        start_new_session=True)
+    return proc, log_path
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_killed_tracker_is_restarted_and_the_run_completes(ros, tmp_path):
+    proc, log_path = _start(ros, tmp_path, "--rate", "1", "--duration", "12")
+    try:
+        wait_until(lambda: "/planner is up" in log_path.read_text() or proc.poll() is not None,
+                   120.0, "the whole graph to come up")
+        assert proc.poll() is None, log_path.read_text()
+        trackers = [pid for pid, cmd in _children(proc.pid) if "tracker_node" in cmd]
+        assert len(trackers) == 1, _children(proc.pid)
+        os.kill(trackers[0], signal.SIGKILL)
+        proc.wait(timeout=180)
+        text = log_path.read_text()
+        assert "/tracker exited with code -9; restarting it (1/3)" in text, text
+        assert text.count("/tracker is up") == 2, text
+        assert "reached 12.0 s; stopping" in text, text
+        assert proc.returncode == 0, text
+        # The restarted tracker kept working: its log shows it started twice and the run ended cleanly.
+        assert "restarted during the run: /tracker x1" in text
+        # Every node process is gone after the run.
+        assert _children(proc.pid) == []
+    finally:
+        _stop(proc)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_ctrl_c_stops_every_node_and_exits_cleanly(ros, tmp_path):
+    proc, log_path = _start(ros, tmp_path, "--rate", "1", "--duration", "600")
+    try:
+        wait_until(lambda: "/planner is up" in log_path.read_text() or proc.poll() is not None,
+                   120.0, "the whole graph to come up")
+        nodes = [pid for pid, _ in _children(proc.pid)]
+        assert len(nodes) == 7, _children(proc.pid)  # world, 4 drivers, tracker, planner
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C sends to the foreground group
+        proc.wait(timeout=60)
+        text = log_path.read_text()
+        assert "interrupted; stopping the graph" in text, text
+        assert time.monotonic() - t0 < 60
+        for pid in nodes:
+            assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()
+    finally:
+        _stop(proc)
+
+
+def test_bad_node_parameter_override_syntax_is_refused(tmp_path):
+    out = subprocess.run([sys.executable, str(SCRIPT), "sim", "--set", "noequals"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0
+    assert "--set expects node.param=value" in out.stdout + out.stderr
