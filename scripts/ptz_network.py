@@ -8,6 +8,7 @@ There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user
     ./scripts/ptz record --out runs/bag1 [--topics ...] sim ...
     ./scripts/ptz replay BAG [--rate 1] [--with-planner]
     ./scripts/ptz eval [--scenario exercise] [--policies static,selective] [--out runs/eval]
+    ./scripts/ptz run PACKAGE EXECUTABLE [--ros-args ...]   # one node, like `ros2 run`
 
 Nodes start in dependency order, each waited for until it is in the ROS graph; every node gets
 its parameters as `--ros-args --params-file` (the package's config YAML, then a generated file of
@@ -493,6 +494,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return run_graph(specs, args, None, use_sim_time=True, label="replay")
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    path = executable_path(args.package, args.executable)
+    os.execv(str(path), [str(path), *args.node_args])
+    return 1  # not reached
+
+
 def cmd_eval(args: argparse.Namespace) -> int:
     from ptz_eval.cli import main as eval_main
 
@@ -547,6 +554,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--rate", type=float, default=1.0, help="replay rate (0 = as fast as possible)")
     sp.add_argument("--with-planner", action="store_true")
     sp.set_defaults(func=cmd_replay)
+    sp = sub.add_parser("run", help="run one node, like `ros2 run PACKAGE EXECUTABLE [args]`")
+    sp.add_argument("package")
+    sp.add_argument("executable")
+    sp.add_argument("node_args", nargs=argparse.REMAINDER, help="arguments, e.g. --ros-args -p a:=1")
+    sp.set_defaults(func=cmd_run)
     sp = sub.add_parser("eval", help="run a scenario per policy and write a report")
     sp.add_argument("--scenario", default="exercise")
     sp.add_argument("--seed", type=int, default=0)

@@ -18,15 +18,30 @@ SIM_S = 36.0
 
 def _run_graph(ros, policy: str):
     common = {"scenario": "exercise", "use_sim_time": True}
-    procs = [ros.launch("ptz_sim", "world_node", params={**common, "rate": RATE, "publish_clock": True},
-                        name="world")]
+    procs = [
+        ros.launch(
+            "ptz_sim", "world_node", params={**common, "rate": RATE, "publish_clock": True}, name="world"
+        )
+    ]
     for c in CAMS:
-        procs.append(ros.launch("ptz_sim", "camera_driver_node", params={**common, "frame_rate_hz": 5.0},
-                                ros_args=["-r", f"__ns:=/{c}"], name=f"driver_{c}"))
+        procs.append(
+            ros.launch(
+                "ptz_sim",
+                "camera_driver_node",
+                params={**common, "frame_rate_hz": 5.0},
+                ros_args=["-r", f"__ns:=/{c}"],
+                name=f"driver_{c}",
+            )
+        )
     procs.append(ros.launch("ptz_tracking", "tracker_node", params=common, name="tracker"))
-    procs.append(ros.launch("ptz_control", "planner_node",
-                            params={**common, "policy": policy, "budget_s": 0.5, "horizon_steps": 15},
-                            name="planner"))
+    procs.append(
+        ros.launch(
+            "ptz_control",
+            "planner_node",
+            params={**common, "policy": policy, "budget_s": 0.5, "horizon_steps": 15},
+            name="planner",
+        )
+    )
     return procs
 
 
@@ -70,4 +85,8 @@ def test_full_graph_active_beats_static(ros):
     plans_s, _, _ = _collect_run(ros, "static")
     with_rois_s = [p for p in plans_s if p.metric > 0]
     m_static = float(np.mean([p.metric for p in with_rois_s]))
+    print(
+        f"full graph: mean metric active {m_active:.3f} m ({len(with_rois)} plans), static {m_static:.3f} m; "
+        f"{followed} cameras followed their commands; agency cameras {sorted(agency_cams)}"
+    )
     assert m_active < m_static, (m_active, m_static)

@@ -124,3 +124,9 @@ def test_cli_scores_a_bag(tmp_path):
     assert (row["num_matches"], row["fn"], row["fp"]) == (3, 3, 0)
     assert row["reported_metric_mean"] == pytest.approx(3.5)
     assert (out / "runs" / "graph.npz").exists() and (out / "report.md").exists()
+    # only [0.4, 1.0] s: ground truth at 0.5 and 1.0
+    assert cli.main(["--scenario", "exercise", "--bag", f"graph={bag}", "--time-offset", "0", "--window",
+                     "0.4,1.0", "--out", str(out), "--eval-period", "0.5", "--quiet"]) == 0
+    row = json.loads((out / "summary.json").read_text())["policies"]["graph"]
+    assert (row["num_objects"], row["num_matches"], row["fn"]) == (4, 2, 2)
+    assert cli.main(["--bag", str(bag), "--window", "bad", "--out", str(out), "--quiet"]) == 2

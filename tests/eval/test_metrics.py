@@ -267,3 +267,15 @@ def test_realised_metric_includes_the_targets_gps():
     sc = _one_camera_scenario([gps])
     s = metrics.ilie_welch_series(_one_camera_log(MODE_TRANSITIONING, 0.0, gt_id="A"), sc)
     assert s["metric"][0] == pytest.approx(_predicted_position_sigma(1.5), rel=1e-9)
+
+
+def test_window_keeps_only_the_data_in_the_span():
+    log = _mot_log()  # 5 frames at 0, 0.2, ..., 0.8 s
+    w = log.window(0.3, 0.8)
+    np.testing.assert_allclose(w.gt_t_s, [0.4, 0.6, 0.8])
+    assert w.gt_row.tolist() == [0, 0, 1, 1, 2, 2]
+    assert w.trk_row.max() == 2 and w.trk_t_s.size == 3
+    m = metrics.mot_metrics(w, metrics.EvalParams(eval_period_s=0.2))
+    # frames 2-4 of the full sequence: B missed in frame 2, t3 takes B over from frame 3 (a new id in
+    # this window, not a switch), the far track in frame 4
+    assert (m["num_objects"], m["fn"], m["fp"], m["idsw"]) == (6, 1, 1, 0)

@@ -16,6 +16,8 @@ current plans.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ptz_control import metric
@@ -259,8 +261,11 @@ def greedy_assignment(
     from_settings: dict[str, np.ndarray],
     cur_steps: dict[str, Step | None],
     purposes: dict[str, int] | None = None,
+    deadline_s: float = float("inf"),
 ) -> tuple[dict[str, str | None], dict[str, CameraPlan], int]:
     """GreedyAssignment(A, C, H) (Algorithm 3). Returns (assignment, heuristic plans, plans evaluated).
+
+    Past ``deadline_s`` (time.perf_counter) the cameras not decided yet keep their current agency.
 
     Metric(A, P) = sum over agencies of Metric({a}, P_a): only a camera's own agency counts its
     measurements, so an unassigned camera contributes nothing.  Each available camera, in order, is
@@ -300,11 +305,16 @@ def greedy_assignment(
     n_eval = 0
     margin = ctx.config.switch_margin
     eps = 1e-9
-    close = {
-        c: [a for a in agency_rois if a != assign[c] and is_close(ctx, ctx.cam_index[c], agency_rois[a])]
-        for c in ids
-        if available[c]
-    }
+    close = {}
+    for c in ids:
+        if not available[c]:
+            continue
+        cam_pos = ctx.cameras[ctx.cam_index[c]].position_m
+        near = sorted(
+            (a for a in agency_rois if a != assign[c] and is_close(ctx, ctx.cam_index[c], agency_rois[a])),
+            key=lambda a: float(np.linalg.norm(ctx.pos[list(agency_rois[a]), 0] - cam_pos, axis=-1).min()),
+        )
+        close[c] = near[: max(1, ctx.config.max_agencies_per_camera)]
     trial = {c: {a: option_plan(c, a) for a in close[c]} for c in close}
 
     def members(a: str, asg: dict[str, str | None], plans: dict[str, CameraPlan]) -> dict[str, CameraPlan]:
@@ -313,7 +323,7 @@ def greedy_assignment(
     pending = [c for c in close if close[c] or assign[c] is not None]
     m_cur_total = None
     m_greedy_total = None
-    while pending:
+    while pending and time.perf_counter() <= deadline_s:
         # one batch per agency: its metric now, without each pending member, with each pending candidate
         base_m: dict[str, float] = {}
         without: dict[tuple[str, str], float] = {}

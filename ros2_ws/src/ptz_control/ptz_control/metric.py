@@ -17,6 +17,15 @@ import numpy as np
 from ptz_control.context import PlanningContext
 from ptz_core import kalman
 
+_PROJ: dict[int, np.ndarray] = {}
+
+
+def _projections(width: int) -> np.ndarray:
+    """Fixed random projection vectors (width, 2) used to group identical filters."""
+    if width not in _PROJ:
+        _PROJ[width] = np.random.default_rng(12345).standard_normal((width, 2))
+    return _PROJ[width]
+
 
 def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
     """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3), ms (U, R', 2, H) before frustum and
@@ -100,9 +109,12 @@ def evaluate(
     ms_f = ms_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
     J_f = J_all.transpose(1, 3, 4, 0, 2, 5, 6).reshape(K * Rr * 2, Cn * H * 6)
     rp = np.broadcast_to(np.arange(Rr * 2, dtype=float)[None, :], (K, Rr * 2)).reshape(-1, 1)
-    keys = np.ascontiguousarray(np.concatenate([rp, ms_f, J_f], axis=1))
-    void = keys.view(np.dtype((np.void, keys.dtype.itemsize * keys.shape[1]))).ravel()
-    _, first, inverse = np.unique(void, return_index=True, return_inverse=True)
+    keys = np.concatenate([rp, ms_f, J_f], axis=1)
+    # rows are grouped by two random projections of their full content (equal rows always collide;
+    # distinct float rows colliding in both is vanishingly unlikely), a cheap 2-column unique
+    proj = keys @ _projections(keys.shape[1])  # (K R' 2, 2)
+    _, first, inverse = np.unique(proj, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
     Fn = first.size
     f_k, f_rp = np.divmod(first, Rr * 2)
     f_r, f_p = np.divmod(f_rp, 2)

@@ -46,6 +46,8 @@ class PlannerConfig:
     budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
     global_period_cycles: int = 1  # global assignment every N cycles (section 4)
     switch_margin: float = 0.01  # a camera changes agency only for a relative gain above this
+    max_agencies_per_camera: int = 4  # IsClose(): only the nearest few agencies are tried per camera
+    global_budget_fraction: float = 0.5  # share of budget_s global assignment may use
     motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
     chunk_plans: int = 512  # metric batch size (memory vs overhead)
 

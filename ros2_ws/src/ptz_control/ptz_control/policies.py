@@ -267,11 +267,14 @@ class IlieWelchPolicy(Policy):
             for c in ids
         }
         n_eval = 0
+        greedy_cut = False
         if run_global and ctx.rois:
+            g_deadline = t0 + cfg.budget_s * cfg.global_budget_fraction
             assignment, base_plans, n = greedy_assignment(
-                ctx, agency_rois, assignment, available, from_settings, cur_steps, purposes
+                ctx, agency_rois, assignment, available, from_settings, cur_steps, purposes, g_deadline
             )
             n_eval += n
+            greedy_cut = time.perf_counter() > g_deadline
         else:
             base_plans = {
                 c: plan_for(
@@ -290,7 +293,7 @@ class IlieWelchPolicy(Policy):
         # Algorithms 5-7 per agency
         final = dict(base_plans)
         mode_used = cfg.search_mode
-        fallback = False
+        fallback = greedy_cut  # global assignment stopped at its share of the budget
         order = ["heuristic", "selective", "exhaustive"]
         jobs = [
             AgencyJob(a, rois, [ctx.cam_index[c] for c in ids if assignment[c] == a], purposes[a])

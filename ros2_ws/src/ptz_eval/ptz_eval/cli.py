@@ -29,6 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-offset", type=float, default=None,
                    help="with --bag: the clock's reading at scenario time 0, s (default: the first "
                         "recorded ground-truth stamp)")
+    p.add_argument("--window", default=None, metavar="T0,T1",
+                   help="with --bag: score only [T0, T1] s (after the time offset), e.g. to skip start-up")
     p.add_argument("--max-distance", type=float, default=1.0, help="MOT matching threshold, m (> 0)")
     p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
     p.add_argument("--metric-horizon", type=int, default=1,
@@ -106,6 +108,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 shift_times(lg, args.time_offset)
             elif lg.gt_t_s.size:
                 shift_times(lg, float(lg.gt_t_s.min()))
+            if args.window:
+                try:
+                    t0, t1 = (float(v) for v in args.window.split(","))
+                except ValueError:
+                    print(f"ptz_eval: --window expects T0,T1, got {args.window!r}", file=sys.stderr)
+                    return 2
+                lg = lg.window(t0, t1)
             name = name or lg.meta.get("reported_policy") or Path(path).name
             (out / "runs").mkdir(parents=True, exist_ok=True)
             paths[name] = lg.save(out / "runs" / f"{name}.npz")

@@ -143,6 +143,37 @@ class RunLog:
                 arrays[name] = np.zeros((0, *[C if s == "C" else s for s in shape]), dtype=dtype)
         return cls(meta, arrays)
 
+    def window(self, t0_s: float, t1_s: float) -> RunLog:
+        """A copy holding only the data stamped in [t0_s, t1_s] (e.g. to skip a graph's start-up)."""
+        a = self.arrays
+        out = {k: v.copy() for k, v in a.items()}
+
+        def keep(prefix_t: str, row_key: str | None, row_fields: list[str], own_fields: list[str]) -> None:
+            t = a[prefix_t]
+            sel = (t >= t0_s - 1e-9) & (t <= t1_s + 1e-9)
+            new_index = np.cumsum(sel) - 1
+            for f in own_fields:
+                out[f] = a[f][sel]
+            if row_key is not None:
+                rs = sel[a[row_key]] if a[row_key].size else np.zeros(0, dtype=bool)
+                for f in row_fields:
+                    out[f] = a[f][rs]
+                out[row_key] = new_index[a[row_key][rs]]
+
+        keep("gt_t_s", "gt_row", ["gt_target", "gt_pos_m", "gt_vel_m_s", "gt_visible"], ["gt_t_s"])
+        keep("trk_t_s", "trk_row", ["trk_track", "trk_pos_m", "trk_vel_m_s", "trk_cov", "trk_status",
+                                    "trk_existence", "trk_gt"], ["trk_t_s"])
+        keep("plan_t_s", "ag_row", ["ag_centroid_m", "ag_diameter_m", "ag_cameras", "ag_n_members"],
+             ["plan_t_s", "plan_metric", "plan_mode_used", "plan_budget_fallback", "plan_compute_s",
+              "plan_n_agencies"])
+        keep("fr_t_s", "det_frame", ["det_gt", "det_uv_px", "det_height_px", "det_width_px"],
+             ["fr_t_s", "fr_cam", "fr_pan_rad", "fr_tilt_rad", "fr_zoom", "fr_hfov_rad", "fr_n"])
+        cs = (a["cs_t_s"] >= t0_s - 1e-9) & (a["cs_t_s"] <= t1_s + 1e-9)
+        for f in ("cs_t_s", "cs_cam", "cs_pan_rad", "cs_tilt_rad", "cs_zoom", "cs_hfov_rad", "cs_mode"):
+            out[f] = a[f][cs]
+        meta = dict(self.meta, window_s=[float(t0_s), float(t1_s)])
+        return RunLog(meta, out)
+
     def frames_of_camera(self, cam_index: int) -> np.ndarray:
         """Indices of the detection frames of one camera, in time order."""
         idx = np.flatnonzero(self.arrays["fr_cam"] == cam_index)

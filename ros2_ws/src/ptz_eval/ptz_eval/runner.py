@@ -48,7 +48,9 @@ class RunConfig:
     visibility_threshold: float = surrogate.DEFAULT_OCCLUSION_THRESHOLD  # visible_from (section 6.1.1)
     planner_overrides: dict[str, Any] = field(default_factory=dict)  # PlannerConfig fields
     tracker_overrides: dict[str, Any] = field(default_factory=dict)  # TrackerConfig fields
-    entry_zones: bool = True
+    entry_zones: bool = True  # the planner node's entry_zones
+    roi_gps_period_steps: int = 1  # the planner node's gps_period_steps: expected GPS per ROI, cycles
+    roi_gps_sigma_m: float = 1.5  # the planner node's gps_sigma_m
 
 
 # ----------------------------------------------------------------------------------------------
@@ -170,7 +172,6 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     world = World(sc, seed)
     cam_rngs = [np.random.default_rng([seed, *c.camera_id.encode()]) for c in cams]  # as the driver node
     gps_units = list(sc.gps_units)
-    unit_ids = {g.id for g in gps_units}
 
     builder = RunLogBuilder(cam_ids, meta={
         "scenario": sc.name, "seed": int(seed), "policy": policy, "source": "inprocess",
@@ -246,14 +247,11 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                                [x.existence_probability for x in tr], [x.ground_truth_id for x in tr])
         elif kind == "plan":
             tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
-            rois = []
-            for x in tr:
-                gps = [s for s in x.updated_by if s in unit_ids]
-                unit = next((g for g in gps_units if g.id in gps), None)
-                period = max(1, round(1.0 / (unit.rate_hz * pcfg.dt_s))) if unit and unit.rate_hz > 0 else 0
-                rois.append(ROIEstimate(x.id, np.concatenate([x.position_m, x.velocity_m_s]), x.covariance,
-                                        gps_period_steps=period,
-                                        gps_sigma_m=float(unit.noise_std_m) if unit else 3.0))
+            # as the planner node's roi_from_track: the same expected GPS for every ROI
+            rois = [ROIEstimate(x.id, np.concatenate([x.position_m, x.velocity_m_s]),
+                                0.5 * (x.covariance + x.covariance.T),
+                                gps_period_steps=rc.roi_gps_period_steps, gps_sigma_m=rc.roi_gps_sigma_m)
+                    for x in tr]
             states = {}
             for cam, ax in zip(cams, axes, strict=True):
                 cur = ax.setting_at(t)

@@ -571,11 +571,15 @@ class Tracker:
                 J = cam.jacobian(pos[oi], fr.pan_rad, fr.tilt_rad, fr.zoom)  # (K,2,3)
                 H = self.model.H_from_position(J)  # (K,2,n)
                 HPH = kalman.innovation_covariance(self._P[oi], H, 0.0)  # (K,2,2)
-                S = HPH[:, None] + R[None]  # (K,M,2,2)
-                y = Z[None] - uvp[oi][:, None]  # (K,M,2)
-                det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
-                d2 = (S[..., 1, 1] * y[..., 0] ** 2 - 2 * S[..., 0, 1] * y[..., 0] * y[..., 1]
-                      + S[..., 0, 0] * y[..., 1] ** 2) / det
+                # S_km = H P H^T + R_m (K, M) per entry, 2x2 inverse in closed form (S, R symmetric)
+                s00 = HPH[:, 0, 0, None] + R[None, :, 0, 0]
+                s01 = HPH[:, 0, 1, None] + R[None, :, 0, 1]
+                s11 = HPH[:, 1, 1, None] + R[None, :, 1, 1]
+                up = uvp[oi]
+                y0 = Z[None, :, 0] - up[:, 0, None]
+                y1 = Z[None, :, 1] - up[:, 1, None]
+                det = s00 * s11 - s01 * s01
+                d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / det
                 gated = d2 < self._gate2
                 explained = (d2 < self._suppress2).any(axis=0)
                 if gated.any():
