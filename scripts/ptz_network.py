@@ -372,7 +372,9 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     specs: list[NodeSpec] = []
     cameras, _ = scenario_info(args.scenario, args.seed)
     if with_sim:
-        specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", params={
+        # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
+        # (nodes on use_sim_time see no time pass before the first /clock).
+        specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
             **common, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
             "publish_clock": sim_time, "use_sim_time": False}), "world.yaml", args, overrides))
         for cam in cameras:

@@ -215,6 +215,19 @@ def test_two_camera_triangulation_birth():
     assert t.status == STATUS_TENTATIVE
 
 
+def test_triangulation_births_of_several_targets():
+    """Several pending rays at once (ghost intersections need the M-of-N test to die)."""
+    cams, w = _world(n_targets=3, n_cams=4, seed=3)
+    w.x[:, :2] = [[-5.0, -4.0], [0.0, 5.0], [6.0, -1.0]]
+    tr = Tracker(cams, TrackerConfig(seed=0, birth_ground_plane=False), datum=DATUM)
+    _run(tr, w, cams, 10)
+    confirmed = tr.tracks(include_tentative=False)
+    assert sorted(t.ground_truth_id for t in confirmed) == sorted(w.ids)
+    assert tr.stats["births_triangulation"] >= 3 and tr.stats["births_ground_plane"] == 0
+    for t in confirmed:
+        assert np.linalg.norm(t.position_m - w.x[w.ids.index(t.ground_truth_id), :3]) < 0.2
+
+
 def test_ground_plane_birth_and_confirmation_m_of_n():
     cams, w = _world(n_targets=1, n_cams=1, height_sigma_m=0.0)
     cfg = TrackerConfig(seed=0, confirm_hits=3, confirm_window=5)

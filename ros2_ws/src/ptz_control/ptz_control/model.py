@@ -41,7 +41,7 @@ class PlannerConfig:
     max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
     search_mode: str = "selective"
     selective_choices: int = 10  # first-step end choices per camera in selective mode (spread subset)
-    selective_rounds: int = 1  # coordinate-descent rounds of selective mode
+    selective_rounds: int = 3  # coordinate-descent rounds of selective mode (stops when no gain)
     max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
     budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
     global_period_cycles: int = 1  # global assignment every N cycles (section 4)

@@ -95,6 +95,7 @@ class TrackerConfig:
     birth_max_ray_gap_m: float = 0.5
     birth_min_depth_m: float = 0.5
     birth_max_depth_m: float = 300.0
+    birth_z_range_m: tuple[float, float] = (0.2, 2.5)  # plausible centre heights of a triangulated birth
     initial_velocity_sigma_m_s: float = 1.5
     merge_gate_probability: float = 0.99
     housekeeping_period_s: float = 0.05  # coasting / deletion / duplicate checks at most this often
@@ -144,7 +145,7 @@ class _Meta:
         )
 
 
-@dataclass
+@dataclass(eq=False)  # identity semantics: list.remove must not compare numpy fields
 class _Pending:
     """An unexplained detection waiting for a partner from another camera (triangulation birth)."""
 
@@ -635,7 +636,11 @@ class Tracker:
         d1 = np.stack([p.dir_m for p in cands])
         mid, gap, s1, s2 = triangulate_two_rays(o1, d1, cam.position_m[None], d[None])
         lo, hi = cfg.birth_min_depth_m, cfg.birth_max_depth_m
-        okm = (gap < cfg.birth_max_ray_gap_m) & (s1 > lo) & (s2 > lo) & (s1 < hi) & (s2 < hi)
+        zlo, zhi = cfg.birth_z_range_m
+        # a plausible person: both rays forward, they nearly meet, and at a body-centre height (ghost
+        # intersections of two different people's rays mostly land under ground or in the air)
+        okm = ((gap < cfg.birth_max_ray_gap_m) & (s1 > lo) & (s2 > lo) & (s1 < hi) & (s2 < hi)
+               & (mid[:, 2] >= zlo) & (mid[:, 2] <= zhi))
         if not okm.any():
             return False
         b = int(np.argmin(np.where(okm, gap, np.inf)))
