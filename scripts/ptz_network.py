@@ -482,14 +482,29 @@ def recorder_spec(args: argparse.Namespace) -> NodeSpec:
         params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
     if not names and not patterns:
         params["all_topics"] = True
-    return NodeSpec("recorder", "ptz_sim", "record_node", params=params, stage=-1)
+    return _finish(NodeSpec("record", "ptz_sim", "record_node", params=params, stage=-1),
+                   "record.yaml", args, _overrides(args))
+
+
+def replay_exclusions(with_planner: bool) -> str:
+    """Recorded topics the replay must not publish: what the re-run nodes produce themselves.
+
+    The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks;
+    with the planner also /plan and the PTZ commands.
+    """
+    topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics"]
+    if with_planner:
+        topics += [r"/plan(/.*)?", r"/[^/]+/ptz/command"]
+    return "^(" + "|".join(topics) + ")$"
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
     args.rate_sim = True
-    specs = [NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
-                      params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
-                              "publish_clock": True, "exit_on_end": True})]
+    specs = [_finish(NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
+                              params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
+                                      "publish_clock": True, "exit_on_end": True,
+                                      "exclude_regex": replay_exclusions(args.with_planner)}),
+                     "replay.yaml", args, _overrides(args))]
     specs += compose(args, with_sim=False, with_planner=args.with_planner)
     for s in specs[1:]:
         s.params["use_sim_time"] = True

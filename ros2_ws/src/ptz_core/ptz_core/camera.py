@@ -258,6 +258,8 @@ class PtzCamera:
     def _project(
         self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, need_r2: bool
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+        if np.ndim(pan) == 0 and np.ndim(tilt) == 0 and np.ndim(zoom) == 0:
+            return self._project_scalar(points_m, pan, tilt, zoom, need_r2)
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
         Pc = self.to_camera(points_m, pan, tilt)
         X, Y, Z = Pc[..., 0], Pc[..., 1], Pc[..., 2]
@@ -271,6 +273,59 @@ class PtzCamera:
         fx = self.focal_px(zoom)[..., None]
         uv = np.stack([fx * x + self.cx, fx * self.pixel_aspect * y + self.cy], axis=-1)
         return uv, Z, r2
+
+    def _camera_points_scalar(self, points_m: ArrayLike, pan: float, tilt: float) -> tuple[FloatArray, FloatArray]:
+        """(R_cam_map (3,3), optical-frame points (N,3)) for one setting: the tracker's per-frame hot path
+        (no broadcasting machinery; same values as the general path up to round-off)."""
+        R = self.R_cam_map(pan, tilt)
+        P = np.asarray(points_m, dtype=float).reshape(-1, 3)
+        return R, (P - self.position_m) @ R.T
+
+    def _project_scalar(
+        self, points_m: ArrayLike, pan: float, tilt: float, zoom: float, need_r2: bool
+    ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+        _, Pc = self._camera_points_scalar(points_m, pan, tilt)
+        Z = Pc[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        distorted = self.has_distortion
+        r2 = x * x + y * y if (need_r2 and distorted) else None
+        if distorted:
+            x, y = self._distort(x, y)
+        fx = float(self.focal_px(zoom))
+        uv = np.empty((Pc.shape[0], 2))
+        uv[:, 0] = fx * x + self.cx
+        uv[:, 1] = fx * self.pixel_aspect * y + self.cy
+        return uv, Z, r2
+
+    def _jacobian_scalar(self, points_m: ArrayLike, pan: float, tilt: float, zoom: float) -> FloatArray:
+        """jacobian for one setting, (N, 2, 3): rows fx * dd/dn @ (iz * (R_i - n_i R_z)) written out."""
+        R, Pc = self._camera_points_scalar(points_m, pan, tilt)
+        Z = Pc[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        # d(x, y)/d(map point) = [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]] @ R
+        dn0 = iz[:, None] * (R[0] - x[:, None] * R[2])  # (N,3)
+        dn1 = iz[:, None] * (R[1] - y[:, None] * R[2])
+        fx = float(self.focal_px(zoom))
+        fy = fx * self.pixel_aspect
+        J = np.empty((Pc.shape[0], 2, 3))
+        if self.has_distortion:
+            k1, k2, p1, p2, k3 = self.distortion
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            dradial_dr2 = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
+            dxd_dx = radial + 2.0 * x * x * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x
+            dxd_dy = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
+            dyd_dy = radial + 2.0 * y * y * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x
+            J[:, 0] = fx * (dxd_dx[:, None] * dn0 + dxd_dy[:, None] * dn1)
+            J[:, 1] = fy * (dxd_dy[:, None] * dn0 + dyd_dy[:, None] * dn1)  # dyd_dx == dxd_dy
+        else:
+            J[:, 0] = fx * dn0
+            J[:, 1] = fy * dn1
+        return J
 
     def _inside(self, uv: FloatArray, depth: FloatArray, r2: FloatArray | None, margin_px: float) -> NDArray:
         u, v = uv[..., 0], uv[..., 1]
@@ -294,6 +349,8 @@ class PtzCamera:
         Chain rule: pixel <- distorted normalised <- normalised <- optical point <- map point.
         Points that do not project get NaN.
         """
+        if np.ndim(pan) == 0 and np.ndim(tilt) == 0 and np.ndim(zoom) == 0:
+            return self._jacobian_scalar(points_m, pan, tilt, zoom)
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
         R = self.R_cam_map(pan, tilt)  # S+(3,3)
         P = np.asarray(points_m, dtype=float).reshape(-1, 3)

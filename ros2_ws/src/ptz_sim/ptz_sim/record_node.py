@@ -144,6 +144,7 @@ class RecordNode(Node):
         self._last_seq: dict[str, int] = {}
         self._single_pub: set[str] = set()
         self.received = 0
+        self.before_clock = 0  # messages received on use_sim_time before the first /clock (skipped)
         h.add_provider(self._stats)
         self._discover()
         self.create_timer(discovery_s, self._discover)
@@ -216,6 +217,13 @@ class RecordNode(Node):
     def _on_msg(self, topic: str, data: bytes, info: Any) -> None:
         t_ns = self.get_clock().now().nanoseconds
         self.received += 1
+        if t_ns == 0:
+            # On use_sim_time before the first /clock the node clock reads 0: such a message has no
+            # place on the bag's time line (it would open the bag decades before the rest), so it
+            # is skipped, counted and reported, not written.
+            self.before_clock += 1
+            self.health.reject("before_clock", f"{topic}: received before the first /clock; not recorded")
+            return
         # Sequence numbers are per publisher and rclpy gives no publisher id, so gaps are only
         # meaningful on topics with a single publisher (checked at each discovery period).
         seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
@@ -246,6 +254,7 @@ class RecordNode(Node):
             "recorded": self.writer.total,
             "topics": len(self.subs),
             "dropped": self.dropped,
+            "skipped_before_clock": self.before_clock,
             "files": self.writer.split_index + 1,
             "path": str(self.writer.path),
         }

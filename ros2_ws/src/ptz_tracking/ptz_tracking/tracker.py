@@ -87,7 +87,7 @@ class TrackerConfig:
     snapshot_period_s: float = 0.1
     gps_default_sigma_m: float = 3.0
     gps_birth_confirmed: bool = True
-    gps_score_forgetting: float = 0.7  # per-fix forgetting of the unit -> track association score
+    gps_max_misses: int = 3  # consecutive fixes outside its track's loose gate that release a unit
     birth_from_gps: bool = True
     birth_triangulation: bool = True
     birth_ground_plane: bool = True
@@ -222,7 +222,7 @@ class Tracker:
         self._P = np.zeros((0, n, n))
         self._meta: list[_Meta] = []
         self._unit_track: dict[str, str] = {}
-        self._unit_scores: dict[str, dict[str, float]] = {}
+        self._unit_misses: dict[str, int] = {}
         self._pending: list[_Pending] = []
         # replay machinery
         self._log: list[tuple[float, int, object]] = []  # (t_s, seq, measurement), time-ordered
@@ -404,9 +404,6 @@ class Tracker:
             for u, tid in list(self._unit_track.items()):
                 if tid == new_id:
                     self._unit_track[u] = old_id
-            for sc in self._unit_scores.values():
-                if new_id in sc:
-                    sc[old_id] = sc.pop(new_id)
             for key, (tid, bt) in list(self._birth_ids.items()):
                 if tid == new_id:
                     self._birth_ids[key] = (old_id, bt)
@@ -438,7 +435,7 @@ class Tracker:
             self._P.copy(),
             [m.copy() for m in self._meta],
             dict(self._unit_track),
-            {u: dict(v) for u, v in self._unit_scores.items()},
+            dict(self._unit_misses),
             list(self._pending),
             self.datum,
             self._t_house,
@@ -446,8 +443,8 @@ class Tracker:
         )
 
     def _restore(self, s: tuple) -> None:
-        self._t, X, P, meta, units, scores, pending, self.datum, self._t_house, self._merge_pending = s
-        self._unit_scores = {u: dict(v) for u, v in scores.items()}
+        self._t, X, P, meta, units, misses, pending, self.datum, self._t_house, self._merge_pending = s
+        self._unit_misses = dict(misses)
         self._X, self._P = X.copy(), P.copy()
         self._meta = [m.copy() for m in meta]
         self._unit_track = dict(units)
@@ -495,9 +492,6 @@ class Tracker:
         self._P = self._P[~mask]
         self._meta = [m for m, d in zip(self._meta, mask, strict=True) if not d]
         self._unit_track = {u: tid for u, tid in self._unit_track.items() if tid not in gone}
-        for sc in self._unit_scores.values():
-            for tid in gone & sc.keys():
-                del sc[tid]
 
     def _new_id(self, key: tuple, t_s: float) -> str:
         if key in self._birth_ids:
@@ -721,15 +715,31 @@ class Tracker:
         ok = (d2 < self._merge_gate) & weak & (near | tent[:, None])
         mask = np.zeros(N, dtype=bool)
         unit_of = {tid: u for u, tid in self._unit_track.items()}
+        meta = self._meta
         for i, j in zip(*np.nonzero(ok), strict=True):
             if mask[j] or mask[i]:
                 continue
-            ui, uj = unit_of.get(self._meta[i].id), unit_of.get(self._meta[j].id)
+            ui, uj = unit_of.get(meta[i].id), unit_of.get(meta[j].id)
             if ui is not None and uj is not None:
                 continue  # carried by two different GPS units: two people
+            mi, mj = meta[i], meta[j]
+            if mi.status != STATUS_TENTATIVE and (ui is not None or (uj is None and mi.born_s < mj.born_s)):
+                # the weaker copy is the established identity (older or GPS-bound): it survives with the
+                # better state, so a late duplicate that got confirmed first never replaces the id
+                self._X[i], self._P[i] = self._X[j], self._P[j]
+                mi.last_update_s = max(mi.last_update_s, mj.last_update_s)
+                for sensor, ts in mj.updated_by.items():
+                    mi.updated_by[sensor] = max(ts, mi.updated_by.get(sensor, ts))
+                mi.gt_counts.update(mj.gt_counts)
+                mi.status = STATUS_CONFIRMED if STATUS_CONFIRMED in (mi.status, mj.status) else mi.status
+                if uj is not None:
+                    self._unit_track[uj] = mi.id
+                    unit_of[mi.id] = uj
+                mask[j] = True
+                continue
             if ui is not None:  # the survivor is the same person: it inherits the unit
-                self._unit_track[ui] = self._meta[j].id
-                unit_of[self._meta[j].id] = ui
+                self._unit_track[ui] = mj.id
+                unit_of[mj.id] = ui
             mask[i] = True
         if mask.any():
             self.stats["merged"] += int(mask.sum())
@@ -755,6 +765,8 @@ class Tracker:
         Rm = C[np.ix_(rows, rows)]
         H = self.model.H_from_position(np.eye(3)[rows])  # (m, n)
         idx = self._associate_gps(fix.unit_id, z, H, Rm, len(rows))
+        if idx == -1:
+            return
         if idx is not None:
             xs, Ps, _, _ = kalman.update(self._X[idx], self._P[idx], z, H @ self._X[idx], H, Rm)
             self._X[idx], self._P[idx] = xs, Ps
@@ -779,45 +791,41 @@ class Tracker:
     def _associate_gps(self, unit: str, z: np.ndarray, H: np.ndarray, Rm: np.ndarray, dof: int) -> int | None:
         """Pick the track a GPS unit's fix updates, or None (then the fix may start a track).
 
-        The unit is carried by one target, so the choice is kept per unit as an exponentially forgotten
-        average of d^2 + ln det S over its fixes (a sequential likelihood test): a single noisy fix cannot
-        swap units between close targets, but a consistently better track wins within a few fixes.
-        Candidates must pass the chi-square gate; a track held by another unit is taken over when this
-        unit's score for it is clearly lower (the other unit rebinds on its next fix).
+        A unit is carried by one known target and a target carries at most one unit, so the unit id is
+        the stable identity cue: once bound, the unit keeps its track (a loose gate absorbs an outlying
+        fix; only ``gps_max_misses`` consecutive fixes outside it release the binding), and it never takes
+        a track bound to another unit (single noisy fixes between close targets used to swap units and
+        tracks).  An unbound unit binds to the gated free track of least d^2 + ln det S, or starts one.
         """
         if not self._meta:
+            self._unit_misses.pop(unit, None)
             return None
-        lam = self.config.gps_score_forgetting
         S = kalman.innovation_covariance(self._P, H[None], Rm[None])
         d2 = kalman.mahalanobis_sq(z[None] - self._X @ H.T, S)
-        cost = d2 + np.log(np.linalg.det(S))
-        ids = [m.id for m in self._meta]
-        old = self._unit_scores.get(unit, {})
-        scores = {tid: (lam * old[tid] + (1.0 - lam) * c) if tid in old else float(c)
-                  for tid, c in zip(ids, cost.tolist(), strict=True)}
-        self._unit_scores[unit] = scores
-        holder = {tid: u for u, tid in self._unit_track.items() if u != unit}
         gate = self._gps_gate[dof]
-
-        def free_for_me(tid: str) -> bool:
-            # a track held by another unit is taken over only if this unit explains it clearly better
-            v = holder.get(tid)
-            return v is None or self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
-
+        ids = [m.id for m in self._meta]
         prev = self._unit_track.get(unit)
-        # the unit's own track keeps a looser gate: one outlying fix must not start a second track
-        cands = [i for i in range(len(ids))
-                 if (d2[i] < gate or (ids[i] == prev and d2[i] < 4.0 * gate)) and free_for_me(ids[i])]
+        if prev is not None:
+            i = ids.index(prev)
+            if d2[i] < 4.0 * gate:
+                self._unit_misses[unit] = 0
+                return i
+            miss = self._unit_misses.get(unit, 0) + 1
+            self._unit_misses[unit] = miss
+            if miss < self.config.gps_max_misses:
+                self.stats["gps_outliers"] += 1
+                return -1  # outlier for its own track: neither update nor birth
+            del self._unit_track[unit]
+            self.stats["gps_released"] += 1
+        self._unit_misses[unit] = 0
+        held = set(self._unit_track.values())
+        cost = d2 + np.log(np.linalg.det(S))
+        cands = [i for i in range(len(ids)) if d2[i] < gate and ids[i] not in held]
         if not cands:
             return None
-        best = min(cands, key=lambda i: scores[ids[i]])
-        if prev is not None and prev != ids[best]:
-            self.stats["gps_rebound"] += 1
-        loser = holder.get(ids[best])
-        if loser is not None:
-            del self._unit_track[loser]
-            self.stats["gps_taken_over"] += 1
+        best = min(cands, key=lambda i: cost[i])
         self._unit_track[unit] = ids[best]
+        self.stats["gps_bound"] += 1
         return best
 
     def _existence(self, m: _Meta, t_s: float) -> float:
