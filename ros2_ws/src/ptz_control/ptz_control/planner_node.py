@@ -26,6 +26,7 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_control import api
+from ptz_control.policies import policy_names
 from ptz_control.context import Occluders
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
 from ptz_control.tasks import EntryZoneSpec
@@ -92,7 +93,7 @@ class PlannerNode(Node):
         scenario = p(
             "scenario", "exercise", "Scenario name or YAML path: camera models, occluders, entry zones."
         )
-        policy = p("policy", "ilie_welch", "Planning policy.", choices=["ilie_welch", "static", "random"])
+        policy = p("policy", "ilie_welch", "Planning policy.", choices=policy_names())
         cfg = PlannerConfig(
             dt_s=p(
                 "cycle_period_s", d.dt_s, "Planning cycle (tick) period, s.", min_value=0.1, max_value=10.0

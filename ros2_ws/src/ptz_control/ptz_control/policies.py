@@ -357,8 +357,23 @@ class IlieWelchPolicy(Policy):
 POLICIES = {"ilie_welch": IlieWelchPolicy, "static": StaticPolicy, "random": RandomPolicy}
 
 
+def _register_other_papers() -> None:
+    """Add the other papers' policies (PSS, MI, potential game, rule baselines) to POLICIES."""
+    from ptz_control import rule_policies  # late import: rule_policies imports this module
+
+    rule_policies.register_with_planner()
+
+
+def policy_names() -> list[str]:
+    """Every selectable policy: the planner's own and the other papers' (issue 7)."""
+    _register_other_papers()
+    return sorted(POLICIES)
+
+
 def make_policy(name: str, config: PlannerConfig | None = None, **kw) -> Policy:
-    """Policy by name: ilie_welch (default), static, random."""
+    """Policy by name: ilie_welch (default), static, random, or any of `policy_names()`."""
+    if name not in POLICIES:
+        _register_other_papers()
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}; one of {sorted(POLICIES)}")
     return POLICIES[name](config, **kw)

@@ -21,6 +21,7 @@ any mutually broadcastable shape S; points are (N, 3). Outputs are S + (N, ...).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -34,6 +35,13 @@ R_HEAD_OPTICAL: FloatArray = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, 
 
 #: Points closer than this in front of the optical centre (optical z, m) are treated as not projectable.
 MIN_DEPTH_M = 1e-6
+
+_SCALAR_TYPES = (float, int, np.floating, np.integer)
+
+
+def _scalar(a: Any) -> bool:
+    """True for a single PTZ value (the tracker's per-frame case): cheaper than np.ndim for Python floats."""
+    return isinstance(a, _SCALAR_TYPES) or np.ndim(a) == 0
 
 
 def rot_x(angle_rad: ArrayLike) -> FloatArray:
@@ -258,7 +266,7 @@ class PtzCamera:
     def _project(
         self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, need_r2: bool
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-        if np.ndim(pan) == 0 and np.ndim(tilt) == 0 and np.ndim(zoom) == 0:
+        if _scalar(pan) and _scalar(tilt) and _scalar(zoom):
             return self._project_scalar(points_m, pan, tilt, zoom, need_r2)
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
         Pc = self.to_camera(points_m, pan, tilt)
@@ -293,7 +301,7 @@ class PtzCamera:
         r2 = x * x + y * y if (need_r2 and distorted) else None
         if distorted:
             x, y = self._distort(x, y)
-        fx = float(self.focal_px(zoom))
+        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
         uv = np.empty((Pc.shape[0], 2))
         uv[:, 0] = fx * x + self.cx
         uv[:, 1] = fx * self.pixel_aspect * y + self.cy
@@ -309,7 +317,7 @@ class PtzCamera:
         # d(x, y)/d(map point) = [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]] @ R
         dn0 = iz[:, None] * (R[0] - x[:, None] * R[2])  # (N,3)
         dn1 = iz[:, None] * (R[1] - y[:, None] * R[2])
-        fx = float(self.focal_px(zoom))
+        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
         fy = fx * self.pixel_aspect
         J = np.empty((Pc.shape[0], 2, 3))
         if self.has_distortion:
@@ -349,7 +357,7 @@ class PtzCamera:
         Chain rule: pixel <- distorted normalised <- normalised <- optical point <- map point.
         Points that do not project get NaN.
         """
-        if np.ndim(pan) == 0 and np.ndim(tilt) == 0 and np.ndim(zoom) == 0:
+        if _scalar(pan) and _scalar(tilt) and _scalar(zoom):
             return self._jacobian_scalar(points_m, pan, tilt, zoom)
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
         R = self.R_cam_map(pan, tilt)  # S+(3,3)

@@ -91,7 +91,7 @@ def validate_frame_header(frame: CameraFrame) -> str | None:
     """Frame-level checks: finite time and PTZ setting, zoom >= 1, array shapes agree."""
     if not np.isfinite(frame.t_s):
         return "bad_stamp"
-    if not all(np.isfinite(v) for v in (frame.pan_rad, frame.tilt_rad, frame.zoom)) or frame.zoom < 1.0:
+    if not (np.isfinite(frame.pan_rad) and np.isfinite(frame.tilt_rad) and np.isfinite(frame.zoom)) or frame.zoom < 1.0:
         return "bad_ptz"
     uv = np.asarray(frame.uv_px)
     cov = np.asarray(frame.cov_px2)

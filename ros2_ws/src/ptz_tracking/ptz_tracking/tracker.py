@@ -173,7 +173,7 @@ def _with_pose_cache(cam: PtzCamera) -> PtzCamera:
     memo: dict[tuple[float, float], np.ndarray] = {}
 
     def R_cam_map(pan, tilt):
-        if np.ndim(pan) == 0 and np.ndim(tilt) == 0:
+        if isinstance(pan, float | int) and isinstance(tilt, float | int) or (np.ndim(pan) == 0 and np.ndim(tilt) == 0):
             key = (float(pan), float(tilt))
             R = memo.get(key)
             if R is None:
