@@ -26,9 +26,9 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_control import api
-from ptz_control.policies import policy_names
 from ptz_control.context import Occluders
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
+from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
