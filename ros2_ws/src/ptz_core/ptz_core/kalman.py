@@ -74,12 +74,13 @@ def update(
     x = np.asarray(x, dtype=float)
     P = np.asarray(P, dtype=float)
     H = np.asarray(H, dtype=float)
-    R = np.asarray(R, dtype=float)
     y = np.asarray(z, dtype=float) - np.asarray(z_pred, dtype=float)
-    S = innovation_covariance(P, H, R)
-    K = gain(P, H, S)
+    # one product P H^T serves S, K and the covariance (K S K^T = K (P H^T)^T for K = P H^T S^-1)
+    PHt = np.matmul(P, np.swapaxes(H, -1, -2))  # (..., n, m)
+    S = _sym(np.matmul(H, PHt) + R)
+    K = np.matmul(PHt, inv_spd(S))
     x_new = x + np.matmul(K, y[..., None])[..., 0]
-    P_new = P - np.matmul(np.matmul(K, S), np.swapaxes(K, -1, -2))
+    P_new = P - np.matmul(K, np.swapaxes(PHt, -1, -2))
     return x_new, _sym(P_new), y, S
 
 

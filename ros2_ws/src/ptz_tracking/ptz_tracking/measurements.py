@@ -78,13 +78,16 @@ def detection_validity(frame: CameraFrame) -> tuple[np.ndarray, dict[str, int]]:
     a, b, c, d = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 0], cov[:, 1, 1]
     with np.errstate(invalid="ignore"):
         spd = (np.abs(b - c) <= 1e-9 * (1.0 + np.abs(b))) & (a > 0) & (a * d - b * c > 0) & np.isfinite(d)
+    valid = finite & spd
+    if valid.all():
+        return valid, {}
     reasons: dict[str, int] = {}
     if (~finite).any():
         reasons["nan_pixel"] = int((~finite).sum())
     bad_cov = finite & ~spd
     if bad_cov.any():
         reasons["bad_covariance"] = int(bad_cov.sum())
-    return finite & spd, reasons
+    return valid, reasons
 
 
 def validate_frame_header(frame: CameraFrame) -> str | None:

@@ -554,23 +554,26 @@ class Tracker:
         M, N = Z.shape[0], len(self._meta)
         explained = np.zeros(M, dtype=bool)
         if N:
-            pos = self._X[:, :3]
-            uvp, depth = cam.project(pos, fr.pan_rad, fr.tilt_rad, fr.zoom)
-            ok = np.all(np.isfinite(uvp), axis=1) & (depth > 0.1)
-            inside = ok & (uvp[:, 0] >= 0) & (uvp[:, 0] <= cam.width_px) & (uvp[:, 1] >= 0) & (
-                uvp[:, 1] <= cam.height_px)
-            assigned_t = np.zeros(0, dtype=int)
-            assigned_d = np.zeros(0, dtype=int)
+            X, P = self._X, self._P
+            pos = X[:, :3]
+            pan, tilt, zoom = fr.pan_rad, fr.tilt_rad, fr.zoom
+            uvp, depth = cam.project(pos, pan, tilt, zoom)
+            u, v = uvp[:, 0], uvp[:, 1]
+            with np.errstate(invalid="ignore"):
+                ok = depth > 0.1  # uv is finite in front of the camera
+                inside = ok & (u >= 0) & (u <= cam.width_px) & (v >= 0) & (v <= cam.height_px)
+            assigned_t = assigned_d = None
             if M and ok.any():
-                oi = np.flatnonzero(ok)
-                J = cam.jacobian(pos[oi], fr.pan_rad, fr.tilt_rad, fr.zoom)  # (K,2,3)
+                all_ok = bool(ok.all())
+                oi = None if all_ok else np.flatnonzero(ok)
+                pos_o, P_o, up = (pos, P, uvp) if all_ok else (pos[oi], P[oi], uvp[oi])
+                J = cam.jacobian(pos_o, pan, tilt, zoom)  # (K,2,3)
                 H = self.model.H_from_position(J)  # (K,2,n)
-                HPH = kalman.innovation_covariance(self._P[oi], H, 0.0)  # (K,2,2)
+                HPH = kalman.innovation_covariance(P_o, H, 0.0)  # (K,2,2)
                 # S_km = H P H^T + R_m (K, M) per entry, 2x2 inverse in closed form (S, R symmetric)
                 s00 = HPH[:, 0, 0, None] + R[None, :, 0, 0]
                 s01 = HPH[:, 0, 1, None] + R[None, :, 0, 1]
                 s11 = HPH[:, 1, 1, None] + R[None, :, 1, 1]
-                up = uvp[oi]
                 y0 = Z[None, :, 0] - up[:, 0, None]
                 y1 = Z[None, :, 1] - up[:, 1, None]
                 det = s00 * s11 - s01 * s01
@@ -581,20 +584,27 @@ class Tracker:
                     cost = np.where(gated, d2 + np.log(det), _BIG_COST)
                     r, c = linear_sum_assignment(cost)
                     good = gated[r, c]
-                    r, c = r[good], c[good]
-                    xs, Ps, _, _ = kalman.update(self._X[oi[r]], self._P[oi[r]], Z[c], uvp[oi[r]], H[r], R[c])
-                    self._X[oi[r]] = xs
-                    self._P[oi[r]] = Ps
-                    assigned_t, assigned_d = oi[r], c
+                    if not good.all():
+                        r, c = r[good], c[good]
+                    ti = r if all_ok else oi[r]
+                    xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], R[c])
+                    X[ti] = xs
+                    P[ti] = Ps
+                    assigned_t, assigned_d = ti, c
                     self.stats["camera_updates"] += len(r)
             # opportunities: tracks inside the frame, plus assigned ones
-            is_hit = np.zeros(N, dtype=bool)
-            is_hit[assigned_t] = True
-            opp = np.flatnonzero(inside | is_hit)
-            hit = is_hit[opp]
+            if assigned_t is None:
+                opp = np.flatnonzero(inside)
+                hit = np.zeros(opp.size, dtype=bool)
+            else:
+                is_hit = np.zeros(N, dtype=bool)
+                is_hit[assigned_t] = True
+                opp = np.flatnonzero(inside | is_hit)
+                hit = is_hit[opp]
             gts = None
             if fr.gt_ids is not None:
-                det_of = dict(zip(assigned_t.tolist(), assigned_d.tolist(), strict=True))
+                det_of = {} if assigned_t is None else dict(zip(assigned_t.tolist(), assigned_d.tolist(),
+                                                                strict=True))
                 gts = [fr.gt_ids[det_of[i]] if i in det_of else "" for i in opp.tolist()]
             self._record(opp, hit, fr.t_s, fr.camera_id, gts)
         new = np.flatnonzero(~explained)

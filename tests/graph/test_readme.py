@@ -1,0 +1,37 @@
+"""The README stays true: its planner API example runs, and the commands it names exist."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+from ptz_testing import REPO_ROOT
+
+README = (REPO_ROOT / "README.md").read_text()
+
+
+def _python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", README, flags=re.S)
+
+
+def test_planner_api_example_runs_without_ros():
+    block = next(b for b in _python_blocks() if "api.plan_network" in b)
+    code = block + "\nassert result.metric > 0 and len(result.plans) == len(cameras)\nprint('ok')\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         cwd=REPO_ROOT)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().endswith("ok")
+    assert "rclpy" not in code
+
+
+def test_readme_subcommands_exist():
+    help_text = subprocess.run([sys.executable, str(REPO_ROOT / "scripts" / "ptz_network.py"), "--help"],
+                               capture_output=True, text=True, timeout=60).stdout
+    for sub in set(re.findall(r"\./scripts/ptz (\w+)", README)):
+        assert sub in help_text, f"README names `ptz {sub}`, which the script does not have"
+
+
+def test_readme_scripts_and_benches_exist():
+    for path in set(re.findall(r"`((?:bench|scripts)/[\w./-]+\.(?:py|sh))", README)):
+        assert (REPO_ROOT / path).exists(), f"README names {path}, which does not exist"
