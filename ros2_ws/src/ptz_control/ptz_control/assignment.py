@@ -310,11 +310,20 @@ def greedy_assignment(
         if not available[c]:
             continue
         cam_pos = ctx.cameras[ctx.cam_index[c]].position_m
-        near = sorted(
-            (a for a in agency_rois if a != assign[c] and is_close(ctx, ctx.cam_index[c], agency_rois[a])),
+        # nearest first (stable sort), IsClose tested lazily until enough agencies pass: the same
+        # agencies as filtering all then sorting, without the visibility of the far ones
+        by_dist = sorted(
+            (a for a in agency_rois if a != assign[c]),
             key=lambda a: float(np.linalg.norm(ctx.pos[list(agency_rois[a]), 0] - cam_pos, axis=-1).min()),
         )
-        close[c] = near[: max(1, ctx.config.max_agencies_per_camera)]
+        n_max = max(1, ctx.config.max_agencies_per_camera)
+        near = []
+        for a in by_dist:
+            if len(near) >= n_max:
+                break
+            if is_close(ctx, ctx.cam_index[c], agency_rois[a]):
+                near.append(a)
+        close[c] = near
     trial = {c: {a: option_plan(c, a) for a in close[c]} for c in close}
 
     def members(a: str, asg: dict[str, str | None], plans: dict[str, CameraPlan]) -> dict[str, CameraPlan]:

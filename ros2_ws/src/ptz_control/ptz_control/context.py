@@ -10,8 +10,6 @@ occlusions of Algorithm 4).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
-
 import numpy as np
 
 from ptz_control.model import PlannerConfig, ROIEstimate
@@ -107,64 +105,112 @@ class PlanningContext:
         self.dynamic_occlusion = dynamic_occlusion
         self._cache: dict = {}
 
-    def success_probability(self, cam: int, focal_px: np.ndarray, roi_idx) -> np.ndarray:
+    def success_probability(
+        self, cam: int, focal_px: np.ndarray, roi_idx, need: np.ndarray | None = None
+    ) -> np.ndarray:
         """ms of Eq. 30-31 for in-frustum, dwelling points: detection probability by apparent height
         (person_height * focal / range, the simulator's ramp) times the occlusion test.
-        focal_px (U,) -> (U, R', 2, H) for ticks 1..H.
+        focal_px (U,) -> (U, R', 2, H) for ticks 1..H.  ``need`` (R',) bool: only those ROIs' visibility
+        is computed (the others, e.g. outside every frustum, get ms = 0).
         """
         det = self.config.detection
+        roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
         h_px = (
             focal_px[:, None, None, None]
             * self.config.person_height_m
             / self.range_m[cam][roi_idx][None, ..., 1:]
         )
         ramp = np.clip((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0.0, 1.0)
-        return det.p_detect_max * ramp * self.visible[cam][roi_idx][None, ..., 1:]
+        if need is None:
+            vis = self.visible_rows(cam, roi_idx)
+        else:
+            vis = np.zeros((roi_idx.size, 2, self.H + 1), dtype=bool)
+            if need.any():
+                vis[need] = self.visible_rows(cam, roi_idx[need])
+        return det.p_detect_max * ramp * vis[None, ..., 1:]
 
-    @cached_property
+    def _occlusion_inputs(self):
+        """Sample points (T, R, 2, 7, 3), cube boxes (T, R, 2, 3) x2 and centres (T, R, 3), once per cycle."""
+        if "occ_in" not in self._cache:
+            pos_t = np.swapaxes(self.pos, 0, 1)  # (T, R, 3)
+            dmin, dmax = surrogate.cube_boxes_m(pos_t)
+            self._cache["occ_in"] = (pos_t, surrogate.sample_points_m(pos_t), dmin, dmax)
+        return self._cache["occ_in"]
+
+    def _ensure_visibility(self, cam: int, roi_idx: np.ndarray) -> None:
+        """Compute (lazily, per camera-ROI pair) the visibility of the given ROIs from camera ``cam``.
+
+        Lazy because most pairs are never needed: a ROI outside every frustum a camera is tried with
+        has ms = 0 whatever its occlusion, and IsClose tries only the nearest agencies.
+        """
+        C, R, T = len(self.cameras), len(self.rois), self.H + 1
+        if "vis_arr" not in self._cache:
+            self._cache["vis_arr"] = np.ones((C, R, 2, T))
+            self._cache["vis_done"] = np.zeros((C, R), dtype=bool)
+        done = self._cache["vis_done"]
+        rois = np.unique(np.asarray(roi_idx, dtype=int).reshape(-1))
+        rois = rois[~done[cam, rois]]
+        if rois.size == 0:
+            return
+        pos_t, pts_all, dmin, dmax = self._occlusion_inputs()
+        o = self.cameras[cam].position_m
+        pts = pts_all[:, rois]  # (T, M, 2, 7, 3)
+        blocked = np.zeros(pts.shape[:-1], dtype=bool)
+        if self.occluders.box_min_m.size:
+            blocked |= occlusion.segments_hit_boxes(o, pts, self.occluders.box_min_m, self.occluders.box_max_m)
+        if self.dynamic_occlusion and R > 1:
+            blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)
+        self._cache["vis_arr"][cam, rois] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
+        done[cam, rois] = True
+
+    def visibility_rows(self, cam: int, roi_idx) -> np.ndarray:
+        """Visibility in [0, 1] of the model points of ROIs ``roi_idx`` from camera ``cam``: (R', 2, T)."""
+        roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
+        if roi_idx.size == 0:
+            return np.ones((0, 2, self.H + 1))
+        self._ensure_visibility(cam, roi_idx)
+        return self._cache["vis_arr"][cam, roi_idx]
+
+    def visible_rows(self, cam: int, roi_idx) -> np.ndarray:
+        """Model points of ROIs ``roi_idx`` not occluded from camera ``cam``: (R', 2, T) bool."""
+        return self.visibility_rows(cam, roi_idx) >= self.config.occlusion_threshold
+
+    @property
     def visibility(self) -> np.ndarray:
         """Visibility in [0, 1] of each model point: (C, R, 2, T) (section 6.1.1, 7 sample points).
 
         Static boxes and (dynamic_occlusion) the other ROIs' predicted cubes at the same tick occlude;
-        computed for all ticks at once, in chunks of cameras to bound memory.
+        computed for all ticks at once, per camera-ROI pair on demand (all pairs here).
         """
         C, R, T = len(self.cameras), len(self.rois), self.H + 1
         if C == 0 or R == 0:
             return np.ones((C, R, 2, T))
-        cam_pos = np.array([c.position_m for c in self.cameras])
-        pos_t = np.swapaxes(self.pos, 0, 1)  # (T, R, 3)
-        pts = surrogate.sample_points_m(pos_t)  # (T, R, 2, 7, 3)
-        dmin, dmax = surrogate.cube_boxes_m(pos_t)  # (T, R, 2, 3)
-        out = np.empty((C, R, 2, T))
         for c in range(C):
-            o = cam_pos[c]
-            blocked = np.zeros((T, R, 2, 7), dtype=bool)
-            if self.occluders.box_min_m.size:
-                blocked |= occlusion.segments_hit_boxes(
-                    o, pts, self.occluders.box_min_m, self.occluders.box_max_m
-                )
-            if self.dynamic_occlusion and R > 1:
-                blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax)
-            out[c] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
-        return out
+            self._ensure_visibility(c, np.arange(R))
+        return self._cache["vis_arr"]
 
     @staticmethod
-    def _dynamic_blocked(o, pos_t, pts, dmin, dmax) -> np.ndarray:
-        """Sample points (T, R, 2, 7) hidden by another ROI's cubes, testing only the (tick, target,
-        occluder) triples whose bounding spheres (radius 1.22 m around the centre) can overlap the
-        line of sight: an exact result at a fraction of the all-pairs cost.
+    def _dynamic_blocked(o, pos_t, pts, dmin, dmax, targets=None) -> np.ndarray:
+        """Sample points (T, M, 2, 7) of the ``targets`` (M,) ROIs (default all) hidden by another ROI's
+        cubes, testing only the (tick, target, occluder) triples whose bounding spheres (radius 1.22 m
+        around the centre) can overlap the line of sight: an exact result at a fraction of the
+        all-pairs cost.  pts (T, M, 2, 7, 3) are the targets' sample points.
         """
         T, R = pos_t.shape[:2]
+        if targets is None:
+            targets = np.arange(R)
+        M = len(targets)
         rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
         ray = pos_t - o  # (T, R, 3)
         d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, R)
         u = ray / d[..., None]
-        cosang = np.clip(np.einsum("tik,tjk->tij", u, u), -1.0, 1.0)
+        cosang = np.clip(np.einsum("tik,tjk->tij", u[:, targets], u), -1.0, 1.0)  # (T, M, R)
         half = np.arcsin(np.clip(rad / d, 0.0, 1.0))  # (T, R)
-        near = np.arccos(cosang) <= half[:, :, None] + half[:, None, :] + 1e-6
-        in_front = d[:, None, :] - rad < d[:, :, None] + rad
-        cand = near & in_front & ~np.eye(R, dtype=bool)[None]
-        blocked = np.zeros((T, R, 2, 7), dtype=bool)
+        near = np.arccos(cosang) <= half[:, targets, None] + half[:, None, :] + 1e-6
+        in_front = d[:, None, :] - rad < d[:, targets, None] + rad
+        not_self = targets[:, None] != np.arange(R)[None, :]
+        cand = near & in_front & not_self[None]
+        blocked = np.zeros((T, M, 2, 7), dtype=bool)
         t_i, i_i, j_i = np.nonzero(cand)
         if t_i.size:
             hits = occlusion.segment_box_hits(
@@ -176,14 +222,16 @@ class PlanningContext:
             np.logical_or.at(blocked, (t_i, i_i), hits)
         return blocked
 
-    @cached_property
+    @property
     def visible(self) -> np.ndarray:
         """Model point not occluded: (C, R, 2, T) bool (visibility >= threshold)."""
-        return self.visibility >= self.config.occlusion_threshold
+        if "visible_all" not in self._cache:
+            self._cache["visible_all"] = self.visibility >= self.config.occlusion_threshold
+        return self._cache["visible_all"]
 
     def agency_visible(self, cam: int, roi_idx: tuple[int, ...]) -> np.ndarray:
         """(T,) bool: at least one model point of the agency's ROIs is unoccluded for the camera."""
         key = ("vis", cam, roi_idx)
         if key not in self._cache:
-            self._cache[key] = self.visible[cam, list(roi_idx)].any(axis=(0, 1))
+            self._cache[key] = self.visible_rows(cam, list(roi_idx)).any(axis=(0, 1))
         return self._cache[key]

@@ -42,7 +42,8 @@ def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np
         flat = pts.reshape(-1, 3)
         J = camera.jacobian(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H, 2, 3)
         inf = camera.in_frustum(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H)
-        ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx) * inf
+        need = inf.any(axis=(0, 2, 3))  # occlusion only matters for ROIs some setting frames
+        ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need) * inf
         J = np.where((ms > 0)[..., None, None], J, 0.0)
         for n_i, i in enumerate(missing):
             cache[keys[i]] = (J[n_i], ms[n_i])
@@ -96,6 +97,10 @@ def evaluate(
     Rr = roi_idx.size
     if Rr == 0:
         return np.zeros((K, 0)) if per_roi else np.zeros(K)
+    # a camera that captures in no plan measures nothing: leave it out (same order for the others)
+    live_cam = capture.any(axis=(0, 2)) if capture.size else np.zeros(cam_idx.size, dtype=bool)
+    if not live_cam.all():
+        cam_idx, settings, capture = cam_idx[live_cam], settings[:, live_cam], capture[:, live_cam]
     model = ctx.model
     n = model.state_dim
     pos_i = model.position_index

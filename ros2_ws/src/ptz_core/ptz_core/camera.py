@@ -307,19 +307,40 @@ class PtzCamera:
         uv[:, 1] = fx * self.pixel_aspect * y + self.cy
         return uv, Z, r2
 
-    def _jacobian_scalar(self, points_m: ArrayLike, pan: float, tilt: float, zoom: float) -> FloatArray:
-        """jacobian for one setting, (N, 2, 3): rows fx * dd/dn @ (iz * (R_i - n_i R_z)) written out."""
+    def project_with_jacobian(
+        self, points_m: ArrayLike, pan: float, tilt: float, zoom: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``project`` and ``jacobian`` of one scalar setting in one pass (the tracker's per-frame hot path):
+        (uv_px (N, 2), depth_m (N,), J (N, 2, 3)), the same values as the two calls."""
         R, Pc = self._camera_points_scalar(points_m, pan, tilt)
         Z = Pc[:, 2]
         with np.errstate(divide="ignore", invalid="ignore"):
             iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
         x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        xd, yd = self._distort(x, y) if self.has_distortion else (x, y)
+        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
+        uv = np.empty((Pc.shape[0], 2))
+        uv[:, 0] = fx * xd + self.cx
+        uv[:, 1] = fx * self.pixel_aspect * yd + self.cy
+        return uv, Z, self._jacobian_from(R, iz, x, y, zoom)
+
+    def _jacobian_scalar(self, points_m: ArrayLike, pan: float, tilt: float, zoom: float) -> FloatArray:
+        """jacobian for one setting, (N, 2, 3)."""
+        R, Pc = self._camera_points_scalar(points_m, pan, tilt)
+        Z = Pc[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        return self._jacobian_from(R, iz, x, y, zoom)
+
+    def _jacobian_from(self, R: FloatArray, iz: FloatArray, x: FloatArray, y: FloatArray, zoom: float) -> FloatArray:
+        """Rows fx * dd/dn @ (iz * (R_i - n_i R_z)) written out, (N, 2, 3); n = (x, y) undistorted."""
         # d(x, y)/d(map point) = [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]] @ R
         dn0 = iz[:, None] * (R[0] - x[:, None] * R[2])  # (N,3)
         dn1 = iz[:, None] * (R[1] - y[:, None] * R[2])
         fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
         fy = fx * self.pixel_aspect
-        J = np.empty((Pc.shape[0], 2, 3))
+        J = np.empty((iz.shape[0], 2, 3))
         if self.has_distortion:
             k1, k2, p1, p2, k3 = self.distortion
             r2 = x * x + y * y
