@@ -157,7 +157,7 @@ class PlanningContext:
         pts = pts_all[:, rois]  # (T, M, 2, 7, 3)
         blocked = np.zeros(pts.shape[:-1], dtype=bool)
         if self.occluders.box_min_m.size:
-            blocked |= occlusion.segments_hit_boxes(o, pts, self.occluders.box_min_m, self.occluders.box_max_m)
+            blocked |= self._static_blocked(o, pos_t[:, rois], pts)
         if self.dynamic_occlusion and R > 1:
             blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)
         self._cache["vis_arr"][cam, rois] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
@@ -188,6 +188,34 @@ class PlanningContext:
         for c in range(C):
             self._ensure_visibility(c, np.arange(R))
         return self._cache["vis_arr"]
+
+    def _static_blocked(self, o: np.ndarray, pos_t: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """Sample points (T, M, 2, 7) hidden by a static box, testing only the (tick, target, box)
+        triples whose bounding spheres can overlap the line of sight (as ``_dynamic_blocked``):
+        exactly occlusion.segments_hit_boxes at a fraction of the cost.  pos_t (T, M, 3) centres."""
+        bmin, bmax = self.occluders.box_min_m, self.occluders.box_max_m
+        rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))  # target sample points lie within this of the centre
+        b_c = 0.5 * (bmin + bmax)  # (B, 3)
+        b_r = 0.5 * np.linalg.norm(bmax - bmin, axis=-1)  # (B,)
+        ray = pos_t - o  # (T, M, 3)
+        d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, M)
+        u = ray / d[..., None]
+        bray = b_c - o  # (B, 3)
+        bd = np.maximum(np.linalg.norm(bray, axis=-1), 1e-9)
+        bu = bray / bd[:, None]
+        cosang = np.clip(u @ bu.T, -1.0, 1.0)  # (T, M, B)
+        half_t = np.arcsin(np.clip(rad / d, 0.0, 1.0))
+        half_b = np.where(bd <= b_r, np.pi, np.arcsin(np.clip(b_r / bd, 0.0, 1.0)))  # camera inside: all
+        near = np.arccos(cosang) <= half_t[..., None] + half_b + 1e-6
+        in_front = bd - b_r < d[..., None] + rad + 1e-6
+        t_i, i_i, b_i = np.nonzero(near & in_front)
+        blocked = np.zeros(pts.shape[:-1], dtype=bool)
+        if t_i.size:
+            hits = occlusion.segment_box_hits(
+                o, pts[t_i, i_i][:, :, :, None, :], bmin[b_i][:, None, None], bmax[b_i][:, None, None]
+            ).any(axis=-1)  # (P, 2, 7)
+            np.logical_or.at(blocked, (t_i, i_i), hits)
+        return blocked
 
     @staticmethod
     def _dynamic_blocked(o, pos_t, pts, dmin, dmax, targets=None) -> np.ndarray:

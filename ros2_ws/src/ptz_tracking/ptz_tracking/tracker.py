@@ -87,9 +87,6 @@ class TrackerConfig:
     snapshot_period_s: float = 0.1
     gps_default_sigma_m: float = 3.0
     gps_birth_confirmed: bool = True
-    anchor_max_age_s: float = 3.0  # a GPS fix anchors its track's camera association this long
-    anchor_growth_m2_s: float = 1.0  # growth of the anchor's horizontal variance per second since the fix
-    anchor_gate_probability: float = 0.9999  # camera detections of a GPS-bound track must pass this gate
     gps_max_misses: int = 3  # consecutive fixes outside its track's loose gate that release a unit
     birth_from_gps: bool = True
     birth_triangulation: bool = True
@@ -133,10 +130,6 @@ class _Meta:
     updated_by: dict[str, float] = field(default_factory=dict)
     gt_counts: Counter = field(default_factory=Counter)
     gps_unit: str | None = None
-    # the last GPS fix that updated the track (horizontal position and covariance): the identity anchor
-    anchor_t_s: float = -math.inf
-    anchor_xy_m: np.ndarray | None = None
-    anchor_cov_m2: np.ndarray | None = None
 
     def copy(self) -> _Meta:
         return _Meta(
@@ -149,9 +142,6 @@ class _Meta:
             dict(self.updated_by),
             Counter(self.gt_counts),
             self.gps_unit,
-            self.anchor_t_s,
-            self.anchor_xy_m,
-            self.anchor_cov_m2,
         )
 
 
@@ -222,7 +212,6 @@ class Tracker:
         self._suppress2 = float(chi2.ppf(cfg.birth_suppress_probability, 2))
         self._gps_gate = {k: float(chi2.ppf(cfg.gps_gate_probability, k)) for k in (2, 3)}
         self._merge_gate = float(chi2.ppf(cfg.merge_gate_probability, 3))
-        self._anchor_gate2 = float(chi2.ppf(cfg.anchor_gate_probability, 2))
         self._rng = random.Random(cfg.seed)
         self._fq_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._issued: set[str] = set()
@@ -596,11 +585,8 @@ class Tracker:
                 d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / det
                 gated = d2 < self._gate2
                 explained = (d2 < self._suppress2).any(axis=0)
-                cost_extra = self._anchor_costs(cam, fr, oi, Z, R, gated) if gated.any() else None
                 if gated.any():
                     cost = np.where(gated, d2 + np.log(det), _BIG_COST)
-                    if cost_extra is not None:
-                        cost += cost_extra
                     r, c = linear_sum_assignment(cost)
                     good = gated[r, c]
                     if not good.all():
@@ -632,54 +618,6 @@ class Tracker:
         if self._merge_pending:
             self._merge_pending = False
             self._merge_duplicates()
-
-    def _anchor_costs(self, cam: PtzCamera, fr: CameraFrame, oi: np.ndarray | None, Z: np.ndarray,
-                      R: np.ndarray, gated: np.ndarray) -> np.ndarray | None:
-        """GPS identity cue in the camera association: (K, M) extra cost d^2 of each detection against the
-        pixel projection of the track's last GPS fix (moved on by the track's velocity, its horizontal
-        variance grown by anchor_growth_m2_s per second), and gating by it (updates ``gated`` in place).
-
-        A unit is carried by a known target, so a GPS-bound track must not take over a detection of a
-        neighbour in a column the cameras see end-on: the filter state alone (dominated by 15 Hz camera
-        updates) would follow the neighbour, the anchor keeps the identity.  None when no track is anchored.
-        """
-        cfg = self.config
-        rows = range(len(self._meta)) if oi is None else oi.tolist()
-        t = fr.t_s
-        ks, tis = [], []
-        for k, i in enumerate(rows):
-            m = self._meta[i]
-            if m.anchor_xy_m is not None and 0.0 <= t - m.anchor_t_s <= cfg.anchor_max_age_s:
-                ks.append(k)
-                tis.append(i)
-        if not ks:
-            return None
-        ti = np.array(tis)
-        X, P = self._X[ti], self._P[ti]
-        A = self.model.n_axes
-        dt = np.array([t - self._meta[i].anchor_t_s for i in tis])
-        pts = X[:, :3].copy()
-        vel = X[:, A : A + 2] if self.model.n_derivs >= 2 else np.zeros((len(ti), 2))
-        pts[:, :2] = np.stack([self._meta[i].anchor_xy_m for i in tis]) + vel * dt[:, None]
-        Cov = np.zeros((len(ti), 3, 3))
-        Cov[:, :2, :2] = np.stack([self._meta[i].anchor_cov_m2 for i in tis]) + (
-            cfg.anchor_growth_m2_s * dt)[:, None, None] * np.eye(2)
-        Cov[:, 2, 2] = P[:, 2, 2]
-        uva, _, Ja = cam.project_with_jacobian(pts, fr.pan_rad, fr.tilt_rad, fr.zoom)
-        Sa = Ja @ Cov @ np.swapaxes(Ja, -1, -2)  # (Ka,2,2)
-        s00 = Sa[:, 0, 0, None] + R[None, :, 0, 0]
-        s01 = Sa[:, 0, 1, None] + R[None, :, 0, 1]
-        s11 = Sa[:, 1, 1, None] + R[None, :, 1, 1]
-        y0 = Z[None, :, 0] - uva[:, 0, None]
-        y1 = Z[None, :, 1] - uva[:, 1, None]
-        d2a = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / (s00 * s11 - s01 * s01)
-        d2a = np.where(np.isfinite(d2a), d2a, np.inf)
-        k = np.array(ks)
-        gated[k] &= d2a < self._anchor_gate2
-        extra = np.zeros(gated.shape)
-        extra[k] = np.where(np.isfinite(d2a), d2a, 0.0)
-        self.stats["anchored_rows"] += len(ks)
-        return extra
 
     def _births_from_detections(self, fr: CameraFrame, cam: PtzCamera, idx: np.ndarray, Z: np.ndarray,
                                 R: np.ndarray) -> None:
@@ -809,8 +747,6 @@ class Tracker:
                     mi.updated_by[sensor] = max(ts, mi.updated_by.get(sensor, ts))
                 mi.gt_counts.update(mj.gt_counts)
                 mi.status = STATUS_CONFIRMED if STATUS_CONFIRMED in (mi.status, mj.status) else mi.status
-                if mj.anchor_t_s > mi.anchor_t_s:
-                    mi.anchor_t_s, mi.anchor_xy_m, mi.anchor_cov_m2 = mj.anchor_t_s, mj.anchor_xy_m, mj.anchor_cov_m2
                 if uj is not None:
                     self._unit_track[uj] = mi.id
                     unit_of[mi.id] = uj
@@ -849,7 +785,6 @@ class Tracker:
         if idx is not None:
             xs, Ps, _, _ = kalman.update(self._X[idx], self._P[idx], z, H @ self._X[idx], H, Rm)
             self._X[idx], self._P[idx] = xs, Ps
-            self._set_anchor(self._meta[idx], fix.t_s, enu, C)
             self.stats["gps_updates"] += 1
             self._record(np.array([idx]), np.array([True]), fix.t_s, fix.unit_id, [fix.gt_id])
             return
@@ -866,14 +801,7 @@ class Tracker:
         status = STATUS_CONFIRMED if cfg.gps_birth_confirmed else STATUS_TENTATIVE
         self._birth(("gps", fix.unit_id, fix.t_s), fix.t_s, pos, cov, status, fix.unit_id, fix.gt_id)
         self._unit_track[fix.unit_id] = self._meta[-1].id
-        self._set_anchor(self._meta[-1], fix.t_s, enu, C)
         self.stats["births_gps"] += 1
-
-    @staticmethod
-    def _set_anchor(m: _Meta, t_s: float, enu: np.ndarray, C: np.ndarray) -> None:
-        m.anchor_t_s = t_s
-        m.anchor_xy_m = np.array(enu[:2], dtype=float)
-        m.anchor_cov_m2 = np.array(C[:2, :2], dtype=float)
 
     def _associate_gps(self, unit: str, z: np.ndarray, H: np.ndarray, Rm: np.ndarray, dof: int) -> int | None:
         """Pick the track a GPS unit's fix updates, or None (then the fix may start a track).
