@@ -4,8 +4,9 @@
     python bench/bench_eval.py [--scenario exercise] [--duration 30] [--policies static,selective,...]
 
 Prints, per policy: wall time, CPU time of this process, sim s / wall s, sim s / CPU s (the
-machine is shared, so CPU time is the steadier figure), the planner's mean compute per cycle, and
-the time spent evaluating the run log (metrics.summarize).
+machine is shared, so CPU time is the steadier figure), the policy's decision time per cycle
+(mean, median and p90 of the logged plan compute times: metrics.cycle_time, the report's cycle-time
+columns), and the time spent evaluating the run log (metrics.summarize).
 """
 
 from __future__ import annotations
@@ -22,8 +23,6 @@ def main() -> None:
     ap.add_argument("--policies", default=None, help="comma-separated; default: every policy")
     args = ap.parse_args()
 
-    import numpy as np
-
     from ptz_core.scenario import load_scenario
     from ptz_eval import metrics
     from ptz_eval.runner import RunConfig, available_policies, run_inprocess
@@ -33,7 +32,7 @@ def main() -> None:
     run_inprocess(args.scenario, "static", args.seed, RunConfig(duration_s=1.0))  # imports, caches
     print(f"in-process run of '{sc.name}', {args.duration:.0f} s of sim time per policy, seed {args.seed}")
     print(f"{'policy':<22}{'wall s':>8}{'cpu s':>8}{'sim/wall':>10}{'sim/cpu':>10}{'plan ms':>9}"
-          f"{'eval s':>8}")
+          f"{'p50 ms':>8}{'p90 ms':>8}{'eval s':>8}")
     for name in names:
         c0, w0 = time.process_time(), time.perf_counter()
         log = run_inprocess(args.scenario, name, args.seed, RunConfig(duration_s=args.duration))
@@ -41,9 +40,11 @@ def main() -> None:
         e0 = time.perf_counter()
         metrics.summarize(log, sc)
         ev = time.perf_counter() - e0
-        plan_ms = 1e3 * float(np.mean(log.plan_compute_s)) if log.plan_compute_s.size else float("nan")
+        ct = metrics.cycle_time(log)
+        plan_ms, p50_ms, p90_ms = (1e3 * ct[k] for k in ("plan_compute_mean_s", "cycle_time_median_s",
+                                                          "cycle_time_p90_s"))
         print(f"{name:<22}{wall:8.1f}{cpu:8.1f}{args.duration / wall:10.2f}{args.duration / cpu:10.2f}"
-              f"{plan_ms:9.1f}{ev:8.2f}", flush=True)
+              f"{plan_ms:9.1f}{p50_ms:8.1f}{p90_ms:8.1f}{ev:8.2f}", flush=True)
 
 
 if __name__ == "__main__":

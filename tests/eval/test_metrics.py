@@ -279,3 +279,27 @@ def test_window_keeps_only_the_data_in_the_span():
     # frames 2-4 of the full sequence: B missed in frame 2, t3 takes B over from frame 3 (a new id in
     # this window, not a switch), the far track in frame 4
     assert (m["num_objects"], m["fn"], m["fp"], m["idsw"]) == (6, 1, 1, 0)
+
+
+def test_cycle_time_is_the_median_and_p90_of_the_logged_compute_times():
+    b = RunLogBuilder(["c1"], meta={"max_hfov_rad": [math.pi / 2]})
+    # 10 timed cycles 1..10 ms and one untimed cycle (0: a policy that reports nothing) left out
+    for k, c in enumerate([0.0, 0.004, 0.001, 0.010, 0.002, 0.009, 0.003, 0.008, 0.005, 0.007, 0.006]):
+        b.add_plan(float(k), 1.0, 0, False, c, [])
+    ct = metrics.cycle_time(b.finish())
+    assert ct["cycles_timed"] == 10
+    assert ct["cycle_time_median_s"] == pytest.approx(0.0055)
+    assert ct["cycle_time_p90_s"] == pytest.approx(0.0091)  # linear interpolation between 9 and 10 ms
+    assert ct["cycle_time_max_s"] == pytest.approx(0.010)
+    assert ct["plan_compute_mean_s"] == pytest.approx(0.0055)
+    empty = metrics.cycle_time(RunLogBuilder(["c1"], meta={"max_hfov_rad": [1.0]}).finish())
+    assert empty["cycles_timed"] == 0 and math.isnan(empty["cycle_time_median_s"])
+
+
+def test_default_mot_threshold_is_the_tracker_evaluations():
+    import inspect
+
+    from ptz_tracking import evaluation
+
+    default = inspect.signature(evaluation.evaluate).parameters["match_distance_m"].default
+    assert metrics.EvalParams().max_distance_m == default == 2.0

@@ -58,6 +58,7 @@ def test_table_and_summary_match_numbers_recomputed_from_the_logs(eval_dir):
 
 def test_some_numbers_against_direct_computations_on_the_raw_arrays(eval_dir):
     summary = json.loads((eval_dir / "summary.json").read_text())
+    table = compare.parse_markdown_table((eval_dir / "report.md").read_text())
     for p in POLICIES:
         log = RunLog.load(eval_dir / "runs" / f"{p}.npz")
         got = summary["policies"][p]
@@ -69,6 +70,25 @@ def test_some_numbers_against_direct_computations_on_the_raw_arrays(eval_dir):
         # every ground-truth object on the grid is missed, matched or matched under a new id; MOTA from them
         assert got["fn"] + got["num_matches"] + got["idsw"] == got["num_objects"]
         assert got["mota"] == pytest.approx(1 - (got["fn"] + got["fp"] + got["idsw"]) / got["num_objects"])
+        # cycle time: median and p90 of the logged per-cycle decision times, shown in ms
+        c = np.sort(log.plan_compute_s[log.plan_compute_s > 0])
+        assert c.size == log.plan_t_s.size == int(DURATION_S) + 1  # every cycle timed
+        assert got["cycle_time_median_s"] == pytest.approx(0.5 * (c[(c.size - 1) // 2] + c[c.size // 2]))
+        assert got["cycle_time_median_s"] <= got["cycle_time_p90_s"] <= c[-1]
+        assert got["cycle_time_p90_s"] >= c[int(np.floor(0.9 * (c.size - 1)))]
+        cells = table[p]
+        assert cells["cycle_time_median_s"] == f"{1000 * got['cycle_time_median_s']:.1f}"
+        assert cells["cycle_time_p90_s"] == f"{1000 * got['cycle_time_p90_s']:.1f}"
+
+
+def test_report_states_the_mot_conventions(eval_dir):
+    text = (eval_dir / "report.md").read_text()
+    summary = json.loads((eval_dir / "summary.json").read_text())
+    d = summary["params"]["max_distance_m"]
+    assert d == 2.0
+    assert f"3D Euclidean distance threshold {d} m" in text
+    assert "tentative tracks are never reported" in text
+    assert "| cycle time median (ms) | cycle time p90 (ms) |" in text
 
 
 def test_difference_plot_data_is_zero_for_the_reference(eval_dir):

@@ -28,8 +28,9 @@ def test_same_seed_gives_the_same_log_and_numbers(two_static_runs):
     sc = load_scenario("exercise")
     ra, _ = metrics.summarize(a, sc)
     rb, _ = metrics.summarize(b, sc)
-    ra.pop("plan_compute_mean_s")
-    rb.pop("plan_compute_mean_s")
+    for key in ("plan_compute_mean_s", "cycle_time_median_s", "cycle_time_p90_s", "cycle_time_max_s"):
+        ra.pop(key)  # wall-clock figures
+        rb.pop(key)
     assert ra == rb
 
 

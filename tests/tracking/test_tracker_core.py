@@ -295,3 +295,4 @@ def test_gps_unit_binding_survives_close_targets():
     for t in tr.tracks():
         assert t.updated_by == [f"gps{w.ids.index(t.ground_truth_id) + 1}"]
         assert t.ground_truth_id in w.ids
+

@@ -229,28 +229,46 @@ def agencies_metrics(
     ctx: PlanningContext,
     rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
     holds: dict[str, np.ndarray],
-) -> np.ndarray:
-    """Metric({a}, P_a) for K (agency ROIs, {camera id: plan}) rows, all in one metric call: every row
-    is evaluated on the union of the rows' ROIs and only its own agency's ROIs are summed (filters
-    that no row camera measures are identical across rows and computed once by metric.evaluate)."""
+    deadline_s: float = float("inf"),
+) -> np.ndarray | None:
+    """Metric({a}, P_a) for K (agency ROIs, {camera id: plan}) rows: (K,).
+
+    Rows are grouped by agency and each group is evaluated on its own agency's ROIs only (one metric
+    call per agency; the filters are independent per ROI, so this equals evaluating every row on
+    all ROIs and masking).  Past ``deadline_s`` (time.perf_counter, checked between agencies)
+    returns None: the caller is out of budget.
+    """
     ids = ctx.camera_ids
     K = len(rows)
     if K == 0:
         return np.zeros(0)
     used = sorted({r for rr, _ in rows for r in rr})
     pos = {r: i for i, r in enumerate(used)}
-    S = np.empty((K, len(ids), ctx.H, 3))
-    cap = np.zeros((K, len(ids), ctx.H), dtype=bool)
-    mask = np.zeros((K, len(used)))
-    for k, (rr, row) in enumerate(rows):
-        mask[k, [pos[r] for r in rr]] = 1.0
-        for j, c in enumerate(ids):
-            if c in row:
-                S[k, j], cap[k, j] = row[c].timeline(ctx.H, holds[c])
-            else:
-                S[k, j] = holds[c]
-    per = metric.evaluate_with(ctx, used, np.arange(len(ids)), S, cap, per_roi=True)
-    return (per * mask).sum(axis=1)
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for k, (rr, _) in enumerate(rows):
+        groups.setdefault(tuple(rr), []).append(k)
+    out = np.zeros(K)
+    for rr, ks in groups.items():
+        if time.perf_counter() > deadline_s:
+            return None
+        g_used = sorted(set(rr))
+        S = np.empty((len(ks), len(ids), ctx.H, 3))
+        cap = np.zeros((len(ks), len(ids), ctx.H), dtype=bool)
+        for i, k in enumerate(ks):
+            row = rows[k][1]
+            for j, c in enumerate(ids):
+                if c in row:
+                    S[i, j], cap[i, j] = row[c].timeline(ctx.H, holds[c])
+                else:
+                    S[i, j] = holds[c]
+        per_g = metric.evaluate_with(ctx, g_used, np.arange(len(ids)), S, cap, per_roi=True)
+        # the same masked sum over all rows' ROIs as one batch would do (zeros elsewhere)
+        per = np.zeros((len(ks), len(used)))
+        per[:, [pos[r] for r in g_used]] = per_g
+        mask = np.zeros(len(used))
+        mask[[pos[r] for r in rr]] = 1.0
+        out[ks] = (per * mask).sum(axis=1)
+    return out
 
 
 def greedy_assignment(
@@ -307,6 +325,8 @@ def greedy_assignment(
     eps = 1e-9
     close = {}
     for c in ids:
+        if time.perf_counter() > deadline_s:  # budget spent: the remaining cameras keep their agency
+            break
         if not available[c]:
             continue
         cam_pos = ctx.cameras[ctx.cam_index[c]].position_m
@@ -324,7 +344,12 @@ def greedy_assignment(
             if is_close(ctx, ctx.cam_index[c], agency_rois[a]):
                 near.append(a)
         close[c] = near
-    trial = {c: {a: option_plan(c, a) for a in close[c]} for c in close}
+    trial: dict[str, dict[str, CameraPlan]] = {}
+    for c in list(close):  # BuildPlan per trial option; past the deadline the rest keep their agency
+        if time.perf_counter() > deadline_s:
+            del close[c]
+            continue
+        trial[c] = {a: option_plan(c, a) for a in close[c]}
 
     def members(a: str, asg: dict[str, str | None], plans: dict[str, CameraPlan]) -> dict[str, CameraPlan]:
         return {c: plans[c] for c in ids if asg[c] == a}
@@ -350,7 +375,9 @@ def greedy_assignment(
                 elif a in trial[c]:
                     rows.append((rois, {**base, c: trial[c][a]}))
                     keys.append(("with", c, a))
-        m = agencies_metrics(ctx, rows, holds)
+        m = agencies_metrics(ctx, rows, holds, deadline_s)
+        if m is None:  # out of budget inside the batch: keep the decisions taken so far
+            break
         n_eval += len(rows)
         for (kind, c, aa), v in zip(keys, m, strict=True):
             if kind == "base":

@@ -10,6 +10,7 @@ occlusions of Algorithm 4).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+
 import numpy as np
 
 from ptz_control.model import PlannerConfig, ROIEstimate
@@ -160,7 +161,8 @@ class PlanningContext:
             blocked |= self._static_blocked(o, pos_t[:, rois], pts)
         if self.dynamic_occlusion and R > 1:
             blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)
-        self._cache["vis_arr"][cam, rois] = np.moveaxis(surrogate.cube_visibility_from_samples(~blocked), 0, -1)
+        vis = surrogate.cube_visibility_from_samples(~blocked)  # (T, M, 2)
+        self._cache["vis_arr"][cam, rois] = np.moveaxis(vis, 0, -1)
         done[cam, rois] = True
 
     def visibility_rows(self, cam: int, roi_idx) -> np.ndarray:
@@ -212,7 +214,7 @@ class PlanningContext:
         blocked = np.zeros(pts.shape[:-1], dtype=bool)
         if t_i.size:
             hits = occlusion.segment_box_hits(
-                o, pts[t_i, i_i][:, :, :, None, :], bmin[b_i][:, None, None], bmax[b_i][:, None, None]
+                o, pts[t_i, i_i], bmin[b_i][:, None, None, None], bmax[b_i][:, None, None, None]
             ).any(axis=-1)  # (P, 2, 7)
             np.logical_or.at(blocked, (t_i, i_i), hits)
         return blocked
@@ -232,7 +234,7 @@ class PlanningContext:
         ray = pos_t - o  # (T, R, 3)
         d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, R)
         u = ray / d[..., None]
-        cosang = np.clip(np.einsum("tik,tjk->tij", u[:, targets], u), -1.0, 1.0)  # (T, M, R)
+        cosang = np.clip(u[:, targets] @ np.swapaxes(u, 1, 2), -1.0, 1.0)  # (T, M, R)
         half = np.arcsin(np.clip(rad / d, 0.0, 1.0))  # (T, R)
         near = np.arccos(cosang) <= half[:, targets, None] + half[:, None, :] + 1e-6
         in_front = d[:, None, :] - rad < d[:, targets, None] + rad

@@ -207,11 +207,15 @@ class IlieWelchPolicy(Policy):
         self.assignment: dict[str, str | None] = {}
         self.last_t_s: float | None = None
         self.cycle = 0
+        self.tail_s = 0.0  # time of the last cycle's final evaluation, reserved out of the budget
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
         cfg = self.config
         t0 = time.perf_counter()
-        deadline = t0 + cfg.budget_s
+        # the final network evaluation after local planning is not interruptible: reserve the time it
+        # took last cycle so the whole cycle, not only the search, stays within budget_s
+        budget = max(0.0, cfg.budget_s - self.tail_s)
+        deadline = t0 + budget
         # carry the previous plans over to this cycle's ticks
         if self.last_t_s is not None:
             shift = round((problem.t_s - self.last_t_s) / cfg.dt_s)
@@ -269,7 +273,7 @@ class IlieWelchPolicy(Policy):
         n_eval = 0
         greedy_cut = False
         if run_global and ctx.rois:
-            g_deadline = t0 + cfg.budget_s * cfg.global_budget_fraction
+            g_deadline = t0 + budget * cfg.global_budget_fraction
             assignment, base_plans, n = greedy_assignment(
                 ctx, agency_rois, assignment, available, from_settings, cur_steps, purposes, g_deadline
             )
@@ -308,6 +312,7 @@ class IlieWelchPolicy(Policy):
             fallback |= res.budget_fallback
             if order.index(res.mode_used) < order.index(mode_used):
                 mode_used = res.mode_used
+        t_tail = time.perf_counter()
         holds = [from_settings[c] for c in ids]
         if ctx.rois:
             per_roi = network_metric(ctx, [[final[c] for c in ids]], holds, per_roi=True)[0]
@@ -336,6 +341,7 @@ class IlieWelchPolicy(Policy):
         self.plans = final
         self.assignment = assignment
         self.cycle += 1
+        self.tail_s = time.perf_counter() - t_tail
         return PlanResult(
             problem.t_s,
             final,

@@ -282,7 +282,9 @@ class PtzCamera:
         uv = np.stack([fx * x + self.cx, fx * self.pixel_aspect * y + self.cy], axis=-1)
         return uv, Z, r2
 
-    def _camera_points_scalar(self, points_m: ArrayLike, pan: float, tilt: float) -> tuple[FloatArray, FloatArray]:
+    def _camera_points_scalar(
+        self, points_m: ArrayLike, pan: float, tilt: float
+    ) -> tuple[FloatArray, FloatArray]:
         """(R_cam_map (3,3), optical-frame points (N,3)) for one setting: the tracker's per-frame hot path
         (no broadcasting machinery; same values as the general path up to round-off)."""
         R = self.R_cam_map(pan, tilt)
@@ -333,7 +335,9 @@ class PtzCamera:
         x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
         return self._jacobian_from(R, iz, x, y, zoom)
 
-    def _jacobian_from(self, R: FloatArray, iz: FloatArray, x: FloatArray, y: FloatArray, zoom: float) -> FloatArray:
+    def _jacobian_from(
+        self, R: FloatArray, iz: FloatArray, x: FloatArray, y: FloatArray, zoom: float
+    ) -> FloatArray:
         """Rows fx * dd/dn @ (iz * (R_i - n_i R_z)) written out, (N, 2, 3); n = (x, y) undistorted."""
         # d(x, y)/d(map point) = [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]] @ R
         dn0 = iz[:, None] * (R[0] - x[:, None] * R[2])  # (N,3)

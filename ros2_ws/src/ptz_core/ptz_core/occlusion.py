@@ -32,14 +32,21 @@ def segment_box_hits(
     if bmin.ndim < 2:
         bmin, bmax = bmin.reshape(-1, 3), bmax.reshape(-1, 3)
     parallel = np.abs(d) < _EPS
-    safe_d = np.where(parallel, 1.0, d)
-    t1 = (bmin - o) / safe_d
-    t2 = (bmax - o) / safe_d
-    inside_slab = (o >= bmin) & (o <= bmax)
-    lo = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
-    hi = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    t_near = lo.max(axis=-1)
-    t_far = hi.min(axis=-1)
+    if parallel.any():
+        safe_d = np.where(parallel, 1.0, d)
+        t1 = (bmin - o) / safe_d
+        t2 = (bmax - o) / safe_d
+        inside_slab = (o >= bmin) & (o <= bmax)
+        lo = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
+        hi = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
+    else:  # the common case (hot path): no axis-parallel segment, no masking needed
+        t1 = (bmin - o) / d
+        t2 = (bmax - o) / d
+        lo = np.minimum(t1, t2)
+        hi = np.maximum(t1, t2)
+    # max / min over the 3 axes as two elementwise ops (a reduce over a length-3 axis is slow)
+    t_near = np.maximum(np.maximum(lo[..., 0], lo[..., 1]), lo[..., 2])
+    t_far = np.minimum(np.minimum(hi[..., 0], hi[..., 1]), hi[..., 2])
     return (t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps)
 
 

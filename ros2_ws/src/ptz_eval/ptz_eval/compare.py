@@ -31,6 +31,8 @@ TABLE_COLUMNS: list[tuple[str, str, str]] = [
     ("resolution", "resolution", "{:.4f}"),
     ("latency_s", "latency (s)", "{:.4f}"),
     ("fragmentation", "fragmentation", "{:.4f}"),
+    ("cycle_time_median_s", "cycle time median (ms)", "ms"),
+    ("cycle_time_p90_s", "cycle time p90 (ms)", "ms"),
     ("sim_per_wall", "sim s / wall s", "{:.2f}"),
 ]
 
@@ -128,6 +130,8 @@ def format_cell(value, fmt: str) -> str:
         return "n/a"
     if fmt == "{:d}":
         return str(int(value))
+    if fmt == "ms":  # a value in seconds shown in milliseconds
+        return f"{1000.0 * float(value):.1f}"
     return fmt.format(float(value))
 
 

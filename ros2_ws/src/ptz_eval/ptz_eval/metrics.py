@@ -34,7 +34,10 @@ from ptz_eval.runlog import (
 class EvalParams:
     """Evaluation settings (all metrics)."""
 
-    max_distance_m: float = 1.0  # MOT matching threshold (Euclidean, 3D)
+    # MOT matching threshold (Euclidean, 3D, between the target's centre at half height and the track's
+    # position): 2 m, the same as the tracker's own evaluation (ptz_tracking.evaluation), so that the two
+    # agree on the same camera settings; GPS-only tracks carry 1.5 m / 3 m (horizontal / vertical) noise.
+    max_distance_m: float = 2.0
     eval_period_s: float = 0.2  # MOT grid period
     max_track_age_s: float = 1.0  # tracker output older than this at a grid time: no tracks there
     track_statuses: tuple[int, ...] = (STATUS_CONFIRMED, STATUS_COASTING)
@@ -430,7 +433,26 @@ def summarize(log: RunLog, scenario=None, params: EvalParams = EvalParams(),
     row.update(resolution(log))
     row.update(latency(log))
     row.update(fragmentation(log, params))
+    row.update(cycle_time(log))
     if log.plan_compute_s.size:
-        row["plan_compute_mean_s"] = float(np.mean(log.plan_compute_s))
         row["budget_fallbacks"] = int(np.sum(log.plan_budget_fallback))
     return row, series
+
+
+def cycle_time(log: RunLog) -> dict[str, float]:
+    """The policy's decision time per planning cycle (s), from the logged plan compute times.
+
+    ``plan_compute_s`` is what the policy reported for each cycle (``NetworkPlan.compute_time_s`` in a
+    bag; in-process the runner records the policy's own figure, or the wall time around the policy call
+    when it reports none).  Cycles with no finite positive figure (a hold policy) are left out.
+    Returns cycle_time_median_s, cycle_time_p90_s, cycle_time_max_s, plan_compute_mean_s, cycles_timed.
+    """
+    c = np.asarray(log.plan_compute_s, dtype=float)
+    c = c[np.isfinite(c) & (c > 0)]
+    if c.size == 0:
+        nan = float("nan")
+        return {"cycle_time_median_s": nan, "cycle_time_p90_s": nan, "cycle_time_max_s": nan,
+                "plan_compute_mean_s": nan, "cycles_timed": 0}
+    return {"cycle_time_median_s": float(np.median(c)), "cycle_time_p90_s": float(np.percentile(c, 90)),
+            "cycle_time_max_s": float(np.max(c)), "plan_compute_mean_s": float(np.mean(c)),
+            "cycles_timed": int(c.size)}

@@ -219,9 +219,15 @@ _DEFINITIONS = """\
   Ilie-Welch policies and static, the predicted Eq. 32 value of its chosen plans over the planning horizon
   (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable across
   policies).
-- **MOTA / MOTP / IDSW / FP / FN**: CLEAR-MOT with py-motmetrics on a {P} s grid, 3D distance threshold
-  {D} m (tracks extrapolated from the latest tracker output, ground truth interpolated); **RMSE**: root mean
-  square 3D position error of the matched pairs.
+- **MOTA / MOTP / IDSW / FP / FN**: CLEAR-MOT with py-motmetrics on a {P} s grid over the whole run (start-up
+  included), 3D Euclidean distance threshold {D} m between a target's centre at half height and a track's
+  position (the tracker's own evaluation, `ptz_tracking.evaluation`, uses 2 m too; GPS-only tracks carry
+  1.5 m horizontal noise, so 1 m would count many of them as misses plus false positives). Hypotheses are
+  the tracks the tracker reports (`/tracks`: confirmed and coasting; tentative tracks are never reported),
+  extrapolated at constant velocity from the latest tracker output; ground truth interpolated. MOTA depends
+  strongly on where the cameras look: `static` is the paper's baseline (zoom 1, aimed at the scene centre),
+  not the activity-aimed "wide static" cameras of the tracker's evaluation. **RMSE**: root mean square 3D
+  position error of the matched pairs.
 - **coverage >=2**: share of target-seconds seen by at least two cameras, from ground truth `visible_from`
   (gt) or from the detection log (det: a camera detected the target within the last {S} s).
 - **resolution, latency, fragmentation** (Sommerlade et al. 2010, section VII): resolution = mean over every
@@ -230,6 +236,10 @@ _DEFINITIONS = """\
   detection (targets never detected are listed as `never_detected` in summary.json); fragmentation = mean
   number of observed segments per target (a target counts as observed while detected within the last {S} s;
   1 = never lost once found).
+- **cycle time median / p90 (ms)**: the policy's decision time per planning cycle, median and 90th
+  percentile over the run's cycles, from the logged plan compute times (`plan_compute_s` in the run log:
+  the policy's own `compute_time_s`, or the wall time around the policy call when it reports none);
+  machine- and load-dependent, unlike every other column.
 - **sim s / wall s**: speed of the in-process run.
 """
 

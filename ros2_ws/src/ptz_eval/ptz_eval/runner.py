@@ -259,7 +259,12 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 states[cam.camera_id] = CameraState(
                     cam.camera_id, float(cur[0]), float(cur[1]), float(cur[2]), transitioning=moving,
                     time_to_goal_s=ax.time_to_goal_s(t), goal=tuple(float(v) for v in ax.goal_ptz))
+            t_call = time.perf_counter()
             res = adapter.plan(t, rois, states)
+            call_s = time.perf_counter() - t_call
+            # the cycle time: the policy's own figure (as on /plan), the wall time of the call if it has none
+            compute_s = float(res.compute_time_s) if res.compute_time_s and np.isfinite(res.compute_time_s) \
+                else (call_s if adapter.name != HOLD_POLICY else 0.0)
             n_plans += 1
             for cid, step in res.commands.items():
                 k = cam_ids.index(cid)
@@ -268,7 +273,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             agencies = [(a.centroid_m, a.diameter_m, list(a.camera_ids), len(a.members))
                         for a in res.agencies]
             builder.add_plan(t, float(res.metric), SEARCH_MODE_CODE.get(res.mode_used, 255),
-                             bool(res.budget_fallback), float(res.compute_time_s), agencies)
+                             bool(res.budget_fallback), compute_s, agencies)
         else:  # camera state
             for cam, ax in zip(cams, axes, strict=True):
                 cur = ax.setting_at(t)

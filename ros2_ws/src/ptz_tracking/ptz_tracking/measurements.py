@@ -94,7 +94,8 @@ def validate_frame_header(frame: CameraFrame) -> str | None:
     """Frame-level checks: finite time and PTZ setting, zoom >= 1, array shapes agree."""
     if not np.isfinite(frame.t_s):
         return "bad_stamp"
-    if not (np.isfinite(frame.pan_rad) and np.isfinite(frame.tilt_rad) and np.isfinite(frame.zoom)) or frame.zoom < 1.0:
+    finite = np.isfinite(frame.pan_rad) and np.isfinite(frame.tilt_rad) and np.isfinite(frame.zoom)
+    if not finite or frame.zoom < 1.0:
         return "bad_ptz"
     uv = np.asarray(frame.uv_px)
     cov = np.asarray(frame.cov_px2)

@@ -87,7 +87,7 @@ class TrackerConfig:
     snapshot_period_s: float = 0.1
     gps_default_sigma_m: float = 3.0
     gps_birth_confirmed: bool = True
-    gps_max_misses: int = 3  # consecutive fixes outside its track's loose gate that release a unit
+    gps_score_forgetting: float = 0.7  # per-fix forgetting of the unit -> track association score
     birth_from_gps: bool = True
     birth_triangulation: bool = True
     birth_ground_plane: bool = True
@@ -173,7 +173,9 @@ def _with_pose_cache(cam: PtzCamera) -> PtzCamera:
     memo: dict[tuple[float, float], np.ndarray] = {}
 
     def R_cam_map(pan, tilt):
-        if isinstance(pan, float | int) and isinstance(tilt, float | int) or (np.ndim(pan) == 0 and np.ndim(tilt) == 0):
+        if (isinstance(pan, float | int) and isinstance(tilt, float | int)) or (
+            np.ndim(pan) == 0 and np.ndim(tilt) == 0
+        ):
             key = (float(pan), float(tilt))
             R = memo.get(key)
             if R is None:
@@ -223,7 +225,7 @@ class Tracker:
         self._P = np.zeros((0, n, n))
         self._meta: list[_Meta] = []
         self._unit_track: dict[str, str] = {}
-        self._unit_misses: dict[str, int] = {}
+        self._unit_scores: dict[str, dict[str, float]] = {}
         self._pending: list[_Pending] = []
         # replay machinery
         self._log: list[tuple[float, int, object]] = []  # (t_s, seq, measurement), time-ordered
@@ -408,6 +410,9 @@ class Tracker:
             for key, (tid, bt) in list(self._birth_ids.items()):
                 if tid == new_id:
                     self._birth_ids[key] = (old_id, bt)
+            for sc in self._unit_scores.values():
+                if new_id in sc:
+                    sc[old_id] = sc.pop(new_id)
             self.stats["ids_kept_in_replay"] += 1
 
     def _trim(self) -> None:
@@ -436,7 +441,7 @@ class Tracker:
             self._P.copy(),
             [m.copy() for m in self._meta],
             dict(self._unit_track),
-            dict(self._unit_misses),
+            {u: dict(v) for u, v in self._unit_scores.items()},
             list(self._pending),
             self.datum,
             self._t_house,
@@ -444,8 +449,8 @@ class Tracker:
         )
 
     def _restore(self, s: tuple) -> None:
-        self._t, X, P, meta, units, misses, pending, self.datum, self._t_house, self._merge_pending = s
-        self._unit_misses = dict(misses)
+        self._t, X, P, meta, units, scores, pending, self.datum, self._t_house, self._merge_pending = s
+        self._unit_scores = {u: dict(v) for u, v in scores.items()}
         self._X, self._P = X.copy(), P.copy()
         self._meta = [m.copy() for m in meta]
         self._unit_track = dict(units)
@@ -498,6 +503,9 @@ class Tracker:
         self._P = self._P[~mask]
         self._meta = [m for m, d in zip(self._meta, mask, strict=True) if not d]
         self._unit_track = {u: tid for u, tid in self._unit_track.items() if tid not in gone}
+        for sc in self._unit_scores.values():
+            for tid in gone & sc.keys():
+                del sc[tid]
 
     def _new_id(self, key: tuple, t_s: float) -> str:
         if key in self._birth_ids:
@@ -565,9 +573,8 @@ class Tracker:
             pan, tilt, zoom = fr.pan_rad, fr.tilt_rad, fr.zoom
             uvp, depth, J_all = cam.project_with_jacobian(pos, pan, tilt, zoom)  # (N,2), (N,), (N,2,3)
             u, v = uvp[:, 0], uvp[:, 1]
-            with np.errstate(invalid="ignore"):
-                ok = depth > 0.1  # uv is finite in front of the camera
-                inside = ok & (u >= 0) & (u <= cam.width_px) & (v >= 0) & (v <= cam.height_px)
+            ok = depth > 0.1  # uv is finite in front of the camera (comparisons with NaN do not warn)
+            inside = ok & (u >= 0) & (u <= cam.width_px) & (v >= 0) & (v <= cam.height_px)
             assigned_t = assigned_d = None
             if M and ok.any():
                 all_ok = bool(ok.all())
@@ -780,8 +787,6 @@ class Tracker:
         Rm = C[np.ix_(rows, rows)]
         H = self.model.H_from_position(np.eye(3)[rows])  # (m, n)
         idx = self._associate_gps(fix.unit_id, z, H, Rm, len(rows))
-        if idx == -1:
-            return
         if idx is not None:
             xs, Ps, _, _ = kalman.update(self._X[idx], self._P[idx], z, H @ self._X[idx], H, Rm)
             self._X[idx], self._P[idx] = xs, Ps
@@ -806,41 +811,45 @@ class Tracker:
     def _associate_gps(self, unit: str, z: np.ndarray, H: np.ndarray, Rm: np.ndarray, dof: int) -> int | None:
         """Pick the track a GPS unit's fix updates, or None (then the fix may start a track).
 
-        A unit is carried by one known target and a target carries at most one unit, so the unit id is
-        the stable identity cue: once bound, the unit keeps its track (a loose gate absorbs an outlying
-        fix; only ``gps_max_misses`` consecutive fixes outside it release the binding), and it never takes
-        a track bound to another unit (single noisy fixes between close targets used to swap units and
-        tracks).  An unbound unit binds to the gated free track of least d^2 + ln det S, or starts one.
+        The unit is carried by one target, so the choice is kept per unit as an exponentially forgotten
+        average of d^2 + ln det S over its fixes (a sequential likelihood test): a single noisy fix cannot
+        swap units between close targets, but a consistently better track wins within a few fixes.
+        Candidates must pass the chi-square gate; a track held by another unit is taken over when this
+        unit's score for it is clearly lower (the other unit rebinds on its next fix).
         """
         if not self._meta:
-            self._unit_misses.pop(unit, None)
             return None
+        lam = self.config.gps_score_forgetting
         S = kalman.innovation_covariance(self._P, H[None], Rm[None])
         d2 = kalman.mahalanobis_sq(z[None] - self._X @ H.T, S)
-        gate = self._gps_gate[dof]
-        ids = [m.id for m in self._meta]
-        prev = self._unit_track.get(unit)
-        if prev is not None:
-            i = ids.index(prev)
-            if d2[i] < 4.0 * gate:
-                self._unit_misses[unit] = 0
-                return i
-            miss = self._unit_misses.get(unit, 0) + 1
-            self._unit_misses[unit] = miss
-            if miss < self.config.gps_max_misses:
-                self.stats["gps_outliers"] += 1
-                return -1  # outlier for its own track: neither update nor birth
-            del self._unit_track[unit]
-            self.stats["gps_released"] += 1
-        self._unit_misses[unit] = 0
-        held = set(self._unit_track.values())
         cost = d2 + np.log(np.linalg.det(S))
-        cands = [i for i in range(len(ids)) if d2[i] < gate and ids[i] not in held]
+        ids = [m.id for m in self._meta]
+        old = self._unit_scores.get(unit, {})
+        scores = {tid: (lam * old[tid] + (1.0 - lam) * c) if tid in old else float(c)
+                  for tid, c in zip(ids, cost.tolist(), strict=True)}
+        self._unit_scores[unit] = scores
+        holder = {tid: u for u, tid in self._unit_track.items() if u != unit}
+        gate = self._gps_gate[dof]
+
+        def free_for_me(tid: str) -> bool:
+            # a track held by another unit is taken over only if this unit explains it clearly better
+            v = holder.get(tid)
+            return v is None or self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
+
+        prev = self._unit_track.get(unit)
+        # the unit's own track keeps a looser gate: one outlying fix must not start a second track
+        cands = [i for i in range(len(ids))
+                 if (d2[i] < gate or (ids[i] == prev and d2[i] < 4.0 * gate)) and free_for_me(ids[i])]
         if not cands:
             return None
-        best = min(cands, key=lambda i: cost[i])
+        best = min(cands, key=lambda i: scores[ids[i]])
+        if prev is not None and prev != ids[best]:
+            self.stats["gps_rebound"] += 1
+        loser = holder.get(ids[best])
+        if loser is not None:
+            del self._unit_track[loser]
+            self.stats["gps_taken_over"] += 1
         self._unit_track[unit] = ids[best]
-        self.stats["gps_bound"] += 1
         return best
 
     def _existence(self, m: _Meta, t_s: float) -> float:
