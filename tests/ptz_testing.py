@@ -24,7 +24,7 @@ from typing import Any
 import rclpy
 import yaml
 from rclpy.context import Context
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
@@ -171,7 +171,9 @@ class RosHarness:
         os.environ["ROS_DOMAIN_ID"] = str(self.domain_id)
         self.context = Context()
         rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.executor = MultiThreadedExecutor(num_threads=2, context=self.context)
+        # SingleThreadedExecutor: rclpy's MultiThreadedExecutor starves timers here (a 20 Hz timer
+        # fired 13 times in 3 s next to an idle subscription; single-threaded: 60 of 60).
+        self.executor = SingleThreadedExecutor(context=self.context)
         self._nodes: list[Node] = []
         self.processes: list[ManagedProcess] = []
         self._thread = threading.Thread(target=self._spin, daemon=True)
