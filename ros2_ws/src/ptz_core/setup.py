@@ -20,7 +20,7 @@ setup(
     zip_safe=True,
     maintainer="ptz-network developers",
     maintainer_email="ptz-network@example.com",
-    description="ROS-free shared models of ptz-network: camera geometry, motion models, Kalman steps, geodesy, scenarios. Never imports rclpy.",
+    description="ROS-free shared models of ptz-network (never imports rclpy).",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
