@@ -37,14 +37,19 @@ def reference_policy(comp: Comparison) -> str:
     return comp.policies[0]
 
 
+def _line_style(k: int) -> dict[str, object]:
+    """A distinct colour and dash per curve: tab10 alone repeats after ten policies."""
+    return {"color": f"C{k % 10}", "linestyle": ("-", "--", ":", "-.")[(k // 10) % 4]}
+
+
 def plot_metric_over_time(comp: Comparison, path: Path) -> Path:
     plt = _plt()
     fig, ax = plt.subplots(figsize=(9, 4.5))
-    for name, run in comp.runs.items():
+    for k, (name, run) in enumerate(comp.runs.items()):
         s = run.series
         if "metric" in s:
             ok = s["metric_n_rois"] > 0
-            ax.plot(s["metric_t_s"][ok], s["metric"][ok], label=name, lw=1.2)
+            ax.plot(s["metric_t_s"][ok], s["metric"][ok], label=name, lw=1.2, **_line_style(k))
     ax.set_xlabel("time (s)")
     ax.set_ylabel("Ilie-Welch metric (m), smaller is better")
     ax.set_title(f"Metric over time, {comp.scenario} seed {comp.seed} (cf. Ilie & Welch 2012 Fig. 9)")
@@ -84,10 +89,10 @@ def plot_metric_differences(comp: Comparison, path: Path) -> Path:
     plt = _plt()
     ref = reference_policy(comp) if comp.runs else ""
     fig, ax = plt.subplots(figsize=(9, 4.5))
-    for name, (t, d) in metric_differences(comp).items():
+    for k, (name, (t, d)) in enumerate(metric_differences(comp).items()):
         if name == ref:
             continue
-        ax.plot(t, d, label=f"{name} - {ref}", lw=1.2)
+        ax.plot(t, d, label=f"{name} - {ref}", lw=1.2, **_line_style(k))
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("metric difference (m)")
