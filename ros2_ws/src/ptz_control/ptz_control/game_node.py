@@ -19,11 +19,11 @@ import numpy as np
 from rclpy.node import Node
 
 from ptz_common import params
-from ptz_common.conversions import ptz_setting_msg, stamp_to_ns
+from ptz_common.conversions import ptz_setting_msg, row_major_to_matrix, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_control.model import ROIEstimate
 from ptz_control.potential_game import GameConfig, build_game, nearest_candidate
-from ptz_control.track_input import roi_from_track
 from ptz_msgs.msg import PtzCommand, TrackArray
 
 
@@ -101,11 +101,19 @@ class GameNode(Node):
     def _on_tracks(self, msg: TrackArray) -> None:
         rois = []
         for t in msg.tracks:
-            roi = roi_from_track(t)
-            if roi is None:
-                self.health.reject("bad_track", f"track {t.id!r}: non-finite or not positive definite")
+            try:
+                P = row_major_to_matrix(t.covariance, 6)
+                x = np.array(
+                    [t.position.x, t.position.y, t.position.z, t.velocity.x, t.velocity.y, t.velocity.z]
+                )
+                if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))) or np.any(
+                    np.linalg.eigvalsh(0.5 * (P + P.T)) <= 0
+                ):
+                    raise ValueError("non-finite or not positive definite")
+            except ValueError as exc:
+                self.health.reject("bad_track", str(exc))
                 continue
-            rois.append(roi)
+            rois.append(ROIEstimate(t.id, x, P))
         if self.cycle is not None:
             self._finish(converged=False)  # a new cycle pre-empts an unfinished one
         self.cycle = stamp_to_ns(msg.header.stamp)

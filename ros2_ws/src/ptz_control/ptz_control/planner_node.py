@@ -30,7 +30,6 @@ from ptz_control.context import Occluders
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
 from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
-from ptz_control.track_input import roi_from_track
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
 MODE_ENUM = {
@@ -38,6 +37,18 @@ MODE_ENUM = {
     "selective": NetworkPlan.SEARCH_SELECTIVE,
     "exhaustive": NetworkPlan.SEARCH_EXHAUSTIVE,
 }
+
+
+def roi_from_track(t: Track, gps_period_steps: int, gps_sigma_m: float) -> ROIEstimate | None:
+    """Track -> ROIEstimate, or None when malformed (non-finite, non-symmetric or negative variance)."""
+    x = np.array([t.position.x, t.position.y, t.position.z, t.velocity.x, t.velocity.y, t.velocity.z])
+    P = np.asarray(t.covariance, dtype=float).reshape(6, 6)
+    if not t.id or not np.all(np.isfinite(x)) or not np.all(np.isfinite(P)):
+        return None
+    P = 0.5 * (P + P.T)
+    if np.any(np.diag(P) <= 0.0):
+        return None
+    return ROIEstimate(t.id, x, P, gps_period_steps=gps_period_steps, gps_sigma_m=gps_sigma_m)
 
 
 def state_from_msg(msg: PtzState) -> CameraState | None:

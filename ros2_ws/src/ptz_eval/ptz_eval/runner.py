@@ -247,7 +247,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                                [x.existence_probability for x in tr], [x.ground_truth_id for x in tr])
         elif kind == "plan":
             tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
-            # as ptz_control.track_input.roi_from_track: the same expected GPS for every ROI
+            # as the planner node's roi_from_track: the same expected GPS for every ROI
             rois = [ROIEstimate(x.id, np.concatenate([x.position_m, x.velocity_m_s]),
                                 0.5 * (x.covariance + x.covariance.T),
                                 gps_period_steps=rc.roi_gps_period_steps, gps_sigma_m=rc.roi_gps_sigma_m)
