@@ -80,8 +80,12 @@ def test_full_graph_active_beats_static(ros):
         if goals and any(np.allclose(g, s, atol=1e-3) for g in goals[-3:] for s in seen[-50:]):
             followed += 1
     assert followed >= 4
-    agency_cams = {c for p in with_rois[-5:] for a in p.agencies for c in a.camera_ids}
-    assert len(agency_cams) >= 3
+    # over the second half of the run (the last few plans alone depend on where the squad happens
+    # to be when a slow machine stops the run: a fresh CI machine once saw only two there)
+    half = with_rois[len(with_rois) // 2 :]
+    agency_cams = {c for p in half for a in p.agencies for c in a.camera_ids}
+    per_plan = [sorted({c for a in p.agencies for c in a.camera_ids}) for p in half]
+    assert len(agency_cams) >= 3, per_plan
     plans_s, _, _ = _collect_run(ros, "static")
     with_rois_s = [p for p in plans_s if p.metric > 0]
     m_static = float(np.mean([p.metric for p in with_rois_s]))
