@@ -57,15 +57,22 @@ def main() -> None:
         d = np.array([res_of(r).objective - r.shadow["exhaustive"].objective for r in tract])
         same = np.abs(d) <= 1e-3
         diff = d[~same]
+        rel = diff / np.array([r.shadow["exhaustive"].objective for r in tract])[~same]
         print(
             f"{mode:9s}: same as exhaustive in {same.sum()}/{len(tract)} cycles ({100 * same.mean():.1f} %), "
-            f"mean objective difference otherwise {diff.mean() if diff.size else 0.0:.4f} m"
+            f"mean objective difference otherwise {diff.mean() if diff.size else 0.0:.4f} m "
+            f"({100 * rel.mean() if rel.size else 0.0:.2f} % of exhaustive's)"
+        )
+        # the same comparison on the network metric (every camera counts for every ROI, cf. Fig. 10)
+        dn = np.array([res_of(r).metric - r.shadow["exhaustive"].metric for r in tract])
+        same_n = np.abs(dn) <= 1e-3
+        print(
+            f"{'':9s}  network metric within 1 mm in {same_n.sum()}/{len(tract)} cycles "
+            f"({100 * same_n.mean():.1f} %), mean |difference| otherwise "
+            f"{np.abs(dn[~same_n]).mean() if (~same_n).any() else 0.0:.4f} m"
         )
     ct = {
-        m: np.median(
-            [r.result if m == "selective" else r.shadow[m] for r in active]
-            and [(r.result if m == "selective" else r.shadow[m]).compute_time_s for r in active]
-        )
+        m: np.median([(r.result if m == "selective" else r.shadow[m]).compute_time_s for r in active])
         for m in ("heuristic", "selective", "exhaustive")
     }
     print("median cycle time (s): " + "  ".join(f"{m} {v:.3f}" for m, v in ct.items()))

@@ -364,6 +364,13 @@ def _finish(spec: NodeSpec, config: str | None, args: argparse.Namespace,
     return spec
 
 
+# The world holds its /clock at scenario t = 0 this long (wall s) before time runs: every node and the
+# recorder see the clock and have matched the world's publishers before the first ground truth / GPS.
+WORLD_HOLD_S = 2.0
+# The replay waits this long (wall s) before playing: its publishers match the re-run nodes first.
+REPLAY_DELAY_S = 3.0
+
+
 def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
     """The node list of a run, in dependency order: world, drivers, tracker, planner."""
     overrides = _overrides(args)
@@ -371,25 +378,38 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     common = {"use_sim_time": sim_time}
     specs: list[NodeSpec] = []
     cameras, _ = scenario_info(args.scenario, args.seed)
+    lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
+    if getattr(args, "lockstep", False) and not lockstep:
+        log("--lockstep needs the sim clock (--rate > 0); running without it")
+    t0 = None
+    cycle_s = float(overrides.get("planner", {}).get("cycle_period_s", 1.0))
+    if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
+        t0 = float(overrides.get("world", {}).get("clock_start_s") or int(time.time()))
     if with_sim:
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
         specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
             **common, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
-            "publish_clock": sim_time, "use_sim_time": False}), "world.yaml", args, overrides))
+            "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
+            # the tracker (and a recorder) must have matched the GPS publishers before the first fix
+            "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
+            **({"lockstep": with_planner, "clock_start_s": t0, "cycle_s": cycle_s} if lockstep else {})}),
+            "world.yaml", args, overrides))
         for cam in cameras:
             specs.append(_finish(NodeSpec("driver", "ptz_sim", "camera_driver_node", namespace=f"/{cam}",
                                           stage=1,
                                           params={**common, "scenario": args.scenario, "seed": args.seed,
-                                                  "camera_id": cam}),
+                                                  "camera_id": cam,
+                                                  **({"scenario_start_s": t0} if lockstep else {})}),
                                  "camera_driver.yaml", args, overrides))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
-                                  params={**common, "scenario": args.scenario}),
+                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
                          "tracker.yaml", args, overrides))
     if with_planner:
         specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
                                       params={**common, "scenario": args.scenario, "policy": args.policy,
-                                              "search_mode": args.search_mode}),
+                                              "search_mode": args.search_mode,
+                                              **({"cycle_on_tracks": True} if lockstep else {})}),
                              "planner.yaml", args, overrides))
     return specs
 
@@ -502,10 +522,12 @@ def cmd_replay(args: argparse.Namespace) -> int:
     args.rate_sim = True
     specs = [_finish(NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
                               params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
-                                      "publish_clock": True, "exit_on_end": True,
+                                      "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
                                       "exclude_regex": replay_exclusions(args.with_planner)}),
                      "replay.yaml", args, _overrides(args))]
     specs += compose(args, with_sim=False, with_planner=args.with_planner)
+    if args.record:  # e.g. the re-run tracker's /tracks, to compare with the recorded ones
+        specs.append(recorder_spec(args))
     for s in specs[1:]:
         s.params["use_sim_time"] = True
     return run_graph(specs, args, None, use_sim_time=True, label="replay")
@@ -545,6 +567,11 @@ def build_parser() -> argparse.ArgumentParser:
         if sim:
             sp.add_argument("--rate", type=float, default=1.0,
                             help="sim clock rate factor (1 = real time, 4 = four times faster)")
+            sp.add_argument("--lockstep", action="store_true",
+                            help="deterministic for the seed, as the in-process runner: drivers expose on "
+                                 "their grids from the scenario's exact ground truth, commands act at their "
+                                 "cycle's time, the planner plans on the tracks of each cycle stamp and the "
+                                 "clock waits for each cycle's plan (needs --rate > 0)")
         sp.add_argument("--params-file", action="append", help="extra ROS parameter YAML for all nodes")
         sp.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE",
                         help="override one parameter of one node (e.g. planner.horizon_s=20)")

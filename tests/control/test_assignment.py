@@ -87,3 +87,30 @@ def test_build_plan_transitions_during_predicted_occlusion():
     for s in steps:
         if s.dwell_end <= ctx.H:
             assert s.dwell_end - s.dwell_start >= cfg.min_dwell_steps or s.dwell_end == o0
+
+
+def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations():
+    from ptz_control.assignment import agencies_metrics, network_and_agencies_metrics, network_metric
+
+    cams = [
+        camera("cam0", 0, -35, yaw_deg=90),
+        camera("cam1", -35, 0, yaw_deg=0),
+        camera("cam2", 30, -35, yaw_deg=90),
+    ]
+    rois = [_gps(roi("a", 0, 0, 0.5, 0.0)), roi("b", 3, 1), roi("c", 40, 5, 0.0, 0.8)]
+    ctx = PlanningContext(cams, rois, PlannerConfig())
+    fs = {c.camera_id: default_setting(c, np.array([10.0, 0.0, 0.9])) for c in cams}
+    plans = {
+        "cam0": build_plan(ctx, 0, (0, 1), "A", 0, fs["cam0"]),
+        "cam1": build_plan(ctx, 1, (0, 1), "A", 0, fs["cam1"]),
+        "cam2": build_plan(ctx, 2, (2,), "B", 0, fs["cam2"]),
+    }
+    rows = [((0, 1), {"cam0": plans["cam0"], "cam1": plans["cam1"]}), ((2,), {"cam2": plans["cam2"]})]
+    ids = ctx.camera_ids
+    holds = [fs[c] for c in ids]
+    per_roi, obj = network_and_agencies_metrics(ctx, [plans[c] for c in ids], holds, rows)
+    want_net = network_metric(ctx, [[plans[c] for c in ids]], holds, per_roi=True)[0]
+    want_obj = agencies_metrics(ctx, rows, fs)
+    np.testing.assert_allclose(per_roi, want_net, atol=1e-12)
+    np.testing.assert_allclose(obj, want_obj, atol=1e-12)
+    assert per_roi[:2].sum() < obj[0]  # in the network metric cam2 also helps agency A's ROIs

@@ -62,3 +62,27 @@ def test_budget_exhausted_falls_back_and_says_so():
     ctx.config.max_exhaustive_plans = 2
     res = local_planning(ctx, "A", (0, 1), [0, 1, 2], base, fs, avail, "exhaustive", time.perf_counter() + 60)
     assert res.budget_fallback and res.mode_used == "selective"
+
+
+def test_selective_seed_combinations():
+    """Selective mode's seeds: BuildPlan's plan and spread first-step choices (shortest and longest)
+    per free camera, all combinations, fewer choices when the product would pass the cap."""
+    from ptz_control.local_planning import _seed_combos, candidate_plans
+
+    ctx, fs, base = _case()
+    cands = [
+        candidate_plans(ctx, i, (0, 1), "A", base[c], fs[c], True, "exhaustive") for i, c in enumerate(fs)
+    ]
+    choice = [[i for i, p in enumerate(cs) if i > 0 and p.steps[0].dwell_start > 0] for cs in cands]
+    assert all(len(ch) >= 3 for ch in choice)
+    seeds = _seed_combos(cands[:2], 3, 64)
+    assert len(seeds) == len(set(seeds)) == 16  # (1 + 3) ** 2
+    for j in range(2):
+        picked = {s[j] for s in seeds}
+        assert 0 in picked and choice[j][0] in picked and choice[j][-1] in picked
+        assert picked <= {0, *choice[j]}
+    capped = _seed_combos(cands, 3, 30)  # 4 ** 3 > 30: two choices per camera, 3 ** 3 = 27
+    assert len(capped) == 27
+    fixed = [cands[0], cands[1][:1]]  # a camera with only its current plan takes no part
+    assert {s[1] for s in _seed_combos(fixed, 3, 64)} == {0}
+    assert _seed_combos([c[:1] for c in cands], 3, 64) == []

@@ -61,3 +61,31 @@ def test_importance_weights_scale_roi_terms():
     ctx.u[1] = 5.0
     heavy = metric.evaluate(ctx, [0, 1], [0, 1, 2], S, cap, per_roi=True)
     assert np.allclose(heavy[:, 1], 5 * base[:, 1]) and np.allclose(heavy[:, 0], base[:, 0])
+
+
+def test_evaluate_many_equals_separate_calls_and_the_filterpy_loop():
+    """One filter run over several calls (different ROI / camera subsets, K) equals each call alone."""
+    ctx, S, cap = _case(K=4, seed=2)
+    calls = [
+        ([0, 1, 2], [0, 1, 2], S, cap),
+        ([1], [2, 0], S[:2, [2, 0]], cap[:2, [2, 0]]),
+        ([2, 0], [1], S[1:, 1:2], cap[1:, 1:2]),
+        ([], [0], S[:, :1], cap[:, :1]),
+    ]
+    many = metric.evaluate_many(ctx, calls, per_roi=True)
+    for (r, c, s, k), got in zip(calls, many, strict=True):
+        assert got.shape == (s.shape[0], len(r))
+        if r:
+            np.testing.assert_allclose(got, metric.evaluate(ctx, r, c, s, k, per_roi=True), atol=1e-12)
+            ref = metric.metric_reference(ctx, r, c, s, k)
+            assert np.all(np.abs(got.sum(axis=1) - ref) <= 1e-9)
+
+
+def test_unique_rows_matches_numpy_unique():
+    rng = np.random.default_rng(3)
+    a = rng.integers(0, 4, size=(300, 5)).astype(float)
+    first, inv = metric._unique_rows(a)
+    u_np = np.unique(a, axis=0)
+    assert len(first) == len(u_np)
+    np.testing.assert_array_equal(a[first][inv], a)  # every row maps to an equal representative
+    assert len({a[i].tobytes() for i in first}) == len(first)  # representatives are distinct

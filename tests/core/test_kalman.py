@@ -94,3 +94,50 @@ def test_mahalanobis_and_nees():
     S = np.diag([4.0, 9.0])
     assert kalman.mahalanobis_sq(np.array([2.0, 3.0]), S) == 2.0
     assert kalman.nees(np.zeros(2), np.array([2.0, 0.0]), S) == 1.0
+
+
+def test_batch_last_covariance_steps_equal_general_ones():
+    """The metric's specialised batch-last predict / position-only update equal predict /
+    update_covariance with the padded H = [J 0] and R = r I (also with ms = 0 and ms = None)."""
+    rng = np.random.default_rng(7)
+    m = MotionModel("PV", q=0.7)
+    E = 9
+    P = _spd(rng, 6, (E,))
+    J = rng.normal(scale=200.0, size=(E, 2, 3))
+    r = rng.uniform(0.5, 20.0, size=E)
+    ms = rng.uniform(0.0, 1.0, size=E)
+    ms[0] = 0.0
+    H = np.zeros((E, 2, 6))
+    H[..., m.position_index] = J
+    R = r[:, None, None] * np.eye(2)
+    P_bl = np.ascontiguousarray(np.moveaxis(P, 0, -1))
+    J_bl = np.moveaxis(J, 0, -1)
+    for prob in (ms, None):
+        want = kalman.update_covariance(P, H, R, success_prob=prob)
+        got = np.moveaxis(kalman.update_covariance_position_batch_last(P_bl, J_bl, r, prob), -1, 0)
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-10)
+        assert np.all(got == np.swapaxes(got, -1, -2))  # exactly symmetric
+    got0 = kalman.update_covariance_position_batch_last(P_bl, J_bl, r, ms)[..., 0]
+    np.testing.assert_allclose(got0, P[0], rtol=1e-13)  # ms = 0: no change
+    # position given as an index array (MotionModel.position_index) works the same as the slice
+    a = kalman.update_covariance_position_batch_last(P_bl, J_bl, r, ms, m.position_index)
+    np.testing.assert_allclose(a, kalman.update_covariance_position_batch_last(P_bl, J_bl, r, ms))
+    F, Q = m.F(1.0), m.Q(1.0)
+    _, want_p = kalman.predict(np.zeros(6), P, F, Q)
+    got_p = np.moveaxis(kalman.predict_covariance_batch_last(P_bl, F, Q), -1, 0)
+    np.testing.assert_allclose(got_p, want_p, rtol=1e-12, atol=1e-12)
+
+
+def test_batch_last_direct_position_update_equals_stacked_gps_update():
+    """GPS (H = [I 0], diagonal R): the sequential scalar form equals the stacked 3-D update."""
+    rng = np.random.default_rng(8)
+    m = MotionModel("PV", q=0.3)
+    E = 5
+    P = _spd(rng, 6, (E,))
+    var = rng.uniform(0.5, 9.0, size=(E, 3))
+    Hg = m.H_from_position(np.eye(3))
+    want = kalman.update_covariance(P, Hg, var[:, :, None] * np.eye(3))
+    P_bl = np.ascontiguousarray(np.moveaxis(P, 0, -1))
+    got = np.moveaxis(kalman.update_covariance_direct_batch_last(P_bl, var.T), -1, 0)
+    np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+    assert np.all(np.diagonal(got, axis1=-2, axis2=-1)[:, :3] < np.diagonal(P, axis1=-2, axis2=-1)[:, :3])

@@ -1,13 +1,17 @@
 """Issue 6 acceptance 5: the ROS-graph run and the in-process run of `exercise` with the selective
 policy agree (same mean metric within 2 %, same MOTA within 0.01); the speed ratio is printed.
 
-Runs the whole graph (`./scripts/ptz sim ... --record BAG`) on a sim clock, reads the bag back with
-ptz_eval.bag and scores both logs with the same metric code.  Slow (tens of seconds).
+Runs the whole graph in lockstep (`./scripts/ptz sim --lockstep ... --record BAG`) on a sim clock:
+the drivers expose on their frame grids from the scenario's exact ground truth with the counter-based
+noise of ptz_core.measurement.frame_rng, commands act at their cycle's time, the tracker applies its
+inputs in stamp order with its fixed input delay, the planner plans on the tracks and head states of
+each cycle stamp, and the world's clock waits for each cycle's plan. That is the in-process runner's
+event order, so for one seed both give the same run. The bag is read back with ptz_eval.bag and both
+logs are scored over [0, DURATION_S] with the same metric code. Slow (about two minutes).
 """
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
@@ -31,24 +35,23 @@ NODES = [
 DURATION_S = 40.0
 RATE = 0.5
 T0_S = 1000.0
+TAIL_S = 2.0
 
 
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.skipif(not all(p.exists() for p in NODES), reason="the whole node graph is not there yet")
-@pytest.mark.skipif(os.environ.get("PTZ_EVAL_GRAPH_AGREEMENT") != "1",
-                    reason="opt-in (PTZ_EVAL_GRAPH_AGREEMENT=1): fails today. Two in-process runs that "
-                           "differ only in the noise seed already differ by ~27 % in mean metric and ~0.85 "
-                           "in MOTA over 40 s, and the graph cannot replay the in-process noise draws; its "
-                           "world clock also runs while the other nodes start")
 def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     bag = tmp_path / "bag"
+    # the in-process run has no wall-clock budget: the graph's planner gets the largest one there is
     cmd = [sys.executable, str(ROOT / "scripts/ptz_network.py"), "sim", "--scenario", "exercise",
-           "--seed", "0", "--policy", "ilie_welch_selective", "--rate", str(RATE),
-           "--duration", str(DURATION_S), "--record", str(bag), "--quiet", "--run-dir", str(tmp_path / "run"),
-           "--set", f"world.clock_start_s={T0_S}"]
+           "--seed", "0", "--policy", "ilie_welch", "--search-mode", "selective", "--rate", str(RATE),
+           "--lockstep", "--duration", str(DURATION_S + TAIL_S), "--record", str(bag), "--quiet",
+           "--run-dir", str(tmp_path / "run"), "--set", f"world.clock_start_s={T0_S}",
+           "--set", "planner.budget_s=60.0"]
     w0 = time.perf_counter()
-    proc = subprocess.run(cmd, env=ros.env, capture_output=True, text=True, timeout=DURATION_S / RATE + 180)
+    proc = subprocess.run(cmd, env=ros.env, capture_output=True, text=True,
+                          timeout=(DURATION_S + TAIL_S) / RATE + 180)
     graph_wall = time.perf_counter() - w0
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     sc = load_scenario("exercise")
@@ -58,6 +61,8 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     ip = run_inprocess("exercise", "selective", 0, RunConfig(duration_s=DURATION_S))
     ip_wall = time.perf_counter() - w0
     shift_times(g, T0_S)  # the sim clock reads T0_S at scenario time 0
+    # the graph ran TAIL_S longer so that its delayed outputs (tracks, frames) cover [0, DURATION_S]
+    g = g.window(0.0, DURATION_S)
     rg, _ = metrics.summarize(g, sc)
     ri, _ = metrics.summarize(ip, sc)
     print(f"graph: metric {rg['metric_mean']:.4f} MOTA {rg['mota']:.4f} wall {graph_wall:.1f} s; "

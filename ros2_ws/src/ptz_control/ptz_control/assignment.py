@@ -225,32 +225,18 @@ def agency_metrics_batch(
     return agencies_metrics(ctx, [(roi_idx, row) for row in rows], holds)
 
 
-def agencies_metrics(
+def _agency_calls(
     ctx: PlanningContext,
     rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
     holds: dict[str, np.ndarray],
-    deadline_s: float = float("inf"),
-) -> np.ndarray | None:
-    """Metric({a}, P_a) for K (agency ROIs, {camera id: plan}) rows: (K,).
-
-    Rows are grouped by agency and each group is evaluated on its own agency's ROIs only (one metric
-    call per agency; the filters are independent per ROI, so this equals evaluating every row on
-    all ROIs and masking).  Past ``deadline_s`` (time.perf_counter, checked between agencies)
-    returns None: the caller is out of budget.
-    """
+) -> tuple[list[tuple], list]:
+    """metric.evaluate calls of agencies_metrics' rows, one per agency, and how to combine them."""
     ids = ctx.camera_ids
-    K = len(rows)
-    if K == 0:
-        return np.zeros(0)
-    used = sorted({r for rr, _ in rows for r in rr})
-    pos = {r: i for i, r in enumerate(used)}
     groups: dict[tuple[int, ...], list[int]] = {}
     for k, (rr, _) in enumerate(rows):
         groups.setdefault(tuple(rr), []).append(k)
-    out = np.zeros(K)
+    calls, meta = [], []
     for rr, ks in groups.items():
-        if time.perf_counter() > deadline_s:
-            return None
         g_used = sorted(set(rr))
         S = np.empty((len(ks), len(ids), ctx.H, 3))
         cap = np.zeros((len(ks), len(ids), ctx.H), dtype=bool)
@@ -261,14 +247,56 @@ def agencies_metrics(
                     S[i, j], cap[i, j] = row[c].timeline(ctx.H, holds[c])
                 else:
                     S[i, j] = holds[c]
-        per_g = metric.evaluate_with(ctx, g_used, np.arange(len(ids)), S, cap, per_roi=True)
-        # the same masked sum over all rows' ROIs as one batch would do (zeros elsewhere)
-        per = np.zeros((len(ks), len(used)))
-        per[:, [pos[r] for r in g_used]] = per_g
-        mask = np.zeros(len(used))
-        mask[[pos[r] for r in rr]] = 1.0
-        out[ks] = (per * mask).sum(axis=1)
+        calls.append((g_used, np.arange(len(ids)), S, cap))
+        meta.append((rr, ks, g_used))
+    return calls, meta
+
+
+def _agency_sums(K: int, meta: list, per_all: list[np.ndarray]) -> np.ndarray:
+    """Each row's metric: the sum of its agency's per-ROI terms (K,)."""
+    out = np.zeros(K)
+    for (_rr, ks, _g_used), per_g in zip(meta, per_all, strict=True):
+        out[ks] = per_g.sum(axis=1)  # per_g covers exactly the agency's ROIs
     return out
+
+
+def agencies_metrics(
+    ctx: PlanningContext,
+    rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
+    holds: dict[str, np.ndarray],
+    deadline_s: float = float("inf"),
+) -> np.ndarray | None:
+    """Metric({a}, P_a) for K (agency ROIs, {camera id: plan}) rows: (K,).
+
+    Rows are grouped by agency and each group is evaluated on its own agency's ROIs only (the
+    filters are independent per ROI, so this equals evaluating every row on all ROIs and masking);
+    all groups go through one filter run (metric.evaluate_with_many).  Past ``deadline_s``
+    (time.perf_counter, checked before the run) returns None: the caller is out of budget.
+    """
+    if not rows:
+        return np.zeros(0)
+    calls, meta = _agency_calls(ctx, rows, holds)
+    if time.perf_counter() > deadline_s:
+        return None
+    return _agency_sums(len(rows), meta, metric.evaluate_with_many(ctx, calls, per_roi=True))
+
+
+def network_and_agencies_metrics(
+    ctx: PlanningContext,
+    plans: list[CameraPlan],
+    holds: list[np.ndarray],
+    rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
+) -> tuple[np.ndarray, np.ndarray]:
+    """``network_metric(ctx, [plans], holds, per_roi=True)[0]`` (R,) and ``agencies_metrics(ctx,
+    rows, ...)`` (K,) of one cycle's final plans, in one filter run."""
+    C = len(ctx.cameras)
+    S = np.empty((1, C, ctx.H, 3))
+    cap = np.empty((1, C, ctx.H), dtype=bool)
+    S[0], cap[0] = timelines(plans, holds, ctx.H)
+    calls, meta = _agency_calls(ctx, rows, dict(zip(ctx.camera_ids, holds, strict=True)))
+    net = (np.arange(len(ctx.rois)), np.arange(C), S, cap)
+    res = metric.evaluate_with_many(ctx, [net, *calls], per_roi=True)
+    return res[0][0], _agency_sums(len(rows), meta, res[1:])
 
 
 def greedy_assignment(

@@ -17,6 +17,10 @@ from ptz_control.model import PlannerConfig, ROIEstimate
 from ptz_core import occlusion, surrogate
 from ptz_core.camera import PtzCamera
 
+#: with at most this many ROIs, a camera's first visibility request computes all its ROIs at once
+#: (one vectorised batch costs about what three single-ROI ones do); above it, only those asked
+EAGER_VISIBILITY_MAX_ROIS = 12
+
 
 @dataclass
 class Occluders:
@@ -153,6 +157,8 @@ class PlanningContext:
         rois = rois[~done[cam, rois]]
         if rois.size == 0:
             return
+        if R <= EAGER_VISIBILITY_MAX_ROIS:  # few ROIs: all of this camera's pairs in one batch
+            rois = np.flatnonzero(~done[cam])
         pos_t, pts_all, dmin, dmax = self._occlusion_inputs()
         o = self.cameras[cam].position_m
         pts = pts_all[:, rois]  # (T, M, 2, 7, 3)

@@ -5,9 +5,12 @@ FindChoices, Algorithm 7); later steps come from BuildPlan (Algorithm 4); unavai
 their current step.  All combinations of the cameras' candidate plans are explored (the
 backtracking of Algorithm 6, here as an enumerated Cartesian product evaluated in metric batches).
 
-Modes: heuristic (BuildPlan only), selective (a few shorter, narrower first captures; the default)
-and exhaustive (every end time).  A time budget bounds the cycle: if the requested mode's plan count
-cannot fit (or the deadline passes), the next cheaper mode is used and the fallback is reported.
+Modes: heuristic (BuildPlan only); selective (the default: BuildPlan's plan, a few lengths of
+keeping the current settings and a few shorter, narrower first captures after a transition,
+section 6.1.2; every combination of a small seed set, then a coordinate descent); exhaustive (every
+end time of the first capture, after a transition or keeping the current settings, and every
+combination).  A time budget bounds the cycle: if the requested mode's plan count cannot fit (or
+the deadline passes), the next cheaper mode is used and the fallback is reported.
 """
 
 from __future__ import annotations
@@ -105,14 +108,15 @@ def candidate_plans(
     if not available or mode == "heuristic":
         return out
     # the lazy decision of section 4.3: keep the current settings (no transition) until e, then
-    # BuildPlan; e from the minimum dwell up to as long as the agency stays in view
+    # BuildPlan; e from the minimum dwell up to as long as the agency stays in view (exhaustive:
+    # every e; selective: a few spread ones, ``selective_keeps``)
     stop = ctx.H + 1
     cover = prolong_capture(
         ctx, cam, Step(0, 0, 1, *map(float, from_setting), agency_id, purpose), roi_idx, stop
     )
     keep_ends = list(range(min(ctx.config.min_dwell_steps, stop), max(cover.dwell_end, 1) + 1))
     if mode == "selective":
-        keep_ends = selective_subset(keep_ends, ctx.config.selective_choices)
+        keep_ends = selective_subset(keep_ends, ctx.config.selective_keeps)
     for e in keep_ends:
         keep = Step(0, 0, e, *map(float, from_setting), agency_id, purpose)
         kp = build_plan(ctx, cam, roi_idx, agency_id, 0, from_setting, first_steps=(keep,), purpose=purpose)
@@ -138,6 +142,26 @@ class AgencyJob:
     roi_idx: tuple[int, ...]
     cams: list[int]
     purpose: int = PURPOSE_CAPTURE
+
+
+def _seed_combos(cands: list[list[CameraPlan]], n_choices: int, max_plans: int) -> list[tuple[int, ...]]:
+    """Selective mode's seed combinations: per camera, its BuildPlan plan (index 0) and up to
+    n_choices spread first-step choices (explored first steps after a transition: shortest and
+    longest included), fewer when the product would exceed max_plans; all their combinations."""
+
+    def choice_idx(plans: list[CameraPlan]) -> list[int]:
+        return [i for i, p in enumerate(plans) if i > 0 and p.steps and p.steps[0].dwell_start > 0]
+
+    n_free = sum(1 for c in cands if len(c) > 1)
+    if n_free == 0 or n_choices < 1:
+        return []
+    k = n_choices
+    while k > 0 and (k + 1) ** n_free > max_plans:
+        k -= 1
+    if k == 0:
+        return []
+    per_cam = [[0, *selective_subset(choice_idx(c), k)] for c in cands]
+    return list(itertools.product(*per_cam))
 
 
 def local_planning(
@@ -235,10 +259,20 @@ def plan_agencies(
             if v < st["best_m"] - 1e-12:
                 st["best_m"], st["best"] = float(v), combo
 
-    # selective: coordinate descent (single-camera alternatives, then the combination of the best)
+    # selective, 1: every combination (Algorithm 6's backtracking) of a small seed set per camera:
+    # its BuildPlan plan and a few spread first-step choices (narrower, shorter captures than
+    # BuildPlan's widest one), so joint moves of several cameras are found; 2: coordinate descent
+    # over all its candidates (single-camera alternatives, then the combination of the best ones),
+    # round by round from the best plan found so far
     sel = [a for a, st in state.items() if st["mode"] == "selective" and st["n_total"] > 1]
+    seeds = []  # evaluated in the same metric run as the first descent round's alternatives
+    for aid in sel:
+        st = state[aid]
+        for combo in _seed_combos(st["cands"], cfg.selective_seed_choices, cfg.selective_seed_plans):
+            seeds.append((aid, combo))
     for _ in range(max(1, cfg.selective_rounds)):
-        batch = []
+        batch, seeds = seeds, []
+        queued = set(batch)
         for aid in sel:
             st = state[aid]
             cur, n = st["best"], len(st["ids"])
@@ -248,8 +282,15 @@ def plan_agencies(
                 for k in range(len(st["cands"][j]))
                 if k != cur[j]
             ]
-            batch += [(aid, r) for r in rows if r not in st["seen"]]
+            for r in rows:
+                if r not in st["seen"] and (aid, r) not in queued:
+                    queued.add((aid, r))
+                    batch.append((aid, r))
         if not batch:
+            break
+        if time.perf_counter() > deadline_s:  # budget spent: keep the best found so far
+            for aid in sel:
+                state[aid]["fallback"] = True
             break
         starts = {aid: state[aid]["best"] for aid in sel}
         run(batch)

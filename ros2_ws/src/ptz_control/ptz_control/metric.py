@@ -12,6 +12,8 @@ test oracle and benchmark baseline.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ptz_control.context import PlanningContext
@@ -20,36 +22,87 @@ from ptz_core import kalman
 _PROJ: dict[int, np.ndarray] = {}
 
 
-def _projections(width: int) -> np.ndarray:
-    """Fixed random projection vectors (width, 2) used to group identical filters."""
+def _projection(width: int) -> np.ndarray:
+    """Fixed random projection vector (width,) used to group identical rows."""
     if width not in _PROJ:
-        _PROJ[width] = np.random.default_rng(12345).standard_normal((width, 2))
+        _PROJ[width] = np.random.default_rng(12345).standard_normal(width)
     return _PROJ[width]
 
 
-def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
-    """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3), ms (U, R', 2, H) before frustum and
-    capture, in-frustum flags (U, R', 2, H).  Cached per cycle by (camera, ROIs, setting)."""
+def _unique_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.unique(a, axis=0, return_index=True, return_inverse=True)[1:] for a (N, W), faster: rows
+    are grouped by one random projection (a 1-D unique), then checked equal to their group's first
+    row (a collision falls back to the exact row-wise unique).  Returns (first (U,), inverse (N,))."""
+    key = a @ _projection(a.shape[1])
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    inv = inv.reshape(-1)
+    if not np.array_equal(a[first][inv], a):
+        _, first, inv = np.unique(a, axis=0, return_index=True, return_inverse=True)
+        inv = inv.reshape(-1)
+    return first, inv
+
+
+class _TermStore:
+    """Camera terms of every setting seen this cycle for one (camera, ROI subset): rows of
+    J (N, R', 2, H, 2, 3) px/m (zero where ms = 0) and ms (N, R', 2, H), indexed by the setting."""
+
+    def __init__(self) -> None:
+        self.index: dict[bytes, int] = {}
+        self.n = 0
+        self.J: np.ndarray | None = None
+        self.ms: np.ndarray | None = None
+
+    def add(self, J: np.ndarray, ms: np.ndarray) -> None:
+        m = len(J)
+        if self.J is None or self.n + m > len(self.J):  # grow by doubling (amortised appends)
+            cap = max(2 * (self.n + m), 16)
+            Jn = np.empty((cap, *J.shape[1:]))
+            msn = np.empty((cap, *ms.shape[1:]))
+            if self.J is not None:
+                Jn[: self.n], msn[: self.n] = self.J[: self.n], self.ms[: self.n]
+            self.J, self.ms = Jn, msn
+        self.J[self.n : self.n + m] = J
+        self.ms[self.n : self.n + m] = ms
+        self.n += m
+
+
+def _setting_rows(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
+    """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
+    ROIs ``roi_idx``: the camera model (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent
+    size) are evaluated once per setting per cycle.  Returns (store, rows)."""
     camera = ctx.cameras[cam]
-    rkey = roi_idx.tobytes()
-    cache = ctx._cache.setdefault(("terms", cam, rkey), {})
+    store = ctx._cache.get(("term_store", cam, roi_idx.tobytes()))
+    if store is None:
+        store = ctx._cache[("term_store", cam, roi_idx.tobytes())] = _TermStore()
     keys = [u.tobytes() for u in uniq]
-    missing = [i for i, k in enumerate(keys) if k not in cache]
+    idx = store.index
+    missing = [i for i, k in enumerate(keys) if k not in idx]
     if missing:
         sub = uniq[missing]
         pts = ctx.points[roi_idx][:, :, 1:, :]  # (R', 2, H, 3)
         Rr, H = pts.shape[0], pts.shape[2]
         flat = pts.reshape(-1, 3)
-        J = camera.jacobian(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H, 2, 3)
         inf = camera.in_frustum(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H)
-        need = inf.any(axis=(0, 2, 3))  # occlusion only matters for ROIs some setting frames
+        need = inf.any(axis=(0, 2, 3))  # only ROIs some setting frames need occlusion and Jacobians
+        J = np.zeros((len(sub), Rr, 2, H, 2, 3))
+        if need.any():
+            J[:, need] = camera.jacobian(pts[need].reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2]).reshape(
+                len(sub), int(need.sum()), 2, H, 2, 3
+            )
         ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need) * inf
         J = np.where((ms > 0)[..., None, None], J, 0.0)
         for n_i, i in enumerate(missing):
-            cache[keys[i]] = (J[n_i], ms[n_i])
-    J = np.stack([cache[k][0] for k in keys])
-    ms = np.stack([cache[k][1] for k in keys])
-    return J, ms
+            if keys[i] not in idx:  # (duplicate rows in uniq keep the first)
+                idx[keys[i]] = store.n + n_i
+        store.add(J, ms)
+    return store, np.array([idx[k] for k in keys], dtype=np.intp)
+
+
+def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
+    """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3) (zero where ms = 0) and ms
+    (U, R', 2, H) (frustum, occlusion and apparent size, before capture).  Cached per cycle."""
+    store, rows = _setting_rows(ctx, np.asarray(roi_idx, dtype=int), cam, uniq)
+    return store.J[rows], store.ms[rows]
 
 
 def _measurement_terms(
@@ -71,6 +124,185 @@ def _measurement_terms(
     return Jg, ms
 
 
+@dataclass
+class _Filters:
+    """The distinct filters of one evaluate call and their measurement entries (section 3.3).
+
+    One filter per (plan k, ROI r, model point p); filters with identical measurement sequences
+    are run once (``inverse`` maps the K * R' * 2 filters to the F distinct ones).  An entry is one
+    camera's zero-innovation update of one filter at one tick: e_f (E,) filter, e_t (E,) tick 0..H-1,
+    e_rank (E,) the camera's order among the filter's cameras at that tick, e_jac (E, 2, 3) px/m,
+    e_r (E,) px^2, e_ms (E,) success probability (Eq. 30).
+    """
+
+    K: int
+    roi_idx: np.ndarray
+    f_roi: np.ndarray  # (F,) ROI (context index) of each distinct filter
+    inverse: np.ndarray  # (K * R' * 2,)
+    e_f: np.ndarray
+    e_t: np.ndarray
+    e_rank: np.ndarray
+    e_jac: np.ndarray
+    e_r: np.ndarray
+    e_ms: np.ndarray
+
+
+def _filters(
+    ctx: PlanningContext, roi_idx: np.ndarray, cam_idx: np.ndarray, settings: np.ndarray, capture: np.ndarray
+) -> _Filters:
+    """Distinct filters and measurement entries of K plans (see ``evaluate`` for the shapes)."""
+    K, H, Rr = settings.shape[0], ctx.H, roi_idx.size
+    # a camera that captures in no plan measures nothing: leave it out (same order for the others)
+    live_cam = capture.any(axis=(0, 2)) if capture.size else np.zeros(cam_idx.size, dtype=bool)
+    cam_idx, settings, capture = cam_idx[live_cam], settings[:, live_cam], capture[:, live_cam]
+    Cn = cam_idx.size
+    ms_all = np.zeros((Cn, K, H, Rr, 2))
+    sid_all = np.full((Cn, K, H, Rr, 2), -1, dtype=np.intp)  # store row of the setting where measured
+    stores = []
+    t_idx = np.arange(H)[None, :]
+    for j, c in enumerate(cam_idx):
+        flat = settings[:, j].reshape(-1, 3)
+        first, inv = _unique_rows(flat)
+        store, rows = _setting_rows(ctx, roi_idx, int(c), flat[first])
+        row = rows[inv].reshape(K, H)
+        ms = store.ms[row, :, :, t_idx] * capture[:, j, :, None, None]  # (K, H, R', 2)
+        ms_all[j] = ms
+        sid_all[j] = np.where(ms > 0, row[:, :, None, None], -1)
+        stores.append(store)
+    # J, ms and R of an update are functions of (camera, setting, ROI, point, tick), so a filter's
+    # measurement sequence is identified by its ROI-point and its settings where it is measured.
+    keys = sid_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
+    rp = np.broadcast_to(np.arange(Rr * 2)[None, :], (K, Rr * 2)).reshape(-1, 1)
+    first, inverse = _unique_rows(np.concatenate([rp, keys + 1], axis=1).astype(float))
+    f_k, f_rp = np.divmod(first, Rr * 2)
+    f_r, f_p = np.divmod(f_rp, 2)
+    ms_f = ms_all[:, f_k, :, f_r, f_p]  # (F, C', H) (advanced indices first)
+    live = ms_f > 0
+    rank = np.cumsum(live, axis=1) - 1  # order of each camera among a filter's cameras
+    e_f, e_c, e_t = np.nonzero(live)
+    e_sid = sid_all[e_c, f_k[e_f], e_t, f_r[e_f], f_p[e_f]]
+    e_jac = np.empty((e_f.size, 2, 3))
+    for j in range(Cn):
+        m = e_c == j
+        if m.any():
+            e_jac[m] = stores[j].J[e_sid[m], f_r[e_f[m]], f_p[e_f[m]], e_t[m]]
+    e_r = ctx.r_px2[cam_idx[e_c], roi_idx[f_r[e_f]], f_p[e_f], e_t + 1]
+    return _Filters(
+        K,
+        roi_idx,
+        roi_idx[f_r],
+        inverse.reshape(-1),
+        e_f,
+        e_t,
+        rank[e_f, e_c, e_t],
+        e_jac,
+        e_r,
+        ms_f[e_f, e_c, e_t],
+    )
+
+
+def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
+    """Step all distinct filters of all parts over the horizon at once (Algorithm 1): (F_total,)
+    sum_t v_t SqrtMaxDiag(P+_t) per filter, in metres.
+
+    One batch-last covariance array holds every filter; each tick predicts all of them (Eq. 16),
+    then applies the camera updates in rounds (round q: every filter's q-th camera, Eq. 29-31, so
+    each filter sees its cameras in order), then the GPS updates due at that tick.
+    """
+    model = ctx.model
+    H = ctx.H
+    pos_i = model.position_index
+    pos_sl = slice(int(pos_i[0]), int(pos_i[-1]) + 1) if np.all(np.diff(pos_i) == 1) else pos_i
+    offs = np.cumsum([0] + [p.f_roi.size for p in parts])
+    f_roi = np.concatenate([p.f_roi for p in parts])
+    Ft = f_roi.size
+    e_f = np.concatenate([p.e_f + o for p, o in zip(parts, offs[:-1], strict=True)])
+    e_t = np.concatenate([p.e_t for p in parts])
+    e_rank = np.concatenate([p.e_rank for p in parts])
+    order = np.lexsort((e_f, e_rank, e_t))  # by tick, then round, then filter
+    e_f, e_t, e_rank = e_f[order], e_t[order], e_rank[order]
+    e_jac = np.ascontiguousarray(
+        np.concatenate([p.e_jac for p in parts])[order].transpose(1, 2, 0)
+    )  # (2, 3, E)
+    e_r = np.concatenate([p.e_r for p in parts])[order]
+    e_ms = np.concatenate([p.e_ms for p in parts])[order]
+    if e_f.size:
+        gkey = e_t * (int(e_rank.max()) + 1) + e_rank
+        starts = np.flatnonzero(np.r_[True, gkey[1:] != gkey[:-1]])
+        bounds = list(
+            zip(e_t[starts].tolist(), starts.tolist(), np.r_[starts[1:], e_f.size].tolist(), strict=True)
+        )
+    else:
+        bounds = []
+    P = np.ascontiguousarray(ctx.P0[f_roi].transpose(1, 2, 0))  # (n, n, F)
+    gps_mask = ctx.gps_mask[f_roi]  # (F, H)
+    var_gps = np.ascontiguousarray((ctx.gps_sigma3_m[f_roi] ** 2).T)  # (3, F) m^2
+    diag_max = np.empty((H, Ft))
+    F_kron = kalman.transition_operator(ctx.F)
+    n = model.state_dim
+    diag_rows = np.asarray(pos_i) * (n + 1)  # rows of P_xx, P_yy, P_zz in the (n^2, F) view
+    gi = 0
+    for t in range(H):
+        P = kalman.predict_covariance_batch_last(P, ctx.F, ctx.Q, F_kron)
+        while gi < len(bounds) and bounds[gi][0] == t:
+            _, s, e = bounds[gi]
+            gi += 1
+            if e - s == Ft:  # every filter (sorted): no gather
+                P = kalman.update_covariance_position_batch_last(
+                    P, e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
+                )
+            else:
+                f = e_f[s:e]
+                P[:, :, f] = kalman.update_covariance_position_batch_last(
+                    P[:, :, f], e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
+                )
+        g = gps_mask[:, t]
+        if g.all():
+            P = kalman.update_covariance_direct_batch_last(P, var_gps, pos_sl)
+        elif g.any():
+            g = np.flatnonzero(g)
+            P[:, :, g] = kalman.update_covariance_direct_batch_last(P[:, :, g], var_gps[:, g], pos_sl)
+        diag_max[t] = P.reshape(n * n, Ft)[diag_rows].max(axis=0)
+    return (np.sqrt(diag_max) * ctx.v[:, None]).sum(axis=0)
+
+
+def evaluate_many(
+    ctx: PlanningContext,
+    calls: list[tuple],
+    per_roi: bool = False,
+) -> list[np.ndarray]:
+    """``evaluate`` for several (roi_idx, cam_idx, settings, capture) calls in one filter run.
+
+    Equal to calling ``evaluate`` on each (the filters are independent); one pass over the horizon
+    serves all calls, so many small candidate batches (agencies, rounds of local planning) cost
+    about one call's per-tick overhead instead of one each.
+    """
+    outs: list = [None] * len(calls)
+    parts: list[_Filters] = []
+    where: list[int] = []
+    for i, (roi_idx, cam_idx, settings, capture) in enumerate(calls):
+        roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
+        cam_idx = np.asarray(cam_idx, dtype=int).reshape(-1)
+        settings = np.asarray(settings, dtype=float)
+        capture = np.asarray(capture, dtype=bool)
+        K = settings.shape[0]
+        if roi_idx.size == 0 or K == 0:
+            outs[i] = np.zeros((K, roi_idx.size)) if per_roi else np.zeros(K)
+            continue
+        parts.append(_filters(ctx, roi_idx, cam_idx, settings, capture))
+        where.append(i)
+    if parts:
+        acc = _run_filters(ctx, parts)
+        off = 0
+        for i, p in zip(where, parts, strict=True):
+            Rr = p.roi_idx.size
+            per = acc[off + p.inverse].reshape(p.K, Rr, 2) @ ctx.w  # (K, R')
+            off += p.f_roi.size
+            out = per * ctx.u[p.roi_idx]
+            outs[i] = out if per_roi else out.sum(axis=1)
+    return outs
+
+
 def evaluate(
     ctx: PlanningContext,
     roi_idx,
@@ -86,76 +318,10 @@ def evaluate(
 
     Sequential filter (Eq. 20-28), cameras in cam_idx order: at each tick the updates run in
     "rounds"; round q applies, to every filter at once, the q-th camera that measures it, so each
-    filter sees its cameras in order while one kalman.update_covariance call serves all cameras.
+    filter sees its cameras in order while one kalman update call serves all cameras.  The
+    covariance steps are ptz_core.kalman's batch-last predict and position-only update.
     """
-    roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
-    cam_idx = np.asarray(cam_idx, dtype=int).reshape(-1)
-    settings = np.asarray(settings, dtype=float)
-    capture = np.asarray(capture, dtype=bool)
-    K = settings.shape[0]
-    H = ctx.H
-    Rr = roi_idx.size
-    if Rr == 0:
-        return np.zeros((K, 0)) if per_roi else np.zeros(K)
-    # a camera that captures in no plan measures nothing: leave it out (same order for the others)
-    live_cam = capture.any(axis=(0, 2)) if capture.size else np.zeros(cam_idx.size, dtype=bool)
-    if not live_cam.all():
-        cam_idx, settings, capture = cam_idx[live_cam], settings[:, live_cam], capture[:, live_cam]
-    model = ctx.model
-    n = model.state_dim
-    pos_i = model.position_index
-    Cn = cam_idx.size
-    J_all = np.zeros((Cn, K, H, Rr, 2, 2, 3))
-    ms_all = np.zeros((Cn, K, H, Rr, 2))
-    for j, c in enumerate(cam_idx):
-        J_all[j], ms_all[j] = _measurement_terms(ctx, roi_idx, c, settings[:, j], capture[:, j])
-    # One filter per (plan, ROI, model point).  Filters whose measurement sequences are identical
-    # (e.g. a ROI that the camera being varied never sees) give identical results: run them once.
-    ms_f = ms_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
-    J_f = J_all.transpose(1, 3, 4, 0, 2, 5, 6).reshape(K * Rr * 2, Cn * H * 6)
-    rp = np.broadcast_to(np.arange(Rr * 2, dtype=float)[None, :], (K, Rr * 2)).reshape(-1, 1)
-    keys = np.concatenate([rp, ms_f, J_f], axis=1)
-    # rows are grouped by two random projections of their full content (equal rows always collide;
-    # distinct float rows colliding in both is vanishingly unlikely), a cheap 2-column unique
-    proj = keys @ _projections(keys.shape[1])  # (K R' 2, 2)
-    _, first, inverse = np.unique(proj, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    Fn = first.size
-    f_k, f_rp = np.divmod(first, Rr * 2)
-    f_r, f_p = np.divmod(f_rp, 2)
-    ms_u = ms_all[:, f_k, :, f_r, f_p]  # (F, C', H) (advanced indices first)
-    J_u = J_all[:, f_k, :, f_r, f_p]  # (F, C', H, 2, 3)
-    ms_u = np.moveaxis(ms_u, 0, 1)  # (C', F, H)
-    J_u = np.moveaxis(J_u, 0, 1)  # (C', F, H, 2, 3)
-    r_u = ctx.r_px2[cam_idx][:, roi_idx[f_r], f_p][..., 1:]  # (C', F, H) px^2
-    live_all = ms_u > 0
-    rank_all = np.cumsum(live_all, axis=0) - 1  # order of each camera among a filter's cameras
-    P = ctx.P0[roi_idx[f_r]].copy()  # (F, n, n)
-    x_dummy = np.zeros(n)
-    gps_mask = ctx.gps_mask[roi_idx[f_r]]  # (F, H)
-    H_gps = model.H_from_position(np.eye(3))  # (3, n)
-    R_gps = ctx.gps_sigma3_m[roi_idx[f_r]][:, :, None] ** 2 * np.eye(3)  # (F, 3, 3)
-    eye2 = np.eye(2)
-    acc = np.zeros(Fn)
-    for t in range(H):
-        _, P = kalman.predict(x_dummy, P, ctx.F, ctx.Q)
-        live = live_all[:, :, t]  # (C', F)
-        if live.any():
-            rank = rank_all[:, :, t]
-            for q in range(int(rank[live].max()) + 1):
-                c_i, f_i = np.nonzero(live & (rank == q))
-                Hs = np.zeros((c_i.size, 2, n))
-                Hs[..., pos_i] = J_u[c_i, f_i, t]
-                Rm = r_u[c_i, f_i, t][:, None, None] * eye2
-                P[f_i] = kalman.update_covariance(P[f_i], Hs, Rm, success_prob=ms_u[c_i, f_i, t])
-        g = gps_mask[:, t]
-        if g.any():
-            P[g] = kalman.update_covariance(P[g], H_gps, R_gps[g])
-        diag = np.diagonal(P[:, pos_i][:, :, pos_i], axis1=-2, axis2=-1)  # (F, 3)
-        acc += ctx.v[t] * np.sqrt(diag.max(axis=-1))
-    per = acc[inverse].reshape(K, Rr, 2) @ ctx.w  # (K, R')
-    out = per * ctx.u[roi_idx]
-    return out if per_roi else out.sum(axis=1)
+    return evaluate_many(ctx, [(roi_idx, cam_idx, settings, capture)], per_roi=per_roi)[0]
 
 
 def evaluate_with(ctx: PlanningContext, roi_idx, cam_idx, settings, capture, per_roi: bool = False):
@@ -164,6 +330,18 @@ def evaluate_with(ctx: PlanningContext, roi_idx, cam_idx, settings, capture, per
     if obj is None:
         return evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
     return obj.evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
+
+
+def evaluate_with_many(ctx: PlanningContext, calls: list[tuple], per_roi: bool = False) -> list[np.ndarray]:
+    """``evaluate_with`` for several calls: one filter run for Eq. 32, else the objective's
+    ``evaluate_many`` (policies.Objective; its default evaluates the calls one by one)."""
+    obj = getattr(ctx, "objective", None)
+    if obj is None:
+        return evaluate_many(ctx, calls, per_roi=per_roi)
+    many = getattr(obj, "evaluate_many", None)
+    if many is None:
+        return [obj.evaluate(ctx, *c, per_roi=per_roi) for c in calls]
+    return many(ctx, calls, per_roi=per_roi)
 
 
 def metric_reference(

@@ -41,7 +41,11 @@ class PlannerConfig:
     max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
     search_mode: str = "selective"
     selective_choices: int = 10  # first-step end choices per camera in selective mode (spread subset)
+    selective_keeps: int = 3  # selective: lengths of keeping the current settings (spread subset)
     selective_rounds: int = 3  # coordinate-descent rounds of selective mode (stops when no gain)
+    selective_seed_choices: int = 5  # selective: first-step choices per camera whose combinations are
+    #   all tried (Algorithm 6's backtracking over a small set) before the coordinate descent
+    selective_seed_plans: int = 64  # at most this many seed combinations per agency
     max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
     budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
     global_period_cycles: int = 1  # global assignment every N cycles (section 4)
@@ -144,12 +148,11 @@ class CameraPlan:
         settings = np.empty((H, 3))
         settings[:] = hold_setting
         capture = np.ones(H, dtype=bool)
-        ticks = np.arange(1, H + 1)
-        for s in self.steps:
-            moving = (ticks >= s.transition_start) & (ticks < s.dwell_start)
-            capture[moving] = False
-            after = ticks >= s.dwell_start
-            settings[after] = s.setting
+        for s in self.steps:  # tick t is row t - 1
+            lo, hi = max(s.transition_start - 1, 0), max(s.dwell_start - 1, 0)
+            if hi > lo:
+                capture[lo:hi] = False  # transitioning: transition_start <= t < dwell_start
+            settings[hi:] = (s.pan_rad, s.tilt_rad, s.zoom)  # t >= dwell_start
         return settings, capture
 
     def shifted(self, ticks: int) -> CameraPlan:

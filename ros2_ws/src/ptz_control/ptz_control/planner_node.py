@@ -7,6 +7,11 @@ Out: /<camera_id>/ptz/command (ptz_msgs/PtzCommand) when a planned step starts;
      view, green capturing / blue transitioning, agencies as discs); /diagnostics (cycle time, plans
      evaluated, mode used, metric, rejected inputs).
 Cameras whose state is older than state_timeout_s are left out of planning until they report again.
+
+With ``cycle_on_tracks`` (lockstep, ``./scripts/ptz sim --lockstep``) a cycle is not timer-driven: it
+runs for the TrackArray stamped on the cycle grid T = k * cycle_period_s, with each camera's
+ptz/state stamped T (the in-process runner's order: the tracks and head states as of T), and its
+commands and /plan are stamped T.
 """
 
 from __future__ import annotations
@@ -31,6 +36,8 @@ from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimat
 from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
+
+LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
 
 MODE_ENUM = {
     "heuristic": NetworkPlan.SEARCH_HEURISTIC,
@@ -222,9 +229,21 @@ class PlannerNode(Node):
         for cid in self.cameras:
             self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m), 10)
         self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
+        self.lockstep = p("cycle_on_tracks", False, "Plan once per TrackArray stamped on the cycle grid, "
+                          "with the camera states stamped then (lockstep; no cycle timer).")
+        self._cycle_ns = round(cfg.dt_s * 1e9)
+        self._state_hist: dict[str, dict[int, CameraState]] = {}
+        self._pending: tuple[int, TrackArray, float] | None = None
+        self._last_cycle_ns = -1
         self.plan_pub = self.create_publisher(NetworkPlan, "/plan", 10)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
-        self.timer = self.create_timer(cfg.dt_s, self._cycle)
+        if self.lockstep:
+            from rclpy.clock import Clock, ClockType
+
+            steady = Clock(clock_type=ClockType.STEADY_TIME)
+            self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
+        else:
+            self.timer = self.create_timer(cfg.dt_s, self._cycle)
         self.last_result: PlanResult | None = None
         h.set_value("policy", policy)
         h.set_value("cameras_known", len(self.cameras))
@@ -241,24 +260,68 @@ class PlannerNode(Node):
         if st is None:
             self.health.reject("state_malformed", f"/{cid}/ptz/state")
             return
-        self.states[cid] = (
-            self._now_s(),
-            CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal),
-        )
+        cs = CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal)
+        self.states[cid] = (self._now_s(), cs)
+        if self.lockstep:
+            hist = self._state_hist.setdefault(cid, {})
+            hist[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = cs
+            if len(hist) > 400:
+                for k in sorted(hist)[:200]:
+                    del hist[k]
+            self._try_cycle()
 
     def _on_tracks(self, msg: TrackArray) -> None:
         self.tracks = msg
         self.tracks_rx_s = self._now_s()
+        if self.lockstep:
+            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            if t_ns % self._cycle_ns == 0 and t_ns > self._last_cycle_ns:
+                self._pending = (t_ns, msg, time.monotonic())
+                self._try_cycle()
+
+    def _try_cycle(self) -> None:
+        """Lockstep: plan the pending cycle once every reporting camera's state stamped T is in."""
+        if self._pending is None:
+            return
+        t_ns, tracks, since = self._pending
+        timeout_ns = round(self.state_timeout_s * 1e9)
+        ready = all(self._state_hist.get(c) and max(self._state_hist[c]) >= t_ns for c in self.cameras)
+        if not ready and time.monotonic() - since < LOCKSTEP_STATE_WAIT_S:
+            return  # every camera's state of cycle T, or LOCKSTEP_STATE_WAIT_S (wall) of waiting
+        cams = [c for c in self.cameras if self._state_hist.get(c)
+                and max(self._state_hist[c]) >= t_ns - timeout_ns]
+        if not ready:
+            self.health.count("cycle_states_missing")
+        states = {}
+        for c in cams:
+            hist = self._state_hist[c]
+            if t_ns in hist:
+                states[c] = hist[t_ns]
+            else:
+                older = [k for k in hist if k <= t_ns]
+                if not older:
+                    continue
+                self.health.count("state_not_on_cycle")
+                states[c] = hist[max(older)]
+        self._pending = None
+        self._last_cycle_ns = t_ns
+        self._plan(t_ns * 1e-9, tracks, states)
 
     # ------------------------------------------------------------------ cycle
     def _cycle(self) -> None:
-        t0 = time.perf_counter()
         now = self._now_s()
         live = [cid for cid, (t_rx, _) in self.states.items() if now - t_rx <= self.state_timeout_s]
-        live = [c for c in self.cameras if c in live]
+        tracks = self.tracks if self.tracks is not None and now - self.tracks_rx_s <= self.track_timeout_s \
+            else None
+        self._plan(now, tracks, {c: self.states[c][1] for c in self.cameras if c in live})
+
+    def _plan(self, now: float, tracks: TrackArray | None, states: dict[str, CameraState]) -> None:
+        """One planning cycle at time ``now`` from these tracks and camera states."""
+        t0 = time.perf_counter()
+        live = list(states)
         rois: list[ROIEstimate] = []
-        if self.tracks is not None and now - self.tracks_rx_s <= self.track_timeout_s:
-            for t in self.tracks.tracks:
+        if tracks is not None:
+            for t in tracks.tracks:
                 if t.status == Track.STATUS_TENTATIVE:
                     continue
                 r = roi_from_track(t, self.gps_period_steps, self.gps_sigma_m)
@@ -270,9 +333,7 @@ class PlannerNode(Node):
             self.health.set_value("cameras_planned", 0)
             return
         try:
-            res = self.planner.step(
-                now, rois, {c: self.states[c][1] for c in live}, cameras=[self.cameras[c] for c in live]
-            )
+            res = self.planner.step(now, rois, states, cameras=[self.cameras[c] for c in live])
         except Exception as exc:  # noqa: BLE001 - never let a bad cycle kill the node
             self.health.reject("planning_error", repr(exc))
             return

@@ -17,7 +17,12 @@ import numpy as np
 
 from ptz_control import metric
 from ptz_control.agencies import AgencyClustering
-from ptz_control.assignment import agencies_metrics, greedy_assignment, network_metric, plan_for
+from ptz_control.assignment import (
+    greedy_assignment,
+    network_and_agencies_metrics,
+    network_metric,
+    plan_for,
+)
 from ptz_control.context import Occluders, PlanningContext
 from ptz_control.local_planning import AgencyJob, plan_agencies
 from ptz_control.model import (
@@ -57,6 +62,10 @@ class Objective(ABC):
     @abstractmethod
     def evaluate(self, ctx, roi_idx, cam_idx, settings, capture, per_roi: bool = False) -> np.ndarray: ...
 
+    def evaluate_many(self, ctx, calls, per_roi: bool = False) -> list[np.ndarray]:
+        """Several (roi_idx, cam_idx, settings, capture) calls; override to batch them."""
+        return [self.evaluate(ctx, *c, per_roi=per_roi) for c in calls]
+
 
 class IlieWelchMetric(Objective):
     """Eq. 32 (Algorithm 1) through the vectorised sequential Kalman filter."""
@@ -65,6 +74,9 @@ class IlieWelchMetric(Objective):
 
     def evaluate(self, ctx, roi_idx, cam_idx, settings, capture, per_roi: bool = False) -> np.ndarray:
         return metric.evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
+
+    def evaluate_many(self, ctx, calls, per_roi: bool = False) -> list[np.ndarray]:
+        return metric.evaluate_many(ctx, calls, per_roi=per_roi)
 
 
 class Policy(ABC):
@@ -314,15 +326,14 @@ class IlieWelchPolicy(Policy):
                 mode_used = res.mode_used
         t_tail = time.perf_counter()
         holds = [from_settings[c] for c in ids]
-        if ctx.rois:
-            per_roi = network_metric(ctx, [[final[c] for c in ids]], holds, per_roi=True)[0]
-            m = float(per_roi.sum())
-        else:
-            per_roi, m = np.zeros(0), 0.0
         obj_rows = [
             (rois, {c: final[c] for c in ids if assignment[c] == a}) for a, rois in agency_rois.items()
         ]
-        objective = float(agencies_metrics(ctx, obj_rows, from_settings).sum()) if ctx.rois else 0.0
+        if ctx.rois:  # the network metric (every camera counts) and the objective, in one filter run
+            per_roi, obj = network_and_agencies_metrics(ctx, [final[c] for c in ids], holds, obj_rows)
+            m, objective = float(per_roi.sum()), float(obj.sum())
+        else:
+            per_roi, m, objective = np.zeros(0), 0.0, 0.0
         infos = []
         for a, members in agencies.items():
             idx = list(agency_rois[a])

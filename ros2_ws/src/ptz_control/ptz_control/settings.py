@@ -169,7 +169,7 @@ def compute_settings_table(
     R = cam.R_cam_map(pan_c, tilt_c)  # (T, L, 3, 3)
     rel_pts = np.concatenate([pts, np.repeat(pts[-1:], L, axis=0)])[idx] - cam.position_m  # (T, L, N, 3)
     rel_pts = rel_pts.reshape(T, L * N, 3)
-    Pc = np.einsum("tlij,tmj->tlmi", R, rel_pts).reshape(T, L, L, N, 3)  # [d, l, m, n]
+    Pc = np.matmul(rel_pts[:, None], np.swapaxes(R, -1, -2)).reshape(T, L, L, N, 3)  # [d, l, m, n]
     use = (np.arange(L)[None, None, :] <= np.arange(L)[None, :, None]) & valid[:, None, :]  # (T, l, m)
     use = use[..., None]
     Z = Pc[..., 2]

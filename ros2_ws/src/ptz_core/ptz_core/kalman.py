@@ -8,6 +8,8 @@ and ``np.linalg.solve`` on stacked arrays: no per-item Python loops, so the plan
 thousands of (plan, step, point) covariances in one call.
 
 Shapes: x (..., n), P (..., n, n), z / z_pred (..., m), H (..., m, n), R (..., m, m).
+The ``*_batch_last`` variants are the metric's hot path: the same covariance steps with the batch on
+the last axis (P (n, n, E)), specialised to the planner's measurements (see their docstrings).
 """
 
 from __future__ import annotations
@@ -101,6 +103,87 @@ def update_covariance(
     if success_prob is not None:
         KHP = np.asarray(success_prob, dtype=float)[..., None, None] * KHP
     return _sym(P - KHP)
+
+
+def transition_operator(F: ArrayLike) -> np.ndarray:
+    """F (x) F (n^2, n^2): vec(F P F^T) = (F (x) F) vec(P) for row-major vec (the batch-last predict)."""
+    F = np.asarray(F, dtype=float)
+    return np.kron(F, F)
+
+
+def predict_covariance_batch_last(
+    P: ArrayLike, F: ArrayLike, Q: ArrayLike, F_kron: np.ndarray | None = None
+) -> np.ndarray:
+    """Time update of the covariance alone, P- = F P F^T + Q (Eq. 16), in the batch-last layout.
+
+    P (n, n, E) -> (n, n, E), exactly symmetric; F, Q (n, n) shared by the batch; F_kron the
+    precomputed ``transition_operator(F)`` (optional).  The same result as ``predict``'s P up to
+    round-off.  Why batch-last: the planner's metric steps a few tens to thousands of filters per
+    tick, and with the batch on the last axis the whole predict is one BLAS product of the
+    (n^2, n^2) operator with the (n^2, E) covariances, and the updates below run on lanes.
+    """
+    P = np.asarray(P, dtype=float)
+    n = P.shape[0]
+    if F_kron is None:
+        F_kron = transition_operator(F)
+    out = F_kron @ P.reshape(n * n, -1)  # (n^2, E)
+    perm = np.arange(n * n).reshape(n, n).T.reshape(-1)  # row of (j, i) for row (i, j)
+    out = (out + out[perm]) * 0.5 + np.asarray(Q, dtype=float).reshape(n * n, 1)
+    return out.reshape(P.shape)
+
+
+def update_covariance_position_batch_last(
+    P: ArrayLike,
+    J: ArrayLike,
+    r_var: ArrayLike,
+    success_prob: ArrayLike | None = None,
+    position_index: slice | np.ndarray = slice(0, 3),
+) -> np.ndarray:
+    """``update_covariance`` (Eq. 29, Eq. 31) specialised to a 2-D measurement of the position only.
+
+    H = [J 0] with the (2, 3) image Jacobian J in the position columns and R = r_var * I_2 (px^2),
+    in the batch-last layout: P (n, n, E), J (2, 3, E), r_var (E,), success_prob (E,) or None
+    -> P+ (n, n, E) = P - ms P H^T S^-1 H P, exactly symmetric.  Why: the metric applies hundreds
+    of such updates per planning cycle to batches of a few to a few hundred 6x6 filters, where the
+    general form's stacked matmuls and inverses cost more in per-call overhead than in arithmetic.
+    Here U = P H^T = P[:, pos] J^T, S = J P_pp J^T + R is 2x2, and with its Cholesky factor
+    S = C C^T, K S K^T = U S^-1 U^T = v0 v0^T + v1 v1^T for V = U C^-T (the two image coordinates
+    as sequential scalar updates), so P - ms (v0 v0^T + v1 v1^T) needs no inverse and no
+    symmetrisation.  Equal to ``update_covariance`` with the padded H to round-off
+    (tests/core/test_kalman.py).
+    """
+    P = np.asarray(P, dtype=float)
+    J = np.asarray(J, dtype=float)
+    r = np.asarray(r_var, dtype=float)
+    U = np.einsum("ije,kje->ike", P[:, position_index], J)  # (n, 2, E): P H^T
+    S = np.einsum("kie,ile->kle", J, U[position_index])  # (2, 2, E): J P_pp J^T
+    ia = 1.0 / (S[0, 0] + r)  # 1 / S_00
+    b = S[0, 1]  # = S_10 (J P_pp J^T is symmetric)
+    l2 = S[1, 1] + r - b * b * ia  # Schur complement: S_11 - S_01^2 / S_00
+    w0, w1 = ia, 1.0 / l2
+    if success_prob is not None:
+        ms = np.asarray(success_prob, dtype=float)
+        w0, w1 = ms * w0, ms * w1
+    v0 = U[:, 0] * np.sqrt(w0)  # (n, E)
+    v1 = (U[:, 1] - (b * ia) * U[:, 0]) * np.sqrt(w1)
+    return P - (v0[:, None] * v0[None] + v1[:, None] * v1[None])
+
+
+def update_covariance_direct_batch_last(
+    P: ArrayLike, var: ArrayLike, position_index: slice | np.ndarray = slice(0, 3)
+) -> np.ndarray:
+    """``update_covariance`` for a direct measurement of the position (GPS: H = [I 0]) with a
+    diagonal R = diag(var), batch-last: P (n, n, E), var (m, E) per-axis variances -> P+ (n, n, E).
+
+    With a diagonal R the stacked update equals m sequential scalar updates (Eq. 20-28), each
+    P -= v v^T with v = P[:, i] / sqrt(P_ii + var_i): no inverse, exactly symmetric.
+    """
+    P = np.asarray(P, dtype=float)
+    var = np.asarray(var, dtype=float)
+    for a, i in enumerate(np.arange(P.shape[0])[position_index]):
+        v = P[:, i] / np.sqrt(P[i, i] + var[a])  # (n, E)
+        P = P - v[:, None] * v[None]
+    return P
 
 
 def mahalanobis_sq(y: ArrayLike, S: ArrayLike) -> np.ndarray:

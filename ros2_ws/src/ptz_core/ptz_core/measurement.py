@@ -310,6 +310,17 @@ def _autofocus_from(cam: PtzCamera, pos: FloatArray, uv: FloatArray, visibility:
     return float(np.linalg.norm(pos[k] - cam.position_m))
 
 
+def frame_rng(seed: int, camera_id: str, exposure_index: int) -> np.random.Generator:
+    """The random stream of one simulated frame, keyed by (seed, camera id, exposure index).
+
+    Counter-based: a frame's draws depend only on its key, not on how many frames came before, so the
+    driver node and the in-process runner draw the same noise for the same exposure whatever their
+    frame timing. exposure_index k is the frame's slot on the camera's exposure grid t = k / frame_rate
+    (scenario time).
+    """
+    return np.random.default_rng([int(seed), 0x46524D, int(exposure_index), *camera_id.encode()])
+
+
 def simulate_frame(
     cam: PtzCamera,
     model: DetectionModel,

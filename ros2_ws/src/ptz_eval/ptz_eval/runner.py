@@ -4,18 +4,21 @@ The same code as the ROS graph, stepped in time order (Ilie & Welch 2012 section
 parameter sweeps this way): the world node's ground truth, visible_from and GPS simulation
 (ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver_core.PtzAxes, the driver
 node's code), the simulated detections (ptz_core.measurement.simulate_frame, the driver node's
-code, with the driver's per-camera seeding), the tracker core
-(ptz_tracking.tracker.Tracker) and the planner core (ptz_control: api.Planner for the policies of
-ptz_control.policies, the SettingsPolicy registry for the issue-7 policies).
+code, its noise from measurement.frame_rng keyed by seed, camera and exposure slot as the driver
+draws it), the tracker core (ptz_tracking.tracker.Tracker, fed as the tracker node feeds it: in
+ptz_tracking.feed order, the tracks at t from the inputs stamped <= t - tracker_input_delay_s) and
+the planner core (ptz_control: api.Planner for the policies of ptz_control.policies, the
+SettingsPolicy registry for the issue-7 policies).
 
 Events per tick of the simulated clock, in this order at equal times: ground truth sample, camera
 frames (each camera at its frame rate, none while its head is transitioning), GPS fixes (each
-unit at its rate, with its dropout), tracker output, planner cycle (every ``cycle_s``; the commands
-it issues are applied to the heads at once), camera state samples.  Everything random is drawn
+unit at its rate, with its dropout), tracker output, camera state samples, planner cycle (every
+``cycle_s``; the commands it issues are applied to the heads at once).  Everything random is drawn
 from generators seeded from ``seed`` as the nodes seed them, and the planner's wall-clock budget is
 off by default, so the same seed gives the same log on any machine.  Differences to the graph:
-no message latency, the drivers see exact ground truth at exposure (the graph's drivers
-extrapolate the latest /ground_truth), and ground truth is logged at ``ground_truth_rate_hz``.
+no message latency; unless the graph runs in lockstep (``./scripts/ptz sim --lockstep``) its
+drivers extrapolate the latest /ground_truth, expose on timer ticks and apply commands on arrival;
+ground truth is logged at ``ground_truth_rate_hz``.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ptz_core import surrogate
-from ptz_core.measurement import simulate_frame
+from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
@@ -45,6 +48,7 @@ class RunConfig:
     tracker_rate_hz: float = 10.0  # TrackArray outputs
     ground_truth_rate_hz: float = 10.0
     camera_state_rate_hz: float = 20.0  # the driver's state_rate_hz
+    tracker_input_delay_s: float = 0.3  # the tracker node's input_delay_s: tracks at t use inputs <= t - this
     visibility_threshold: float = surrogate.DEFAULT_OCCLUSION_THRESHOLD  # visible_from (section 6.1.1)
     planner_overrides: dict[str, Any] = field(default_factory=dict)  # PlannerConfig fields
     tracker_overrides: dict[str, Any] = field(default_factory=dict)  # TrackerConfig fields
@@ -156,6 +160,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     from ptz_core.scenario import load_scenario
     from ptz_core.world import World
     from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
+    from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
     from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
     from ptz_tracking.tracker import Tracker, TrackerConfig
 
@@ -170,8 +175,19 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     axes = [PtzAxes(c.model, c.initial_ptz, 0.0) for c in sc.cameras]
     tracker = Tracker(cams, replace(TrackerConfig(seed=seed), **rc.tracker_overrides), datum=tuple(sc.datum))
     world = World(sc, seed)
-    cam_rngs = [np.random.default_rng([seed, *c.camera_id.encode()]) for c in cams]  # as the driver node
     gps_units = list(sc.gps_units)
+    # the tracker node's ordered feed: inputs applied in (stamp, kind, source) order, input_delay_s late
+    rank = {c.camera_id: i for i, c in enumerate(cams)}
+    rank.update({u.id: i for i, u in enumerate(gps_units)})
+    feed = OrderedFeed(rank)
+    delay_ns = round(rc.tracker_input_delay_s * 1e9)
+
+    def feed_tracker(t_s: float) -> None:
+        for item in feed.pop_until(round(t_s * 1e9) - delay_ns):
+            if isinstance(item, CameraFrame):
+                tracker.add_camera_frame(item, now_s=t_s)
+            else:
+                tracker.add_gps_fix(item, now_s=t_s)
 
     builder = RunLogBuilder(cam_ids, meta={
         "scenario": sc.name, "seed": int(seed), "policy": policy, "source": "inprocess",
@@ -183,7 +199,9 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
         builder.target_index(tid)
 
     # event queue: (time, order, seq, kind, index)
-    ORDER = {"gt": 0, "frame": 1, "gps": 2, "tracks": 3, "plan": 4, "state": 5}
+    # camera states before the planner: the state stamped T is the head before cycle T's commands (the
+    # graph's drivers publish it before the planner, which plans on it, can have commanded anything)
+    ORDER = {"gt": 0, "frame": 1, "gps": 2, "tracks": 3, "state": 4, "plan": 5}
     events: list[tuple[float, int, int, str, int]] = []
     seq = 0
 
@@ -225,27 +243,32 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 continue
             p, ti, z = (float(v) for v in ax.setting_at(t))
             ids, pos, _vel, heights = sc.target_states_with_heights(t)
+            k_exp = round(t * spec.frame_rate_hz)  # slot on the exposure grid: the noise key
             fd = simulate_frame(cam, spec.detection, p, ti, z, ids, pos, heights, sc.occluder_min_m,
-                                sc.occluder_max_m, cam_rngs[idx])
+                                sc.occluder_max_m, frame_rng(seed, cam.camera_id, k_exp))
             hfov = float(cam.hfov_rad(z))
             builder.add_frame(t, cam.camera_id, p, ti, z, hfov, list(fd.ground_truth_ids), fd.uv_px,
                               fd.height_px, fd.width_px)
             gts = list(fd.ground_truth_ids)
-            tracker.add_camera_frame(CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
-                                                 gts if any(gts) else None, frame_index[idx]))
+            feed.push(round(t * 1e9), KIND_FRAME, cam.camera_id,
+                      CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
+                                  gts if any(gts) else None, frame_index[idx]))
             frame_index[idx] += 1
         elif kind == "gps":
             for fix in world.gps.fixes_until(t):
                 # a NavSatFix carries no ground-truth id, so the tracker node passes none either
-                tracker.add_gps_fix(GpsFix(fix.unit_id, fix.t_s, fix.lat_deg, fix.lon_deg, fix.alt_m,
-                                           fix.covariance_enu_m2, COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, ""))
+                feed.push(round(fix.t_s * 1e9), KIND_GPS, fix.unit_id,
+                          GpsFix(fix.unit_id, fix.t_s, fix.lat_deg, fix.lon_deg, fix.alt_m,
+                                 fix.covariance_enu_m2, COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, ""))
         elif kind == "tracks":  # as the tracker node publishes /tracks: no tentative tracks
+            feed_tracker(t)
             tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
             builder.add_tracks(t, [x.id for x in tr], np.array([x.position_m for x in tr]).reshape(-1, 3),
                                np.array([x.velocity_m_s for x in tr]).reshape(-1, 3),
                                np.array([x.covariance for x in tr]).reshape(-1, 6, 6), [x.status for x in tr],
                                [x.existence_probability for x in tr], [x.ground_truth_id for x in tr])
         elif kind == "plan":
+            feed_tracker(t)
             tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
             # as the planner node's roi_from_track: the same expected GPS for every ROI
             rois = [ROIEstimate(x.id, np.concatenate([x.position_m, x.velocity_m_s]),

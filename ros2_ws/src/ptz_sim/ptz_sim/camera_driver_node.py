@@ -9,9 +9,21 @@ one per captured frame, none while the head is transitioning); optionally ``imag
 The axes move per ptz_sim.driver_core (plan step honoured); frames are simulated by
 ptz_core.measurement.simulate_frame from the latest ground truth extrapolated to the exposure time.
 Bad commands (NaN, out of limits, for another camera) are clipped or rejected, counted, never fatal.
+
+Lockstep (``scenario_start_s`` > 0, the ROS time of scenario t = 0, as the world's clock_start_s):
+the driver replicates the in-process runner (ptz_eval.runner) exactly. Exposures are on the grid
+t_k = start + k / frame_rate (k >= 1), each simulated ``frame_delay_s`` after t_k from the exact
+ground truth of the scenario at t_k, with the noise of measurement.frame_rng(seed, id, k); ptz/state
+is published on the grid start + j / state_rate; a command takes effect at its header stamp (the
+planning cycle it belongs to): it is applied, in stamp order, before anything stamped later is
+computed, so its effect does not depend on when it arrives (one arriving after a frame it should
+have changed is applied late and counted as ``late_command``).
 """
 
 from __future__ import annotations
+
+import bisect
+import math
 
 import numpy as np
 from rclpy.node import Node
@@ -22,7 +34,7 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, sta
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_core.calibration import camera_info_fields
-from ptz_core.measurement import simulate_frame
+from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
 from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, PtzCommand, PtzState
 from ptz_sim.driver_core import MODE_FAULT, PtzAxes
@@ -100,6 +112,15 @@ class CameraDriverNode(Node):
             max_value=30.0,
             health=h,
         )
+        self.scenario_start_s = params.declare(
+            self, "scenario_start_s", 0.0,
+            "Lockstep with the in-process runner (module doc) when > 0: ROS time (s) of scenario t = 0 "
+            "(the world's clock_start_s); 0 = off (timer-driven frames from /ground_truth).",
+            min_value=0.0, health=h)  # fmt: skip
+        self.frame_delay_s = params.declare(
+            self, "frame_delay_s", 0.1,
+            "Lockstep: simulate an exposure this long (clock s) after its time, once the commands of "
+            "its planning cycle are in.", min_value=0.0, max_value=5.0, health=h)  # fmt: skip
         self.image_scale = params.declare(
             self,
             "image_scale",
@@ -140,6 +161,7 @@ class CameraDriverNode(Node):
         self.rng = np.random.default_rng([self.seed, *self.camera_id.encode()])
         self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self._now_s())
         self.frame_index = 0
+        self._t_first_s: float | None = None
         self.goal_hfov = float(self.cam.hfov_rad(self.axes.goal_ptz[2]))
         self._truth: GroundTruthArray | None = None
         self._truth_t_s = 0.0
@@ -149,8 +171,26 @@ class CameraDriverNode(Node):
         self.det_pub = self.create_publisher(DetectionArray, prefix + "detections", 10)
         self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
         self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
-        self.create_timer(1.0 / self.state_rate_hz, self._publish_state)
-        self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
+        self.lockstep = self.scenario_start_s > 0
+        if self.lockstep:
+            # two copies of the head: the state timeline runs ahead of the (delayed) exposures, and
+            # each applies the commands stamped before the time it computes
+            self._frame_axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
+            self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
+            self._cmds: list[tuple[float, int, tuple]] = []  # (effective time, seq, command args)
+            self._cmd_seq = 0
+            self._cursor = {"state": 0, "frame": 0}
+            self._done_s = {"state": -math.inf, "frame": -math.inf}
+            self._next_state_j: int | None = None
+            self._next_frame_k: int | None = None
+            # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
+            # state stamped on it
+            from rclpy.clock import Clock, ClockType
+
+            self.create_timer(0.01, self._lockstep_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        else:
+            self.create_timer(1.0 / self.state_rate_hz, self._publish_state)
+            self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
         if self.publish_image:
             self.image_pub = self.create_publisher(Image, prefix + "image", 2)
             self.create_timer(1.0 / self.image_rate_hz, self._publish_image)
@@ -206,6 +246,15 @@ class CameraDriverNode(Node):
             h.reject("bad_step", f"transition_start {start - now:.0f} s in the future")
             return
         dwell_end = stamp_to_s(step.dwell_end) if stamp_to_ns(step.dwell_end) > 0 else None
+        if self.lockstep:
+            eff = stamp_to_s(msg.header.stamp) if stamp_to_ns(msg.header.stamp) > 0 else now
+            self._queue_command(eff, ([pan, tilt, zoom], speeds, start, dwell_end))
+            cp, ct, cz = self.cam.clip_setting(pan, tilt, zoom)
+            if not np.allclose([cp, ct, cz], [pan, tilt, zoom], rtol=0, atol=1e-12):
+                h.reject("out_of_limit", f"goal ({pan:.3f}, {tilt:.3f}, {zoom:.3f}) clipped")
+            self.goal_hfov = float(self.cam.hfov_rad(float(cz)))
+            h.count("commands_accepted")
+            return
         res = self.axes.command([pan, tilt, zoom], now, speeds, start, dwell_end)
         if res.clipped:
             h.reject(
@@ -214,9 +263,77 @@ class CameraDriverNode(Node):
         self.goal_hfov = float(self.cam.hfov_rad(res.goal_ptz[2]))
         h.count("commands_accepted")
 
-    # ------------------------------------------------------------------ outputs
-    def _publish_state(self) -> None:
+    # ------------------------------------------------------------------ lockstep
+    def _queue_command(self, eff_s: float, args: tuple) -> None:
+        """Keep a command for its effective time; one for an already computed time is applied now."""
+        self._cmd_seq += 1
+        entry = (eff_s, self._cmd_seq, args)
+        late = [w for w in ("state", "frame") if eff_s < self._done_s[w]]
+        if late:
+            self.health.count("late_command")
+        pos = bisect.bisect_right([(e[0], e[1]) for e in self._cmds], (eff_s, self._cmd_seq))
+        self._cmds.insert(pos, entry)
+        for which in ("state", "frame"):
+            if pos < self._cursor[which]:
+                self._cursor[which] += 1  # already past its place: apply it to that head at once
+                axes = self.axes if which == "state" else self._frame_axes
+                goal, speeds, start, dwell_end = args
+                axes.command(goal, max(eff_s, self._done_s[which]), speeds, start, dwell_end)
+
+    def _advance(self, which: str, t_s: float) -> PtzAxes:
+        """Apply to one head copy every queued command stamped before t_s; return that copy."""
+        axes = self.axes if which == "state" else self._frame_axes
+        cmds, k = self._cmds, self._cursor[which]
+        while k < len(cmds) and cmds[k][0] < t_s:
+            goal, speeds, start, dwell_end = cmds[k][2]
+            axes.command(goal, cmds[k][0], speeds, start, dwell_end)
+            k += 1
+        self._cursor[which] = k
+        self._done_s[which] = max(self._done_s[which], t_s)
+        done = min(self._cursor.values())
+        if done > 64:  # both copies are past these
+            del self._cmds[:done]
+            for w in self._cursor:
+                self._cursor[w] -= done
+        return axes
+
+    def _lockstep_tick(self) -> None:
         now = self._now_s()
+        if now <= 0.0:
+            return
+        t0 = self.scenario_start_s
+        j_now = math.floor((now - t0) * self.state_rate_hz + 1e-6)
+        if self._next_state_j is None:
+            self._next_state_j = max(0, j_now)
+        if j_now - self._next_state_j > 100:
+            self._next_state_j = j_now  # the clock jumped: no burst of old states
+        while self._next_state_j <= j_now:
+            t_s = t0 + self._next_state_j / self.state_rate_hz
+            self._advance("state", t_s)
+            self._publish_state(t_s)
+            self._next_state_j += 1
+        k_now = math.floor((now - self.frame_delay_s - t0) * self.frame_rate_hz + 1e-6)
+        if self._next_frame_k is None:
+            self._next_frame_k = max(1, k_now)  # frames from scenario t > 0 (a restart: from now)
+        if k_now - self._next_frame_k > 100:
+            self.health.count("frames_skipped_clock_jump", k_now - self._next_frame_k)
+            self._next_frame_k = k_now
+        while self._next_frame_k <= k_now:
+            k = self._next_frame_k
+            self._next_frame_k += 1
+            t_k = t0 + k / self.frame_rate_hz
+            axes = self._advance("frame", t_k)
+            if axes.transitioning(t_k):
+                self.health.count("frames_skipped_transitioning")
+                continue
+            pan, tilt, zoom = (float(v) for v in axes.setting_at(t_k))
+            ids, pos, _vel, heights = self.scenario.target_states_with_heights(t_k - t0)
+            self._simulate_and_publish(t_k, pan, tilt, zoom, ids, pos, heights,
+                                       frame_rng(self.seed, self.camera_id, k))
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_state(self, t_s: float | None = None) -> None:
+        now = self._now_s() if t_s is None else t_s
         stamp = s_to_stamp(now) if now > 0 else self.get_clock().now().to_msg()
         pan, tilt, zoom = (float(v) for v in self.axes.setting_at(now))
         goal = self.axes.goal_ptz
@@ -263,11 +380,19 @@ class CameraDriverNode(Node):
         t = self._now_s()
         if t <= 0.0:
             return
+        if self._t_first_s is None:
+            self._t_first_s = t
+        if t <= self._t_first_s:
+            return  # no frame at the first clock reading (scenario t = 0): frames from t > 0
         if self.axes.transitioning(t):
             self.health.count("frames_skipped_transitioning")
             return
         pan, tilt, zoom = (float(v) for v in self.axes.setting_at(t))
         ids, pos, heights = self._truth_at(t)
+        self._simulate_and_publish(t, pan, tilt, zoom, ids, pos, heights, self.rng)
+
+    def _simulate_and_publish(self, t: float, pan: float, tilt: float, zoom: float, ids: list[str],
+                              pos: np.ndarray, heights: np.ndarray, rng: np.random.Generator) -> None:
         fr = simulate_frame(
             self.cam,
             self.model,
@@ -278,7 +403,7 @@ class CameraDriverNode(Node):
             pos,
             heights,
             *self._static,
-            self.rng,
+            rng,
             autofocus=self.autofocus,
         )
         msg = DetectionArray(

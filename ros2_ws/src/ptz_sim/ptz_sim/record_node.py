@@ -11,10 +11,13 @@ middleware message-lost events and publisher sequence-number gaps are counted as
 
 from __future__ import annotations
 
+import time
+from collections import deque
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -68,6 +71,9 @@ def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
+
+
+EARLY_KEEP_S = 1.0  # messages received this long (wall) before the first /clock are kept (written at it)
 
 
 class RecordNode(Node):
@@ -145,9 +151,12 @@ class RecordNode(Node):
         self._single_pub: set[str] = set()
         self.received = 0
         self.before_clock = 0  # messages received on use_sim_time before the first /clock (skipped)
+        self._early: deque = deque()  # (monotonic s, topic, data, info) received before the first /clock
         h.add_provider(self._stats)
         self._discover()
-        self.create_timer(discovery_s, self._discover)
+        # steady clock: on use_sim_time, topics must be found before the first /clock (a sim-clock
+        # timer would first fire after the clock has run and miss the start of the data)
+        self.create_timer(discovery_s, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"recording to {self.writer.path}")
 
     # --- discovery --------------------------------------------------------------------------
@@ -219,11 +228,27 @@ class RecordNode(Node):
         self.received += 1
         if t_ns == 0:
             # On use_sim_time before the first /clock the node clock reads 0: such a message has no
-            # place on the bag's time line (it would open the bag decades before the rest), so it
-            # is skipped, counted and reported, not written.
-            self.before_clock += 1
-            self.health.reject("before_clock", f"{topic}: received before the first /clock; not recorded")
+            # place of its own on the bag's time line. Those received in the last EARLY_KEEP_S (wall)
+            # before the first /clock are written at its time (the nodes that got the first /clock a
+            # moment before this one already publish on it); older ones are skipped and reported.
+            self._early.append((time.monotonic(), topic, data, info))
             return
+        if self._early:
+            self._flush_early(t_ns)
+        self._write(topic, t_ns, data, info)
+
+    def _flush_early(self, t_ns: int) -> None:
+        keep_from = time.monotonic() - EARLY_KEEP_S
+        early, self._early = self._early, deque()
+        for mono, topic, data, info in early:
+            if mono < keep_from:
+                self.before_clock += 1
+                self.health.reject("before_clock", f"{topic}: received before the first /clock; not recorded")
+            else:
+                self.health.count("written_at_first_clock")
+                self._write(topic, t_ns, data, info)
+
+    def _write(self, topic: str, t_ns: int, data: bytes, info: Any) -> None:
         # Sequence numbers are per publisher and rclpy gives no publisher id, so gaps are only
         # meaningful on topics with a single publisher (checked at each discovery period).
         seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
@@ -263,6 +288,9 @@ class RecordNode(Node):
         """Finish the bag (idempotent) and report counts and drops."""
         if self.writer.closed:
             return
+        if self._early:  # the clock never came
+            self.before_clock += len(self._early)
+            self._early.clear()
         for s in list(self.subs.values()):
             self.destroy_subscription(s)
         path = self.writer.close()

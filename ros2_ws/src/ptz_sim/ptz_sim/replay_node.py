@@ -237,6 +237,7 @@ class ReplayNode(Node):
             f"{', looping' if self.opts.loop else ''}{', paused' if self.opts.start_paused else ''}"
         )
         self._delay_s = delay_s
+        self._waiting = delay_s > 0  # in the initial delay: /clock stays at the bag's start
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self._thread.start()
 
@@ -267,6 +268,7 @@ class ReplayNode(Node):
                 self._cond.wait_for(lambda: self._stop, timeout=self._delay_s)
                 if not self._stop:
                     self.player.seek(self.player.begin_ns)  # re-anchor after the delay
+                self._waiting = False
         while True:
             with self._cond:
                 if self._stop:
@@ -319,7 +321,8 @@ class ReplayNode(Node):
         with self._cond:
             if self.player.paused and self._last_clock_ns:
                 return
-            now = self.player.bag_now_ns()
+            # during delay_s the bag time stands at the start (the clock must not run ahead of the data)
+            now = self.player.begin_ns if self._waiting else self.player.bag_now_ns()
         self._send_clock(now)
 
     def _finish(self) -> None:

@@ -4,10 +4,19 @@ Publishes ``/ground_truth`` (ptz_msgs/GroundTruthArray, evaluation only), ``/gps
 (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance) and, with ``publish_clock``, ``/clock`` so
 the graph (started with use_sim_time) runs at ``rate`` x real time. Subscribes to every scenario
 camera's ``/<camera_id>/ptz/state`` to fill TargetState.visible_from.
+
+Lockstep (``lockstep`` with publish_clock, for ``./scripts/ptz sim --lockstep``): ground truth is
+published at the exact grid times k / ground_truth_rate_hz, and the clock waits at each planning
+cycle T = n * cycle_s (plus ``barrier_lead_s``) until a /plan stamped >= T has arrived (at most
+``barrier_timeout_s`` wall seconds, then it goes on and counts it), so the planner's commands of
+cycle T reach the drivers before they expose after T however long the planning took. The clock also
+never runs more than ``pace_lead_s`` ahead of the newest /tracks stamp and of every camera's newest
+ptz/state stamp: a loaded machine slows the sim clock down instead of making inputs late.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -23,7 +32,7 @@ from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
-from ptz_msgs.msg import GroundTruthArray, PtzState, TargetState
+from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
 from ptz_msgs.srv import SetRate
 
 
@@ -73,6 +82,16 @@ class WorldNode(Node):
             self, "clock_start_s", 0.0,
             "ROS time (s) of scenario t = 0 with publish_clock; 0 = the wall-clock time at start.",
             min_value=0.0, health=h)  # fmt: skip
+        self.start_hold_s = params.declare(
+            self, "start_hold_s", 0.0,
+            "With publish_clock: wall seconds to hold /clock at scenario t = 0 before time runs and "
+            "anything else is published (subscribers match; nodes see the clock before any data).",
+            min_value=0.0, max_value=600.0, health=h)  # fmt: skip
+        self.start_subscribers = params.declare(
+            self, "start_subscribers", 0,
+            "With publish_clock: the start hold also lasts until every /gps/<unit>/fix publisher has this "
+            "many subscribers (the tracker, a recorder), at most 30 s (wall) more.",
+            min_value=0, max_value=100, health=h)  # fmt: skip
         self.gt_rate_hz = params.declare(
             self,
             "ground_truth_rate_hz",
@@ -89,6 +108,29 @@ class WorldNode(Node):
         self.visible_rate_hz = params.declare(
             self, "visible_from_rate_hz", 5.0, "Rate of recomputing visible_from (reused in between), Hz.",
             min_value=0.1, max_value=200.0, health=h)  # fmt: skip
+        self.lockstep = params.declare(
+            self, "lockstep", False, "With publish_clock: ground truth on its exact time grid and the "
+            "clock held at every planning cycle until its /plan is in (module doc).", health=h)  # fmt: skip
+        self.cycle_s = params.declare(
+            self, "cycle_s", 1.0, "Lockstep: the planner's cycle_period_s, s.", min_value=0.1,
+            max_value=10.0, health=h)  # fmt: skip
+        self.barrier_lead_s = params.declare(
+            self, "barrier_lead_s", 0.02, "Lockstep: how far past a cycle the clock runs before it waits "
+            "for that cycle's /plan, s (the tracker must reach the cycle's stamp).", min_value=0.0,
+            max_value=1.0, health=h)  # fmt: skip
+        self.barrier_timeout_s = params.declare(
+            self, "barrier_timeout_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s.",
+            min_value=0.1, max_value=600.0, health=h)  # fmt: skip
+        self.pace_lead_s = params.declare(
+            self, "pace_lead_s", 0.3, "Lockstep: the clock runs at most this far ahead of the newest "
+            "/tracks and ptz/state stamps, s (more than the tracker's and the drivers' state periods).",
+            min_value=0.02, max_value=10.0, health=h)  # fmt: skip
+        self._tracks_s = -math.inf  # scenario time of the newest /tracks (lockstep pacing)
+        self._state_s: dict[str, float] = {}  # per camera, of the newest ptz/state
+        self._plan_s = -math.inf  # scenario time of the latest /plan
+        self._barrier_n = 0  # the next planning cycle whose /plan the clock waits for
+        self._barrier_wait0: float | None = None
+        self._gt_k = 0
         self._visible: dict[str, list[str]] = {}
         self._next_visible_s = 0.0
         self.world: World | None = None
@@ -114,6 +156,7 @@ class WorldNode(Node):
             )
         self._next_gt_s = 0.0
         self._t0_ros_s: float | None = None
+        self._hold_until: float | None = None
         if self.publish_clock:
             if self.get_parameter("use_sim_time").value:
                 self.get_logger().warning(
@@ -121,11 +164,16 @@ class WorldNode(Node):
                 )
                 self.set_parameters([Parameter("use_sim_time", value=False)])
             self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
-            self._t0_ros_s = self.clock_start_s if self.clock_start_s > 0 else time.time()
+            # whole seconds when taken from the wall clock: grid stamps of rates dividing 1 Hz align
+            self._t0_ros_s = self.clock_start_s if self.clock_start_s > 0 else float(math.floor(time.time()))
+            self._hold_until = time.monotonic() + self.start_hold_s
             self._wall0 = time.monotonic()
             self._sim_at_wall0 = 0.0
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / self.clock_rate_hz, self._tick_clock, clock=steady)
+            if self.lockstep:
+                self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
+                self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
         else:
             self.create_timer(1.0 / max(self.gt_rate_hz, 10.0), self._tick_ros)
         self._last_t_s = 0.0
@@ -137,9 +185,62 @@ class WorldNode(Node):
         return self._sim_at_wall0 + self.rate * (time.monotonic() - self._wall0)
 
     def _tick_clock(self) -> None:
+        if self._hold_until is not None:
+            now = time.monotonic()
+            # lockstep: also until the first cycle's /plan (every node is up and on the clock by then)
+            first_plan_due = self.lockstep and self._plan_s < 0.0 and \
+                now < self._hold_until + self.barrier_timeout_s
+            unmatched = now < self._hold_until + 30.0 and any(
+                pub.get_subscription_count() < self.start_subscribers for pub in self.gps_pubs.values())
+            if now < self._hold_until or first_plan_due or unmatched:
+                self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s)))
+                return
+            self._hold_until = None
+            self._wall0 = time.monotonic()  # scenario time starts now
         t = self._sim_t_s()
+        if self.lockstep:
+            t = self._barrier(t)
         self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s + t)))
         self._step(t)
+
+    def _on_plan(self, msg: NetworkPlan) -> None:
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - self._t0_ros_s
+        self._plan_s = max(self._plan_s, t)
+
+    def _on_tracks(self, msg: TrackArray) -> None:
+        self._tracks_s = max(self._tracks_s, self._msg_t(msg.header.stamp))
+
+    def _msg_t(self, stamp) -> float:
+        return stamp.sec + stamp.nanosec * 1e-9 - self._t0_ros_s
+
+    def _barrier(self, t: float) -> float:
+        """Hold the sim time at the pending cycle (+ lead) until its /plan is in (or the timeout), and
+        within pace_lead_s of the tracker's and the drivers' newest outputs."""
+        pace = [self._tracks_s, *self._state_s.values()]
+        if len(self._state_s) == len(self.world.scenario.cameras) and all(math.isfinite(v) for v in pace):
+            limit = min(pace) + self.pace_lead_s
+            if t > limit:
+                self._sim_at_wall0, self._wall0 = limit, time.monotonic()
+                t = limit
+        while True:
+            cycle_t = self._barrier_n * self.cycle_s
+            if self._plan_s >= cycle_t - 1e-6:
+                self._barrier_n += 1
+                self._barrier_wait0 = None
+                continue
+            limit = cycle_t + self.barrier_lead_s
+            if t <= limit:
+                return t
+            now = time.monotonic()
+            if self._barrier_wait0 is None:
+                self._barrier_wait0 = now
+            if now - self._barrier_wait0 > self.barrier_timeout_s:
+                self.health.reject("barrier_timeout", f"no /plan for t = {cycle_t:.1f} s; clock goes on")
+                self._barrier_n += 1
+                self._barrier_wait0 = None
+                continue
+            self._sim_at_wall0, self._wall0 = limit, now  # time resumes from the limit, no jump
+            return limit
 
     def _tick_ros(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -169,11 +270,18 @@ class WorldNode(Node):
             self.health.reject("bad_ptz_state", f"{camera_id}: {vals}")
             return
         self.camera_settings[camera_id] = vals
+        if self.lockstep and self._t0_ros_s is not None:
+            t = self._msg_t(msg.header.stamp)
+            self._state_s[camera_id] = max(self._state_s.get(camera_id, -math.inf), t)
 
     def _step(self, t_s: float) -> None:
         self._last_t_s = t_s
         assert self.world is not None
-        if t_s >= self._next_gt_s:
+        if self.lockstep:
+            while self._gt_k / self.gt_rate_hz <= t_s:
+                self._publish_ground_truth(self._gt_k / self.gt_rate_hz)
+                self._gt_k += 1
+        elif t_s >= self._next_gt_s:
             self._publish_ground_truth(t_s)
             self._next_gt_s = max(self._next_gt_s + 1.0 / self.gt_rate_hz, t_s)
         for fix in self.world.gps.fixes_until(t_s, time_map=self.world.scenario_time_s):

@@ -4,30 +4,43 @@ In:  /<camera_id>/detections (ptz_msgs/DetectionArray, one per frame, PTZ settin
      /<camera_id>/camera_info (sensor_msgs/CameraInfo: image size, principal point, distortion),
      /<camera_id>/ptz/state (ptz_msgs/PtzState: fallback pose when a frame carries no valid setting),
      /gps/<unit_id>/fix (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance per REP-145).
-Out: /tracks (ptz_msgs/TrackArray) at publish_rate_hz, predicted to the publish time;
+Out: /tracks (ptz_msgs/TrackArray) at the grid stamps t_k = k / publish_rate_hz of the node clock;
      /tracks/markers (visualization_msgs/MarkerArray: 2-sigma position covariance ellipsoids + ids);
      /diagnostics (rejected input by reason, counts).
 Cameras: the scenario's (parameter ``scenario``) or the listed ``camera_ids``; with ``discover`` the
 node also subscribes to any /<id>/detections and /gps/<unit>/fix topic that appears (a detection
 from a camera without a model is rejected as unknown_camera).
+
+Deterministic input order (ptz_tracking.feed): detections and GPS fixes are buffered and applied to
+the core in (stamp, kind, source, sequence) order, never in arrival order. The TrackArray stamped
+t_k (published once the clock reaches t_k) holds the tracks predicted to t_k from every input
+stamped <= t_k - input_delay_s. A live run and the replay of its bag on the sim clock therefore give
+the same /tracks, provided each input arrives within input_delay_s of its stamp (clock time); a later
+one is applied at once through the core's out-of-order replay (within max_lag_s) and counted as
+``late_input`` in /diagnostics. With seed >= 0 the track UUIDs come from a generator seeded by the
+seed and the stamp of the first input, so they repeat between such runs but not after a restart.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import math
 import re
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ptz_common import params
-from ptz_common.conversions import matrix_to_row_major, s_to_stamp, stamp_to_s
+from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid
 from ptz_tracking.measurements import CameraFrame, GpsFix
 from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
 
@@ -86,6 +99,12 @@ class TrackerNode(Node):
         self.publish_tentative = p("publish_tentative", False, "Also publish tentative tracks.")
         self.marker_sigma = p("marker_sigma", 2.0, "Covariance ellipsoid size in standard deviations.",
                               min_value=0.5, max_value=5.0)
+        self.input_delay_s = p("input_delay_s", 0.3, "Inputs are applied in stamp order once the clock "
+                               "is this far past their stamp; the TrackArray stamped t_k uses the inputs "
+                               "stamped <= t_k - input_delay_s (node clock, s).", min_value=0.0,
+                               max_value=10.0)
+        self.seed = p("seed", -1, "Track UUID seed (mixed with the stamp of the first input: the same "
+                      "inputs give the same ids); -1 = OS entropy.", min_value=-1, max_value=2**31 - 1)
         cfg = TrackerConfig(
             motion_order=p("motion_model", d.motion_order, "Motion model (Ilie-Welch 2012 Table I).",
                            choices=["P", "PV", "PVA"]),
@@ -151,7 +170,17 @@ class TrackerNode(Node):
             dat = tuple(float(v) for v in datum)
         elif self.sc is not None:
             dat = tuple(float(v) for v in self.sc.datum)
+        self._cfg, self._datum = cfg, dat
+        self._models = {c.camera_id: c for c in cams}  # camera models incl. CameraInfo updates
+        self._seeded = False  # the core is rebuilt with the derived seed at the first input
         self.tracker = Tracker(cams, cfg, datum=dat)
+        rank = {c.camera_id: i for i, c in enumerate(cams)}
+        if self.sc is not None:
+            rank.update({u.id: i for i, u in enumerate(self.sc.gps_units)})
+        self.feed = OrderedFeed(rank)
+        self.grid = PublishGrid(self.rate_hz)
+        self._delay_ns = round(self.input_delay_s * 1e9)
+        self._horizon_ns: int | None = None  # inputs stamped <= this have been applied
         self.qos = QoSProfile(depth=50)
         self._ptz: dict[str, tuple[float, float, float]] = {}
         self._subs: dict[str, object] = {}
@@ -163,12 +192,17 @@ class TrackerNode(Node):
             self._subscribe_gps(uid)
         self.pub = self.create_publisher(TrackArray, "/tracks", 10)
         self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
-        self.create_timer(1.0 / self.rate_hz, self._publish)
+        # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
+        # or planning barrier) must still see the grid stamp it stands on published
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(min(0.5 / self.rate_hz, 0.02), self._tick, clock=steady)
         if self.discover:
-            self.create_timer(discovery_period_s, self._discover)
+            # steady clock: topics are found before the first /clock too
+            self.create_timer(discovery_period_s, self._discover, clock=steady)
         h.add_provider(self._diag_values)
         self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
-                               f"datum {dat}, publishing at {self.rate_hz} Hz")
+                               f"datum {dat}, publishing at {self.rate_hz} Hz, input delay "
+                               f"{self.input_delay_s} s")
 
     # ------------------------------------------------------------------ subscriptions
     def _subscribe_camera(self, cid: str) -> None:
@@ -214,25 +248,55 @@ class TrackerNode(Node):
         if cid != topic_cid:
             self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on /{topic_cid}/detections")
             return
-        before = dict(self.tracker.rejections)
         try:
             frame = frame_from_msg(msg, cid, self._ptz.get(cid))
-            self.tracker.add_camera_frame(frame, now_s=self._now_s())
         except (ValueError, TypeError) as exc:
             self.health.reject("malformed_detections", f"{cid}: {exc}")
             return
-        self._forward_rejections(before, f"detections of {cid}")
+        self._receive(stamp_to_ns(msg.header.stamp), KIND_FRAME, cid, frame, f"detections of {cid}")
 
     def _on_fix(self, msg: NavSatFix, topic_uid: str) -> None:
         self.health.count("gps_fixes")
         uid = msg.header.frame_id or topic_uid
-        before = dict(self.tracker.rejections)
         try:
-            self.tracker.add_gps_fix(fix_from_msg(msg, uid), now_s=self._now_s())
+            fix = fix_from_msg(msg, uid)
         except (ValueError, TypeError) as exc:
             self.health.reject("malformed_fix", f"{uid}: {exc}")
             return
-        self._forward_rejections(before, f"GPS fix of {uid}")
+        self._receive(stamp_to_ns(msg.header.stamp), KIND_GPS, uid, fix, f"GPS fix of {uid}")
+
+    def _receive(self, stamp_ns: int, kind: int, source: str, item: CameraFrame | GpsFix, what: str) -> None:
+        """Buffer an input for the ordered feed; a late one goes to the core at once, a future one is
+        rejected now (it would wait in the buffer)."""
+        now = self._now_s()
+        if now is not None and item.t_s > now + self._cfg.max_future_s:
+            self.health.reject("future_stamp", f"{what}: {item.t_s - now:.3f} s ahead of the clock")
+            return
+        if self._horizon_ns is not None and stamp_ns <= self._horizon_ns:
+            self.health.count("late_input")
+            self._apply(item, now, what)
+            return
+        self.feed.push(stamp_ns, kind, source, (item, what))
+
+    def _apply(self, item: CameraFrame | GpsFix, now_s: float | None, what: str) -> None:
+        """One input into the core (seeding the track ids at the first one); rejections counted."""
+        if not self._seeded:
+            self._seeded = True
+            if self.seed >= 0:
+                digest = hashlib.sha256(f"{self.seed}:{round(item.t_s * 1e9)}".encode()).digest()
+                cfg = dataclasses.replace(self._cfg, seed=int.from_bytes(digest[:8], "big"))
+                self.tracker = Tracker(list(self._models.values()), cfg, datum=self._datum)
+        before = dict(self.tracker.rejections)
+        try:
+            if isinstance(item, CameraFrame):
+                self.tracker.add_camera_frame(item, now_s=now_s)
+            else:
+                self.tracker.add_gps_fix(item, now_s=now_s)
+        except (ValueError, TypeError) as exc:
+            self.health.reject("malformed_detections" if isinstance(item, CameraFrame) else "malformed_fix",
+                               f"{what}: {exc}")
+            return
+        self._forward_rejections(before, what)
 
     def _on_ptz(self, msg: PtzState, cid: str) -> None:
         c = msg.current
@@ -254,30 +318,59 @@ class TrackerNode(Node):
                     and (D.size == 0 or np.allclose(cam.distortion[: D.size], D[:5])))
             if same:
                 return
-            import dataclasses
-
             base = {f.name: getattr(cam, f.name) for f in dataclasses.fields(cam)}
             base.update(width_px=int(msg.width), height_px=int(msg.height),
                         principal_point_px=K[:2, 2].copy())
             if msg.distortion_model in ("plumb_bob", "rational_polynomial") and D.size >= 5:
                 base["distortion"] = D[:5].copy()
-            self.tracker.add_camera(type(cam)(**base))
+            model = type(cam)(**base)
+            self._models[cid] = model
+            self.tracker.add_camera(model)
             self.health.count("camera_info_updates")
         except (ValueError, TypeError) as exc:
             self.health.reject("bad_camera_info", f"{cid}: {exc}")
 
     # ------------------------------------------------------------------ output
-    def _publish(self) -> None:
-        now = self._now_s()
-        t_pub = self.tracker.filter_time_s
-        if now is not None and (not math.isfinite(t_pub) or now > t_pub):
-            t_pub = now
-        if not math.isfinite(t_pub):
-            t_pub = 0.0
+    def _tick(self) -> None:
+        """Publish every grid stamp the clock has reached, each after applying its inputs in order."""
+        now_ns = self.get_clock().now().nanoseconds
+        if now_ns <= 0:
+            return  # sim time before the first /clock
+        due = self.grid.due(now_ns)
+        if due:
+            self._drain()
+        for t_k_ns in due:
+            horizon = t_k_ns - self._delay_ns
+            t_k = t_k_ns * 1e-9
+            for item, what in self.feed.pop_until(horizon):
+                self._apply(item, t_k, what)
+            self._horizon_ns = horizon if self._horizon_ns is None else max(self._horizon_ns, horizon)
+            self._publish(t_k_ns)
+
+    def _drain(self) -> None:
+        """Take every detection / fix already queued in the middleware before a grid stamp is computed:
+        the executor may run this timer before the subscriptions that are ready with it."""
+        for key, subs in list(self._subs.items()):
+            sub = subs[0] if isinstance(subs, tuple) else subs
+            cb = sub.callback
+            for _ in range(1000):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                except Exception as exc:  # noqa: BLE001 - e.g. being destroyed; the executor takes it
+                    self.health.reject("take_failed", f"{key}: {exc!r}")
+                    break
+                if taken is None:
+                    break
+                self.health.count("drained_before_grid")
+                cb(taken[0])
+
+    def _publish(self, t_k_ns: int) -> None:
+        t_pub = t_k_ns * 1e-9
         tracks = self.tracker.tracks(t_pub, include_tentative=self.publish_tentative,
                                      updated_window_s=1.0 / self.rate_hz)
         out = TrackArray()
-        out.header.stamp = s_to_stamp(max(t_pub, 0.0))
+        out.header.stamp = ns_to_stamp(t_k_ns)
         out.header.frame_id = "map"
         markers = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
         markers.markers[0].header = out.header
@@ -328,6 +421,10 @@ class TrackerNode(Node):
         vals: dict[str, object] = {f"core.{k}": v for k, v in sorted(tr.stats.items())}
         vals["n_tracks"] = tr.n_tracks
         vals["filter_time_s"] = f"{tr.filter_time_s:.3f}"
+        vals["buffered_inputs"] = len(self.feed)
+        vals["buffer_overflows"] = self.feed.overflowed
+        vals["grid_stamps_skipped"] = self.grid.skipped
+        vals["clock_jumps_back"] = self.grid.jumps_back
         return vals
 
 
