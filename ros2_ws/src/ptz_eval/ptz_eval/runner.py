@@ -222,6 +222,8 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     push(_times(rc.camera_state_rate_hz, t_end), "state")
     heapq.heapify(events)
     frame_index = [0] * len(cams)
+    truth_t: float | None = None
+    truth_at: tuple = ()
     n_plans = 0
     wall0 = time.perf_counter()
     last_progress = -1.0
@@ -242,7 +244,9 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             if ax.transitioning(t):
                 continue
             p, ti, z = (float(v) for v in ax.setting_at(t))
-            ids, pos, _vel, heights = sc.target_states_with_heights(t)
+            if truth_t != t:  # cameras sharing an exposure time share the ground-truth sample
+                truth_t, truth_at = t, sc.target_states_with_heights(t)
+            ids, pos, _vel, heights = truth_at
             k_exp = round(t * spec.frame_rate_hz)  # slot on the exposure grid: the noise key
             fd = simulate_frame(cam, spec.detection, p, ti, z, ids, pos, heights, sc.occluder_min_m,
                                 sc.occluder_max_m, frame_rng(seed, cam.camera_id, k_exp))
