@@ -38,19 +38,42 @@ def test_fusion_beats_each_sensor_alone(runs):
     assert both.rmse_m < gps.rmse_m and both.rmse_m < cams.rmse_m
 
 
-def test_multi_target_clear_mot(runs):
+SEEDS = (0, 1, 2)
+
+
+@pytest.fixture(scope="module")
+def both_by_seed(runs):
+    """Cameras + GPS on the exercise for each seed (seed 0 is shared with `runs`)."""
+    sc = load_scenario("exercise")
+    out = {0: runs["both"]}
+    for seed in SEEDS[1:]:
+        out[seed] = evaluate(sc, use_cameras=True, use_gps=True, seed=seed, config=TrackerConfig(seed=0))
+    return out
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_multi_target_clear_mot(both_by_seed, seed):
     """Acceptance 3: MOTA >= 0.95 (and report MOTP, IDSW, FP, FN)."""
-    r = runs["both"]
-    print(f"\nMOTA {r.mota:.3f} MOTP {r.motp_m:.3f} m IDSW {r.idsw} FP {r.fp} FN {r.fn} "
+    r = both_by_seed[seed]
+    print(f"\nseed {seed}: MOTA {r.mota:.3f} MOTP {r.motp_m:.3f} m IDSW {r.idsw} FP {r.fp} FN {r.fn} "
           f"(ground-truth samples {r.n_gt})")
     assert r.mota >= 0.95
 
 
-@pytest.mark.xfail(reason="early phase of the exercise (7-20 s): the squad walks in a 1.5 m column seen "
-                          "end-on by cameras ~70 m away; camera association there shifts tracks along the "
-                          "column (seeds 0/1/2: 11/14/3 switches)", strict=False)
-def test_multi_target_id_switches(runs):
+_IDSW_REASON = (
+    "at most 2 id switches is not reached on every seed (measured 2/3/3 for seeds 0/1/2): in the first 8 s "
+    "the squad enters in a column seen end-on by the only two cameras covering it (~70 m away) and GPS "
+    "(1.5 m) cannot separate people 2.4 m apart; at ~140 s marine3 walks through the standing marine2 by "
+    "the east container, which still swaps the tracks in some runs")
+
+
+@pytest.mark.xfail(reason=_IDSW_REASON, strict=False)
+@pytest.mark.parametrize("seed", SEEDS)
+def test_multi_target_id_switches(both_by_seed, seed):
     """Acceptance 3, second half: at most 2 id switches over the run (and MOTA >= 0.95)."""
-    r = runs["both"]
+    r = both_by_seed[seed]
+    ev = r.events
+    times = [round(r.eval_times_s[int(f)], 1) for (f, _) in ev[ev.Type == "SWITCH"].index]
+    print(f"\nseed {seed}: IDSW {r.idsw} at t = {times} s")
     assert r.idsw <= 2
     assert r.mota >= 0.95

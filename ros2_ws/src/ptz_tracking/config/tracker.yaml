@@ -33,3 +33,8 @@ tracker:
     birth_ground_plane: true
     birth_window_s: 0.25
     initial_velocity_sigma_m_s: 1.5
+    initial_vertical_velocity_sigma_m_s: 0.2
+    ambiguity_likelihood_ratio: 3.0   # delayed commitment of ambiguous camera pairings
+    gps_takeover_min_fixes: 3
+    birth_ground_plane_max_sigma_m: 2.0
+    merge_coobserved_window_s: 0.5

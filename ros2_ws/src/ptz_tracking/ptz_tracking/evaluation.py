@@ -65,6 +65,10 @@ class EvalResult:
     summary: dict = field(default_factory=dict)
     tracker: Tracker | None = None
     errors_m: dict = field(default_factory=dict)  # (eval frame index, target id) -> position error, m
+    events: object = None  # py-motmetrics event table (MATCH / SWITCH / FP / MISS per eval frame)
+    eval_times_s: list = field(default_factory=list)  # time of each eval frame index
+    gt_names: dict = field(default_factory=dict)  # motmetrics object id -> target id
+    hyp_names: dict = field(default_factory=dict)  # motmetrics hypothesis id -> track id
 
 
 def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int,
@@ -168,6 +172,10 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
         summary={k2: float(v) for k2, v in row.items()},
         tracker=tr,
         errors_m=errors,
+        events=ev,
+        eval_times_s=[float(t) for t in eval_times],
+        gt_names=gt_name,
+        hyp_names={v: k2 for k2, v in hyp_num.items()},
     )
 
 

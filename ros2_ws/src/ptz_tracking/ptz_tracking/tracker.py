@@ -9,11 +9,16 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   PTZ setting at exposure (PtzCamera.project / .jacobian, Eq. 9-14), gate with the chi-square bound
   on the squared Mahalanobis distance of the innovation, assign by global nearest neighbour
   (scipy.optimize.linear_sum_assignment on d^2 + ln det S), then a batched EKF update of every
-  assigned track (Eq. 17-19); unexplained detections start tracks (two-camera triangulation, or one
-  camera plus the ground-plane assumption);
+  assigned track (Eq. 17-19), except pairs that are not ``ambiguity_likelihood_ratio`` times likelier
+  than a one-step alternative assignment (delayed commitment inside crowds: the tracks coast through
+  it on the motion model and GPS); unexplained detections start tracks (two-camera triangulation, or
+  one camera plus the ground-plane assumption when that places the person within
+  ``birth_ground_plane_max_sigma_m``; births are conditioned once on the centre-height prior);
 - GPS fix: WGS-84 -> local ENU about the datum (first good fix if none is given), linear update
   (H selects position, section 3.1.2) of the track that carries the unit (bound on first association,
-  by gating or by birth), 2D when the altitude is NaN.
+  by gating or by birth), 2D when the altitude is NaN.  A unit's binding is sticky: another unit takes
+  it over only after ``gps_takeover_min_fixes`` fixes and once the holder's own fix left the track's
+  gate.
 
 Track management: tentative -> confirmed when M of the last N observation opportunities (frames whose
 frustum holds the track, GPS fixes) were hits; confirmed -> coasting after ``coast_after_s`` without
@@ -92,14 +97,22 @@ class TrackerConfig:
     birth_triangulation: bool = True
     birth_ground_plane: bool = True
     birth_window_s: float = 0.25
+    birth_ground_plane_max_sigma_m: float = 2.0  # one-camera births only when this well placed horizontally
     birth_max_ray_gap_m: float = 0.5
     birth_min_depth_m: float = 0.5
     birth_max_depth_m: float = 300.0
     birth_z_range_m: tuple[float, float] = (0.2, 2.5)  # plausible centre heights of a triangulated birth
     initial_velocity_sigma_m_s: float = 1.5
+    initial_vertical_velocity_sigma_m_s: float = 0.2  # ... of vz (people keep their centre height)
     merge_gate_probability: float = 0.99
     housekeeping_period_s: float = 0.05  # coasting / deletion / duplicate checks at most this often
     merge_max_distance_m: float = 2.0  # confirmed tracks merge only when this close (and inside the gate)
+    merge_coobserved_window_s: float = 0.5  # ... and not if one camera frame this recent saw both
+    # a camera detection updates its GNN track only when that pairing is at least this many times more
+    # likely than the best alternative (a swap with another pair, or the other track / detection in the
+    # gate taking it): ambiguous detections inside a crowd do not pull tracks onto each other (<= 1: off)
+    ambiguity_likelihood_ratio: float = 3.0
+    gps_takeover_min_fixes: int = 3  # a unit needs this many fixes before it may take another unit's track
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
 
@@ -162,6 +175,32 @@ class _Pending:
     zoom: float
 
 
+def _unambiguous(cost: np.ndarray, r: np.ndarray, c: np.ndarray, margin: float) -> np.ndarray:
+    """(A,) True where the GNN pair (r[a], c[a]) beats every one-step alternative by margin.
+
+    cost (K, M) is -2 log-likelihood (d^2 + ln det S, _BIG_COST outside the gate).  Alternatives of a pair
+    (a 2-opt neighbourhood of the assignment, each with the same numbers of misses and false alarms, so
+    their costs compare directly): swapping detections with another assigned pair, the track taking an
+    unassigned detection instead, or an unassigned track taking the detection.  A gap below margin means
+    the likelihood ratio is below exp(margin / 2): the pairing is not worth committing to.
+    """
+    base = cost[r, c]  # (A,)
+    gap = np.full(r.size, np.inf)
+    if r.size > 1:
+        swap = cost[r[:, None], c[None, :]] + cost[r[None, :], c[:, None]] - base[:, None] - base[None, :]
+        np.fill_diagonal(swap, np.inf)
+        gap = np.minimum(gap, swap.min(axis=1))
+    free_d = np.ones(cost.shape[1], dtype=bool)
+    free_d[c] = False
+    if free_d.any():
+        gap = np.minimum(gap, cost[r][:, free_d].min(axis=1) - base)
+    free_t = np.ones(cost.shape[0], dtype=bool)
+    free_t[r] = False
+    if free_t.any():
+        gap = np.minimum(gap, cost[free_t][:, c].min(axis=0) - base)
+    return gap >= margin
+
+
 def _with_pose_cache(cam: PtzCamera) -> PtzCamera:
     """A shallow copy of cam whose R_cam_map remembers its last scalar (pan, tilt).
 
@@ -214,6 +253,8 @@ class Tracker:
         self._suppress2 = float(chi2.ppf(cfg.birth_suppress_probability, 2))
         self._gps_gate = {k: float(chi2.ppf(cfg.gps_gate_probability, k)) for k in (2, 3)}
         self._merge_gate = float(chi2.ppf(cfg.merge_gate_probability, 3))
+        ratio = cfg.ambiguity_likelihood_ratio
+        self._ambiguity_cost = 2.0 * math.log(ratio) if ratio > 1.0 else math.inf
         self._rng = random.Random(cfg.seed)
         self._fq_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._issued: set[str] = set()
@@ -226,6 +267,9 @@ class Tracker:
         self._meta: list[_Meta] = []
         self._unit_track: dict[str, str] = {}
         self._unit_scores: dict[str, dict[str, float]] = {}
+        # per unit: squared Mahalanobis distance of its latest fix to the track it then held; its fix count
+        self._unit_fit: dict[str, float] = {}
+        self._unit_nfix: Counter = Counter()
         self._pending: list[_Pending] = []
         # replay machinery
         self._log: list[tuple[float, int, object]] = []  # (t_s, seq, measurement), time-ordered
@@ -446,10 +490,14 @@ class Tracker:
             self.datum,
             self._t_house,
             self._merge_pending,
+            dict(self._unit_fit),
+            Counter(self._unit_nfix),
         )
 
     def _restore(self, s: tuple) -> None:
-        self._t, X, P, meta, units, scores, pending, self.datum, self._t_house, self._merge_pending = s
+        (self._t, X, P, meta, units, scores, pending, self.datum, self._t_house, self._merge_pending, fit,
+         nfix) = s
+        self._unit_fit, self._unit_nfix = dict(fit), Counter(nfix)
         self._unit_scores = {u: dict(v) for u, v in scores.items()}
         self._X, self._P = X.copy(), P.copy()
         self._meta = [m.copy() for m in meta]
@@ -522,6 +570,11 @@ class Tracker:
                sensor: str, gt_id: str) -> None:
         x = self.model.initial_state(pos_m)
         P = self.model.initial_covariance(pos_cov, velocity_sigma_m_s=self.config.initial_velocity_sigma_m_s)
+        if self.model.n_derivs >= 2 and self.model.ground_plane_z is None:
+            # people walk on the ground: their centre hardly moves vertically.  A loose vertical velocity
+            # lets a far camera's depth error leak into z (the ray's slope couples them) and drift the track
+            vz = self.model.n_axes + 2
+            P[vz, vz] = self.config.initial_vertical_velocity_sigma_m_s**2
         m = _Meta(self._new_id(key, t_s), t_s, status, [True], 1, t_s, {sensor: t_s})
         if gt_id:
             m.gt_counts[gt_id] += 1
@@ -599,10 +652,19 @@ class Tracker:
                     if not good.all():
                         r, c = r[good], c[good]
                     ti = r if all_ok else oi[r]
-                    xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], R[c])
-                    X[ti] = xs
-                    P[ti] = Ps
                     assigned_t, assigned_d = ti, c
+                    # a pair can only be ambiguous if its track gates another detection or its detection
+                    # another track (every other alternative costs _BIG_COST): the common sparse case is free
+                    if (self._ambiguity_cost < math.inf and r.size
+                            and ((gated.sum(axis=1) > 1)[r] | (gated.sum(axis=0) > 1)[c]).any()):
+                        sure = self._sure_pairs(cost, r, c, oi)
+                        if not sure.all():
+                            self.stats["camera_ambiguous"] += int((~sure).sum())
+                            r, c, ti = r[sure], c[sure], ti[sure]
+                    if r.size:
+                        xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], R[c])
+                        X[ti] = xs
+                        P[ti] = Ps
                     self.stats["camera_updates"] += len(r)
             # opportunities: tracks inside the frame, plus assigned ones
             if assigned_t is None:
@@ -625,6 +687,17 @@ class Tracker:
         if self._merge_pending:
             self._merge_pending = False
             self._merge_duplicates()
+
+    def _sure_pairs(self, cost: np.ndarray, r: np.ndarray, c: np.ndarray,
+                    oi: np.ndarray | None) -> np.ndarray:
+        """(A,) which GNN pairs of this frame to apply (delayed commitment, see _unambiguous).
+
+        Tentative tracks are no alternative and always take their GNN detection: a fresh duplicate must
+        not starve the track it duplicates (the merge removes it)."""
+        rows = np.arange(cost.shape[0]) if oi is None else oi
+        tent = np.array([self._meta[i].status == STATUS_TENTATIVE for i in rows.tolist()], dtype=bool)
+        alt = np.where(tent[:, None], _BIG_COST, cost)
+        return _unambiguous(alt, r, c, self._ambiguity_cost) | tent[r]
 
     def _births_from_detections(self, fr: CameraFrame, cam: PtzCamera, idx: np.ndarray, Z: np.ndarray,
                                 R: np.ndarray) -> None:
@@ -675,13 +748,28 @@ class Tracker:
         Jb = numeric_point_jacobian(tri_b, z[None])[0]
         motion = (cfg.initial_velocity_sigma_m_s * (fr.t_s - p.t_s)) ** 2 + gap[b] ** 2 + 0.05**2
         cov = Ja @ p.cov_px2 @ Ja.T + Jb @ Rz @ Jb.T + np.eye(3) * motion
+        pos, cov = self._with_height_prior(mid[b], cov)
         self._pending.remove(p)
-        self._birth(("tri", p.key, key), fr.t_s, mid[b], cov, STATUS_TENTATIVE, fr.camera_id, gt)
+        self._birth(("tri", p.key, key), fr.t_s, pos, cov, STATUS_TENTATIVE, fr.camera_id, gt)
         if p.gt_id:
             self._meta[-1].gt_counts[p.gt_id] += 1
         self._meta[-1].updated_by[p.camera_id] = p.t_s
         self.stats["births_triangulation"] += 1
         return True
+
+    def _with_height_prior(self, pos_m: np.ndarray, cov_m2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Condition a birth estimate on the centre-height prior z ~ N(target_center_height_m,
+        center_height_sigma_m^2): a scalar Kalman update on z (Eq. 17-19 with H = e_z).  Far cameras'
+        depth errors are strongly correlated with z along their rays, so the prior also tightens depth.
+        Applied once per track (a prior, not a repeated measurement), so the filter stays consistent."""
+        cfg = self.config
+        if self.model.ground_plane_z is not None:
+            return pos_m, cov_m2
+        s = cov_m2[2, 2] + cfg.center_height_sigma_m**2
+        k = cov_m2[:, 2] / s
+        pos = pos_m + k * (cfg.target_center_height_m - pos_m[2])
+        cov = cov_m2 - np.outer(k, cov_m2[2, :])
+        return pos, 0.5 * (cov + cov.T)
 
     def _ground_plane_birth(self, fr, cam, key, d, z, Rz, gt) -> bool:
         cfg = self.config
@@ -698,6 +786,12 @@ class Tracker:
         dh = 0.05
         Jh = (on_plane(z[None], h + dh) - on_plane(z[None], h - dh))[0] / (2 * dh)
         cov = Ju @ Rz @ Ju.T + np.outer(Jh, Jh) * cfg.center_height_sigma_m**2 + np.eye(3) * 0.05**2
+        if np.linalg.eigvalsh(cov[:2, :2])[-1] > cfg.birth_ground_plane_max_sigma_m**2:
+            # a far, grazing view: the height prior fixes the depth too loosely (the ray meets the plane at a
+            # shallow angle); such a track would gobble its neighbours' detections.  Wait for a second camera
+            # (triangulation) or a GPS fix instead.
+            self.stats["births_ground_plane_declined"] += 1
+            return False
         self._birth(("gp", key), fr.t_s, pt[0], cov, STATUS_TENTATIVE, fr.camera_id, gt)
         self.stats["births_ground_plane"] += 1
         return True
@@ -707,8 +801,9 @@ class Tracker:
 
         Of a duplicate pair the weaker goes: a tentative track before a confirmed one, then the one with
         the larger position uncertainty (a coasting copy drifting onto a well-measured track).  Two
-        confirmed tracks merge only closer than merge_max_distance_m and never when two different GPS
-        units hold them; a GPS binding moves to the survivor.
+        confirmed tracks merge only closer than merge_max_distance_m, never when two different GPS units
+        hold them and never when one camera frame recently gave each its own detection (two people
+        crossing, not duplicates); a GPS binding moves to the survivor.
         """
         N = len(self._meta)
         if N < 2:
@@ -745,6 +840,8 @@ class Tracker:
             if ui is not None and uj is not None:
                 continue  # carried by two different GPS units: two people
             mi, mj = meta[i], meta[j]
+            if mi.status != STATUS_TENTATIVE and mj.status != STATUS_TENTATIVE and self._co_observed(mi, mj):
+                continue  # one camera frame recently gave each its own detection: two people side by side
             if mi.status != STATUS_TENTATIVE and (ui is not None or (uj is None and mi.born_s < mj.born_s)):
                 # the weaker copy is the established identity (older or GPS-bound): it survives with the
                 # better state, so a late duplicate that got confirmed first never replaces the id
@@ -766,6 +863,14 @@ class Tracker:
         if mask.any():
             self.stats["merged"] += int(mask.sum())
             self._delete(mask)
+
+    def _co_observed(self, a: _Meta, b: _Meta) -> bool:
+        """True when some camera frame within merge_coobserved_window_s assigned a detection to each of
+        the two tracks (a person gives one detection per frame, so duplicates never share a frame; two
+        people crossing do)."""
+        t0 = self._t - self.config.merge_coobserved_window_s
+        return any(ts >= t0 and b.updated_by.get(s) == ts and s in self.cameras
+                   for s, ts in a.updated_by.items())
 
     def _apply_gps(self, fix: GpsFix) -> None:
         cfg = self.config
@@ -806,6 +911,7 @@ class Tracker:
         status = STATUS_CONFIRMED if cfg.gps_birth_confirmed else STATUS_TENTATIVE
         self._birth(("gps", fix.unit_id, fix.t_s), fix.t_s, pos, cov, status, fix.unit_id, fix.gt_id)
         self._unit_track[fix.unit_id] = self._meta[-1].id
+        self._unit_fit[fix.unit_id] = 0.0
         self.stats["births_gps"] += 1
 
     def _associate_gps(self, unit: str, z: np.ndarray, H: np.ndarray, Rm: np.ndarray, dof: int) -> int | None:
@@ -814,8 +920,10 @@ class Tracker:
         The unit is carried by one target, so the choice is kept per unit as an exponentially forgotten
         average of d^2 + ln det S over its fixes (a sequential likelihood test): a single noisy fix cannot
         swap units between close targets, but a consistently better track wins within a few fixes.
-        Candidates must pass the chi-square gate; a track held by another unit is taken over when this
-        unit's score for it is clearly lower (the other unit rebinds on its next fix).
+        Candidates must pass the chi-square gate.  A track held by another unit is taken over only when
+        that unit's own latest fix fell outside the track's gate (its carrier has left it), this unit has
+        scored the track over at least ``gps_takeover_min_fixes`` fixes, and its score is clearly lower:
+        a newcomer's first fixes next to an established track never steal that track's unit.
         """
         if not self._meta:
             return None
@@ -830,11 +938,15 @@ class Tracker:
         self._unit_scores[unit] = scores
         holder = {tid: u for u, tid in self._unit_track.items() if u != unit}
         gate = self._gps_gate[dof]
+        self._unit_nfix[unit] += 1
+        seasoned = self._unit_nfix[unit] >= self.config.gps_takeover_min_fixes
 
         def free_for_me(tid: str) -> bool:
-            # a track held by another unit is taken over only if this unit explains it clearly better
             v = holder.get(tid)
-            return v is None or self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
+            if v is None:
+                return True
+            left = self._unit_fit.get(v, np.inf) >= gate
+            return seasoned and left and self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
 
         prev = self._unit_track.get(unit)
         # the unit's own track keeps a looser gate: one outlying fix must not start a second track
@@ -850,6 +962,7 @@ class Tracker:
             del self._unit_track[loser]
             self.stats["gps_taken_over"] += 1
         self._unit_track[unit] = ids[best]
+        self._unit_fit[unit] = float(d2[best])
         return best
 
     def _existence(self, m: _Meta, t_s: float) -> float:

@@ -1,0 +1,100 @@
+"""Delayed commitment in camera association, sticky GPS unit bindings, and one-camera birth limits."""
+
+import numpy as np
+
+from ptz_core.camera import PtzCamera
+from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
+from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
+from ptz_tracking.tracker import Tracker, TrackerConfig, _unambiguous
+
+BIG = 1e9
+
+
+def test_unambiguous_pairs():
+    """A pair is applied only when it beats each one-step alternative by the margin (2 ln ratio)."""
+    margin = 2.0 * np.log(3.0)
+    # two tracks, two detections, well separated: both pairs sure
+    cost = np.array([[1.0, 40.0], [40.0, 1.0]])
+    assert _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).all()
+    # crossing: the swap costs nearly the same -> neither pair is sure
+    cost = np.array([[1.0, 1.5], [1.4, 1.0]])
+    assert not _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).any()
+    # one detection, two tracks in its gate (the other hidden behind): ambiguous
+    cost = np.array([[1.0], [1.8]])
+    assert not _unambiguous(cost, np.array([0]), np.array([0]), margin).any()
+    # ... unless the other track is outside the gate
+    cost = np.array([[1.0], [BIG]])
+    assert _unambiguous(cost, np.array([0]), np.array([0]), margin).all()
+    # one track, a second detection almost as likely (unassigned): ambiguous
+    cost = np.array([[1.0, 2.0]])
+    assert not _unambiguous(cost, np.array([0]), np.array([0]), margin).any()
+
+
+def _crossing_ids(seed: int, **cfg) -> tuple[list[str], list[str]]:
+    """Two targets walk head-on through each other (0.1 m apart at closest, t = 5 s) in front of four
+    ring cameras; the ids of the confirmed tracks nearest each target before (2 s) and after (10 s)."""
+    cams = ring_cameras(4, radius_m=25.0)
+    w = SyntheticWorld(cams, n_targets=2, seed=seed, pixel_sigma_px=1.5)
+    w.x[:, :2] = [[-4.0, 0.0], [4.0, 0.1]]
+    w.x[:, 3:5] = [[0.8, 0.0], [-0.8, 0.0]]
+    w.model = type(w.model)("PV", q=[0.0, 0.0, 0.0])  # straight lines: the crossing itself is the test
+    tr = Tracker(cams, TrackerConfig(seed=0, **cfg), datum=DATUM)
+    ids_at = {}
+    for k in range(150):
+        w.step(1.0 / 15.0)
+        for c in cams:
+            tr.add_camera_frame(w.frame(c))
+        if k in (30, 149):
+            conf = tr.tracks(include_tentative=False)
+            assert len(conf) == 2
+            ids_at[k] = [min(conf, key=lambda t, i=i: np.linalg.norm(t.position_m - w.x[i, :3])).id
+                         for i in range(2)]
+    return ids_at[30], ids_at[149]
+
+
+def test_crossing_targets_keep_their_ids():
+    """People walking through each other keep their ids: the tracks are not merged (one frame gave each
+    its own detection) and ambiguous detections at the crossing are not committed to either track."""
+    for seed in range(4):
+        before, after = _crossing_ids(seed)
+        assert before == after and len(set(after)) == 2, seed
+
+
+def _fix(unit, t, enu, sigma=1.5, gt=""):
+    from ptz_core import geodesy
+    lat, lon, alt = geodesy.enu_to_wgs84(np.asarray(enu, dtype=float), DATUM)
+    return GpsFix(unit, t, float(lat), float(lon), float(alt), np.eye(3) * sigma**2,
+                  COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, gt)
+
+
+def test_newcomer_unit_does_not_steal_an_established_track():
+    """A second unit whose first fixes fall next to (and even onto) an established unit's track does not
+    take that track over: it starts its own while the holder's fixes still fit its track."""
+    tr = Tracker([], TrackerConfig(seed=0), datum=DATUM)
+    for k in range(10):
+        tr.add_gps_fix(_fix("u1", float(k), [0.0, 0.0, 0.85]))
+    (t1,) = tr.tracks()
+    # u2 arrives 2.5 m away; its first fix lands right on u1's track, u1 keeps reporting from its place
+    tr.add_gps_fix(_fix("u2", 10.0, [0.1, 0.0, 0.85]))
+    tr.add_gps_fix(_fix("u1", 10.5, [0.0, 0.0, 0.85]))
+    for k in range(1, 4):
+        tr.add_gps_fix(_fix("u2", 10.0 + k, [2.5, 0.0, 0.85]))
+        tr.add_gps_fix(_fix("u1", 10.5 + k, [0.0, 0.0, 0.85]))
+    assert tr._unit_track["u1"] == t1.id
+    assert tr._unit_track["u2"] != t1.id
+
+
+def test_grazing_one_camera_birth_declined():
+    """A far camera looking across the ground at a shallow angle does not start a track on its own (the
+    height prior places the person within metres only); a near, steep one does."""
+    far = PtzCamera("far", np.array([-70.0, 0.0, 6.0]))
+    near = PtzCamera("near", np.array([-10.0, 0.0, 6.0]))
+    target = np.array([[0.0, 0.0, 0.85]])
+    for cam, births in ((far, 0), (near, 1)):
+        tr = Tracker([cam], TrackerConfig(seed=0, birth_triangulation=False), datum=DATUM)
+        pan, tilt = cam.look_at(target[0])
+        uv, _ = cam.project(target, pan, tilt, 1.0)
+        tr.add_camera_frame(CameraFrame(cam.camera_id, 0.0, float(pan), float(tilt), 1.0, uv,
+                                        np.eye(2)[None] * 4.0))
+        assert tr.stats["births_ground_plane"] == births
+        assert tr.n_tracks == births
