@@ -165,6 +165,10 @@ class Supervised:
                 continue
 
 
+class StartInterruptedError(Exception):
+    """Ctrl-C (SIGINT/SIGTERM) arrived while the graph was starting."""
+
+
 class GraphProbe:
     """An rclpy node of the orchestrator: sees which nodes are up and follows the sim clock."""
 
@@ -258,10 +262,13 @@ class Graph:
         self.probe: GraphProbe | None = None
         self.failure: str | None = None
         self.finished = False
+        self.interrupted = False  # set by the Ctrl-C handler; start-up stops waiting at once
 
     def start(self) -> None:
         self.probe = GraphProbe(self.use_sim_time)
         for stage in sorted({s.stage for s in self.specs}):
+            if self.interrupted:
+                raise StartInterruptedError()
             started = []
             for spec in (s for s in self.specs if s.stage == stage):
                 sup = Supervised(spec, self.run_dir, self.env, self.max_restarts, self.quiet)
@@ -275,6 +282,8 @@ class Graph:
     def _wait_up(self, sup: Supervised) -> None:
         deadline = time.monotonic() + self.start_timeout_s
         while not self.probe.node_up(sup.spec.fqn):  # type: ignore[union-attr]
+            if self.interrupted:  # Ctrl-C while starting (the node may have got the SIGINT too)
+                raise StartInterruptedError()
             code = sup.poll()
             if code is not None:
                 raise RuntimeError(f"{sup.spec.fqn} exited with code {code} while starting "
@@ -426,6 +435,7 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
     def _sigint(signum, frame):
         nonlocal interrupted
         interrupted = True
+        graph.interrupted = True
 
     old = signal.signal(signal.SIGINT, _sigint)
     signal.signal(signal.SIGTERM, _sigint)
@@ -455,6 +465,8 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
             time.sleep(0.1)
         if interrupted:
             log("interrupted; stopping the graph")
+    except StartInterruptedError:
+        log("interrupted while starting; stopping the graph")
     except RuntimeError as exc:
         log(f"ERROR: {exc}")
         code = 1

@@ -100,3 +100,19 @@ def test_planner_commands_move_the_heads_and_no_frame_is_taken_while_moving():
     st, _ = log.camera_setting_at(log.fr_t_s)
     pan = st[np.arange(log.fr_t_s.size), log.fr_cam, 0]
     assert np.max(np.abs(pan - log.fr_pan_rad)) <= np.radians(90.0) * 0.05 + 1e-9
+
+
+def test_batched_frames_give_the_per_camera_log():
+    """RunConfig.batch_frames (measurement.simulate_frames for the cameras exposing together) changes no
+    result: the log equals the one of one simulate_frame call per camera, the driver node's path."""
+    from dataclasses import replace
+
+    cfg = RunConfig(duration_s=4.0)
+    a = run_inprocess("exercise", "selective", 0, replace(cfg, batch_frames=False))
+    b = run_inprocess("exercise", "selective", 0, replace(cfg, batch_frames=True))
+    assert a.det_uv_px.size
+    for k, v in a.arrays.items():
+        if k in WALL_CLOCK_FIELDS:
+            continue
+        np.testing.assert_array_equal(v, b.arrays[k], err_msg=k)
+    assert a.meta["track_ids"] == b.meta["track_ids"]

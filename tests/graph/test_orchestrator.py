@@ -87,7 +87,8 @@ def test_ctrl_c_stops_every_node_and_exits_cleanly(ros, tmp_path):
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C sends to the foreground group
         proc.wait(timeout=60)
         text = log_path.read_text()
-        assert "interrupted; stopping the graph" in text, text
+        assert "interrupted" in text and "stopping the graph" in text, text
+        assert "ERROR" not in text, text
         assert time.monotonic() - t0 < 60
         for pid in nodes:
             assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()

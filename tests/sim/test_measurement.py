@@ -183,3 +183,108 @@ def test_one_pass_visibility_equals_separate_calls():
     np.testing.assert_array_equal(c_in, cam.in_frustum(pos, pan, tilt, 1.2))
     np.testing.assert_allclose(vis, target_visibility(cam, pan, tilt, 1.2, pos, bmin, bmax))
     assert c_in.any() and not c_in.all()
+
+
+def _random_network(rng):
+    """Cameras around a 40 m square (one with distortion, one off-centre principal point), their
+    detection models (dynamic occlusion on and off, many false positives) and random settings."""
+    cams, models, settings = [], [], []
+    for k in range(6):
+        a = 2 * np.pi * k / 6 + rng.uniform(-0.3, 0.3)
+        kw = {}
+        if k == 1:
+            kw["distortion"] = [-0.2, 0.05, 0.001, -0.001, 0.0]
+        if k == 2:
+            kw["principal_point_px"] = [600.0, 380.0]
+            kw["pixel_aspect"] = 1.02
+        cam = PtzCamera(f"c{k}", position_m=[25 * np.cos(a), 25 * np.sin(a), rng.uniform(2.0, 8.0)], **kw)
+        cams.append(cam)
+        models.append(DetectionModel(false_positives_per_frame=[0.02, 1.5][k % 2],
+                                     dynamic_occlusion=k != 3, p_detect_max=rng.uniform(0.6, 1.0)))
+        aim = rng.uniform(-10, 10, 3) * [1, 1, 0] + [0, 0, 0.9]
+        pan, tilt = cam.look_at(aim)
+        if k == 4:
+            pan += np.pi  # looking away: nothing in the frustum
+        settings.append((float(pan + rng.normal(0, 0.2)), float(tilt), float(rng.uniform(1.0, 6.0))))
+    return cams, models, settings
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_simulate_frames_equals_simulate_frame_per_camera(seed):
+    """The batched frames (the in-process runner's path) are exactly the driver's per-camera frames:
+    same values and the same draws from each camera's generator, over crowds with static and dynamic
+    occlusion, false positives, people out of the frustum and undetected ones."""
+    from ptz_core.measurement import frame_rng, simulate_frames
+
+    rng = np.random.default_rng(seed)
+    cams, models, settings = _random_network(rng)
+    M = [0, 1, 2, 6, 15][seed % 5]
+    pos = np.column_stack([rng.uniform(-15, 15, (M, 2)), np.full(M, 0.9)])
+    pos[: M // 3, :2] *= 0.2  # a dense group: people hide each other
+    heights = rng.uniform(1.5, 1.95, M)
+    ids = [f"t{i}" for i in range(M)]
+    occ_min = np.array([[-3.0, -3.0, 0.0], [6.0, -12.0, 0.0]])
+    occ_max = np.array([[1.0, 2.0, 3.0], [8.0, -4.0, 6.0]])
+    if seed % 7 == 6:
+        occ_min = occ_max = None
+    batch = simulate_frames(cams, models, settings, ids, pos, heights, occ_min, occ_max,
+                            [frame_rng(seed, c.camera_id, 7) for c in cams])
+    n_det = 0
+    for k, cam in enumerate(cams):
+        one = simulate_frame(cam, models[k], *settings[k], ids, pos, heights, occ_min, occ_max,
+                             frame_rng(seed, cam.camera_id, 7))
+        got = batch[k]
+        assert got.ground_truth_ids == one.ground_truth_ids
+        for name in ("uv_px", "covariance_px2", "height_px", "width_px", "confidence", "target_index",
+                     "truth_uv_px", "visibility", "p_detect"):
+            assert np.array_equal(getattr(got, name), getattr(one, name), equal_nan=True), (k, name)
+        n_det += len(one)
+    if M >= 6:
+        assert n_det > 0
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_centre_in_view_and_visibility_many_equals_per_camera(seed):
+    from ptz_core.measurement import centre_in_view_and_visibility, centre_in_view_and_visibility_many
+
+    rng = np.random.default_rng(100 + seed)
+    cams, _, settings = _random_network(rng)
+    pos = np.column_stack([rng.uniform(-6, 6, (12, 2)), np.full(12, 0.9)])
+    occ_min, occ_max = np.array([[-3.0, -3.0, 0.0]]), np.array([[1.0, 2.0, 3.0]])
+    inside, vis = centre_in_view_and_visibility_many(cams, settings, pos, occ_min, occ_max)
+    for k, cam in enumerate(cams):
+        i1, v1 = centre_in_view_and_visibility(cam, *settings[k], pos, occ_min, occ_max)
+        assert np.array_equal(inside[k], i1) and np.array_equal(vis[k], v1)
+    assert 0 < np.count_nonzero(vis) < vis.size
+
+
+def test_world_visible_from_equals_the_per_camera_test():
+    """World.visible_from (all cameras in one pass) lists, per target and in camera order, the cameras
+    whose per-camera centre_in_view_and_visibility says centre in view and visibility >= threshold."""
+    from ptz_core.measurement import centre_in_view_and_visibility
+    from ptz_core.scenario import load_scenario
+    from ptz_core.world import World
+
+    sc = load_scenario("exercise")
+    world = World(sc, 0)
+    rng = np.random.default_rng(3)
+    n_seen = 0
+    for t in np.linspace(5.0, 60.0, 12):
+        truth = world.ground_truth(float(t))
+        assert world.ground_truth(float(t)) is truth  # the last sample is kept
+        settings = {}
+        for spec in sc.cameras:
+            aim = truth.positions_m[rng.integers(len(truth.ids))]
+            pan, tilt = spec.model.look_at(aim)
+            settings[spec.id] = (float(pan), float(tilt), float(rng.uniform(1.0, 4.0)))
+        got = world.visible_from(truth, {**settings, "no_such_camera": (0.0, 0.0, 1.0)}, 0.75)
+        want: list[list[str]] = [[] for _ in truth.ids]
+        for cid, (pan, tilt, zoom) in settings.items():
+            cam = sc.camera(cid).model
+            inside, vis = centre_in_view_and_visibility(cam, pan, tilt, zoom, truth.positions_m,
+                                                        sc.occluder_min_m, sc.occluder_max_m)
+            for i in np.flatnonzero(inside & (vis >= 0.75)):
+                want[i].append(cid)
+        assert got == want
+        n_seen += sum(map(len, got))
+    assert n_seen > 0

@@ -156,7 +156,7 @@ class PtzCamera:
     # ------------------------------------------------------------------ intrinsics
     @property
     def max_hfov_rad(self) -> float:
-        return float(np.radians(self.max_hfov_deg))
+        return math.radians(self.max_hfov_deg)  # = float(np.radians(.)): both multiply by pi / 180
 
     @property
     def cx(self) -> float:
@@ -172,7 +172,7 @@ class PtzCamera:
 
     @property
     def has_distortion(self) -> bool:
-        return bool(self.distortion.any())
+        return bool(np.count_nonzero(self.distortion))  # = distortion.any(), cheaper on every projection
 
     def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Horizontal field of view, rad, shape S: ``max_hfov / zoom``."""

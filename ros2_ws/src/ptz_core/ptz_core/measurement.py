@@ -18,12 +18,13 @@ Per frame and target (Ilie & Welch 2012 sections 3.1.2 and 6.1.1; Ilie, Welch & 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from ptz_core import occlusion, surrogate
-from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.camera import MIN_DEPTH_M, FloatArray, PtzCamera
 
 PERSON_WIDTH_M = 0.5  # shoulder width used for the apparent width of a detection
 
@@ -96,12 +97,11 @@ def noise_covariance_px2(
     """
     P = np.asarray(points_m, dtype=float).reshape(-1, 3)
     ray = P - cam.position_m
-    D = np.linalg.norm(ray, axis=-1)
-    D = np.maximum(D, 1e-9)
+    D = np.maximum(np.sqrt(np.add.reduce(ray * ray, axis=-1)), 1e-9)  # np.linalg.norm's own formula
     # alpha: between the ray and a person's (vertical) surface normal facing the camera
     cos_alpha = np.hypot(ray[:, 0], ray[:, 1]) / D
-    axis = cam.optical_axis_map(pan, tilt)
-    cos_theta = np.clip(ray @ axis / D, 0.0, 1.0)  # off-axis angle
+    axis = _rotation(cam, pan, tilt)[2] if _scalar_setting(pan, tilt) else cam.optical_axis_map(pan, tilt)
+    cos_theta = np.minimum(np.maximum(ray @ axis / D, 0.0), 1.0)  # off-axis angle, clipped to [0, 1]
     r_uu = model.base_noise_px**2 + model.distance_noise_px2_per_m2 * D**2 * cos_alpha
     r_vv = r_uu.copy()
     r_uu = r_uu + (model.ccd_noise * cam.width_px * cos_theta) ** 2
@@ -219,6 +219,7 @@ def _visibility(
 # of a person's reference point, and a person's cubes within _BOX_REACH_M of it.
 _SAMPLE_REACH_M = float(np.sqrt(0.5**2 + 1.0**2))
 _BOX_REACH_M = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
+_PAIR_REACH_M = _SAMPLE_REACH_M + _BOX_REACH_M
 
 
 def _dynamic_occlusion(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray, sub: FloatArray) -> np.ndarray:
@@ -228,16 +229,8 @@ def _dynamic_occlusion(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray, s
     behind i or too far from the line to i's centre) are culled first; the rest get the exact slab test
     (the same semantics as occlusion.segment_box_hits: end points do not count).
     """
-    A, _M = len(idx), len(pos)
-    rel = pos - origin_m  # (M, 3)
-    dist = np.maximum(np.linalg.norm(rel, axis=-1), 1e-9)
-    u = rel[idx] / dist[idx, None]  # (A, 3)
-    along = u @ rel.T  # (A, M)
-    perp2 = np.maximum((rel**2).sum(-1)[None, :] - along**2, 0.0)
-    reach = _SAMPLE_REACH_M + _BOX_REACH_M
-    cand = (along > 0.0) & (along < dist[idx, None] + reach) & (perp2 < reach**2)
-    cand[np.arange(A), idx] = False  # a person's own cubes never hide it
-    pi, pj = np.nonzero(cand)
+    A = len(idx)
+    pi, pj = _dynamic_pairs(origin_m, pos, idx)
     blocked = np.zeros((A, 14), dtype=bool)
     if len(pi):
         dmin, dmax = surrogate.cube_boxes_m(pos[pj])  # (P, 2, 3)
@@ -245,6 +238,20 @@ def _dynamic_occlusion(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray, s
         hits = _paired_segment_box_hits(origin_m, pts, dmin, dmax)  # (P, 14)
         np.logical_or.at(blocked, pi, hits)
     return blocked.reshape(A, 2, 7)
+
+
+def _dynamic_pairs(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate pairs of _dynamic_occlusion: (row into idx (P,), occluder index into pos (P,))."""
+    A = len(idx)
+    rel = pos - origin_m  # (M, 3)
+    rel2 = np.add.reduce(rel * rel, axis=-1)  # (M,) squared distances
+    dist = np.maximum(np.sqrt(rel2), 1e-9)  # np.linalg.norm's own formula
+    u = rel[idx] / dist[idx, None]  # (A, 3)
+    along = u @ rel.T  # (A, M)
+    perp2 = np.maximum(rel2[None, :] - along * along, 0.0)
+    cand = (along > 0.0) & (along < dist[idx, None] + _PAIR_REACH_M) & (perp2 < _PAIR_REACH_M**2)
+    cand[np.arange(A), idx] = False  # a person's own cubes never hide it
+    return cand.nonzero()
 
 
 def _paired_segment_box_hits(
@@ -364,18 +371,44 @@ def simulate_frame(
             model.dynamic_occlusion,
         )
         p = np.where(centre_in, detection_probability(model, h_px, vis), 0.0)
+    else:
+        uv_true, vis, p = np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+        h_px = w_px = np.zeros(0)
+    return _draw_frame(cam, model, pan, tilt, zoom, target_ids, pos, uv_true, h_px, w_px, vis, p, rng,
+                       focus_distance_m, autofocus)
+
+
+def _draw_frame(
+    cam: PtzCamera,
+    model: DetectionModel,
+    pan: float,
+    tilt: float,
+    zoom: float,
+    target_ids: list[str],
+    pos: FloatArray,
+    uv_true: FloatArray,
+    h_px: FloatArray,
+    w_px: FloatArray,
+    vis: FloatArray,
+    p: FloatArray,
+    rng: np.random.Generator,
+    focus_distance_m: float | None,
+    autofocus: bool,
+) -> FrameDetections:
+    """The random half of simulate_frame (steps 3-5) from the frame's geometry (M targets): every draw
+    of a frame, in one order, so that simulate_frame and simulate_frames give the same detections."""
+    M = len(pos)
+    if M:
         detected = rng.random(M) < p
         if focus_distance_m is None and autofocus:
             focus_distance_m = _autofocus_from(cam, pos, uv_true, vis)
     else:
-        uv_true, vis, p = np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-        h_px = w_px = np.zeros(0)
         detected = np.zeros(0, dtype=bool)
     idx = np.flatnonzero(detected)
     R = noise_covariance_px2(cam, model, pan, tilt, zoom, pos[idx], focus_distance_m)
-    noise = np.sqrt(np.stack([R[:, 0, 0], R[:, 1, 1]], axis=-1)) * rng.standard_normal((len(idx), 2))
+    noise = np.sqrt(R[:, _DIAG, _DIAG]) * rng.standard_normal((len(idx), 2))
     uv = uv_true[idx] + noise
-    conf = np.clip(p[idx] + 0.05 * rng.standard_normal(len(idx)), 0.05, 1.0)
+    conf = np.minimum(np.maximum(p[idx] + 0.05 * rng.standard_normal(len(idx)), 0.05), 1.0)
     gt = [str(target_ids[i]) for i in idx]
     n_fp = int(rng.poisson(model.false_positives_per_frame)) if model.false_positives_per_frame > 0 else 0
     if n_fp:
@@ -404,3 +437,198 @@ def simulate_frame(
         visibility=vis,
         p_detect=p,
     )
+
+
+# ----------------------------------------------------------------------------------------------
+# Several cameras exposing at the same instant (the in-process runner's hot path)
+# ----------------------------------------------------------------------------------------------
+_DIAG = np.array([0, 1])  # R[:, _DIAG, _DIAG]: the (K, 2) diagonals of K 2x2 covariances
+
+
+def _scalar_setting(pan: object, tilt: object) -> bool:
+    return isinstance(pan, float | int | np.floating) and isinstance(tilt, float | int | np.floating)
+
+
+def _rotation(cam: PtzCamera, pan: float, tilt: float) -> FloatArray:
+    """cam.R_cam_map(pan, tilt) (3, 3), reused while the setting is unchanged (static or dwelling heads).
+
+    The cache lives on the camera object and is keyed by the exact setting and mount matrix; callers
+    must not modify the returned array.
+    """
+    cached = cam.__dict__.get("_measurement_rotation")
+    key = (float(pan), float(tilt), id(cam.R_map_mount))
+    if cached is not None and cached[0] == key:
+        return cached[1]
+    R = cam.R_cam_map(pan, tilt)
+    cam.__dict__["_measurement_rotation"] = (key, R)
+    return R
+
+
+_CONSTANTS_CACHE: dict[tuple[int, ...], tuple[list[PtzCamera], tuple[FloatArray, ...]]] = {}
+
+
+def _camera_constants(cams: list[PtzCamera]) -> tuple[FloatArray, ...]:
+    """(origins (C, 3), cx, cy, pixel_aspect, width_px, height_px (C, 1) each) of a camera list, kept
+    for the list's cameras (a few lists per run: the cameras exposing together)."""
+    key = tuple(id(c) for c in cams)
+    hit = _CONSTANTS_CACHE.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], cams, strict=True)):
+        return hit[1]
+    col = np.array([[c.cx, c.cy, c.pixel_aspect, float(c.width_px), float(c.height_px)] for c in cams]).T
+    consts = (np.array([c.position_m for c in cams]), *(col[i][:, None].copy() for i in range(5)))
+    if len(_CONSTANTS_CACHE) > 64:
+        _CONSTANTS_CACHE.clear()
+    _CONSTANTS_CACHE[key] = (list(cams), consts)
+    return consts
+
+
+def _geometry_many(
+    cams: list[PtzCamera],
+    settings: list[tuple[float, float, float]],
+    pos: FloatArray,
+    heights: FloatArray | None,
+    occluder_min_m: FloatArray | None,
+    occluder_max_m: FloatArray | None,
+    dynamic: list[bool],
+) -> dict[str, np.ndarray]:
+    """Per-camera geometry of M >= 1 people from C cameras at one instant, each value bit-identical to
+    the per-camera code (project_in_frustum's scalar path, _visibility): keys ``uv`` (C, M, 2) centres,
+    ``centre_in`` (C, M), ``vis`` (C, M) and, with heights (M,), ``h_px``, ``w_px`` (C, M) px.
+
+    Only elementwise operations run batched (their results do not depend on the batch); the two
+    matrix products (camera points, dynamic-occlusion culling) run per camera as in the single path.
+    """
+    C, M = len(cams), len(pos)
+    pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
+    if heights is not None:
+        half = np.zeros_like(pos)
+        half[:, 2] = heights / 2.0
+        allp = np.concatenate([pos, pos + half, pos - half, pts.reshape(-1, 3)])
+        s0 = 3 * M
+    else:
+        allp = np.concatenate([pos, pts.reshape(-1, 3)])
+        s0 = M
+    origins, cx, cy, aspect, width, height = _camera_constants(cams)
+    Pc = np.stack([(allp - c.position_m) @ _rotation(c, s[0], s[1]).T for c, s in zip(cams, settings,
+                                                                                      strict=True)])
+    Z = Pc[..., 2]  # (C, N)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+    x, y = Pc[..., 0] * iz, Pc[..., 1] * iz
+    r2s: dict[int, FloatArray] = {}
+    for k, c in enumerate(cams):
+        if c.has_distortion:
+            r2s[k] = x[k] * x[k] + y[k] * y[k]
+            x[k], y[k] = c._distort(x[k], y[k])
+    # focal_px as _project_scalar computes it (math.tan) for the pixels
+    fx = np.array([(c.width_px / 2.0) / math.tan(c.max_hfov_rad / float(s[2]) / 2.0)
+                   for c, s in zip(cams, settings, strict=True)])[:, None]
+    u = fx * x + cx
+    v = fx * aspect * y + cy
+    with np.errstate(invalid="ignore"):
+        inside = (Z > MIN_DEPTH_M) & (u >= 0.0) & (u <= width) & (v >= 0.0) & (v <= height)
+        for k, r2 in r2s.items():
+            k1, k2, _, _, k3 = cams[k].distortion
+            inside[k] &= 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
+    out: dict[str, np.ndarray] = {"uv": np.stack([u[:, :M], v[:, :M]], axis=-1), "centre_in": inside[:, :M]}
+    if heights is not None:
+        du, dv = u[:, M : 2 * M] - u[:, 2 * M : 3 * M], v[:, M : 2 * M] - v[:, 2 * M : 3 * M]
+        out["h_px"] = np.nan_to_num(np.linalg.norm(np.stack([du, dv], axis=-1), axis=-1), nan=0.0)
+        d = Z[:, :M]
+        f_np = np.array([cam.focal_px(s[2]) for cam, s in zip(cams, settings, strict=True)])[:, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out["w_px"] = np.nan_to_num(np.where(d > 0, f_np * PERSON_WIDTH_M / d, 0.0), nan=0.0)
+    # visibility (_visibility): static boxes for every camera and person at once (inactive people have
+    # no sample in view, so their blocked flags do not matter), dynamic pairs culled per camera
+    seen = inside[:, s0:].reshape(C, M, 2, 7)
+    active = seen.any(axis=(2, 3))  # (C, M): some sample in the frustum (before any occlusion)
+    if occluder_min_m is not None and np.size(occluder_min_m) > 0:
+        flat = seen.reshape(-1)
+        sel = np.flatnonzero(flat)  # only the samples in the frustum can be hidden
+        if len(sel):
+            flat = flat.copy()
+            cam_of, sample_of = np.divmod(sel, 14 * M)
+            flat[sel] = ~occlusion.segments_hit_boxes(origins[cam_of], pts.reshape(-1, 3)[sample_of],
+                                                      occluder_min_m, occluder_max_m)
+            seen = flat.reshape(C, M, 2, 7)
+    if M > 1 and any(dynamic):
+        pc, pi, pj = [], [], []
+        for k in range(C):
+            if not dynamic[k] or not active[k].any():
+                continue
+            idx = np.flatnonzero(active[k])
+            a, b = _dynamic_pairs(cams[k].position_m, pos, idx)
+            pc.append(np.full(len(a), k))
+            pi.append(idx[a])
+            pj.append(b)
+        if pc:
+            kc, ki, kj = np.concatenate(pc), np.concatenate(pi), np.concatenate(pj)
+            if len(kc):
+                dmin, dmax = surrogate.cube_boxes_m(pos[kj])  # (P, 2, 3)
+                hits = _paired_segment_box_hits(origins[kc][:, None, None, :], pts[ki].reshape(-1, 14, 3),
+                                                dmin, dmax)
+                blocked = np.zeros((C, M, 14), dtype=bool)
+                np.logical_or.at(blocked, (kc, ki), hits)
+                seen = seen & ~blocked.reshape(C, M, 2, 7)
+    out["vis"] = surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
+    return out
+
+
+def simulate_frames(
+    cams: list[PtzCamera],
+    models: list[DetectionModel],
+    settings: list[tuple[float, float, float]],
+    target_ids: list[str],
+    positions_m: FloatArray,
+    heights_m: FloatArray,
+    occluder_min_m: FloatArray | None,
+    occluder_max_m: FloatArray | None,
+    rngs: list[np.random.Generator],
+    autofocus: bool = True,
+) -> list[FrameDetections]:
+    """simulate_frame for C cameras exposing at the same instant (settings: C (pan, tilt, zoom)):
+    exactly the frames of C simulate_frame calls (same values, same draws from each camera's rng),
+    with the geometry of all cameras computed in one pass."""
+    pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    M = len(pos)
+    if M == 0 or not cams:
+        return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluder_min_m, occluder_max_m, r,
+                               autofocus=autofocus)
+                for c, m, s, r in zip(cams, models, settings, rngs, strict=True)]
+    heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
+    g = _geometry_many(cams, settings, pos, heights, occluder_min_m, occluder_max_m,
+                       [m.dynamic_occlusion for m in models])
+    focus: list[float | None] = [None] * len(cams)
+    if autofocus:  # _autofocus_from for every camera at once (it draws nothing)
+        pp = np.array([c.principal_point_px for c in cams])[:, None, :]  # (C, 1, 2)
+        duv = g["uv"] - pp
+        off = np.sqrt(np.add.reduce(duv * duv, axis=-1))  # (C, M), np.linalg.norm's formula
+        off = np.where((g["vis"] > 0) & np.isfinite(off), off, np.inf)
+        best = np.argmin(off, axis=-1)
+        for k, cam in enumerate(cams):
+            if np.isfinite(off[k, best[k]]):
+                focus[k] = float(np.linalg.norm(pos[best[k]] - cam.position_m))
+    frames = []
+    for k, (cam, model, s, rng) in enumerate(zip(cams, models, settings, rngs, strict=True)):
+        p = np.where(g["centre_in"][k], detection_probability(model, g["h_px"][k], g["vis"][k]), 0.0)
+        frames.append(_draw_frame(cam, model, s[0], s[1], s[2], target_ids, pos, g["uv"][k], g["h_px"][k],
+                                  g["w_px"][k], g["vis"][k], p, rng, focus[k], False))
+    return frames
+
+
+def centre_in_view_and_visibility_many(
+    cams: list[PtzCamera],
+    settings: list[tuple[float, float, float]],
+    positions_m: FloatArray,
+    occluder_min_m: FloatArray | None = None,
+    occluder_max_m: FloatArray | None = None,
+    dynamic: bool = True,
+) -> tuple[np.ndarray, FloatArray]:
+    """centre_in_view_and_visibility for C cameras at once: (centre in frustum (C, M) bool, visibility
+    (C, M)), the same values as C calls."""
+    pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    C, M = len(cams), len(pos)
+    if M == 0 or C == 0:
+        return np.zeros((C, M), dtype=bool), np.zeros((C, M))
+    g = _geometry_many(cams, settings, pos, None, occluder_min_m, occluder_max_m, [dynamic] * C)
+    return g["centre_in"], g["vis"]

@@ -17,7 +17,7 @@ import numpy as np
 
 from ptz_core import geodesy, surrogate
 from ptz_core.camera import FloatArray
-from ptz_core.measurement import centre_in_view_and_visibility
+from ptz_core.measurement import centre_in_view_and_visibility_many
 from ptz_core.scenario import Scenario
 
 
@@ -102,6 +102,7 @@ class World:
         self.scenario = scenario
         self.loop = loop
         self.gps = GpsSimulator(scenario, seed)
+        self._last_truth: GroundTruth | None = None
 
     def scenario_time_s(self, t_s: float) -> float:
         """Scenario time of elapsed time t_s (wraps when looping)."""
@@ -110,9 +111,15 @@ class World:
         return float(t_s)
 
     def ground_truth(self, t_s: float) -> GroundTruth:
+        """All present targets at elapsed time t_s. The last sample is kept: asking again for the same
+        time returns the same object (treat it as read-only)."""
+        last = self._last_truth
+        if last is not None and last.t_s == t_s:
+            return last
         ts = self.scenario_time_s(t_s)
         ids, pos, vel, h = self.scenario.target_states_with_heights(ts)
-        return GroundTruth(t_s, ids, pos, vel, h)
+        self._last_truth = GroundTruth(t_s, ids, pos, vel, h)
+        return self._last_truth
 
     def visible_from(
         self,
@@ -126,15 +133,19 @@ class World:
         if not truth.ids:
             return out
         sc = self.scenario
-        for cid, (pan, tilt, zoom) in camera_settings.items():
+        cams, setts, cids = [], [], []
+        for cid, setting in camera_settings.items():
             try:
-                cam = sc.camera(cid).model
+                cams.append(sc.camera(cid).model)
             except KeyError:
                 continue
-            centre_in, vis = centre_in_view_and_visibility(
-                cam, pan, tilt, zoom, truth.positions_m, sc.occluder_min_m, sc.occluder_max_m
-            )
-
-            for i in np.flatnonzero(centre_in & (vis >= threshold)):
-                out[i].append(cid)
+            setts.append(tuple(float(v) for v in setting))
+            cids.append(cid)
+        # all cameras in one pass (the same values as centre_in_view_and_visibility per camera)
+        centre_in, vis = centre_in_view_and_visibility_many(
+            cams, setts, truth.positions_m, sc.occluder_min_m, sc.occluder_max_m
+        )
+        ok = centre_in & (vis >= threshold)  # (C, M)
+        for k, i in zip(*np.nonzero(ok.T), strict=True):  # target-major: each list in camera order
+            out[k].append(cids[i])
         return out

@@ -5,10 +5,11 @@ parameter sweeps this way): the world node's ground truth, visible_from and GPS 
 (ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver_core.PtzAxes, the driver
 node's code), the simulated detections (ptz_core.measurement.simulate_frame, the driver node's
 code, its noise from measurement.frame_rng keyed by seed, camera and exposure slot as the driver
-draws it), the tracker core (ptz_tracking.tracker.Tracker, fed as the tracker node feeds it: in
-ptz_tracking.feed order, the tracks at t from the inputs stamped <= t - tracker_input_delay_s) and
-the planner core (ptz_control: api.Planner for the policies of ptz_control.policies, the
-SettingsPolicy registry for the issue-7 policies).
+draws it; the cameras exposing at one instant go through measurement.simulate_frames, which
+returns exactly their simulate_frame frames), the tracker core (ptz_tracking.tracker.Tracker, fed
+as the tracker node feeds it: in ptz_tracking.feed order, the tracks at t from the inputs stamped
+<= t - tracker_input_delay_s) and the planner core (ptz_control: api.Planner for the policies of
+ptz_control.policies, the SettingsPolicy registry for the issue-7 policies).
 
 Events per tick of the simulated clock, in this order at equal times: ground truth sample, camera
 frames (each camera at its frame rate, none while its head is transitioning), GPS fixes (each
@@ -31,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ptz_core import surrogate
-from ptz_core.measurement import frame_rng, simulate_frame
+from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
@@ -55,6 +56,9 @@ class RunConfig:
     entry_zones: bool = True  # the planner node's entry_zones
     roi_gps_period_steps: int = 1  # the planner node's gps_period_steps: expected GPS per ROI, cycles
     roi_gps_sigma_m: float = 1.5  # the planner node's gps_sigma_m
+    # cameras exposing together simulated in one pass (measurement.simulate_frames); False: one
+    # simulate_frame per camera, the driver node's call. The log is the same either way.
+    batch_frames: bool = True
 
 
 # ----------------------------------------------------------------------------------------------
@@ -222,8 +226,6 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     push(_times(rc.camera_state_rate_hz, t_end), "state")
     heapq.heapify(events)
     frame_index = [0] * len(cams)
-    truth_t: float | None = None
-    truth_at: tuple = ()
     n_plans = 0
     wall0 = time.perf_counter()
     last_progress = -1.0
@@ -240,24 +242,39 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 last_progress = t
                 progress(t, t_end)
         elif kind == "frame":
-            ax, cam, spec = axes[idx], cams[idx], sc.cameras[idx]
-            if ax.transitioning(t):
+            # every camera exposing at t (consecutive in the queue, camera order): nothing between
+            # them changes a head, so their frames are simulated together (simulate_frames), each
+            # with the draws simulate_frame makes from its own frame_rng
+            group = [idx]
+            while events and events[0][0] == t and events[0][3] == "frame":
+                group.append(heapq.heappop(events)[4])
+            group = [i for i in group if not axes[i].transitioning(t)]
+            if not group:
                 continue
-            p, ti, z = (float(v) for v in ax.setting_at(t))
-            if truth_t != t:  # cameras sharing an exposure time share the ground-truth sample
-                truth_t, truth_at = t, sc.target_states_with_heights(t)
-            ids, pos, _vel, heights = truth_at
-            k_exp = round(t * spec.frame_rate_hz)  # slot on the exposure grid: the noise key
-            fd = simulate_frame(cam, spec.detection, p, ti, z, ids, pos, heights, sc.occluder_min_m,
-                                sc.occluder_max_m, frame_rng(seed, cam.camera_id, k_exp))
-            hfov = float(cam.hfov_rad(z))
-            builder.add_frame(t, cam.camera_id, p, ti, z, hfov, list(fd.ground_truth_ids), fd.uv_px,
-                              fd.height_px, fd.width_px)
-            gts = list(fd.ground_truth_ids)
-            feed.push(round(t * 1e9), KIND_FRAME, cam.camera_id,
-                      CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
-                                  gts if any(gts) else None, frame_index[idx]))
-            frame_index[idx] += 1
+            # cameras sharing an exposure time (and a ground-truth tick at t) share the sample (World keeps
+            # the last one); the runner's World does not loop, so this is the scenario's truth at t
+            truth = world.ground_truth(t)
+            ids, pos, heights = truth.ids, truth.positions_m, truth.heights_m
+            setts = [tuple(float(v) for v in axes[i].setting_at(t)) for i in group]
+            # slot on the exposure grid: the noise key
+            rngs = [frame_rng(seed, cams[i].camera_id, round(t * sc.cameras[i].frame_rate_hz)) for i in group]
+            models = [sc.cameras[i].detection for i in group]
+            if rc.batch_frames:
+                fds = simulate_frames([cams[i] for i in group], models, setts, ids, pos, heights,
+                                      sc.occluder_min_m, sc.occluder_max_m, rngs)
+            else:
+                fds = [simulate_frame(cams[i], m, *st, ids, pos, heights, sc.occluder_min_m,
+                                      sc.occluder_max_m, r) for i, m, st, r in zip(group, models, setts, rngs,
+                                                                                  strict=True)]
+            for i, (p, ti, z), fd in zip(group, setts, fds, strict=True):
+                cam = cams[i]
+                hfov = float(cam.hfov_rad(z))
+                gts = list(fd.ground_truth_ids)
+                builder.add_frame(t, cam.camera_id, p, ti, z, hfov, gts, fd.uv_px, fd.height_px, fd.width_px)
+                feed.push(round(t * 1e9), KIND_FRAME, cam.camera_id,
+                          CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
+                                      gts if any(gts) else None, frame_index[i]))
+                frame_index[i] += 1
         elif kind == "gps":
             for fix in world.gps.fixes_until(t):
                 # a NavSatFix carries no ground-truth id, so the tracker node passes none either

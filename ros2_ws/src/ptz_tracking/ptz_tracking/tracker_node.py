@@ -163,11 +163,13 @@ class TrackerNode(Node):
                 "pairing is applied only when this many times likelier than the best one-step alternative "
                 "(<= 1: off).", min_value=0.0, max_value=1000.0),
             gps_takeover_min_fixes=p(
-                "gps_takeover_min_fixes", d.gps_takeover_min_fixes, "Fixes a GPS unit needs before it may take "
-                "a track bound to another unit.", min_value=1, max_value=20),
+                "gps_takeover_min_fixes", d.gps_takeover_min_fixes,
+                "Fixes a GPS unit needs before it may take a track bound to another unit.", min_value=1,
+                max_value=20),
             birth_ground_plane_max_sigma_m=p(
-                "birth_ground_plane_max_sigma_m", d.birth_ground_plane_max_sigma_m, "No one-camera birth whose "
-                "horizontal position sigma exceeds this (far, grazing views), m.", min_value=0.1,
+                "birth_ground_plane_max_sigma_m", d.birth_ground_plane_max_sigma_m,
+                "No one-camera birth whose horizontal position sigma exceeds this (far, grazing views), m.",
+                min_value=0.1,
                 max_value=100.0),
             merge_coobserved_window_s=p(
                 "merge_coobserved_window_s", d.merge_coobserved_window_s, "Never merge two tracks one frame "
