@@ -81,3 +81,23 @@ def test_bad_order_and_q():
         MotionModel("CV")
     with pytest.raises(ValueError):
         MotionModel("PV", q=-1.0)
+
+
+def test_vertical_random_walk_keeps_the_pv_layout_but_z_has_no_velocity():
+    """z follows the P model (Q = q dt) inside the PV state; vz stays 0 with a constant sigma and never
+    moves z, so a wrong vertical velocity cannot carry a track up or down."""
+    m = MotionModel("PV", q=[1.0, 1.0, 0.01], vertical_random_walk_sigma_v_m_s=0.05)
+    F, Q = m.F(0.5), m.Q(0.5)
+    assert F.shape == Q.shape == (6, 6)
+    assert F[2, 5] == 0.0 and F[5, 5] == 0.0 and F[2, 2] == 1.0
+    assert F[0, 3] == 0.5  # x, y unchanged: PV
+    assert np.isclose(Q[2, 2], 0.01 * 0.5) and np.isclose(Q[5, 5], 0.05**2) and Q[2, 5] == 0.0
+    x = m.initial_state([1.0, 2.0, 0.9], [0.5, 0.0, 1.0])
+    assert x[5] == 0.0
+    P = m.initial_covariance(np.eye(3) * 0.1)
+    for _ in range(20):
+        x, P = F @ x, F @ P @ F.T + Q
+    assert np.isclose(x[2], 0.9) and np.isclose(P[5, 5], 0.05**2)
+    assert np.all(np.linalg.eigvalsh(P) > 0)
+    with pytest.raises(ValueError):
+        MotionModel("PVA", vertical_random_walk_sigma_v_m_s=0.05)

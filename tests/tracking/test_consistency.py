@@ -26,8 +26,10 @@ def _run(mode: str, seed: int) -> tuple[float, float]:
     cams = ring_cameras(3, radius_m=30.0)
     w = SyntheticWorld(cams, n_targets=1, seed=seed, velocity_sigma_m_s=0.3, q_m2_s3=(Q, Q, 0.0),
                        extent_m=3.0, height_sigma_m=0.15, pixel_sigma_px=1.5, gps_sigma_m=2.0)
+    # acceptance 1 is about PV: the synthetic truth is PV on every axis (a target may have a constant
+    # vertical velocity), so the filter runs PV on z too, not the default vertical random walk
     cfg = TrackerConfig(q_horizontal_m2_s3=Q, q_vertical_m2_s3=0.0, initial_velocity_sigma_m_s=0.3,
-                        center_height_sigma_m=0.15, seed=seed)
+                        center_height_sigma_m=0.15, seed=seed, vertical_model="same")
     tr = Tracker(cams, cfg, datum=DATUM)
     nees, err2 = [], []
     for k in range(BURN_IN + STEPS):

@@ -61,7 +61,7 @@ def test_multi_target_clear_mot(both_by_seed, seed):
 
 
 _IDSW_REASON = (
-    "at most 2 id switches is not reached on every seed (measured 2/3/3 for seeds 0/1/2): in the first 8 s "
+    "at most 2 id switches is not reached on every seed (measured 2/5/3 for seeds 0/1/2): in the first 8 s "
     "the squad enters in a column seen end-on by the only two cameras covering it (~70 m away) and GPS "
     "(1.5 m) cannot separate people 2.4 m apart; at ~140 s marine3 walks through the standing marine2 by "
     "the east container, which still swaps the tracks in some runs")

@@ -38,7 +38,13 @@ class MotionModel:
         ground_plane_z: float | None = None,
         n_axes: int = 3,
         ground_plane_sigma_m: float = 0.05,
+        vertical_random_walk_sigma_v_m_s: float | None = None,
     ) -> None:
+        """vertical_random_walk_sigma_v_m_s: when set (PV only), z follows the P model of Table I (a
+        random walk with density q[2], m^2/s) while the state keeps its PV layout: vz is held at 0 with
+        this constant sigma (m/s) and does not move z.  People keep their height; a PV z axis with a tiny
+        q keeps any vertical velocity one poor update gave it (a static person's track climbed metres).
+        """
         if order not in ORDERS:
             raise ValueError(f"order must be one of {sorted(ORDERS)}, got {order!r}")
         self.order = order
@@ -75,6 +81,14 @@ class MotionModel:
         self._frozen = np.zeros(self.n_axes, dtype=bool)
         if self.ground_plane_z is not None:
             self._frozen[2] = True
+        self.vertical_random_walk_sigma_v_m_s = None
+        rw_z = vertical_random_walk_sigma_v_m_s is not None and self.ground_plane_z is None
+        if rw_z:
+            if self.n_derivs != 2 or self.n_axes < 3:
+                raise ValueError("a vertical random walk needs the PV model with a z axis")
+            if not np.isfinite(vertical_random_walk_sigma_v_m_s) or vertical_random_walk_sigma_v_m_s <= 0:
+                raise ValueError("vertical_random_walk_sigma_v_m_s must be finite and > 0")
+            self.vertical_random_walk_sigma_v_m_s = float(vertical_random_walk_sigma_v_m_s)
         # full-state coefficient / exponent tables: M(dt) = coef * dt**exp (one vectorised expression)
         ones = np.ones((self.n_axes, 1, 1))
         f_blocks = ones * self._f_coef
@@ -82,10 +96,18 @@ class MotionModel:
             frozen = np.zeros((self.n_derivs, self.n_derivs))
             frozen[0, 0] = 1.0
             f_blocks[self._frozen] = frozen
+        q_blocks = self._q_coef * self.q[:, None, None]
+        q_exp = ones * self._q_exp
+        if rw_z:  # z: P model (Q = q dt); vz: held at 0, constant variance (Q = sigma^2 dt^0)
+            f_blocks[2] = np.array([[1.0, 0.0], [0.0, 0.0]])
+            q_blocks = q_blocks.copy()
+            q_blocks[2] = np.array([[self.q[2], 0.0], [0.0, self.vertical_random_walk_sigma_v_m_s**2]])
+            q_exp = q_exp.copy()
+            q_exp[2] = np.array([[1.0, 0.0], [0.0, 0.0]])
         self._F_coef = self._expand(f_blocks)
         self._F_exp = self._expand(ones * self._f_exp)
-        self._Q_coef = self._expand(self._q_coef * self.q[:, None, None])
-        self._Q_exp = self._expand(ones * self._q_exp)
+        self._Q_coef = self._expand(q_blocks)
+        self._Q_exp = self._expand(q_exp)
 
     # ------------------------------------------------------------------ matrices
     def _expand(self, blocks: np.ndarray) -> np.ndarray:
@@ -129,7 +151,7 @@ class MotionModel:
             x[..., 2] = self.ground_plane_z
         if velocity_m_s is not None and self.n_derivs >= 2:
             x[..., self.n_axes : 2 * self.n_axes] = velocity_m_s
-            if self.ground_plane_z is not None:
+            if self.ground_plane_z is not None or self.vertical_random_walk_sigma_v_m_s is not None:
                 x[..., self.n_axes + 2] = 0.0
         return x
 
@@ -154,6 +176,11 @@ class MotionModel:
                 P[..., z, :] = 0.0
                 P[..., :, z] = 0.0
             P[..., 2, 2] = self.ground_plane_sigma_m**2
+        if self.vertical_random_walk_sigma_v_m_s is not None:
+            vz = A + 2
+            P[..., vz, :] = 0.0
+            P[..., :, vz] = 0.0
+            P[..., vz, vz] = self.vertical_random_walk_sigma_v_m_s**2
         return P
 
     def __repr__(self) -> str:

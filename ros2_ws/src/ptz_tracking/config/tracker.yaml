@@ -12,7 +12,9 @@ tracker:
     marker_sigma: 2.0
     motion_model: PV              # P | PV | PVA (Ilie & Welch 2012, Table I)
     q_horizontal: 1.0             # m^2/s^3 for PV
-    q_vertical: 0.001
+    q_vertical: 0.001             # m^2/s^3, or m^2/s with vertical_model P
+    vertical_model: P             # P: z random walk, vz held at 0 | same: z follows motion_model
+    vertical_velocity_sigma_m_s: 0.05
     ground_plane: false
     target_center_height_m: 0.85
     center_height_sigma_m: 0.15

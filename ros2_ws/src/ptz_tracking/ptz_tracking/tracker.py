@@ -73,7 +73,11 @@ class TrackerConfig:
 
     motion_order: str = "PV"
     q_horizontal_m2_s3: float = 1.0  # white-noise density of the highest derivative, x and y
-    q_vertical_m2_s3: float = 0.001  # ... and z (people keep their height)
+    q_vertical_m2_s3: float = 0.001  # ... and z (people keep their height); m^2/s with vertical_model P
+    # "P": z is a random walk (Table I's P model, density q_vertical) in the PV state, vz held at 0 with
+    # sigma vertical_velocity_sigma_m_s; "same": z follows motion_order like x and y
+    vertical_model: str = "P"
+    vertical_velocity_sigma_m_s: float = 0.05
     ground_plane: bool = False  # fix z at target_center_height_m in the motion model
     target_center_height_m: float = 0.85  # reference point (centre) height above ground
     center_height_sigma_m: float = 0.15  # spread of that height (ground-plane birth)
@@ -247,6 +251,9 @@ class Tracker:
             q=[cfg.q_horizontal_m2_s3, cfg.q_horizontal_m2_s3, cfg.q_vertical_m2_s3],
             ground_plane_z=cfg.target_center_height_m if cfg.ground_plane else None,
             ground_plane_sigma_m=cfg.center_height_sigma_m,
+            vertical_random_walk_sigma_v_m_s=(cfg.vertical_velocity_sigma_m_s
+                                              if cfg.vertical_model == "P" and cfg.motion_order == "PV"
+                                              else None),
         )
         n = self.model.state_dim
         self._gate2 = float(chi2.ppf(cfg.gate_probability, 2))
@@ -570,7 +577,8 @@ class Tracker:
                sensor: str, gt_id: str) -> None:
         x = self.model.initial_state(pos_m)
         P = self.model.initial_covariance(pos_cov, velocity_sigma_m_s=self.config.initial_velocity_sigma_m_s)
-        if self.model.n_derivs >= 2 and self.model.ground_plane_z is None:
+        if (self.model.n_derivs >= 2 and self.model.ground_plane_z is None
+                and self.model.vertical_random_walk_sigma_v_m_s is None):
             # people walk on the ground: their centre hardly moves vertically.  A loose vertical velocity
             # lets a far camera's depth error leak into z (the ray's slope couples them) and drift the track
             vz = self.model.n_axes + 2

@@ -113,6 +113,12 @@ class TrackerNode(Node):
             q_vertical_m2_s3=p("q_vertical", d.q_vertical_m2_s3, "Process noise density in z.", min_value=0.0,
                                max_value=1e3),
             ground_plane=p("ground_plane", d.ground_plane, "Fix z at target_center_height_m (no z state)."),
+            vertical_model=p("vertical_model", d.vertical_model, "P: z is a random walk (density q_vertical, "
+                             "m^2/s) and vz is held at 0; same: z follows motion_model like x and y.",
+                             choices=["P", "same"]),
+            vertical_velocity_sigma_m_s=p("vertical_velocity_sigma_m_s", d.vertical_velocity_sigma_m_s,
+                                          "Constant sigma of the held vz with vertical_model P, m/s.",
+                                          min_value=1e-4, max_value=10.0),
             target_center_height_m=p("target_center_height_m", d.target_center_height_m, "Height of a "
                                      "person's reference point (centre) above ground, m.", min_value=0.0,
                                      max_value=10.0),
