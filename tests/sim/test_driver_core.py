@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
-from ptz_sim.driver_core import MODE_DWELLING, MODE_IDLE, MODE_TRANSITIONING, PtzAxes
+from ptz_sim.driver_core import MODE_DWELLING, MODE_IDLE, MODE_TRANSITIONING, PtzAxes, StampedCommands
 
 
 @pytest.fixture
@@ -66,3 +66,26 @@ def test_new_command_mid_transition_starts_from_current_position(cam):
     res = axes.command([0.0, 0.0, 1.0], 1.0)  # at pan 1.0
     assert res.transition_time_s == pytest.approx(1.0)
     np.testing.assert_allclose(axes.setting_at(1.5), [0.5, 0, 1])
+
+
+def test_stamped_commands_take_effect_at_their_stamp_whatever_the_arrival_order(cam):
+    """The same commands in different arrival orders give the same head state; a command stamped
+    before a time a head already computed is reported late and reaches that head at its next step."""
+    goals = [(0.3, -0.1, 2.0, 1.0), (-0.2, 0.0, 1.0, 2.0), (0.1, 0.05, 3.0, 3.0)]  # pan, tilt, zoom, t_s
+
+    def run(order):
+        q = StampedCommands({"a": PtzAxes(cam, (0.0, 0.0, 1.0), 0.0)})
+        for i in order:
+            p, t, z, eff = goals[i]
+            assert not q.push(eff, [p, t, z], None, None, None)
+        return q.advance("a", 5.0).setting_at(5.0)
+
+    assert np.array_equal(run([0, 1, 2]), run([2, 0, 1]))
+    q = StampedCommands({"a": PtzAxes(cam, (0.0, 0.0, 1.0), 0.0), "b": PtzAxes(cam, (0.0, 0.0, 1.0), 0.0)})
+    q.advance("a", 2.0)
+    assert q.push(1.0, [0.3, -0.1, 2.0], None, None, None)  # head "a" is past t = 1 s: late
+    assert np.allclose(q.heads["b"].goal_ptz, [0.0, 0.0, 1.0])  # "b" gets it when it reaches 1 s
+    q.advance("b", 1.5)
+    assert np.allclose(q.heads["b"].goal_ptz, [0.3, -0.1, 2.0])
+    q.advance("a", 2.1)
+    assert np.allclose(q.heads["a"].goal_ptz, [0.3, -0.1, 2.0])

@@ -22,7 +22,6 @@ have changed is applied late and counted as ``late_command``).
 
 from __future__ import annotations
 
-import bisect
 import math
 
 import numpy as np
@@ -37,7 +36,7 @@ from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
 from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, PtzCommand, PtzState
-from ptz_sim.driver_core import MODE_FAULT, PtzAxes
+from ptz_sim.driver_core import MODE_FAULT, PtzAxes, StampedCommands
 
 MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
 
@@ -175,12 +174,9 @@ class CameraDriverNode(Node):
         if self.lockstep:
             # two copies of the head: the state timeline runs ahead of the (delayed) exposures, and
             # each applies the commands stamped before the time it computes
-            self._frame_axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
             self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
-            self._cmds: list[tuple[float, int, tuple]] = []  # (effective time, seq, command args)
-            self._cmd_seq = 0
-            self._cursor = {"state": 0, "frame": 0}
-            self._done_s = {"state": -math.inf, "frame": -math.inf}
+            frame_axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
+            self._stamped = StampedCommands({"state": self.axes, "frame": frame_axes})
             self._next_state_j: int | None = None
             self._next_frame_k: int | None = None
             # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
@@ -248,7 +244,8 @@ class CameraDriverNode(Node):
         dwell_end = stamp_to_s(step.dwell_end) if stamp_to_ns(step.dwell_end) > 0 else None
         if self.lockstep:
             eff = stamp_to_s(msg.header.stamp) if stamp_to_ns(msg.header.stamp) > 0 else now
-            self._queue_command(eff, ([pan, tilt, zoom], speeds, start, dwell_end))
+            if self._stamped.push(eff, [pan, tilt, zoom], speeds, start, dwell_end):
+                h.count("late_command")
             cp, ct, cz = self.cam.clip_setting(pan, tilt, zoom)
             if not np.allclose([cp, ct, cz], [pan, tilt, zoom], rtol=0, atol=1e-12):
                 h.reject("out_of_limit", f"goal ({pan:.3f}, {tilt:.3f}, {zoom:.3f}) clipped")
@@ -264,39 +261,6 @@ class CameraDriverNode(Node):
         h.count("commands_accepted")
 
     # ------------------------------------------------------------------ lockstep
-    def _queue_command(self, eff_s: float, args: tuple) -> None:
-        """Keep a command for its effective time; one for an already computed time is applied now."""
-        self._cmd_seq += 1
-        entry = (eff_s, self._cmd_seq, args)
-        late = [w for w in ("state", "frame") if eff_s < self._done_s[w]]
-        if late:
-            self.health.count("late_command")
-        pos = bisect.bisect_right([(e[0], e[1]) for e in self._cmds], (eff_s, self._cmd_seq))
-        self._cmds.insert(pos, entry)
-        for which in ("state", "frame"):
-            if pos < self._cursor[which]:
-                self._cursor[which] += 1  # already past its place: apply it to that head at once
-                axes = self.axes if which == "state" else self._frame_axes
-                goal, speeds, start, dwell_end = args
-                axes.command(goal, max(eff_s, self._done_s[which]), speeds, start, dwell_end)
-
-    def _advance(self, which: str, t_s: float) -> PtzAxes:
-        """Apply to one head copy every queued command stamped before t_s; return that copy."""
-        axes = self.axes if which == "state" else self._frame_axes
-        cmds, k = self._cmds, self._cursor[which]
-        while k < len(cmds) and cmds[k][0] < t_s:
-            goal, speeds, start, dwell_end = cmds[k][2]
-            axes.command(goal, cmds[k][0], speeds, start, dwell_end)
-            k += 1
-        self._cursor[which] = k
-        self._done_s[which] = max(self._done_s[which], t_s)
-        done = min(self._cursor.values())
-        if done > 64:  # both copies are past these
-            del self._cmds[:done]
-            for w in self._cursor:
-                self._cursor[w] -= done
-        return axes
-
     def _lockstep_tick(self) -> None:
         now = self._now_s()
         if now <= 0.0:
@@ -309,7 +273,7 @@ class CameraDriverNode(Node):
             self._next_state_j = j_now  # the clock jumped: no burst of old states
         while self._next_state_j <= j_now:
             t_s = t0 + self._next_state_j / self.state_rate_hz
-            self._advance("state", t_s)
+            self._stamped.advance("state", t_s)
             self._publish_state(t_s)
             self._next_state_j += 1
         k_now = math.floor((now - self.frame_delay_s - t0) * self.frame_rate_hz + 1e-6)
@@ -322,7 +286,7 @@ class CameraDriverNode(Node):
             k = self._next_frame_k
             self._next_frame_k += 1
             t_k = t0 + k / self.frame_rate_hz
-            axes = self._advance("frame", t_k)
+            axes = self._stamped.advance("frame", t_k)
             if axes.transitioning(t_k):
                 self.health.count("frames_skipped_transitioning")
                 continue

@@ -9,6 +9,8 @@ the driver samples it. No frames are captured while transitioning.
 
 from __future__ import annotations
 
+import bisect
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,3 +122,50 @@ class PtzAxes:
 
     def time_to_goal_s(self, t_s: float) -> float:
         return max(0.0, self.transition_end_s - float(t_s))
+
+
+class StampedCommands:
+    """Commands applied at their effective (stamp) time to several copies of one head (lockstep).
+
+    The lockstep driver keeps one head copy per output timeline ("state" runs ahead of the delayed
+    "frame" exposures); ``advance(which, t_s)`` applies to that copy, in (time, arrival) order, every
+    queued command stamped before ``t_s``, so a command's effect does not depend on when it arrived.
+    A command stamped before a time a copy already computed is applied to that copy at once
+    (``push`` returns True: late).
+    """
+
+    def __init__(self, heads: dict[str, PtzAxes]) -> None:
+        self.heads = heads
+        self._cmds: list[tuple[float, int, tuple]] = []  # (effective time s, seq, command args)
+        self._seq = 0
+        self._cursor = dict.fromkeys(heads, 0)
+        self._done_s = dict.fromkeys(heads, -math.inf)
+
+    def push(self, eff_s: float, goal_ptz, speeds, transition_start_s, dwell_end_s) -> bool:
+        """Queue a command effective at ``eff_s``; True when some head had already passed it."""
+        self._seq += 1
+        args = (goal_ptz, speeds, transition_start_s, dwell_end_s)
+        late = any(eff_s < d for d in self._done_s.values())
+        pos = bisect.bisect_right([(e[0], e[1]) for e in self._cmds], (eff_s, self._seq))
+        self._cmds.insert(pos, (eff_s, self._seq, args))
+        for which, head in self.heads.items():
+            if pos < self._cursor[which]:
+                self._cursor[which] += 1  # already past its place: apply it to that head at once
+                head.command(args[0], max(eff_s, self._done_s[which]), *args[1:])
+        return late
+
+    def advance(self, which: str, t_s: float) -> PtzAxes:
+        """Apply to head ``which`` every queued command stamped before t_s; return that head."""
+        head, k = self.heads[which], self._cursor[which]
+        while k < len(self._cmds) and self._cmds[k][0] < t_s:
+            eff_s, _, args = self._cmds[k]
+            head.command(args[0], eff_s, *args[1:])
+            k += 1
+        self._cursor[which] = k
+        self._done_s[which] = max(self._done_s[which], t_s)
+        done = min(self._cursor.values())
+        if done > 64:  # every head is past these
+            del self._cmds[:done]
+            for w in self._cursor:
+                self._cursor[w] -= done
+        return head

@@ -34,6 +34,7 @@ from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
 from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
 from ptz_msgs.srv import SetRate
+from ptz_sim.lockstep import CycleBarrier
 
 
 class WorldNode(Node):
@@ -125,11 +126,7 @@ class WorldNode(Node):
             self, "pace_lead_s", 0.3, "Lockstep: the clock runs at most this far ahead of the newest "
             "/tracks and ptz/state stamps, s (more than the tracker's and the drivers' state periods).",
             min_value=0.02, max_value=10.0, health=h)  # fmt: skip
-        self._tracks_s = -math.inf  # scenario time of the newest /tracks (lockstep pacing)
-        self._state_s: dict[str, float] = {}  # per camera, of the newest ptz/state
-        self._plan_s = -math.inf  # scenario time of the latest /plan
-        self._barrier_n = 0  # the next planning cycle whose /plan the clock waits for
-        self._barrier_wait0: float | None = None
+        self._barrier: CycleBarrier | None = None  # lockstep: built once the scenario is known
         self._gt_k = 0
         self._visible: dict[str, list[str]] = {}
         self._next_visible_s = 0.0
@@ -172,6 +169,8 @@ class WorldNode(Node):
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / self.clock_rate_hz, self._tick_clock, clock=steady)
             if self.lockstep:
+                self._barrier = CycleBarrier(len(sc.cameras), self.cycle_s,
+                                             self.barrier_lead_s, self.barrier_timeout_s, self.pace_lead_s)
                 self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
                 self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
         else:
@@ -188,7 +187,7 @@ class WorldNode(Node):
         if self._hold_until is not None:
             now = time.monotonic()
             # lockstep: also until the first cycle's /plan (every node is up and on the clock by then)
-            first_plan_due = self.lockstep and self._plan_s < 0.0 and \
+            first_plan_due = self._barrier is not None and self._barrier.plan_s < 0.0 and \
                 now < self._hold_until + self.barrier_timeout_s
             unmatched = now < self._hold_until + 30.0 and any(
                 pub.get_subscription_count() < self.start_subscribers for pub in self.gps_pubs.values())
@@ -198,49 +197,25 @@ class WorldNode(Node):
             self._hold_until = None
             self._wall0 = time.monotonic()  # scenario time starts now
         t = self._sim_t_s()
-        if self.lockstep:
-            t = self._barrier(t)
+        if self._barrier is not None:
+            now = time.monotonic()
+            held, timed_out = self._barrier.limit(t, now)
+            for cycle_t in timed_out:
+                self.health.reject("barrier_timeout", f"no /plan for t = {cycle_t:.1f} s; clock goes on")
+            if held < t:
+                self._sim_at_wall0, self._wall0 = held, now  # time resumes from there, no jump
+                t = held
         self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s + t)))
         self._step(t)
 
     def _on_plan(self, msg: NetworkPlan) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 - self._t0_ros_s
-        self._plan_s = max(self._plan_s, t)
+        self._barrier.on_plan(self._msg_t(msg.header.stamp))
 
     def _on_tracks(self, msg: TrackArray) -> None:
-        self._tracks_s = max(self._tracks_s, self._msg_t(msg.header.stamp))
+        self._barrier.on_tracks(self._msg_t(msg.header.stamp))
 
     def _msg_t(self, stamp) -> float:
         return stamp.sec + stamp.nanosec * 1e-9 - self._t0_ros_s
-
-    def _barrier(self, t: float) -> float:
-        """Hold the sim time at the pending cycle (+ lead) until its /plan is in (or the timeout), and
-        within pace_lead_s of the tracker's and the drivers' newest outputs."""
-        pace = [self._tracks_s, *self._state_s.values()]
-        if len(self._state_s) == len(self.world.scenario.cameras) and all(math.isfinite(v) for v in pace):
-            limit = min(pace) + self.pace_lead_s
-            if t > limit:
-                self._sim_at_wall0, self._wall0 = limit, time.monotonic()
-                t = limit
-        while True:
-            cycle_t = self._barrier_n * self.cycle_s
-            if self._plan_s >= cycle_t - 1e-6:
-                self._barrier_n += 1
-                self._barrier_wait0 = None
-                continue
-            limit = cycle_t + self.barrier_lead_s
-            if t <= limit:
-                return t
-            now = time.monotonic()
-            if self._barrier_wait0 is None:
-                self._barrier_wait0 = now
-            if now - self._barrier_wait0 > self.barrier_timeout_s:
-                self.health.reject("barrier_timeout", f"no /plan for t = {cycle_t:.1f} s; clock goes on")
-                self._barrier_n += 1
-                self._barrier_wait0 = None
-                continue
-            self._sim_at_wall0, self._wall0 = limit, now  # time resumes from the limit, no jump
-            return limit
 
     def _tick_ros(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -270,9 +245,8 @@ class WorldNode(Node):
             self.health.reject("bad_ptz_state", f"{camera_id}: {vals}")
             return
         self.camera_settings[camera_id] = vals
-        if self.lockstep and self._t0_ros_s is not None:
-            t = self._msg_t(msg.header.stamp)
-            self._state_s[camera_id] = max(self._state_s.get(camera_id, -math.inf), t)
+        if self._barrier is not None:
+            self._barrier.on_state(camera_id, self._msg_t(msg.header.stamp))
 
     def _step(self, t_s: float) -> None:
         self._last_t_s = t_s
