@@ -27,11 +27,12 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ptz_common import params
-from ptz_common.conversions import ptz_setting_msg, s_to_stamp
+from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_control import api
 from ptz_control.context import Occluders
+from ptz_control.lockstep import LockstepCycle
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
 from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
@@ -231,10 +232,7 @@ class PlannerNode(Node):
         self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
         self.lockstep = p("cycle_on_tracks", False, "Plan once per TrackArray stamped on the cycle grid, "
                           "with the camera states stamped then (lockstep; no cycle timer).")
-        self._cycle_ns = round(cfg.dt_s * 1e9)
-        self._state_hist: dict[str, dict[int, CameraState]] = {}
-        self._pending: tuple[int, TrackArray, float] | None = None
-        self._last_cycle_ns = -1
+        self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
         self.plan_pub = self.create_publisher(NetworkPlan, "/plan", 10)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
         if self.lockstep:
@@ -263,48 +261,24 @@ class PlannerNode(Node):
         cs = CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal)
         self.states[cid] = (self._now_s(), cs)
         if self.lockstep:
-            hist = self._state_hist.setdefault(cid, {})
-            hist[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = cs
-            if len(hist) > 400:
-                for k in sorted(hist)[:200]:
-                    del hist[k]
+            self._lockstep.add_state(cid, stamp_to_ns(msg.header.stamp), cs)
             self._try_cycle()
 
     def _on_tracks(self, msg: TrackArray) -> None:
         self.tracks = msg
         self.tracks_rx_s = self._now_s()
         if self.lockstep:
-            t_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            if t_ns % self._cycle_ns == 0 and t_ns > self._last_cycle_ns:
-                self._pending = (t_ns, msg, time.monotonic())
-                self._try_cycle()
+            self._lockstep.offer_tracks(stamp_to_ns(msg.header.stamp), msg, time.monotonic())
+            self._try_cycle()
 
     def _try_cycle(self) -> None:
         """Lockstep: plan the pending cycle once every reporting camera's state stamped T is in."""
-        if self._pending is None:
+        cycle = self._lockstep.take(list(self.cameras), time.monotonic(), round(self.state_timeout_s * 1e9))
+        if cycle is None:
             return
-        t_ns, tracks, since = self._pending
-        timeout_ns = round(self.state_timeout_s * 1e9)
-        ready = all(self._state_hist.get(c) and max(self._state_hist[c]) >= t_ns for c in self.cameras)
-        if not ready and time.monotonic() - since < LOCKSTEP_STATE_WAIT_S:
-            return  # every camera's state of cycle T, or LOCKSTEP_STATE_WAIT_S (wall) of waiting
-        cams = [c for c in self.cameras if self._state_hist.get(c)
-                and max(self._state_hist[c]) >= t_ns - timeout_ns]
-        if not ready:
-            self.health.count("cycle_states_missing")
-        states = {}
-        for c in cams:
-            hist = self._state_hist[c]
-            if t_ns in hist:
-                states[c] = hist[t_ns]
-            else:
-                older = [k for k in hist if k <= t_ns]
-                if not older:
-                    continue
-                self.health.count("state_not_on_cycle")
-                states[c] = hist[max(older)]
-        self._pending = None
-        self._last_cycle_ns = t_ns
+        t_ns, tracks, states, counts = cycle
+        for name in counts:
+            self.health.count(name)
         self._plan(t_ns * 1e-9, tracks, states)
 
     # ------------------------------------------------------------------ cycle
