@@ -409,7 +409,9 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                                           stage=1,
                                           params={**common, "scenario": args.scenario, "seed": args.seed,
                                                   "camera_id": cam,
-                                                  **({"scenario_start_s": t0} if lockstep else {})}),
+                                                  **({"scenario_start_s": t0} if lockstep else {}),
+                                                  **({"plan_cycle_s": cycle_s} if lockstep and with_planner
+                                                     else {})}),
                                  "camera_driver.yaml", args, overrides))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
                                   params={**common, "scenario": args.scenario, "seed": args.seed}),

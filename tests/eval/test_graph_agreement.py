@@ -21,7 +21,7 @@ import pytest
 
 from ptz_core.scenario import load_scenario
 from ptz_eval import metrics
-from ptz_eval.bag import read_bag, shift_times
+from ptz_eval.bag import read_bag, read_diagnostics, shift_times
 from ptz_eval.runner import RunConfig, run_inprocess
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,6 +36,23 @@ DURATION_S = 40.0
 RATE = 0.5
 T0_S = 1000.0
 TAIL_S = 2.0
+# Diagnostics counters that mean an input missed its lockstep slot (the run is then not the
+# in-process run's): late tracker inputs, late driver commands, clock barrier / start timeouts, a
+# planning cycle without every camera's state, grid stamps skipped or a clock that jumped.
+LOCKSTEP_BREAKERS = ("late_input", "future_stamp", "late_command", "frames_skipped_clock_jump",
+                     "barrier_timeout", "start_timeout", "start_unmatched", "cycle_states_missing",
+                     "state_not_on_cycle", "grid_stamps_skipped", "clock_jumps_back", "buffer_overflows")
+
+
+def _first_difference(g, ip) -> str:
+    """Where the two runs part: the first planning cycle whose metric differs (for the failure text)."""
+    n = min(g.plan_t_s.size, ip.plan_t_s.size)
+    for k in range(n):
+        tol = 1e-6 * max(1.0, abs(ip.plan_metric[k]))
+        if abs(g.plan_t_s[k] - ip.plan_t_s[k]) > 1e-6 or abs(g.plan_metric[k] - ip.plan_metric[k]) > tol:
+            return (f"first differing plan: #{k} graph t={g.plan_t_s[k]:.3f} m={g.plan_metric[k]:.6f}, "
+                    f"in-process t={ip.plan_t_s[k]:.3f} m={ip.plan_metric[k]:.6f}")
+    return f"plans agree over {n} cycles (graph {g.plan_t_s.size}, in-process {ip.plan_t_s.size})"
 
 
 @pytest.mark.ros
@@ -57,6 +74,9 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     sc = load_scenario("exercise")
     g = read_bag(bag, sc.camera_ids, meta={"max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras]})
     assert g.gt_t_s.size and g.trk_t_s.size and g.plan_t_s.size, "bag lacks ground truth, tracks or plans"
+    diag = read_diagnostics(bag)
+    broken = {f"{node} {key}": v for node, vals in diag.items() for key, v in vals.items()
+              if key.split(".")[-1] in LOCKSTEP_BREAKERS and v not in ("0", "0.0")}
     w0 = time.perf_counter()
     ip = run_inprocess("exercise", "selective", 0, RunConfig(duration_s=DURATION_S))
     ip_wall = time.perf_counter() - w0
@@ -68,5 +88,8 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     print(f"graph: metric {rg['metric_mean']:.4f} MOTA {rg['mota']:.4f} wall {graph_wall:.1f} s; "
           f"in-process: metric {ri['metric_mean']:.4f} MOTA {ri['mota']:.4f} wall {ip_wall:.1f} s; "
           f"speed ratio {graph_wall / ip_wall:.1f}")
-    assert rg["metric_mean"] == pytest.approx(ri["metric_mean"], rel=0.02)
-    assert abs(rg["mota"] - ri["mota"]) <= 0.01
+    print(_first_difference(g, ip))
+    # lockstep promises every input in its slot; when one missed it, say which before comparing
+    assert not broken, f"inputs missed their lockstep slots: {broken}; {_first_difference(g, ip)}"
+    assert rg["metric_mean"] == pytest.approx(ri["metric_mean"], rel=0.02), _first_difference(g, ip)
+    assert abs(rg["mota"] - ri["mota"]) <= 0.01, _first_difference(g, ip)

@@ -4,7 +4,14 @@ import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
-from ptz_sim.driver_core import MODE_DWELLING, MODE_IDLE, MODE_TRANSITIONING, PtzAxes, StampedCommands
+from ptz_sim.driver_core import (
+    MODE_DWELLING,
+    MODE_IDLE,
+    MODE_TRANSITIONING,
+    PlanGate,
+    PtzAxes,
+    StampedCommands,
+)
 
 
 @pytest.fixture
@@ -89,3 +96,28 @@ def test_stamped_commands_take_effect_at_their_stamp_whatever_the_arrival_order(
     assert np.allclose(q.heads["b"].goal_ptz, [0.3, -0.1, 2.0])
     q.advance("a", 2.1)
     assert np.allclose(q.heads["a"].goal_ptz, [0.3, -0.1, 2.0])
+
+
+def test_plan_gate_holds_computation_at_a_cycle_until_its_plan():
+    g = PlanGate(t0_s=100.0, cycle_s=1.0, wait_s=5.0)
+    # the state stamped on the cycle itself is allowed before the cycle's /plan (the planner needs it)
+    assert g.limit(100.0, wall_s=0.0) == (100.0, [])
+    assert g.limit(100.4, wall_s=0.1) == (100.0, [])  # nothing after cycle 100 before its /plan
+    g.on_plan(100.0)
+    assert g.limit(100.4, wall_s=0.2) == (100.4, [])
+    assert g.limit(101.3, wall_s=0.3) == (101.0, [])  # held at the next cycle
+    g.on_plan(101.0)
+    assert g.limit(101.3, wall_s=0.4) == (101.3, [])
+
+
+def test_plan_gate_opens_after_the_wait_and_reports_the_cycle():
+    g = PlanGate(t0_s=0.0, cycle_s=1.0, wait_s=2.0)
+    g.on_plan(0.0)
+    assert g.limit(1.5, wall_s=10.0) == (1.0, [])
+    assert g.limit(1.5, wall_s=11.9) == (1.0, [])
+    allowed, timed_out = g.limit(1.5, wall_s=12.1)
+    assert timed_out == [1.0] and allowed == 1.5
+    g.on_plan(5.0)  # a plan further on opens every cycle up to it
+    assert g.limit(5.7, wall_s=13.0) == (5.7, [])
+    with pytest.raises(ValueError):
+        PlanGate(0.0, 0.0, 1.0)

@@ -124,3 +124,23 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
     if policy and "reported_policy" not in b.meta:
         b.meta["reported_policy"] = policy
     return b.finish()
+
+
+def read_diagnostics(path: str | Path) -> dict[str, dict[str, str]]:
+    """The last value of every /diagnostics key per status name (node) in a bag.
+
+    Every node of the graph reports its counters (``count.*``, ``rejected.*`` and its own values)
+    there, so a recorded run can be checked afterwards for late inputs, timeouts or drops.
+    """
+    from rosbags.highlevel import AnyReader
+
+    store = ptz_typestore()
+    out: dict[str, dict[str, str]] = {}
+    with AnyReader([Path(path)], default_typestore=store) as reader:
+        conns = [c for c in reader.connections if c.msgtype == "diagnostic_msgs/msg/DiagnosticArray"]
+        for conn, _ts, raw in reader.messages(connections=conns):
+            for status in store.deserialize_cdr(raw, conn.msgtype).status:
+                vals = out.setdefault(status.name, {})
+                for kv in status.values:
+                    vals[kv.key] = kv.value
+    return out

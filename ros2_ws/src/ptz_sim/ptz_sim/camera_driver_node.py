@@ -23,6 +23,7 @@ have changed is applied late and counted as ``late_command``).
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from rclpy.node import Node
@@ -35,8 +36,8 @@ from ptz_common.node_main import run_node
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
-from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, PtzCommand, PtzState
-from ptz_sim.driver_core import MODE_FAULT, PtzAxes, StampedCommands
+from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, NetworkPlan, PtzCommand, PtzState
+from ptz_sim.driver_core import MODE_FAULT, PlanGate, PtzAxes, StampedCommands
 
 MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
 
@@ -120,6 +121,15 @@ class CameraDriverNode(Node):
             self, "frame_delay_s", 0.1,
             "Lockstep: simulate an exposure this long (clock s) after its time, once the commands of "
             "its planning cycle are in.", min_value=0.0, max_value=5.0, health=h)  # fmt: skip
+        self.plan_cycle_s = params.declare(
+            self, "plan_cycle_s", 0.0,
+            "Lockstep with a planner: its cycle period, s; nothing stamped after a cycle is computed "
+            "before that cycle's /plan is in, so every command of the cycle acts at its stamp "
+            "(ptz_sim.driver_core.PlanGate). 0 = do not wait for /plan.", min_value=0.0,
+            max_value=10.0, health=h)  # fmt: skip
+        self.plan_wait_s = params.declare(
+            self, "plan_wait_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s (then "
+            "counted plan_wait_timeout).", min_value=0.1, max_value=600.0, health=h)  # fmt: skip
         self.image_scale = params.declare(
             self,
             "image_scale",
@@ -168,7 +178,7 @@ class CameraDriverNode(Node):
         self.joint_pub = self.create_publisher(JointState, prefix + "joint_states", 10)
         self.info_pub = self.create_publisher(CameraInfo, prefix + "camera_info", 10)
         self.det_pub = self.create_publisher(DetectionArray, prefix + "detections", 10)
-        self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
+        self._cmd_sub = self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
         self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
         self.lockstep = self.scenario_start_s > 0
         if self.lockstep:
@@ -179,6 +189,10 @@ class CameraDriverNode(Node):
             self._stamped = StampedCommands({"state": self.axes, "frame": frame_axes})
             self._next_state_j: int | None = None
             self._next_frame_k: int | None = None
+            self._gate: PlanGate | None = None
+            if self.plan_cycle_s > 0:
+                self._gate = PlanGate(self.scenario_start_s, self.plan_cycle_s, self.plan_wait_s)
+                self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
             # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
             # state stamped on it
             from rclpy.clock import Clock, ClockType
@@ -261,21 +275,32 @@ class CameraDriverNode(Node):
         h.count("commands_accepted")
 
     # ------------------------------------------------------------------ lockstep
+    def _on_plan(self, msg: NetworkPlan) -> None:
+        """A cycle's /plan: its commands were published before it, so take any still queued first."""
+        for _ in range(100):
+            try:
+                with self._cmd_sub.handle:
+                    taken = self._cmd_sub.handle.take_message(self._cmd_sub.msg_type, False)
+            except Exception as exc:  # noqa: BLE001 - e.g. being destroyed; the executor takes it
+                self.health.reject("take_failed", repr(exc))
+                break
+            if taken is None:
+                break
+            self._on_command(taken[0])
+        if self._gate is not None:
+            self._gate.on_plan(stamp_to_s(msg.header.stamp))
+
     def _lockstep_tick(self) -> None:
         now = self._now_s()
         if now <= 0.0:
             return
+        if self._gate is not None:
+            now, timed_out = self._gate.limit(now, time.monotonic())
+            for cycle_t in timed_out:
+                self.health.reject("plan_wait_timeout", f"no /plan for {cycle_t:.2f} s; going on")
         t0 = self.scenario_start_s
-        j_now = math.floor((now - t0) * self.state_rate_hz + 1e-6)
-        if self._next_state_j is None:
-            self._next_state_j = max(0, j_now)
-        if j_now - self._next_state_j > 100:
-            self._next_state_j = j_now  # the clock jumped: no burst of old states
-        while self._next_state_j <= j_now:
-            t_s = t0 + self._next_state_j / self.state_rate_hz
-            self._stamped.advance("state", t_s)
-            self._publish_state(t_s)
-            self._next_state_j += 1
+        # frames first: a state stamped S is published after every frame exposed at or before
+        # S - frame_delay_s, so the world's pacing on states also paces on frames
         k_now = math.floor((now - self.frame_delay_s - t0) * self.frame_rate_hz + 1e-6)
         if self._next_frame_k is None:
             self._next_frame_k = max(1, k_now)  # frames from scenario t > 0 (a restart: from now)
@@ -294,6 +319,16 @@ class CameraDriverNode(Node):
             ids, pos, _vel, heights = self.scenario.target_states_with_heights(t_k - t0)
             self._simulate_and_publish(t_k, pan, tilt, zoom, ids, pos, heights,
                                        frame_rng(self.seed, self.camera_id, k))
+        j_now = math.floor((now - t0) * self.state_rate_hz + 1e-6)
+        if self._next_state_j is None:
+            self._next_state_j = max(0, j_now)
+        if j_now - self._next_state_j > 100:
+            self._next_state_j = j_now  # the clock jumped: no burst of old states
+        while self._next_state_j <= j_now:
+            t_s = t0 + self._next_state_j / self.state_rate_hz
+            self._stamped.advance("state", t_s)
+            self._publish_state(t_s)
+            self._next_state_j += 1
 
     # ------------------------------------------------------------------ outputs
     def _publish_state(self, t_s: float | None = None) -> None:

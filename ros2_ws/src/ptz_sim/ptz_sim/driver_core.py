@@ -169,3 +169,46 @@ class StampedCommands:
             for w in self._cursor:
                 self._cursor[w] -= done
         return head
+
+
+class PlanGate:
+    """How far a lockstep driver may compute: up to the first planning cycle whose /plan is not in.
+
+    The planner stamps its commands and its /plan with the cycle time T = t0_s + n * cycle_s and
+    publishes the commands first. A driver that computes nothing stamped after T (states, exposures)
+    before it has seen a /plan stamped >= T therefore applies every command of cycle T at T, however
+    late it arrives; the state stamped T itself (which the planner needs for cycle T) is allowed.
+    After ``wait_s`` wall seconds without that /plan the gate opens (the cycle is reported timed out).
+    Times are ROS seconds.
+    """
+
+    def __init__(self, t0_s: float, cycle_s: float, wait_s: float) -> None:
+        if not cycle_s > 0:
+            raise ValueError(f"cycle_s must be > 0, got {cycle_s}")
+        self.t0_s, self.cycle_s, self.wait_s = float(t0_s), float(cycle_s), float(wait_s)
+        self.plan_s = -math.inf  # newest /plan stamp
+        self._n = 0  # the next cycle whose /plan the gate waits for
+        self._wait0: float | None = None
+
+    def on_plan(self, t_s: float) -> None:
+        self.plan_s = max(self.plan_s, float(t_s))
+
+    def limit(self, now_s: float, wall_s: float) -> tuple[float, list[float]]:
+        """(the latest stamp that may be computed now, <= now_s; the cycles that timed out)."""
+        timed_out: list[float] = []
+        while True:
+            cycle_t = self.t0_s + self._n * self.cycle_s
+            if self.plan_s >= cycle_t - 1e-6:
+                self._n += 1
+                self._wait0 = None
+                continue
+            if now_s <= cycle_t:
+                return now_s, timed_out
+            if self._wait0 is None:
+                self._wait0 = wall_s
+            if wall_s - self._wait0 > self.wait_s:
+                timed_out.append(cycle_t)
+                self._n += 1
+                self._wait0 = None
+                continue
+            return cycle_t, timed_out

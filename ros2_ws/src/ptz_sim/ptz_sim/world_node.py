@@ -123,9 +123,16 @@ class WorldNode(Node):
             self, "barrier_timeout_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s.",
             min_value=0.1, max_value=600.0, health=h)  # fmt: skip
         self.pace_lead_s = params.declare(
-            self, "pace_lead_s", 0.3, "Lockstep: the clock runs at most this far ahead of the newest "
-            "/tracks and ptz/state stamps, s (more than the tracker's and the drivers' state periods).",
+            self, "pace_lead_s", 0.15, "Lockstep: the clock runs at most this far ahead of the newest "
+            "/tracks and ptz/state stamps, s. More than the tracker's and the drivers' state periods, and "
+            "at most the tracker's input_delay_s (0.3) - the drivers' frame_delay_s (0.1) - a margin, so "
+            "that every frame is out before the tracker applies its stamp.",
             min_value=0.02, max_value=10.0, health=h)  # fmt: skip
+        self.start_timeout_s = params.declare(
+            self, "start_timeout_s", 120.0, "Lockstep: longest start hold waiting for the first /plan "
+            "(every node up and on the clock), wall s; the clock then starts anyway (counted "
+            "start_timeout: the run is no longer deterministic).", min_value=1.0, max_value=3600.0,
+            health=h)  # fmt: skip
         self._barrier: CycleBarrier | None = None  # lockstep: built once the scenario is known
         self._gt_k = 0
         self._visible: dict[str, list[str]] = {}
@@ -187,13 +194,20 @@ class WorldNode(Node):
         if self._hold_until is not None:
             now = time.monotonic()
             # lockstep: also until the first cycle's /plan (every node is up and on the clock by then)
-            first_plan_due = self._barrier is not None and self._barrier.plan_s < 0.0 and \
-                now < self._hold_until + self.barrier_timeout_s
-            unmatched = now < self._hold_until + 30.0 and any(
-                pub.get_subscription_count() < self.start_subscribers for pub in self.gps_pubs.values())
+            no_plan = self._barrier is not None and self._barrier.plan_s < 0.0
+            first_plan_due = no_plan and now < self._hold_until + self.start_timeout_s
+            missing = any(pub.get_subscription_count() < self.start_subscribers
+                          for pub in self.gps_pubs.values())
+            unmatched = missing and now < self._hold_until + 30.0
             if now < self._hold_until or first_plan_due or unmatched:
                 self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s)))
                 return
+            held_s = now - self._hold_until + self.start_hold_s
+            if no_plan:
+                self.health.reject("start_timeout", f"no /plan after {held_s:.1f} s; the clock starts anyway")
+            if missing:
+                self.health.reject("start_unmatched", "GPS fixes lack subscribers after 30 s; starting")
+            self.get_logger().info(f"scenario time starts (start hold {held_s:.1f} s)")
             self._hold_until = None
             self._wall0 = time.monotonic()  # scenario time starts now
         t = self._sim_t_s()
