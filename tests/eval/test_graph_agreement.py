@@ -41,7 +41,8 @@ TAIL_S = 2.0
 # planning cycle without every camera's state, grid stamps skipped or a clock that jumped.
 LOCKSTEP_BREAKERS = ("late_input", "future_stamp", "late_command", "frames_skipped_clock_jump",
                      "barrier_timeout", "start_timeout", "start_unmatched", "cycle_states_missing",
-                     "state_not_on_cycle", "grid_stamps_skipped", "clock_jumps_back", "buffer_overflows")
+                     "state_not_on_cycle", "grid_stamps_skipped", "clock_jumps_back", "buffer_overflows",
+                     "plan_wait_timeout", "dropped")
 
 
 def _first_difference(g, ip) -> str:
@@ -52,7 +53,10 @@ def _first_difference(g, ip) -> str:
         if abs(g.plan_t_s[k] - ip.plan_t_s[k]) > 1e-6 or abs(g.plan_metric[k] - ip.plan_metric[k]) > tol:
             return (f"first differing plan: #{k} graph t={g.plan_t_s[k]:.3f} m={g.plan_metric[k]:.6f}, "
                     f"in-process t={ip.plan_t_s[k]:.3f} m={ip.plan_metric[k]:.6f}")
-    return f"plans agree over {n} cycles (graph {g.plan_t_s.size}, in-process {ip.plan_t_s.size})"
+    sizes = ", ".join(f"{k} {getattr(g, k).size}/{getattr(ip, k).size}"
+                      for k in ("gt_t_s", "trk_t_s", "cs_t_s", "fr_t_s"))
+    return (f"plans agree over {n} cycles (graph {g.plan_t_s.size}, in-process {ip.plan_t_s.size}); "
+            f"rows graph/in-process: {sizes}")
 
 
 @pytest.mark.ros
