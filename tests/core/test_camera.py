@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from ptz_core.camera import PtzCamera, rotation_from_rpy
+from ptz_core.camera import PtzCamera, project_in_frustum_many, rotation_from_rpy
 
 
 def random_camera(rng: np.random.Generator, distortion: bool = True) -> PtzCamera:
@@ -204,3 +204,20 @@ def test_R_cam_map_equals_composition_of_mount_pan_tilt_and_optical_axes():
     pan, tilt = rng.uniform(-3, 3, 6), rng.uniform(-1.5, 1.5, 6)
     expected = np.swapaxes(cam.R_map_mount @ cam.R_mount_head(pan, tilt) @ R_HEAD_OPTICAL, -1, -2)
     np.testing.assert_allclose(cam.R_cam_map(pan, tilt), expected, atol=1e-12)
+
+
+def test_many_cameras_at_once_equal_each_camera_alone_bit_for_bit():
+    rng = np.random.default_rng(7)
+    cams = [random_camera(rng, distortion=k % 2 == 0) for k in range(5)]
+    settings = [(float(rng.uniform(-1, 1)), float(rng.uniform(-0.6, 0.2)), float(rng.uniform(1, 8)))
+                for _ in cams]
+    pts = np.concatenate([points_in_view(cams[0], *settings[0][:2], rng, 40),
+                          rng.uniform(-60, 60, size=(40, 3))])  # some in view, some behind / outside
+    u, v, Z, inside = project_in_frustum_many(cams, settings, pts)
+    assert u.shape == v.shape == Z.shape == inside.shape == (5, 80)
+    for k, (cam, (pan, tilt, zoom)) in enumerate(zip(cams, settings, strict=True)):
+        uv1, z1, in1 = cam.project_in_frustum(pts, pan, tilt, zoom)
+        assert np.array_equal(u[k], uv1[:, 0], equal_nan=True)
+        assert np.array_equal(v[k], uv1[:, 1], equal_nan=True)
+        assert np.array_equal(Z[k], z1) and np.array_equal(inside[k], in1)
+    assert inside.any() and not inside.all()

@@ -18,13 +18,18 @@ Per frame and target (Ilie & Welch 2012 sections 3.1.2 and 6.1.1; Ilie, Welch & 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from ptz_core import occlusion, surrogate
-from ptz_core.camera import MIN_DEPTH_M, FloatArray, PtzCamera
+from ptz_core.camera import (
+    FloatArray,
+    PtzCamera,
+    camera_origins,
+    project_in_frustum_many,
+    rotation_cached,
+)
 
 PERSON_WIDTH_M = 0.5  # shoulder width used for the apparent width of a detection
 
@@ -100,7 +105,8 @@ def noise_covariance_px2(
     D = np.maximum(np.sqrt(np.add.reduce(ray * ray, axis=-1)), 1e-9)  # np.linalg.norm's own formula
     # alpha: between the ray and a person's (vertical) surface normal facing the camera
     cos_alpha = np.hypot(ray[:, 0], ray[:, 1]) / D
-    axis = _rotation(cam, pan, tilt)[2] if _scalar_setting(pan, tilt) else cam.optical_axis_map(pan, tilt)
+    scalar = _scalar_setting(pan, tilt)
+    axis = rotation_cached(cam, pan, tilt)[2] if scalar else cam.optical_axis_map(pan, tilt)
     cos_theta = np.minimum(np.maximum(ray @ axis / D, 0.0), 1.0)  # off-axis angle, clipped to [0, 1]
     r_uu = model.base_noise_px**2 + model.distance_noise_px2_per_m2 * D**2 * cos_alpha
     r_vv = r_uu.copy()
@@ -449,39 +455,6 @@ def _scalar_setting(pan: object, tilt: object) -> bool:
     return isinstance(pan, float | int | np.floating) and isinstance(tilt, float | int | np.floating)
 
 
-def _rotation(cam: PtzCamera, pan: float, tilt: float) -> FloatArray:
-    """cam.R_cam_map(pan, tilt) (3, 3), reused while the setting is unchanged (static or dwelling heads).
-
-    The cache lives on the camera object and is keyed by the exact setting and mount matrix; callers
-    must not modify the returned array.
-    """
-    cached = cam.__dict__.get("_measurement_rotation")
-    key = (float(pan), float(tilt), id(cam.R_map_mount))
-    if cached is not None and cached[0] == key:
-        return cached[1]
-    R = cam.R_cam_map(pan, tilt)
-    cam.__dict__["_measurement_rotation"] = (key, R)
-    return R
-
-
-_CONSTANTS_CACHE: dict[tuple[int, ...], tuple[list[PtzCamera], tuple[FloatArray, ...]]] = {}
-
-
-def _camera_constants(cams: list[PtzCamera]) -> tuple[FloatArray, ...]:
-    """(origins (C, 3), cx, cy, pixel_aspect, width_px, height_px (C, 1) each) of a camera list, kept
-    for the list's cameras (a few lists per run: the cameras exposing together)."""
-    key = tuple(id(c) for c in cams)
-    hit = _CONSTANTS_CACHE.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], cams, strict=True)):
-        return hit[1]
-    col = np.array([[c.cx, c.cy, c.pixel_aspect, float(c.width_px), float(c.height_px)] for c in cams]).T
-    consts = (np.array([c.position_m for c in cams]), *(col[i][:, None].copy() for i in range(5)))
-    if len(_CONSTANTS_CACHE) > 64:
-        _CONSTANTS_CACHE.clear()
-    _CONSTANTS_CACHE[key] = (list(cams), consts)
-    return consts
-
-
 def _geometry_many(
     cams: list[PtzCamera],
     settings: list[tuple[float, float, float]],
@@ -508,28 +481,8 @@ def _geometry_many(
     else:
         allp = np.concatenate([pos, pts.reshape(-1, 3)])
         s0 = M
-    origins, cx, cy, aspect, width, height = _camera_constants(cams)
-    Pc = np.stack([(allp - c.position_m) @ _rotation(c, s[0], s[1]).T for c, s in zip(cams, settings,
-                                                                                      strict=True)])
-    Z = Pc[..., 2]  # (C, N)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-    x, y = Pc[..., 0] * iz, Pc[..., 1] * iz
-    r2s: dict[int, FloatArray] = {}
-    for k, c in enumerate(cams):
-        if c.has_distortion:
-            r2s[k] = x[k] * x[k] + y[k] * y[k]
-            x[k], y[k] = c._distort(x[k], y[k])
-    # focal_px as _project_scalar computes it (math.tan) for the pixels
-    fx = np.array([(c.width_px / 2.0) / math.tan(c.max_hfov_rad / float(s[2]) / 2.0)
-                   for c, s in zip(cams, settings, strict=True)])[:, None]
-    u = fx * x + cx
-    v = fx * aspect * y + cy
-    with np.errstate(invalid="ignore"):
-        inside = (Z > MIN_DEPTH_M) & (u >= 0.0) & (u <= width) & (v >= 0.0) & (v <= height)
-        for k, r2 in r2s.items():
-            k1, k2, _, _, k3 = cams[k].distortion
-            inside[k] &= 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
+    origins = camera_origins(cams)
+    u, v, Z, inside = project_in_frustum_many(cams, settings, allp)  # (C, N) each
     out: dict[str, np.ndarray] = {"uv": np.stack([u[:, :M], v[:, :M]], axis=-1), "centre_in": inside[:, :M]}
     if heights is not None:
         du, dv = u[:, M : 2 * M] - u[:, 2 * M : 3 * M], v[:, M : 2 * M] - v[:, 2 * M : 3 * M]
