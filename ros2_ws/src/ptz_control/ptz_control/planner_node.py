@@ -32,6 +32,7 @@ from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_control import api
 from ptz_control.context import Occluders
+from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
 from ptz_control.policies import policy_names
@@ -48,15 +49,9 @@ MODE_ENUM = {
 
 
 def roi_from_track(t: Track, gps_period_steps: int, gps_sigma_m: float) -> ROIEstimate | None:
-    """Track -> ROIEstimate, or None when malformed (non-finite, non-symmetric or negative variance)."""
-    x = np.array([t.position.x, t.position.y, t.position.z, t.velocity.x, t.velocity.y, t.velocity.z])
-    P = np.asarray(t.covariance, dtype=float).reshape(6, 6)
-    if not t.id or not np.all(np.isfinite(x)) or not np.all(np.isfinite(P)):
-        return None
-    P = 0.5 * (P + P.T)
-    if np.any(np.diag(P) <= 0.0):
-        return None
-    return ROIEstimate(t.id, x, P, gps_period_steps=gps_period_steps, gps_sigma_m=gps_sigma_m)
+    """Track -> ROIEstimate (ptz_control.inputs.roi_estimate), or None when malformed."""
+    p, v = t.position, t.velocity
+    return roi_estimate(t.id, (p.x, p.y, p.z), (v.x, v.y, v.z), t.covariance, gps_period_steps, gps_sigma_m)
 
 
 def state_from_msg(msg: PtzState) -> CameraState | None:

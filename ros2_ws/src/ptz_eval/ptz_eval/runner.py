@@ -160,7 +160,8 @@ def _times(rate_hz: float, t_end: float) -> np.ndarray:
 def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunConfig | None = None,
                   progress=None) -> RunLog:
     """Run ``policy`` on a scenario in-process and return its RunLog (meta has wall/sim timing)."""
-    from ptz_control.model import CameraState, PlannerConfig, ROIEstimate
+    from ptz_control.inputs import roi_estimate
+    from ptz_control.model import CameraState, PlannerConfig
     from ptz_core.scenario import load_scenario
     from ptz_core.world import World
     from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
@@ -291,11 +292,9 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
         elif kind == "plan":
             feed_tracker(t)
             tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
-            # as the planner node's roi_from_track: the same expected GPS for every ROI
-            rois = [ROIEstimate(x.id, np.concatenate([x.position_m, x.velocity_m_s]),
-                                0.5 * (x.covariance + x.covariance.T),
-                                gps_period_steps=rc.roi_gps_period_steps, gps_sigma_m=rc.roi_gps_sigma_m)
-                    for x in tr]
+            # the planner node's conversion: the same expected GPS for every ROI
+            rois = [r for x in tr if (r := roi_estimate(x.id, x.position_m, x.velocity_m_s, x.covariance,
+                                                        rc.roi_gps_period_steps, rc.roi_gps_sigma_m))]
             states = {}
             for cam, ax in zip(cams, axes, strict=True):
                 cur = ax.setting_at(t)
