@@ -9,7 +9,7 @@
 3. Scale sweep up to 32 cameras x 64 ROIs (ptz_core.scenario.generate_scenario) with selective
    search and the time budget: cycle time and whether the budget held (cycle <= 1 s).
 
-Run: python bench/bench_planner.py [--cycles 40] [--quick]
+Run: python bench/bench_planner.py [--cycles 40] [--quick] [--lazy off|on|both] [--modes-only]
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ from ptz_control.model import PlannerConfig
 from ptz_core.scenario import generate_scenario, load_scenario
 
 
-def bench_modes(n_cycles: int) -> None:
+def bench_modes(n_cycles: int, lazy: bool = False) -> None:
     sc = load_scenario("exercise")
-    cfg = PlannerConfig(horizon_steps=20, budget_s=1e9)
+    cfg = PlannerConfig(horizon_steps=20, budget_s=1e9, lazy=lazy)
     pl = offline.scenario_planner(sc, cfg)
     recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=10.0, shadow_modes=("heuristic", "exhaustive"))
     times = {"heuristic": [], "selective": [], "exhaustive": []}
@@ -37,7 +37,10 @@ def bench_modes(n_cycles: int) -> None:
             times[m].append(res.compute_time_s)
             evals[m].append(res.plans_evaluated)
     n_rois = np.median([len({x for a in r.result.agencies for x in a.members}) for r in recs])
-    print(f"[1] exercise: 6 cameras, median {n_rois:.0f} ROIs, horizon 20, {len(recs)} cycles (t = 10..)")
+    print(
+        f"[1] exercise: 6 cameras, median {n_rois:.0f} ROIs, horizon 20, {len(recs)} cycles (t = 10..), "
+        f"lazy {'on' if lazy else 'off'}"
+    )
     for m in times:
         t = np.array(times[m])
         print(
@@ -129,9 +132,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cycles", type=int, default=40)
     ap.add_argument("--quick", action="store_true", help="fewer cycles / sizes")
+    ap.add_argument("--lazy", choices=("off", "on", "both"), default="off", help="PlannerConfig.lazy in [1]")
+    ap.add_argument("--modes-only", action="store_true", help="only [1], the cycle times of the modes")
     a = ap.parse_args()
     n = 10 if a.quick else a.cycles
-    bench_modes(n)
+    for lazy in {"off": (False,), "on": (True,), "both": (False, True)}[a.lazy]:
+        bench_modes(n, lazy)
+    if a.modes_only:
+        return
     bench_metric(200, 3 if a.quick else 10)
     sizes = [(6, 6), (12, 16), (32, 64)] if a.quick else [(6, 6), (8, 12), (16, 32), (32, 64)]
     bench_scale(sizes, 4 if a.quick else 8, 0.8)

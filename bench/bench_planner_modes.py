@@ -1,17 +1,23 @@
 """Acceptance 2 figures on `exercise` (ROS-free closed loop, ptz_control.offline): mean metric of
 active control vs static cameras over the full run, and how often selective / heuristic search
-pick the same plan as exhaustive (within 1 mm of its objective), with the mean difference otherwise.
+pick the same plan as exhaustive (within 1 mm of its objective), with the mean difference otherwise
+(Ilie & Welch 2012 section 6.1, Fig. 9-10: 94 % and 72 % of 151 tractable cycles out of 170).
 
 ROI estimates are ground truth + covariances from a per-target filter with the shared Kalman code,
-updated by the executed camera settings and GPS (see ptz_control/offline.py).
+updated by the executed camera settings and GPS (see ptz_control/offline.py).  Each cycle the
+heuristic and exhaustive modes plan from the selective loop's planner state on the same inputs.
+Lazy planning (PlannerConfig.lazy, section 4.3) on and off are run side by side; a cycle is left
+out of the agreement figures when exhaustive was intractable (more than --max-exhaustive plans in
+an agency: it fell back to selective), as the paper left out its intractable cycles.
 
-Run: python bench/bench_planner_modes.py [--cycles N] [--start S]
+Run: python bench/bench_planner_modes.py [--cycles N] [--start S] [--lazy both|on|off]
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from collections import Counter
 
 import numpy as np
 
@@ -20,54 +26,49 @@ from ptz_control.model import PlannerConfig
 from ptz_core.scenario import load_scenario
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--cycles", type=int, default=None, help="planning cycles (default: whole scenario)")
-    ap.add_argument("--start", type=float, default=0.0, help="start time, s")
-    ap.add_argument("--max-exhaustive", type=int, default=5000, help="exhaustive is 'tractable' below this")
-    a = ap.parse_args()
-    sc = load_scenario("exercise")
-    cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=a.max_exhaustive)
-    t0 = time.perf_counter()
-    static = offline.run_loop(
-        sc, offline.scenario_planner(sc, cfg, "static"), n_cycles=a.cycles, t0_s=a.start
-    )
-    active = offline.run_loop(
-        sc,
-        offline.scenario_planner(sc, cfg),
-        n_cycles=a.cycles,
-        t0_s=a.start,
-        shadow_modes=("heuristic", "exhaustive"),
-    )
+def agreement(active: list[offline.LoopRecord], max_exhaustive: int) -> None:
+    """Print the mode agreement figures of one closed loop with heuristic / exhaustive shadows."""
     n = len(active)
-    m_static = np.mean([r.result.metric for r in static])
-    m_active = np.mean([r.result.metric for r in active])
-    print(f"exercise, {n} cycles from t={a.start:.0f} s ({time.perf_counter() - t0:.0f} s to run)")
-    print(
-        f"mean metric (all cameras count, m): active selective {m_active:.4f}  static {m_static:.4f}  "
-        f"ratio {m_active / m_static:.3f}"
-    )
+    why = Counter()
+    for r in active:
+        ex = r.shadow["exhaustive"]
+        if ex.mode_used != "exhaustive":
+            why[f"exhaustive over {max_exhaustive} plans in an agency (used {ex.mode_used})"] += 1
+        elif ex.budget_fallback:
+            why["exhaustive ran out of its time budget"] += 1
     tract = [
         r
         for r in active
         if r.shadow["exhaustive"].mode_used == "exhaustive" and not r.shadow["exhaustive"].budget_fallback
     ]
-    print(f"exhaustive tractable (<= {a.max_exhaustive} plans per agency): {len(tract)} of {n} cycles")
+    print(
+        f"    cycles {n}; exhaustive tractable in {len(tract)}; "
+        f"left out {n - len(tract)}: {dict(why) or 'none'}"
+    )
+    n_dec = Counter(len(r.result.deciding) for r in tract)
+    print(
+        "    cameras re-deciding their first step per tractable cycle (Algorithm 5's C_avail.): "
+        + ", ".join(f"{k}: {v} cycles" for k, v in sorted(n_dec.items()))
+    )
     for mode, res_of in (("selective", lambda r: r.result), ("heuristic", lambda r: r.shadow["heuristic"])):
         d = np.array([res_of(r).objective - r.shadow["exhaustive"].objective for r in tract])
         same = np.abs(d) <= 1e-3
         diff = d[~same]
+        mean_d, med_d = (diff.mean(), np.median(diff)) if diff.size else (0.0, 0.0)
         rel = diff / np.array([r.shadow["exhaustive"].objective for r in tract])[~same]
+        some = np.array([len(r.result.deciding) > 0 for r in tract], dtype=bool)
         print(
-            f"{mode:9s}: same as exhaustive in {same.sum()}/{len(tract)} cycles ({100 * same.mean():.1f} %), "
-            f"mean objective difference otherwise {diff.mean() if diff.size else 0.0:.4f} m "
-            f"({100 * rel.mean() if rel.size else 0.0:.2f} % of exhaustive's)"
+            f"    {mode:9s}: same as exhaustive in {same.sum()}/{len(tract)} cycles "
+            f"({100 * same.mean():.1f} %), mean objective difference otherwise "
+            f"{mean_d:.4f} m (median {med_d:.4f} m, "
+            f"{100 * rel.mean() if rel.size else 0.0:.2f} % of exhaustive's); in the {some.sum()} cycles "
+            f"where some camera re-decided: {same[some].sum()}/{some.sum()}"
         )
         # the same comparison on the network metric (every camera counts for every ROI, cf. Fig. 10)
         dn = np.array([res_of(r).metric - r.shadow["exhaustive"].metric for r in tract])
         same_n = np.abs(dn) <= 1e-3
         print(
-            f"{'':9s}  network metric within 1 mm in {same_n.sum()}/{len(tract)} cycles "
+            f"    {'':9s}  network metric within 1 mm in {same_n.sum()}/{len(tract)} cycles "
             f"({100 * same_n.mean():.1f} %), mean |difference| otherwise "
             f"{np.abs(dn[~same_n]).mean() if (~same_n).any() else 0.0:.4f} m"
         )
@@ -75,7 +76,43 @@ def main() -> None:
         m: np.median([(r.result if m == "selective" else r.shadow[m]).compute_time_s for r in active])
         for m in ("heuristic", "selective", "exhaustive")
     }
-    print("median cycle time (s): " + "  ".join(f"{m} {v:.3f}" for m, v in ct.items()))
+    print("    median cycle time (s): " + "  ".join(f"{m} {v:.3f}" for m, v in ct.items()))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--cycles", type=int, default=None, help="planning cycles (default: whole scenario)")
+    ap.add_argument("--start", type=float, default=0.0, help="start time, s")
+    ap.add_argument("--max-exhaustive", type=int, default=5000, help="exhaustive is 'tractable' below this")
+    ap.add_argument("--lazy", choices=("both", "on", "off"), default="both", help="PlannerConfig.lazy")
+    a = ap.parse_args()
+    sc = load_scenario("exercise")
+    base = PlannerConfig(budget_s=1e9, max_exhaustive_plans=a.max_exhaustive)
+    t0 = time.perf_counter()
+    static = offline.run_loop(
+        sc, offline.scenario_planner(sc, base, "static"), n_cycles=a.cycles, t0_s=a.start
+    )
+    m_static = np.mean([r.result.metric for r in static])
+    print(
+        f"exercise, {len(static)} cycles from t={a.start:.0f} s; static cameras mean metric {m_static:.4f} m"
+    )
+    for lazy in {"both": (True, False), "on": (True,), "off": (False,)}[a.lazy]:
+        t1 = time.perf_counter()
+        active = offline.run_loop(
+            sc,
+            offline.scenario_planner(sc, base.with_(lazy=lazy)),
+            n_cycles=a.cycles,
+            t0_s=a.start,
+            shadow_modes=("heuristic", "exhaustive"),
+        )
+        m_active = np.mean([r.result.metric for r in active])
+        print(
+            f"lazy {'on ' if lazy else 'off'} ({time.perf_counter() - t1:.0f} s to run): mean metric "
+            f"(all cameras count, m) active selective {m_active:.4f}  static {m_static:.4f}  "
+            f"ratio {m_active / m_static:.3f}"
+        )
+        agreement(active, a.max_exhaustive)
+    print(f"({time.perf_counter() - t0:.0f} s in all)")
 
 
 if __name__ == "__main__":

@@ -54,6 +54,20 @@ class PlannerConfig:
     global_budget_fraction: float = 0.5  # share of budget_s global assignment may use
     motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
     chunk_plans: int = 512  # metric batch size (memory vs overhead)
+    # lazy across cycles, a reading of Ilie & Welch 2012 section 4.3 ("only making this decision
+    # for the first cycle in a planning step"): a camera's keep-or-transition decision, made at the
+    # first cycle of its planning step, is left in place (verbatim; only the steps after it are
+    # rebuilt by BuildPlan) in the later cycles of that step.  It is decided again at its next
+    # step's first cycle, when its capture of the agency ends at the next tick (an occlusion
+    # starts, section 4.2, or the agency leaves the step's field of view), when global assignment
+    # (Algorithm 3, availability unchanged) moves it to another agency, or when its agency's ROI
+    # membership changes (section 4.2).  Off by default: the paper's reasons ("the predicted
+    # trajectories available during subsequent cycles are less precise ... the planning process
+    # will get a chance to make a decision for each cycle when it becomes the current cycle") read
+    # as laziness within one plan (no keep-or-transition branch inside a step, which the planner
+    # always does), so every camera Algorithm 3 finds available (dwell past the minimum) is
+    # re-decided every cycle; bench/bench_planner_modes.py reports both.
+    lazy: bool = False
 
     def __post_init__(self) -> None:
         if self.search_mode not in SEARCH_MODES:
@@ -198,3 +212,6 @@ class PlanResult:
     # Metric(A, P) = sum over agencies of Metric({a}, P_a), what global assignment and local planning
     # minimise (only an agency's cameras count for it); ``metric`` counts every camera for every ROI
     objective: float = float("nan")
+    # cameras whose first planning step local planning explored this cycle (Algorithms 5-7); with
+    # PlannerConfig.lazy the others left their current step in place
+    deciding: tuple[str, ...] = ()

@@ -3,7 +3,9 @@
 Ticks are planning cycles relative to the current cycle (model.py).  A camera is *available*
 (section 4.2) when its next tick starts a transition or an occlusion of its agency, when its dwell
 has lasted the minimum (uninterruptible) duration, or when it has no plan; a camera mid-transition
-or inside its minimum dwell keeps its current step.
+or inside its minimum dwell keeps its current step.  With PlannerConfig.lazy (section 4.3) local
+planning re-decides only the available cameras at the first cycle of a planning step
+(``decision_due``).
 """
 
 from __future__ import annotations
@@ -80,6 +82,37 @@ def is_available(
         if not vis[1]:
             return True  # next tick starts an occlusion
     return step.purpose == PURPOSE_PARK
+
+
+def decision_due(
+    ctx: PlanningContext,
+    cam: int,
+    state: CameraState | None,
+    previous: CameraPlan | None,
+    agency_rois: tuple[int, ...] | None,
+) -> bool:
+    """Lazy planning (section 4.3): is the keep-or-transition decision due this cycle?
+
+    Only at the first cycle of a planning step: no plan yet, the current step ends at the next tick
+    (the next step starts), the camera is parked (no agency's step in force), or its capture of the
+    agency ends at the next tick: an occlusion starts (FindAvailableAgents' "start of ... an
+    occlusion", section 4.2) or, with the updated predictions, the agency's points leave the
+    step's field of view (the coverage that set the step's end, WidestFoVCaptureTime, is over).
+    Otherwise the decision made at the step's first cycle is left in place.
+    """
+    if state is not None and state.transitioning:
+        return False
+    step = current_step(previous)
+    if step is None or step.transition_start >= 1 or step.dwell_end <= 1:
+        return True
+    if step.purpose == PURPOSE_PARK:
+        return True
+    if not agency_rois or step.dwell_start > 1:
+        return False
+    if not ctx.agency_visible(cam, agency_rois)[1]:
+        return True
+    pts = ctx.enclose_points[list(agency_rois), 1].reshape(-1, 3)  # the agency at the next tick
+    return not bool(ctx.cameras[cam].in_frustum(pts, step.pan_rad, step.tilt_rad, step.zoom).all())
 
 
 def prolong_capture(ctx: PlanningContext, cam: int, step: Step, roi_idx: tuple[int, ...], stop: int) -> Step:

@@ -18,6 +18,7 @@ import numpy as np
 from ptz_control import metric
 from ptz_control.agencies import AgencyClustering
 from ptz_control.assignment import (
+    build_plan,
     greedy_assignment,
     network_and_agencies_metrics,
     network_metric,
@@ -37,7 +38,7 @@ from ptz_control.model import (
     ROIEstimate,
     Step,
 )
-from ptz_control.plans import SETTING_TOL, current_step, hold_plan, is_available
+from ptz_control.plans import SETTING_TOL, current_step, decision_due, hold_plan, is_available
 from ptz_control.tasks import ENTRY_ZONE_PREFIX
 from ptz_core.camera import PtzCamera
 
@@ -217,6 +218,7 @@ class IlieWelchPolicy(Policy):
         self.clustering = AgencyClustering(cfg.cluster_diameter_m, cfg.cluster_hysteresis)
         self.plans: dict[str, CameraPlan] = {}
         self.assignment: dict[str, str | None] = {}
+        self.members: dict[str, frozenset[str]] = {}  # last cycle's agency memberships (lazy planning)
         self.last_t_s: float | None = None
         self.cycle = 0
         self.tail_s = 0.0  # time of the last cycle's final evaluation, reserved out of the budget
@@ -306,6 +308,34 @@ class IlieWelchPolicy(Policy):
                 )
                 for c in ids
             }
+        # lazy planning (section 4.3): local planning re-decides only the cameras whose decision is due
+        deciding = self._deciding(ctx, problem, agencies, agency_rois, assignment, available)
+        for c in ids:
+            step = cur_steps[c]
+            a = assignment[c]
+            if not cfg.lazy or a is None or deciding[c] or step is None:
+                continue
+            # leave the current step in place (verbatim, as decided at its first cycle); BuildPlan after it
+            kept = Step(
+                step.transition_start,
+                step.dwell_start,
+                step.dwell_end,
+                step.pan_rad,
+                step.tilt_rad,
+                step.zoom,
+                a,
+                step.purpose,
+            )
+            base_plans[c] = build_plan(
+                ctx,
+                ctx.cam_index[c],
+                agency_rois[a],
+                a,
+                0,
+                from_settings[c],
+                first_steps=(kept,),
+                purpose=purposes[a],
+            )
         # Algorithms 5-7 per agency
         final = dict(base_plans)
         mode_used = cfg.search_mode
@@ -317,7 +347,7 @@ class IlieWelchPolicy(Policy):
         ]
         jobs = [j for j in jobs if j.cams]
         for res in plan_agencies(
-            ctx, jobs, base_plans, from_settings, available, cfg.search_mode, deadline
+            ctx, jobs, base_plans, from_settings, deciding, cfg.search_mode, deadline
         ).values():
             final.update(res.plans)
             n_eval += res.plans_evaluated
@@ -351,6 +381,7 @@ class IlieWelchPolicy(Policy):
                 final[c] = CameraPlan(c, None, final[c].steps)
         self.plans = final
         self.assignment = assignment
+        self.members = {a: frozenset(m) for a, m in agencies.items()}
         self.cycle += 1
         self.tail_s = time.perf_counter() - t_tail
         return PlanResult(
@@ -368,7 +399,38 @@ class IlieWelchPolicy(Policy):
             commands=self._commands(final),
             agency_metrics=agency_metrics,
             objective=objective,
+            deciding=tuple(c for c in ids if assignment[c] is not None and deciding[c]),
         )
+
+    def _deciding(
+        self,
+        ctx: PlanningContext,
+        problem: PlanningProblem,
+        agencies: dict[str, list[str]],
+        agency_rois: dict[str, tuple[int, ...]],
+        assignment: dict[str, str | None],
+        available: dict[str, bool],
+    ) -> dict[str, bool]:
+        """Cameras whose first planning step local planning explores this cycle (Algorithm 5's
+        C_avail.).  Without ``lazy``: every available camera (Algorithm 3's availability).  With
+        ``lazy`` (section 4.3): an available camera only when its decision is due (decision_due: its
+        step's first cycle or an occlusion starting), when global assignment moved it to another
+        agency, or when its agency's ROI membership changed (section 4.2: its cameras re-evaluate)."""
+        if not self.config.lazy:
+            return dict(available)
+        out = {}
+        for c in ctx.camera_ids:
+            a = assignment[c]
+            if not available[c] or a is None:
+                out[c] = available[c]
+                continue
+            moved = self.assignment.get(c) != a
+            changed = self.members.get(a) != frozenset(agencies[a])
+            due = decision_due(
+                ctx, ctx.cam_index[c], problem.camera_states.get(c), self.plans.get(c), agency_rois[a]
+            )
+            out[c] = moved or changed or due
+        return out
 
 
 POLICIES = {"ilie_welch": IlieWelchPolicy, "static": StaticPolicy, "random": RandomPolicy}
