@@ -9,9 +9,11 @@ import sys
 
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader
 from std_msgs.msg import String
 
@@ -114,10 +116,49 @@ def test_split_by_size_and_drop_accounting(ros, tmp_path):
     assert len(b.files) > 2 and b.message_count == 101 and not b.problems
 
 
-def test_record_process_stops_cleanly_on_ctrl_c(ros, tmp_path):
+def test_close_writes_the_messages_still_queued(ros, tmp_path):
+    """Messages the middleware holds for the recorder when it closes are taken and written."""
+    pub_node = ros.make_node("talker")
+    pub = pub_node.create_publisher(String, "/drain/chat", 100)  # reliable
+    out = tmp_path / "drain"
+    # Never spun: whatever arrives stays queued on its subscription until close().
+    rec = RecordNode(context=ros.context, parameter_overrides=[
+        Parameter("output", value=str(out)), Parameter("topics", value=["/drain/chat"])])
+    try:
+        ros.wait_until(lambda: rec._discover() or "/drain/chat" in rec.subs, 10.0, "topic subscribed")
+        ros.wait_for_subscribers(pub, 1)
+        sent = []
+        for i in range(50):
+            msg = String(data=f"queued {i}")
+            pub.publish(msg)
+            sent.append(serialize_message(msg))
+        # reliable: acknowledged = in the recorder's subscription queue
+        assert pub.wait_for_all_acked(Duration(seconds=10.0))
+        assert rec.writer.total == 0
+        rec.close()
+        assert rec.drained_at_close == 50 and rec.writer.counts["/drain/chat"] == 50
+        assert rec._stats()["drained_at_close"] == 50 and rec.dropped == 0
+    finally:
+        rec.destroy_node()
+    b = open_bag(out)
+    assert not b.problems and b.data == sent
+
+
+def diagnostic_value(msg: DiagnosticArray, name: str, key: str) -> str | None:
+    for status in msg.status:
+        if status.name == name:
+            for kv in status.values:
+                if kv.key == key:
+                    return kv.value
+    return None
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_record_process_stops_cleanly_on_ctrl_c(ros, tmp_path, sig):
     out = tmp_path / "proc_bag"
     pub_node = ros.make_node("talker")
     pub = pub_node.create_publisher(String, "/proc/chat", 10)
+    diags = ros.collect(pub_node, DiagnosticArray, "/diagnostics")
     cmd = [sys.executable, "-m", "ptz_sim.record_node", "--ros-args", "-p", f"output:={out}",
            "-p", "all_topics:=true", "-p", "scenario:=lab"]
     proc = subprocess.Popen(cmd, env=ros.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -125,14 +166,49 @@ def test_record_process_stops_cleanly_on_ctrl_c(ros, tmp_path):
         ros.wait_for_subscribers(pub, 1, timeout_s=20.0)
         for i in range(5):
             pub.publish(String(data=str(i)))
-        ros.wait_until(lambda: (out / ".split_0").exists(), 10.0, "recording started")
-        proc.send_signal(signal.SIGINT)
+        # The recorder's own count of what it wrote (diagnostics, 1 Hz): then interrupt it.
+        diags.wait_for(1, 20.0, lambda m: diagnostic_value(m, "/record", "recorded./proc/chat") == "5")
+        proc.send_signal(sig)
         text, _ = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
             proc.kill()
+            proc.communicate()
     assert proc.returncode == 0, text
-    assert "messages on" in text
+    assert f"stopping on {sig.name}" in text and "messages on" in text, text
+    assert "Traceback" not in text, text
     b = open_bag(out)
+    assert not b.problems
     assert b.custom_data["scenario"] == "lab"
-    assert "/proc/chat" in {t.name for t in b.topics}
+    assert b.topic("/proc/chat").message_count == 5
+    got = [deserialize_message(d, String).data
+           for ti, d in zip(b.topic_index, b.data, strict=True) if b.topics[ti].name == "/proc/chat"]
+    assert got == [str(i) for i in range(5)]  # (bytes differ from serialize_message's: CDR padding)
+
+
+def test_record_process_interrupted_while_writing_leaves_a_consistent_bag(ros, tmp_path):
+    """SIGINT in the middle of a burst: the bag is valid, holds a gap-free prefix of the burst, and
+    matches the count the recorder logged (nothing half-written, nothing lost silently)."""
+    out = tmp_path / "burst_bag"
+    pub_node = ros.make_node("talker")
+    pub = pub_node.create_publisher(String, "/burst", QoSProfile(depth=3000))
+    cmd = [sys.executable, "-m", "ptz_sim.record_node", "--ros-args", "-p", f"output:={out}",
+           "-p", "topics:=[/burst]", "-p", "max_bag_size_bytes:=20000"]
+    proc = subprocess.Popen(cmd, env=ros.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        ros.wait_for_subscribers(pub, 1, timeout_s=20.0)
+        for i in range(3000):
+            pub.publish(String(data=str(i)))
+            if i == 1000:
+                proc.send_signal(signal.SIGINT)
+        text, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0 and "Traceback" not in text, text
+    b = open_bag(out)
+    assert not b.problems and len(b.files) > 1
+    got = [int(deserialize_message(d, String).data) for d in b.data]
+    assert got == list(range(len(got))) and got, text
+    assert f"{len(got)} messages on 1 topics" in text, text

@@ -6,11 +6,14 @@ its real offered QoS profiles (node.get_publishers_info_by_topic) go into the ba
 replay re-offers them (latched topics stay latched). The scenario and any custom key=value pairs are
 stored in metadata custom_data. Splits by size or duration on request. Never loses messages silently:
 middleware message-lost events and publisher sequence-number gaps are counted as drops and reported
-(log at close, diagnostics), as are write failures.
+(log at close, diagnostics), as are write failures. At close, every message still queued on a
+subscription is taken and written first (diagnostics `drained_at_close`). The process (main()) stops
+on SIGINT/SIGTERM between two callbacks, never with an exception inside a bag write.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from collections import deque
 from datetime import UTC, datetime
@@ -147,6 +150,12 @@ class RecordNode(Node):
         self.write_errors = 0
         self.drain_max = 10_000  # messages taken per callback beyond the first
         self.drained = 0  # messages taken by draining (not through the executor)
+        self.drained_at_close = 0  # messages still queued at close, taken and written by close()
+        self.close_drain_max = 100_000  # per topic; beyond that close() stops draining and reports it
+        self.undrained: list[str] = []  # topics that still had messages queued after close_drain_max
+        # One lock for discovery, message callbacks and close: an in-process node may be closed from
+        # another thread than the executor's.
+        self._lock = threading.RLock()
         self._last_seq: dict[str, int] = {}
         self._single_pub: set[str] = set()
         self.received = 0
@@ -161,6 +170,11 @@ class RecordNode(Node):
 
     # --- discovery --------------------------------------------------------------------------
     def _discover(self) -> None:
+        with self._lock:
+            if not self.writer.closed:
+                self._discover_locked()
+
+    def _discover_locked(self) -> None:
         for topic in self.subs:
             if self.count_publishers(topic) == 1:
                 self._single_pub.add(topic)
@@ -207,6 +221,10 @@ class RecordNode(Node):
         executor itself does, `handle.take_message`) lets a burst be written without that overhead,
         so the middleware queue does not overflow (which would lose messages).
         """
+        with self._lock:
+            self._on_msg_and_drain_locked(topic, data, info)
+
+    def _on_msg_and_drain_locked(self, topic: str, data: bytes, info: Any) -> None:
         self._on_msg(topic, data, info)
         sub = self.subs.get(topic)
         if sub is None:
@@ -275,19 +293,62 @@ class RecordNode(Node):
         return sum(self.lost_events.values()) + sum(self.seq_gaps.values()) + self.write_errors
 
     def _stats(self) -> dict[str, object]:
-        return {
+        with self._lock:
+            return self._stats_locked()
+
+    def _stats_locked(self) -> dict[str, object]:
+        stats: dict[str, object] = {
             "recorded": self.writer.total,
             "topics": len(self.subs),
             "dropped": self.dropped,
             "skipped_before_clock": self.before_clock,
+            "drained_at_close": self.drained_at_close,
             "files": self.writer.split_index + 1,
             "path": str(self.writer.path),
         }
+        stats.update({f"recorded.{t}": n for t, n in sorted(self.writer.counts.items())})
+        return stats
+
+    def _drain_at_close(self) -> None:
+        """Take and write every message still queued on each subscription.
+
+        Messages received after close() began are past the end of the recording: draining a topic
+        stops at the first such message (written, as it is taken), so a busy publisher cannot hold
+        the close up. More than close_drain_max queued messages on one topic are reported as lost.
+        """
+        end_ns = time.time_ns()
+        for topic, sub in list(self.subs.items()):
+            for _ in range(self.close_drain_max):
+                try:
+                    with sub.handle:
+                        taken = sub.handle.take_message(sub.msg_type, True)
+                except Exception as exc:  # noqa: BLE001 - reported; the other topics are still drained
+                    self.health.reject("take_failed", f"{topic} at close: {exc!r}")
+                    break
+                if taken is None:
+                    break
+                self.drained_at_close += 1
+                self._on_msg(topic, taken[0], taken[1])
+                received = taken[1].get("received_timestamp") if isinstance(taken[1], dict) else None
+                if isinstance(received, int) and received > end_ns:
+                    break
+            else:
+                self.health.reject(
+                    "dropped",
+                    f"{topic}: still more than {self.close_drain_max} messages queued at close; "
+                    "the rest are not recorded",
+                )
+                self.undrained.append(topic)
 
     def close(self) -> None:
-        """Finish the bag (idempotent) and report counts and drops."""
+        """Write what is still queued, finish the bag (idempotent), report counts and drops."""
+        with self._lock:
+            self._close_locked()
+
+    def _close_locked(self) -> None:
         if self.writer.closed:
             return
+        self._drain_at_close()
         if self._early:  # the clock never came
             self.before_clock += len(self._early)
             self._early.clear()
@@ -297,13 +358,16 @@ class RecordNode(Node):
         log = self.get_logger()
         log.info(
             f"bag {path}: {self.writer.total} messages on {len(self.writer.counts)} topics in "
-            f"{len(self.writer.files)} file(s)"
+            f"{len(self.writer.files)} file(s) ({self.drained_at_close} of them still queued at close)"
         )
         if self.dropped:
             log.error(
                 f"{self.dropped} message(s) were lost: middleware {self.lost_events}, sequence gaps "
                 f"{self.seq_gaps}, write failures {self.write_errors}"
             )
+        if self.undrained:
+            log.error(f"messages still queued at close were lost (more than {self.close_drain_max} "
+                      f"on one topic): {self.undrained}")
         for topic, why in self.ignored.items():
             log.warning(f"topic {topic} was not recorded: {why}")
 
@@ -322,9 +386,11 @@ def main(args: list[str] | None = None) -> int:
         holder["node"] = RecordNode()
         return holder["node"]
 
-    code = run_node(factory, args)
+    # stop_on_signal: Ctrl-C / SIGTERM end the spin between callbacks, so no KeyboardInterrupt lands
+    # inside a bag write; destroy_node() then drains the subscriptions and closes the bag.
+    code = run_node(factory, args, stop_on_signal=True)
     node = holder.get("node")
-    if code == 0 and node is not None and node.dropped:
+    if code == 0 and node is not None and (node.dropped or node.undrained):
         code = 1
     return code
 

@@ -23,6 +23,8 @@ from rosbags.typesys.base import Nodetype
 
 from .qos import QosSpec
 
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)  # libyaml's, when built with it
+
 # Topics the ROS graph always has; recorded only when asked for by name.
 HIDDEN_DEFAULT = ("/rosout", "/parameter_events")
 
@@ -133,10 +135,26 @@ class _Conn:
     qos: list[Qos]
 
 
+@dataclass
+class _Split:
+    """One open split: its rosbags Writer and the connections added to it."""
+
+    index: int
+    writer: Writer
+    wconns: dict[str, Any]
+    start_ns: int | None = None
+    nbytes: int = 0
+    closing: bool = False  # its close began (and may have been interrupted)
+
+
 class SplitBagWriter:
     """Writes raw CDR messages to a (possibly split) Jazzy MCAP bag folder with rosbags' Writer.
 
     max_bytes / max_duration_ns: start a new file when the current one exceeds either (0 = never).
+    The first split is opened at construction (as `ros2 bag record` creates its bag at start), and a
+    split is only made current once it is complete (opened, every declared topic added), in one
+    attribute store: an exception raised anywhere in an open (even KeyboardInterrupt) leaves the
+    writer on its previous state, and the next write or close() starts that split again.
     """
 
     def __init__(
@@ -155,92 +173,123 @@ class SplitBagWriter:
         self.max_duration_ns = max_duration_ns
         self.custom_data = dict(custom_data or {})
         self.conns: dict[str, _Conn] = {}
-        self.split_index = -1
-        self._writer: Writer | None = None
-        self._wconns: dict[str, Any] = {}
-        self._split_start_ns: int | None = None
-        self._split_bytes = 0
-        self.files: list[str] = []
+        self._split: _Split | None = None
+        self._done: list[tuple[str, dict[str, Any]]] = []  # (file name, split metadata) per closed split
         self.counts: dict[str, int] = {}
         self.total = 0
         self.closed = False
-        self._split_meta: list[dict[str, Any]] = []
+        self._open_split()
+
+    @property
+    def files(self) -> list[str]:
+        """Names of the finished storage files (in the bag folder)."""
+        return [name for name, _ in self._done]
+
+    @property
+    def split_index(self) -> int:
+        """Index of the current split (the last one once closed; -1 before any)."""
+        return self._split.index if self._split is not None else len(self._done) - 1
 
     def add_topic(self, topic: str, msgtype: str, msgdef: str, rihs01: str, qos: list[Qos]) -> None:
         """Declare a topic (before or between messages); it is added to the current and later splits."""
+        if self.closed:
+            raise RuntimeError(f"bag {self.path} is closed")
         if topic in self.conns:
             return
-        self.conns[topic] = _Conn(topic, msgtype, msgdef, rihs01, list(qos))
+        c = _Conn(topic, msgtype, msgdef, rihs01, list(qos))
+        split = self._current_split()
+        if split is not None:
+            split.wconns[topic] = self._add_conn(split.writer, c)
         self.counts.setdefault(topic, 0)
-        if self._writer is not None:
-            self._add_conn(self.conns[topic])
+        self.conns[topic] = c
 
-    def _add_conn(self, c: _Conn) -> None:
-        assert self._writer is not None
-        self._wconns[c.topic] = self._writer.add_connection(
+    @staticmethod
+    def _add_conn(writer: Writer, c: _Conn) -> Any:
+        for have in writer.connections:  # already there (an add interrupted before it was noted)
+            if have.topic == c.topic:
+                return have
+        return writer.add_connection(
             c.topic, c.msgtype, msgdef=c.msgdef, rihs01=c.rihs01, offered_qos_profiles=c.qos
         )
 
-    def _open_split(self) -> None:
-        self.split_index += 1
-        sub = self.path / f".split_{self.split_index}"
+    def _open_split(self) -> _Split:
+        index = len(self._done)
+        sub = self.path / f".split_{index}"
         if sub.exists():  # left by an open interrupted (e.g. Ctrl-C) before it completed
             shutil.rmtree(sub)
         writer = Writer(sub, version=9, storage_plugin=StoragePlugin.MCAP)
         for k, v in self.custom_data.items():
             writer.set_custom_data(k, v)
         writer.open()
-        self._writer = writer  # only a fully opened writer is ever kept
-        self._wconns = {}
-        for c in self.conns.values():
-            self._add_conn(c)
-        self._split_start_ns = None
-        self._split_bytes = 0
+        wconns = {c.topic: self._add_conn(writer, c) for c in list(self.conns.values())}
+        split = _Split(index, writer, wconns)
+        self._split = split  # published complete, in one store
+        return split
+
+    def _current_split(self) -> _Split | None:
+        """The open split; a split whose close was interrupted is closed first (-> None)."""
+        if self._split is not None and self._split.closing:
+            self._close_split()
+        return self._split
 
     def _close_split(self) -> None:
-        if self._writer is None:
+        # Each step is skipped once done, so a close interrupted part-way resumes at the next call.
+        split = self._split
+        if split is None:
             return
-        self._writer.close()
-        sub = self._writer.path
-        self._writer = None
-        src = next(sub.glob("*.mcap"))
-        name = f"{self.path.name}_{self.split_index}.mcap"
-        shutil.move(str(src), self.path / name)
-        self.files.append(name)
-        meta = yaml.safe_load((sub / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-        self._split_meta.append(meta)
+        split.closing = True
+        sub = split.writer.path
+        if split.writer.storage is not None:  # rosbags sets storage to None once closed
+            split.writer.close()
+        name = f"{self.path.name}_{split.index}.mcap"
+        if not (self.path / name).exists():
+            shutil.move(str(next(sub.glob("*.mcap"))), self.path / name)
+        if not self._done or self._done[-1][0] != name:
+            doc = yaml.load((sub / "metadata.yaml").read_text(), Loader=_YAML_LOADER)
+            meta = doc["rosbag2_bagfile_information"]
+            self._done.append((name, meta))
+        self._split = None
         shutil.rmtree(sub)
 
     def write(self, topic: str, t_ns: int, data: bytes) -> None:
         """Append one message (topic must have been added)."""
-        if self._writer is None:
-            self._open_split()
-        elif self._split_start_ns is not None and (
-            (self.max_bytes and self._split_bytes >= self.max_bytes)
-            or (self.max_duration_ns and t_ns - self._split_start_ns >= self.max_duration_ns)
+        if self.closed:
+            raise RuntimeError(f"bag {self.path} is closed")
+        c = self.conns.get(topic)
+        if c is None:
+            raise KeyError(f"topic {topic} was not added to the bag")
+        split = self._current_split()
+        if split is None:  # the open of this split was interrupted: start it again
+            split = self._open_split()
+        elif split.start_ns is not None and (
+            (self.max_bytes and split.nbytes >= self.max_bytes)
+            or (self.max_duration_ns and t_ns - split.start_ns >= self.max_duration_ns)
         ):
             self._close_split()
-            self._open_split()
-        assert self._writer is not None
-        self._writer.write(self._wconns[topic], t_ns, data)
-        if self._split_start_ns is None:
-            self._split_start_ns = t_ns
-        self._split_bytes += len(data) + 32  # + MCAP message record header
+            split = self._open_split()
+        wconn = split.wconns.get(topic)
+        if wconn is None:  # declared while an add to this split was interrupted
+            wconn = split.wconns[topic] = self._add_conn(split.writer, c)
+        split.writer.write(wconn, t_ns, data)
+        if split.start_ns is None:
+            split.start_ns = t_ns
+        split.nbytes += len(data) + 32  # + MCAP message record header
         self.counts[topic] += 1
         self.total += 1
 
     def close(self) -> Path:
-        """Finish the last split and write the folder's metadata.yaml (version 9). Returns the path."""
+        """Finish the last split and write the folder's metadata.yaml (version 9). Returns the path.
+
+        Idempotent; after an interrupted close, calling it again finishes the bag.
+        """
         if self.closed:
             return self.path
-        if self._writer is None and not self.files:
-            self.split_index = len(self.files) - 1
+        if self._split is None and not self._done:
             self._open_split()  # an empty bag still gets a valid (empty) storage file
         self._close_split()
         for leftover in self.path.glob(".split_*"):
             shutil.rmtree(leftover, ignore_errors=True)
-        self.closed = True
-        metas = self._split_meta
+        metas = [m for _, m in self._done]
         topics: dict[str, dict[str, Any]] = {}
         for m in metas:
             for entry in m["topics_with_message_count"]:
@@ -253,7 +302,7 @@ class SplitBagWriter:
                         "message_count": entry["message_count"],
                     }
         files = []
-        for name, m in zip(self.files, metas, strict=True):
+        for name, m in self._done:
             f = dict(m["files"][0])
             f["path"] = name
             files.append(f)
@@ -280,4 +329,5 @@ class SplitBagWriter:
         tmp = self.path / "metadata.yaml.tmp"
         tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
         tmp.replace(self.path / "metadata.yaml")
+        self.closed = True  # last: a close interrupted before this point is done again by the next one
         return self.path
