@@ -5,7 +5,7 @@ import numpy as np
 from ptz_core.camera import PtzCamera
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
 from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
-from ptz_tracking.tracker import Tracker, TrackerConfig, _unambiguous
+from ptz_tracking.tracker import STATUS_CONFIRMED, Tracker, TrackerConfig, _unambiguous
 
 BIG = 1e9
 
@@ -28,6 +28,32 @@ def test_unambiguous_pairs():
     # one track, a second detection almost as likely (unassigned): ambiguous
     cost = np.array([[1.0, 2.0]])
     assert not _unambiguous(cost, np.array([0]), np.array([0]), margin).any()
+
+
+def test_unambiguous_per_pair_margin():
+    """The margin may differ per pair: the same gap passes the lower bar and fails the higher one."""
+    cost = np.array([[1.0, BIG], [BIG, 1.0], [1.0 + 2.0 * np.log(5.0), BIG]])  # track 2 could take det 0
+    sure = _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), np.array([2.0 * np.log(10.0), 0.0]))
+    assert sure.tolist() == [False, True]
+    assert _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), 2.0 * np.log(3.0)).all()
+
+
+def test_camera_silent_track_reacquires_only_at_the_higher_ratio():
+    """A track no camera has updated for coast_after_s (hidden, GPS alone kept it) takes a detection that a
+    second track also gates only at reacquire_likelihood_ratio: that first pairing decides which person it
+    follows.  Once a camera updates it again the ordinary ambiguity_likelihood_ratio applies."""
+    cfg = TrackerConfig(seed=0, ambiguity_likelihood_ratio=3.0, reacquire_likelihood_ratio=10.0)
+    tr = Tracker(ring_cameras(2, radius_m=20.0), cfg, datum=DATUM)
+    for k in range(2):
+        tr._birth(("test", k), 0.0, np.array([float(k), 0.0, 0.85]), np.eye(3), STATUS_CONFIRMED, f"u{k}", "")
+    tr._t = 2.0
+    cost = np.array([[1.0], [1.0 + 2.0 * np.log(5.0)]])  # track 0 five times likelier than track 1
+    r, c = np.array([0]), np.array([0])
+    assert not tr._sure_pairs(cost, r, c, None).any()  # GPS-born, never seen by a camera
+    tr._meta[0].camera_update_s = 1.9  # a camera updated it 0.1 s ago
+    assert tr._sure_pairs(cost, r, c, None).all()
+    tr._meta[0].camera_update_s = 2.0 - cfg.coast_after_s - 0.1  # silent again
+    assert not tr._sure_pairs(cost, r, c, None).any()
 
 
 def _crossing_ids(seed: int, **cfg) -> tuple[list[str], list[str]]:

@@ -61,14 +61,16 @@ def test_multi_target_clear_mot(both_by_seed, seed):
 
 
 _IDSW_REASON = (
-    "at most 2 id switches is not reached on every seed (measured 2/5/3 for seeds 0/1/2): in the first 8 s "
-    "the squad enters in a column seen end-on by the only two cameras covering it (~70 m away) and GPS "
-    "(1.5 m) cannot separate people 2.4 m apart; at ~140 s marine3 walks through the standing marine2 by "
-    "the east container, which still swaps the tracks in some runs")
+    "at most 2 id switches is not reached on seed 1 (measured IDSW 0/5/1 for seeds 0/1/2): in the first "
+    "8 s the squad enters in a column seen end-on by the only two cameras covering it (~70 m away, ~4 px "
+    "noise) and GPS (1.5 m) cannot separate people 2.4 m apart: marine3's GPS-born track is held back on a "
+    "ghost (marine2's cam6 ray crossing marine3's cam4 ray) and marine4's track takes marine3 for 1.4 s "
+    "(3 switches); at 138-141 s marine3 emerges from the east container next to the standing marine2 and "
+    "marine4 and the cluster swaps marine2's track (2 switches)")
 
 
-@pytest.mark.xfail(reason=_IDSW_REASON, strict=False)
-@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.xfail(reason=_IDSW_REASON, strict=False))
+                                  if s == 1 else s for s in SEEDS])
 def test_multi_target_id_switches(both_by_seed, seed):
     """Acceptance 3, second half: at most 2 id switches over the run (and MOTA >= 0.95)."""
     r = both_by_seed[seed]

@@ -37,6 +37,7 @@ tracker:
     initial_velocity_sigma_m_s: 1.5
     initial_vertical_velocity_sigma_m_s: 0.2
     ambiguity_likelihood_ratio: 3.0   # delayed commitment of ambiguous camera pairings
+    reacquire_likelihood_ratio: 10.0  # the same for a track no camera saw for coast_after_s (re-acquisition)
     gps_takeover_min_fixes: 3
     birth_ground_plane_max_sigma_m: 2.0
     merge_coobserved_window_s: 0.5

@@ -11,9 +11,11 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   (scipy.optimize.linear_sum_assignment on d^2 + ln det S), then a batched EKF update of every
   assigned track (Eq. 17-19), except pairs that are not ``ambiguity_likelihood_ratio`` times likelier
   than a one-step alternative assignment (delayed commitment inside crowds: the tracks coast through
-  it on the motion model and GPS); unexplained detections start tracks (two-camera triangulation, or
-  one camera plus the ground-plane assumption when that places the person within
-  ``birth_ground_plane_max_sigma_m``; births are conditioned once on the centre-height prior);
+  it on the motion model and GPS), or ``reacquire_likelihood_ratio`` times for a track no camera updated
+  for ``coast_after_s`` (after a mutual occlusion the first pairing decides whom it follows);
+  unexplained detections start tracks (two-camera triangulation, or one camera plus the ground-plane
+  assumption when that places the person within ``birth_ground_plane_max_sigma_m``; births are
+  conditioned once on the centre-height prior);
 - GPS fix: WGS-84 -> local ENU about the datum (first good fix if none is given), linear update
   (H selects position, section 3.1.2) of the track that carries the unit (bound on first association,
   by gating or by birth), 2D when the altitude is NaN.  A unit's binding is sticky: another unit takes
@@ -116,6 +118,9 @@ class TrackerConfig:
     # likely than the best alternative (a swap with another pair, or the other track / detection in the
     # gate taking it): ambiguous detections inside a crowd do not pull tracks onto each other (<= 1: off)
     ambiguity_likelihood_ratio: float = 3.0
+    # ... and this many times for a track no camera updated for coast_after_s (GPS alone may have): its
+    # re-acquisition after a (mutual) occlusion decides which person the track follows
+    reacquire_likelihood_ratio: float = 10.0
     gps_takeover_min_fixes: int = 3  # a unit needs this many fixes before it may take another unit's track
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
@@ -147,6 +152,7 @@ class _Meta:
     updated_by: dict[str, float] = field(default_factory=dict)
     gt_counts: Counter = field(default_factory=Counter)
     gps_unit: str | None = None
+    camera_update_s: float = -math.inf  # last applied camera update (an ambiguous pairing is a hit only)
 
     def copy(self) -> _Meta:
         return _Meta(
@@ -159,6 +165,7 @@ class _Meta:
             dict(self.updated_by),
             Counter(self.gt_counts),
             self.gps_unit,
+            self.camera_update_s,
         )
 
 
@@ -179,7 +186,7 @@ class _Pending:
     zoom: float
 
 
-def _unambiguous(cost: np.ndarray, r: np.ndarray, c: np.ndarray, margin: float) -> np.ndarray:
+def _unambiguous(cost: np.ndarray, r: np.ndarray, c: np.ndarray, margin: float | np.ndarray) -> np.ndarray:
     """(A,) True where the GNN pair (r[a], c[a]) beats every one-step alternative by margin.
 
     cost (K, M) is -2 log-likelihood (d^2 + ln det S, _BIG_COST outside the gate).  Alternatives of a pair
@@ -262,6 +269,8 @@ class Tracker:
         self._merge_gate = float(chi2.ppf(cfg.merge_gate_probability, 3))
         ratio = cfg.ambiguity_likelihood_ratio
         self._ambiguity_cost = 2.0 * math.log(ratio) if ratio > 1.0 else math.inf
+        reacq = max(cfg.reacquire_likelihood_ratio, ratio)
+        self._reacquire_cost = 2.0 * math.log(reacq) if reacq > 1.0 else math.inf
         self._rng = random.Random(cfg.seed)
         self._fq_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._issued: set[str] = set()
@@ -584,6 +593,8 @@ class Tracker:
             vz = self.model.n_axes + 2
             P[vz, vz] = self.config.initial_vertical_velocity_sigma_m_s**2
         m = _Meta(self._new_id(key, t_s), t_s, status, [True], 1, t_s, {sensor: t_s})
+        if sensor in self.cameras:
+            m.camera_update_s = t_s
         if gt_id:
             m.gt_counts[gt_id] += 1
         self._X = np.concatenate([self._X, x[None]])
@@ -673,6 +684,8 @@ class Tracker:
                         xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], R[c])
                         X[ti] = xs
                         P[ti] = Ps
+                        for i in ti.tolist():
+                            self._meta[i].camera_update_s = fr.t_s
                     self.stats["camera_updates"] += len(r)
             # opportunities: tracks inside the frame, plus assigned ones
             if assigned_t is None:
@@ -705,7 +718,13 @@ class Tracker:
         rows = np.arange(cost.shape[0]) if oi is None else oi
         tent = np.array([self._meta[i].status == STATUS_TENTATIVE for i in rows.tolist()], dtype=bool)
         alt = np.where(tent[:, None], _BIG_COST, cost)
-        return _unambiguous(alt, r, c, self._ambiguity_cost) | tent[r]
+        margin: float | np.ndarray = self._ambiguity_cost
+        if self._reacquire_cost > self._ambiguity_cost:
+            t0 = self._t - self.config.coast_after_s
+            coast = np.array([self._meta[i].camera_update_s < t0 for i in rows[r].tolist()], dtype=bool)
+            if coast.any():
+                margin = np.where(coast, self._reacquire_cost, self._ambiguity_cost)
+        return _unambiguous(alt, r, c, margin) | tent[r]
 
     def _births_from_detections(self, fr: CameraFrame, cam: PtzCamera, idx: np.ndarray, Z: np.ndarray,
                                 R: np.ndarray) -> None:
@@ -858,6 +877,7 @@ class Tracker:
                 for sensor, ts in mj.updated_by.items():
                     mi.updated_by[sensor] = max(ts, mi.updated_by.get(sensor, ts))
                 mi.gt_counts.update(mj.gt_counts)
+                mi.camera_update_s = max(mi.camera_update_s, mj.camera_update_s)
                 mi.status = STATUS_CONFIRMED if STATUS_CONFIRMED in (mi.status, mj.status) else mi.status
                 if uj is not None:
                     self._unit_track[uj] = mi.id

@@ -168,6 +168,12 @@ class TrackerNode(Node):
                 "ambiguity_likelihood_ratio", d.ambiguity_likelihood_ratio, "Delayed commitment: a camera "
                 "pairing is applied only when this many times likelier than the best one-step alternative "
                 "(<= 1: off).", min_value=0.0, max_value=1000.0),
+            reacquire_likelihood_ratio=p(
+                "reacquire_likelihood_ratio", d.reacquire_likelihood_ratio, "Delayed commitment for a "
+                "track no camera updated for coast_after_s: a camera pairing is applied only when this many "
+                "times likelier than the best one-step alternative (re-acquisition after a mutual "
+                "occlusion); below ambiguity_likelihood_ratio acts as that ratio.", min_value=0.0,
+                max_value=1000.0),
             gps_takeover_min_fixes=p(
                 "gps_takeover_min_fixes", d.gps_takeover_min_fixes,
                 "Fixes a GPS unit needs before it may take a track bound to another unit.", min_value=1,
