@@ -124,3 +124,69 @@ def test_grazing_one_camera_birth_declined():
                                         np.eye(2)[None] * 4.0))
         assert tr.stats["births_ground_plane"] == births
         assert tr.n_tracks == births
+
+
+def _loose_track(tr: Tracker, pos: list[float], var_m2: float = 4.0) -> None:
+    """A confirmed track (say GPS-only) with horizontal sigma sqrt(var_m2) at pos; filter time 0."""
+    tr._birth(("test", 0), 0.0, np.array(pos), np.diag([var_m2, var_m2, 0.02]), STATUS_CONFIRMED, "u", "")
+    tr._t = 0.0
+
+
+def test_zoomed_view_of_a_loose_track_prefers_the_false_alarm():
+    """A detection updates a track only where the track's predicted pixel density beats the clutter density
+    (clutter_per_frame over the image).  The same detection, 1 m beside a track known to 2 m, is applied
+    through a wide lens and not through a zoom-8 one, whose pixels the 2 m spread over hundreds of px."""
+    cam = PtzCamera("cam", np.array([-15.0, 0.0, 15.0]))
+    pan, tilt = cam.look_at(np.array([0.0, 0.0, 0.85]))
+    person = np.array([[0.0, 1.0, 0.85]])
+    applied = {}
+    for zoom, clutter in ((1.0, 1.0), (8.0, 1.0), (8.0, 0.0)):
+        cfg = TrackerConfig(seed=0, clutter_per_frame=clutter, birth_ground_plane=False,
+                            birth_triangulation=False)
+        tr = Tracker([cam], cfg, datum=DATUM)
+        _loose_track(tr, [0.0, 0.0, 0.85])
+        uv, _ = cam.project(person, pan, tilt, zoom)
+        assert cam.in_frustum(person, pan, tilt, zoom)[0]
+        tr.add_camera_frame(CameraFrame("cam", 0.0, float(pan), float(tilt), zoom, uv, np.eye(2)[None] * 4.0))
+        applied[(zoom, clutter)] = tr.stats["camera_updates"] == 1
+        assert applied[(zoom, clutter)] == (abs(tr._X[0, 1] - 1.0) < 0.1)
+    assert applied == {(1.0, 1.0): True, (8.0, 1.0): False, (8.0, 0.0): True}
+
+
+def test_track_beside_the_camera_takes_none_of_its_detections():
+    """A loose track straddling the camera's plane (1 m in front of it, 2 m sigma) cannot be projected:
+    its linearised pixel spread would gate every detection of the frame.  It takes none of them unless it
+    is min_depth_sigmas depth sigmas in front of the camera."""
+    cam = PtzCamera("cam", np.array([0.0, 0.0, 2.0]))
+    far = np.array([[30.0, 0.0, 0.85]])
+    pan, tilt = cam.look_at(far[0])
+    for k, updates in ((3.0, 0), (0.0, 1)):
+        cfg = TrackerConfig(seed=0, min_depth_sigmas=k, clutter_per_frame=0.0, birth_ground_plane=False,
+                            birth_triangulation=False)
+        tr = Tracker([cam], cfg, datum=DATUM)
+        _loose_track(tr, [1.0, 0.5, 0.85])
+        uv, _ = cam.project(far, pan, tilt, 1.0)
+        tr.add_camera_frame(CameraFrame("cam", 0.0, float(pan), float(tilt), 1.0, uv, np.eye(2)[None] * 4.0))
+        assert tr.stats["camera_updates"] == updates
+
+
+def test_swapped_units_exchange_their_tracks():
+    """Two units 3 m apart whose bindings were swapped (say while their carriers walked close together),
+    each track held on its person by the cameras: neither fix leaves the other's gate, so the one-sided
+    takeover never repairs it; the exchanged pairing, clearly likelier over a few fixes, is taken."""
+    for margin, repaired in ((6.0, True), (float("inf"), False)):
+        tr = Tracker([], TrackerConfig(seed=0, gps_swap_margin=margin), datum=DATUM)
+        for k in range(5):
+            tr.add_gps_fix(_fix("u1", float(k), [0.0, 0.0, 0.85]))
+            tr.add_gps_fix(_fix("u2", k + 0.5, [3.0, 0.0, 0.85]))
+        a, b = tr._unit_track["u1"], tr._unit_track["u2"]
+        assert a != b
+        tr._unit_track["u1"], tr._unit_track["u2"] = b, a
+        for k in range(5, 12):
+            for i in range(2):  # the cameras hold each track on its person
+                tr._X[i] = [3.0 * i, 0.0, 0.85, 0.0, 0.0, 0.0]
+                tr._P[i] = np.eye(6) * 0.01**2
+            tr.add_gps_fix(_fix("u1", float(k), [0.0, 0.0, 0.85]))
+            tr.add_gps_fix(_fix("u2", k + 0.5, [3.0, 0.0, 0.85]))
+        assert (tr._unit_track["u1"], tr._unit_track["u2"]) == ((a, b) if repaired else (b, a))
+        assert tr.stats["gps_swapped"] == int(repaired)

@@ -38,6 +38,9 @@ tracker:
     initial_vertical_velocity_sigma_m_s: 0.2
     ambiguity_likelihood_ratio: 3.0   # delayed commitment of ambiguous camera pairings
     reacquire_likelihood_ratio: 10.0  # the same for a track no camera saw for coast_after_s (re-acquisition)
+    clutter_per_frame: 0.02           # false detections per frame: a loose track takes only detections near its prediction
+    min_depth_sigmas: 3.0             # a track takes a camera's detections only this many depth sigmas in front
+    gps_swap_margin: 6.0              # two units exchange swapped tracks when clearly better (>= 1e9: never)
     gps_takeover_min_fixes: 3
     birth_ground_plane_max_sigma_m: 2.0
     merge_coobserved_window_s: 0.5

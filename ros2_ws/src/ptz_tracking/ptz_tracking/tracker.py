@@ -12,7 +12,11 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   assigned track (Eq. 17-19), except pairs that are not ``ambiguity_likelihood_ratio`` times likelier
   than a one-step alternative assignment (delayed commitment inside crowds: the tracks coast through
   it on the motion model and GPS), or ``reacquire_likelihood_ratio`` times for a track no camera updated
-  for ``coast_after_s`` (after a mutual occlusion the first pairing decides whom it follows);
+  for ``coast_after_s`` (after a mutual occlusion the first pairing decides whom it follows).  A pairing
+  must also beat the false-alarm hypothesis (the track's predicted pixel density above
+  ``clutter_per_frame`` over the image: a loose track seen through a zoomed lens takes only detections
+  near its prediction), and a track takes detections only when it is ``min_depth_sigmas`` depth sigmas
+  in front of the camera (a loose track beside or behind it cannot be linearised);
   unexplained detections start tracks (two-camera triangulation, or one camera plus the ground-plane
   assumption when that places the person within ``birth_ground_plane_max_sigma_m``; births are
   conditioned once on the centre-height prior);
@@ -20,7 +24,7 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   (H selects position, section 3.1.2) of the track that carries the unit (bound on first association,
   by gating or by birth), 2D when the altitude is NaN.  A unit's binding is sticky: another unit takes
   it over only after ``gps_takeover_min_fixes`` fixes and once the holder's own fix left the track's
-  gate.
+  gate; two units exchange their tracks when the exchanged pairing scores ``gps_swap_margin`` better.
 
 Track management: tentative -> confirmed when M of the last N observation opportunities (frames whose
 frustum holds the track, GPS fixes) were hits; confirmed -> coasting after ``coast_after_s`` without
@@ -118,10 +122,18 @@ class TrackerConfig:
     # likely than the best alternative (a swap with another pair, or the other track / detection in the
     # gate taking it): ambiguous detections inside a crowd do not pull tracks onto each other (<= 1: off)
     ambiguity_likelihood_ratio: float = 3.0
+    # expected false detections per camera frame (spread over the image): a detection updates a track only
+    # where the track's predicted pixel density exceeds that clutter density (0: off)
+    clutter_per_frame: float = 0.02
+    # a track takes detections of a camera only when it is this many depth sigmas in front of it
+    min_depth_sigmas: float = 3.0
     # ... and this many times for a track no camera updated for coast_after_s (GPS alone may have): its
     # re-acquisition after a (mutual) occlusion decides which person the track follows
     reacquire_likelihood_ratio: float = 10.0
     gps_takeover_min_fixes: int = 3  # a unit needs this many fixes before it may take another unit's track
+    # two seasoned units exchange their tracks when the exchanged pairing's forgotten-average GPS cost
+    # (d^2 + ln det S per fix) is lower by this much (inf: never)
+    gps_swap_margin: float = 6.0
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
 
@@ -645,7 +657,15 @@ class Tracker:
             pan, tilt, zoom = fr.pan_rad, fr.tilt_rad, fr.zoom
             uvp, depth, J_all = cam.project_with_jacobian(pos, pan, tilt, zoom)  # (N,2), (N,), (N,2,3)
             u, v = uvp[:, 0], uvp[:, 1]
-            ok = depth > 0.1  # uv is finite in front of the camera (comparisons with NaN do not warn)
+            # uv is finite in front of the camera (comparisons with NaN do not warn); the projection is only
+            # linearisable when the track is surely in front: a loose track straddling the camera's plane
+            # (say a GPS-born one beside or behind it) would project to thousands of px of uncertainty and
+            # gate every detection of the frame
+            ok = depth > 0.1
+            k_depth = self.config.min_depth_sigmas
+            if k_depth > 0.0:
+                ax = cam.R_cam_map(pan, tilt)[2]  # the optical axis in the map frame (R_cam_map is cached)
+                ok &= depth * depth > k_depth * k_depth * ((P[:, :3, :3] @ ax) @ ax)
             inside = ok & (u >= 0) & (u <= cam.width_px) & (v >= 0) & (v <= cam.height_px)
             assigned_t = assigned_d = None
             if M and ok.any():
@@ -662,10 +682,18 @@ class Tracker:
                 y1 = Z[None, :, 1] - up[:, 1, None]
                 det = s00 * s11 - s01 * s01
                 d2 = (s11 * y0 * y0 - 2.0 * s01 * y0 * y1 + s00 * y1 * y1) / det
-                gated = d2 < self._gate2
+                logdet = np.log(det)
+                if self.config.clutter_per_frame > 0.0:
+                    # a pairing must also beat the false-alarm hypothesis, N(y; 0, S) > clutter density per
+                    # px^2: a loose track seen through a zoomed lens spreads over hundreds of px, so a far-off
+                    # detection in its gate is likelier a false alarm (or someone else) than that person
+                    lam = self.config.clutter_per_frame / (cam.width_px * cam.height_px)
+                    gated = d2 < np.minimum(self._gate2, -2.0 * math.log(2.0 * math.pi * lam) - logdet)
+                else:
+                    gated = d2 < self._gate2
                 explained = (d2 < self._suppress2).any(axis=0)
                 if gated.any():
-                    cost = np.where(gated, d2 + np.log(det), _BIG_COST)
+                    cost = np.where(gated, d2 + logdet, _BIG_COST)
                     r, c = linear_sum_assignment(cost)
                     good = gated[r, c]
                     if not good.all():
@@ -977,6 +1005,9 @@ class Tracker:
             return seasoned and left and self._unit_scores.get(v, {}).get(tid, np.inf) > scores[tid] + 1.0
 
         prev = self._unit_track.get(unit)
+        if seasoned and prev is not None:
+            prev = self._swap_units(unit, prev, scores, d2, ids, gate, holder)
+            holder = {tid: u for u, tid in self._unit_track.items() if u != unit}
         # the unit's own track keeps a looser gate: one outlying fix must not start a second track
         cands = [i for i in range(len(ids))
                  if (d2[i] < gate or (ids[i] == prev and d2[i] < 4.0 * gate)) and free_for_me(ids[i])]
@@ -992,6 +1023,40 @@ class Tracker:
         self._unit_track[unit] = ids[best]
         self._unit_fit[unit] = float(d2[best])
         return best
+
+    def _swap_units(self, unit: str, prev: str, scores: dict[str, float], d2: np.ndarray, ids: list[str],
+                    gate: float, holder: dict[str, str]) -> str:
+        """Exchange the bindings of unit (on track prev) and another seasoned unit v (on track B) when the
+        exchanged pairing is clearly likelier: scores (forgotten averages of d^2 + ln det S) with
+        score_unit(B) + score_v(prev) + gps_swap_margin < score_unit(prev) + score_v(B).  Two units
+        swapped while their carriers walked close together (cameras then keep each track on its person)
+        never leave each other's gates, so the one-sided takeover would keep them swapped for good.
+        Returns the unit's track after the test."""
+        margin = self.config.gps_swap_margin
+        if not math.isfinite(margin):
+            return prev
+        own = scores.get(prev, math.inf)
+        best, best_gain = None, margin
+        for i, tid in enumerate(ids):
+            v = holder.get(tid)
+            if v is None or tid == prev or d2[i] >= gate:
+                continue
+            if (self._unit_nfix[v] < self.config.gps_takeover_min_fixes
+                    or self._unit_fit.get(v, math.inf) >= gate):
+                continue  # (a holder whose fix left its track is the one-sided takeover's case)
+            sv = self._unit_scores.get(v, {})
+            if tid not in sv or prev not in sv:
+                continue  # v has not scored both tracks yet (e.g. its track was born from its last fix)
+            gain = own + sv[tid] - scores[tid] - sv[prev]
+            if gain > best_gain:
+                best, best_gain = (tid, v), gain
+        if best is None:
+            return prev
+        tid, v = best
+        self._unit_track[v] = prev
+        self._unit_track[unit] = tid
+        self.stats["gps_swapped"] += 1
+        return tid
 
     def _existence(self, m: _Meta, t_s: float) -> float:
         cfg = self.config

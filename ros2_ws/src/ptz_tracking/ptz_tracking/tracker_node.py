@@ -186,8 +186,23 @@ class TrackerNode(Node):
             merge_coobserved_window_s=p(
                 "merge_coobserved_window_s", d.merge_coobserved_window_s, "Never merge two tracks one frame "
                 "saw separately within this window, s.", min_value=0.0, max_value=5.0),
+            clutter_per_frame=p(
+                "clutter_per_frame", d.clutter_per_frame, "Expected false detections per camera frame, "
+                "spread over the image: a detection updates a track only where the track's predicted pixel "
+                "density exceeds that clutter density (a loose track seen through a zoomed lens takes only "
+                "detections near its prediction); 0 = off.", min_value=0.0, max_value=10.0),
+            min_depth_sigmas=p(
+                "min_depth_sigmas", d.min_depth_sigmas, "A track takes a camera's detections only when it is "
+                "this many depth sigmas in front of the camera (0: only depth > 0.1 m).", min_value=0.0,
+                max_value=10.0),
+            gps_swap_margin=p(
+                "gps_swap_margin", d.gps_swap_margin, "Two seasoned GPS units exchange their tracks when the "
+                "exchanged pairing's average GPS cost is lower by this much; >= 1e9 = never.",
+                min_value=0.0, max_value=1e9),
             seed=None,
         )
+        if cfg.gps_swap_margin >= 1e9:
+            cfg = dataclasses.replace(cfg, gps_swap_margin=math.inf)
         self.sc = None
         if scenario:
             try:
