@@ -402,6 +402,9 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
             "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
+            # ... and every node on the sim clock has matched /clock (drivers, tracker, planner, recorder)
+            "start_clock_subscribers": (len(cameras) + 1 + int(with_planner)
+                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0,
             **({"lockstep": with_planner, "clock_start_s": t0, "cycle_s": cycle_s} if lockstep else {})}),
             "world.yaml", args, overrides))
         for cam in cameras:

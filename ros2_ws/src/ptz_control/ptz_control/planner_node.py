@@ -23,6 +23,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -39,6 +40,8 @@ from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
+# latest messages kept for late subscribers that ask for them (volatile subscribers match too)
+LATCHED_QOS = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
 
 MODE_ENUM = {
@@ -222,13 +225,17 @@ class PlannerNode(Node):
         self.cmd_pubs = {
             cid: self.create_publisher(PtzCommand, f"/{cid}/ptz/command", 10) for cid in self.cameras
         }
-        for cid in self.cameras:
-            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m), 10)
-        self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
         self.lockstep = p("cycle_on_tracks", False, "Plan once per TrackArray stamped on the cycle grid, "
                           "with the camera states stamped then (lockstep; no cycle timer).")
+        # lockstep: the tracks and states of scenario t = 0 come once, while the clock is held; latched
+        # (transient_local) they reach this node even if it matched their publishers after that
+        in_qos = LATCHED_QOS if self.lockstep else 10
+        for cid in self.cameras:
+            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m),
+                                     in_qos)
+        self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
         self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
-        self.plan_pub = self.create_publisher(NetworkPlan, "/plan", 10)
+        self.plan_pub = self.create_publisher(NetworkPlan, "/plan", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
         if self.lockstep:
             from rclpy.clock import Clock, ClockType

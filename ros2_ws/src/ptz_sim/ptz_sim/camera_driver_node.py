@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from ptz_common import params
@@ -153,7 +154,11 @@ class CameraDriverNode(Node):
             except (ScenarioError, KeyError) as exc:
                 self.fault_reason = str(exc)
         prefix = "" if ns else f"/{self.camera_id or 'unknown_camera'}/"
-        self.state_pub = self.create_publisher(PtzState, prefix + "ptz/state", 10)
+        # lockstep: the state stamped t = 0 comes once, while the clock is held; latched (transient_local)
+        # it still reaches the planner and world if they match this publisher later
+        latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.state_pub = self.create_publisher(PtzState, prefix + "ptz/state",
+                                               latched if self.scenario_start_s > 0 else 10)
         if self.spec is None:
             self.get_logger().error(f"camera driver in fault: {self.fault_reason}")
             h.reject("bad_configuration", self.fault_reason)

@@ -76,7 +76,7 @@ def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
     )
 
 
-EARLY_KEEP_S = 1.0  # messages received this long (wall) before the first /clock are kept (written at it)
+EARLY_KEEP_S = 10.0  # messages received this long (wall) before the first /clock are kept (written at it)
 
 
 class RecordNode(Node):

@@ -23,6 +23,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 
@@ -93,6 +94,12 @@ class WorldNode(Node):
             "With publish_clock: the start hold also lasts until every /gps/<unit>/fix publisher has this "
             "many subscribers (the tracker, a recorder), at most 30 s (wall) more.",
             min_value=0, max_value=100, health=h)  # fmt: skip
+        self.start_clock_subscribers = params.declare(
+            self, "start_clock_subscribers", 0,
+            "With publish_clock: the start hold also lasts until /clock has this many subscribers (every "
+            "node on use_sim_time, so that each one, a recorder too, reads scenario t = 0 before anything "
+            "is stamped later), at most 30 s (wall) more.",
+            min_value=0, max_value=1000, health=h)  # fmt: skip
         self.gt_rate_hz = params.declare(
             self,
             "ground_truth_rate_hz",
@@ -154,9 +161,12 @@ class WorldNode(Node):
         self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth", 10)
         self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"/gps/{u.id}/fix", 10) for u in sc.gps_units}
         self.camera_settings: dict[str, tuple[float, float, float]] = {}
+        # lockstep: states, tracks and the first plan come once at t = 0 while the clock is held; asking
+        # for the latched (transient_local) history, this node gets them even if it matched late
+        in_qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL) if self.lockstep else 10
         for c in sc.cameras:
             self.create_subscription(
-                PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), 10
+                PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), in_qos
             )
         self._next_gt_s = 0.0
         self._t0_ros_s: float | None = None
@@ -178,8 +188,8 @@ class WorldNode(Node):
             if self.lockstep:
                 self._barrier = CycleBarrier(len(sc.cameras), self.cycle_s,
                                              self.barrier_lead_s, self.barrier_timeout_s, self.pace_lead_s)
-                self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
-                self.create_subscription(TrackArray, "/tracks", self._on_tracks, 10)
+                self.create_subscription(NetworkPlan, "/plan", self._on_plan, in_qos)
+                self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
         else:
             self.create_timer(1.0 / max(self.gt_rate_hz, 10.0), self._tick_ros)
         self._last_t_s = 0.0
@@ -197,7 +207,8 @@ class WorldNode(Node):
             no_plan = self._barrier is not None and self._barrier.plan_s < 0.0
             first_plan_due = no_plan and now < self._hold_until + self.start_timeout_s
             missing = any(pub.get_subscription_count() < self.start_subscribers
-                          for pub in self.gps_pubs.values())
+                          for pub in self.gps_pubs.values()) or \
+                self.clock_pub.get_subscription_count() < self.start_clock_subscribers
             unmatched = missing and now < self._hold_until + 30.0
             if now < self._hold_until or first_plan_due or unmatched:
                 self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s)))
@@ -206,7 +217,8 @@ class WorldNode(Node):
             if no_plan:
                 self.health.reject("start_timeout", f"no /plan after {held_s:.1f} s; the clock starts anyway")
             if missing:
-                self.health.reject("start_unmatched", "GPS fixes lack subscribers after 30 s; starting")
+                self.health.reject("start_unmatched", "GPS fixes or /clock lack subscribers after 30 s; "
+                                   "starting")
             self.get_logger().info(f"scenario time starts (start hold {held_s:.1f} s)")
             self._hold_until = None
             self._wall0 = time.monotonic()  # scenario time starts now

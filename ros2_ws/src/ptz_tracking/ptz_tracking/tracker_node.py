@@ -31,7 +31,7 @@ import re
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -237,7 +237,10 @@ class TrackerNode(Node):
         units = [u for u in gps_units if u] or ([u.id for u in self.sc.gps_units] if self.sc else [])
         for uid in units:
             self._subscribe_gps(uid)
-        self.pub = self.create_publisher(TrackArray, "/tracks", 10)
+        # transient_local: a subscriber that asks for it (the lockstep planner and world) gets the latest
+        # arrays even when it matched after they were sent (t = 0 comes once, while the clock is held)
+        self.pub = self.create_publisher(TrackArray, "/tracks",
+                                         QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
         # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
         # or planning barrier) must still see the grid stamp it stands on published
