@@ -33,6 +33,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from ptz_common import params
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
+from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
@@ -282,16 +283,8 @@ class CameraDriverNode(Node):
     # ------------------------------------------------------------------ lockstep
     def _on_plan(self, msg: NetworkPlan) -> None:
         """A cycle's /plan: its commands were published before it, so take any still queued first."""
-        for _ in range(100):
-            try:
-                with self._cmd_sub.handle:
-                    taken = self._cmd_sub.handle.take_message(self._cmd_sub.msg_type, False)
-            except Exception as exc:  # noqa: BLE001 - e.g. being destroyed; the executor takes it
-                self.health.reject("take_failed", repr(exc))
-                break
-            if taken is None:
-                break
-            self._on_command(taken[0])
+        for cmd, _ in take_queued(self._cmd_sub, 100, self.health, "ptz/command"):
+            self._on_command(cmd)
         if self._gate is not None:
             self._gate.on_plan(stamp_to_s(msg.header.stamp))
 

@@ -179,13 +179,15 @@ class PlanGate:
     before it has seen a /plan stamped >= T therefore applies every command of cycle T at T, however
     late it arrives; the state stamped T itself (which the planner needs for cycle T) is allowed.
     After ``wait_s`` wall seconds without that /plan the gate opens (the cycle is reported timed out).
-    Times are ROS seconds.
+    ``lead_s``: how far past a cycle computing may go before it waits (the world's barrier_lead_s).
+    Times are ROS seconds (or any one time line).
     """
 
-    def __init__(self, t0_s: float, cycle_s: float, wait_s: float) -> None:
+    def __init__(self, t0_s: float, cycle_s: float, wait_s: float, lead_s: float = 0.0) -> None:
         if not cycle_s > 0:
             raise ValueError(f"cycle_s must be > 0, got {cycle_s}")
         self.t0_s, self.cycle_s, self.wait_s = float(t0_s), float(cycle_s), float(wait_s)
+        self.lead_s = float(lead_s)
         self.plan_s = -math.inf  # newest /plan stamp
         self._n = 0  # the next cycle whose /plan the gate waits for
         self._wait0: float | None = None
@@ -202,7 +204,8 @@ class PlanGate:
                 self._n += 1
                 self._wait0 = None
                 continue
-            if now_s <= cycle_t:
+            hold = cycle_t + self.lead_s
+            if now_s <= hold:
                 return now_s, timed_out
             if self._wait0 is None:
                 self._wait0 = wall_s
@@ -211,4 +214,4 @@ class PlanGate:
                 self._n += 1
                 self._wait0 = None
                 continue
-            return cycle_t, timed_out
+            return hold, timed_out

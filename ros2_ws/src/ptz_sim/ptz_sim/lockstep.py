@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 
+from ptz_sim.driver_core import PlanGate
+
 
 class CycleBarrier:
     """Holds a free-running sim time back to what the graph's outputs allow (module doc)."""
@@ -18,16 +20,19 @@ class CycleBarrier:
     def __init__(self, n_cameras: int, cycle_s: float, barrier_lead_s: float, barrier_timeout_s: float,
                  pace_lead_s: float) -> None:
         self.n_cameras = int(n_cameras)
-        self.cycle_s, self.barrier_lead_s = float(cycle_s), float(barrier_lead_s)
-        self.barrier_timeout_s, self.pace_lead_s = float(barrier_timeout_s), float(pace_lead_s)
+        self.pace_lead_s = float(pace_lead_s)
         self.tracks_s = -math.inf  # newest /tracks stamp
         self.state_s: dict[str, float] = {}  # per camera, newest ptz/state stamp
-        self.plan_s = -math.inf  # newest /plan stamp
-        self._next_cycle = 0  # the next planning cycle whose /plan the clock waits for
-        self._wait0: float | None = None
+        # the per-cycle wait for /plan is the drivers' gate on the scenario time line
+        self._gate = PlanGate(0.0, cycle_s, barrier_timeout_s, lead_s=barrier_lead_s)
+
+    @property
+    def plan_s(self) -> float:
+        """Newest /plan stamp (-inf before the first)."""
+        return self._gate.plan_s
 
     def on_plan(self, t_s: float) -> None:
-        self.plan_s = max(self.plan_s, t_s)
+        self._gate.on_plan(t_s)
 
     def on_tracks(self, t_s: float) -> None:
         self.tracks_s = max(self.tracks_s, t_s)
@@ -41,21 +46,4 @@ class CycleBarrier:
         pace = [self.tracks_s, *self.state_s.values()]
         if len(self.state_s) == self.n_cameras and all(math.isfinite(v) for v in pace):
             t_s = min(t_s, min(pace) + self.pace_lead_s)
-        timed_out: list[float] = []
-        while True:
-            cycle_t = self._next_cycle * self.cycle_s
-            if self.plan_s >= cycle_t - 1e-6:
-                self._next_cycle += 1
-                self._wait0 = None
-                continue
-            hold = cycle_t + self.barrier_lead_s
-            if t_s <= hold:
-                return t_s, timed_out
-            if self._wait0 is None:
-                self._wait0 = wall_s
-            if wall_s - self._wait0 > self.barrier_timeout_s:
-                timed_out.append(cycle_t)
-                self._next_cycle += 1
-                self._wait0 = None
-                continue
-            return hold, timed_out
+        return self._gate.limit(t_s, wall_s)

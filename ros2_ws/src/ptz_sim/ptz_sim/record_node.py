@@ -27,6 +27,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
+from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_sim.bag.qos import QosSpec
 from ptz_sim.bag.recording import SplitBagWriter, TopicFilter, TypeCatalog, to_rosbags_qos
@@ -229,17 +230,9 @@ class RecordNode(Node):
         sub = self.subs.get(topic)
         if sub is None:
             return
-        for _ in range(self.drain_max):
-            try:
-                with sub.handle:
-                    taken = sub.handle.take_message(sub.msg_type, True)
-            except Exception as exc:  # noqa: BLE001 - e.g. the subscription is being destroyed
-                self.health.reject("take_failed", repr(exc))
-                return
-            if taken is None:
-                return
+        for data, info in take_queued(sub, self.drain_max, self.health, topic):
             self.drained += 1
-            self._on_msg(topic, taken[0], taken[1])
+            self._on_msg(topic, data, info)
 
     def _on_msg(self, topic: str, data: bytes, info: Any) -> None:
         t_ns = self.get_clock().now().nanoseconds
@@ -318,21 +311,16 @@ class RecordNode(Node):
         """
         end_ns = time.time_ns()
         for topic, sub in list(self.subs.items()):
-            for _ in range(self.close_drain_max):
-                try:
-                    with sub.handle:
-                        taken = sub.handle.take_message(sub.msg_type, True)
-                except Exception as exc:  # noqa: BLE001 - reported; the other topics are still drained
-                    self.health.reject("take_failed", f"{topic} at close: {exc!r}")
-                    break
-                if taken is None:
-                    break
+            n, past_end = 0, False
+            for data, info in take_queued(sub, self.close_drain_max, self.health, f"{topic} at close"):
+                n += 1
                 self.drained_at_close += 1
-                self._on_msg(topic, taken[0], taken[1])
-                received = taken[1].get("received_timestamp") if isinstance(taken[1], dict) else None
+                self._on_msg(topic, data, info)
+                received = info.get("received_timestamp") if isinstance(info, dict) else None
                 if isinstance(received, int) and received > end_ns:
+                    past_end = True
                     break
-            else:
+            if n >= self.close_drain_max and not past_end:
                 self.health.reject(
                     "dropped",
                     f"{topic}: still more than {self.close_drain_max} messages queued at close; "

@@ -38,6 +38,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ptz_common import params
 from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
+from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid
@@ -403,17 +404,9 @@ class TrackerNode(Node):
         for key, subs in list(self._subs.items()):
             sub = subs[0] if isinstance(subs, tuple) else subs
             cb = sub.callback
-            for _ in range(1000):
-                try:
-                    with sub.handle:
-                        taken = sub.handle.take_message(sub.msg_type, sub.raw)
-                except Exception as exc:  # noqa: BLE001 - e.g. being destroyed; the executor takes it
-                    self.health.reject("take_failed", f"{key}: {exc!r}")
-                    break
-                if taken is None:
-                    break
+            for msg, _ in take_queued(sub, 1000, self.health, key):
                 self.health.count("drained_before_grid")
-                cb(taken[0])
+                cb(msg)
 
     def _publish(self, t_k_ns: int) -> None:
         t_pub = t_k_ns * 1e-9
