@@ -158,7 +158,9 @@ class WorldNode(Node):
             f"scenario '{sc.name}': {len(sc.cameras)} cameras, {len(sc.targets)} targets, "
             f"{len(sc.gps_units)} GPS units, {sc.duration_s:.0f} s; clock {clock}"
         )
-        self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth", 10)
+        # latched: a recorder that matched late still gets the ground truth of the run's first instants
+        self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth",
+                                            QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"/gps/{u.id}/fix", 10) for u in sc.gps_units}
         self.camera_settings: dict[str, tuple[float, float, float]] = {}
         # lockstep: states, tracks and the first plan come once at t = 0 while the clock is held; asking
