@@ -48,22 +48,24 @@ targets:
     role: marine
     height_m: 1.80
     waypoints: [[0, -6, 33.5], [28, 27, 33.5], [31, 36, 33.5], [36, 42, 30], [52, 46, 15.5], [110, 46, 15.5],
-                [122, 58.5, 25.5], [145, 58.5, 25.5], [160, 70, 30], [170, 78, 32]]
+                [117.3, 52, 27.8], [120.5, 58, 28.2], [122, 58.5, 25.5],
+                [145, 58.5, 25.5], [160, 70, 30], [170, 78, 32]]   # round the east container's north end
   - id: marine2
     role: marine
     height_m: 1.75
     waypoints: [[2, -6, 32.0], [30, 26, 32.0], [33, 35, 32.0], [38, 41, 28.5], [53, 43, 12], [110, 43, 12],
-                [124, 58.5, 20.0], [145, 58.5, 20.0], [160, 70, 27], [170, 78, 28]]
+                [119.8, 58, 13.6], [124, 58.5, 20.0],
+                [145, 58.5, 20.0], [160, 70, 27], [170, 78, 28]]   # round the east container's south end
   - id: marine3
     role: marine
     height_m: 1.85
     waypoints: [[4, -6, 34.0], [32, 25, 34.0], [35, 34, 34.0], [40, 40, 31], [54, 49, 12], [120, 49, 12],
-                [150, 66, 26], [170, 80, 25]]
+                [131, 57.5, 13.5], [150, 66, 26], [170, 80, 25]]   # round the east container's south end
   - id: marine4
     role: marine
     height_m: 1.78
     waypoints: [[6, -6, 32.5], [34, 24, 32.5], [37, 33, 32.5], [42, 38, 30], [55, 46, 8.5], [120, 46, 8.5],
-                [150, 64, 22], [170, 79, 22]]
+                [132, 56, 12.0], [150, 64, 22], [170, 79, 22]]   # round the east container's south end
   # a civilian walks in from the east, is searched in the lot, then leaves to the south-west
   - id: civilian
     role: civilian
