@@ -1,6 +1,7 @@
 """Delayed commitment in camera association, sticky GPS unit bindings, and one-camera birth limits."""
 
 import numpy as np
+import pytest
 
 from ptz_core.camera import PtzCamera
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
@@ -190,3 +191,43 @@ def test_swapped_units_exchange_their_tracks():
             tr.add_gps_fix(_fix("u2", k + 0.5, [3.0, 0.0, 0.85]))
         assert (tr._unit_track["u1"], tr._unit_track["u2"]) == ((a, b) if repaired else (b, a))
         assert tr.stats["gps_swapped"] == int(repaired)
+
+
+def _one_pairing(dof: float, offset_px: float) -> tuple[Tracker, np.ndarray, float]:
+    """A track (5 cm sigma) 20 m in front of a camera and one detection offset_px beside its prediction;
+    returns the tracker after the frame, the track's position before it and the innovation's d2."""
+    cam = PtzCamera("cam", np.array([-20.0, 0.0, 2.0]))
+    pan, tilt = cam.look_at(np.array([0.0, 0.0, 0.85]))
+    cfg = TrackerConfig(seed=0, camera_noise_dof=dof, birth_ground_plane=False, birth_triangulation=False)
+    tr = Tracker([cam], cfg, datum=DATUM)
+    tr._birth(("test", 0), 0.0, np.array([0.0, 0.0, 0.85]), np.eye(3) * 0.05**2, STATUS_CONFIRMED, "u", "")
+    tr._t = 0.0
+    uv, _, J = cam.project_with_jacobian(tr._X[:1, :3], pan, tilt, 1.0)
+    R = np.eye(2) * 4.0
+    S = J[0] @ tr._P[0, :3, :3] @ J[0].T + R
+    z = uv + np.array([[offset_px, 0.0]])
+    d2 = float((z - uv)[0] @ np.linalg.solve(S, (z - uv)[0]))
+    before = tr._X[0, :3].copy()
+    tr.add_camera_frame(CameraFrame("cam", 0.0, float(pan), float(tilt), 1.0, z, R[None]))
+    assert tr.stats["camera_updates"] == 1
+    return tr, before, d2
+
+
+def test_student_t_pixel_noise_downweights_far_pairings():
+    """With Student-t pixel noise (camera_noise_dof nu) a pairing far out in the gate updates with R scaled by
+    (nu + d2) / (nu + 2): it pulls the track less than a Gaussian update (a far-off detection inside a crowd
+    is often someone else's); a pairing near the prediction (d2 <= 2) updates exactly as before."""
+    for offset, far in ((1.0, False), (6.0, True)):
+        g, before, d2 = _one_pairing(float("inf"), offset)
+        t, _, _ = _one_pairing(1.0, offset)
+        assert (d2 > 2.0) == far and d2 < 11.8  # inside the 99.73% gate either way
+        shift_g = np.linalg.norm(g._X[0, :3] - before)
+        shift_t = np.linalg.norm(t._X[0, :3] - before)
+        if far:
+            assert shift_t < 0.7 * shift_g
+            assert t.stats["camera_downweighted"] == 1
+            # the posterior is less certain than the Gaussian one (R inflated), never more
+            assert np.trace(t._P[0, :3, :3]) > np.trace(g._P[0, :3, :3])
+        else:
+            assert shift_t == pytest.approx(shift_g, rel=1e-12)
+            assert t.stats["camera_downweighted"] == 0

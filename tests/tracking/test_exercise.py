@@ -38,7 +38,7 @@ def test_fusion_beats_each_sensor_alone(runs):
     assert both.rmse_m < gps.rmse_m and both.rmse_m < cams.rmse_m
 
 
-SEEDS = (0, 1, 2)
+SEEDS = (0, 1, 2, 3, 4, 5)
 
 
 @pytest.fixture(scope="module")
@@ -61,12 +61,12 @@ def test_multi_target_clear_mot(both_by_seed, seed):
 
 
 _IDSW_REASON = (
-    "at most 2 id switches is not reached on seed 1 (measured IDSW 0/5/1 for seeds 0/1/2, seed 1 MOTA 0.969, "
-    "switches at 5.2, 7.4, 11.2, 138.2, 140.8 s): in the first 12 s the squad enters in a column seen end-on "
-    "by the only two cameras covering it (~70-80 m away, ~4 px noise) and GPS (1.5 m) cannot separate people "
-    "2.4 m apart: the entering marine3's first detections (no track yet) go to marine1's track, which falls "
-    "back onto marine3 (3 switches); at 136-141 s marine3 emerges from the east container next to the "
-    "standing marine2 and marine4 and the camera pairings rotate marine2's and marine4's tracks (2 switches)")
+    "at most 2 id switches is not reached on seed 1 (measured IDSW 4 at 6.2, 6.6, 6.6, 16.2 s with Student-t "
+    "camera noise, camera_noise_dof 1; 3 before it): in the first ~16 s the squad enters in a column seen "
+    "end-on by the only two cameras covering it (~70-80 m away, ~4 px noise, few detections) and GPS (1.5 m) "
+    "cannot separate people 2.4 m apart: marine3's track sits on marine4's place in depth (bearing right, "
+    "depth 2.4 m behind, its velocity along the column lost) when marine4's GPS-born track appears, and the "
+    "evaluator's 2 m matching rotates them")
 
 
 @pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.xfail(reason=_IDSW_REASON, strict=False))

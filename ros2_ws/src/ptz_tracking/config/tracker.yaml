@@ -41,6 +41,7 @@ tracker:
     clutter_per_frame: 0.02           # false detections per frame: a loose track takes only detections near its prediction
     min_depth_sigmas: 3.0             # a track takes a camera's detections only this many depth sigmas in front
     gps_swap_margin: 6.0              # two units exchange swapped tracks when clearly better (>= 1e9: never)
+    camera_noise_dof: 1.0             # Student-t pixel noise: far-off pairings update with inflated R (>= 1e9: Gaussian)
     gps_takeover_min_fixes: 3
     birth_ground_plane_max_sigma_m: 2.0
     merge_coobserved_window_s: 0.5

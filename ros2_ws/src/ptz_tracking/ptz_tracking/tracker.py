@@ -16,7 +16,9 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   must also beat the false-alarm hypothesis (the track's predicted pixel density above
   ``clutter_per_frame`` over the image: a loose track seen through a zoomed lens takes only detections
   near its prediction), and a track takes detections only when it is ``min_depth_sigmas`` depth sigmas
-  in front of the camera (a loose track beside or behind it cannot be linearised);
+  in front of the camera (a loose track beside or behind it cannot be linearised); the pixel noise is
+  Student-t with ``camera_noise_dof`` degrees of freedom, so a pairing far out in the gate updates with
+  an inflated R (in a crowd such a detection is often another person's);
   unexplained detections start tracks (two-camera triangulation, or one camera plus the ground-plane
   assumption when that places the person within ``birth_ground_plane_max_sigma_m``; births are
   conditioned once on the centre-height prior);
@@ -134,6 +136,13 @@ class TrackerConfig:
     # two seasoned units exchange their tracks when the exchanged pairing's forgotten-average GPS cost
     # (d^2 + ln det S per fix) is lower by this much (inf: never)
     gps_swap_margin: float = 6.0
+    # camera pixel noise as Student-t with this many degrees of freedom (nu) instead of Gaussian: an applied
+    # pairing with squared Mahalanobis innovation d2 updates with R scaled by max(1, (nu + d2) / (nu + 2))
+    # (the Student-t filter's weight, Roth et al. 2013, never below R).  A far-off detection of a crowd is
+    # often someone else's (an untracked newcomer, or a neighbour whose own detection was missed), and a
+    # full-weight update pulls the track along its loosely known depth onto that person.  Dimensionless,
+    # >= 0; inf: Gaussian (every pairing at full weight)
+    camera_noise_dof: float = 1.0
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
 
@@ -709,7 +718,15 @@ class Tracker:
                             self.stats["camera_ambiguous"] += int((~sure).sum())
                             r, c, ti = r[sure], c[sure], ti[sure]
                     if r.size:
-                        xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], R[c])
+                        Rc = R[c]
+                        nu = self.config.camera_noise_dof
+                        if math.isfinite(nu):
+                            # Student-t pixel noise: a detection far out in the gate weighs less (see config)
+                            w = (nu + d2[r, c]) / (nu + 2.0)
+                            if (w > 1.0).any():
+                                Rc = Rc * np.maximum(w, 1.0)[:, None, None]
+                                self.stats["camera_downweighted"] += int((w > 1.0).sum())
+                        xs, Ps, _, _ = kalman.update(X[ti], P[ti], Z[c], up[r], H[r], Rc)
                         X[ti] = xs
                         P[ti] = Ps
                         for i in ti.tolist():

@@ -200,10 +200,17 @@ class TrackerNode(Node):
                 "gps_swap_margin", d.gps_swap_margin, "Two seasoned GPS units exchange their tracks when the "
                 "exchanged pairing's average GPS cost is lower by this much; >= 1e9 = never.",
                 min_value=0.0, max_value=1e9),
+            camera_noise_dof=p(
+                "camera_noise_dof", d.camera_noise_dof, "Degrees of freedom of the Student-t camera pixel "
+                "noise: a pairing with squared Mahalanobis innovation d2 updates with R scaled by "
+                "max(1, (dof + d2) / (dof + 2)) (a far-off detection in a crowd is often someone else's); "
+                ">= 1e9 = Gaussian.", min_value=0.0, max_value=1e9),
             seed=None,
         )
         if cfg.gps_swap_margin >= 1e9:
             cfg = dataclasses.replace(cfg, gps_swap_margin=math.inf)
+        if cfg.camera_noise_dof >= 1e9:
+            cfg = dataclasses.replace(cfg, camera_noise_dof=math.inf)
         self.sc = None
         if scenario:
             try:
