@@ -111,6 +111,31 @@ def test_newcomer_unit_does_not_steal_an_established_track():
     assert tr._unit_track["u2"] != t1.id
 
 
+def test_gps_born_track_confirmed_at_second_hit():
+    """A track born from a unit's first fix is tentative (not reported as confirmed: one 1.5 m fix can put it
+    on a neighbour's spot) but lives on like a confirmed track: it outlasts tentative_delete_after_s until
+    the next fix at 1 Hz, and camera frames that see it without a detection do not kill it by M of N.  Its
+    second hit (here the next fix) confirms it; with gps_birth_confirm_hits 1 it is confirmed at birth."""
+    cam = PtzCamera("cam", np.array([-20.0, 0.0, 2.0]))
+    pan, tilt = cam.look_at(np.array([0.0, 0.0, 0.85]))
+    cfg = TrackerConfig(seed=0, gps_birth_confirm_hits=2)
+    tr = Tracker([cam], cfg, datum=DATUM)
+    tr.add_gps_fix(_fix("u1", 0.0, [0.0, 0.0, 0.85]))
+    (t0,) = tr.tracks()
+    assert t0.status != STATUS_CONFIRMED
+    for k in range(1, 2 * cfg.confirm_window):  # empty frames with the track in view, 0.05 .. 0.45 s
+        tr.add_camera_frame(CameraFrame("cam", 0.05 * k, float(pan), float(tilt), 1.0, np.zeros((0, 2)),
+                                        np.zeros((0, 2, 2))))
+    tr.add_gps_fix(_fix("u2", 0.9, [30.0, 0.0, 0.85]))  # housekeeping past tentative_delete_after_s
+    assert t0.id in [t.id for t in tr.tracks()]
+    tr.add_gps_fix(_fix("u1", 1.0, [0.2, 0.0, 0.85]))
+    (t1,) = [t for t in tr.tracks() if t.id == t0.id]
+    assert t1.status == STATUS_CONFIRMED
+    once = Tracker([cam], TrackerConfig(seed=0, gps_birth_confirm_hits=1), datum=DATUM)
+    once.add_gps_fix(_fix("u1", 0.0, [0.0, 0.0, 0.85]))
+    assert once.tracks()[0].status == STATUS_CONFIRMED
+
+
 def test_grazing_one_camera_birth_declined():
     """A far camera looking across the ground at a shallow angle does not start a track on its own (the
     height prior places the person within metres only); a near, steep one does."""

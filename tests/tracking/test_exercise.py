@@ -60,17 +60,7 @@ def test_multi_target_clear_mot(both_by_seed, seed):
     assert r.mota >= 0.95
 
 
-_IDSW_REASON = (
-    "at most 2 id switches is not reached on seed 1 (measured IDSW 4 at 6.2, 6.6, 6.6, 16.2 s with Student-t "
-    "camera noise, camera_noise_dof 1; 3 before it): in the first ~16 s the squad enters in a column seen "
-    "end-on by the only two cameras covering it (~70-80 m away, ~4 px noise, few detections) and GPS (1.5 m) "
-    "cannot separate people 2.4 m apart: marine3's track sits on marine4's place in depth (bearing right, "
-    "depth 2.4 m behind, its velocity along the column lost) when marine4's GPS-born track appears, and the "
-    "evaluator's 2 m matching rotates them")
-
-
-@pytest.mark.parametrize("seed", [pytest.param(s, marks=pytest.mark.xfail(reason=_IDSW_REASON, strict=False))
-                                  if s == 1 else s for s in SEEDS])
+@pytest.mark.parametrize("seed", SEEDS)
 def test_multi_target_id_switches(both_by_seed, seed):
     """Acceptance 3, second half: at most 2 id switches over the run (and MOTA >= 0.95)."""
     r = both_by_seed[seed]

@@ -43,5 +43,6 @@ tracker:
     gps_swap_margin: 6.0              # two units exchange swapped tracks when clearly better (>= 1e9: never)
     camera_noise_dof: 1.0             # Student-t pixel noise: far-off pairings update with inflated R (>= 1e9: Gaussian)
     gps_takeover_min_fixes: 3
+    gps_birth_confirm_hits: 2         # a GPS-born track is confirmed at its second hit (fix or camera pairing)
     birth_ground_plane_max_sigma_m: 2.0
     merge_coobserved_window_s: 0.5

@@ -29,9 +29,11 @@ GPS fix) is one sensor's subfilter of the sequential Kalman filter (Eq. 20-28), 
   gate; two units exchange their tracks when the exchanged pairing scores ``gps_swap_margin`` better.
 
 Track management: tentative -> confirmed when M of the last N observation opportunities (frames whose
-frustum holds the track, GPS fixes) were hits; confirmed -> coasting after ``coast_after_s`` without
-update; deletion on silence or when the position uncertainty (sqrt of the max diagonal, as the paper's
-SqrtMaxDiag) grows beyond ``max_position_sigma_m``; tentative duplicates of an existing track merged.
+frustum holds the track, GPS fixes) were hits (a GPS-born track at its ``gps_birth_confirm_hits``-th hit,
+kept like a confirmed track meanwhile: one fix can sit on a neighbour's spot); confirmed -> coasting after
+``coast_after_s`` without update; deletion on silence or when the position uncertainty (sqrt of the max
+diagonal, as the paper's SqrtMaxDiag) grows beyond ``max_position_sigma_m``; tentative duplicates of an
+existing track merged.
 Ids are random RFC 4122 UUIDs, never reused.
 
 Out-of-order input: measurements older than the filter time but within ``max_lag_s`` are applied in
@@ -104,6 +106,11 @@ class TrackerConfig:
     snapshot_period_s: float = 0.1
     gps_default_sigma_m: float = 3.0
     gps_birth_confirmed: bool = True
+    # ... once it has this many hits (its birth fix is the first; camera pairings and the unit's later fixes
+    # count).  One 1.5 m fix places a person only roughly: in a column it can land on a neighbour's spot, and
+    # a track published from it would take that neighbour's identity.  Until then the track is tentative
+    # (not published as confirmed) but kept, gated and merged like a confirmed one.  1: confirmed at birth
+    gps_birth_confirm_hits: int = 2
     gps_score_forgetting: float = 0.7  # per-fix forgetting of the unit -> track association score
     birth_from_gps: bool = True
     birth_triangulation: bool = True
@@ -174,6 +181,7 @@ class _Meta:
     gt_counts: Counter = field(default_factory=Counter)
     gps_unit: str | None = None
     camera_update_s: float = -math.inf  # last applied camera update (an ambiguous pairing is a hit only)
+    gps_born: bool = False  # born from a GPS fix: tentative until gps_birth_confirm_hits, kept meanwhile
 
     def copy(self) -> _Meta:
         return _Meta(
@@ -187,6 +195,7 @@ class _Meta:
             Counter(self.gt_counts),
             self.gps_unit,
             self.camera_update_s,
+            self.gps_born,
         )
 
 
@@ -570,8 +579,11 @@ class Tracker:
         keep = np.ones(len(self._meta), dtype=bool)
         for i, m in enumerate(self._meta):
             silent = t_s - m.last_update_s
-            if m.status == STATUS_TENTATIVE:
+            if m.status == STATUS_TENTATIVE and not m.gps_born:
                 if silent > cfg.tentative_delete_after_s:
+                    keep[i] = False
+            elif m.status == STATUS_TENTATIVE:
+                if silent > cfg.delete_after_s:
                     keep[i] = False
             elif silent > cfg.delete_after_s:
                 keep[i] = False
@@ -643,9 +655,10 @@ class Tracker:
                 m.updated_by[sensor] = t_s
                 if g:
                     m.gt_counts[g] += 1
-                if m.status != STATUS_TENTATIVE or sum(hist) >= M:
+                if (m.status != STATUS_TENTATIVE or sum(hist) >= M
+                        or (m.gps_born and m.n_hits >= self.config.gps_birth_confirm_hits)):
                     m.status = STATUS_CONFIRMED
-            elif m.status == STATUS_TENTATIVE and len(hist) >= W and sum(hist) < M:
+            elif m.status == STATUS_TENTATIVE and not m.gps_born and len(hist) >= W and sum(hist) < M:
                 # a tentative track that cannot reach M hits in its window any more dies
                 if dead is None:
                     dead = np.zeros(len(meta), dtype=bool)
@@ -761,7 +774,8 @@ class Tracker:
         Tentative tracks are no alternative and always take their GNN detection: a fresh duplicate must
         not starve the track it duplicates (the merge removes it)."""
         rows = np.arange(cost.shape[0]) if oi is None else oi
-        tent = np.array([self._meta[i].status == STATUS_TENTATIVE for i in rows.tolist()], dtype=bool)
+        tent = np.array([self._meta[i].status == STATUS_TENTATIVE and not self._meta[i].gps_born
+                         for i in rows.tolist()], dtype=bool)
         alt = np.where(tent[:, None], _BIG_COST, cost)
         margin: float | np.ndarray = self._ambiguity_cost
         if self._reacquire_cost > self._ambiguity_cost:
@@ -895,7 +909,8 @@ class Tracker:
         d2[ci, cj] = kalman.mahalanobis_sq(diff[ci, cj], Pp[ci] + Pp[cj])
         if not (d2 < self._merge_gate).any():
             return
-        tent = np.array([m.status == STATUS_TENTATIVE for m in self._meta], dtype=bool)
+        # (a GPS-born track awaiting its second hit is an established person, not a tentative duplicate)
+        tent = np.array([m.status == STATUS_TENTATIVE and not m.gps_born for m in self._meta], dtype=bool)
         unc = np.trace(Pp, axis1=1, axis2=2)
         # weakness rank: tentative first, then larger uncertainty
         weak = tent[:, None] & ~tent[None] | ((tent[:, None] == tent[None]) & (unc[:, None] > unc[None]))
@@ -912,9 +927,9 @@ class Tracker:
             if ui is not None and uj is not None:
                 continue  # carried by two different GPS units: two people
             mi, mj = meta[i], meta[j]
-            if mi.status != STATUS_TENTATIVE and mj.status != STATUS_TENTATIVE and self._co_observed(mi, mj):
+            if not tent[i] and not tent[j] and self._co_observed(mi, mj):
                 continue  # one camera frame recently gave each its own detection: two people side by side
-            if mi.status != STATUS_TENTATIVE and (ui is not None or (uj is None and mi.born_s < mj.born_s)):
+            if not tent[i] and (ui is not None or (uj is None and mi.born_s < mj.born_s)):
                 # the weaker copy is the established identity (older or GPS-bound): it survives with the
                 # better state, so a late duplicate that got confirmed first never replaces the id
                 self._X[i], self._P[i] = self._X[j], self._P[j]
@@ -981,8 +996,10 @@ class Tracker:
         pos[2] = h if not np.isfinite(vg) else (pos[2] * vh + h * vg) / (vh + vg)
         cov[2, :] = cov[:, 2] = 0.0
         cov[2, 2] = vh if not np.isfinite(vg) else vh * vg / (vh + vg)
-        status = STATUS_CONFIRMED if cfg.gps_birth_confirmed else STATUS_TENTATIVE
+        confirmed = cfg.gps_birth_confirmed and cfg.gps_birth_confirm_hits <= 1
+        status = STATUS_CONFIRMED if confirmed else STATUS_TENTATIVE
         self._birth(("gps", fix.unit_id, fix.t_s), fix.t_s, pos, cov, status, fix.unit_id, fix.gt_id)
+        self._meta[-1].gps_born = cfg.gps_birth_confirmed and not confirmed
         self._unit_track[fix.unit_id] = self._meta[-1].id
         self._unit_fit[fix.unit_id] = 0.0
         self.stats["births_gps"] += 1

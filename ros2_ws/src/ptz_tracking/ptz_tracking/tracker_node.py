@@ -179,6 +179,11 @@ class TrackerNode(Node):
                 "gps_takeover_min_fixes", d.gps_takeover_min_fixes,
                 "Fixes a GPS unit needs before it may take a track bound to another unit.", min_value=1,
                 max_value=20),
+            gps_birth_confirm_hits=p(
+                "gps_birth_confirm_hits", d.gps_birth_confirm_hits, "A track born from a GPS fix is "
+                "confirmed at this many hits (the birth fix, camera pairings, later fixes); until then it is "
+                "tentative but kept like a confirmed track (1: confirmed at birth).", min_value=1,
+                max_value=20),
             birth_ground_plane_max_sigma_m=p(
                 "birth_ground_plane_max_sigma_m", d.birth_ground_plane_max_sigma_m,
                 "No one-camera birth whose horizontal position sigma exceeds this (far, grazing views), m.",
