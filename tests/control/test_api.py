@@ -64,7 +64,10 @@ def test_importance_following_and_entry_zones():
     p3_agency = next(a for a in follow.agencies if "p3" in a.members)
     assert len(p3_agency.camera_ids) >= len(next(a for a in plain.agencies if "p3" in a.members).camera_ids)
     zones = [EntryZoneSpec("gate", np.array([0.0, -22.0, 0.0]), 3.0)]
-    r = api.plan_network(cams, _rois(0), entry_zones=zones, entry_zone_importance=1.0)
+    # agencies of at most 10 m, so the empty zone is an agency of its own (at the default 60 m it
+    # joins the people's agency, whose cameras then enclose it with them)
+    small = PlannerConfig(cluster_diameter_m=10.0)
+    r = api.plan_network(cams, _rois(0), entry_zones=zones, entry_zone_importance=1.0, config=small)
     gate = next(a for a in r.agencies if "entry:gate" in a.members)
     assert gate.camera_ids  # some camera surveys the empty entry zone
     cam = gate.camera_ids[0]

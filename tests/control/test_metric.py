@@ -1,6 +1,7 @@
 """Algorithm 1 / Eq. 29-32: the vectorised metric equals Algorithm 1's plain filterpy loop."""
 
 import numpy as np
+import pytest
 from cases import ring_cameras, roi
 
 from ptz_control import metric
@@ -32,6 +33,24 @@ def test_vectorised_metric_equals_filterpy_loop():
     assert got.shape == (3,)
     assert np.all(np.abs(got - ref) <= 1e-9)
     assert np.ptp(got) > 1e-3  # the plans really differ
+
+
+def test_frames_per_cycle_equals_the_loop_and_values_wide_views_more():
+    """PlannerConfig.frames_per_cycle: n independent frames per cycle, ms_c = 1 - (1 - ms)^n and R
+    over the expected detections; the vectorised metric still equals the filterpy loop, and counting
+    15 frames lowers every plan's metric (more information), most where ms per frame is small."""
+    ctx1, S, cap = _case()
+    ctx15 = PlanningContext(ctx1.cameras, ctx1.rois, ctx1.config.with_(frames_per_cycle=15), ctx1.occluders)
+    got = metric.evaluate(ctx15, [0, 1, 2], [0, 1, 2], S, cap)
+    ref = metric.metric_reference(ctx15, [0, 1, 2], [0, 1, 2], S, cap)
+    assert np.all(np.abs(got - ref) <= 1e-9)
+    one = metric.evaluate(ctx1, [0, 1, 2], [0, 1, 2], S, cap)
+    assert np.all(got < one - 1e-3)
+    ms_c, kbar = metric.frames_success(np.array([0.0, 0.15, 0.95]), 15)
+    assert ms_c[0] == 0 and abs(ms_c[1] - (1 - 0.85**15)) < 1e-12 and ms_c[2] > 0.999
+    assert abs(kbar[1] - 15 * 0.15 / ms_c[1]) < 1e-12 and kbar[0] == 1.0
+    with pytest.raises(ValueError, match="frames_per_cycle"):
+        PlannerConfig(frames_per_cycle=0)
 
 
 def test_subsets_of_rois_and_cameras_and_per_roi_terms():

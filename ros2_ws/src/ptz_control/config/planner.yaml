@@ -9,8 +9,9 @@ planner:
     horizon_steps: 20           # H, cycles (paper: 10-28)
     min_dwell_steps: 2          # uninterruptible dwell, cycles
     max_dwell_steps: 10         # longest capture explored, cycles
+    frames_per_cycle: 1         # frames per cycle the metric counts (1: paper; e.g. 15 for 15 Hz cameras)
     occlusion_threshold: 0.75   # section 6.1.1
-    cluster_diameter_m: 10.0    # agency diameter D (Algorithm 2)
+    cluster_diameter_m: 60.0    # agency diameter D (Algorithm 2), m
     cluster_hysteresis: 0.25
     global_period_cycles: 1     # global assignment every N cycles
     budget_s: 0.8               # per-cycle compute budget, s

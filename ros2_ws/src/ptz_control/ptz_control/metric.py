@@ -66,6 +66,18 @@ class _TermStore:
         self.n += m
 
 
+def frames_success(ms: np.ndarray | float, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
+    """One planning cycle of n_frames independent frames with per-frame success ms
+    (PlannerConfig.frames_per_cycle): (ms_c = 1 - (1 - ms)^n, the cycle's success probability;
+    kbar = n ms / ms_c, the expected number of detections given one, which divides R)."""
+    ms = np.asarray(ms, dtype=float)
+    if n_frames <= 1:
+        return ms, np.ones_like(ms)
+    ms_c = 1.0 - (1.0 - ms) ** n_frames
+    kbar = np.where(ms_c > 0, n_frames * ms / np.maximum(ms_c, 1e-300), 1.0)
+    return ms_c, kbar
+
+
 def _setting_rows(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
     """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
     ROIs ``roi_idx``: the camera model (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent
@@ -90,6 +102,9 @@ def _setting_rows(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.
                 len(sub), int(need.sum()), 2, H, 2, 3
             )
         ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need) * inf
+        ms, kbar = frames_success(ms, ctx.config.frames_per_cycle)
+        if ctx.config.frames_per_cycle > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
+            J = J * np.sqrt(kbar)[..., None, None]
         J = np.where((ms > 0)[..., None, None], J, 0.0)
         for n_i, i in enumerate(missing):
             if keys[i] not in idx:  # (duplicate rows in uniq keep the first)
@@ -390,8 +405,11 @@ def metric_reference(
                         ms = det.p_detect_max * ramp
                         if ms <= 0:
                             continue
+                        ms_c, kbar = frames_success(ms, cfg.frames_per_cycle)
+                        ms = float(ms_c)
                         cos_a = float(np.hypot(*(point - cam.position_m)[:2])) / rng
                         r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * rng**2 * cos_a
+                        r_px2 /= float(kbar)  # the mean of kbar frames' detections
                         J = cam.jacobian(point[None], pan, tilt, zoom)[0]
                         H = np.zeros((2, n))
                         H[:, pos_i] = J

@@ -36,7 +36,12 @@ class PlannerConfig:
     detection: DetectionModel = field(default_factory=DetectionModel)
     person_height_m: float = 1.8
     fov_margin: float = 0.1  # fractional FoV margin of ComputeSettings (Algorithm 8)
-    cluster_diameter_m: float = 10.0  # D of Algorithm 2
+    # D of Algorithm 2 (the paper varied it over 2.5-25 m without a default).  Agencies are exclusive
+    # (one camera, one agency): with D = 10 m on `exercise` half the people sat in camera-less
+    # agencies and the planner lost to static cameras with the real tracker in the loop (MOTA 0.49
+    # vs 0.94); at 60 m (90 deg cameras 30-80 m away see about that much) several cameras share
+    # the squad's agency and it beats static (see the README's evaluation)
+    cluster_diameter_m: float = 60.0
     cluster_hysteresis: float = 0.25  # an agency splits only beyond D (1 + hysteresis)
     max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
     search_mode: str = "selective"
@@ -68,6 +73,13 @@ class PlannerConfig:
     # always does), so every camera Algorithm 3 finds available (dwell past the minimum) is
     # re-decided every cycle; bench/bench_planner_modes.py reports both.
     lazy: bool = False
+    # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
+    # detects the person independently with ms, so the cycle's measurement succeeds when any frame
+    # does, ms_c = 1 - (1 - ms)^n, and then averages the E[k | k >= 1] = n ms / ms_c detections
+    # (R divided by that).  1: the paper's one measurement per cycle (Eq. 30-31).  Counting every
+    # frame makes wide views worth much more (a 15 px person detected in 15 % of frames is seen
+    # nearly every second): see the README for what it changes on `exercise`.
+    frames_per_cycle: int = 1
 
     def __post_init__(self) -> None:
         if self.search_mode not in SEARCH_MODES:
@@ -76,6 +88,8 @@ class PlannerConfig:
             raise ValueError("horizon_steps >= 1 and dt_s > 0 required")
         if self.min_dwell_steps < 1 or self.max_dwell_steps < self.min_dwell_steps:
             raise ValueError("need 1 <= min_dwell_steps <= max_dwell_steps")
+        if int(self.frames_per_cycle) != self.frames_per_cycle or self.frames_per_cycle < 1:
+            raise ValueError(f"frames_per_cycle must be an integer >= 1, got {self.frames_per_cycle!r}")
 
     def with_(self, **kw) -> PlannerConfig:
         """A copy with some fields changed."""

@@ -121,6 +121,14 @@ class PlannerNode(Node):
                 min_value=1,
                 max_value=60,
             ),
+            frames_per_cycle=p(
+                "frames_per_cycle",
+                d.frames_per_cycle,
+                "Camera frames per planning cycle the metric counts (1: the paper's one measurement "
+                "per cycle; frame rate x cycle for every frame, each detected with ms).",
+                min_value=1,
+                max_value=1000,
+            ),
             occlusion_threshold=p(
                 "occlusion_threshold",
                 d.occlusion_threshold,
