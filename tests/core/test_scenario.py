@@ -167,4 +167,4 @@ def test_builtin_targets_never_walk_through_an_occluder(name):
         xy = pos[:, None, :2]
         hit = np.all((xy > lo[None, standing, :2]) & (xy < hi[None, standing, :2]), axis=-1)
         inside += [(round(float(t), 1), ids[i]) for i in np.flatnonzero(hit.any(axis=1))]
-    assert not inside, f"{name}: targets inside an occluder at (t_s, id): {inside[:10]} ({len(inside)} samples)"
+    assert not inside, f"{name}: targets inside an occluder (t_s, id): {inside[:10]} ({len(inside)} samples)"

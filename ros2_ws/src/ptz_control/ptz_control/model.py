@@ -50,7 +50,8 @@ class PlannerConfig:
     selective_rounds: int = 3  # coordinate-descent rounds of selective mode (stops when no gain)
     selective_seed_choices: int = 5  # selective: first-step choices per camera whose combinations are
     #   all tried (Algorithm 6's backtracking over a small set) before the coordinate descent
-    selective_seed_plans: int = 64  # at most this many seed combinations per agency
+    selective_seed_plans: int = 32  # at most this many seed combinations per agency (64 gave the same
+    #   plans on `exercise` with D = 60 m, seeds 0 and 1, the same agreement with exhaustive, 10 % more time)
     max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
     budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
     global_period_cycles: int = 1  # global assignment every N cycles (section 4)

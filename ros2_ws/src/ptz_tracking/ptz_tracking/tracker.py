@@ -54,7 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
-from scipy.stats import chi2
+from scipy.special import chdtri
 
 from ptz_core import geodesy, kalman
 from ptz_core.camera import PtzCamera
@@ -293,10 +293,12 @@ class Tracker:
                                               else None),
         )
         n = self.model.state_dim
-        self._gate2 = float(chi2.ppf(cfg.gate_probability, 2))
-        self._suppress2 = float(chi2.ppf(cfg.birth_suppress_probability, 2))
-        self._gps_gate = {k: float(chi2.ppf(cfg.gps_gate_probability, k)) for k in (2, 3)}
-        self._merge_gate = float(chi2.ppf(cfg.merge_gate_probability, 3))
+        # chi-square quantiles (chdtri(k, 1 - p) = chi2.ppf(p, k); scipy.special, not scipy.stats, whose
+        # import costs about 0.35 s per process)
+        self._gate2 = float(chdtri(2, 1.0 - cfg.gate_probability))
+        self._suppress2 = float(chdtri(2, 1.0 - cfg.birth_suppress_probability))
+        self._gps_gate = {k: float(chdtri(k, 1.0 - cfg.gps_gate_probability)) for k in (2, 3)}
+        self._merge_gate = float(chdtri(3, 1.0 - cfg.merge_gate_probability))
         ratio = cfg.ambiguity_likelihood_ratio
         self._ambiguity_cost = 2.0 * math.log(ratio) if ratio > 1.0 else math.inf
         reacq = max(cfg.reacquire_likelihood_ratio, ratio)
