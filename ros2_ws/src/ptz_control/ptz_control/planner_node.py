@@ -23,7 +23,6 @@ import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -31,6 +30,7 @@ from ptz_common import params
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.qos import LATCHED_QOS
 from ptz_control import api
 from ptz_control.context import Occluders
 from ptz_control.inputs import roi_estimate
@@ -40,8 +40,6 @@ from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
-# latest messages kept for late subscribers that ask for them (volatile subscribers match too)
-LATCHED_QOS = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
 
 MODE_ENUM = {

@@ -27,7 +27,6 @@ import time
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
 from ptz_common import params
@@ -35,6 +34,7 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, sta
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+from ptz_common.qos import LATCHED_QOS
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
@@ -157,9 +157,8 @@ class CameraDriverNode(Node):
         prefix = "" if ns else f"/{self.camera_id or 'unknown_camera'}/"
         # lockstep: the state stamped t = 0 comes once, while the clock is held; latched (transient_local)
         # it still reaches the planner and world if they match this publisher later
-        latched = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.state_pub = self.create_publisher(PtzState, prefix + "ptz/state",
-                                               latched if self.scenario_start_s > 0 else 10)
+                                               LATCHED_QOS if self.scenario_start_s > 0 else 10)
         if self.spec is None:
             self.get_logger().error(f"camera driver in fault: {self.fault_reason}")
             h.reject("bad_configuration", self.fault_reason)

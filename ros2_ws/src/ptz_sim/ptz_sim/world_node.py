@@ -23,7 +23,6 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 
@@ -31,6 +30,7 @@ from ptz_common import params
 from ptz_common.conversions import s_to_stamp
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.qos import LATCHED_QOS
 from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
 from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
@@ -160,12 +160,12 @@ class WorldNode(Node):
         )
         # latched: a recorder that matched late still gets the ground truth of the run's first instants
         self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth",
-                                            QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+                                            LATCHED_QOS)
         self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"/gps/{u.id}/fix", 10) for u in sc.gps_units}
         self.camera_settings: dict[str, tuple[float, float, float]] = {}
         # lockstep: states, tracks and the first plan come once at t = 0 while the clock is held; asking
         # for the latched (transient_local) history, this node gets them even if it matched late
-        in_qos = QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL) if self.lockstep else 10
+        in_qos = LATCHED_QOS if self.lockstep else 10
         for c in sc.cameras:
             self.create_subscription(
                 PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), in_qos

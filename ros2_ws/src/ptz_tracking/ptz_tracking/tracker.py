@@ -183,6 +183,12 @@ class _Meta:
     camera_update_s: float = -math.inf  # last applied camera update (an ambiguous pairing is a hit only)
     gps_born: bool = False  # born from a GPS fix: tentative until gps_birth_confirm_hits, kept meanwhile
 
+    @property
+    def candidate(self) -> bool:
+        """A tentative track that may still be clutter or a duplicate (M-of-N, short deletion, merged
+        away first); a GPS-born one awaiting its next hit is a person and is kept like a confirmed one."""
+        return self.status == STATUS_TENTATIVE and not self.gps_born
+
     def copy(self) -> _Meta:
         return _Meta(
             self.id,
@@ -581,15 +587,9 @@ class Tracker:
         keep = np.ones(len(self._meta), dtype=bool)
         for i, m in enumerate(self._meta):
             silent = t_s - m.last_update_s
-            if m.status == STATUS_TENTATIVE and not m.gps_born:
-                if silent > cfg.tentative_delete_after_s:
-                    keep[i] = False
-            elif m.status == STATUS_TENTATIVE:
-                if silent > cfg.delete_after_s:
-                    keep[i] = False
-            elif silent > cfg.delete_after_s:
+            if silent > (cfg.tentative_delete_after_s if m.candidate else cfg.delete_after_s):
                 keep[i] = False
-            elif silent > cfg.coast_after_s:
+            elif silent > cfg.coast_after_s and m.status != STATUS_TENTATIVE:
                 m.status = STATUS_COASTING
         keep &= sigma2 <= cfg.max_position_sigma_m**2
         if not keep.all():
@@ -660,7 +660,7 @@ class Tracker:
                 if (m.status != STATUS_TENTATIVE or sum(hist) >= M
                         or (m.gps_born and m.n_hits >= self.config.gps_birth_confirm_hits)):
                     m.status = STATUS_CONFIRMED
-            elif m.status == STATUS_TENTATIVE and not m.gps_born and len(hist) >= W and sum(hist) < M:
+            elif m.candidate and len(hist) >= W and sum(hist) < M:
                 # a tentative track that cannot reach M hits in its window any more dies
                 if dead is None:
                     dead = np.zeros(len(meta), dtype=bool)
@@ -776,8 +776,7 @@ class Tracker:
         Tentative tracks are no alternative and always take their GNN detection: a fresh duplicate must
         not starve the track it duplicates (the merge removes it)."""
         rows = np.arange(cost.shape[0]) if oi is None else oi
-        tent = np.array([self._meta[i].status == STATUS_TENTATIVE and not self._meta[i].gps_born
-                         for i in rows.tolist()], dtype=bool)
+        tent = np.array([self._meta[i].candidate for i in rows.tolist()], dtype=bool)
         alt = np.where(tent[:, None], _BIG_COST, cost)
         margin: float | np.ndarray = self._ambiguity_cost
         if self._reacquire_cost > self._ambiguity_cost:
@@ -912,7 +911,7 @@ class Tracker:
         if not (d2 < self._merge_gate).any():
             return
         # (a GPS-born track awaiting its second hit is an established person, not a tentative duplicate)
-        tent = np.array([m.status == STATUS_TENTATIVE and not m.gps_born for m in self._meta], dtype=bool)
+        tent = np.array([m.candidate for m in self._meta], dtype=bool)
         unc = np.trace(Pp, axis1=1, axis2=2)
         # weakness rank: tentative first, then larger uncertainty
         weak = tent[:, None] & ~tent[None] | ((tent[:, None] == tent[None]) & (unc[:, None] > unc[None]))

@@ -31,7 +31,7 @@ import re
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
+from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -40,6 +40,7 @@ from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp,
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+from ptz_common.qos import LATCHED_QOS
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid
 from ptz_tracking.measurements import CameraFrame, GpsFix
@@ -212,10 +213,9 @@ class TrackerNode(Node):
                 ">= 1e9 = Gaussian.", min_value=0.0, max_value=1e9),
             seed=None,
         )
-        if cfg.gps_swap_margin >= 1e9:
-            cfg = dataclasses.replace(cfg, gps_swap_margin=math.inf)
-        if cfg.camera_noise_dof >= 1e9:
-            cfg = dataclasses.replace(cfg, camera_noise_dof=math.inf)
+        # a parameter cannot be inf: >= 1e9 stands for it
+        cfg = dataclasses.replace(cfg, **{f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
+                                          if getattr(cfg, f) >= 1e9})
         self.sc = None
         if scenario:
             try:
@@ -252,8 +252,7 @@ class TrackerNode(Node):
             self._subscribe_gps(uid)
         # transient_local: a subscriber that asks for it (the lockstep planner and world) gets the latest
         # arrays even when it matched after they were sent (t = 0 comes once, while the clock is held)
-        self.pub = self.create_publisher(TrackArray, "/tracks",
-                                         QoSProfile(depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self.pub = self.create_publisher(TrackArray, "/tracks", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
         # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
         # or planning barrier) must still see the grid stamp it stands on published
