@@ -13,5 +13,13 @@ case $- in *u*) _ptz_nounset=1; set +u ;; *) _ptz_nounset=0 ;; esac
 source "$_ptz_root/ros2_ws/install/setup.bash"
 [ "$_ptz_nounset" = 1 ] && set -u
 unset _ptz_nounset
+# the packages' executables (console_scripts, installed where `ros2 run` would look) by name,
+# e.g. `ptz_eval --list-policies`, `pss_score`, `world_node`
+for _ptz_bin in "$_ptz_root"/ros2_ws/install/*/lib/*/; do
+  case "$_ptz_bin" in */python3*/) continue ;; esac
+  case ":$PATH:" in *":${_ptz_bin%/}:"*) ;; *) PATH="${_ptz_bin%/}:$PATH" ;; esac
+done
+unset _ptz_bin
+export PATH
 export PTZ_ROOT="$_ptz_root"
 unset _ptz_root

@@ -35,3 +35,12 @@ def test_readme_subcommands_exist():
 def test_readme_scripts_and_benches_exist():
     for path in set(re.findall(r"`((?:bench|scripts)/[\w./-]+\.(?:py|sh))", README)):
         assert (REPO_ROOT / path).exists(), f"README names {path}, which does not exist"
+
+
+def test_readme_console_commands_run_after_sourcing_env():
+    """The README's bare commands (`ptz_eval ...` after `source scripts/env.sh`) are on PATH."""
+    cmd = "source scripts/env.sh && ptz_eval --list-policies && command -v pss_score"
+    out = subprocess.run(["bash", "-c", cmd],
+                         capture_output=True, text=True, timeout=120, cwd=REPO_ROOT)
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "selective" in out.stdout and "static" in out.stdout
