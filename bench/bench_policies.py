@@ -7,7 +7,9 @@ Tracks are the scenario's ground truth with a fixed covariance (the tracker is n
 the figures are the policies' own compute time; cameras report the setting chosen in the previous cycle.
 The planner's own policies (ilie_welch, static, random) run through ptz_control.policies with the
 same inputs, the issue-7 ones through their uniform interface (ptz_control.rule_policies).
-Prints median / p90 / max per cycle, side by side.  Run by hand; nothing here is asserted.
+The Ilie-Welch planner runs once per search mode with no time budget (exhaustive falls back to
+selective in an agency with more than max_exhaustive_plans combinations; the modes used are
+printed).  Prints median / p90 / max per cycle, side by side.  Run by hand; nothing is asserted.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import numpy as np
 
 from ptz_control import policies as planner_policies
 from ptz_control.context import Occluders
-from ptz_control.model import CameraState, ROIEstimate
+from ptz_control.model import SEARCH_MODES, CameraState, PlannerConfig, ROIEstimate
 from ptz_control.rule_policies import available_policies, make_policy
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
@@ -40,23 +42,30 @@ def main() -> None:
     P = mm.initial_covariance(np.eye(3) * 0.3**2)
     mine = available_policies()
     planner_names = sorted(planner_policies.POLICIES)
-    names = planner_names + mine if args.policies is None else args.policies.split(",")
+    # the Ilie-Welch planner once per search mode (section 6.1.2: heuristic / selective / exhaustive)
+    planner_rows = [f"ilie_welch:{m}" if n == "ilie_welch" else n for n in planner_names
+                    for m in (SEARCH_MODES if n == "ilie_welch" else ("",))]
+    names = planner_rows + mine if args.policies is None else args.policies.split(",")
     print(
         f"scenario {sc.name}: {len(cams)} cameras, {len(sc.targets)} targets, "
         f"{args.cycles} cycles of {args.dt} s"
     )
-    print(f"{'policy':<22}{'median ms':>10}{'p90 ms':>10}{'max ms':>10}{'people':>8}")
+    print(f"{'policy':<22}{'median ms':>10}{'p90 ms':>10}{'max ms':>10}{'people':>8}  modes used")
     centre = np.array([(sc.extent_m[0] + sc.extent_m[1]) / 2, (sc.extent_m[2] + sc.extent_m[3]) / 2, 0.9])
     for name in names:
+        base = name.partition(":")[0]
         if name in mine:
             pol = make_policy(
                 name, cams, occluders=occ, extent_m=sc.extent_m, dt_s=args.dt, ground_z_m=sc.ground_z_m
             )
         else:
-            pol = planner_policies.make_policy(name)
+            mode = name.partition(":")[2]
+            cfg = PlannerConfig(search_mode=mode or "selective", budget_s=1e9)
+            pol = planner_policies.make_policy(base, cfg)
         current = np.tile([0.0, 0.0, 1.0], (len(cams), 1))
         times = []
         people = []
+        used: dict[str, int] = {}
         for k in range(args.cycles):
             t = args.t0 + k * args.dt
             ids, pos, vel = sc.target_states(t)
@@ -72,6 +81,8 @@ def main() -> None:
                 res = pol.plan(problem)
             times.append(time.perf_counter() - t0)
             people.append(len(rois))
+            mode_used = getattr(res, "mode_used", "")
+            used[mode_used] = used.get(mode_used, 0) + 1
             for j, c in enumerate(cams):
                 plan = res.plans.get(c.camera_id)
                 step = plan.step_at(0) if plan is not None else None
@@ -80,7 +91,8 @@ def main() -> None:
         ms = np.array(times) * 1000
         print(
             f"{name:<22}{np.median(ms):>10.1f}{np.percentile(ms, 90):>10.1f}"
-            f"{ms.max():>10.1f}{np.mean(people):>8.1f}"
+            f"{ms.max():>10.1f}{np.mean(people):>8.1f}  "
+            + (", ".join(f"{m} {n}" for m, n in sorted(used.items())) if base == "ilie_welch" else "")
         )
 
 
