@@ -260,6 +260,24 @@ def _agency_sums(K: int, meta: list, per_all: list[np.ndarray]) -> np.ndarray:
     return out
 
 
+def _row_cache(ctx: PlanningContext) -> dict:
+    """This cycle's Metric({a}, P_a) of every agency row evaluated so far, by ``_row_key``."""
+    key = ("agency_rows", id(getattr(ctx, "objective", None)))
+    cache = ctx._cache.get(key)
+    if cache is None:
+        cache = ctx._cache[key] = {}
+    return cache
+
+
+def _row_key(row: tuple[tuple[int, ...], dict[str, CameraPlan]], holds: dict[str, np.ndarray]) -> tuple:
+    """What a row's metric depends on: the agency's ROIs and each of its cameras' steps and hold."""
+    rr, plans = row
+    return (
+        tuple(rr),
+        tuple(sorted((c, p.steps, np.asarray(holds[c], dtype=float).tobytes()) for c, p in plans.items())),
+    )
+
+
 def agencies_metrics(
     ctx: PlanningContext,
     rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
@@ -270,15 +288,33 @@ def agencies_metrics(
 
     Rows are grouped by agency and each group is evaluated on its own agency's ROIs only (the
     filters are independent per ROI, so this equals evaluating every row on all ROIs and masking);
-    all groups go through one filter run (metric.evaluate_with_many).  Past ``deadline_s``
+    all groups go through one filter run (metric.evaluate_with_many).  Rows already evaluated this
+    cycle (greedy assignment and local planning ask many of them again) come from a per-cycle
+    cache, so a batch whose rows are all known costs no filter run.  Past ``deadline_s``
     (time.perf_counter, checked before the run) returns None: the caller is out of budget.
     """
     if not rows:
         return np.zeros(0)
-    calls, meta = _agency_calls(ctx, rows, holds)
+    cache = _row_cache(ctx)
+    keys = [_row_key(r, holds) for r in rows]
+    todo: dict[tuple, tuple] = {}
+    for k, r in zip(keys, rows, strict=True):
+        if k not in cache:
+            todo.setdefault(k, r)
     if time.perf_counter() > deadline_s:
         return None
-    return _agency_sums(len(rows), meta, metric.evaluate_with_many(ctx, calls, per_roi=True))
+    if todo:
+        _evaluate_rows(ctx, todo, holds, cache)
+    return np.array([cache[k] for k in keys])
+
+
+def _evaluate_rows(ctx: PlanningContext, todo: dict[tuple, tuple], holds: dict[str, np.ndarray], cache: dict):
+    """Evaluate the rows ``todo`` (key -> row) in one filter run and store their metrics in ``cache``."""
+    rows = list(todo.values())
+    calls, meta = _agency_calls(ctx, rows, holds)
+    vals = _agency_sums(len(rows), meta, metric.evaluate_with_many(ctx, calls, per_roi=True))
+    for k, v in zip(todo, vals, strict=True):
+        cache[k] = float(v)
 
 
 def network_and_agencies_metrics(
@@ -293,10 +329,18 @@ def network_and_agencies_metrics(
     S = np.empty((1, C, ctx.H, 3))
     cap = np.empty((1, C, ctx.H), dtype=bool)
     S[0], cap[0] = timelines(plans, holds, ctx.H)
-    calls, meta = _agency_calls(ctx, rows, dict(zip(ctx.camera_ids, holds, strict=True)))
+    hd = dict(zip(ctx.camera_ids, holds, strict=True))
+    # the agencies' rows are mostly those local planning and greedy assignment chose (cached)
+    cache = _row_cache(ctx)
+    keys = [_row_key(r, hd) for r in rows]
+    todo = {k: r for k, r in zip(keys, rows, strict=True) if k not in cache}
+    todo_rows = list(todo.values())
+    calls, meta = _agency_calls(ctx, todo_rows, hd)
     net = (np.arange(len(ctx.rois)), np.arange(C), S, cap)
     res = metric.evaluate_with_many(ctx, [net, *calls], per_roi=True)
-    return res[0][0], _agency_sums(len(rows), meta, res[1:])
+    for k, v in zip(todo, _agency_sums(len(todo_rows), meta, res[1:]), strict=True):
+        cache[k] = float(v)
+    return res[0][0], np.array([cache[k] for k in keys])
 
 
 def greedy_assignment(

@@ -252,6 +252,12 @@ def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
     P = np.ascontiguousarray(ctx.P0[f_roi].transpose(1, 2, 0))  # (n, n, F)
     gps_mask = ctx.gps_mask[f_roi]  # (F, H)
     var_gps = np.ascontiguousarray((ctx.gps_sigma3_m[f_roi] ** 2).T)  # (3, F) m^2
+    gps_all = gps_mask.all(axis=0).tolist()
+    gps_any = gps_mask.any(axis=0).tolist()
+    if any(a and not b for a, b in zip(gps_any, gps_all, strict=True)):
+        # ticks where only some filters get a fix: every filter is updated, those without one with an
+        # infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
+        var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, F)
     diag_max = np.empty((H, Ft))
     F_kron = kalman.transition_operator(ctx.F)
     n = model.state_dim
@@ -271,12 +277,10 @@ def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
                 P[:, :, f] = kalman.update_covariance_position_batch_last(
                     P[:, :, f], e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
                 )
-        g = gps_mask[:, t]
-        if g.all():
+        if gps_all[t]:
             P = kalman.update_covariance_direct_batch_last(P, var_gps, pos_sl)
-        elif g.any():
-            g = np.flatnonzero(g)
-            P[:, :, g] = kalman.update_covariance_direct_batch_last(P[:, :, g], var_gps[:, g], pos_sl)
+        elif gps_any[t]:
+            P = kalman.update_covariance_direct_batch_last(P, var_t[t], pos_sl)
         diag_max[t] = P.reshape(n * n, Ft)[diag_rows].max(axis=0)
     return (np.sqrt(diag_max) * ctx.v[:, None]).sum(axis=0)
 

@@ -21,11 +21,20 @@ SETTING_TOL = np.array([1e-3, 1e-3, 1e-2])  # pan rad, tilt rad, zoom: "the same
 
 
 def transition_ticks(ctx: PlanningContext, cam: int, from_ptz: np.ndarray, to_ptz: np.ndarray) -> int:
-    """Whole cycles a move takes (camera slew speeds, PtzCamera.transition_time_s); 0 if no move."""
-    if np.all(np.abs(np.asarray(to_ptz) - np.asarray(from_ptz)) <= SETTING_TOL):
-        return 0
-    t_s = float(ctx.cameras[cam].transition_time_s(from_ptz, to_ptz))
-    return max(1, math.ceil(t_s / ctx.config.dt_s - 1e-9))
+    """Whole cycles a move takes (camera slew speeds, PtzCamera.transition_time_s); 0 if no move.
+
+    Cached per cycle by (camera, from, to): BuildPlan asks the same moves many times per cycle."""
+    a, b = np.asarray(from_ptz, dtype=float), np.asarray(to_ptz, dtype=float)
+    key = ("tt", cam, a.tobytes(), b.tobytes())
+    out = ctx._cache.get(key)
+    if out is None:
+        if np.all(np.abs(b - a) <= SETTING_TOL):
+            out = 0
+        else:
+            t_s = float(ctx.cameras[cam].transition_time_s(a, b))
+            out = max(1, math.ceil(t_s / ctx.config.dt_s - 1e-9))
+        ctx._cache[key] = out
+    return out
 
 
 def hold_plan(

@@ -111,6 +111,21 @@ def transition_operator(F: ArrayLike) -> np.ndarray:
     return np.kron(F, F)
 
 
+def _transpose_rows(n: int) -> np.ndarray:
+    """Row of (j, i) for row (i, j) of a row-major (n^2, E) covariance view (cached per n)."""
+    perm = _TRANSPOSE_ROWS.get(n)
+    if perm is None:
+        perm = _TRANSPOSE_ROWS[n] = np.arange(n * n).reshape(n, n).T.reshape(-1)
+    return perm
+
+
+_TRANSPOSE_ROWS: dict[int, np.ndarray] = {}
+
+#: columns per BLAS product of the batch-last predict: OpenBLAS runs a GEMM single-threaded while
+#: M N K <= 4 * 65536, i.e. up to 202 columns for a 6-state filter's (36, 36) operator
+PREDICT_CHUNK = 192
+
+
 def predict_covariance_batch_last(
     P: ArrayLike, F: ArrayLike, Q: ArrayLike, F_kron: np.ndarray | None = None
 ) -> np.ndarray:
@@ -126,10 +141,21 @@ def predict_covariance_batch_last(
     n = P.shape[0]
     if F_kron is None:
         F_kron = transition_operator(F)
-    out = F_kron @ P.reshape(n * n, -1)  # (n^2, E)
-    perm = np.arange(n * n).reshape(n, n).T.reshape(-1)  # row of (j, i) for row (i, j)
-    out = (out + out[perm]) * 0.5 + np.asarray(Q, dtype=float).reshape(n * n, 1)
-    return out.reshape(P.shape)
+    P2 = P.reshape(n * n, -1)
+    E = P2.shape[1]
+    # at most PREDICT_CHUNK columns per product: OpenBLAS multi-threads larger ones, which on a busy
+    # machine costs milliseconds per call instead of tens of microseconds
+    if E <= PREDICT_CHUNK:
+        out = F_kron @ P2  # (n^2, E)
+    else:
+        out = np.empty_like(P2)
+        for s in range(0, E, PREDICT_CHUNK):
+            np.matmul(F_kron, P2[:, s : s + PREDICT_CHUNK], out=out[:, s : s + PREDICT_CHUNK])
+    sym = out[_transpose_rows(n)]
+    sym += out  # (P^T + P) / 2 + Q in place: the same sums as (P + P^T) * 0.5 + Q
+    sym *= 0.5
+    sym += np.asarray(Q, dtype=float).reshape(n * n, 1)
+    return sym.reshape(P.shape)
 
 
 def update_covariance_position_batch_last(
@@ -166,7 +192,10 @@ def update_covariance_position_batch_last(
         w0, w1 = ms * w0, ms * w1
     v0 = U[:, 0] * np.sqrt(w0)  # (n, E)
     v1 = (U[:, 1] - (b * ia) * U[:, 0]) * np.sqrt(w1)
-    return P - (v0[:, None] * v0[None] + v1[:, None] * v1[None])
+    # P - (v0 v0^T + v1 v1^T), accumulated in one new (n, n, E) array (fewer large temporaries)
+    X = v0[:, None] * v0[None]
+    X += v1[:, None] * v1[None]
+    return np.subtract(P, X, out=X)
 
 
 def update_covariance_direct_batch_last(
@@ -176,13 +205,18 @@ def update_covariance_direct_batch_last(
     diagonal R = diag(var), batch-last: P (n, n, E), var (m, E) per-axis variances -> P+ (n, n, E).
 
     With a diagonal R the stacked update equals m sequential scalar updates (Eq. 20-28), each
-    P -= v v^T with v = P[:, i] / sqrt(P_ii + var_i): no inverse, exactly symmetric.
+    P -= v v^T with v = P[:, i] / sqrt(P_ii + var_i): no inverse, exactly symmetric.  An infinite
+    variance (no fix for that filter) gives v = 0: its P is returned bit for bit unchanged.
     """
     P = np.asarray(P, dtype=float)
     var = np.asarray(var, dtype=float)
-    for a, i in enumerate(np.arange(P.shape[0])[position_index]):
+    axes = range(P.shape[0])[position_index] if isinstance(position_index, slice) else position_index
+    for a, i in enumerate(axes):
         v = P[:, i] / np.sqrt(P[i, i] + var[a])  # (n, E)
-        P = P - v[:, None] * v[None]
+        if a == 0:
+            P = P - v[:, None] * v[None]  # a new array: the caller's P is left as it is
+        else:
+            P -= v[:, None] * v[None]
     return P
 
 
