@@ -297,24 +297,29 @@ def agencies_metrics(
         return np.zeros(0)
     cache = _row_cache(ctx)
     keys = [_row_key(r, holds) for r in rows]
-    todo: dict[tuple, tuple] = {}
-    for k, r in zip(keys, rows, strict=True):
-        if k not in cache:
-            todo.setdefault(k, r)
     if time.perf_counter() > deadline_s:
         return None
-    if todo:
-        _evaluate_rows(ctx, todo, holds, cache)
+    _evaluate_rows(ctx, dict(zip(keys, rows, strict=True)), holds, cache)
     return np.array([cache[k] for k in keys])
 
 
-def _evaluate_rows(ctx: PlanningContext, todo: dict[tuple, tuple], holds: dict[str, np.ndarray], cache: dict):
-    """Evaluate the rows ``todo`` (key -> row) in one filter run and store their metrics in ``cache``."""
-    rows = list(todo.values())
-    calls, meta = _agency_calls(ctx, rows, holds)
-    vals = _agency_sums(len(rows), meta, metric.evaluate_with_many(ctx, calls, per_roi=True))
-    for k, v in zip(todo, vals, strict=True):
+def _evaluate_rows(
+    ctx: PlanningContext,
+    rows: dict[tuple, tuple],
+    holds: dict[str, np.ndarray],
+    cache: dict,
+    extra: tuple = (),
+) -> list[np.ndarray]:
+    """Evaluate the rows (key -> row) not in ``cache`` in one filter run and store their metrics
+    there; ``extra`` metric calls share the run and their per-ROI results are returned."""
+    todo = {k: r for k, r in rows.items() if k not in cache}
+    if not todo and not extra:
+        return []
+    calls, meta = _agency_calls(ctx, list(todo.values()), holds)
+    res = metric.evaluate_with_many(ctx, [*extra, *calls], per_roi=True)
+    for k, v in zip(todo, _agency_sums(len(todo), meta, res[len(extra):]), strict=True):
         cache[k] = float(v)
+    return res[: len(extra)]
 
 
 def network_and_agencies_metrics(
@@ -333,14 +338,9 @@ def network_and_agencies_metrics(
     # the agencies' rows are mostly those local planning and greedy assignment chose (cached)
     cache = _row_cache(ctx)
     keys = [_row_key(r, hd) for r in rows]
-    todo = {k: r for k, r in zip(keys, rows, strict=True) if k not in cache}
-    todo_rows = list(todo.values())
-    calls, meta = _agency_calls(ctx, todo_rows, hd)
     net = (np.arange(len(ctx.rois)), np.arange(C), S, cap)
-    res = metric.evaluate_with_many(ctx, [net, *calls], per_roi=True)
-    for k, v in zip(todo, _agency_sums(len(todo_rows), meta, res[1:]), strict=True):
-        cache[k] = float(v)
-    return res[0][0], np.array([cache[k] for k in keys])
+    (per_roi,) = _evaluate_rows(ctx, dict(zip(keys, rows, strict=True)), hd, cache, extra=(net,))
+    return per_roi[0], np.array([cache[k] for k in keys])
 
 
 def greedy_assignment(
