@@ -114,3 +114,30 @@ def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations(
     np.testing.assert_allclose(per_roi, want_net, atol=1e-12)
     np.testing.assert_allclose(obj, want_obj, atol=1e-12)
     assert per_roi[:2].sum() < obj[0]  # in the network metric cam2 also helps agency A's ROIs
+
+
+def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transition():
+    """A current capture whose last dwell tick is now (dwell_end 1) and that cannot be prolonged
+    (the agency is out of its view) scores nothing in ticks 1..H: BuildPlan starts the next
+    transition now rather than one tick later, and that plan scores better.  A capture that still
+    covers the agency is prolonged and kept."""
+    from ptz_control.model import Step
+    from ptz_control.settings import compute_settings
+
+    cams = [camera("cam0", 0, -30, yaw_deg=90)]
+    ctx = PlanningContext(cams, [_gps(roi("a", 0, 0))], PlannerConfig(), None)
+    pts = ctx.enclose_points[[0], 1].reshape(-1, 3)
+    aside = compute_settings(cams[0], pts + np.array([25.0, 0.0, 0.0]), ctx.config.fov_margin)[:3]
+    on = compute_settings(cams[0], pts, ctx.config.fov_margin)[:3]
+    spent = Step(-9, -8, 1, *map(float, aside), "A")
+    plan = build_plan(ctx, 0, (0,), "A", 0, np.array(aside), prolong_step=spent)
+    assert plan.steps[0].transition_start == 0 and plan.steps[0] != spent
+    _, cap = plan.timeline(ctx.H, np.array(aside))
+    late = build_plan(ctx, 0, (0,), "A", 0, np.array(aside), first_steps=(spent,))  # the spent tick kept
+    _, cap_late = late.timeline(ctx.H, np.array(aside))
+    assert cap.sum() > cap_late.sum()  # one more tick of capture of the agency
+    m = agency_metrics_batch(ctx, (0,), [{"cam0": plan}, {"cam0": late}], {"cam0": np.array(aside)})
+    assert m[0] < m[1]
+    covering = Step(-9, -8, 1, *map(float, on), "A")
+    kept = build_plan(ctx, 0, (0,), "A", 0, np.array(on), prolong_step=covering)
+    assert kept.steps[0].dwell_start == -8 and kept.steps[0].dwell_end > 1  # prolonged, not dropped

@@ -108,8 +108,12 @@ def build_plan(
     setting = np.asarray(from_setting, dtype=float)
     if prolong_step is not None:
         s = prolong_capture(ctx, cam, prolong_step, roi_idx, stop)
-        steps.append(s)
-        t, setting = s.dwell_end, s.setting
+        if s.dwell_end > 1:
+            steps.append(s)
+            t = s.dwell_end
+        # else the capture is spent: its last dwell tick is now (tick 0), which the metric does not
+        # score (ticks 1..H); keeping it would only push every later step one tick back
+        setting = s.setting
     elif steps:
         t, setting = steps[-1].dwell_end, steps[-1].setting
     if not roi_idx:
