@@ -24,7 +24,7 @@ from ptz_control.model import PlannerConfig
 from ptz_core.scenario import generate_scenario, load_scenario
 
 
-def bench_modes(n_cycles: int, lazy: bool = False) -> None:
+def bench_modes(n_cycles: int, lazy: bool = True) -> None:
     sc = load_scenario("exercise")
     cfg = PlannerConfig(horizon_steps=20, budget_s=1e9, lazy=lazy)
     pl = offline.scenario_planner(sc, cfg)
@@ -132,11 +132,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cycles", type=int, default=40)
     ap.add_argument("--quick", action="store_true", help="fewer cycles / sizes")
-    ap.add_argument("--lazy", choices=("off", "on", "both"), default="off", help="PlannerConfig.lazy in [1]")
+    ap.add_argument("--lazy", choices=("off", "on", "both"), default="on", help="PlannerConfig.lazy in [1]")
     ap.add_argument("--modes-only", action="store_true", help="only [1], the cycle times of the modes")
     a = ap.parse_args()
     n = 10 if a.quick else a.cycles
-    for lazy in {"off": (False,), "on": (True,), "both": (False, True)}[a.lazy]:
+    for lazy in {"off": (False,), "on": (True,), "both": (True, False)}[a.lazy]:
         bench_modes(n, lazy)
     if a.modes_only:
         return

@@ -36,11 +36,7 @@ def agreement(active: list[offline.LoopRecord], max_exhaustive: int) -> None:
             why[f"exhaustive over {max_exhaustive} plans in an agency (used {ex.mode_used})"] += 1
         elif ex.budget_fallback:
             why["exhaustive ran out of its time budget"] += 1
-    tract = [
-        r
-        for r in active
-        if r.shadow["exhaustive"].mode_used == "exhaustive" and not r.shadow["exhaustive"].budget_fallback
-    ]
+    tract = [r for r in active if offline.exhaustive_tractable(r)]
     print(
         f"    cycles {n}; exhaustive tractable in {len(tract)}; "
         f"left out {n - len(tract)}: {dict(why) or 'none'}"
@@ -50,27 +46,22 @@ def agreement(active: list[offline.LoopRecord], max_exhaustive: int) -> None:
         "    cameras re-deciding their first step per tractable cycle (Algorithm 5's C_avail.): "
         + ", ".join(f"{k}: {v} cycles" for k, v in sorted(n_dec.items()))
     )
-    for mode, res_of in (("selective", lambda r: r.result), ("heuristic", lambda r: r.shadow["heuristic"])):
-        d = np.array([res_of(r).objective - r.shadow["exhaustive"].objective for r in tract])
-        same = np.abs(d) <= 1e-3
-        diff = d[~same]
-        mean_d, med_d = (diff.mean(), np.median(diff)) if diff.size else (0.0, 0.0)
-        rel = diff / np.array([r.shadow["exhaustive"].objective for r in tract])[~same]
-        some = np.array([len(r.result.deciding) > 0 for r in tract], dtype=bool)
+    for mode in ("selective", "heuristic"):
+        a = offline.mode_agreement(active, mode)
+        some = [r for r in tract if r.result.deciding]
+        some_same = offline.mode_agreement(some, mode).same if some else 0
         print(
-            f"    {mode:9s}: same as exhaustive in {same.sum()}/{len(tract)} cycles "
-            f"({100 * same.mean():.1f} %), mean objective difference otherwise "
-            f"{mean_d:.4f} m (median {med_d:.4f} m, "
-            f"{100 * rel.mean() if rel.size else 0.0:.2f} % of exhaustive's); in the {some.sum()} cycles "
-            f"where some camera re-decided: {same[some].sum()}/{some.sum()}"
+            f"    {mode:9s}: same as exhaustive in {a.same}/{a.tractable} cycles "
+            f"({100 * a.share:.1f} %), mean objective difference otherwise "
+            f"{a.mean_difference_m:.4f} m (median {a.median_difference_m:.4f} m, "
+            f"{100 * a.relative_difference:.2f} % of exhaustive's); in the {len(some)} cycles "
+            f"where some camera re-decided: {some_same}/{len(some)}"
         )
         # the same comparison on the network metric (every camera counts for every ROI, cf. Fig. 10)
-        dn = np.array([res_of(r).metric - r.shadow["exhaustive"].metric for r in tract])
-        same_n = np.abs(dn) <= 1e-3
         print(
-            f"    {'':9s}  network metric within 1 mm in {same_n.sum()}/{len(tract)} cycles "
-            f"({100 * same_n.mean():.1f} %), mean |difference| otherwise "
-            f"{np.abs(dn[~same_n]).mean() if (~same_n).any() else 0.0:.4f} m"
+            f"    {'':9s}  network metric within 1 mm in {a.same_network}/{a.tractable} cycles "
+            f"({100 * a.same_network / max(a.tractable, 1):.1f} %), mean |difference| otherwise "
+            f"{a.mean_network_difference_m:.4f} m"
         )
     ct = {
         m: np.median([(r.result if m == "selective" else r.shadow[m]).compute_time_s for r in active])

@@ -2,8 +2,9 @@
 
 ROI estimates: ground truth positions/velocities with covariances from a per-target Kalman filter
 (the shared ptz_core.kalman code) updated by the cameras' executed settings and the GPS fixes.
-The full >= 150-cycle comparison of the search modes is bench/bench_planner_modes.py (it prints
-the agreement figures); here a shorter run checks the same properties.
+test_full_run_acceptance_figures runs the whole scenario with the default planner (lazy, selective)
+and checks acceptance 2's thresholds; bench/bench_planner_modes.py prints the same figures (and the
+lazy-off ablation).  The loop is deterministic (no noise), so the figures do not vary between runs.
 """
 
 import numpy as np
@@ -50,3 +51,28 @@ def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
         if ex.mode_used == "exhaustive" and not ex.budget_fallback:
             assert ex.objective <= r.result.objective + 1e-9  # exhaustive explores a superset
         assert r.result.objective <= he.objective + 1e-9
+
+
+def test_full_run_acceptance_figures(exercise):
+    """Acceptance 2: over the full run (>= 150 cycles where exhaustive is tractable, at most 5000
+    plans per agency, as in the bench), active control beats static cameras on the mean metric and
+    selective / heuristic pick exhaustive's plan (within 1 mm) in >= 94 % / >= 72 % of the cycles
+    (the paper's figures, section 6.1.2)."""
+    cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=5000)
+    assert cfg.lazy and cfg.search_mode == "selective"  # the defaults are what is measured
+    active = offline.run_loop(
+        exercise, offline.scenario_planner(exercise, cfg), shadow_modes=("heuristic", "exhaustive")
+    )
+    static = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "static"))
+    assert len(active) == len(static) == 170
+    assert np.mean([r.result.metric for r in active]) < np.mean([r.result.metric for r in static])
+    selective = offline.mode_agreement(active, "selective")
+    heuristic = offline.mode_agreement(active, "heuristic")
+    assert selective.tractable >= 150
+    assert selective.share >= 0.94, selective
+    assert heuristic.share >= 0.72, heuristic
+    # exhaustive explores a superset of both modes' plans: it is never worse where tractable
+    for r in active:
+        if offline.exhaustive_tractable(r):
+            ex = r.shadow["exhaustive"].objective
+            assert ex <= r.result.objective + 1e-9 and ex <= r.shadow["heuristic"].objective + 1e-9

@@ -5,6 +5,7 @@ planner:
     scenario: exercise          # camera models, occluders, entry zones
     policy: ilie_welch          # ilie_welch | static | random
     search_mode: selective      # heuristic | selective | exhaustive
+    lazy: true                  # decide a camera's step at its first cycle only (section 4.3)
     cycle_period_s: 1.0         # planning cycle (tick), s
     horizon_steps: 20           # H, cycles (paper: 10-28)
     min_dwell_steps: 2          # uninterruptible dwell, cycles

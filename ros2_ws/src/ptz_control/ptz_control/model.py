@@ -60,20 +60,17 @@ class PlannerConfig:
     global_budget_fraction: float = 0.5  # share of budget_s global assignment may use
     motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
     chunk_plans: int = 512  # metric batch size (memory vs overhead)
-    # lazy across cycles, a reading of Ilie & Welch 2012 section 4.3 ("only making this decision
-    # for the first cycle in a planning step"): a camera's keep-or-transition decision, made at the
-    # first cycle of its planning step, is left in place (verbatim; only the steps after it are
-    # rebuilt by BuildPlan) in the later cycles of that step.  It is decided again at its next
-    # step's first cycle, when its capture of the agency ends at the next tick (an occlusion
-    # starts, section 4.2, or the agency leaves the step's field of view), when global assignment
-    # (Algorithm 3, availability unchanged) moves it to another agency, or when its agency's ROI
-    # membership changes (section 4.2).  Off by default: the paper's reasons ("the predicted
-    # trajectories available during subsequent cycles are less precise ... the planning process
-    # will get a chance to make a decision for each cycle when it becomes the current cycle") read
-    # as laziness within one plan (no keep-or-transition branch inside a step, which the planner
-    # always does), so every camera Algorithm 3 finds available (dwell past the minimum) is
-    # re-decided every cycle; bench/bench_planner_modes.py reports both.
-    lazy: bool = False
+    # lazy planning, Ilie & Welch 2012 section 4.3 ("only making this decision for the first cycle
+    # in a planning step. Subsequent cycles will simply leave in place the result of the decision
+    # made during the first cycle"): a camera's keep-or-transition decision, made at the first
+    # cycle of its planning step, is left in place (verbatim; only the steps after it are rebuilt by
+    # BuildPlan) in the later cycles of that step.  It is decided again at its next step's first
+    # cycle, when its capture of the agency ends at the next tick (an occlusion starts, section 4.2,
+    # or the agency leaves the step's field of view), when global assignment (Algorithm 3,
+    # availability unchanged) moves it to another agency, or when its agency's ROI membership
+    # changes (section 4.2).  False re-decides every camera Algorithm 3 finds available (dwell past
+    # the minimum) at every cycle: more search, and measured worse on `exercise` (README, planner).
+    lazy: bool = True
     # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
     # detects the person independently with ms, so the cycle's measurement succeeds when any frame
     # does, ms_c = 1 - (1 - ms)^n, and then averages the E[k | k >= 1] = n ms / ms_c detections

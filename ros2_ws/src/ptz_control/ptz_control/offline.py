@@ -156,3 +156,57 @@ def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], exe
 def static_settings(planner: api.Planner) -> dict[str, np.ndarray]:
     """The static baseline's settings (zoomed out at the scene centre), for reference."""
     return {c.camera_id: default_setting(c, planner.scene_center_m) for c in planner.cameras}
+
+
+@dataclass
+class ModeAgreement:
+    """How often one search mode picked exhaustive's plan (Ilie & Welch 2012 section 6.1.2, Fig. 10)
+    over the cycles where exhaustive was tractable (it did not fall back or run out of budget)."""
+
+    mode: str
+    cycles: int  # cycles of the loop
+    tractable: int  # cycles compared
+    same: int  # cycles within tol_m of exhaustive's objective
+    mean_difference_m: float  # mean objective difference (mode - exhaustive) where they differ
+    median_difference_m: float
+    relative_difference: float  # mean of that difference / exhaustive's objective
+    same_network: int  # the same test on the network metric (every camera counts for every ROI)
+    mean_network_difference_m: float
+
+    @property
+    def share(self) -> float:
+        return self.same / self.tractable if self.tractable else float("nan")
+
+
+def exhaustive_tractable(rec: LoopRecord) -> bool:
+    ex = rec.shadow["exhaustive"]
+    return ex.mode_used == "exhaustive" and not ex.budget_fallback
+
+
+def mode_agreement(records: list[LoopRecord], mode: str, tol_m: float = 1e-3) -> ModeAgreement:
+    """Agreement of ``mode`` (the loop's own mode, or a shadow mode) with the exhaustive shadow.
+
+    A cycle counts as the same plan when the objectives (Metric(A, P), what the search minimises)
+    are within ``tol_m``: exhaustive's plan or one as good to 1 mm."""
+    tract = [r for r in records if exhaustive_tractable(r)]
+
+    def res(r: LoopRecord) -> PlanResult:
+        return r.shadow.get(mode, r.result)
+
+    ex_obj = np.array([r.shadow["exhaustive"].objective for r in tract])
+    d = np.array([res(r).objective for r in tract]) - ex_obj
+    same = np.abs(d) <= tol_m
+    dn = np.array([res(r).metric - r.shadow["exhaustive"].metric for r in tract])
+    same_n = np.abs(dn) <= tol_m
+    diff = d[~same]
+    return ModeAgreement(
+        mode,
+        len(records),
+        len(tract),
+        int(same.sum()),
+        float(diff.mean()) if diff.size else 0.0,
+        float(np.median(diff)) if diff.size else 0.0,
+        float((diff / ex_obj[~same]).mean()) if diff.size else 0.0,
+        int(same_n.sum()),
+        float(np.abs(dn[~same_n]).mean()) if (~same_n).any() else 0.0,
+    )

@@ -154,6 +154,13 @@ class PlannerNode(Node):
                 "Local planning exploration.",
                 choices=["heuristic", "selective", "exhaustive"],
             ),
+            lazy=p(
+                "lazy",
+                d.lazy,
+                "Lazy local planning (section 4.3): a camera's keep-or-transition decision is made at "
+                "the first cycle of its planning step and left in place until the step or its capture "
+                "ends; false re-decides every available camera every cycle.",
+            ),
             budget_s=p(
                 "budget_s",
                 d.budget_s,
