@@ -69,7 +69,7 @@ class PlannerConfig:
     # or the agency leaves the step's field of view), when global assignment (Algorithm 3,
     # availability unchanged) moves it to another agency, or when its agency's ROI membership
     # changes (section 4.2).  False re-decides every camera Algorithm 3 finds available (dwell past
-    # the minimum) at every cycle: more search, and measured worse on `exercise` (README, planner).
+    # the minimum) at every cycle: more search, and worse in the real loop on `exercise` (README).
     lazy: bool = True
     # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
     # detects the person independently with ms, so the cycle's measurement succeeds when any frame
