@@ -48,7 +48,7 @@ def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
     )
     for r in recs:
         ex, he = r.shadow["exhaustive"], r.shadow["heuristic"]
-        if ex.mode_used == "exhaustive" and not ex.budget_fallback:
+        if offline.exhaustive_tractable(r):
             assert ex.objective <= r.result.objective + 1e-9  # exhaustive explores a superset
         assert r.result.objective <= he.objective + 1e-9
 

@@ -179,6 +179,8 @@ class ModeAgreement:
 
 
 def exhaustive_tractable(rec: LoopRecord) -> bool:
+    """Did the exhaustive shadow really search exhaustively (no fallback to a cheaper mode, no budget
+    cut)?  Only such cycles are compared, as the paper left out its intractable ones."""
     ex = rec.shadow["exhaustive"]
     return ex.mode_used == "exhaustive" and not ex.budget_fallback
 
