@@ -19,7 +19,9 @@ import time
 
 import numpy as np
 
-from ptz_control import metric, offline
+from ptz_control import api, offline
+from ptz_control.ilie_welch import metric
+from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.model import PlannerConfig
 from ptz_core.scenario import generate_scenario, load_scenario
 
@@ -27,7 +29,7 @@ from ptz_core.scenario import generate_scenario, load_scenario
 def bench_modes(n_cycles: int, lazy: bool = True) -> None:
     sc = load_scenario("exercise")
     cfg = PlannerConfig(horizon_steps=20, budget_s=1e9, lazy=lazy)
-    pl = offline.scenario_planner(sc, cfg)
+    pl = api.scenario_planner(sc, cfg)
     recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=10.0, shadow_modes=("heuristic", "exhaustive"))
     times = {"heuristic": [], "selective": [], "exhaustive": []}
     evals = {k: [] for k in times}
@@ -55,12 +57,10 @@ def bench_modes(n_cycles: int, lazy: bool = True) -> None:
 def bench_metric(n_plans: int, n_ref: int) -> None:
     sc = load_scenario("exercise")
     cfg = PlannerConfig(horizon_steps=20, budget_s=1e9)
-    pl = offline.scenario_planner(sc, cfg)
+    pl = api.scenario_planner(sc, cfg)
     offline.run_loop(sc, pl, n_cycles=12, t0_s=30.0)
     # the planner's own candidate plans of this cycle: one network plan per agency alternative
     ids, pos, vel = sc.target_states(42.0)
-    from ptz_control import api
-    from ptz_control.context import PlanningContext
 
     rois = [
         api.make_roi(i, p, v, gps_period_steps=1, gps_sigma_m=1.5)
@@ -116,7 +116,7 @@ def bench_scale(sizes, n_cycles: int, budget_s: float) -> None:
             size_m=max(40.0, 8.0 * np.sqrt(n_roi)),
         )
         cfg = PlannerConfig(horizon_steps=20, budget_s=budget_s)
-        pl = offline.scenario_planner(sc, cfg)
+        pl = api.scenario_planner(sc, cfg)
         recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=5.0)
         t = np.array([r.result.compute_time_s for r in recs])
         fb = sum(r.result.budget_fallback for r in recs)

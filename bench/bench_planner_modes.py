@@ -21,7 +21,7 @@ from collections import Counter
 
 import numpy as np
 
-from ptz_control import offline
+from ptz_control import api, offline
 from ptz_control.model import PlannerConfig
 from ptz_core.scenario import load_scenario
 
@@ -81,7 +81,7 @@ def main() -> None:
     base = PlannerConfig(budget_s=1e9, max_exhaustive_plans=a.max_exhaustive)
     t0 = time.perf_counter()
     static = offline.run_loop(
-        sc, offline.scenario_planner(sc, base, "static"), n_cycles=a.cycles, t0_s=a.start
+        sc, api.scenario_planner(sc, base, "static"), n_cycles=a.cycles, t0_s=a.start
     )
     m_static = np.mean([r.result.metric for r in static])
     print(
@@ -91,7 +91,7 @@ def main() -> None:
         t1 = time.perf_counter()
         active = offline.run_loop(
             sc,
-            offline.scenario_planner(sc, base.with_(lazy=lazy)),
+            api.scenario_planner(sc, base.with_(lazy=lazy)),
             n_cycles=a.cycles,
             t0_s=a.start,
             shadow_modes=("heuristic", "exhaustive"),

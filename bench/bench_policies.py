@@ -20,9 +20,8 @@ import time
 import numpy as np
 
 from ptz_control import policies as planner_policies
-from ptz_control.context import Occluders
-from ptz_control.model import SEARCH_MODES, CameraState, PlannerConfig, ROIEstimate
-from ptz_control.rule_policies import available_policies, make_policy
+from ptz_control.model import SEARCH_MODES, CameraState, Occluders, PlannerConfig, ROIEstimate
+from ptz_control.registry import available_policies, make_policy
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
 

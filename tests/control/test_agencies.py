@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ptz_control.agencies import AgencyClustering, trajectory_distances
+from ptz_control.ilie_welch.agencies import AgencyClustering, trajectory_distances
 
 
 def _traj(starts, vels, T=11):

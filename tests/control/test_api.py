@@ -4,8 +4,8 @@ import numpy as np
 from cases import ring_cameras
 
 from ptz_control import api
+from ptz_control.ilie_welch.tasks import EntryZoneSpec
 from ptz_control.model import PURPOSE_SURVEY, PlannerConfig
-from ptz_control.tasks import EntryZoneSpec
 from ptz_core.camera import PtzCamera
 
 

@@ -5,10 +5,12 @@ import itertools
 import numpy as np
 from cases import camera, roi
 
-from ptz_control.assignment import agency_metrics_batch, build_plan, greedy_assignment, is_close, plan_for
-from ptz_control.context import Occluders, PlanningContext
-from ptz_control.model import PlannerConfig
-from ptz_control.policies import default_setting
+from ptz_control.ilie_welch.aggregation import agency_metrics_batch
+from ptz_control.ilie_welch.assignment import greedy_assignment, is_close
+from ptz_control.ilie_welch.build_plan import build_plan, plan_for
+from ptz_control.ilie_welch.context import PlanningContext
+from ptz_control.model import Occluders, PlannerConfig
+from ptz_control.views import default_setting
 
 
 def _gps(r):
@@ -90,7 +92,11 @@ def test_build_plan_transitions_during_predicted_occlusion():
 
 
 def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations():
-    from ptz_control.assignment import agencies_metrics, network_and_agencies_metrics, network_metric
+    from ptz_control.ilie_welch.aggregation import (
+        agencies_metrics,
+        network_and_agencies_metrics,
+        network_metric,
+    )
 
     cams = [
         camera("cam0", 0, -35, yaw_deg=90),
@@ -121,8 +127,8 @@ def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transitio
     (the agency is out of its view) scores nothing in ticks 1..H: BuildPlan starts the next
     transition now rather than one tick later, and that plan scores better.  A capture that still
     covers the agency is prolonged and kept."""
+    from ptz_control.ilie_welch.settings import compute_settings
     from ptz_control.model import Step
-    from ptz_control.settings import compute_settings
 
     cams = [camera("cam0", 0, -30, yaw_deg=90)]
     ctx = PlanningContext(cams, [_gps(roi("a", 0, 0))], PlannerConfig(), None)

@@ -10,7 +10,7 @@ lazy-off ablation).  The loop is deterministic (no noise), so the figures do not
 import numpy as np
 import pytest
 
-from ptz_control import offline
+from ptz_control import api, offline
 from ptz_control.model import PlannerConfig
 from ptz_core.scenario import load_scenario
 
@@ -26,10 +26,10 @@ def test_active_control_beats_static_cameras(exercise):
     n = 40
     cfg = PlannerConfig(budget_s=1e9)
     active = offline.run_loop(
-        exercise, offline.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n, t0_s=0.0
+        exercise, api.scenario_planner(exercise, cfg, "ilie_welch"), n_cycles=n, t0_s=0.0
     )
     static = offline.run_loop(
-        exercise, offline.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=0.0
+        exercise, api.scenario_planner(exercise, cfg, "static"), n_cycles=n, t0_s=0.0
     )
     m_active = np.mean([r.result.metric for r in active])
     m_static = np.mean([r.result.metric for r in static])
@@ -41,7 +41,7 @@ def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
     cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=3000)
     recs = offline.run_loop(
         exercise,
-        offline.scenario_planner(exercise, cfg),
+        api.scenario_planner(exercise, cfg),
         n_cycles=6,
         t0_s=40.0,
         shadow_modes=("heuristic", "exhaustive"),
@@ -61,9 +61,9 @@ def test_full_run_acceptance_figures(exercise):
     cfg = PlannerConfig(budget_s=1e9, max_exhaustive_plans=5000)
     assert cfg.lazy and cfg.search_mode == "selective"  # the defaults are what is measured
     active = offline.run_loop(
-        exercise, offline.scenario_planner(exercise, cfg), shadow_modes=("heuristic", "exhaustive")
+        exercise, api.scenario_planner(exercise, cfg), shadow_modes=("heuristic", "exhaustive")
     )
-    static = offline.run_loop(exercise, offline.scenario_planner(exercise, cfg, "static"))
+    static = offline.run_loop(exercise, api.scenario_planner(exercise, cfg, "static"))
     assert len(active) == len(static) == 170
     assert np.mean([r.result.metric for r in active]) < np.mean([r.result.metric for r in static])
     selective = offline.mode_agreement(active, "selective")

@@ -8,9 +8,9 @@ from cases import camera
 from loop import run
 
 from ptz_control import api
+from ptz_control.ilie_welch.plans import is_available
 from ptz_control.model import PURPOSE_CAPTURE, CameraPlan, CameraState, PlannerConfig, Step
-from ptz_control.plans import is_available
-from ptz_control.policies import PlanningProblem
+from ptz_control.policy import PlanningProblem
 
 MODES = ("heuristic", "selective", "exhaustive")
 

@@ -5,11 +5,12 @@ import time
 import numpy as np
 from cases import camera, roi
 
-from ptz_control.assignment import agency_metrics_batch, build_plan
-from ptz_control.context import PlanningContext
-from ptz_control.local_planning import find_choices, local_planning, selective_subset
+from ptz_control.ilie_welch.aggregation import agency_metrics_batch
+from ptz_control.ilie_welch.build_plan import build_plan
+from ptz_control.ilie_welch.context import PlanningContext
+from ptz_control.ilie_welch.local_planning import find_choices, local_planning, selective_subset
 from ptz_control.model import PlannerConfig
-from ptz_control.policies import default_setting
+from ptz_control.views import default_setting
 
 
 def _case():
@@ -67,7 +68,7 @@ def test_budget_exhausted_falls_back_and_says_so():
 def test_selective_seed_combinations():
     """Selective mode's seeds: BuildPlan's plan and spread first-step choices (shortest and longest)
     per free camera, all combinations, fewer choices when the product would pass the cap."""
-    from ptz_control.local_planning import _seed_combos, candidate_plans
+    from ptz_control.ilie_welch.local_planning import _seed_combos, candidate_plans
 
     ctx, fs, base = _case()
     cands = [

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from cases import ring_cameras, roi
 
-from ptz_control import metric
-from ptz_control.context import Occluders, PlanningContext
-from ptz_control.model import PlannerConfig
-from ptz_control.settings import compute_settings
+from ptz_control.ilie_welch import metric
+from ptz_control.ilie_welch.context import PlanningContext
+from ptz_control.ilie_welch.settings import compute_settings
+from ptz_control.model import Occluders, PlannerConfig
 
 
 def _case(H=6, K=3, seed=0):

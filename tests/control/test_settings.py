@@ -3,7 +3,7 @@
 import numpy as np
 from cases import camera
 
-from ptz_control.settings import compute_settings, compute_settings_table, required_hfov_cumulative
+from ptz_control.ilie_welch.settings import compute_settings, compute_settings_table, required_hfov_cumulative
 
 
 def test_encloses_all_points_in_frustum():

@@ -7,8 +7,8 @@ import itertools
 
 import numpy as np
 
-from ptz_control.mi_policy import DetectorModel, MiPolicy, existence_probability, joint_gain
 from ptz_control.model import ROIEstimate
+from ptz_control.other_papers.mi import DetectorModel, MiPolicy, existence_probability, joint_gain
 from ptz_core import kalman
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel

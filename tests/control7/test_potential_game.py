@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import (
+from ptz_control.other_papers.potential_game import (
     GameConfig,
     PotentialGamePolicy,
     build_game,

@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ptz_control.pss import PssConfig, PssMetric, dare_eigenstructure, dare_reference, person_points
+from ptz_control.other_papers.pss import (
+    PssConfig,
+    PssMetric,
+    dare_eigenstructure,
+    dare_reference,
+    person_points,
+)
 from ptz_core.camera import PtzCamera, rot_z
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario

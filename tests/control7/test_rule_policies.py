@@ -6,15 +6,10 @@ import numpy as np
 import pytest
 
 from ptz_control import policies as planner_policies
-from ptz_control.context import Occluders
-from ptz_control.model import CameraState, ROIEstimate
-from ptz_control.rule_policies import (
-    ScanPolicy,
-    TargetSelectionPolicy,
-    available_policies,
-    make_policy,
-    register_with_planner,
-)
+from ptz_control.baselines.rules import ScanPolicy, TargetSelectionPolicy
+from ptz_control.model import CameraState, Occluders, ROIEstimate
+from ptz_control.registry import available_policies, make_policy
+from ptz_control.rule_policies import register_with_planner
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario

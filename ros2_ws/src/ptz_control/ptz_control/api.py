@@ -24,12 +24,13 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ptz_control.context import Occluders
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
-from ptz_control.policies import PlanningProblem, Policy, make_policy
-from ptz_control.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
+from ptz_control.ilie_welch.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
+from ptz_control.model import CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate
+from ptz_control.policy import PlanningProblem, Policy, Site
+from ptz_control.registry import make_policy
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
+from ptz_core.scenario import Scenario
 
 
 def make_roi(
@@ -70,7 +71,10 @@ def _occluders(occluders) -> Occluders:
 class Planner:
     """A stateful planning loop over one policy (agencies, assignments and plans persist).
 
-    ``step`` plans one cycle at time t_s; call it every ``config.dt_s`` seconds.
+    ``step`` plans one cycle at time t_s; call it every ``config.dt_s`` seconds.  The policy is
+    built for the site (cameras, occluders, ground extent and height, scene centre) with ``seed``;
+    entry zones (section 5.4) and importance / following (sections 5.1-5.2) are applied to the ROIs
+    for every policy.
     """
 
     def __init__(
@@ -85,15 +89,18 @@ class Planner:
         importance: dict[str, float] | None = None,
         follow_id: str | None = None,
         follow_importance: float = 10.0,
+        extent_m=None,
+        ground_z_m: float = 0.0,
+        seed: int = 0,
     ) -> None:
         self.cameras = list(cameras)
         self.config = config or PlannerConfig()
-        self.policy = policy if isinstance(policy, Policy) else make_policy(policy, self.config)
-        self.occluders = _occluders(occluders)
-        if scene_center_m is None:
-            pos = np.array([c.position_m for c in self.cameras]) if self.cameras else np.zeros((1, 3))
-            scene_center_m = np.array([*pos[:, :2].mean(axis=0), 0.9])
-        self.scene_center_m = np.asarray(scene_center_m, float)
+        self.site = Site(self.cameras, _occluders(occluders), extent_m, ground_z_m, scene_center_m)
+        self.policy = (
+            policy if isinstance(policy, Policy) else make_policy(policy, self.config, self.site, seed)
+        )
+        self.occluders = self.site.occluders
+        self.scene_center_m = self.site.scene_center_m
         self.entry_zones = list(entry_zones)
         self.entry_zone_importance = entry_zone_importance
         self.importance = importance
@@ -119,6 +126,33 @@ class Planner:
             float(t_s), cams, rois, dict(camera_states or {}), self.occluders, self.scene_center_m
         )
         return self.policy.plan(problem)
+
+
+def scenario_planner(
+    scenario: Scenario,
+    config: PlannerConfig | None = None,
+    policy: str | Policy = "ilie_welch",
+    entry_zones: bool = False,
+    seed: int = 0,
+    **planner_kw,
+) -> Planner:
+    """A Planner for a scenario: its cameras, occluders, ground extent and height (the scene centre
+    is the extent's centre at 0.9 m), and with ``entry_zones`` its entry zones (section 5.4)."""
+    ext = np.asarray(scenario.extent_m, float)
+    center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
+    zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
+    return Planner(
+        [c.model for c in scenario.cameras],
+        Occluders.from_boxes(scenario.occluders),
+        config,
+        policy,
+        scene_center_m=center,
+        entry_zones=zones,
+        extent_m=ext,
+        ground_z_m=scenario.ground_z_m,
+        seed=seed,
+        **planner_kw,
+    )
 
 
 def plan_network(

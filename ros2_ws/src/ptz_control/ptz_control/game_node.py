@@ -23,7 +23,7 @@ from ptz_common.conversions import ptz_setting_msg, row_major_to_matrix, stamp_t
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import GameConfig, build_game, nearest_candidate
+from ptz_control.other_papers.potential_game import GameConfig, build_game, nearest_candidate
 from ptz_msgs.msg import PtzCommand, TrackArray
 
 

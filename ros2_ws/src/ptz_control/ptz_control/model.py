@@ -21,6 +21,28 @@ PURPOSE_PARK = 2
 
 SEARCH_MODES = ("heuristic", "selective", "exhaustive")
 
+SETTING_TOL = np.array([1e-3, 1e-3, 1e-2])  # pan rad, tilt rad, zoom: "the same setting"
+
+
+@dataclass
+class Occluders:
+    """Static axis-aligned box occluders: box_min_m, box_max_m (B, 3)."""
+
+    box_min_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    box_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+
+    @classmethod
+    def from_boxes(cls, boxes) -> Occluders:
+        """From objects with min_m / max_m (ptz_core.scenario.BoxOccluder) or (min, max) pairs."""
+        mins, maxs = [], []
+        for b in boxes:
+            lo, hi = (b.min_m, b.max_m) if hasattr(b, "min_m") else b
+            mins.append(np.asarray(lo, float))
+            maxs.append(np.asarray(hi, float))
+        if not mins:
+            return cls()
+        return cls(np.array(mins).reshape(-1, 3), np.array(maxs).reshape(-1, 3))
+
 
 @dataclass
 class PlannerConfig:

@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ptz_control import api, metric
-from ptz_control.context import Occluders, PlanningContext
+from ptz_control import api
+from ptz_control.ilie_welch import metric
+from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
-from ptz_control.policies import Policy, default_setting
-from ptz_control.tasks import EntryZoneSpec
 from ptz_core import kalman
+from ptz_core.scenario import Scenario
 
 
 @dataclass
@@ -31,29 +31,8 @@ class LoopRecord:
     shadow: dict[str, PlanResult] = field(default_factory=dict)  # other modes on the same inputs
 
 
-def scenario_planner(
-    scenario,
-    config: PlannerConfig | None = None,
-    policy: str | Policy = "ilie_welch",
-    entry_zones: bool = False,
-) -> api.Planner:
-    """A Planner for a ptz_core.scenario.Scenario (its cameras, occluders and entry zones)."""
-    cams = [c.model for c in scenario.cameras]
-    ext = np.asarray(scenario.extent_m, float)
-    center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
-    zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
-    return api.Planner(
-        cams,
-        Occluders.from_boxes(scenario.occluders),
-        config,
-        policy,
-        scene_center_m=center,
-        entry_zones=zones,
-    )
-
-
 def run_loop(
-    scenario,
+    scenario: Scenario,
     planner: api.Planner,
     n_cycles: int | None = None,
     shadow_modes: tuple[str, ...] = (),
@@ -135,7 +114,7 @@ def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], exe
     _, P = kalman.predict(np.zeros(n), P, ctx.F, ctx.Q)
     R_pix = ctx.r_px2[..., 1:, None, None] * np.eye(2)  # (C, R, 2, 1, 2, 2)
     for j in range(len(ids)):
-        J, ms = metric._measurement_terms(ctx, np.arange(len(rois)), j, S[:, j], cap[:, j])
+        J, ms = metric.measurement_terms(ctx, np.arange(len(rois)), j, S[:, j], cap[:, j])
         if not ms.any():
             continue
         Hs = np.zeros((*J.shape[:-1], n))
@@ -151,11 +130,6 @@ def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], exe
     best = np.argmin(score, axis=1)
     for i, r in enumerate(rois):
         P_of[r.id] = P[0, i, best[i]]
-
-
-def static_settings(planner: api.Planner) -> dict[str, np.ndarray]:
-    """The static baseline's settings (zoomed out at the scene centre), for reference."""
-    return {c.camera_id: default_setting(c, planner.scene_center_m) for c in planner.cameras}
 
 
 @dataclass

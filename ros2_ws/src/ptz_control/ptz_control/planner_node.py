@@ -1,4 +1,4 @@
-"""planner_node: thin ROS adapter over the Ilie-Welch planner core (ptz_control.api.Planner).
+"""planner_node: thin ROS adapter over the planner core (ptz_control.api.Planner, any registered policy).
 
 In:  /tracks (ptz_msgs/TrackArray): the tracker's estimates (the ROIs);
      /<camera_id>/ptz/state (ptz_msgs/PtzState) for every camera of the scenario.
@@ -31,13 +31,13 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.qos import LATCHED_QOS
-from ptz_control import api
-from ptz_control.context import Occluders
+from ptz_control.api import scenario_planner
+from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
-from ptz_control.policies import policy_names
-from ptz_control.tasks import EntryZoneSpec
+from ptz_control.registry import policy_names
+from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
 LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
@@ -211,26 +211,19 @@ class PlannerNode(Node):
             "entry_zone_importance", 0.3, "Importance of entry-zone ROIs.", min_value=0.0, max_value=100.0
         )
 
-        from ptz_core.scenario import load_scenario
-
         sc = load_scenario(scenario)
         self.cameras = {c.id: c.model for c in sc.cameras}
-        ext = np.asarray(sc.extent_m, float)
-        center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
-        zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in sc.entry_zones] if use_zones else []
         self.config = cfg
-        self.planner = api.Planner(
-            list(self.cameras.values()),
-            Occluders.from_boxes(sc.occluders),
+        self.planner = scenario_planner(
+            sc,
             cfg,
             policy,
-            scene_center_m=center,
-            entry_zones=zones,
+            entry_zones=use_zones,
             entry_zone_importance=zone_u,
             follow_id=follow or None,
             follow_importance=follow_u,
         )
-        self.policy_name = policy
+        self.searches = isinstance(self.planner.policy, IlieWelchPolicy)  # reports the search mode it used
         self.states: dict[str, tuple[float, CameraState]] = {}
         self.tracks: TrackArray | None = None
         self.tracks_rx_s = -1e9
@@ -382,7 +375,7 @@ class PlannerNode(Node):
         m.search_mode_requested = MODE_ENUM.get(res.mode_requested, NetworkPlan.SEARCH_NONE)
         m.search_mode_used = (
             MODE_ENUM.get(res.mode_used, NetworkPlan.SEARCH_NONE)
-            if self.policy_name == "ilie_welch"
+            if self.searches
             else NetworkPlan.SEARCH_NONE
         )
         m.budget_fallback = bool(res.budget_fallback)

@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ptz_control.pss import PssConfig, PssMetric
+from ptz_control.other_papers.pss import PssConfig, PssMetric
 
 
 def _parse_setting(text: str, cam, centroid: np.ndarray, default_zoom: float) -> np.ndarray:

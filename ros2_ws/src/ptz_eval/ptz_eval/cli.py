@@ -1,142 +1,224 @@
 """`ptz_eval`: run a scenario per policy in-process (or read a bag) and write the comparison report.
 
-    ptz_eval --scenario exercise --seed 0 --policies static,selective --out runs/eval [--duration S]
-    ptz_eval --scenario exercise --bag runs/bag1 --out runs/eval_bag          # a recorded graph run
-    ptz_eval --list-policies
+ptz_eval --scenario exercise --seed 0 --policies static,selective --out runs/eval [--duration S]
+ptz_eval --scenario exercise --bag runs/bag1 --out runs/eval_bag          # a recorded graph run
+ptz_eval --list-policies
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ptz_control.model import PlannerConfig
+from ptz_control.registry import POLICIES, comparison_policies, policy_names
+from ptz_core.scenario import Scenario, load_scenario
+from ptz_eval import compare, metrics, report, runner
+from ptz_eval.bag import read_bag, shift_times
+from ptz_tracking.tracker import TrackerConfig
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ptz_eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--scenario", default="exercise", help="built-in scenario name or YAML path")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--policies", default=None,
-                   help="comma-separated policy names; default (or 'all'): static, heuristic, selective, "
-                        "exhaustive and every registered policy")
-    p.add_argument("--out", default="runs/eval",
-                   help="output directory (report.md, summary.json, plots, runs/)")
-    p.add_argument("--duration", type=float, default=None,
-                   help="sim seconds per run (default: the scenario's)")
-    p.add_argument("--bag", action="append", default=None,
-                   help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)")
-    p.add_argument("--time-offset", type=float, default=None,
-                   help="with --bag: the clock's reading at scenario time 0, s (default: the first "
-                        "recorded ground-truth stamp)")
-    p.add_argument("--window", default=None, metavar="T0,T1",
-                   help="with --bag: score only [T0, T1] s (after the time offset), e.g. to skip start-up")
-    p.add_argument("--max-distance", type=float, default=2.0,
-                   help="MOT matching threshold, m (> 0; 3D, as ptz_tracking.evaluation)")
+    p.add_argument(
+        "--policies",
+        default=None,
+        help="comma-separated policy names; default (or 'all'): static, heuristic, selective, "
+        "exhaustive and every registered policy",
+    )
+    p.add_argument(
+        "--out", default="runs/eval", help="output directory (report.md, summary.json, plots, runs/)"
+    )
+    p.add_argument(
+        "--duration", type=float, default=None, help="sim seconds per run (default: the scenario's)"
+    )
+    p.add_argument(
+        "--bag",
+        action="append",
+        default=None,
+        help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)",
+    )
+    p.add_argument(
+        "--time-offset",
+        type=float,
+        default=None,
+        help="with --bag: the clock's reading at scenario time 0, s (default: the first "
+        "recorded ground-truth stamp)",
+    )
+    p.add_argument(
+        "--window",
+        default=None,
+        metavar="T0,T1",
+        help="with --bag: score only [T0, T1] s (after the time offset), e.g. to skip start-up",
+    )
+    p.add_argument(
+        "--max-distance",
+        type=float,
+        default=2.0,
+        help="MOT matching threshold, m (> 0; 3D, as ptz_tracking.evaluation)",
+    )
     p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
-    p.add_argument("--metric-horizon", type=int, default=1,
-                   help="cycles of executed settings the realised metric looks ahead (>= 1)")
-    p.add_argument("--seen-hold", type=float, default=0.5,
-                   help="a detection makes its target count as seen for this long, s (> 0)")
-    p.add_argument("--planner-set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a PlannerConfig field for every run (e.g. horizon_steps=10; repeatable)")
-    p.add_argument("--tracker-set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a TrackerConfig field for every run (repeatable)")
-    p.add_argument("--list-policies", action="store_true", help="print the policy names and exit")
+    p.add_argument(
+        "--metric-horizon",
+        type=int,
+        default=1,
+        help="cycles of executed settings the realised metric looks ahead (>= 1)",
+    )
+    p.add_argument(
+        "--seen-hold",
+        type=float,
+        default=0.5,
+        help="a detection makes its target count as seen for this long, s (> 0)",
+    )
+    p.add_argument(
+        "--planner-set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a PlannerConfig field for every run (e.g. horizon_steps=10; repeatable)",
+    )
+    p.add_argument(
+        "--tracker-set",
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override a TrackerConfig field for every run (repeatable)",
+    )
+    p.add_argument(
+        "--list-policies",
+        action="store_true",
+        help="print every policy name with a one-line description and exit",
+    )
     p.add_argument("--quiet", action="store_true")
     return p
 
 
-def _overrides(items: list[str], module: str, cls: str) -> dict:
-    """FIELD=VALUE strings (VALUE parsed as YAML) checked against the config dataclass's fields."""
-    import dataclasses
-    import importlib
-
-    import yaml
-
-    fields = {f.name for f in dataclasses.fields(getattr(importlib.import_module(module), cls))}
+def _overrides(items: list[str], config_type: type) -> dict[str, Any]:
+    """FIELD=VALUE strings (VALUE parsed as YAML) checked against a config dataclass's fields."""
+    names = {f.name for f in dataclasses.fields(config_type)}
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
-        if not sep or key not in fields:
-            raise ValueError(f"bad {cls} override {item!r}; fields: {', '.join(sorted(fields))}")
+        if not sep or key not in names:
+            raise ValueError(
+                f"bad {config_type.__name__} override {item!r}; fields: {', '.join(sorted(names))}"
+            )
         out[key] = yaml.safe_load(value)
     return out
 
 
+def _range_error(args: argparse.Namespace) -> str | None:
+    """The first option out of its range, as a message (None when all are fine)."""
+    for name, v, ok in (
+        ("--max-distance", args.max_distance, args.max_distance > 0),
+        ("--eval-period", args.eval_period, args.eval_period > 0),
+        ("--metric-horizon", args.metric_horizon, args.metric_horizon >= 1),
+        ("--seen-hold", args.seen_hold, args.seen_hold > 0),
+        ("--duration", args.duration, args.duration is None or args.duration > 0),
+    ):
+        if not ok:
+            return f"{name} out of range: {v}"
+    return None
+
+
+def _window(text: str) -> tuple[float, float]:
+    try:
+        t0, t1 = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--window expects T0,T1, got {text!r}") from None
+    return t0, t1
+
+
+def _compare_bags(
+    args: argparse.Namespace, sc: Scenario, params: metrics.EvalParams, out: Path, log: Callable[[str], None]
+) -> compare.Comparison:
+    """Score recorded bags (NAME=PATH or PATH) on the scenario."""
+    logs, paths = {}, {}
+    window = _window(args.window) if args.window else None
+    for item in args.bag:
+        name, _, path = item.rpartition("=") if "=" in item else ("", "", item)
+        lg = read_bag(
+            path,
+            sc.camera_ids,
+            meta={
+                "scenario": sc.name,
+                "seed": args.seed,
+                "max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras],
+            },
+        )
+        if args.time_offset is not None:
+            shift_times(lg, args.time_offset)
+        elif lg.gt_t_s.size:
+            shift_times(lg, float(lg.gt_t_s.min()))
+        if window is not None:
+            lg = lg.window(*window)
+        name = name or lg.meta.get("reported_policy") or Path(path).name
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+        paths[name] = lg.save(out / "runs" / f"{name}.npz")
+        logs[name] = lg
+        log(
+            f"read {path}: {lg.gt_t_s.size} ground-truth, {lg.trk_t_s.size} track, "
+            f"{lg.plan_t_s.size} plan messages"
+        )
+    return compare.compare_logs(args.scenario, args.seed, logs, params, paths)
+
+
+def _run_policies(
+    args: argparse.Namespace, params: metrics.EvalParams, out: Path, log: Callable[[str], None]
+) -> compare.Comparison:
+    """Run the chosen policies in process (ValueError for unknown names or overrides)."""
+    if args.policies in (None, "", "all"):
+        names = comparison_policies()
+    else:
+        names = [s.strip() for s in args.policies.split(",") if s.strip()]
+    bad = [n for n in names if n not in POLICIES]
+    if bad:
+        raise ValueError(f"unknown policies {bad}; known: {', '.join(policy_names())}")
+    rc = runner.RunConfig(
+        planner_overrides=_overrides(args.planner_set, PlannerConfig),
+        tracker_overrides=_overrides(args.tracker_set, TrackerConfig),
+    )
+    return compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc, log=log)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from ptz_eval import compare, metrics, report, runner
-
     log = (lambda _m: None) if args.quiet else (lambda m: print(f"[ptz_eval] {m}", flush=True))
     if args.list_policies:
-        print("\n".join(runner.available_policies()))
+        for name in policy_names():
+            print(f"{name:20s} {POLICIES[name].description}")
         return 0
-    for name, v, ok in (("--max-distance", args.max_distance, args.max_distance > 0),
-                        ("--eval-period", args.eval_period, args.eval_period > 0),
-                        ("--metric-horizon", args.metric_horizon, args.metric_horizon >= 1),
-                        ("--seen-hold", args.seen_hold, args.seen_hold > 0),
-                        ("--duration", args.duration, args.duration is None or args.duration > 0)):
-        if not ok:
-            print(f"ptz_eval: {name} out of range: {v}", file=sys.stderr)
-            return 2
-    params = metrics.EvalParams(max_distance_m=args.max_distance, eval_period_s=args.eval_period,
-                                metric_horizon_steps=args.metric_horizon, seen_hold_s=args.seen_hold)
+    why = _range_error(args)
+    if why is not None:
+        print(f"ptz_eval: {why}", file=sys.stderr)
+        return 2
+    params = metrics.EvalParams(
+        max_distance_m=args.max_distance,
+        eval_period_s=args.eval_period,
+        metric_horizon_steps=args.metric_horizon,
+        seen_hold_s=args.seen_hold,
+    )
     try:
-        from ptz_core.scenario import load_scenario
-
         sc = load_scenario(args.scenario, seed=args.seed)
     except (ValueError, OSError, KeyError) as exc:  # a bad scenario name or file: say so, exit non-zero
         print(f"ptz_eval: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
         return 2
+    out = Path(args.out)
     try:
-        overrides = {"planner": _overrides(args.planner_set, "ptz_control.model", "PlannerConfig"),
-                     "tracker": _overrides(args.tracker_set, "ptz_tracking.tracker", "TrackerConfig")}
+        comp = (
+            _compare_bags(args, sc, params, out, log) if args.bag else _run_policies(args, params, out, log)
+        )
     except ValueError as exc:
         print(f"ptz_eval: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    if args.bag:
-        from ptz_eval.bag import read_bag, shift_times
-
-        logs, paths = {}, {}
-        for item in args.bag:
-            name, _, path = item.rpartition("=") if "=" in item else ("", "", item)
-            lg = read_bag(path, sc.camera_ids,
-                          meta={"scenario": sc.name, "seed": args.seed,
-                                "max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras]})
-            if args.time_offset is not None:
-                shift_times(lg, args.time_offset)
-            elif lg.gt_t_s.size:
-                shift_times(lg, float(lg.gt_t_s.min()))
-            if args.window:
-                try:
-                    t0, t1 = (float(v) for v in args.window.split(","))
-                except ValueError:
-                    print(f"ptz_eval: --window expects T0,T1, got {args.window!r}", file=sys.stderr)
-                    return 2
-                lg = lg.window(t0, t1)
-            name = name or lg.meta.get("reported_policy") or Path(path).name
-            (out / "runs").mkdir(parents=True, exist_ok=True)
-            paths[name] = lg.save(out / "runs" / f"{name}.npz")
-            logs[name] = lg
-            log(f"read {path}: {lg.gt_t_s.size} ground-truth, {lg.trk_t_s.size} track, "
-                f"{lg.plan_t_s.size} plan messages")
-        comp = compare.compare_logs(args.scenario, args.seed, logs, params, paths)
-    else:
-        known = runner.available_policies()
-        if args.policies in (None, "", "all"):
-            names = known
-        else:
-            names = [s.strip() for s in args.policies.split(",") if s.strip()]
-        bad = [n for n in names
-               if n not in known and n != runner.HOLD_POLICY and not n.startswith("ilie_welch_")]
-        if bad:
-            print(f"ptz_eval: unknown policies {bad}; known: {', '.join(known)}", file=sys.stderr)
-            return 2
-        rc = runner.RunConfig(planner_overrides=overrides["planner"], tracker_overrides=overrides["tracker"])
-        comp = compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc,
-                                      log=log)
     path = report.write_report(comp, out, sc)
     log(f"report: {path}")
     if not args.quiet:

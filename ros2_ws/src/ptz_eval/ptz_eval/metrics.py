@@ -362,9 +362,9 @@ def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
     Returns {"t_s": (P,), "metric": (P,), "per_target": (P,) metric / number of ROIs,
     "n_rois": (P,)}.
     """
-    from ptz_control.context import Occluders, PlanningContext
-    from ptz_control.metric import evaluate
-    from ptz_control.model import PlannerConfig, ROIEstimate
+    from ptz_control.ilie_welch.context import PlanningContext
+    from ptz_control.ilie_welch.metric import evaluate
+    from ptz_control.model import Occluders, PlannerConfig, ROIEstimate
 
     H = int(params.metric_horizon_steps)
     cfg = (planner_config or PlannerConfig()).with_(horizon_steps=H, dt_s=params.metric_dt_s)

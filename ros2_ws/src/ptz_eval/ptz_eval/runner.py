@@ -8,8 +8,8 @@ code, its noise from measurement.frame_rng keyed by seed, camera and exposure sl
 draws it; the cameras exposing at one instant go through measurement.simulate_frames, which
 returns exactly their simulate_frame frames), the tracker core (ptz_tracking.tracker.Tracker, fed
 as the tracker node feeds it: in ptz_tracking.feed order, the tracks at t from the inputs stamped
-<= t - tracker_input_delay_s) and the planner core (ptz_control: api.Planner for the policies of
-ptz_control.policies, the SettingsPolicy registry for the issue-7 policies).
+<= t - tracker_input_delay_s) and the planner core (ptz_control.api.Planner over any policy of
+ptz_control.registry, built as the planner node builds it).
 
 Events per tick of the simulated clock, in this order at equal times: ground truth sample, camera
 frames (each camera at its frame rate, none while its head is transitioning), GPS fixes (each
@@ -31,13 +31,21 @@ from typing import Any
 
 import numpy as np
 
+from ptz_control.api import scenario_planner
+from ptz_control.inputs import roi_estimate
+from ptz_control.model import CameraState, PlannerConfig
+from ptz_control.registry import POLICIES
 from ptz_core import surrogate
 from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
+from ptz_core.scenario import load_scenario
+from ptz_core.world import World
 from ptz_eval.runlog import RunLog, RunLogBuilder
+from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
+from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
+from ptz_tracking.tracker import Tracker, TrackerConfig
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
-BASE_POLICIES = ("static", "heuristic", "selective", "exhaustive")
-HOLD_POLICY = "hold"  # no planner: the cameras keep their initial settings (a graph without a planner node)
 
 
 @dataclass
@@ -62,94 +70,6 @@ class RunConfig:
 
 
 # ----------------------------------------------------------------------------------------------
-# Policies: one adapter over both registries of ptz_control
-# ----------------------------------------------------------------------------------------------
-def available_policies() -> list[str]:
-    """Every policy the comparison runs: the four of section 6.1.2, then every registered one."""
-    from ptz_control import policies as pol
-
-    names = list(BASE_POLICIES)
-    for n in sorted(pol.POLICIES):
-        if n not in ("ilie_welch", "static") and n not in names:
-            names.append(n)
-    for n in _rule_policy_names():
-        if n not in names:
-            names.append(n)
-    return names
-
-
-def _rule_policy_names() -> list[str]:
-    """Names in the SettingsPolicy registry; while a policy module is missing, the ones that load."""
-    import importlib
-
-    from ptz_control import rule_policies
-
-    try:
-        return rule_policies.available_policies()
-    except ImportError:
-        for mod in ("mi_policy", "potential_game", "pss"):
-            try:
-                importlib.import_module(f"ptz_control.{mod}")
-            except ImportError:
-                continue
-        return sorted(rule_policies._REGISTRY)
-
-
-class _PolicyAdapter:
-    """plan(t_s, rois, states dict) -> PlanResult for either kind of ptz_control policy."""
-
-    def __init__(self, name: str, scenario, cfg, seed: int, entry_zones: bool) -> None:
-        from ptz_control import offline, rule_policies
-        from ptz_control import policies as pol
-        from ptz_control.context import Occluders
-
-        self.name = name
-        mode = None
-        base = name
-        if name in SEARCH_MODE_CODE:
-            base, mode = "ilie_welch", name
-        elif name.startswith("ilie_welch_") and name[len("ilie_welch_"):] in SEARCH_MODE_CODE:
-            base, mode = "ilie_welch", name[len("ilie_welch_"):]
-        if mode is not None:
-            cfg = cfg.with_(search_mode=mode)
-        self.config = cfg
-        self.search_mode = mode or cfg.search_mode
-        self._planner = None
-        self._settings = None
-        self._hold = name == HOLD_POLICY
-        if self._hold:
-            self.cameras = [c.model for c in scenario.cameras]
-        elif base in pol.POLICIES:
-            self._planner = offline.scenario_planner(scenario, cfg, base, entry_zones=entry_zones)
-            self.cameras = self._planner.cameras
-        elif name in _rule_policy_names():
-            cams = [c.model for c in scenario.cameras]
-            self._settings = rule_policies.make_policy(
-                name, cams, occluders=Occluders.from_boxes(scenario.occluders), extent_m=scenario.extent_m,
-                dt_s=cfg.dt_s, ground_z_m=scenario.ground_z_m, seed=seed)
-            self.cameras = cams
-            self.search_mode = "heuristic"
-        else:
-            raise ValueError(f"unknown policy {name!r}; known: {available_policies()}")
-
-    def plan(self, t_s: float, rois, states: dict):
-        if self._hold:
-            from ptz_control.model import PlanResult
-
-            return PlanResult(t_s=float(t_s), plans={}, agencies=[], metric=float("nan"), policy=HOLD_POLICY)
-        if self._planner is not None:
-            return self._planner.step(t_s, rois, states)
-        t0 = time.perf_counter()
-        res = self._settings.plan(t_s, rois, list(states.values()))
-        if not res.compute_time_s:
-            res.compute_time_s = time.perf_counter() - t0
-        # single-step plans whose transition starts now: all of them are commands
-        if not res.commands:
-            res.commands = {cid: p.steps[0] for cid, p in res.plans.items() if p.steps}
-        return res
-
-
-# ----------------------------------------------------------------------------------------------
 # The loop
 # ----------------------------------------------------------------------------------------------
 def _times(rate_hz: float, t_end: float) -> np.ndarray:
@@ -160,21 +80,16 @@ def _times(rate_hz: float, t_end: float) -> np.ndarray:
 def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunConfig | None = None,
                   progress=None) -> RunLog:
     """Run ``policy`` on a scenario in-process and return its RunLog (meta has wall/sim timing)."""
-    from ptz_control.inputs import roi_estimate
-    from ptz_control.model import CameraState, PlannerConfig
-    from ptz_core.scenario import load_scenario
-    from ptz_core.world import World
-    from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
-    from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
-    from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
-    from ptz_tracking.tracker import Tracker, TrackerConfig
-
     rc = config or RunConfig()
+    if policy not in POLICIES:
+        raise ValueError(f"unknown policy {policy!r}; one of {sorted(POLICIES)}")
     sc = load_scenario(scenario_name, seed=seed)
     t_end = float(rc.duration_s if rc.duration_s is not None else sc.duration_s)
     # no wall-clock budget unless asked for: the search mode must not depend on the machine's load
     pcfg = PlannerConfig(dt_s=rc.cycle_s).with_(**{"budget_s": 1e9, **rc.planner_overrides})
-    adapter = _PolicyAdapter(policy, sc, pcfg, seed, rc.entry_zones)
+    planner = scenario_planner(sc, pcfg, policy, entry_zones=rc.entry_zones, seed=seed)
+    entry = POLICIES[policy]
+    search_mode = entry.search_mode or (pcfg.search_mode if policy == "ilie_welch" else None)
     cams = [c.model for c in sc.cameras]
     cam_ids = [c.camera_id for c in cams]
     axes = [PtzAxes(c.model, c.initial_ptz, 0.0) for c in sc.cameras]
@@ -196,7 +111,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
 
     builder = RunLogBuilder(cam_ids, meta={
         "scenario": sc.name, "seed": int(seed), "policy": policy, "source": "inprocess",
-        "duration_s": t_end, "cycle_s": rc.cycle_s, "search_mode": adapter.search_mode,
+        "duration_s": t_end, "cycle_s": rc.cycle_s, "search_mode": search_mode,
         "max_hfov_rad": [float(c.max_hfov_rad) for c in cams],
         "frame_rate_hz": [float(c.frame_rate_hz) for c in sc.cameras],
     })
@@ -302,12 +217,8 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 states[cam.camera_id] = CameraState(
                     cam.camera_id, float(cur[0]), float(cur[1]), float(cur[2]), transitioning=moving,
                     time_to_goal_s=ax.time_to_goal_s(t), goal=tuple(float(v) for v in ax.goal_ptz))
-            t_call = time.perf_counter()
-            res = adapter.plan(t, rois, states)
-            call_s = time.perf_counter() - t_call
-            # the cycle time: the policy's own figure (as on /plan), the wall time of the call if it has none
-            compute_s = float(res.compute_time_s) if res.compute_time_s and np.isfinite(res.compute_time_s) \
-                else (call_s if adapter.name != HOLD_POLICY else 0.0)
+            res = planner.step(t, rois, states)
+            compute_s = float(res.compute_time_s)  # the policy's own figure, as on /plan
             n_plans += 1
             for cid, step in res.commands.items():
                 k = cam_ids.index(cid)

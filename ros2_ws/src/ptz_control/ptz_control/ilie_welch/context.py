@@ -1,20 +1,25 @@
-"""Per-cycle planning context: predicted ROI trajectories, model points and visibilities.
+"""Per-cycle planning context: predicted ROI trajectories, model points, visibilities, and the
+cycle's memo tables.
 
 Everything here is independent of the cameras' plans and so computed once per planning cycle:
 the predicted means (zero innovation, Eq. 29: the mean follows the process model alone), the
 surrogate model points of every ROI at every tick, and the static + dynamic visibility of every
 model point from every camera (the paper's precomputed ``c.Visib.``, Algorithm 5, and the dynamic
-occlusions of Algorithm 4).
+occlusions of Algorithm 4).  What the search asks many times per cycle (transition times, Algorithm
+8's settings, the metric's camera terms, agencies' metrics) is memoised behind named methods.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from typing import Any
 
 import numpy as np
 
-from ptz_control.model import PlannerConfig, ROIEstimate
-from ptz_core import occlusion, surrogate
+from ptz_control.ilie_welch import visibility
+from ptz_control.ilie_welch.settings import compute_settings, compute_settings_table
+from ptz_control.model import SETTING_TOL, Occluders, PlannerConfig, ROIEstimate
+from ptz_core import surrogate
 from ptz_core.camera import PtzCamera
 
 #: with at most this many ROIs, a camera's first visibility request computes all its ROIs at once
@@ -22,24 +27,28 @@ from ptz_core.camera import PtzCamera
 EAGER_VISIBILITY_MAX_ROIS = 12
 
 
-@dataclass
-class Occluders:
-    """Static axis-aligned box occluders: box_min_m, box_max_m (B, 3)."""
+class TermStore:
+    """Camera terms of every setting seen this cycle for one (camera, ROI subset): rows of
+    J (N, R', 2, H, 2, 3) px/m (zero where ms = 0) and ms (N, R', 2, H), indexed by the setting."""
 
-    box_min_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    box_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    def __init__(self) -> None:
+        self.index: dict[bytes, int] = {}
+        self.n = 0
+        self.J: np.ndarray | None = None
+        self.ms: np.ndarray | None = None
 
-    @classmethod
-    def from_boxes(cls, boxes) -> Occluders:
-        """From objects with min_m / max_m (ptz_core.scenario.BoxOccluder) or (min, max) pairs."""
-        mins, maxs = [], []
-        for b in boxes:
-            lo, hi = (b.min_m, b.max_m) if hasattr(b, "min_m") else b
-            mins.append(np.asarray(lo, float))
-            maxs.append(np.asarray(hi, float))
-        if not mins:
-            return cls()
-        return cls(np.array(mins).reshape(-1, 3), np.array(maxs).reshape(-1, 3))
+    def add(self, J: np.ndarray, ms: np.ndarray) -> None:
+        m = len(J)
+        if self.J is None or self.ms is None or self.n + m > len(self.J):  # grow by doubling
+            cap = max(2 * (self.n + m), 16)
+            Jn = np.empty((cap, *J.shape[1:]))
+            msn = np.empty((cap, *ms.shape[1:]))
+            if self.J is not None and self.ms is not None:
+                Jn[: self.n], msn[: self.n] = self.J[: self.n], self.ms[: self.n]
+            self.J, self.ms = Jn, msn
+        self.J[self.n : self.n + m] = J
+        self.ms[self.n : self.n + m] = ms
+        self.n += m
 
 
 class PlanningContext:
@@ -108,7 +117,19 @@ class PlanningContext:
         # per-point pixel noise variance (px^2): detector base + distance term (ptz_core.measurement)
         self.r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * self.range_m**2 * cos_alpha
         self.dynamic_occlusion = dynamic_occlusion
-        self._cache: dict = {}
+        # what the search minimises: an ilie_welch.objective.Objective (None: Eq. 32 itself)
+        self.objective: Any = None
+        # per-cycle memo tables, each behind a named method below
+        self._occlusion: tuple[np.ndarray, ...] | None = None
+        self._vis: np.ndarray | None = None  # (C, R, 2, T) visibility, filled per camera-ROI pair
+        self._vis_done: np.ndarray | None = None  # (C, R) which pairs are filled
+        self._visible_all: np.ndarray | None = None
+        self._agency_visible: dict[tuple[int, tuple[int, ...]], np.ndarray] = {}
+        self._transition_ticks: dict[tuple[int, bytes, bytes], int] = {}
+        self._settings_tables: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, np.ndarray]] = {}
+        self._settings: dict[tuple[int, tuple[int, ...], int, int], np.ndarray] = {}
+        self._term_stores: dict[tuple[int, bytes], TermStore] = {}
+        self._agency_rows: dict[int, dict[tuple, float]] = {}
 
     def success_probability(
         self, cam: int, focal_px: np.ndarray, roi_idx, need: np.ndarray | None = None
@@ -134,29 +155,31 @@ class PlanningContext:
                 vis[need] = self.visible_rows(cam, roi_idx[need])
         return det.p_detect_max * ramp * vis[None, ..., 1:]
 
-    def _occlusion_inputs(self):
-        """Sample points (T, R, 2, 7, 3), cube boxes (T, R, 2, 3) x2 and centres (T, R, 3), once per cycle."""
-        if "occ_in" not in self._cache:
+    # ------------------------------------------------------------------ visibility
+    def _occlusion_inputs(self) -> tuple[np.ndarray, ...]:
+        """Centres (T, R, 3), sample points (T, R, 2, 7, 3) and cube boxes (T, R, 2, 3) x2, once per cycle."""
+        if self._occlusion is None:
             pos_t = np.swapaxes(self.pos, 0, 1)  # (T, R, 3)
             dmin, dmax = surrogate.cube_boxes_m(pos_t)
-            self._cache["occ_in"] = (pos_t, surrogate.sample_points_m(pos_t), dmin, dmax)
-        return self._cache["occ_in"]
+            self._occlusion = (pos_t, surrogate.sample_points_m(pos_t), dmin, dmax)
+        return self._occlusion
 
-    def _ensure_visibility(self, cam: int, roi_idx: np.ndarray) -> None:
-        """Compute (lazily, per camera-ROI pair) the visibility of the given ROIs from camera ``cam``.
+    def _ensure_visibility(self, cam: int, roi_idx: np.ndarray) -> np.ndarray:
+        """Compute (lazily, per camera-ROI pair) the visibility of the given ROIs from camera ``cam``;
+        returns the (C, R, 2, T) table.
 
         Lazy because most pairs are never needed: a ROI outside every frustum a camera is tried with
         has ms = 0 whatever its occlusion, and IsClose tries only the nearest agencies.
         """
         C, R, T = len(self.cameras), len(self.rois), self.H + 1
-        if "vis_arr" not in self._cache:
-            self._cache["vis_arr"] = np.ones((C, R, 2, T))
-            self._cache["vis_done"] = np.zeros((C, R), dtype=bool)
-        done = self._cache["vis_done"]
+        if self._vis is None or self._vis_done is None:
+            self._vis = np.ones((C, R, 2, T))
+            self._vis_done = np.zeros((C, R), dtype=bool)
+        done = self._vis_done
         rois = np.unique(np.asarray(roi_idx, dtype=int).reshape(-1))
         rois = rois[~done[cam, rois]]
         if rois.size == 0:
-            return
+            return self._vis
         if R <= EAGER_VISIBILITY_MAX_ROIS:  # few ROIs: all of this camera's pairs in one batch
             rois = np.flatnonzero(~done[cam])
         pos_t, pts_all, dmin, dmax = self._occlusion_inputs()
@@ -164,20 +187,20 @@ class PlanningContext:
         pts = pts_all[:, rois]  # (T, M, 2, 7, 3)
         blocked = np.zeros(pts.shape[:-1], dtype=bool)
         if self.occluders.box_min_m.size:
-            blocked |= self._static_blocked(o, pos_t[:, rois], pts)
+            blocked |= visibility.static_blocked(o, self.occluders, pos_t[:, rois], pts)
         if self.dynamic_occlusion and R > 1:
-            blocked |= self._dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)
+            blocked |= visibility.dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)
         vis = surrogate.cube_visibility_from_samples(~blocked)  # (T, M, 2)
-        self._cache["vis_arr"][cam, rois] = np.moveaxis(vis, 0, -1)
+        self._vis[cam, rois] = np.moveaxis(vis, 0, -1)
         done[cam, rois] = True
+        return self._vis
 
     def visibility_rows(self, cam: int, roi_idx) -> np.ndarray:
         """Visibility in [0, 1] of the model points of ROIs ``roi_idx`` from camera ``cam``: (R', 2, T)."""
         roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
         if roi_idx.size == 0:
             return np.ones((0, 2, self.H + 1))
-        self._ensure_visibility(cam, roi_idx)
-        return self._cache["vis_arr"][cam, roi_idx]
+        return self._ensure_visibility(cam, roi_idx)[cam, roi_idx]
 
     def visible_rows(self, cam: int, roi_idx) -> np.ndarray:
         """Model points of ROIs ``roi_idx`` not occluded from camera ``cam``: (R', 2, T) bool."""
@@ -193,81 +216,80 @@ class PlanningContext:
         C, R, T = len(self.cameras), len(self.rois), self.H + 1
         if C == 0 or R == 0:
             return np.ones((C, R, 2, T))
+        table = self._vis
         for c in range(C):
-            self._ensure_visibility(c, np.arange(R))
-        return self._cache["vis_arr"]
-
-    def _static_blocked(self, o: np.ndarray, pos_t: np.ndarray, pts: np.ndarray) -> np.ndarray:
-        """Sample points (T, M, 2, 7) hidden by a static box, testing only the (tick, target, box)
-        triples whose bounding spheres can overlap the line of sight (as ``_dynamic_blocked``):
-        exactly occlusion.segments_hit_boxes at a fraction of the cost.  pos_t (T, M, 3) centres."""
-        bmin, bmax = self.occluders.box_min_m, self.occluders.box_max_m
-        rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))  # target sample points lie within this of the centre
-        b_c = 0.5 * (bmin + bmax)  # (B, 3)
-        b_r = 0.5 * np.linalg.norm(bmax - bmin, axis=-1)  # (B,)
-        ray = pos_t - o  # (T, M, 3)
-        d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, M)
-        u = ray / d[..., None]
-        bray = b_c - o  # (B, 3)
-        bd = np.maximum(np.linalg.norm(bray, axis=-1), 1e-9)
-        bu = bray / bd[:, None]
-        cosang = np.clip(u @ bu.T, -1.0, 1.0)  # (T, M, B)
-        half_t = np.arcsin(np.clip(rad / d, 0.0, 1.0))
-        half_b = np.where(bd <= b_r, np.pi, np.arcsin(np.clip(b_r / bd, 0.0, 1.0)))  # camera inside: all
-        near = np.arccos(cosang) <= half_t[..., None] + half_b + 1e-6
-        in_front = bd - b_r < d[..., None] + rad + 1e-6
-        t_i, i_i, b_i = np.nonzero(near & in_front)
-        blocked = np.zeros(pts.shape[:-1], dtype=bool)
-        if t_i.size:
-            hits = occlusion.segment_box_hits(
-                o, pts[t_i, i_i], bmin[b_i][:, None, None, None], bmax[b_i][:, None, None, None]
-            ).any(axis=-1)  # (P, 2, 7)
-            np.logical_or.at(blocked, (t_i, i_i), hits)
-        return blocked
-
-    @staticmethod
-    def _dynamic_blocked(o, pos_t, pts, dmin, dmax, targets=None) -> np.ndarray:
-        """Sample points (T, M, 2, 7) of the ``targets`` (M,) ROIs (default all) hidden by another ROI's
-        cubes, testing only the (tick, target, occluder) triples whose bounding spheres (radius 1.22 m
-        around the centre) can overlap the line of sight: an exact result at a fraction of the
-        all-pairs cost.  pts (T, M, 2, 7, 3) are the targets' sample points.
-        """
-        T, R = pos_t.shape[:2]
-        if targets is None:
-            targets = np.arange(R)
-        M = len(targets)
-        rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
-        ray = pos_t - o  # (T, R, 3)
-        d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, R)
-        u = ray / d[..., None]
-        cosang = np.clip(u[:, targets] @ np.swapaxes(u, 1, 2), -1.0, 1.0)  # (T, M, R)
-        half = np.arcsin(np.clip(rad / d, 0.0, 1.0))  # (T, R)
-        near = np.arccos(cosang) <= half[:, targets, None] + half[:, None, :] + 1e-6
-        in_front = d[:, None, :] - rad < d[:, targets, None] + rad
-        not_self = targets[:, None] != np.arange(R)[None, :]
-        cand = near & in_front & not_self[None]
-        blocked = np.zeros((T, M, 2, 7), dtype=bool)
-        t_i, i_i, j_i = np.nonzero(cand)
-        if t_i.size:
-            hits = occlusion.segment_box_hits(
-                o,
-                pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
-                dmin[t_i, j_i][:, None, None],
-                dmax[t_i, j_i][:, None, None],
-            ).any(axis=-1)  # (P, 2, 7)
-            np.logical_or.at(blocked, (t_i, i_i), hits)
-        return blocked
+            table = self._ensure_visibility(c, np.arange(R))
+        return table
 
     @property
     def visible(self) -> np.ndarray:
         """Model point not occluded: (C, R, 2, T) bool (visibility >= threshold)."""
-        if "visible_all" not in self._cache:
-            self._cache["visible_all"] = self.visibility >= self.config.occlusion_threshold
-        return self._cache["visible_all"]
+        if self._visible_all is None:
+            self._visible_all = self.visibility >= self.config.occlusion_threshold
+        return self._visible_all
 
     def agency_visible(self, cam: int, roi_idx: tuple[int, ...]) -> np.ndarray:
         """(T,) bool: at least one model point of the agency's ROIs is unoccluded for the camera."""
-        key = ("vis", cam, roi_idx)
-        if key not in self._cache:
-            self._cache[key] = self.visible_rows(cam, list(roi_idx)).any(axis=(0, 1))
-        return self._cache[key]
+        key = (cam, roi_idx)
+        out = self._agency_visible.get(key)
+        if out is None:
+            out = self._agency_visible[key] = self.visible_rows(cam, list(roi_idx)).any(axis=(0, 1))
+        return out
+
+    # ------------------------------------------------------------------ memo tables of the search
+    def transition_ticks(self, cam: int, from_ptz: np.ndarray, to_ptz: np.ndarray) -> int:
+        """Whole cycles a move takes (camera slew speeds, PtzCamera.transition_time_s); 0 if no move.
+
+        BuildPlan asks the same moves many times per cycle."""
+        a, b = np.asarray(from_ptz, dtype=float), np.asarray(to_ptz, dtype=float)
+        key = (cam, a.tobytes(), b.tobytes())
+        out = self._transition_ticks.get(key)
+        if out is None:
+            if np.all(np.abs(b - a) <= SETTING_TOL):
+                out = 0
+            else:
+                t_s = float(self.cameras[cam].transition_time_s(a, b))
+                out = max(1, math.ceil(t_s / self.config.dt_s - 1e-9))
+            self._transition_ticks[key] = out
+        return out
+
+    def settings_table(self, cam: int, roi_idx: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """ComputeSettings (Algorithm 8) for every dwell (d, d + 1 .. d + max_dwell) of the agency:
+        settings (T, L, 3) and fits (T, L) ([d, l] ends at d + l + 1); one batch per (camera, agency)."""
+        key = (cam, roi_idx)
+        out = self._settings_tables.get(key)
+        if out is None:
+            T = self.H + 1
+            pts = self.enclose_points[list(roi_idx)].transpose(1, 0, 2, 3).reshape(T, -1, 3)
+            out = self._settings_tables[key] = compute_settings_table(
+                self.cameras[cam], pts, self.config.max_dwell_steps, self.config.fov_margin
+            )
+        return out
+
+    def settings_for(self, cam: int, roi_idx: tuple[int, ...], d: int, e: int) -> np.ndarray:
+        """ComputeSettings(c, a, d, e) (Algorithm 8) for ticks d..e-1 (clamped to the horizon)."""
+        T = self.H + 1
+        d = min(max(d, 0), T - 1)
+        e = min(max(e, d + 1), T)
+        if e - d <= self.config.max_dwell_steps:
+            return self.settings_table(cam, roi_idx)[0][d, e - d - 1]
+        key = (cam, roi_idx, d, e)
+        out = self._settings.get(key)
+        if out is None:
+            pts = self.enclose_points[list(roi_idx), d:e].reshape(-1, 3)
+            p, t, z, _ = compute_settings(self.cameras[cam], pts, self.config.fov_margin)
+            out = self._settings[key] = np.array([p, t, z])
+        return out
+
+    def term_store(self, cam: int, roi_idx: np.ndarray) -> TermStore:
+        """The metric's camera terms of camera ``cam`` for ROIs ``roi_idx`` (ilie_welch.metric fills it)."""
+        key = (cam, np.asarray(roi_idx).tobytes())
+        store = self._term_stores.get(key)
+        if store is None:
+            store = self._term_stores[key] = TermStore()
+        return store
+
+    def agency_row_metrics(self) -> dict[tuple, float]:
+        """Metric({a}, P_a) of every agency row evaluated so far this cycle under the current objective,
+        by ilie_welch.aggregation's row key (greedy assignment and local planning ask many again)."""
+        return self._agency_rows.setdefault(id(self.objective), {})

@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from ptz_control.assignment import build_plan, settings_for, widest_end
-from ptz_control.context import PlanningContext
+from ptz_control.ilie_welch.aggregation import agencies_metrics
+from ptz_control.ilie_welch.build_plan import build_plan, prolong_capture, widest_end
+from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.model import PURPOSE_CAPTURE, SEARCH_MODES, CameraPlan, Step
-from ptz_control.plans import prolong_capture, transition_ticks
 
 
 @dataclass
@@ -46,8 +46,8 @@ def find_choices(
     """
     cfg = ctx.config
     stop = ctx.H + 1
-    aim = settings_for(ctx, cam, roi_idx, 0, cfg.min_dwell_steps)
-    d = min(transition_ticks(ctx, cam, from_setting, aim), stop)
+    aim = ctx.settings_for(cam, roi_idx, 0, cfg.min_dwell_steps)
+    d = min(ctx.transition_ticks(cam, from_setting, aim), stop)
     t_fov = widest_end(ctx, cam, roi_idx, d, stop)
     vis = ctx.agency_visible(cam, roi_idx)
     out = [e for e in range(min(d + cfg.min_dwell_steps, stop), t_fov + 1) if vis[min(e - 1, ctx.H)]]
@@ -73,10 +73,10 @@ def _first_step_plan(
 ) -> CameraPlan:
     """Plan whose first capture ends at e (ComputeSettings over it), completed by BuildPlan."""
     stop = ctx.H + 1
-    aim = settings_for(ctx, cam, roi_idx, 0, e)
-    d = min(transition_ticks(ctx, cam, from_setting, aim), stop)
-    new = settings_for(ctx, cam, roi_idx, d, max(e, d + 1))
-    d = min(transition_ticks(ctx, cam, from_setting, new), stop)
+    aim = ctx.settings_for(cam, roi_idx, 0, e)
+    d = min(ctx.transition_ticks(cam, from_setting, aim), stop)
+    new = ctx.settings_for(cam, roi_idx, d, max(e, d + 1))
+    d = min(ctx.transition_ticks(cam, from_setting, new), stop)
     e = min(max(e, d + 1), stop)
     first = Step(0, d, e, *map(float, new), agency_id, purpose)
     return build_plan(
@@ -181,6 +181,172 @@ def local_planning(
     return plan_agencies(ctx, [job], base_plans, from_settings, available, mode, deadline_s)[agency_id]
 
 
+@dataclass
+class _Search:
+    """One agency's search: its candidate plans per camera and the combinations evaluated so far."""
+
+    job: AgencyJob
+    ids: list[str]
+    cands: list[list[CameraPlan]]
+    mode: str
+    fallback: bool
+    n_total: int
+    best_m: float = np.inf
+    best: tuple[int, ...] = ()
+    n_eval: int = 0
+    seen: dict[tuple[int, ...], float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.best = (0,) * len(self.ids)
+
+    def row(self, combo: tuple[int, ...]) -> tuple[tuple[int, ...], dict[str, CameraPlan]]:
+        """The agency row (its ROIs, {camera id: plan}) of one combination of candidates."""
+        return self.job.roi_idx, {cid: self.cands[j][combo[j]] for j, cid in enumerate(self.ids)}
+
+
+def _search_for(
+    ctx: PlanningContext,
+    job: AgencyJob,
+    base_plans: dict[str, CameraPlan],
+    from_settings: dict[str, np.ndarray],
+    available: dict[str, bool],
+    mode: str,
+    deadline_s: float,
+) -> _Search:
+    """The agency's candidate plans in the requested mode, or the next cheaper one when exhaustive's
+    product is over max_exhaustive_plans or the deadline has passed (a budget fallback)."""
+    ids = [ctx.camera_ids[c] for c in job.cams]
+    mode_i = SEARCH_MODES.index(mode)
+    fallback = False
+    while True:
+        m_used = SEARCH_MODES[mode_i]
+        cands = [
+            candidate_plans(
+                ctx,
+                c,
+                job.roi_idx,
+                job.agency_id,
+                base_plans[cid],
+                from_settings[cid],
+                available[cid],
+                m_used,
+                job.purpose,
+            )
+            for c, cid in zip(job.cams, ids, strict=True)
+        ]
+        n_total = int(np.prod([len(c) for c in cands]))
+        too_many = m_used == "exhaustive" and n_total > ctx.config.max_exhaustive_plans
+        if mode_i > 0 and (too_many or time.perf_counter() > deadline_s):
+            mode_i -= 1
+            fallback = True
+            continue
+        return _Search(job, ids, cands, m_used, fallback, n_total)
+
+
+def _evaluate(
+    ctx: PlanningContext,
+    searches: dict[str, _Search],
+    batch: list[tuple[str, tuple[int, ...]]],
+    from_settings: dict[str, np.ndarray],
+) -> None:
+    """Evaluate (agency, combination) rows in one metric call (Metric({a}, P_a)); keep each agency's best."""
+    if not batch:
+        return
+    m = agencies_metrics(ctx, [searches[aid].row(combo) for aid, combo in batch], from_settings)
+    for (aid, combo), v in zip(batch, m, strict=True):
+        st = searches[aid]
+        st.n_eval += 1
+        st.seen[combo] = float(v)
+        if v < st.best_m - 1e-12:
+            st.best_m, st.best = float(v), combo
+
+
+def _descent_rows(st: _Search) -> list[tuple[int, ...]]:
+    """The best combination so far and every single-camera change of it."""
+    cur, n = st.best, len(st.ids)
+    return [cur] + [
+        tuple(k if jj == j else cur[jj] for jj in range(n))
+        for j in range(n)
+        for k in range(len(st.cands[j]))
+        if k != cur[j]
+    ]
+
+
+def _best_single_moves(st: _Search, start: tuple[int, ...]) -> tuple[int, ...]:
+    """Each camera's best alternative with the others at ``start``, combined (coordinate descent)."""
+    n = len(st.ids)
+    pick = []
+    for j in range(n):
+        opts = [r for r in st.seen if all(r[jj] == start[jj] for jj in range(n) if jj != j)]
+        pick.append(min(opts, key=lambda r: st.seen[r])[j] if opts else start[j])
+    return tuple(pick)
+
+
+def _selective(
+    ctx: PlanningContext,
+    searches: dict[str, _Search],
+    from_settings: dict[str, np.ndarray],
+    deadline_s: float,
+) -> None:
+    """Selective search: 1. every combination (Algorithm 6's backtracking) of a small seed set per
+    camera (its BuildPlan plan and a few spread first-step choices: narrower, shorter captures than
+    BuildPlan's widest one), so joint moves of several cameras are found; 2. coordinate descent over
+    all its candidates (single-camera alternatives, then the combination of the best ones), round by
+    round from the best plan found so far.  The seeds share the first descent round's metric run."""
+    cfg = ctx.config
+    sel = [a for a, st in searches.items() if st.mode == "selective" and st.n_total > 1]
+    seeds = [
+        (aid, combo)
+        for aid in sel
+        for combo in _seed_combos(searches[aid].cands, cfg.selective_seed_choices, cfg.selective_seed_plans)
+    ]
+    for _ in range(max(1, cfg.selective_rounds)):
+        batch, seeds = seeds, []
+        queued = set(batch)
+        for aid in sel:
+            st = searches[aid]
+            for r in _descent_rows(st):
+                if r not in st.seen and (aid, r) not in queued:
+                    queued.add((aid, r))
+                    batch.append((aid, r))
+        if not batch:
+            break
+        if time.perf_counter() > deadline_s:  # budget spent: keep the best found so far
+            for aid in sel:
+                searches[aid].fallback = True
+            break
+        starts = {aid: searches[aid].best for aid in sel}
+        _evaluate(ctx, searches, batch, from_settings)
+        combos = []
+        for aid in sel:
+            combo = _best_single_moves(searches[aid], starts[aid])
+            if combo not in searches[aid].seen:
+                combos.append((aid, combo))
+        _evaluate(ctx, searches, combos, from_settings)
+        sel = [aid for aid in sel if searches[aid].best != starts[aid]]
+
+
+def _exhaustive(
+    ctx: PlanningContext,
+    searches: dict[str, _Search],
+    from_settings: dict[str, np.ndarray],
+    deadline_s: float,
+) -> None:
+    """Exhaustive search: every combination (Algorithm 6's backtracking), in chunks, within the budget."""
+    for aid, st in searches.items():
+        if st.mode != "exhaustive" or st.n_total <= 1:
+            continue
+        combos = itertools.product(*[range(len(c)) for c in st.cands])
+        while True:
+            chunk = list(itertools.islice(combos, ctx.config.chunk_plans))
+            if not chunk:
+                break
+            _evaluate(ctx, searches, [(aid, c) for c in chunk], from_settings)
+            if time.perf_counter() > deadline_s and st.n_eval < st.n_total:
+                st.fallback = True  # budget exhausted: keep the best found so far
+                break
+
+
 def plan_agencies(
     ctx: PlanningContext,
     jobs: list[AgencyJob],
@@ -192,135 +358,18 @@ def plan_agencies(
 ) -> dict[str, LocalResult]:
     """Local planning of every agency (independent subproblems, section 4), their metric
     evaluations batched together: each agency is scored with Metric({a}, P_a) (its own cameras)."""
-    from ptz_control.assignment import agencies_metrics
-
-    cfg = ctx.config
-    order = list(SEARCH_MODES)
     out: dict[str, LocalResult] = {}
-    state = {}
+    searches: dict[str, _Search] = {}
     for job in jobs:
-        ids = [ctx.camera_ids[c] for c in job.cams]
-        if not ids:
+        if not job.cams:
             out[job.agency_id] = LocalResult({}, 0.0, 0, mode, False)
             continue
-        mode_i = order.index(mode)
-        fallback = False
-        while True:
-            m_used = order[mode_i]
-            cands = [
-                candidate_plans(
-                    ctx,
-                    c,
-                    job.roi_idx,
-                    job.agency_id,
-                    base_plans[cid],
-                    from_settings[cid],
-                    available[cid],
-                    m_used,
-                    job.purpose,
-                )
-                for c, cid in zip(job.cams, ids, strict=True)
-            ]
-            n_total = int(np.prod([len(c) for c in cands]))
-            too_many = m_used == "exhaustive" and n_total > cfg.max_exhaustive_plans
-            if mode_i > 0 and (too_many or time.perf_counter() > deadline_s):
-                mode_i -= 1
-                fallback = True
-                continue
-            break
-        state[job.agency_id] = {
-            "job": job,
-            "ids": ids,
-            "cands": cands,
-            "mode": m_used,
-            "fallback": fallback,
-            "best_m": np.inf,
-            "best": (0,) * len(ids),
-            "n_eval": 0,
-            "n_total": n_total,
-            "seen": {},
-        }
-
-    def run(batch: list[tuple[str, tuple[int, ...]]]) -> None:
-        """Evaluate (agency, combo) rows in one metric call; keep each agency's best."""
-        if not batch:
-            return
-        rows = []
-        for aid, combo in batch:
-            st = state[aid]
-            rows.append(
-                (st["job"].roi_idx, {cid: st["cands"][j][combo[j]] for j, cid in enumerate(st["ids"])})
-            )
-        m = agencies_metrics(ctx, rows, from_settings)
-        for (aid, combo), v in zip(batch, m, strict=True):
-            st = state[aid]
-            st["n_eval"] += 1
-            st["seen"][combo] = float(v)
-            if v < st["best_m"] - 1e-12:
-                st["best_m"], st["best"] = float(v), combo
-
-    # selective, 1: every combination (Algorithm 6's backtracking) of a small seed set per camera:
-    # its BuildPlan plan and a few spread first-step choices (narrower, shorter captures than
-    # BuildPlan's widest one), so joint moves of several cameras are found; 2: coordinate descent
-    # over all its candidates (single-camera alternatives, then the combination of the best ones),
-    # round by round from the best plan found so far
-    sel = [a for a, st in state.items() if st["mode"] == "selective" and st["n_total"] > 1]
-    seeds = []  # evaluated in the same metric run as the first descent round's alternatives
-    for aid in sel:
-        st = state[aid]
-        for combo in _seed_combos(st["cands"], cfg.selective_seed_choices, cfg.selective_seed_plans):
-            seeds.append((aid, combo))
-    for _ in range(max(1, cfg.selective_rounds)):
-        batch, seeds = seeds, []
-        queued = set(batch)
-        for aid in sel:
-            st = state[aid]
-            cur, n = st["best"], len(st["ids"])
-            rows = [cur] + [
-                tuple(k if jj == j else cur[jj] for jj in range(n))
-                for j in range(n)
-                for k in range(len(st["cands"][j]))
-                if k != cur[j]
-            ]
-            for r in rows:
-                if r not in st["seen"] and (aid, r) not in queued:
-                    queued.add((aid, r))
-                    batch.append((aid, r))
-        if not batch:
-            break
-        if time.perf_counter() > deadline_s:  # budget spent: keep the best found so far
-            for aid in sel:
-                state[aid]["fallback"] = True
-            break
-        starts = {aid: state[aid]["best"] for aid in sel}
-        run(batch)
-        combos = []
-        for aid in sel:
-            st = state[aid]
-            cur, n = starts[aid], len(st["ids"])
-            pick = []
-            for j in range(n):
-                opts = [r for r in st["seen"] if all(r[jj] == cur[jj] for jj in range(n) if jj != j)]
-                pick.append(min(opts, key=lambda r: st["seen"][r])[j] if opts else cur[j])
-            combo = tuple(pick)
-            if combo not in st["seen"]:
-                combos.append((aid, combo))
-        run(combos)
-        sel = [aid for aid in sel if state[aid]["best"] != starts[aid]]
-    # exhaustive: every combination (Algorithm 6's backtracking), in chunks, within the budget
-    for aid, st in state.items():
-        if st["mode"] != "exhaustive" or st["n_total"] <= 1:
-            continue
-        combos = itertools.product(*[range(len(c)) for c in st["cands"]])
-        while True:
-            chunk = list(itertools.islice(combos, cfg.chunk_plans))
-            if not chunk:
-                break
-            run([(aid, c) for c in chunk])
-            if time.perf_counter() > deadline_s and st["n_eval"] < st["n_total"]:
-                st["fallback"] = True  # budget exhausted: keep the best found so far
-                break
-    for aid, st in state.items():
-        plans = {cid: st["cands"][j][st["best"][j]] for j, cid in enumerate(st["ids"])}
-        out[aid] = LocalResult(plans, st["best_m"], st["n_eval"], st["mode"], st["fallback"])
+        searches[job.agency_id] = _search_for(
+            ctx, job, base_plans, from_settings, available, mode, deadline_s
+        )
+    _selective(ctx, searches, from_settings, deadline_s)
+    _exhaustive(ctx, searches, from_settings, deadline_s)
+    for aid, st in searches.items():
+        plans = {cid: st.cands[j][st.best[j]] for j, cid in enumerate(st.ids)}
+        out[aid] = LocalResult(plans, st.best_m, st.n_eval, st.mode, st.fallback)
     return out

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ptz_control.context import PlanningContext
+from ptz_control.ilie_welch.context import PlanningContext, TermStore
 from ptz_core import kalman
 
 _PROJ: dict[int, np.ndarray] = {}
@@ -42,30 +42,6 @@ def _unique_rows(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first, inv
 
 
-class _TermStore:
-    """Camera terms of every setting seen this cycle for one (camera, ROI subset): rows of
-    J (N, R', 2, H, 2, 3) px/m (zero where ms = 0) and ms (N, R', 2, H), indexed by the setting."""
-
-    def __init__(self) -> None:
-        self.index: dict[bytes, int] = {}
-        self.n = 0
-        self.J: np.ndarray | None = None
-        self.ms: np.ndarray | None = None
-
-    def add(self, J: np.ndarray, ms: np.ndarray) -> None:
-        m = len(J)
-        if self.J is None or self.n + m > len(self.J):  # grow by doubling (amortised appends)
-            cap = max(2 * (self.n + m), 16)
-            Jn = np.empty((cap, *J.shape[1:]))
-            msn = np.empty((cap, *ms.shape[1:]))
-            if self.J is not None:
-                Jn[: self.n], msn[: self.n] = self.J[: self.n], self.ms[: self.n]
-            self.J, self.ms = Jn, msn
-        self.J[self.n : self.n + m] = J
-        self.ms[self.n : self.n + m] = ms
-        self.n += m
-
-
 def frames_success(ms: np.ndarray | float, n_frames: int) -> tuple[np.ndarray, np.ndarray]:
     """One planning cycle of n_frames independent frames with per-frame success ms
     (PlannerConfig.frames_per_cycle): (ms_c = 1 - (1 - ms)^n, the cycle's success probability;
@@ -78,14 +54,14 @@ def frames_success(ms: np.ndarray | float, n_frames: int) -> tuple[np.ndarray, n
     return ms_c, kbar
 
 
-def _setting_rows(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
+def _setting_rows(
+    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray
+) -> tuple[TermStore, np.ndarray]:
     """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
     ROIs ``roi_idx``: the camera model (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent
     size) are evaluated once per setting per cycle.  Returns (store, rows)."""
     camera = ctx.cameras[cam]
-    store = ctx._cache.get(("term_store", cam, roi_idx.tobytes()))
-    if store is None:
-        store = ctx._cache[("term_store", cam, roi_idx.tobytes())] = _TermStore()
+    store = ctx.term_store(cam, roi_idx)
     keys = [u.tobytes() for u in uniq]
     idx = store.index
     missing = [i for i, k in enumerate(keys) if k not in idx]
@@ -113,14 +89,16 @@ def _setting_rows(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.
     return store, np.array([idx[k] for k in keys], dtype=np.intp)
 
 
-def _setting_terms(ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray):
+def _setting_terms(
+    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3) (zero where ms = 0) and ms
     (U, R', 2, H) (frustum, occlusion and apparent size, before capture).  Cached per cycle."""
     store, rows = _setting_rows(ctx, np.asarray(roi_idx, dtype=int), cam, uniq)
     return store.J[rows], store.ms[rows]
 
 
-def _measurement_terms(
+def measurement_terms(
     ctx: PlanningContext, roi_idx: np.ndarray, cam: int, settings: np.ndarray, capture: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Jacobians and success probabilities of one camera for K plans.
@@ -341,26 +319,6 @@ def evaluate(
     covariance steps are ptz_core.kalman's batch-last predict and position-only update.
     """
     return evaluate_many(ctx, [(roi_idx, cam_idx, settings, capture)], per_roi=per_roi)[0]
-
-
-def evaluate_with(ctx: PlanningContext, roi_idx, cam_idx, settings, capture, per_roi: bool = False):
-    """Evaluate with the context's objective (``ctx.objective``, policies.Objective) or Eq. 32."""
-    obj = getattr(ctx, "objective", None)
-    if obj is None:
-        return evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
-    return obj.evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
-
-
-def evaluate_with_many(ctx: PlanningContext, calls: list[tuple], per_roi: bool = False) -> list[np.ndarray]:
-    """``evaluate_with`` for several calls: one filter run for Eq. 32, else the objective's
-    ``evaluate_many`` (policies.Objective; its default evaluates the calls one by one)."""
-    obj = getattr(ctx, "objective", None)
-    if obj is None:
-        return evaluate_many(ctx, calls, per_roi=per_roi)
-    many = getattr(obj, "evaluate_many", None)
-    if many is None:
-        return [obj.evaluate(ctx, *c, per_roi=per_roi) for c in calls]
-    return many(ctx, calls, per_roi=per_roi)
 
 
 def metric_reference(

@@ -31,10 +31,11 @@ from typing import Any
 
 import numpy as np
 
-from ptz_control.model import ROIEstimate
-from ptz_control.rule_policies import SettingsPolicy, ground_grid, register, zoom_onto_person
+from ptz_control.model import PlannerConfig, ROIEstimate
+from ptz_control.policy import Site
+from ptz_control.settings_policy import SettingsPolicy
+from ptz_control.views import ground_grid, zoom_onto_person
 from ptz_core import kalman, occlusion
-from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
 
 GROUND_IDX = np.array([0, 1, 3, 4])
@@ -167,24 +168,26 @@ class MiConfig:
 
 
 class MiPolicy(SettingsPolicy):
-    """Mutual-information control (see module docstring); ``plan``/``decide`` as SettingsPolicy."""
+    """Mutual-information control (see module docstring); ``mi`` holds its own tunables (MiConfig,
+    or its fields as keyword arguments)."""
 
     name = "mi_2010"
 
     def __init__(
         self,
-        cameras: Sequence[PtzCamera],
+        config: PlannerConfig | None = None,
+        site: Site | None = None,
+        seed: int = 0,
         *,
-        config: MiConfig | None = None,
+        mi: MiConfig | None = None,
         detector: DetectorModel | None = None,
-        **kw: Any,
+        **mi_fields: Any,
     ) -> None:
-        own = {k: kw.pop(k) for k in list(kw) if k in MiConfig.__dataclass_fields__}
-        self.config = config or MiConfig(**own)
+        self.mi = mi or MiConfig(**mi_fields)
         self.detector = detector or DetectorModel()
-        self.motion = MotionModel("PV", q=self.config.q)
-        super().__init__(cameras, **kw)
-        cfg = self.config
+        self.motion = MotionModel("PV", q=self.mi.q)
+        super().__init__(config, site, seed)
+        cfg = self.mi
         rng = np.random.default_rng(12345)
         self._z = rng.standard_normal((cfg.n_samples, 3))  # fixed samples: V is deterministic per cycle
         self._z[:, 2] *= 0.2
@@ -192,7 +195,7 @@ class MiPolicy(SettingsPolicy):
 
     def reset(self) -> None:
         super().reset()
-        cfg = self.config
+        cfg = self.mi
         ext = self.extent_m
         area = (ext[1] - ext[0]) * (ext[3] - ext[2])
         self.cell_m = max(cfg.cell_m, float(np.sqrt(area / max(cfg.max_cells, 1))))
@@ -219,8 +222,8 @@ class MiPolicy(SettingsPolicy):
             pts += [target_pos, target_pos.mean(axis=0, keepdims=True)]
         pts = np.concatenate(pts)
         d = np.linalg.norm(pts - cam.position_m, axis=-1)
-        pts = pts[(d <= self.config.max_range_m) & (d > 0.5)]
-        zooms = np.unique(np.clip(self.config.zoom_levels, *cam.zoom_limits))
+        pts = pts[(d <= self.mi.max_range_m) & (d > 0.5)]
+        zooms = np.unique(np.clip(self.mi.zoom_levels, *cam.zoom_limits))
         pan, tilt = cam.look_at(pts)
         ok = cam.within_limits(pan, tilt, cam.zoom_limits[0])
         pan, tilt = pan[ok], tilt[ok]
@@ -228,7 +231,7 @@ class MiPolicy(SettingsPolicy):
         T = np.repeat(tilt, zooms.size)
         Z = np.tile(zooms, pan.size)
         cands = [np.stack([P, T, Z], -1)]
-        if self.config.frame_targets:
+        if self.mi.frame_targets:
             cands += [zoom_onto_person(cam, p)[None] for p in target_pos]
         out = np.concatenate(cands) if cands else np.zeros((0, 3))
         if out.shape[0] == 0:
@@ -249,14 +252,14 @@ class MiPolicy(SettingsPolicy):
         cells = self.grid.cells_m
         seen = cam.in_frustum(cells, cands[:, 0], cands[:, 1], cands[:, 2]) & ~self._cell_hidden[k][None]
         D = np.linalg.norm(cells - cam.position_m, axis=-1)
-        h_px = cam.focal_px(cands[:, 2])[:, None] * self.config.person_height_m / np.maximum(D, 0.1)[None]
+        h_px = cam.focal_px(cands[:, 2])[:, None] * self.mi.person_height_m / np.maximum(D, 0.1)[None]
         tp, fp = self.detector.rates(h_px)
         return seen, tp, fp
 
     def decide(
         self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
     ) -> tuple[np.ndarray, float]:
-        cfg = self.config
+        cfg = self.mi
         C = len(self.cameras)
         dt = self.dt_s
         M = len(rois)
@@ -378,7 +381,3 @@ class MiPolicy(SettingsPolicy):
             idx = np.nonzero(seen[0])[0]
             if idx.size:
                 self.grid.observe(t_s, idx, tp[0, idx], fp[0, idx], occupied[idx])
-
-
-register("mi_2010", MiPolicy)
-register("mi_2010_independent", lambda cams, **kw: MiPolicy(cams, coordination="independent", **kw))

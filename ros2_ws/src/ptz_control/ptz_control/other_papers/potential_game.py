@@ -32,8 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from ptz_control.model import ROIEstimate
-from ptz_control.rule_policies import SettingsPolicy, register, zoom_onto_person
+from ptz_control.model import PlannerConfig, ROIEstimate
+from ptz_control.policy import Site
+from ptz_control.settings_policy import SettingsPolicy
+from ptz_control.views import zoom_onto_person
 from ptz_core import kalman, occlusion
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
@@ -290,10 +292,18 @@ class PotentialGamePolicy(SettingsPolicy):
 
     name = "potential_game"
 
-    def __init__(self, cameras: Sequence[PtzCamera], *, config: GameConfig | None = None, **kw: Any) -> None:
-        own = {k: kw.pop(k) for k in list(kw) if k in GameConfig.__dataclass_fields__}
-        self.config = config or GameConfig(**own)
-        super().__init__(cameras, **kw)
+    def __init__(
+        self,
+        config: PlannerConfig | None = None,
+        site: Site | None = None,
+        seed: int = 0,
+        *,
+        game: GameConfig | None = None,
+        **game_fields: Any,
+    ) -> None:
+        # the samples of the predicted positions (Eq. 16) are drawn from the run's seed
+        self.game = game or GameConfig(**{"seed": seed, **game_fields})
+        super().__init__(config, site, seed)
 
     def reset(self) -> None:
         super().reset()
@@ -308,7 +318,7 @@ class PotentialGamePolicy(SettingsPolicy):
         game = build_game(
             self.cameras,
             rois,
-            self.config,
+            self.game,
             self.dt_s,
             current,
             self.best_angle_rad,
@@ -324,7 +334,7 @@ class PotentialGamePolicy(SettingsPolicy):
 
     def _record_images(self, game: GameState, choice: Sequence[int], rois: Sequence[ROIEstimate]) -> None:
         """Remember the best view angle captured at a useful resolution (theta^{j_p} of Eq. 10)."""
-        cfg = self.config
+        cfg = self.game
         for j, r in enumerate(rois):
             v = r.x[3:5]
             sp = float(np.linalg.norm(v))
@@ -340,6 +350,3 @@ class PotentialGamePolicy(SettingsPolicy):
                         self.best_angle_rad.get(r.id, np.pi) - cfg.theta_bar_rad
                     ):
                         self.best_angle_rad[r.id] = th
-
-
-register("potential_game", PotentialGamePolicy)

@@ -1,0 +1,83 @@
+"""Occlusion of the ROIs' surrogate sample points along the horizon (the paper's precomputed
+``c.Visib.``, Algorithm 5, and the dynamic occlusions of Algorithm 4; section 6.1.1's 7 sample points).
+
+Both tests cull first with bounding spheres (only the (tick, target, occluder) triples whose spheres
+can overlap the line of sight reach the exact slab test, ptz_core.occlusion), so they equal the
+all-pairs test at a fraction of its cost.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ptz_control.model import Occluders
+from ptz_core import occlusion
+
+
+def static_blocked(o: np.ndarray, occluders: Occluders, pos_t: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Sample points (T, M, 2, 7) hidden by a static box, testing only the (tick, target, box)
+    triples whose bounding spheres can overlap the line of sight (as ``dynamic_blocked``):
+    exactly occlusion.segments_hit_boxes at a fraction of the cost.  pos_t (T, M, 3) centres."""
+    bmin, bmax = occluders.box_min_m, occluders.box_max_m
+    rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))  # target sample points lie within this of the centre
+    b_c = 0.5 * (bmin + bmax)  # (B, 3)
+    b_r = 0.5 * np.linalg.norm(bmax - bmin, axis=-1)  # (B,)
+    ray = pos_t - o  # (T, M, 3)
+    d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, M)
+    u = ray / d[..., None]
+    bray = b_c - o  # (B, 3)
+    bd = np.maximum(np.linalg.norm(bray, axis=-1), 1e-9)
+    bu = bray / bd[:, None]
+    cosang = np.clip(u @ bu.T, -1.0, 1.0)  # (T, M, B)
+    half_t = np.arcsin(np.clip(rad / d, 0.0, 1.0))
+    half_b = np.where(bd <= b_r, np.pi, np.arcsin(np.clip(b_r / bd, 0.0, 1.0)))  # camera inside: all
+    near = np.arccos(cosang) <= half_t[..., None] + half_b + 1e-6
+    in_front = bd - b_r < d[..., None] + rad + 1e-6
+    t_i, i_i, b_i = np.nonzero(near & in_front)
+    blocked = np.zeros(pts.shape[:-1], dtype=bool)
+    if t_i.size:
+        hits = occlusion.segment_box_hits(
+            o, pts[t_i, i_i], bmin[b_i][:, None, None, None], bmax[b_i][:, None, None, None]
+        ).any(axis=-1)  # (P, 2, 7)
+        np.logical_or.at(blocked, (t_i, i_i), hits)
+    return blocked
+
+
+def dynamic_blocked(
+    o: np.ndarray,
+    pos_t: np.ndarray,
+    pts: np.ndarray,
+    dmin: np.ndarray,
+    dmax: np.ndarray,
+    targets: np.ndarray | None = None,
+) -> np.ndarray:
+    """Sample points (T, M, 2, 7) of the ``targets`` (M,) ROIs (default all) hidden by another ROI's
+    cubes, testing only the (tick, target, occluder) triples whose bounding spheres (radius 1.22 m
+    around the centre) can overlap the line of sight: an exact result at a fraction of the
+    all-pairs cost.  pts (T, M, 2, 7, 3) are the targets' sample points.
+    """
+    T, R = pos_t.shape[:2]
+    if targets is None:
+        targets = np.arange(R)
+    M = len(targets)
+    rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
+    ray = pos_t - o  # (T, R, 3)
+    d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, R)
+    u = ray / d[..., None]
+    cosang = np.clip(u[:, targets] @ np.swapaxes(u, 1, 2), -1.0, 1.0)  # (T, M, R)
+    half = np.arcsin(np.clip(rad / d, 0.0, 1.0))  # (T, R)
+    near = np.arccos(cosang) <= half[:, targets, None] + half[:, None, :] + 1e-6
+    in_front = d[:, None, :] - rad < d[:, targets, None] + rad
+    not_self = targets[:, None] != np.arange(R)[None, :]
+    cand = near & in_front & not_self[None]
+    blocked = np.zeros((T, M, 2, 7), dtype=bool)
+    t_i, i_i, j_i = np.nonzero(cand)
+    if t_i.size:
+        hits = occlusion.segment_box_hits(
+            o,
+            pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
+            dmin[t_i, j_i][:, None, None],
+            dmax[t_i, j_i][:, None, None],
+        ).any(axis=-1)  # (P, 2, 7)
+        np.logical_or.at(blocked, (t_i, i_i), hits)
+    return blocked
