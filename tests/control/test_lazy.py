@@ -8,9 +8,9 @@ from cases import camera
 from loop import run
 
 from ptz_control import api
+from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.ilie_welch.plans import is_available
 from ptz_control.model import PURPOSE_CAPTURE, CameraPlan, CameraState, PlannerConfig, Step
-from ptz_control.policy import PlanningProblem
 
 MODES = ("heuristic", "selective", "exhaustive")
 
@@ -73,9 +73,7 @@ def test_without_lazy_the_same_camera_is_redecided_mid_step():
     planner = _planner(lazy=False)
     _, states = _mid_step(planner)
     prev = planner.policy.plans["cam0"].shifted(1)
-    ctx = planner.policy._context(
-        PlanningProblem(1.0, planner.cameras, _rois(1.0), states, planner.occluders, planner.scene_center_m)
-    )
+    ctx = PlanningContext(planner.cameras, _rois(1.0), planner.config, planner.occluders)
     assert is_available(ctx, 0, states["cam0"], prev, None)
     res = _all_modes(planner, 1.0, states)
     assert all("cam0" in r.deciding for r in res.values())

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ptz_control.registry import policy_names
 from ptz_core.scenario import load_scenario
 from ptz_eval import metrics
-from ptz_eval.runner import RunConfig, available_policies, run_inprocess
+from ptz_eval.runner import RunConfig, run_inprocess
 
 WALL_CLOCK_FIELDS = {"plan_compute_s"}
 
@@ -71,14 +72,16 @@ def test_static_cameras_never_move(two_static_runs):
         assert np.ptp(log.cs_zoom[sel]) < 1e-9
 
 
-def test_policy_list_has_the_papers_baselines_and_the_registry():
-    names = available_policies()
-    assert names[:4] == ["static", "heuristic", "selective", "exhaustive"]
-    from ptz_control import policies
-
-    for n in policies.POLICIES:
-        if n not in ("ilie_welch", "static"):
-            assert n in names
+def test_every_registered_policy_runs_in_process():
+    """The runner builds any registry name (the comparison's and the others) the same way; the hold
+    policy leaves the cameras where they start."""
+    for name in policy_names():
+        log = run_inprocess("hallway", name, 0, RunConfig(duration_s=2.0))
+        assert log.plan_t_s.size == 3, name
+        if name == "hold":
+            assert np.ptp(log.cs_pan_rad[log.cs_cam == 0]) == 0.0
+    with pytest.raises(ValueError, match="unknown policy"):
+        run_inprocess("hallway", "selectve", 0, RunConfig(duration_s=1.0))
 
 
 def test_planner_commands_move_the_heads_and_no_frame_is_taken_while_moving():

@@ -9,6 +9,7 @@ import numpy as np
 
 from ptz_control.model import ROIEstimate
 from ptz_control.other_papers.mi import DetectorModel, MiPolicy, existence_probability, joint_gain
+from ptz_control.policy import Site
 from ptz_core import kalman
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
@@ -54,7 +55,7 @@ def test_round_robin_attention_over_three_static_targets():
     targets = np.array([[15.0, -5.0, 0.9], [15.0, 0.0, 0.9], [15.0, 5.0, 0.9]])
     assert cam.in_frustum(targets, *cam.look_at(targets.mean(axis=0)), 1.0).all()
     q = 1e-4  # static targets: small process noise, the filters are near steady state
-    policy = MiPolicy([cam], extent_m=(0, 20, -10, 10), zeta=1.0, dt_s=1.0, q=q, look_spacing_m=100.0)
+    policy = MiPolicy(site=Site([cam], extent_m=(0, 20, -10, 10)), zeta=1.0, q=q, look_spacing_m=100.0)
     mm = MotionModel("PV", q=q)
     P = _ground_cov(mm, 3)
     F, Q = mm.F(1.0), mm.Q(1.0)
@@ -81,10 +82,8 @@ def _closed_loop(zeta: float, seed: int, n_cycles: int = 60):
     extent = (3.0, 27.0, -12.0, 12.0)
     q = 0.05
     policy = MiPolicy(
-        [cam],
-        extent_m=extent,
+        site=Site([cam], extent_m=extent),
         zeta=zeta,
-        dt_s=1.0,
         q=q,
         look_spacing_m=6.0,
         birth_rate_hz=0.05,
@@ -139,8 +138,9 @@ def test_sequential_coordination_spreads_cameras_independent_does_not():
     """Two co-located cameras over an empty scene: greedy coordination explores two places, the
     independent variant (each camera alone) picks the same view twice."""
     cams = [PtzCamera("a", np.array([0.0, 0.0, 5.0])), PtzCamera("b", np.array([0.0, 0.01, 5.0]))]
-    seq = MiPolicy(cams, extent_m=(2, 30, -14, 14), zeta=0.0, look_spacing_m=6.0)
-    ind = MiPolicy(cams, extent_m=(2, 30, -14, 14), zeta=0.0, look_spacing_m=6.0, coordination="independent")
+    site = Site(cams, extent_m=(2, 30, -14, 14))
+    seq = MiPolicy(site=site, zeta=0.0, look_spacing_m=6.0)
+    ind = MiPolicy(site=site, zeta=0.0, look_spacing_m=6.0, coordination="independent")
     s_seq, _ = seq.decide(0.0, [], np.zeros((2, 3)))
     s_ind, _ = ind.decide(0.0, [], np.zeros((2, 3)))
     assert np.allclose(s_ind[0], s_ind[1], atol=0.01)

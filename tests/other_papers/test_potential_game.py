@@ -14,6 +14,7 @@ from ptz_control.other_papers.potential_game import (
     resolution_coefficient,
     view_angle_coefficient,
 )
+from ptz_control.policy import PlanningProblem, Site
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
 
@@ -75,11 +76,9 @@ def test_rounds_converge_and_potential_never_decreases(exercise, t_s):
 
 def test_policy_runs_cycles_on_exercise(exercise):
     s, cams = exercise
-    pol = PotentialGamePolicy(cams, extent_m=s.extent_m)
-    current = np.zeros((len(cams), 3))
-    current[:, 2] = 1.0
+    pol = PotentialGamePolicy(site=Site(cams, extent_m=s.extent_m))
     for t in (20.0, 21.0, 22.0):
-        res = pol.plan(t, _rois(s, t))
+        res = pol.plan(PlanningProblem(t, cams, _rois(s, t)))
         assert set(res.plans) == {c.camera_id for c in cams}
         assert pol.last_converged and np.all(np.diff(pol.last_values) >= -1e-9)
         for cam in cams:
