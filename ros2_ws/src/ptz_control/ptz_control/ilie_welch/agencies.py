@@ -14,6 +14,7 @@ memberships stable under small motions.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import numpy as np
 
@@ -42,39 +43,61 @@ class AgencyClustering:
 
     def update(self, roi_ids: list[str], traj_m: np.ndarray) -> dict[str, list[str]]:
         """ROIClustering(D, H, R, A): roi_ids (R,), predicted trajectories traj_m (R, T, 3) -> agencies."""
-        D = self.D
         idx = {r: i for i, r in enumerate(roi_ids)}
         dist = trajectory_distances(traj_m)
         # forget ROIs that are gone, and empty agencies
         ag = {a: [r for r in m if r in idx] for a, m in self.agencies.items()}
         ag = {a: m for a, m in ag.items() if m}
+        step = _Step(ag, dist, idx, self.D, self._new_id)
         assigned = {r for m in ag.values() for r in m}
-
-        def dist_to(r: str, members: list[str]) -> float:
-            return float(max(dist[idx[r], idx[m]] for m in members)) if members else 0.0
-
-        def add_to_closest(r: str) -> None:
-            best, d_min = None, D
-            for a in sorted(ag):
-                if not ag[a]:
-                    continue
-                d = dist_to(r, ag[a])
-                if d <= d_min and (best is None or d < d_min):
-                    best, d_min = a, d
-            if best is None:
-                best = self._new_id()
-                ag[best] = []
-            ag[best].append(r)
-
-        # (1) unassigned ROIs join the closest agency that fits, or found a new one
-        for r in roi_ids:
+        for r in roi_ids:  # (1) unassigned ROIs join the closest agency that fits, or found a new one
             if r not in assigned:
-                add_to_closest(r)
-        # (2) split agencies that became too large
-        d_split = D * (1.0 + self.hysteresis)
-        for a in sorted(ag):
-            while len(ag[a]) > 1:
-                members = ag[a]
+                step.add_to_closest(r)
+        step.split(self.D * (1.0 + self.hysteresis))  # (2) split agencies that became too large
+        ag = {a: m for a, m in ag.items() if m}
+        step.ag = ag
+        step.merge()  # (3) merge the closest agencies while the union fits within D
+        self.agencies = {a: sorted(m, key=lambda r: idx[r]) for a, m in sorted(step.ag.items())}
+        return {a: list(m) for a, m in self.agencies.items()}
+
+
+class _Step:
+    """One update's working state: agencies (id -> member ROI ids) and the ROI distances."""
+
+    def __init__(
+        self,
+        ag: dict[str, list[str]],
+        dist: np.ndarray,
+        idx: dict[str, int],
+        D: float,
+        new_id: Callable[[], str],
+    ) -> None:
+        self.ag, self.dist, self.idx, self.D, self.new_id = ag, dist, idx, D, new_id
+
+    def dist_to(self, r: str, members: list[str]) -> float:
+        """Complete linkage: the largest distance from ROI r to a member."""
+        return float(max(self.dist[self.idx[r], self.idx[m]] for m in members)) if members else 0.0
+
+    def add_to_closest(self, r: str) -> None:
+        """ROI r joins the closest agency it fits (within D), else founds a new one."""
+        best, d_min = None, self.D
+        for a in sorted(self.ag):
+            if not self.ag[a]:
+                continue
+            d = self.dist_to(r, self.ag[a])
+            if d <= d_min and (best is None or d < d_min):
+                best, d_min = a, d
+        if best is None:
+            best = self.new_id()
+            self.ag[best] = []
+        self.ag[best].append(r)
+
+    def split(self, d_split: float) -> None:
+        """An agency wider than d_split repeatedly loses the ROI farthest from the others."""
+        dist, idx = self.dist, self.idx
+        for a in sorted(self.ag):
+            while len(self.ag[a]) > 1:
+                members = self.ag[a]
                 pairs = [(dist[idx[p], idx[q]], p, q) for p, q in itertools.combinations(members, 2)]
                 d12, r1, r2 = max(pairs, key=lambda x: x[0])
                 if d12 <= d_split:
@@ -87,9 +110,11 @@ class AgencyClustering:
 
                 far = r1 if mean_dist(r1, other=r2) >= mean_dist(r2, other=r1) else r2
                 members.remove(far)
-                add_to_closest(far)
-        ag = {a: m for a, m in ag.items() if m}
-        # (3) merge the closest agencies while the union fits within D
+                self.add_to_closest(far)
+
+    def merge(self) -> None:
+        """The two closest agencies merge (the larger keeps its id) while their union fits within D."""
+        dist, idx, ag = self.dist, self.idx, self.ag
         while len(ag) > 1:
             best = None
             for a1, a2 in itertools.combinations(sorted(ag), 2):
@@ -97,10 +122,8 @@ class AgencyClustering:
                 if best is None or d < best[0]:
                     best = (d, a1, a2)
             d, a1, a2 = best
-            if d > D:
+            if d > self.D:
                 break
             keep, drop = (a1, a2) if len(ag[a1]) >= len(ag[a2]) else (a2, a1)
             ag[keep] = ag[keep] + ag[drop]
             del ag[drop]
-        self.agencies = {a: sorted(m, key=lambda r: idx[r]) for a, m in sorted(ag.items())}
-        return {a: list(m) for a, m in self.agencies.items()}
