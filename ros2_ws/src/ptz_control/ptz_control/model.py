@@ -235,8 +235,8 @@ class PlanResult:
     agencies: list[AgencyInfo]
     metric: float
     policy: str = "ilie_welch"
-    mode_requested: str = "selective"
-    mode_used: str = "selective"
+    mode_requested: str = "none"  # a search mode of SEARCH_MODES, or "none" (a policy that does not search)
+    mode_used: str = "none"
     budget_fallback: bool = False
     global_assignment_ran: bool = False
     plans_evaluated: int = 0

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ptz_control.other_papers.pss import PssConfig, PssMetric
+from ptz_core.scenario import load_scenario
 
 
 def _parse_setting(text: str, cam, centroid: np.ndarray, default_zoom: float) -> np.ndarray:
@@ -52,8 +53,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     try:
-        from ptz_core.scenario import load_scenario
-
         sc = load_scenario(args.scenario, seed=args.seed)
         t_s = sc.duration_s / 2 if args.time is None else args.time
         _, people, _ = sc.target_states(t_s)

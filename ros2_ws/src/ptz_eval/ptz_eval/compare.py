@@ -6,14 +6,17 @@ those logs by ptz_eval.metrics.summarize only, so anyone can recompute the table
 
 from __future__ import annotations
 
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from ptz_core.scenario import load_scenario
 from ptz_eval import metrics
 from ptz_eval.runlog import RunLog
+from ptz_eval.runner import RunConfig, run_inprocess
 
 # (key in the summary row, column header, format); the report's table shows these, in this order
 TABLE_COLUMNS: list[tuple[str, str, str]] = [
@@ -76,9 +79,6 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
                    duration_s: float | None = None, params: metrics.EvalParams | None = None,
                    run_config=None, log: Callable[[str], None] = print) -> Comparison:
     """Run every policy in-process on the same scenario and seed; save each log; score each."""
-    from ptz_core.scenario import load_scenario
-    from ptz_eval.runner import RunConfig, run_inprocess
-
     params = params or metrics.EvalParams()
     sc = load_scenario(scenario_name, seed=seed)
     rc = run_config or RunConfig()
@@ -97,8 +97,6 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
         try:
             run = run_inprocess(scenario_name, name, seed, rc, progress=progress)
         except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
-            import traceback
-
             comp.failures[name] = f"{type(exc).__name__}: {exc}"
             log(f"  {name}: FAILED: {comp.failures[name]}\n{traceback.format_exc(limit=3)}")
             continue
@@ -113,8 +111,6 @@ def compare_logs(scenario_name: str, seed: int, logs: dict[str, RunLog],
                  params: metrics.EvalParams | None = None,
                  paths: dict[str, Path] | None = None) -> Comparison:
     """A Comparison of already recorded logs (e.g. read from bags)."""
-    from ptz_core.scenario import load_scenario
-
     params = params or metrics.EvalParams()
     sc = load_scenario(scenario_name, seed=seed)
     dur = max((float(lg.gt_t_s.max()) if lg.gt_t_s.size else 0.0) for lg in logs.values()) if logs else 0.0

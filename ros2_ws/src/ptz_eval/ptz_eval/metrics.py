@@ -21,6 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptz_control.ilie_welch.context import PlanningContext
+from ptz_control.ilie_welch.metric import evaluate
+from ptz_control.model import Occluders, PlannerConfig, ROIEstimate
 from ptz_eval.runlog import (
     MODE_FAULT,
     MODE_TRANSITIONING,
@@ -362,10 +365,6 @@ def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
     Returns {"t_s": (P,), "metric": (P,), "per_target": (P,) metric / number of ROIs,
     "n_rois": (P,)}.
     """
-    from ptz_control.ilie_welch.context import PlanningContext
-    from ptz_control.ilie_welch.metric import evaluate
-    from ptz_control.model import Occluders, PlannerConfig, ROIEstimate
-
     H = int(params.metric_horizon_steps)
     cfg = (planner_config or PlannerConfig()).with_(horizon_steps=H, dt_s=params.metric_dt_s)
     # the scenario's cameras that the log knows, and their columns in the log

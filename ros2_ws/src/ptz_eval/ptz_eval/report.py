@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ptz_core.scenario import load_scenario
 from ptz_eval.compare import TABLE_COLUMNS, Comparison, markdown_table
 from ptz_eval.runlog import MODE_TRANSITIONING, STATUS_TENTATIVE, RunLog
 
@@ -251,8 +252,6 @@ _DEFINITIONS = """\
 
 def write_report(comp: Comparison, out_dir: str | Path, scenario=None) -> Path:
     """Write plots, report.md and summary.json into out_dir; returns the report's path."""
-    from ptz_core.scenario import load_scenario
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sc = scenario or load_scenario(comp.scenario, seed=comp.seed)

@@ -40,8 +40,6 @@ class FixedViewPolicy(Policy):
             [],
             m,
             policy=self.name,
-            mode_requested="heuristic",
-            mode_used="heuristic",
             plans_evaluated=1,
             compute_time_s=time.perf_counter() - t0,
             commands=self.new_commands(plans),
