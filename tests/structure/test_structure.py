@@ -139,7 +139,7 @@ def test_deferred_first_party_imports_say_why():
     """A function-level import of a first-party module needs a comment on its line or the line above
     saying why (import cost)."""
     bad = []
-    for m, p in MODULES.items():
+    for p in MODULES.values():
         lines = p.read_text().splitlines()
         for name, line, deferred in _imports(p):
             if not deferred or _resolve(name) is None:
