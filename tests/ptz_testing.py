@@ -247,11 +247,6 @@ class RosHarness:
         self.processes.append(mp)
         return mp
 
-    def run_python(self, code: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
-        """Run a Python snippet in a fresh interpreter in this test's domain (bounded in time)."""
-        return subprocess.run([os.environ.get("PTZ_PYTHON_EXE", "python3"), "-c", code],
-                              env=self.env, capture_output=True, text=True, timeout=timeout_s)
-
     def shutdown(self) -> str:
         """Stop everything; return the subprocesses' output (for failure reports)."""
         logs = []

@@ -3,7 +3,7 @@
 import numpy as np
 from cases import camera
 
-from ptz_control.ilie_welch.settings import compute_settings, compute_settings_table, required_hfov_cumulative
+from ptz_control.ilie_welch.settings import compute_settings, compute_settings_table
 
 
 def test_encloses_all_points_in_frustum():
@@ -48,5 +48,3 @@ def test_table_matches_single_windows_and_widest_fov():
                 assert np.allclose(S[d, length], ref[:3], atol=1e-9) and fits[d, length] == ref[3]
             else:
                 assert not fits[d, length]
-    need = required_hfov_cumulative(cam, pts)
-    assert np.all(np.diff(need) >= -1e-12)  # more ticks never need a narrower FoV

@@ -113,16 +113,14 @@ def test_unknown_policy_is_refused(tmp_path, capsys):
 
 
 def test_a_failing_policy_is_reported_and_the_others_kept(tmp_path, monkeypatch):
-    from ptz_eval import runner
-
-    real = runner.run_inprocess
+    real = compare.run_inprocess
 
     def flaky(scenario, policy, *a, **kw):
         if policy == "selective":
             raise RuntimeError("planner exploded")
         return real(scenario, policy, *a, **kw)
 
-    monkeypatch.setattr(runner, "run_inprocess", flaky)
+    monkeypatch.setattr(compare, "run_inprocess", flaky)
     comp = compare.run_comparison("exercise", 0, ["static", "selective"], tmp_path, duration_s=2.0,
                                   log=lambda _m: None)
     assert list(comp.runs) == ["static"]

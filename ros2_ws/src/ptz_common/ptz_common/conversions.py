@@ -41,11 +41,6 @@ def ptz_setting_msg(pan_rad: float, tilt_rad: float, zoom: float, hfov_rad: floa
                       hfov_rad=float(hfov_rad))
 
 
-def ptz_setting_tuple(msg: PtzSetting) -> tuple[float, float, float]:
-    """ptz_msgs/PtzSetting -> (pan_rad, tilt_rad, zoom)."""
-    return (msg.pan_rad, msg.tilt_rad, msg.zoom)
-
-
 def matrix_to_row_major(m: np.ndarray) -> list[float]:
     """(n, n) array -> flat row-major list, as message covariance fields hold it."""
     return [float(v) for v in np.asarray(m, dtype=float).ravel()]

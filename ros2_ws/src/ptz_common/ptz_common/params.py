@@ -9,7 +9,6 @@ from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
-    SetParametersResult,
 )
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.node import Node
@@ -78,15 +77,3 @@ def declare(node: Node, name: str, default: Any, description: str, *,
         return node.declare_parameter(name, default, descriptor, ignore_override=True).value
 
 
-def add_choices_validator(node: Node, choices_by_name: dict[str, Sequence[Any]]) -> None:
-    """Reject runtime set_parameters calls whose value is not among a parameter's choices."""
-
-    def _validate(params) -> SetParametersResult:
-        for p in params:
-            allowed = choices_by_name.get(p.name)
-            if allowed is not None and p.value not in allowed:
-                return SetParametersResult(successful=False,
-                                           reason=f"{p.name}: {p.value!r} is not one of {list(allowed)}")
-        return SetParametersResult(successful=True)
-
-    node.add_on_set_parameters_callback(_validate)

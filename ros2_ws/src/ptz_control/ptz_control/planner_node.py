@@ -250,7 +250,6 @@ class PlannerNode(Node):
             self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
         else:
             self.timer = self.create_timer(cfg.dt_s, self._cycle)
-        self.last_result: PlanResult | None = None
         h.set_value("policy", policy)
         h.set_value("cameras_known", len(self.cameras))
 
@@ -319,7 +318,6 @@ class PlannerNode(Node):
         except Exception as exc:  # noqa: BLE001 - never let a bad cycle kill the node
             self.health.reject("planning_error", repr(exc))
             return
-        self.last_result = res
         for cid, step in res.commands.items():
             self._command(cid, step, now)
         self.plan_pub.publish(self._plan_msg(res, now))

@@ -82,6 +82,3 @@ def enu_to_wgs84(
     return ecef_to_geodetic(ecef)
 
 
-def enu_covariance_from_navsat(cov_enu_m2: ArrayLike) -> np.ndarray:
-    """NavSatFix position_covariance is already ENU (REP-145) row-major 9 -> (3, 3) matrix."""
-    return np.asarray(cov_enu_m2, dtype=float).reshape(3, 3)

@@ -174,11 +174,6 @@ class RunLog:
         meta = dict(self.meta, window_s=[float(t0_s), float(t1_s)])
         return RunLog(meta, out)
 
-    def frames_of_camera(self, cam_index: int) -> np.ndarray:
-        """Indices of the detection frames of one camera, in time order."""
-        idx = np.flatnonzero(self.arrays["fr_cam"] == cam_index)
-        return idx[np.argsort(self.arrays["fr_t_s"][idx], kind="stable")]
-
     def gt_at(self, k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Ground truth at instant k: (target indices (M,), positions (M, 3), visible (M, C))."""
         sel = self.arrays["gt_row"] == k
@@ -236,9 +231,6 @@ class RunLogBuilder:
 
     def _track_index(self, track_id: str) -> int:
         return self._tracks.setdefault(track_id, len(self._tracks))
-
-    def camera_index(self, camera_id: str) -> int | None:
-        return self._cam_index.get(camera_id)
 
     def _visible_mask(self, cameras: list[str]) -> list[bool]:
         m = [False] * len(self.camera_ids)

@@ -364,7 +364,6 @@ class MiPolicy(SettingsPolicy):
                 a1[cells] = np.concatenate([a1[cells, :h] * t1, a1[cells, :h] * (1 - t1)], axis=-1)
                 a0[cells] = np.concatenate([a0[cells, :h] * f1, a0[cells, :h] * (1 - f1)], axis=-1)
         self._commit_observation(t_s, out, pos)
-        self.last_terms = (total_t, total_n, IT_max, IN_max)
         return out, float(utility(np.array(total_t), np.array(total_n)))
 
     def _commit_observation(self, t_s: float, settings: np.ndarray, target_pos: np.ndarray) -> None:
