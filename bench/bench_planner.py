@@ -1,4 +1,4 @@
-"""Planner benchmarks (acceptance 6 of issue 5): run by hand, prints figures; one run, medians.
+"""Planner benchmarks: run by hand, prints figures; one run, medians.
 
 1. Planning cycle time on `exercise` (6 cameras, 6 ROIs, horizon 20) for heuristic, selective and
    exhaustive search, on the same inputs (a selective closed loop; each cycle every mode plans

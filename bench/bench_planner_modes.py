@@ -1,4 +1,4 @@
-"""Acceptance 2 figures on `exercise` (ROS-free closed loop, ptz_control.offline): mean metric of
+"""Search-mode figures on `exercise` (ROS-free closed loop, ptz_control.offline): mean metric of
 active control vs static cameras over the full run, and how often selective / heuristic search
 pick the same plan as exhaustive (within 1 mm of its objective), with the mean difference otherwise
 (Ilie & Welch 2012 section 6.1, Fig. 9-10: 94 % and 72 % of 151 tractable cycles out of 170).

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmarks of the simulator (issue 3, acceptance 7). Run by hand; prints figures.
+"""Benchmarks of the simulator. Run by hand; prints figures.
 
   source scripts/env.sh && python bench/bench_sim.py [--seconds 20] [--skip-driver]
 

@@ -1,4 +1,4 @@
-"""Acceptance 4: the documented one-call API, determinism, tasks (importance, entry zones)."""
+"""The documented one-call API, determinism, tasks (importance, entry zones)."""
 
 import numpy as np
 from cases import ring_cameras

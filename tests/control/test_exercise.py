@@ -1,9 +1,9 @@
-"""Acceptance 2 on the built-in `exercise` scenario (ROS-free closed loop, ptz_control.offline).
+"""The planner on the built-in `exercise` scenario (ROS-free closed loop, ptz_control.offline).
 
 ROI estimates: ground truth positions/velocities with covariances from a per-target Kalman filter
 (the shared ptz_core.kalman code) updated by the cameras' executed settings and the GPS fixes.
-test_full_run_acceptance_figures runs the whole scenario with the default planner (lazy, selective)
-and checks acceptance 2's thresholds; bench/bench_planner_modes.py prints the same figures (and the
+test_full_run_figures runs the whole scenario with the default planner (lazy, selective)
+and checks the paper's thresholds; bench/bench_planner_modes.py prints the same figures (and the
 lazy-off ablation).  The loop is deterministic (no noise), so the figures do not vary between runs.
 """
 
@@ -53,8 +53,8 @@ def test_selective_close_to_exhaustive_and_better_than_heuristic(exercise):
         assert r.result.objective <= he.objective + 1e-9
 
 
-def test_full_run_acceptance_figures(exercise):
-    """Acceptance 2: over the full run (>= 150 cycles where exhaustive is tractable, at most 5000
+def test_full_run_figures(exercise):
+    """Over the full run (>= 150 cycles where exhaustive is tractable, at most 5000
     plans per agency, as in the bench), active control beats static cameras on the mean metric and
     selective / heuristic pick exhaustive's plan (within 1 mm) in >= 94 % / >= 72 % of the cycles
     (the paper's figures, section 6.1.2)."""

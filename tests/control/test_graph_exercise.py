@@ -1,4 +1,4 @@
-"""Acceptance 5: world + 6 drivers + tracker + planner on `exercise` at a sped-up sim clock.
+"""World + 6 drivers + tracker + planner on `exercise` at a sped-up sim clock.
 
 The cameras follow their agencies (their states' goals are the planner's commanded settings) and the
 run's mean metric beats the same graph's run with the static-cameras policy.

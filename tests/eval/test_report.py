@@ -1,4 +1,4 @@
-"""Issue 6 acceptance 1: the report's table and summary are the numbers of the logged runs."""
+"""The report's table and summary are the numbers of the logged runs."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Acceptance (issue 2.2): every ptz_msgs type published from one process arrives intact in another."""
+"""Every ptz_msgs type published from one process arrives intact in another."""
 
 from __future__ import annotations
 

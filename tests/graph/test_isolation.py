@@ -1,4 +1,4 @@
-"""Acceptance (issue 2.3): two test processes running at once do not hear each other.
+"""Two test processes running at once do not hear each other.
 
 The control run forces both peers into one domain and checks that they then DO hear each other, so
 the isolation result cannot come from a channel that never worked.

@@ -1,4 +1,4 @@
-"""Issue 7 acceptance 2: mutual-information control (Sommerlade & Reid 2010): round-robin attention
+"""Mutual-information control (Sommerlade & Reid 2010): round-robin attention
 (Fig. 4a) and the zeta trade-off between detection latency and resolution (Fig. 4b)."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 7 acceptance 3: the potential game (Ding et al.): best-response rounds converge within the
+"""The potential game (Ding et al.): best-response rounds converge within the
 round bound and the global potential V never decreases across rounds."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Issue 7 acceptance 1: the 2008 PSS metric (eigenstructure DARE, Fig. 1-3 behaviours on `hallway`)."""
+"""The 2008 PSS metric (eigenstructure DARE, Fig. 1-3 behaviours on `hallway`)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The code base's structure (issue 13): no import cycle among the project's modules, no deferred
+"""The code base's structure: no import cycle among the project's modules, no deferred
 import of a first-party module without a comment saying why, no oversized module, and the ROS-free
 cores never reach rclpy.
 

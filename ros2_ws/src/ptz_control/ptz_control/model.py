@@ -59,10 +59,8 @@ class PlannerConfig:
     person_height_m: float = 1.8
     fov_margin: float = 0.1  # fractional FoV margin of ComputeSettings (Algorithm 8)
     # D of Algorithm 2 (the paper varied it over 2.5-25 m without a default).  Agencies are exclusive
-    # (one camera, one agency): with D = 10 m on `exercise` half the people sat in camera-less
-    # agencies and the planner lost to static cameras with the real tracker in the loop (MOTA 0.49
-    # vs 0.94); at 60 m (90 deg cameras 30-80 m away see about that much) several cameras share
-    # the squad's agency and it beats static (see the README's evaluation)
+    # (one camera, one agency), so D must let several cameras share a group: 90 deg cameras 30-80 m
+    # away see about 60 m (the README's evaluation shows what smaller D does)
     cluster_diameter_m: float = 60.0
     cluster_hysteresis: float = 0.25  # an agency splits only beyond D (1 + hysteresis)
     max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
@@ -72,8 +70,7 @@ class PlannerConfig:
     selective_rounds: int = 3  # coordinate-descent rounds of selective mode (stops when no gain)
     selective_seed_choices: int = 5  # selective: first-step choices per camera whose combinations are
     #   all tried (Algorithm 6's backtracking over a small set) before the coordinate descent
-    selective_seed_plans: int = 32  # at most this many seed combinations per agency (64 gave the same
-    #   plans on `exercise` with D = 60 m, seeds 0 and 1, the same agreement with exhaustive, 10 % more time)
+    selective_seed_plans: int = 32  # at most this many seed combinations per agency
     max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
     budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
     global_period_cycles: int = 1  # global assignment every N cycles (section 4)
@@ -82,23 +79,15 @@ class PlannerConfig:
     global_budget_fraction: float = 0.5  # share of budget_s global assignment may use
     motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
     chunk_plans: int = 512  # metric batch size (memory vs overhead)
-    # lazy planning, Ilie & Welch 2012 section 4.3 ("only making this decision for the first cycle
-    # in a planning step. Subsequent cycles will simply leave in place the result of the decision
-    # made during the first cycle"): a camera's keep-or-transition decision, made at the first
-    # cycle of its planning step, is left in place (verbatim; only the steps after it are rebuilt by
-    # BuildPlan) in the later cycles of that step.  It is decided again at its next step's first
-    # cycle, when its capture of the agency ends at the next tick (an occlusion starts, section 4.2,
-    # or the agency leaves the step's field of view), when global assignment (Algorithm 3,
-    # availability unchanged) moves it to another agency, or when its agency's ROI membership
-    # changes (section 4.2).  False re-decides every camera Algorithm 3 finds available (dwell past
-    # the minimum) at every cycle: more search, and worse in the real loop on `exercise` (README).
+    # lazy planning (section 4.3, ptz_control.ilie_welch.lazy): a camera's keep-or-transition decision
+    # is made at the first cycle of its planning step and left in place until it is due again; False
+    # re-decides every camera Algorithm 3 finds available at every cycle (the README compares both)
     lazy: bool = True
     # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
     # detects the person independently with ms, so the cycle's measurement succeeds when any frame
     # does, ms_c = 1 - (1 - ms)^n, and then averages the E[k | k >= 1] = n ms / ms_c detections
     # (R divided by that).  1: the paper's one measurement per cycle (Eq. 30-31).  Counting every
-    # frame makes wide views worth much more (a 15 px person detected in 15 % of frames is seen
-    # nearly every second): see the README for what it changes on `exercise`.
+    # frame makes wide views worth much more: a person detected in few frames is still seen each cycle.
     frames_per_cycle: int = 1
 
     def __post_init__(self) -> None:

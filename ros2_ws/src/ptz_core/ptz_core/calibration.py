@@ -1,4 +1,4 @@
-"""Import real camera calibrations so a user can bring a calibrated network (issue 3).
+"""Import real camera calibrations so a user can bring a calibrated network.
 
 Two formats:
 - ROS camera_info YAML (camera_calibration / camera_info_manager): image_width, image_height,

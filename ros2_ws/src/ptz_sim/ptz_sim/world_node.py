@@ -1,4 +1,4 @@
-"""World node: advances a scenario's ground truth and publishes it with simulated GPS (issue 3).
+"""World node: advances a scenario's ground truth and publishes it with simulated GPS.
 
 Publishes ``/ground_truth`` (ptz_msgs/GroundTruthArray, evaluation only), ``/gps/<unit_id>/fix``
 (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance) and, with ``publish_clock``, ``/clock`` so
