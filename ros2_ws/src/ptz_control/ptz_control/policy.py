@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -72,15 +73,28 @@ class PlanningProblem:
 
 
 class Policy(ABC):
-    """A camera-network policy; stateful across cycles (``reset`` forgets)."""
+    """A camera-network policy; stateful across cycles (``reset`` forgets).
+
+    Built for a site with a planner configuration and a seed; its own options are keyword arguments
+    that reach ``setup`` (each policy declares them there), then ``reset`` starts a run.
+    """
 
     name = "policy"
 
-    def __init__(self, config: PlannerConfig | None = None, site: Site | None = None, seed: int = 0) -> None:
+    def __init__(
+        self, config: PlannerConfig | None = None, site: Site | None = None, seed: int = 0, **options: Any
+    ) -> None:
         self.config = config or PlannerConfig()
-        self.site = site
+        self.site = site or Site([])
         self.seed = int(seed)
+        self.cameras = list(self.site.cameras)
+        self.camera_ids = [c.camera_id for c in self.cameras]
         self.last_commanded: dict[str, np.ndarray] = {}
+        self.setup(**options)
+        self.reset()
+
+    def setup(self) -> None:  # noqa: B027 - a hook: most policies have options, some none
+        """Take the policy's own options (none here); called once, before the first ``reset``."""
 
     def reset(self) -> None:
         """Forget every decision (a new run)."""

@@ -22,12 +22,11 @@ from ptz_control.model import (
     CameraPlan,
     CameraState,
     Occluders,
-    PlannerConfig,
     PlanResult,
     ROIEstimate,
     Step,
 )
-from ptz_control.policy import PlanningProblem, Policy, Site
+from ptz_control.policy import PlanningProblem, Policy
 from ptz_core.camera import PtzCamera
 
 
@@ -36,17 +35,7 @@ class SettingsPolicy(Policy):
 
     name = "settings"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        dwell_steps: int = 1,
-    ) -> None:
-        super().__init__(config, site or Site([]), seed)
-        self.site_cameras = list(self.site.cameras)
-        self.dwell_steps = int(dwell_steps)
-        self._use(self.site_cameras)
+    dwell_steps = 1  # cycles each chosen setting is planned to dwell
 
     # the site's properties the subclasses use
     @property

@@ -11,8 +11,8 @@ import numpy as np
 from ptz_control.ilie_welch.aggregation import network_metric
 from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.ilie_welch.plans import hold_plan
-from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, PlannerConfig, PlanResult
-from ptz_control.policy import PlanningProblem, Policy, Site
+from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, PlanResult
+from ptz_control.policy import PlanningProblem, Policy
 from ptz_control.views import default_setting
 
 
@@ -62,16 +62,9 @@ class RandomPolicy(FixedViewPolicy):
     name = "random"
     purpose = PURPOSE_CAPTURE
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        period_steps: int = 5,
-    ) -> None:
-        super().__init__(config, site, seed)
+    def setup(self, period_steps: int = 5) -> None:
+        """``period_steps``: cycles between two draws."""
         self.period_steps = period_steps
-        self.reset()
 
     def reset(self) -> None:
         super().reset()

@@ -12,11 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ptz_control.model import PlannerConfig, ROIEstimate
-from ptz_control.policy import Site
+from ptz_control.model import ROIEstimate
 from ptz_control.settings_policy import SettingsPolicy
 from ptz_control.views import reachable, scan_setpoints, zoom_onto_person
-from ptz_core.camera import PtzCamera
 
 
 class ScanPolicy(SettingsPolicy):
@@ -25,33 +23,21 @@ class ScanPolicy(SettingsPolicy):
 
     name = "scan"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        *,
-        zoom: float = 2.0,
-        scan_dwell_steps: int = 1,
-        max_range_m: float = 80.0,
-    ) -> None:
+    def setup(self, zoom: float = 2.0, scan_dwell_steps: int = 1, max_range_m: float = 80.0) -> None:
+        """The scan's zoom, cycles per set point and the farthest ground it scans, m."""
         self.zoom = float(zoom)
         self.scan_dwell_steps = max(int(scan_dwell_steps), 1)
         self.max_range_m = float(max_range_m)
-        super().__init__(config, site, seed)
 
-    def _use(self, cameras: Sequence[PtzCamera]) -> None:
-        super()._use(cameras)
+    def reset(self) -> None:
+        super().reset()
+        self.cycle = 0
         self.patterns = [
             scan_setpoints(
                 c, self.extent_m, float(np.clip(self.zoom, *c.zoom_limits)), self.ground_z_m, self.max_range_m
             )
             for c in self.cameras
         ]
-
-    def reset(self) -> None:
-        super().reset()
-        self.cycle = 0
 
     def scan_setting(self, k: int, step: int) -> np.ndarray:
         pat = self.patterns[k]
@@ -77,22 +63,13 @@ class TargetSelectionPolicy(ScanPolicy):
 
     name = "fcfs"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        *,
-        rule: str = "fcfs",
-        target_dwell_steps: int = 3,
-        zoom: float = 2.0,
-        max_range_m: float = 80.0,
-    ) -> None:
+    def setup(self, rule: str = "fcfs", target_dwell_steps: int = 3, **scan: float) -> None:
+        """``rule``: fcfs or random; ``target_dwell_steps``: cycles on a target; ``scan``: ScanPolicy's."""
         if rule not in ("fcfs", "random"):
             raise ValueError("rule must be 'fcfs' or 'random'")
         self.rule = rule
         self.target_dwell_steps = max(int(target_dwell_steps), 1)
-        super().__init__(config, site, seed, zoom=zoom, max_range_m=max_range_m)
+        super().setup(**scan)
 
     def reset(self) -> None:
         super().reset()

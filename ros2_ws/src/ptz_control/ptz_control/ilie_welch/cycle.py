@@ -32,11 +32,10 @@ from ptz_control.model import (
     SEARCH_MODES,
     AgencyInfo,
     CameraPlan,
-    PlannerConfig,
     PlanResult,
     Step,
 )
-from ptz_control.policy import PlanningProblem, Policy, Site
+from ptz_control.policy import PlanningProblem, Policy
 from ptz_control.views import default_setting
 
 
@@ -66,16 +65,9 @@ class IlieWelchPolicy(Policy):
 
     name = "ilie_welch"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        objective: Objective | None = None,
-    ) -> None:
-        super().__init__(config, site, seed)
+    def setup(self, objective: Objective | None = None) -> None:
+        """``objective``: what the search minimises (default: the Ilie-Welch metric, Eq. 32)."""
         self.objective = objective or IlieWelchMetric()
-        self.reset()
 
     def reset(self) -> None:
         super().reset()

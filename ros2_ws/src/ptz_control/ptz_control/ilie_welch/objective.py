@@ -18,44 +18,21 @@ from ptz_control.ilie_welch.context import PlanningContext
 
 
 class Objective(ABC):
-    """Scores K plans: (K,) or, with per_roi, (K, R') per-ROI terms; smaller is better."""
+    """Scores K plans per call: (K,) or, with per_roi, (K, R') per-ROI terms; smaller is better."""
 
     name = "objective"
 
     @abstractmethod
-    def evaluate(
-        self,
-        ctx: PlanningContext,
-        roi_idx,
-        cam_idx,
-        settings: np.ndarray,
-        capture: np.ndarray,
-        per_roi: bool = False,
-    ) -> np.ndarray:
-        """The score of K plans (see module doc for the shapes)."""
-
     def evaluate_many(
         self, ctx: PlanningContext, calls: list[tuple], per_roi: bool = False
     ) -> list[np.ndarray]:
-        """Several (roi_idx, cam_idx, settings, capture) calls; override to batch them."""
-        return [self.evaluate(ctx, *c, per_roi=per_roi) for c in calls]
+        """The scores of several (roi_idx, cam_idx, settings, capture) calls, one array each."""
 
 
 class IlieWelchMetric(Objective):
-    """Eq. 32 (Algorithm 1) through the vectorised sequential Kalman filter (ilie_welch.metric)."""
+    """Eq. 32 (Algorithm 1) through the vectorised sequential Kalman filter, all calls in one filter run."""
 
     name = "ilie_welch"
-
-    def evaluate(
-        self,
-        ctx: PlanningContext,
-        roi_idx,
-        cam_idx,
-        settings: np.ndarray,
-        capture: np.ndarray,
-        per_roi: bool = False,
-    ) -> np.ndarray:
-        return metric.evaluate(ctx, roi_idx, cam_idx, settings, capture, per_roi=per_roi)
 
     def evaluate_many(
         self, ctx: PlanningContext, calls: list[tuple], per_roi: bool = False

@@ -31,8 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ptz_control.model import PlannerConfig, ROIEstimate
-from ptz_control.policy import Site
+from ptz_control.model import ROIEstimate
 from ptz_control.settings_policy import SettingsPolicy
 from ptz_control.views import ground_grid, zoom_onto_person
 from ptz_core import kalman, occlusion
@@ -173,23 +172,15 @@ class MiPolicy(SettingsPolicy):
 
     name = "mi_2010"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        *,
-        mi: MiConfig | None = None,
-        detector: DetectorModel | None = None,
-        **mi_fields: Any,
+    def setup(
+        self, mi: MiConfig | None = None, detector: DetectorModel | None = None, **mi_fields: Any
     ) -> None:
+        """Its tunables (a MiConfig, or MiConfig's fields) and the detector model."""
         self.mi = mi or MiConfig(**mi_fields)
         self.detector = detector or DetectorModel()
         self.motion = MotionModel("PV", q=self.mi.q)
-        super().__init__(config, site, seed)
-        cfg = self.mi
         rng = np.random.default_rng(12345)
-        self._z = rng.standard_normal((cfg.n_samples, 3))  # fixed samples: V is deterministic per cycle
+        self._z = rng.standard_normal((self.mi.n_samples, 3))  # fixed samples: V is deterministic per cycle
         self._z[:, 2] *= 0.2
         self.last_gains: dict[str, np.ndarray] = {}
 

@@ -32,8 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ptz_control.model import PlannerConfig, ROIEstimate
-from ptz_control.policy import Site
+from ptz_control.model import ROIEstimate
 from ptz_control.settings_policy import SettingsPolicy
 from ptz_control.views import zoom_onto_person
 from ptz_core import kalman, occlusion
@@ -292,18 +291,10 @@ class PotentialGamePolicy(SettingsPolicy):
 
     name = "potential_game"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        *,
-        game: GameConfig | None = None,
-        **game_fields: Any,
-    ) -> None:
-        # the samples of the predicted positions (Eq. 16) are drawn from the run's seed
-        self.game = game or GameConfig(**{"seed": seed, **game_fields})
-        super().__init__(config, site, seed)
+    def setup(self, game: GameConfig | None = None, **game_fields: Any) -> None:
+        """Its tunables (a GameConfig, or GameConfig's fields); the samples of the predicted positions
+        (Eq. 16) are drawn from the run's seed unless a seed is given."""
+        self.game = game or GameConfig(**{"seed": self.seed, **game_fields})
 
     def reset(self) -> None:
         super().reset()

@@ -8,11 +8,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ptz_control.model import PlannerConfig, ROIEstimate
+from ptz_control.model import ROIEstimate
 from ptz_control.other_papers.pss import PssConfig, PssMetric
-from ptz_control.policy import Site
 from ptz_control.settings_policy import SettingsPolicy
-from ptz_core.camera import PtzCamera
 
 
 class PssPolicy(SettingsPolicy):
@@ -22,23 +20,17 @@ class PssPolicy(SettingsPolicy):
 
     name = "pss_2008"
 
-    def __init__(
-        self,
-        config: PlannerConfig | None = None,
-        site: Site | None = None,
-        seed: int = 0,
-        *,
-        pss: PssConfig | None = None,
-        zoom_levels: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0),
+    def setup(
+        self, pss: PssConfig | None = None, zoom_levels: tuple[float, ...] = (1.0, 1.5, 2.0, 3.0, 4.0, 6.0),
         sweeps: int = 2,
     ) -> None:
+        """PSS tunables (its points: the cube centres), the zoom levels tried, coordinate sweeps."""
         self.pss = pss or PssConfig(points="centres")
         self.zoom_levels = tuple(zoom_levels)
         self.sweeps = int(sweeps)
-        super().__init__(config, site, seed)
 
-    def _use(self, cameras: Sequence[PtzCamera]) -> None:
-        super()._use(cameras)
+    def reset(self) -> None:
+        super().reset()
         self.metric = PssMetric(self.cameras, self.pss, self.occluders.box_min_m, self.occluders.box_max_m)
 
     def candidates(self, k: int, people_m: np.ndarray, current: np.ndarray) -> np.ndarray:
