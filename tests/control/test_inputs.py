@@ -1,8 +1,12 @@
-"""ptz_control.inputs.roi_estimate: the one track -> ROIEstimate conversion of the node and the runner."""
+"""What the planner node and the in-process runner share: ptz_control.inputs.roi_estimate (the one
+track -> ROIEstimate conversion) and ptz_control.model.timed_step (a plan step's command times)."""
 
 import numpy as np
 
+from ptz_common.conversions import stamp_to_s
 from ptz_control.inputs import roi_estimate
+from ptz_control.model import Step, timed_step
+from ptz_control.planner_node import step_msg
 
 
 def test_a_good_track_becomes_a_symmetric_roi_estimate():
@@ -25,3 +29,14 @@ def test_malformed_tracks_are_refused():
     inf = P.copy()
     inf[0, 3] = np.inf
     assert roi_estimate("t", [0, 0, 0], [0, 0, 0], inf, 0, 0.0) is None
+
+
+def test_timed_step_places_a_plan_step_on_the_clock_for_node_and_runner():
+    st = Step(0, 2, 5, 0.1, -0.2, 3.0)
+    t = timed_step(st, 10.0, 0.5)
+    assert (t.transition_start_s, t.dwell_start_s, t.dwell_end_s) == (10.0, 11.0, 12.5)
+    np.testing.assert_array_equal(t.goal_ptz, [0.1, -0.2, 3.0])
+    # a step that began before the cycle starts at the cycle's time
+    assert timed_step(st.shifted(3), 10.0, 0.5).transition_start_s == 10.0
+    m = step_msg(st, 10.0, 0.5, 0.3)  # the planner node's PtzCommand carries the same times
+    assert (stamp_to_s(m.transition_start), stamp_to_s(m.dwell_end)) == (10.0, 12.5)

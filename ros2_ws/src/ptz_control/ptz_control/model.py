@@ -157,6 +157,24 @@ class Step:
 
 
 @dataclass(frozen=True)
+class TimedStep:
+    """A plan step placed on the clock: the head's goal and its phase boundaries, s."""
+
+    goal_ptz: np.ndarray  # (3,) pan_rad, tilt_rad, zoom
+    transition_start_s: float
+    dwell_start_s: float
+    dwell_end_s: float
+
+
+def timed_step(step: Step, cycle_t_s: float, dt_s: float) -> TimedStep:
+    """A step of the plan made at cycle time ``cycle_t_s`` -> the times its command carries (ticks
+    before the cycle, e.g. a step that started earlier, count as the cycle's start).  Shared by the
+    planner node's PtzCommand and the in-process runner's head command."""
+    return TimedStep(step.setting, cycle_t_s + max(step.transition_start, 0) * dt_s,
+                     cycle_t_s + max(step.dwell_start, 0) * dt_s, cycle_t_s + max(step.dwell_end, 0) * dt_s)
+
+
+@dataclass(frozen=True)
 class CameraPlan:
     """The plan of one camera up to the horizon: consecutive steps."""
 

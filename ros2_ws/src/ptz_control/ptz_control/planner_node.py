@@ -35,7 +35,7 @@ from ptz_control import api
 from ptz_control.context import Occluders
 from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step, timed_step
 from ptz_control.policies import policy_names
 from ptz_control.tasks import EntryZoneSpec
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
@@ -73,11 +73,13 @@ def state_from_msg(msg: PtzState) -> CameraState | None:
 
 
 def step_msg(step: Step, t0_s: float, dt_s: float, hfov_rad: float) -> PlanStep:
+    """A step of the plan made at ``t0_s`` -> PlanStep (times by ptz_control.model.timed_step)."""
+    timed = timed_step(step, t0_s, dt_s)
     m = PlanStep()
     m.setting = ptz_setting_msg(step.pan_rad, step.tilt_rad, step.zoom, hfov_rad)
-    m.transition_start = s_to_stamp(t0_s + max(step.transition_start, 0) * dt_s)
-    m.dwell_start = s_to_stamp(t0_s + max(step.dwell_start, 0) * dt_s)
-    m.dwell_end = s_to_stamp(t0_s + max(step.dwell_end, 0) * dt_s)
+    m.transition_start = s_to_stamp(timed.transition_start_s)
+    m.dwell_start = s_to_stamp(timed.dwell_start_s)
+    m.dwell_end = s_to_stamp(timed.dwell_end_s)
     m.agency_id = step.agency_id or ""
     m.purpose = int(step.purpose)
     return m

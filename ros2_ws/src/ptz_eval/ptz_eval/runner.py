@@ -34,6 +34,8 @@ import numpy as np
 from ptz_core import surrogate
 from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
 from ptz_eval.runlog import RunLog, RunLogBuilder
+from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
+from ptz_sim.driver_schedule import FIRST_FRAME_SLOT, TimeGrid
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
 BASE_POLICIES = ("static", "heuristic", "selective", "exhaustive")
@@ -153,18 +155,17 @@ class _PolicyAdapter:
 # The loop
 # ----------------------------------------------------------------------------------------------
 def _times(rate_hz: float, t_end: float) -> np.ndarray:
-    n = int(np.floor(t_end * rate_hz + 1e-9)) + 1
-    return np.arange(n) / rate_hz
+    """Times 0, 1 / rate_hz, ... up to t_end (inclusive), s."""
+    return TimeGrid(0.0, rate_hz).times_until(t_end)
 
 
 def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunConfig | None = None,
                   progress=None) -> RunLog:
     """Run ``policy`` on a scenario in-process and return its RunLog (meta has wall/sim timing)."""
     from ptz_control.inputs import roi_estimate
-    from ptz_control.model import CameraState, PlannerConfig
+    from ptz_control.model import CameraState, PlannerConfig, timed_step
     from ptz_core.scenario import load_scenario
     from ptz_core.world import World
-    from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
     from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
     from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
     from ptz_tracking.tracker import Tracker, TrackerConfig
@@ -217,14 +218,16 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             seq += 1
 
     push(_times(rc.ground_truth_rate_hz, t_end), "gt")
-    for i, spec in enumerate(sc.cameras):
-        push(_times(spec.frame_rate_hz, t_end)[1:], "frame", i)  # the driver captures from t > 0
+    # the lockstep driver's grids (ptz_sim.driver_schedule): exposures from slot 1, states from 0
+    frame_grids = [TimeGrid(0.0, spec.frame_rate_hz) for spec in sc.cameras]
+    for i, grid in enumerate(frame_grids):
+        push(grid.times_until(t_end, FIRST_FRAME_SLOT), "frame", i)
     gps_times = [_times(g.rate_hz, t_end) for g in gps_units if g.rate_hz > 0]
     if gps_times:
         push(np.unique(np.concatenate(gps_times)), "gps")
     push(_times(rc.tracker_rate_hz, t_end), "tracks")
     push(_times(1.0 / rc.cycle_s, t_end), "plan")
-    push(_times(rc.camera_state_rate_hz, t_end), "state")
+    push(TimeGrid(0.0, rc.camera_state_rate_hz).times_until(t_end), "state")
     heapq.heapify(events)
     frame_index = [0] * len(cams)
     n_plans = 0
@@ -258,7 +261,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             ids, pos, heights = truth.ids, truth.positions_m, truth.heights_m
             setts = [tuple(float(v) for v in axes[i].setting_at(t)) for i in group]
             # slot on the exposure grid: the noise key
-            rngs = [frame_rng(seed, cams[i].camera_id, round(t * sc.cameras[i].frame_rate_hz)) for i in group]
+            rngs = [frame_rng(seed, cams[i].camera_id, frame_grids[i].slot(t)) for i in group]
             models = [sc.cameras[i].detection for i in group]
             if rc.batch_frames:
                 fds = simulate_frames([cams[i] for i in group], models, setts, ids, pos, heights,
@@ -310,9 +313,10 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 else (call_s if adapter.name != HOLD_POLICY else 0.0)
             n_plans += 1
             for cid, step in res.commands.items():
-                k = cam_ids.index(cid)
-                axes[k].command(step.setting, t, transition_start_s=t + step.transition_start * pcfg.dt_s,
-                                dwell_end_s=t + step.dwell_end * pcfg.dt_s)
+                timed = timed_step(step, t, pcfg.dt_s)  # the planner node's PtzCommand times
+                ax = axes[cam_ids.index(cid)]
+                ax.command(timed.goal_ptz, t, transition_start_s=timed.transition_start_s,
+                           dwell_end_s=timed.dwell_end_s)
             agencies = [(a.centroid_m, a.diameter_m, list(a.camera_ids), len(a.members))
                         for a in res.agencies]
             builder.add_plan(t, float(res.metric), SEARCH_MODE_CODE.get(res.mode_used, 255),

@@ -1,4 +1,4 @@
-"""Simulated PTZ camera driver, one per camera, namespaced by camera id (issue 3).
+"""Simulated PTZ camera driver, one per camera, namespaced by camera id.
 
 In (relative to the namespace, /<camera_id>/ when the node runs in the root namespace):
 ``ptz/command`` (ptz_msgs/PtzCommand) and the world's ``/ground_truth``.
@@ -6,7 +6,9 @@ Out: ``ptz/state`` (ptz_msgs/PtzState), ``joint_states`` (<id>_pan, <id>_tilt, <
 ``camera_info`` (intrinsics at the current zoom) at state_rate_hz; ``detections`` (ptz_msgs/DetectionArray,
 one per captured frame, none while the head is transitioning); optionally ``image`` (a rendered view).
 
-The axes move per ptz_sim.driver_core (plan step honoured); frames are simulated by
+The axes move per ptz_sim.driver_core (plan step honoured); what a command means (validation,
+clipping, lockstep stamping) is ptz_sim.driver_commands, the lockstep exposure and state grids
+ptz_sim.driver_schedule (shared with the in-process runner); frames are simulated by
 ptz_core.measurement.simulate_frame from the latest ground truth extrapolated to the exposure time.
 Bad commands (NaN, out of limits, for another camera) are clipped or rejected, counted, never fatal.
 
@@ -22,10 +24,12 @@ have changed is applied late and counted as ``late_command``).
 
 from __future__ import annotations
 
-import math
 import time
+from dataclasses import replace
 
 import numpy as np
+from builtin_interfaces.msg import Time
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
@@ -38,10 +42,36 @@ from ptz_common.qos import LATCHED_QOS
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
-from ptz_msgs.msg import Detection, DetectionArray, GroundTruthArray, NetworkPlan, PtzCommand, PtzState
-from ptz_sim.driver_core import MODE_FAULT, PlanGate, PtzAxes, StampedCommands
+from ptz_msgs.msg import (
+    Detection,
+    DetectionArray,
+    GroundTruthArray,
+    NetworkPlan,
+    PtzCommand,
+    PtzSetting,
+    PtzState,
+)
+from ptz_sim.driver_commands import CommandRequest, DriverHead
+from ptz_sim.driver_core import MODE_FAULT, PlanGate
+from ptz_sim.driver_schedule import LockstepSchedule
 
-MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
+
+def _setting(m: PtzSetting) -> tuple[float, float, float, float]:
+    return (m.pan_rad, m.tilt_rad, m.zoom, m.hfov_rad)
+
+
+def _stamp_or_none(stamp: Time) -> float | None:
+    """A stamp in s, None when unset (zero)."""
+    return stamp_to_s(stamp) if stamp_to_ns(stamp) > 0 else None
+
+
+def command_request(msg: PtzCommand) -> CommandRequest:
+    """PtzCommand -> the plain values ptz_sim.driver_commands interprets."""
+    step = msg.step
+    return CommandRequest(msg.camera_id, _setting(msg.goal), _setting(step.setting),
+                          (msg.pan_speed_rad_s, msg.tilt_speed_rad_s, msg.zoom_speed_per_s),
+                          _stamp_or_none(step.transition_start), _stamp_or_none(step.dwell_end),
+                          _stamp_or_none(msg.header.stamp))
 
 
 class CameraDriverNode(Node):
@@ -168,12 +198,13 @@ class CameraDriverNode(Node):
         self.cam = self.spec.model
         self.model = self.spec.detection
         if fp >= 0:
-            from dataclasses import replace
-
             self.model = replace(self.model, false_positives_per_frame=float(fp))
         self.frame_rate_hz = frame_rate if frame_rate > 0 else self.spec.frame_rate_hz
         self.rng = np.random.default_rng([self.seed, *self.camera_id.encode()])
-        self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self._now_s())
+        self.lockstep = self.scenario_start_s > 0
+        self.head = DriverHead(self.cam, self.spec.initial_ptz,
+                               self.scenario_start_s if self.lockstep else self._now_s(), self.lockstep)
+        self.axes = self.head.axes
         self.frame_index = 0
         self._t_first_s: float | None = None
         self.goal_hfov = float(self.cam.hfov_rad(self.axes.goal_ptz[2]))
@@ -185,23 +216,15 @@ class CameraDriverNode(Node):
         self.det_pub = self.create_publisher(DetectionArray, prefix + "detections", 10)
         self._cmd_sub = self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
         self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
-        self.lockstep = self.scenario_start_s > 0
         if self.lockstep:
-            # two copies of the head: the state timeline runs ahead of the (delayed) exposures, and
-            # each applies the commands stamped before the time it computes
-            self.axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
-            frame_axes = PtzAxes(self.cam, self.spec.initial_ptz, t_s=self.scenario_start_s)
-            self._stamped = StampedCommands({"state": self.axes, "frame": frame_axes})
-            self._next_state_j: int | None = None
-            self._next_frame_k: int | None = None
-            self._gate: PlanGate | None = None
+            gate = None
             if self.plan_cycle_s > 0:
-                self._gate = PlanGate(self.scenario_start_s, self.plan_cycle_s, self.plan_wait_s)
+                gate = PlanGate(self.scenario_start_s, self.plan_cycle_s, self.plan_wait_s)
                 self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
+            self._schedule = LockstepSchedule(self.scenario_start_s, self.frame_rate_hz, self.state_rate_hz,
+                                              self.frame_delay_s, gate)
             # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
             # state stamped on it
-            from rclpy.clock import Clock, ClockType
-
             self.create_timer(0.01, self._lockstep_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self.create_timer(1.0 / self.state_rate_hz, self._publish_state)
@@ -234,81 +257,33 @@ class CameraDriverNode(Node):
         self._truth, self._truth_t_s = msg, t
 
     def _on_command(self, msg: PtzCommand) -> None:
-        h = self.health
-        if msg.camera_id and msg.camera_id != self.camera_id:
-            h.reject("unknown_camera", f"command for '{msg.camera_id}' sent to '{self.camera_id}'")
-            return
-        g = msg.goal
-        if (
-            g.zoom == 0.0
-            and g.hfov_rad == 0.0
-            and (msg.step.setting.zoom != 0.0 or msg.step.setting.hfov_rad != 0.0)
-        ):
-            g = msg.step.setting  # an empty goal: the plan step's setting is the goal
-        pan, tilt, zoom = g.pan_rad, g.tilt_rad, g.zoom
-        if zoom == 0.0 and np.isfinite(g.hfov_rad) and g.hfov_rad > 0.0:
-            zoom = float(self.cam.zoom_for_hfov(g.hfov_rad, clip=False))  # goal given as a field of view
-        if not all(np.isfinite([pan, tilt, zoom])):
-            h.reject("non_finite_goal", f"pan={pan} tilt={tilt} zoom={zoom}")
-            return
-        speeds = np.array([msg.pan_speed_rad_s, msg.tilt_speed_rad_s, msg.zoom_speed_per_s], dtype=float)
-        if np.any(~np.isfinite(speeds) | (speeds < 0)):
-            h.reject("bad_speed", f"speeds {speeds.tolist()} (max speed used)")
-        now = self._now_s()
-        step = msg.step
-        start = stamp_to_s(step.transition_start) if stamp_to_ns(step.transition_start) > 0 else None
-        if start is not None and start > now + MAX_FUTURE_STEP_S:
-            h.reject("bad_step", f"transition_start {start - now:.0f} s in the future")
-            return
-        dwell_end = stamp_to_s(step.dwell_end) if stamp_to_ns(step.dwell_end) > 0 else None
-        if self.lockstep:
-            eff = stamp_to_s(msg.header.stamp) if stamp_to_ns(msg.header.stamp) > 0 else now
-            if self._stamped.push(eff, [pan, tilt, zoom], speeds, start, dwell_end):
-                h.count("late_command")
-            cp, ct, cz = self.cam.clip_setting(pan, tilt, zoom)
-            if not np.allclose([cp, ct, cz], [pan, tilt, zoom], rtol=0, atol=1e-12):
-                h.reject("out_of_limit", f"goal ({pan:.3f}, {tilt:.3f}, {zoom:.3f}) clipped")
-            self.goal_hfov = float(self.cam.hfov_rad(float(cz)))
-            h.count("commands_accepted")
-            return
-        res = self.axes.command([pan, tilt, zoom], now, speeds, start, dwell_end)
-        if res.clipped:
-            h.reject(
-                "out_of_limit", f"goal ({pan:.3f}, {tilt:.3f}, {zoom:.3f}) clipped to {res.goal_ptz.round(3)}"
-            )
-        self.goal_hfov = float(self.cam.hfov_rad(res.goal_ptz[2]))
-        h.count("commands_accepted")
+        out = self.head.command(command_request(msg), self.camera_id, self._now_s())
+        for r in out.rejections:
+            self.health.reject(r.reason, r.text)
+        if out.late:
+            self.health.count("late_command")
+        if out.goal_ptz is not None:
+            self.goal_hfov = float(self.cam.hfov_rad(out.goal_ptz[2]))
+            self.health.count("commands_accepted")
 
     # ------------------------------------------------------------------ lockstep
     def _on_plan(self, msg: NetworkPlan) -> None:
         """A cycle's /plan: its commands were published before it, so take any still queued first."""
         for cmd, _ in take_queued(self._cmd_sub, 100, self.health, "ptz/command"):
             self._on_command(cmd)
-        if self._gate is not None:
-            self._gate.on_plan(stamp_to_s(msg.header.stamp))
+        if self._schedule.gate is not None:
+            self._schedule.gate.on_plan(stamp_to_s(msg.header.stamp))
 
     def _lockstep_tick(self) -> None:
-        now = self._now_s()
-        if now <= 0.0:
-            return
-        if self._gate is not None:
-            now, timed_out = self._gate.limit(now, time.monotonic())
-            for cycle_t in timed_out:
-                self.health.reject("plan_wait_timeout", f"no /plan for {cycle_t:.2f} s; going on")
+        """Compute what the schedule says is due now (ptz_sim.driver_schedule): frames, then states."""
+        due = self._schedule.due(self._now_s(), time.monotonic())
+        for cycle_t in due.plan_timeouts:
+            self.health.reject("plan_wait_timeout", f"no /plan for {cycle_t:.2f} s; going on")
+        if due.frames_skipped:
+            self.health.count("frames_skipped_clock_jump", due.frames_skipped)
         t0 = self.scenario_start_s
-        # frames first: a state stamped S is published after every frame exposed at or before
-        # S - frame_delay_s, so the world's pacing on states also paces on frames
-        k_now = math.floor((now - self.frame_delay_s - t0) * self.frame_rate_hz + 1e-6)
-        if self._next_frame_k is None:
-            self._next_frame_k = max(1, k_now)  # frames from scenario t > 0 (a restart: from now)
-        if k_now - self._next_frame_k > 100:
-            self.health.count("frames_skipped_clock_jump", k_now - self._next_frame_k)
-            self._next_frame_k = k_now
-        while self._next_frame_k <= k_now:
-            k = self._next_frame_k
-            self._next_frame_k += 1
-            t_k = t0 + k / self.frame_rate_hz
-            axes = self._stamped.advance("frame", t_k)
+        for k, t_k in due.frames:
+            axes = self.head.frame_axes(t_k)
             if axes.transitioning(t_k):
                 self.health.count("frames_skipped_transitioning")
                 continue
@@ -316,16 +291,9 @@ class CameraDriverNode(Node):
             ids, pos, _vel, heights = self.scenario.target_states_with_heights(t_k - t0)
             self._simulate_and_publish(t_k, pan, tilt, zoom, ids, pos, heights,
                                        frame_rng(self.seed, self.camera_id, k))
-        j_now = math.floor((now - t0) * self.state_rate_hz + 1e-6)
-        if self._next_state_j is None:
-            self._next_state_j = max(0, j_now)
-        if j_now - self._next_state_j > 100:
-            self._next_state_j = j_now  # the clock jumped: no burst of old states
-        while self._next_state_j <= j_now:
-            t_s = t0 + self._next_state_j / self.state_rate_hz
-            self._stamped.advance("state", t_s)
+        for t_s in due.states:
+            self.head.state_axes(t_s)
             self._publish_state(t_s)
-            self._next_state_j += 1
 
     # ------------------------------------------------------------------ outputs
     def _publish_state(self, t_s: float | None = None) -> None:
@@ -431,7 +399,7 @@ class CameraDriverNode(Node):
         self.health.count("detections_published", len(fr))
 
     def _publish_image(self) -> None:
-        from ptz_sim.render import render_view
+        from ptz_sim.render import render_view  # imports cv2: only drivers that publish images pay for it
 
         t = self._now_s()
         pan, tilt, zoom = (float(v) for v in self.axes.setting_at(t))
