@@ -9,8 +9,9 @@ from rclpy.parameter import Parameter
 
 from ptz_common.conversions import matrix_to_row_major, s_to_stamp
 from ptz_control.game_node import GameNode
+from ptz_control.game_protocol import nearest_candidate
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import GameConfig, build_game, nearest_candidate
+from ptz_control.potential_game import GameConfig, build_game
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import PtzCommand, Track, TrackArray

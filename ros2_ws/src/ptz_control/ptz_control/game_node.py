@@ -1,14 +1,12 @@
 """game_node: one camera's player in the distributed potential game (Ding et al., Algorithm 1).
 
-One node per camera, no central planner.  Every cycle (one TrackArray on ``tracks_topic``):
-round 0: each node broadcasts its current setting on ``proposals_topic`` (a PtzCommand: camera_id,
-goal = proposed setting, header.stamp = the cycle's TrackArray stamp, step_index = round).  When all
-round-0 proposals are in (or ``round_timeout_s`` passed) every node builds the same game
-(potential_game.build_game: all cameras' candidates and terms from the same tracks and settings).
-Rounds r >= 1: cameras act in the order of ``camera_ids``; a camera's turn comes when the cameras
-before it have proposed for round r (or timed out); it best-responds to the latest proposals and
-broadcasts.  A round in which no camera changed ends the cycle (converged); so does ``max_rounds``.
-The node then publishes its own setting on /<camera_id>/ptz/command.
+One node per camera, no central planner.  Every cycle (one TrackArray on ``tracks_topic``) the node
+plays the protocol of ptz_control.game_protocol (rounds, camera order, timeouts, convergence,
+pre-emption) with the other nodes over ``proposals_topic``: a proposal is a PtzCommand with camera_id,
+goal = proposed setting, header.stamp = the cycle's TrackArray stamp, step_index = round.  Every node
+builds the same game (potential_game.build_game: all cameras' candidates and terms from the same
+tracks and round-0 settings, the view angles remembered by potential_game.ViewAngleMemory).  At the
+end of a cycle the node publishes its own setting on /<camera_id>/ptz/command.
 """
 
 from __future__ import annotations
@@ -16,19 +14,22 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 
 from ptz_common import params
-from ptz_common.conversions import ptz_setting_msg, row_major_to_matrix, stamp_to_ns
+from ptz_common.conversions import ns_to_stamp, ptz_setting_msg, row_major_to_matrix, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_control.game_protocol import Actions, CycleOutcome, GameProtocol, Proposal
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import GameConfig, build_game, nearest_candidate
+from ptz_control.potential_game import GameConfig, GameState, ViewAngleMemory, build_game
+from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import PtzCommand, TrackArray
 
 
 class GameNode(Node):
-    """Thin ROS adapter around ptz_control.potential_game for one camera."""
+    """Thin ROS adapter: messages <-> ptz_control.game_protocol.GameProtocol for one camera."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("game_node", **kwargs)
@@ -75,24 +76,23 @@ class GameNode(Node):
         prop_topic = params.declare(
             self, "proposals_topic", "/game/proposals", "Shared proposals topic", health=h
         )
-        from ptz_core.scenario import load_scenario
-
         sc = load_scenario(scenario)
         self.cameras = [c.model for c in sc.cameras]
         self.ids = [c.camera_id for c in self.cameras]
         if self.camera_id not in self.ids:
             raise ValueError(f"camera_id '{self.camera_id}' is not in scenario '{scenario}' ({self.ids})")
         self.me = self.ids.index(self.camera_id)
-        self.initial = {c.id: np.asarray(c.initial_ptz, float) for c in sc.cameras}
         self.config = GameConfig(max_rounds=self.max_rounds, pixel_noise_px=noise, p_bar=p_bar)
         self.box_min, self.box_max = sc.occluder_min_m, sc.occluder_max_m
-        self.known = dict(self.initial)  # latest setting of every camera
+        initial = {c.id: np.asarray(c.initial_ptz, float) for c in sc.cameras}
+        self.protocol = GameProtocol(self.ids, self.camera_id, initial, self.max_rounds, self.round_timeout_s)
+        self.view_angles = ViewAngleMemory(self.cameras, self.config)
         self.pub_prop = self.create_publisher(PtzCommand, prop_topic, 50)
         self.pub_cmd = self.create_publisher(PtzCommand, f"/{self.camera_id}/ptz/command", 10)
         self.create_subscription(PtzCommand, prop_topic, self._on_proposal, 50)
         self.create_subscription(TrackArray, tracks_topic, self._on_tracks, 10)
         self.create_timer(0.02, self._step)
-        self.cycle: int | None = None
+        self._rois: dict[int, list[ROIEstimate]] = {}  # the ROIs of the cycle being played
         self.cycles_done = 0
         self.last_rounds = 0
         self.last_converged = False
@@ -114,106 +114,52 @@ class GameNode(Node):
                 self.health.reject("bad_track", str(exc))
                 continue
             rois.append(ROIEstimate(t.id, x, P))
-        if self.cycle is not None:
-            self._finish(converged=False)  # a new cycle pre-empts an unfinished one
-        self.cycle = stamp_to_ns(msg.header.stamp)
-        self.rois = rois
-        self.props: dict[tuple[int, str], np.ndarray] = {}
-        self.game = None
-        self.round = 0
-        self.round_started = time.monotonic()
-        self._propose(0, self.known[self.camera_id])
+        cycle = stamp_to_ns(msg.header.stamp)
+
+        def build(current: np.ndarray) -> GameState:
+            return build_game(self.cameras, rois, self.config, self.dt_s, current,
+                              self.view_angles.best_angle_rad, self.box_min, self.box_max)
+
+        self._rois[cycle] = rois
+        self._act(self.protocol.start_cycle(cycle, build, time.monotonic()))  # may finish the one before
+        self._rois = {cycle: rois}
 
     def _on_proposal(self, msg: PtzCommand) -> None:
-        if msg.camera_id not in self.ids:
-            self.health.reject("unknown_camera", msg.camera_id)
-            return
         s = np.array([msg.goal.pan_rad, msg.goal.tilt_rad, msg.goal.zoom], float)
-        if not np.all(np.isfinite(s)):
-            self.health.reject("bad_proposal", "non-finite setting")
-            return
-        if self.cycle is None or stamp_to_ns(msg.header.stamp) != self.cycle:
-            if msg.step_index == 0:
-                self.known[msg.camera_id] = s
-            return
-        self.props[(int(msg.step_index), msg.camera_id)] = s
-        self._step()
+        p = Proposal(stamp_to_ns(msg.header.stamp), int(msg.step_index), msg.camera_id, s)
+        self._act(self.protocol.receive(p, time.monotonic()))
 
-    def _propose(self, rnd: int, setting: np.ndarray) -> None:
-        from ptz_common.conversions import ns_to_stamp
+    def _step(self) -> None:
+        self._act(self.protocol.step(time.monotonic()))
 
+    # -- outputs -------------------------------------------------------------------------------
+    def _act(self, acts: Actions) -> None:
+        if acts.rejection is not None:
+            self.health.reject(*acts.rejection)
+        for p in acts.proposals:
+            self.pub_prop.publish(self._msg(p.setting, ns_to_stamp(p.cycle), "game", p.round))
+        for o in acts.finished:
+            self._finish(o)
+
+    def _msg(self, setting: np.ndarray, stamp: Time, frame_id: str, step_index: int = 0) -> PtzCommand:
         m = PtzCommand()
-        m.header.stamp = ns_to_stamp(self.cycle)
-        m.header.frame_id = "game"
+        m.header.stamp = stamp
+        m.header.frame_id = frame_id
         m.camera_id = self.camera_id
         cam = self.cameras[self.me]
         m.goal = ptz_setting_msg(setting[0], setting[1], setting[2], float(cam.hfov_rad(setting[2])))
-        m.step_index = rnd
-        self.props[(rnd, self.camera_id)] = np.asarray(setting, float)
-        self.pub_prop.publish(m)
+        m.step_index = step_index
+        return m
 
-    # -- the protocol ----------------------------------------------------------------------------
-    def _latest(self, cid: str, upto: int) -> np.ndarray:
-        for r in range(upto, -1, -1):
-            if (r, cid) in self.props:
-                return self.props[(r, cid)]
-        return self.known[cid]
-
-    def _step(self) -> None:
-        if self.cycle is None:
-            return
-        timed_out = time.monotonic() - self.round_started > self.round_timeout_s
-        if self.game is None:
-            if not (all((0, c) in self.props for c in self.ids) or timed_out):
-                return
-            current = np.array([self._latest(c, 0) for c in self.ids])
-            for c, s in zip(self.ids, current, strict=True):
-                self.known[c] = s
-            self.game = build_game(
-                self.cameras, self.rois, self.config, self.dt_s, current, None, self.box_min, self.box_max
-            )
-            self.choice = [0] * len(self.ids)  # candidate 0 = current setting
-            self.round = 1
-            self.round_started = time.monotonic()
-        r = self.round
-        before = self.ids[: self.me]
-        if (r, self.camera_id) not in self.props and (all((r, c) in self.props for c in before) or timed_out):
-            choice = [
-                nearest_candidate(self.game.terms[j].candidates, self._latest(c, r if j < self.me else r - 1))
-                for j, c in enumerate(self.ids)
-            ]
-            b = self.game.best_response(self.me, choice)
-            self._propose(r, self.game.terms[self.me].candidates[b])
-        if all((r, c) in self.props for c in self.ids) or (timed_out and (r, self.camera_id) in self.props):
-            changed = any(
-                np.any(np.abs(self._latest(c, r) - self._latest(c, r - 1)) > 1e-9) for c in self.ids
-            )
-            if not changed:
-                self._finish(converged=True)
-            elif r >= self.max_rounds:
-                self._finish(converged=False)
-            else:
-                self.round += 1
-                self.round_started = time.monotonic()
-
-    def _finish(self, converged: bool) -> None:
-        r = self.round
-        mine = self._latest(self.camera_id, r)
-        for c in self.ids:
-            self.known[c] = self._latest(c, r)
-        cam = self.cameras[self.me]
-        cmd = PtzCommand()
-        cmd.header.stamp = self.get_clock().now().to_msg()
-        cmd.header.frame_id = f"{self.camera_id}_mount"
-        cmd.camera_id = self.camera_id
-        cmd.goal = ptz_setting_msg(mine[0], mine[1], mine[2], float(cam.hfov_rad(mine[2])))
-        self.pub_cmd.publish(cmd)
-        self.last_rounds, self.last_converged = r, converged
+    def _finish(self, o: CycleOutcome) -> None:
+        if o.game is not None:
+            self.view_angles.record(o.game, o.choices[-1], self._rois.get(o.cycle, []))
+        self.pub_cmd.publish(self._msg(o.setting, self.get_clock().now().to_msg(), f"{self.camera_id}_mount"))
+        self.last_rounds, self.last_converged = o.rounds, o.converged
         self.cycles_done += 1
         self.health.count("cycles")
-        self.health.count("converged" if converged else "not_converged")
-        self.health.set_value("last_rounds", r)
-        self.cycle = None
+        self.health.count("converged" if o.converged else "not_converged")
+        self.health.set_value("last_rounds", o.rounds)
 
 
 def main(args=None) -> int:

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from ptz_control.game_protocol import play_in_process
 from ptz_control.model import ROIEstimate
 from ptz_control.rule_policies import SettingsPolicy, register, zoom_onto_person
 from ptz_core import kalman, occlusion
@@ -275,10 +276,33 @@ def build_game(
     return GameState(terms=terms, prior_trace=prior_trace, n_samples=K, config=cfg)
 
 
-def nearest_candidate(cands: np.ndarray, setting: np.ndarray) -> int:
-    """Index of the candidate closest to a setting (the current one is candidate 0 when given)."""
-    d = np.abs(cands - np.asarray(setting, float)[None]) / np.array([0.01, 0.01, 0.1])
-    return int(np.argmin(d.max(axis=-1)))
+class ViewAngleMemory:
+    """theta^{j_p} of Eq. 10 per target: the best view angle captured so far at a useful resolution,
+    the ``best_angle_rad`` a cycle's game is built with (the policy's and every game node's)."""
+
+    def __init__(self, cameras: Sequence[PtzCamera], config: GameConfig) -> None:
+        self.cameras = list(cameras)
+        self.config = config
+        self.best_angle_rad: dict[str, float] = {}
+
+    def record(self, game: GameState, choice: Sequence[int], rois: Sequence[ROIEstimate]) -> None:
+        """Remember the view angles of the targets the chosen settings image (``game`` built from rois)."""
+        cfg = self.config
+        for j, r in enumerate(rois):
+            v = r.x[3:5]
+            sp = float(np.linalg.norm(v))
+            if sp <= cfg.min_speed_m_s:
+                continue
+            for i, a in enumerate(choice):
+                t = game.terms[i]
+                if t.imaging[a, j, 0] > 0:
+                    cam = self.cameras[i]
+                    d = cam.position_m[:2] - r.x[:2]
+                    th = float(np.arccos(np.clip(d @ v / max(np.linalg.norm(d) * sp, 1e-9), -1, 1)))
+                    if abs(th - cfg.theta_bar_rad) < abs(
+                        self.best_angle_rad.get(r.id, np.pi) - cfg.theta_bar_rad
+                    ):
+                        self.best_angle_rad[r.id] = th
 
 
 class PotentialGamePolicy(SettingsPolicy):
@@ -297,7 +321,7 @@ class PotentialGamePolicy(SettingsPolicy):
 
     def reset(self) -> None:
         super().reset()
-        self.best_angle_rad: dict[str, float] = {}
+        self.view_angles = ViewAngleMemory(self.cameras, self.config)
         self.last_values: list[float] = []
         self.last_converged = True
         self.last_rounds = 0
@@ -305,41 +329,24 @@ class PotentialGamePolicy(SettingsPolicy):
     def decide(
         self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
     ) -> tuple[np.ndarray, float]:
-        game = build_game(
-            self.cameras,
-            rois,
-            self.config,
-            self.dt_s,
-            current,
-            self.best_angle_rad,
-            self.occluders.box_min_m,
-            self.occluders.box_max_m,
-        )
-        start = [0] * len(self.cameras)  # candidate 0 is each camera's current setting
-        choice, values, converged = game.best_response_rounds(start)
-        self.last_values, self.last_converged, self.last_rounds = values, converged, len(values) - 1
-        out = np.array([game.terms[i].candidates[a] for i, a in enumerate(choice)])
-        self._record_images(game, choice, rois)
-        return out, values[-1]
+        """One cycle of the game nodes' protocol (ptz_control.game_protocol), players in process."""
+        games: list[GameState] = []
 
-    def _record_images(self, game: GameState, choice: Sequence[int], rois: Sequence[ROIEstimate]) -> None:
-        """Remember the best view angle captured at a useful resolution (theta^{j_p} of Eq. 10)."""
-        cfg = self.config
-        for j, r in enumerate(rois):
-            v = r.x[3:5]
-            sp = float(np.linalg.norm(v))
-            if sp <= cfg.min_speed_m_s:
-                continue
-            for i, a in enumerate(choice):
-                t = game.terms[i]
-                if t.imaging[a, j, 0] > 0:
-                    cam = self.cameras[i]
-                    d = cam.position_m[:2] - r.x[:2]
-                    th = float(np.arccos(np.clip(d @ v / max(np.linalg.norm(d) * sp, 1e-9), -1, 1)))
-                    if abs(th - cfg.theta_bar_rad) < abs(
-                        self.best_angle_rad.get(r.id, np.pi) - cfg.theta_bar_rad
-                    ):
-                        self.best_angle_rad[r.id] = th
+        def build(settings: np.ndarray) -> GameState:
+            if not games:  # every player builds the same game: build it once
+                games.append(build_game(self.cameras, rois, self.config, self.dt_s, settings,
+                                        self.view_angles.best_angle_rad, self.occluders.box_min_m,
+                                        self.occluders.box_max_m))
+            return games[0]
+
+        outcomes = play_in_process(self.camera_ids, current, build, self.config.max_rounds)
+        game, choices = games[0], outcomes[0].choices
+        values = [game.value(c) for c in choices]
+        self.last_values, self.last_converged = values, outcomes[0].converged
+        self.last_rounds = outcomes[0].rounds
+        out = np.array([o.setting for o in outcomes])
+        self.view_angles.record(game, choices[-1], rois)
+        return out, values[-1]
 
 
 register("potential_game", PotentialGamePolicy)
