@@ -1,0 +1,142 @@
+"""Graph composition per subcommand: which nodes a run starts, in which stage, with which parameters
+(each node's shipped config YAML, then this run's settings, then the user's ``--params-file``s and
+``--set`` overrides)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import time
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from orchestrator.supervision import NodeSpec, log, package_config
+
+
+def scenario_info(scenario: str, seed: int) -> tuple[list[str], float]:
+    """(camera ids, duration_s) of a scenario, from the shared ROS-free scenario loader."""
+    from ptz_core.scenario import load_scenario  # numpy and the scenario stack: not for `ptz --help`
+
+    sc = load_scenario(scenario, seed=seed)
+    return [c.id for c in sc.cameras], float(sc.duration_s)
+
+
+def _user_param_files(args: argparse.Namespace) -> list[Path]:
+    return [Path(p).resolve() for p in (args.params_file or [])]
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
+    """`--set node.param=value` overrides (value parsed as YAML), by node label."""
+    out: dict[str, dict[str, Any]] = {}
+    for item in args.set or []:
+        key, _, value = item.partition("=")
+        node, _, param = key.rpartition(".")
+        if not node or not param or not _:
+            raise SystemExit(f"[ptz] --set expects node.param=value, got {item!r}")
+        out.setdefault(node, {})[param] = yaml.safe_load(value)
+    return out
+
+
+def _finish(spec: NodeSpec, config: str | None, args: argparse.Namespace,
+            overrides: dict[str, dict[str, Any]]) -> NodeSpec:
+    if config:
+        shipped = package_config(spec.package, config)
+        if shipped is not None:
+            spec.param_files.insert(0, shipped)
+    spec.param_files += _user_param_files(args)
+    spec.params.update(overrides.get(spec.label, {}))
+    spec.params.update(overrides.get(spec.name, {}))
+    return spec
+
+
+# The world holds its /clock at scenario t = 0 this long (wall s) before time runs: every node and the
+# recorder see the clock and have matched the world's publishers before the first ground truth / GPS.
+WORLD_HOLD_S = 2.0
+# The replay waits this long (wall s) before playing: its publishers match the re-run nodes first.
+REPLAY_DELAY_S = 3.0
+
+
+def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
+    """The node list of a run, in dependency order: world, drivers, tracker, planner."""
+    overrides = _overrides(args)
+    sim_time = with_sim and args.rate > 0
+    common = {"use_sim_time": sim_time}
+    specs: list[NodeSpec] = []
+    cameras, _ = scenario_info(args.scenario, args.seed)
+    lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
+    if getattr(args, "lockstep", False) and not lockstep:
+        log("--lockstep needs the sim clock (--rate > 0); running without it")
+    t0 = None
+    cycle_s = float(overrides.get("planner", {}).get("cycle_period_s", 1.0))
+    if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
+        t0 = float(overrides.get("world", {}).get("clock_start_s") or int(time.time()))
+    if with_sim:
+        # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
+        # (nodes on use_sim_time see no time pass before the first /clock).
+        specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
+            **common, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
+            "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
+            # the tracker (and a recorder) must have matched the GPS publishers before the first fix
+            "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
+            # ... and every node on the sim clock has matched /clock (drivers, tracker, planner, recorder)
+            "start_clock_subscribers": (len(cameras) + 1 + int(with_planner)
+                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0,
+            **({"lockstep": with_planner, "clock_start_s": t0, "cycle_s": cycle_s} if lockstep else {})}),
+            "world.yaml", args, overrides))
+        for cam in cameras:
+            specs.append(_finish(NodeSpec("driver", "ptz_sim", "camera_driver_node", namespace=f"/{cam}",
+                                          stage=1,
+                                          params={**common, "scenario": args.scenario, "seed": args.seed,
+                                                  "camera_id": cam,
+                                                  **({"scenario_start_s": t0} if lockstep else {}),
+                                                  **({"plan_cycle_s": cycle_s} if lockstep and with_planner
+                                                     else {})}),
+                                 "camera_driver.yaml", args, overrides))
+    specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
+                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
+                         "tracker.yaml", args, overrides))
+    if with_planner:
+        specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
+                                      params={**common, "scenario": args.scenario, "policy": args.policy,
+                                              "search_mode": args.search_mode,
+                                              **({"cycle_on_tracks": True} if lockstep else {})}),
+                             "planner.yaml", args, overrides))
+    return specs
+
+
+def recorder_spec(args: argparse.Namespace) -> NodeSpec:
+    params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario,
+                              "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live"}
+    names = [t for t in args.topics or [] if re.fullmatch(r"[A-Za-z0-9_/~]+", t)]
+    patterns = [t for t in args.topics or [] if t not in names]
+    if names:
+        params["topics"] = names
+    if patterns:
+        params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
+    if not names and not patterns:
+        params["all_topics"] = True
+    return _finish(NodeSpec("record", "ptz_sim", "record_node", params=params, stage=-1),
+                   "record.yaml", args, _overrides(args))
+
+
+def replay_exclusions(with_planner: bool) -> str:
+    """Recorded topics the replay must not publish: what the re-run nodes produce themselves.
+
+    The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks;
+    with the planner also /plan and the PTZ commands.
+    """
+    topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics"]
+    if with_planner:
+        topics += [r"/plan(/.*)?", r"/[^/]+/ptz/command"]
+    return "^(" + "|".join(topics) + ")$"
+
+
+def replay_spec(args: argparse.Namespace) -> NodeSpec:
+    """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end."""
+    return _finish(NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
+                            params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
+                                    "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
+                                    "exclude_regex": replay_exclusions(args.with_planner)}),
+                   "replay.yaml", args, _overrides(args))
