@@ -12,7 +12,7 @@ import pytest
 from ptz_control.context import Occluders
 from ptz_control.game_protocol import GameProtocol, Proposal, nearest_candidate, play_in_process
 from ptz_control.model import ROIEstimate
-from ptz_control.potential_game import GameConfig, PotentialGamePolicy, build_game
+from ptz_control.potential_game import GameConfig, PotentialGamePolicy, ViewAngleMemory, build_game
 from ptz_core.motion import MotionModel
 from ptz_core.scenario import load_scenario
 
@@ -165,3 +165,7 @@ def test_players_in_process_reach_the_centralised_equilibrium(exercise, t_s):
     settings, value = pol.decide(t_s, rois, current)
     np.testing.assert_array_equal(settings, [game.terms[j].candidates[a] for j, a in enumerate(choice)])
     assert value == values[-1] and pol.last_values == values
+    # ... and remembers the view angles of the equilibrium's images (theta^{j_p} of Eq. 10), as game nodes do
+    memory = ViewAngleMemory(cams, cfg)
+    memory.record(game, choice, rois)
+    assert memory.best_angle_rad and pol.view_angles.best_angle_rad == memory.best_angle_rad

@@ -3,10 +3,12 @@
 The same code as the ROS graph, stepped in time order (Ilie & Welch 2012 section 6.1.2 ran its
 parameter sweeps this way): the world node's ground truth, visible_from and GPS simulation
 (ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver_core.PtzAxes, the driver
-node's code), the simulated detections (ptz_core.measurement.simulate_frame, the driver node's
-code, its noise from measurement.frame_rng keyed by seed, camera and exposure slot as the driver
-draws it; the cameras exposing at one instant go through measurement.simulate_frames, which
-returns exactly their simulate_frame frames), the tracker core (ptz_tracking.tracker.Tracker, fed
+node's code, commanded at the times ptz_control.model.timed_step gives, as the planner node stamps
+them), their exposure and state grids (ptz_sim.driver_schedule, the lockstep driver's), the
+simulated detections (ptz_core.measurement.simulate_frame, the driver node's code, its noise from
+measurement.frame_rng keyed by seed, camera and exposure slot as the driver draws it; the cameras
+exposing at one instant go through measurement.simulate_frames, which returns exactly their
+simulate_frame frames), the tracker core (ptz_tracking.tracker.Tracker, fed
 as the tracker node feeds it: in ptz_tracking.feed order, the tracks at t from the inputs stamped
 <= t - tracker_input_delay_s) and the planner core (ptz_control: api.Planner for the policies of
 ptz_control.policies, the SettingsPolicy registry for the issue-7 policies).
