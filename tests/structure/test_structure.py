@@ -36,6 +36,10 @@ def _modules() -> dict[str, Path]:
             if parts[-1] == "__init__":
                 parts = parts[:-1]
             out[".".join(parts)] = f
+    for f in sorted((ROOT / "scripts").rglob("*.py")):  # the orchestrator (a launch tool: it uses rclpy)
+        rel = f.relative_to(ROOT / "scripts").with_suffix("")
+        parts = [p for p in rel.parts if p != "__init__"]
+        out[".".join(parts)] = f
     return out
 
 
@@ -150,7 +154,7 @@ def test_deferred_first_party_imports_say_why():
     assert bad == []
 
 
-@pytest.mark.parametrize("path", sorted(MODULES.values()), ids=lambda p: str(p.relative_to(SRC)))
+@pytest.mark.parametrize("path", sorted(MODULES.values()), ids=lambda p: str(p.relative_to(ROOT)))
 def test_no_module_is_oversized(path: Path):
     assert len(path.read_text().splitlines()) <= MAX_LINES
 
@@ -174,7 +178,7 @@ def _ros_free(module: str) -> bool:
     """Cores never touch ROS: all of ptz_core and ptz_eval, and every other module but the nodes
     (``*_node``) and ptz_common (the nodes' helpers)."""
     pkg, leaf = module.split(".")[0], module.split(".")[-1]
-    return pkg not in ("ptz_common",) and not leaf.endswith("_node")
+    return pkg not in ("ptz_common", "orchestrator", "ptz_network") and not leaf.endswith("_node")
 
 
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if _ros_free(m)))
