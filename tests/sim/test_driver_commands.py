@@ -1,11 +1,11 @@
-"""The driver's command semantics without ROS (ptz_sim.driver_commands): what a PtzCommand's values mean
+"""The driver's command semantics without ROS (ptz_sim.driver.commands): what a PtzCommand's values mean
 for the head, which ones are rejected and why, and the lockstep stamping."""
 
 import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
-from ptz_sim.driver_commands import MAX_FUTURE_STEP_S, CommandRequest, DriverHead, interpret_command
+from ptz_sim.driver.commands import MAX_FUTURE_STEP_S, CommandRequest, DriverHead, interpret_command
 
 
 @pytest.fixture

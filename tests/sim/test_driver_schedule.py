@@ -1,11 +1,11 @@
-"""The lockstep driver's time grids without ROS (ptz_sim.driver_schedule): which exposures and states
+"""The lockstep driver's time grids without ROS (ptz_sim.driver.schedule): which exposures and states
 are due at each clock reading, and the grids the in-process runner uses."""
 
 import numpy as np
 import pytest
 
-from ptz_sim.driver_core import PlanGate
-from ptz_sim.driver_schedule import MAX_BURST, LockstepSchedule, TimeGrid
+from ptz_sim.driver.axes import PlanGate
+from ptz_sim.driver.schedule import MAX_BURST, LockstepSchedule, TimeGrid
 
 T0 = 1000.0
 

@@ -2,9 +2,9 @@
 
 The same code as the ROS graph, stepped in time order (Ilie & Welch 2012 section 6.1.2 ran its
 parameter sweeps this way): the world node's ground truth, visible_from and GPS simulation
-(ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver_core.PtzAxes, the driver
+(ptz_core.world.World), the camera heads' axis motion (ptz_sim.driver.axes.PtzAxes, the driver
 node's code, commanded at the times ptz_control.model.timed_step gives, as the planner node stamps
-them), their exposure and state grids (ptz_sim.driver_schedule, the lockstep driver's), the
+them), their exposure and state grids (ptz_sim.driver.schedule, the lockstep driver's), the
 simulated detections (ptz_core.measurement.simulate_frame, the driver node's code, its noise from
 measurement.frame_rng keyed by seed, camera and exposure slot as the driver draws it; the cameras
 exposing at one instant go through measurement.simulate_frames, which returns exactly their
@@ -42,8 +42,8 @@ from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
 from ptz_core.scenario import load_scenario
 from ptz_core.world import World
 from ptz_eval.runlog import RunLog, RunLogBuilder
-from ptz_sim.driver_core import MODE_TRANSITIONING, PtzAxes
-from ptz_sim.driver_schedule import FIRST_FRAME_SLOT, TimeGrid
+from ptz_sim.driver.axes import MODE_TRANSITIONING, PtzAxes
+from ptz_sim.driver.schedule import FIRST_FRAME_SLOT, TimeGrid
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
 from ptz_tracking.tracker import Tracker, TrackerConfig
@@ -135,7 +135,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             seq += 1
 
     push(_times(rc.ground_truth_rate_hz, t_end), "gt")
-    # the lockstep driver's grids (ptz_sim.driver_schedule): exposures from slot 1, states from 0
+    # the lockstep driver's grids (ptz_sim.driver.schedule): exposures from slot 1, states from 0
     frame_grids = [TimeGrid(0.0, spec.frame_rate_hz) for spec in sc.cameras]
     for i, grid in enumerate(frame_grids):
         push(grid.times_until(t_end, FIRST_FRAME_SLOT), "frame", i)

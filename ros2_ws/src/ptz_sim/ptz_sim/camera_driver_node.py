@@ -6,9 +6,9 @@ Out: ``ptz/state`` (ptz_msgs/PtzState), ``joint_states`` (<id>_pan, <id>_tilt, <
 ``camera_info`` (intrinsics at the current zoom) at state_rate_hz; ``detections`` (ptz_msgs/DetectionArray,
 one per captured frame, none while the head is transitioning); optionally ``image`` (a rendered view).
 
-The axes move per ptz_sim.driver_core (plan step honoured); what a command means (validation,
-clipping, lockstep stamping) is ptz_sim.driver_commands, the lockstep exposure and state grids
-ptz_sim.driver_schedule (shared with the in-process runner); frames are simulated by
+The axes move per ptz_sim.driver.axes (plan step honoured); what a command means (validation,
+clipping, lockstep stamping) is ptz_sim.driver.commands, the lockstep exposure and state grids
+ptz_sim.driver.schedule (shared with the in-process runner); frames are simulated by
 ptz_core.measurement.simulate_frame from the latest ground truth extrapolated to the exposure time.
 Bad commands (NaN, out of limits, for another camera) are clipped or rejected, counted, never fatal.
 
@@ -51,9 +51,9 @@ from ptz_msgs.msg import (
     PtzSetting,
     PtzState,
 )
-from ptz_sim.driver_commands import CommandRequest, DriverHead
-from ptz_sim.driver_core import MODE_FAULT, PlanGate
-from ptz_sim.driver_schedule import LockstepSchedule
+from ptz_sim.driver.axes import MODE_FAULT, PlanGate
+from ptz_sim.driver.commands import CommandRequest, DriverHead
+from ptz_sim.driver.schedule import LockstepSchedule
 
 
 def _setting(m: PtzSetting) -> tuple[float, float, float, float]:
@@ -66,7 +66,7 @@ def _stamp_or_none(stamp: Time) -> float | None:
 
 
 def command_request(msg: PtzCommand) -> CommandRequest:
-    """PtzCommand -> the plain values ptz_sim.driver_commands interprets."""
+    """PtzCommand -> the plain values ptz_sim.driver.commands interprets."""
     step = msg.step
     return CommandRequest(msg.camera_id, _setting(msg.goal), _setting(step.setting),
                           (msg.pan_speed_rad_s, msg.tilt_speed_rad_s, msg.zoom_speed_per_s),
@@ -157,7 +157,7 @@ class CameraDriverNode(Node):
             self, "plan_cycle_s", 0.0,
             "Lockstep with a planner: its cycle period, s; nothing stamped after a cycle is computed "
             "before that cycle's /plan is in, so every command of the cycle acts at its stamp "
-            "(ptz_sim.driver_core.PlanGate). 0 = do not wait for /plan.", min_value=0.0,
+            "(ptz_sim.driver.axes.PlanGate). 0 = do not wait for /plan.", min_value=0.0,
             max_value=10.0, health=h)  # fmt: skip
         self.plan_wait_s = params.declare(
             self, "plan_wait_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s (then "
@@ -275,7 +275,7 @@ class CameraDriverNode(Node):
             self._schedule.gate.on_plan(stamp_to_s(msg.header.stamp))
 
     def _lockstep_tick(self) -> None:
-        """Compute what the schedule says is due now (ptz_sim.driver_schedule): frames, then states."""
+        """Compute what the schedule says is due now (ptz_sim.driver.schedule): frames, then states."""
         due = self._schedule.due(self._now_s(), time.monotonic())
         for cycle_t in due.plan_timeouts:
             self.health.reject("plan_wait_timeout", f"no /plan for {cycle_t:.2f} s; going on")

@@ -35,7 +35,7 @@ from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
 from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
 from ptz_msgs.srv import SetRate
-from ptz_sim.lockstep import CycleBarrier
+from ptz_sim.world_clock import CycleBarrier
 
 
 class WorldNode(Node):

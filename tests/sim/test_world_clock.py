@@ -1,6 +1,6 @@
-"""The lockstep world's clock barrier (ptz_sim.lockstep, ROS-free)."""
+"""The lockstep world's clock barrier (ptz_sim.world_clock, ROS-free)."""
 
-from ptz_sim.lockstep import CycleBarrier
+from ptz_sim.world_clock import CycleBarrier
 
 
 def test_clock_waits_at_each_cycle_for_its_plan_then_goes_on():

@@ -6,7 +6,7 @@ camera, a non-finite goal or a plan step starting more than ``MAX_FUTURE_STEP_S`
 rejected; an empty goal means the plan step's setting; a goal given as a field of view (zoom 0,
 hfov > 0) is converted to the zoom; bad speeds are reported and the axes' maxima used.
 ``DriverHead.command`` applies a valid command to the head: at once (timer-driven driver) or, in
-lockstep, at its header stamp on every timeline (ptz_sim.driver_core.StampedCommands); a goal beyond
+lockstep, at its header stamp on every timeline (ptz_sim.driver.axes.StampedCommands); a goal beyond
 the limits is clipped and reported.  Every rejection carries the diagnostics key and its text.
 """
 
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptz_core.camera import FloatArray, PtzCamera
-from ptz_sim.driver_core import PtzAxes, StampedCommands
+from ptz_sim.driver.axes import PtzAxes, StampedCommands
 
 MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
 

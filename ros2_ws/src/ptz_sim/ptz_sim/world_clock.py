@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ptz_sim.driver_core import PlanGate
+from ptz_sim.driver.axes import PlanGate
 
 
 class CycleBarrier:

@@ -7,7 +7,7 @@ start + j / state_rate, j >= 0.  ``LockstepSchedule`` says, at each clock readin
 and states are due: an exposure once the clock is ``frame_delay_s`` past it, frames before states (a
 state stamped S is computed after every frame exposed at or before S - frame_delay_s, so the world's
 pacing on states also paces on frames), at most ``MAX_BURST`` slots behind (a clock jump skips the
-older ones), and nothing after a planning cycle whose /plan is not in (ptz_sim.driver_core.PlanGate).
+older ones), and nothing after a planning cycle whose /plan is not in (ptz_sim.driver.axes.PlanGate).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ptz_sim.driver_core import PlanGate
+from ptz_sim.driver.axes import PlanGate
 
 MAX_BURST = 100  # more due slots than this at one reading: the clock jumped, the older ones are skipped
 CLOCK_TOLERANCE = 1e-6  # a clock reading this close (in slots) below a grid time counts as on it

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
-from ptz_sim.driver_core import (
+from ptz_sim.driver.axes import (
     MODE_DWELLING,
     MODE_IDLE,
     MODE_TRANSITIONING,
