@@ -16,7 +16,10 @@ Layout (ragged per-time data flattened with a row index into the time array):
 - plans, at P cycles: ``plan_t_s``, ``plan_metric`` (the policy's reported objective),
   ``plan_mode_used`` (uint8), ``plan_budget_fallback``, ``plan_compute_s``, ``plan_n_agencies``;
   agencies: ``ag_row`` (index into plan_t_s), ``ag_centroid_m`` (., 3), ``ag_diameter_m``,
-  ``ag_cameras`` (., C) bool, ``ag_n_members``.
+  ``ag_cameras`` (., C) bool, ``ag_n_members``; the cameras' planned steps: ``st_row`` (index into
+  plan_t_s), ``st_cam`` (camera index), ``st_transition_start_s``, ``st_dwell_start_s``,
+  ``st_dwell_end_s`` (clock times, as the planner node stamps them: ptz_control.model.timed_step),
+  ``st_pan_rad``, ``st_tilt_rad``, ``st_zoom``, ``st_purpose`` (uint8, PlanStep.PURPOSE_*).
 - camera states (one row per PtzState): ``cs_t_s``, ``cs_cam`` (camera index), ``cs_pan_rad``,
   ``cs_tilt_rad``, ``cs_zoom``, ``cs_hfov_rad``, ``cs_mode`` (uint8, PtzState.MODE_*).
 - detection frames (one row per DetectionArray): ``fr_t_s`` (exposure), ``fr_cam``, ``fr_pan_rad``,
@@ -74,6 +77,15 @@ _FIELDS: dict[str, tuple[str, tuple]] = {
     "ag_diameter_m": ("f8", ()),
     "ag_cameras": ("?", ("C",)),
     "ag_n_members": ("i8", ()),
+    "st_row": ("i8", ()),
+    "st_cam": ("i8", ()),
+    "st_transition_start_s": ("f8", ()),
+    "st_dwell_start_s": ("f8", ()),
+    "st_dwell_end_s": ("f8", ()),
+    "st_pan_rad": ("f8", ()),
+    "st_tilt_rad": ("f8", ()),
+    "st_zoom": ("f8", ()),
+    "st_purpose": ("u1", ()),
     "cs_t_s": ("f8", ()),
     "cs_cam": ("i8", ()),
     "cs_pan_rad": ("f8", ()),
@@ -166,6 +178,8 @@ class RunLog:
         keep("plan_t_s", "ag_row", ["ag_centroid_m", "ag_diameter_m", "ag_cameras", "ag_n_members"],
              ["plan_t_s", "plan_metric", "plan_mode_used", "plan_budget_fallback", "plan_compute_s",
               "plan_n_agencies"])
+        keep("plan_t_s", "st_row", ["st_cam", "st_transition_start_s", "st_dwell_start_s", "st_dwell_end_s",
+                                    "st_pan_rad", "st_tilt_rad", "st_zoom", "st_purpose"], [])
         keep("fr_t_s", "det_frame", ["det_gt", "det_uv_px", "det_height_px", "det_width_px"],
              ["fr_t_s", "fr_cam", "fr_pan_rad", "fr_tilt_rad", "fr_zoom", "fr_hfov_rad", "fr_n"])
         cs = (a["cs_t_s"] >= t0_s - 1e-9) & (a["cs_t_s"] <= t1_s + 1e-9)
@@ -275,8 +289,11 @@ class RunLogBuilder:
             self._cols["trk_gt"].append(self.target_index(gt_ids[i]))
 
     def add_plan(self, t_s: float, metric: float, mode_used: int, budget_fallback: bool,
-                 compute_time_s: float, agencies: list[tuple[np.ndarray, float, list[str], int]]) -> None:
-        """One planning cycle; agencies as (centroid_m (3,), diameter_m, camera_ids, n_members)."""
+                 compute_time_s: float, agencies: list[tuple[np.ndarray, float, list[str], int]],
+                 steps: list[tuple[str, float, float, float, float, float, float, int]] = ()) -> None:
+        """One planning cycle; agencies as (centroid_m (3,), diameter_m, camera_ids, n_members); the
+        cameras' steps as (camera_id, transition_start_s, dwell_start_s, dwell_end_s, pan_rad, tilt_rad,
+        zoom, purpose)."""
         k = len(self._cols["plan_t_s"])
         self._cols["plan_t_s"].append(float(t_s))
         self._cols["plan_metric"].append(float(metric))
@@ -290,6 +307,13 @@ class RunLogBuilder:
             self._cols["ag_diameter_m"].append(float(diameter))
             self._cols["ag_cameras"].append(self._visible_mask(list(cams)))
             self._cols["ag_n_members"].append(int(n_members))
+        for cam_id, t0, t1, t2, pan, tilt, zoom, purpose in steps:
+            cam = self._cam_index.get(cam_id, -1)
+            for key, v in (("st_row", k), ("st_cam", cam), ("st_transition_start_s", float(t0)),
+                           ("st_dwell_start_s", float(t1)), ("st_dwell_end_s", float(t2)),
+                           ("st_pan_rad", float(pan)), ("st_tilt_rad", float(tilt)), ("st_zoom", float(zoom)),
+                           ("st_purpose", int(purpose))):
+                self._cols[key].append(v)
 
     def add_camera_state(self, t_s: float, camera_id: str, pan_rad: float, tilt_rad: float, zoom: float,
                          hfov_rad: float, mode: int) -> None:

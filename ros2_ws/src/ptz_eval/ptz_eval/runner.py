@@ -35,7 +35,7 @@ import numpy as np
 
 from ptz_control.api import scenario_planner
 from ptz_control.inputs import roi_estimate
-from ptz_control.model import CameraState, PlannerConfig, timed_step
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, timed_step
 from ptz_control.registry import POLICIES
 from ptz_core import surrogate
 from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
@@ -78,6 +78,17 @@ class RunConfig:
 def _times(rate_hz: float, t_end: float) -> np.ndarray:
     """Times 0, 1 / rate_hz, ... up to t_end (inclusive), s."""
     return TimeGrid(0.0, rate_hz).times_until(t_end)
+
+
+def _plan_steps(res: PlanResult, t_s: float, dt_s: float) -> list[tuple]:
+    """The cycle's planned steps as the planner node puts them on /plan (ptz_control.model.timed_step)."""
+    out = []
+    for cid, plan in res.plans.items():
+        for step in plan.steps:
+            ts = timed_step(step, t_s, dt_s)
+            out.append((cid, ts.transition_start_s, ts.dwell_start_s, ts.dwell_end_s, step.pan_rad, step.tilt_rad,
+                        step.zoom, int(step.purpose)))
+    return out
 
 
 def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunConfig | None = None,
@@ -233,7 +244,7 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
             agencies = [(a.centroid_m, a.diameter_m, list(a.camera_ids), len(a.members))
                         for a in res.agencies]
             builder.add_plan(t, float(res.metric), SEARCH_MODE_CODE.get(res.mode_used, 255),
-                             bool(res.budget_fallback), compute_s, agencies)
+                             bool(res.budget_fallback), compute_s, agencies, _plan_steps(res, t, pcfg.dt_s))
         else:  # camera state
             for cam, ax in zip(cams, axes, strict=True):
                 cur = ax.setting_at(t)
