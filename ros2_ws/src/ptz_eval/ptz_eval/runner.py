@@ -86,8 +86,8 @@ def _plan_steps(res: PlanResult, t_s: float, dt_s: float) -> list[tuple]:
     for cid, plan in res.plans.items():
         for step in plan.steps:
             ts = timed_step(step, t_s, dt_s)
-            out.append((cid, ts.transition_start_s, ts.dwell_start_s, ts.dwell_end_s, step.pan_rad, step.tilt_rad,
-                        step.zoom, int(step.purpose)))
+            out.append((cid, ts.transition_start_s, ts.dwell_start_s, ts.dwell_end_s, step.pan_rad,
+                        step.tilt_rad, step.zoom, int(step.purpose)))
     return out
 
 
