@@ -72,6 +72,9 @@ class GameNode(Node):
             max_value=1e9,
             health=h,
         )
+        seed = params.declare(self, "seed", 0, "Seed of the samples of the predicted positions (Eq. 16), "
+                              "as the potential_game policy's run seed", min_value=0, max_value=2**31 - 1,
+                              health=h)
         tracks_topic = params.declare(self, "tracks_topic", "/tracks", "TrackArray input", health=h)
         prop_topic = params.declare(
             self, "proposals_topic", "/game/proposals", "Shared proposals topic", health=h
@@ -82,7 +85,7 @@ class GameNode(Node):
         if self.camera_id not in self.ids:
             raise ValueError(f"camera_id '{self.camera_id}' is not in scenario '{scenario}' ({self.ids})")
         self.me = self.ids.index(self.camera_id)
-        self.config = GameConfig(max_rounds=self.max_rounds, pixel_noise_px=noise, p_bar=p_bar)
+        self.config = GameConfig(max_rounds=self.max_rounds, pixel_noise_px=noise, p_bar=p_bar, seed=seed)
         self.box_min, self.box_max = sc.occluder_min_m, sc.occluder_max_m
         initial = {c.id: np.asarray(c.initial_ptz, float) for c in sc.cameras}
         self.protocol = GameProtocol(self.ids, self.camera_id, initial, self.max_rounds, self.round_timeout_s)
