@@ -117,7 +117,7 @@ def recorder_spec(args: argparse.Namespace) -> NodeSpec:
         params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
     if not names and not patterns:
         params["all_topics"] = True
-    return _finish(NodeSpec("record", "ptz_sim", "record_node", params=params, stage=-1),
+    return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1),
                    "record.yaml", args, _overrides(args))
 
 
@@ -135,7 +135,7 @@ def replay_exclusions(with_planner: bool) -> str:
 
 def replay_spec(args: argparse.Namespace) -> NodeSpec:
     """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end."""
-    return _finish(NodeSpec("replay", "ptz_sim", "replay_node", stage=10, ends_run=True,
+    return _finish(NodeSpec("replay", "ptz_bag", "replay_node", stage=10, ends_run=True,
                             params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
                                     "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
                                     "exclude_regex": replay_exclusions(args.with_planner)}),

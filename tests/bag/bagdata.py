@@ -1,6 +1,6 @@
 """Shared helpers of the bag tests: where the stock rosbag2 bags are, and an independent reader.
 
-The independent reader uses only sqlite3 and the mcap library's own reader (not ptz_sim.bag), so
+The independent reader uses only sqlite3 and the mcap library's own reader (not ptz_bag), so
 tests compare the replay against the storage files themselves.
 """
 
@@ -68,6 +68,11 @@ def raw_messages(bag: Path) -> list[tuple[str, int, bytes]]:
                 out += [(ch.topic, m.log_time, bytes(m.data))
                         for _, ch, m in reader.iter_messages(log_time_order=False)]
     return out
+
+
+def payloads(bag, topic: str | None = None) -> list[bytes]:
+    """Every payload of an opened ptz_bag Bag (of one topic), streamed in its time order."""
+    return [d for ti, _, d in bag.messages() if topic is None or bag.topics[ti].name == topic]
 
 
 def metadata_version(bag: Path) -> int | None:

@@ -1,4 +1,4 @@
-"""Unit tests of the ROS-free bag core (ptz_sim.bag): reading, ordering, QoS, playback timing, writing."""
+"""Unit tests of the ROS-free bag core (ptz_bag): reading, ordering, QoS, playback timing, writing."""
 
 from __future__ import annotations
 
@@ -10,23 +10,26 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from bagdata import bag_id, metadata_version, raw_messages, require_resources, stock_bags
+from bagdata import bag_id, metadata_version, payloads, raw_messages, require_resources, stock_bags
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
-from ptz_sim.bag import (
+from ptz_bag import (
     BagError,
     PlaybackOptions,
     Player,
     QosSpec,
+    SplitBagWriter,
+    TopicFilter,
+    TypeCatalog,
     open_bag,
     parse_offered_qos,
     parse_remaps,
     plan_indices,
     playback_qos,
     select_topics,
+    to_rosbags_qos,
 )
-from ptz_sim.bag.recording import SplitBagWriter, TopicFilter, TypeCatalog, to_rosbags_qos
 
 STRING_DEF = "string data\n"
 STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
@@ -46,8 +49,7 @@ def test_stock_bag_matches_storage_files(bag: Path):
     b = open_bag(bag)
     expected = raw_messages(bag)
     assert b.message_count == len(expected) > 0 or "empty" in bag.name
-    got = [(b.topics[int(ti)].name, int(t), d)
-           for ti, t, d in zip(b.topic_index, b.t_ns, b.data, strict=True)]
+    got = [(b.topics[ti].name, t, d) for ti, t, d in b.messages()]
     assert Counter(got) == Counter(expected)
     assert np.all(np.diff(b.t_ns) >= 0), "messages are not in log-time order"
     # Stable tie-break: equal times keep file order (and the file's own record order).
@@ -114,7 +116,7 @@ def test_truncated_mcap_plays_readable_prefix(tmp_path):
     b = open_bag(bag)
     assert b.problems and any("wbag_2.mcap" in p for p in b.problems)
     assert 0 < b.message_count < full.message_count
-    assert Counter(b.data) <= Counter(full.data)  # only real messages, none invented
+    assert Counter(payloads(b)) <= Counter(payloads(full))  # only real messages, none invented
 
 
 def test_corrupt_sqlite_reports_and_keeps_rest(tmp_path):
@@ -127,7 +129,7 @@ def test_corrupt_sqlite_reports_and_keeps_rest(tmp_path):
     assert any("wbag_1.db3" in p for p in b.problems)
     assert any("declares" in p for p in b.problems)  # counts below metadata.yaml are reported
     assert 0 < b.message_count < full.message_count
-    assert Counter(b.data) <= Counter(full.data)
+    assert Counter(payloads(b)) <= Counter(payloads(full))
 
 
 def test_missing_storage_file_is_a_problem(tmp_path):
@@ -164,12 +166,12 @@ def test_compressed_bags(tmp_path, mode, plugin):
     w.set_compression(mode, CompressionFormat.ZSTD)
     w.open()
     c = w.add_connection("/s", "std_msgs/msg/String", msgdef=STRING_DEF, rihs01=STRING_HASH)
-    payloads = [cdr_string(f"m{i}" * (i % 7)) for i in range(50)]
-    for i, d in enumerate(payloads):
+    sent = [cdr_string(f"m{i}" * (i % 7)) for i in range(50)]
+    for i, d in enumerate(sent):
         w.write(c, 1000 + i, d)
     w.close()
     b = open_bag(path)
-    assert b.data == payloads and not b.problems
+    assert payloads(b) == sent and not b.problems
 
 
 def test_equal_times_tie_break_is_file_then_position(tmp_path):
@@ -182,7 +184,7 @@ def test_equal_times_tie_break_is_file_then_position(tmp_path):
     w.close()
     b = open_bag(tmp_path / "t")
     assert len(b.files) == 4
-    assert b.data == [cdr_string(s) for s in ("a1", "b0", "a0", "b1")]
+    assert payloads(b) == [cdr_string(s) for s in ("a1", "b0", "a0", "b1")]
 
 
 # --- QoS ----------------------------------------------------------------------------------------
@@ -333,12 +335,12 @@ def test_type_catalog_hashes_match_rosbag2():
 
 def test_split_writer_by_size_and_duration(tmp_path):
     qos = [to_rosbags_qos(QosSpec(depth=1, durability="transient_local"))]
-    payloads = [cdr_string("x" * i) for i in range(40)]
+    sent = [cdr_string("x" * i) for i in range(40)]
     for kw, expect_files in (({"max_bytes": 400}, None), ({"max_duration_ns": 10_000}, 4)):
         path = tmp_path / f"s{len(kw)}{next(iter(kw))}"
         w = SplitBagWriter(path, custom_data={"scenario": "exercise"}, **kw)
         w.add_topic("/s", "std_msgs/msg/String", STRING_DEF, STRING_HASH, qos)
-        for i, d in enumerate(payloads):
+        for i, d in enumerate(sent):
             w.write("/s", 1_000_000 + i * 1_000, d)
         w.close()
         meta = yaml.safe_load((path / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -348,10 +350,10 @@ def test_split_writer_by_size_and_duration(tmp_path):
         if expect_files:
             assert len(meta["files"]) == expect_files
         b = open_bag(path)
-        assert b.data == payloads and not b.problems and b.custom_data["scenario"] == "exercise"
+        assert payloads(b) == sent and not b.problems and b.custom_data["scenario"] == "exercise"
         assert b.topic("/s").offered_qos[0].durability == "transient_local"
         with Reader(path) as r:  # rosbags reads it as well
-            assert [d for _, _, d in r.messages()] == payloads
+            assert [d for _, _, d in r.messages()] == sent
     with pytest.raises(FileExistsError):
         SplitBagWriter(path)
 
@@ -389,8 +391,7 @@ def test_mcap_chunk_compressions_match_mcap_library(tmp_path, compression):
     with path.open("rb") as fh:
         ref = [(c.topic, m.log_time, m.data)
                for _, c, m in make_reader(fh).iter_messages(log_time_order=False)]
-    got = [(b.topics[int(ti)].name, int(t), d)
-           for ti, t, d in zip(b.topic_index, b.t_ns, b.data, strict=True)]
+    got = [(b.topics[ti].name, t, d) for ti, t, d in b.messages()]
     assert not b.problems and got == sorted(ref, key=lambda m: m[1])
     # A flipped byte in the data section is caught (data-section CRC, or zstd's own check): reported.
     raw = bytearray(path.read_bytes())

@@ -9,6 +9,7 @@ import sys
 
 import pytest
 import yaml
+from bagdata import payloads
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.parameter import Parameter
@@ -17,9 +18,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.rosbag2 import Reader
 from std_msgs.msg import String
 
-from ptz_sim.bag import open_bag
-from ptz_sim.record_node import RecordNode
-from ptz_sim.replay_node import ReplayNode
+from ptz_bag import open_bag
+from ptz_bag.record_node import RecordNode
+from ptz_bag.replay_node import ReplayNode
 
 pytestmark = pytest.mark.ros
 
@@ -67,9 +68,8 @@ def test_record_topics_qos_custom_data_and_round_trip(ros, tmp_path):
     b = open_bag(out)
     assert not b.problems
     assert sorted(t.name for t in b.topics) == ["/rec/chat", "/rec/latched", "/rec/late"]
-    for topic, payloads in sent.items():
-        got = [d for ti, d in zip(b.topic_index, b.data, strict=True) if b.topics[ti].name == topic]
-        assert got == payloads
+    for topic, msgs in sent.items():
+        assert payloads(b, topic) == msgs
     lat = b.topic("/rec/latched")
     assert lat.message_count == 1 and lat.offered_qos[0].durability == "transient_local"
     assert b.topic("/rec/chat").offered_qos[0].durability == "volatile"
@@ -141,7 +141,7 @@ def test_close_writes_the_messages_still_queued(ros, tmp_path):
     finally:
         rec.destroy_node()
     b = open_bag(out)
-    assert not b.problems and b.data == sent
+    assert not b.problems and payloads(b) == sent
 
 
 def diagnostic_value(msg: DiagnosticArray, name: str, key: str) -> str | None:
@@ -159,7 +159,7 @@ def test_record_process_stops_cleanly_on_ctrl_c(ros, tmp_path, sig):
     pub_node = ros.make_node("talker")
     pub = pub_node.create_publisher(String, "/proc/chat", 10)
     diags = ros.collect(pub_node, DiagnosticArray, "/diagnostics")
-    cmd = [sys.executable, "-m", "ptz_sim.record_node", "--ros-args", "-p", f"output:={out}",
+    cmd = [sys.executable, "-m", "ptz_bag.record_node", "--ros-args", "-p", f"output:={out}",
            "-p", "all_topics:=true", "-p", "scenario:=lab"]
     proc = subprocess.Popen(cmd, env=ros.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -181,8 +181,7 @@ def test_record_process_stops_cleanly_on_ctrl_c(ros, tmp_path, sig):
     assert not b.problems
     assert b.custom_data["scenario"] == "lab"
     assert b.topic("/proc/chat").message_count == 5
-    got = [deserialize_message(d, String).data
-           for ti, d in zip(b.topic_index, b.data, strict=True) if b.topics[ti].name == "/proc/chat"]
+    got = [deserialize_message(d, String).data for d in payloads(b, "/proc/chat")]
     assert got == [str(i) for i in range(5)]  # (bytes differ from serialize_message's: CDR padding)
 
 
@@ -192,7 +191,7 @@ def test_record_process_interrupted_while_writing_leaves_a_consistent_bag(ros, t
     out = tmp_path / "burst_bag"
     pub_node = ros.make_node("talker")
     pub = pub_node.create_publisher(String, "/burst", QoSProfile(depth=3000))
-    cmd = [sys.executable, "-m", "ptz_sim.record_node", "--ros-args", "-p", f"output:={out}",
+    cmd = [sys.executable, "-m", "ptz_bag.record_node", "--ros-args", "-p", f"output:={out}",
            "-p", "topics:=[/burst]", "-p", "max_bag_size_bytes:=20000"]
     proc = subprocess.Popen(cmd, env=ros.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -209,6 +208,6 @@ def test_record_process_interrupted_while_writing_leaves_a_consistent_bag(ros, t
     assert proc.returncode == 0 and "Traceback" not in text, text
     b = open_bag(out)
     assert not b.problems and len(b.files) > 1
-    got = [int(deserialize_message(d, String).data) for d in b.data]
+    got = [int(deserialize_message(d, String).data) for d in payloads(b)]
     assert got == list(range(len(got))) and got, text
     assert f"{len(got)} messages on 1 topics" in text, text

@@ -23,9 +23,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from ptz_bag import open_bag
+from ptz_bag.replay_node import ReplayNode
+from ptz_bag.ros_interop import load_msg_type
 from ptz_msgs.srv import Seek, SetRate
-from ptz_sim.bag import open_bag
-from ptz_sim.replay_node import ReplayNode, load_msg_type
 
 pytestmark = pytest.mark.ros
 ALL_KEEP_ALL = "{}"
@@ -234,7 +235,7 @@ def test_loop_plays_again(ros):
 
 # --- the process: exit codes and messages ---------------------------------------------------------
 def run_replay_process(ros, bag: Path, *extra: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "ptz_sim.replay_node", "--ros-args", "-p", f"bag_path:={bag}",
+    cmd = [sys.executable, "-m", "ptz_bag.replay_node", "--ros-args", "-p", f"bag_path:={bag}",
            "-p", "rate:=0.0", *extra]
     return subprocess.run(cmd, env=ros.env, capture_output=True, text=True, timeout=timeout_s,
                           cwd=os.fspath(ros.tmp_dir))
@@ -265,7 +266,7 @@ def test_process_exit_codes(ros, tmp_path):
 
 def test_topic_with_unknown_type_is_skipped_with_warning(ros, tmp_path):
     """A topic whose message package is not installed is skipped; the others still play."""
-    from ptz_sim.bag.recording import SplitBagWriter
+    from ptz_bag import SplitBagWriter
 
     w = SplitBagWriter(tmp_path / "mixed")
     w.add_topic("/known", "std_msgs/msg/String", "string data\n",

@@ -9,12 +9,12 @@ import sys
 from pathlib import Path
 
 import pytest
+from bagdata import payloads
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Writer
 
-import ptz_sim.bag.recording as recording
-from ptz_sim.bag import open_bag
-from ptz_sim.bag.recording import SplitBagWriter
+import ptz_bag.recording as recording
+from ptz_bag import SplitBagWriter, open_bag
 
 STRING_DEF = "string data\n"
 STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
@@ -133,10 +133,10 @@ def check_bag(s: Session, path: Path, where: str, declared_at_interruption: list
     for i, topics in enumerate(splits):
         assert topics >= set(declared_at_interruption), (where, i, topics, declared_at_interruption)
     assert splits[-1] >= set(s.declared), (where, splits[-1], s.declared)  # incl. topics added later
-    for topic, payloads in s.written.items():
-        got = [d for ti, d in zip(b.topic_index, b.data, strict=True) if b.topics[ti].name == topic]
+    for topic, written in s.written.items():
+        got = payloads(b, topic)
         # every write that returned is in the bag, in order; the interrupted one may be there too
-        assert [d for d in got if d != interrupted] == payloads, (where, topic)
+        assert [d for d in got if d != interrupted] == written, (where, topic)
         assert got.count(interrupted) <= 1, where
 
 
@@ -183,4 +183,4 @@ def test_interrupted_first_open_with_the_old_lazy_writer_shape_is_recovered(tmp_
     w.close()
     assert split_topics(tmp_path / "bag") == [{"/proc/chat"}] * 2
     b = open_bag(tmp_path / "bag")
-    assert b.data == [cdr_string("0"), cdr_string("2")] and not b.problems
+    assert payloads(b) == [cdr_string("0"), cdr_string("2")] and not b.problems

@@ -14,11 +14,12 @@ import sys
 
 import numpy as np
 import pytest
+from bagdata import payloads
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
 
+from ptz_bag import open_bag
 from ptz_msgs.msg import TrackArray
-from ptz_sim.bag import open_bag
 from ptz_testing import REPO_ROOT
 
 SCRIPT = REPO_ROOT / "scripts" / "ptz_network.py"
@@ -31,8 +32,7 @@ def _messages(bag_dir, topic: str, msg_type) -> list:
     assert not b.problems, b.problems
     ti = [t.index for t in b.topics if t.name == topic]
     assert ti, f"{topic} not in {bag_dir}: {[t.name for t in b.topics]}"
-    pairs = zip(b.topic_index, b.data, strict=True)
-    return [deserialize_message(d, msg_type) for k, d in pairs if k == ti[0]]
+    return [deserialize_message(d, msg_type) for d in payloads(b, topic)]
 
 
 def _by_stamp(arrays: list[TrackArray]) -> dict[int, TrackArray]:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ptz_bag import ptz_typestore
 from ptz_eval import metrics
-from ptz_eval.bag import ptz_typestore, read_bag
+from ptz_eval.bag import read_bag
 
 rclpy_serialization = pytest.importorskip("rclpy.serialization")
 

@@ -30,7 +30,7 @@ NODES = [
     ROOT / "ros2_ws/src/ptz_sim/ptz_sim/camera_driver_node.py",
     ROOT / "ros2_ws/src/ptz_tracking/ptz_tracking/tracker_node.py",
     ROOT / "ros2_ws/src/ptz_control/ptz_control/planner_node.py",
-    ROOT / "ros2_ws/src/ptz_sim/ptz_sim/record_node.py",
+    ROOT / "ros2_ws/src/ptz_bag/ptz_bag/record_node.py",
 ]
 DURATION_S = 40.0
 RATE = 0.5

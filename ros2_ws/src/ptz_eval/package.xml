@@ -12,6 +12,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>ptz_core</exec_depend>
+  <exec_depend>ptz_bag</exec_depend>
   <exec_depend>ptz_sim</exec_depend>
   <exec_depend>ptz_tracking</exec_depend>
   <exec_depend>ptz_control</exec_depend>

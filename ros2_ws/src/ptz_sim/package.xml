@@ -3,7 +3,7 @@
 <package format="3">
   <name>ptz_sim</name>
   <version>0.1.0</version>
-  <description>Simulated world, simulated PTZ camera drivers, and rosbag record/replay nodes.</description>
+  <description>Simulated world and simulated PTZ camera drivers.</description>
   <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
   <license>Apache-2.0</license>
 

@@ -19,14 +19,12 @@ setup(
     zip_safe=True,
     maintainer="ptz-network developers",
     maintainer_email="ptz-network@example.com",
-    description="Simulated world, simulated PTZ camera drivers, and rosbag record/replay nodes.",
+    description="Simulated world and simulated PTZ camera drivers.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
             "world_node = ptz_sim.world_node:main",
             "camera_driver_node = ptz_sim.camera_driver_node:main",
-            "replay_node = ptz_sim.replay_node:main",
-            "record_node = ptz_sim.record_node:main",
             "scenario_tool = ptz_sim.scenario_tool:main",
         ],
     },

@@ -1,48 +1,42 @@
-"""Build a RunLog from a rosbag2 bag recorded from the ROS graph (no ROS needed: rosbags).
+"""Build a RunLog from a rosbag2 bag recorded from the ROS graph (no ROS needed: ptz_bag).
 
 Topics read (by message type, so namespaces may vary): ptz_msgs/msg/GroundTruthArray (/ground_truth),
 TrackArray (/tracks), NetworkPlan (/plan), PtzState (/<cam>/ptz/state) and DetectionArray
-(/<cam>/detections).  Messages are deserialised with rosbags' Jazzy typestore extended with the
-ptz_msgs definitions parsed from the package's .msg files.  Times are the messages' header stamps
-(the sim clock).
+(/<cam>/detections).  The bag is streamed with ptz_bag's reader and each message deserialised with
+ptz_bag.ptz_typestore (rosbags' Jazzy typestore extended with the ptz_msgs definitions).  Times are
+the messages' header stamps (the sim clock).
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ptz_bag import open_bag, ptz_typestore
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
-
-def _msg_dir() -> Path:
-    """The ptz_msgs/msg directory: the source tree next to this package, else the installed share."""
-    here = Path(__file__).resolve()
-    for parent in here.parents:
-        cand = parent / "ptz_msgs" / "msg"
-        if cand.is_dir():
-            return cand
-        cand = parent / "src" / "ptz_msgs" / "msg"
-        if cand.is_dir():
-            return cand
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("ptz_msgs")) / "msg"
+WANTED_TYPES = frozenset({
+    "ptz_msgs/msg/GroundTruthArray", "ptz_msgs/msg/TrackArray", "ptz_msgs/msg/NetworkPlan",
+    "ptz_msgs/msg/PtzState", "ptz_msgs/msg/DetectionArray",
+})
 
 
-def ptz_typestore(msg_dir: Path | None = None):
-    """rosbags' Jazzy typestore with every ptz_msgs message type registered."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    store = get_typestore(Stores.ROS2_JAZZY)
-    msg_dir = msg_dir or _msg_dir()
-    types: dict[str, Any] = {}
-    for f in sorted(Path(msg_dir).glob("*.msg")):
-        types.update(get_types_from_msg(f.read_text(), f"ptz_msgs/msg/{f.stem}"))
-    store.register(types)
-    return store
+def _deserialized(path: str | Path, types: Iterable[str],
+                  problems: list[str] | None = None) -> Iterator[tuple[str, Any]]:
+    """(type name, message) of every message of the given types, streamed in the bag's log-time
+    order; what the bag reader found wrong (truncated file, missing messages) goes to `problems`."""
+    store = ptz_typestore()
+    wanted = set(types)
+    with open_bag(path) as bag:
+        ids = [t.index for t in bag.topics if t.type in wanted]
+        for ti, _t_ns, raw in bag.messages(np.flatnonzero(np.isin(bag.topic_index, ids))):
+            msgtype = bag.topics[ti].type
+            yield msgtype, store.deserialize_cdr(raw, msgtype)
+        if problems is not None:
+            problems.extend(bag.problems)
 
 
 def _t(stamp) -> float:
@@ -68,20 +62,11 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
     """Read a bag directory (or single .mcap / .db3) into a RunLog.
 
     camera_ids: the network's cameras in order (default: from the PtzState / DetectionArray messages,
-    sorted).  meta: extra entries (scenario, seed, policy, max_hfov_rad...).
+    sorted).  meta: extra entries (scenario, seed, policy, max_hfov_rad...).  A damaged bag gives
+    what is readable, its problems listed in meta["bag_problems"].
     """
-    from rosbags.highlevel import AnyReader
-
-    store = ptz_typestore()
-    wanted = {
-        "ptz_msgs/msg/GroundTruthArray", "ptz_msgs/msg/TrackArray", "ptz_msgs/msg/NetworkPlan",
-        "ptz_msgs/msg/PtzState", "ptz_msgs/msg/DetectionArray",
-    }
-    msgs: list[tuple[str, Any]] = []
-    with AnyReader([Path(path)], default_typestore=store) as reader:
-        conns = [c for c in reader.connections if c.msgtype in wanted]
-        for conn, _ts, raw in reader.messages(connections=conns):
-            msgs.append((conn.msgtype, store.deserialize_cdr(raw, conn.msgtype)))
+    problems: list[str] = []
+    msgs = list(_deserialized(path, WANTED_TYPES, problems))
     if camera_ids is None:
         camera_ids = sorted({m.camera_id for k, m in msgs
                              if k in ("ptz_msgs/msg/PtzState", "ptz_msgs/msg/DetectionArray")})
@@ -121,6 +106,8 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
                         float(m.ptz.hfov_rad), [x.ground_truth_id for x in d],
                         np.array([[x.u_px, x.v_px] for x in d]).reshape(-1, 2),
                         np.array([x.height_px for x in d]), np.array([x.width_px for x in d]))
+    if problems:
+        b.meta["bag_problems"] = problems
     if policy and "reported_policy" not in b.meta:
         b.meta["reported_policy"] = policy
     return b.finish()
@@ -132,15 +119,10 @@ def read_diagnostics(path: str | Path) -> dict[str, dict[str, str]]:
     Every node of the graph reports its counters (``count.*``, ``rejected.*`` and its own values)
     there, so a recorded run can be checked afterwards for late inputs, timeouts or drops.
     """
-    from rosbags.highlevel import AnyReader
-
-    store = ptz_typestore()
     out: dict[str, dict[str, str]] = {}
-    with AnyReader([Path(path)], default_typestore=store) as reader:
-        conns = [c for c in reader.connections if c.msgtype == "diagnostic_msgs/msg/DiagnosticArray"]
-        for conn, _ts, raw in reader.messages(connections=conns):
-            for status in store.deserialize_cdr(raw, conn.msgtype).status:
-                vals = out.setdefault(status.name, {})
-                for kv in status.values:
-                    vals[kv.key] = kv.value
+    for _, msg in _deserialized(path, {"diagnostic_msgs/msg/DiagnosticArray"}):
+        for status in msg.status:
+            vals = out.setdefault(status.name, {})
+            for kv in status.values:
+                vals[kv.key] = kv.value
     return out

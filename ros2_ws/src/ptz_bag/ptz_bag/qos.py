@@ -13,6 +13,8 @@ from typing import Any
 
 import yaml
 
+from .errors import QosError
+
 # rmw enum numbering (rmw/types.h), used by metadata versions <= 8.
 HISTORY_NAMES = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
 RELIABILITY_NAMES = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
@@ -33,10 +35,6 @@ LIVELINESS_NAMES = {
 }
 _INFINITE_S = {2147483647, 9223372036}
 DEFAULT_DEPTH = 10
-
-
-class QosError(ValueError):
-    """An offered_qos_profiles value that cannot be parsed."""
 
 
 @dataclass(frozen=True)

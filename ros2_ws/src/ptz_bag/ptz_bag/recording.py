@@ -1,4 +1,4 @@
-"""ROS-free part of the recorder: topic choice, message definitions, split bags written with rosbags.
+"""ROS-free part of the recorder: topic choice and split bags written with rosbags.
 
 A recording is one rosbag2 folder (metadata version 9, MCAP storage) written with rosbags' Writer.
 Splitting by size or duration: each split is written by its own Writer into a hidden sub-folder,
@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import re
 import shutil
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,8 +17,6 @@ from typing import Any
 import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
-from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-from rosbags.typesys.base import Nodetype
 
 from .qos import QosSpec
 
@@ -54,55 +51,6 @@ class TopicFilter:
             hidden = topic in HIDDEN_DEFAULT or any(part.startswith("_") for part in topic.split("/"))
             return self.include_hidden or not hidden
         return False
-
-
-class TypeCatalog:
-    """Message definitions (ros2msg text) and RIHS01 hashes for any installed message type.
-
-    Starts from rosbags' Jazzy typestore; a type it lacks (ptz_msgs, test_msgs, ...) is parsed from
-    the package's installed `share/<pkg>/msg/<Type>.msg`, with its dependencies, on first use.
-    """
-
-    def __init__(self, share_dir_of: Any | None = None) -> None:
-        self.store = get_typestore(Stores.ROS2_JAZZY)
-        self._share_dir_of = share_dir_of
-
-    def _share(self, pkg: str) -> Path:
-        if self._share_dir_of is not None:
-            return Path(self._share_dir_of(pkg))
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory(pkg))
-
-    def _ensure(self, msgtype: str, depth: int = 0) -> None:
-        if msgtype in self.store.fielddefs:
-            return
-        if depth > 32:
-            raise ValueError(f"type nesting too deep at {msgtype}")
-        pkg, kind, name = msgtype.split("/")
-        path = self._share(pkg) / kind / f"{name}.msg"
-        if not path.exists():
-            raise FileNotFoundError(f"no definition {path} for {msgtype}")
-        types = get_types_from_msg(path.read_text(), msgtype)
-        for _, fields in types.values():
-            for _, (node, detail) in fields:
-                for dep in _names(node, detail):
-                    self._ensure(dep, depth + 1)
-        self.store.register(types)
-
-    def definition(self, msgtype: str) -> tuple[str, str]:
-        """(ros2msg definition text incl. dependencies, RIHS01 hash) of `msgtype`."""
-        self._ensure(msgtype)
-        msgdef, _ = self.store.generate_msgdef(msgtype, ros_version=2)
-        return msgdef, self.store.hash_rihs01(msgtype)
-
-
-def _names(node: Any, detail: Any) -> Iterable[str]:
-    if node == Nodetype.NAME:
-        yield detail
-    elif node in (Nodetype.ARRAY, Nodetype.SEQUENCE):
-        (sub_node, sub_detail), _ = detail
-        yield from _names(sub_node, sub_detail)
 
 
 def to_rosbags_qos(spec: QosSpec) -> Qos:

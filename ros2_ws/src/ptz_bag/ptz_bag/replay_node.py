@@ -1,8 +1,10 @@
 """Replay node: plays a rosbag2 bag (MCAP or sqlite3, metadata v4-9, or a single .mcap/.db3).
 
-Thin adapter over ptz_sim.bag: messages are published as the bag's raw CDR bytes
+Thin adapter over ptz_bag: messages are published as the bag's raw CDR bytes
 (`publisher.publish(bytes)`, no deserialisation) with the recorded timing divided by `rate`, from a
-dedicated playback thread (so timing does not depend on executor load). QoS per topic comes from the
+dedicated playback thread (so timing does not depend on executor load). Payloads are read from the
+bag's storage files as they are played (the next one is read ahead while waiting for its time), so
+the node's memory does not grow with the bag. QoS per topic comes from the
 recorded offered profiles (latched topics stay transient_local) with overrides. Services (node
 private): ~/pause, ~/resume, ~/play_next (std_srvs/Trigger), ~/seek (ptz_msgs/Seek),
 ~/set_rate (ptz_msgs/SetRate). With publish_clock, /clock (rosgraph_msgs/Clock) carries the bag time
@@ -12,7 +14,6 @@ what is readable, then the node reports the problems and exits non-zero.
 
 from __future__ import annotations
 
-import importlib
 import threading
 import time
 from collections import deque
@@ -22,63 +23,22 @@ from typing import Any
 import rclpy
 import yaml
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from ptz_bag.errors import BagError, QosError
+from ptz_bag.player import PlaybackOptions, Player, parse_remaps, plan_indices, select_topics, window_ns
+from ptz_bag.qos import QosSpec, playback_qos
+from ptz_bag.reader import open_bag
+from ptz_bag.ros_interop import load_msg_type, qos_profile
 from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_msgs.srv import Seek, SetRate
-from ptz_sim.bag import (
-    BagError,
-    PlaybackOptions,
-    Player,
-    QosError,
-    QosSpec,
-    open_bag,
-    parse_remaps,
-    plan_indices,
-    playback_qos,
-    select_topics,
-    window_ns,
-)
 
 NS = 1_000_000_000
 PUBLISH_ATTEMPTS = 100  # tries of one message when the middleware refuses it (full reliable history)
-
-
-def load_msg_type(type_name: str) -> Any:
-    """'pkg/msg/Type' (or 'pkg/srv/Type_Event', 'pkg/Type') -> the installed Python message class."""
-    parts = type_name.split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3 or not all(parts):
-        raise ImportError(f"malformed type name {type_name!r}")
-    pkg, kind, name = parts
-    module = importlib.import_module(f"{pkg}.{kind}")
-    if hasattr(module, name):
-        return getattr(module, name)
-    base, _, suffix = name.rpartition("_")
-    if base and hasattr(module, base) and hasattr(getattr(module, base), suffix):
-        return getattr(getattr(module, base), suffix)  # e.g. test_msgs.srv.BasicTypes.Event
-    raise ImportError(f"{pkg}.{kind} has no {name}")
-
-
-def qos_profile(spec: QosSpec) -> QoSProfile:
-    """QosSpec (names) -> rclpy QoSProfile."""
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if spec.history == "keep_all" else HistoryPolicy.KEEP_LAST,
-        depth=max(1, spec.depth),
-        reliability=(
-            ReliabilityPolicy.BEST_EFFORT if spec.reliability == "best_effort" else ReliabilityPolicy.RELIABLE
-        ),
-        durability=(
-            DurabilityPolicy.TRANSIENT_LOCAL
-            if spec.durability == "transient_local"
-            else DurabilityPolicy.VOLATILE
-        ),
-    )
 
 
 class ReplayNode(Node):
@@ -143,16 +103,8 @@ class ReplayNode(Node):
             raise BagError("parameter bag_path is empty: give the bag folder or .mcap/.db3 file")
 
         self.bag = open_bag(Path(bag_path).expanduser())
+        self._report_bag(bag_path)
         log = self.get_logger()
-        for w in self.bag.warnings:
-            log.warning(f"bag: {w}")
-        for prob in self.bag.problems:
-            log.error(f"bag problem: {prob}")
-        if self.bag.problems:
-            log.error(
-                f"bag {bag_path} has {len(self.bag.problems)} problem(s): playing what is "
-                "readable, then exiting non-zero"
-            )
         overrides = self._load_overrides(qos_path, qos_yaml)
 
         topic_ids, notes = select_topics(self.bag, self.opts)
@@ -165,31 +117,7 @@ class ReplayNode(Node):
             if info.unplayable is not None and info.index not in topic_ids:
                 self.skipped[info.name] = info.unplayable
         for ti in topic_ids:
-            info = self.bag.topics[ti]
-            try:
-                msg_type = load_msg_type(info.type)
-            except (ImportError, AttributeError, ValueError) as exc:
-                self.skipped[info.name] = f"type {info.type} cannot be loaded ({exc})"
-                log.warning(f"skipping topic {info.name}: type {info.type} cannot be loaded ({exc})")
-                h.count("skipped_topics")
-                continue
-            out_name = self.opts.remap.get(info.name, info.name)
-            try:
-                spec, note = playback_qos(
-                    info.offered_qos, overrides.get(info.name) or overrides.get(out_name)
-                )
-            except QosError as exc:
-                h.reject("bad_qos_override", f"{info.name}: {exc}")
-                spec, note = playback_qos(info.offered_qos)
-            if note:
-                log.warning(f"topic {info.name}: {note}")
-            try:
-                self.publishers_by_topic[ti] = self.create_publisher(msg_type, out_name, qos_profile(spec))
-            except Exception as exc:  # noqa: BLE001 - e.g. an invalid topic name after remap
-                self.skipped[info.name] = f"cannot publish on {out_name!r} ({exc})"
-                log.error(f"skipping topic {info.name}: cannot publish on {out_name!r} ({exc})")
-                continue
-            self.qos_used[info.name] = spec
+            self._add_publisher(ti, overrides)
         self.plan = plan_indices(self.bag, list(self.publishers_by_topic), self.opts)
         begin_ns, end_ns = window_ns(self.bag, self.opts)
         self.window = (begin_ns, end_ns)
@@ -238,10 +166,50 @@ class ReplayNode(Node):
         )
         self._delay_s = delay_s
         self._waiting = delay_s > 0  # in the initial delay: /clock stays at the bag's start
+        self._ahead: tuple[int, bytes] | None = None  # (bag index, payload) read ahead of its time
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self._thread.start()
 
     # --- configuration ----------------------------------------------------------------------
+    def _report_bag(self, bag_path: str) -> None:
+        log = self.get_logger()
+        for w in self.bag.warnings:
+            log.warning(f"bag: {w}")
+        for prob in self.bag.problems:
+            log.error(f"bag problem: {prob}")
+        if self.bag.problems:
+            log.error(
+                f"bag {bag_path} has {len(self.bag.problems)} problem(s): playing what is "
+                "readable, then exiting non-zero"
+            )
+
+    def _add_publisher(self, ti: int, overrides: dict[str, dict[str, Any]]) -> None:
+        """The publisher of bag topic ti (remapped, recorded QoS with overrides), or why it is skipped."""
+        info = self.bag.topics[ti]
+        log = self.get_logger()
+        try:
+            msg_type = load_msg_type(info.type)
+        except (ImportError, AttributeError, ValueError) as exc:
+            self.skipped[info.name] = f"type {info.type} cannot be loaded ({exc})"
+            log.warning(f"skipping topic {info.name}: type {info.type} cannot be loaded ({exc})")
+            self.health.count("skipped_topics")
+            return
+        out_name = self.opts.remap.get(info.name, info.name)
+        try:
+            spec, note = playback_qos(info.offered_qos, overrides.get(info.name) or overrides.get(out_name))
+        except QosError as exc:
+            self.health.reject("bad_qos_override", f"{info.name}: {exc}")
+            spec, note = playback_qos(info.offered_qos)
+        if note:
+            log.warning(f"topic {info.name}: {note}")
+        try:
+            self.publishers_by_topic[ti] = self.create_publisher(msg_type, out_name, qos_profile(spec))
+        except Exception as exc:  # noqa: BLE001 - e.g. an invalid topic name after remap
+            self.skipped[info.name] = f"cannot publish on {out_name!r} ({exc})"
+            log.error(f"skipping topic {info.name}: cannot publish on {out_name!r} ({exc})")
+            return
+        self.qos_used[info.name] = spec
+
     def _load_overrides(self, path: str, text: str) -> dict[str, dict[str, Any]]:
         out: dict[str, dict[str, Any]] = {}
         for src, content in (
@@ -269,6 +237,7 @@ class ReplayNode(Node):
                 if not self._stop:
                     self.player.seek(self.player.begin_ns)  # re-anchor after the delay
                 self._waiting = False
+        self._read_ahead()
         while True:
             with self._cond:
                 if self._stop:
@@ -284,17 +253,41 @@ class ReplayNode(Node):
                     continue
                 pos = self.player.pop()
             self._publish(pos)
+            self._read_ahead()
         self._finish()
+
+    def _read(self, idx: int) -> bytes | None:
+        """Payload of bag message idx (the one read ahead, if it is that one); None if unreadable."""
+        ahead = self._ahead
+        if ahead is not None and ahead[0] == idx:
+            return ahead[1]
+        try:
+            return self.bag.payload(idx)
+        except BagError as exc:  # the storage file changed or vanished since it was opened
+            self.bag.problems.append(str(exc))
+            self.health.reject("read_failed", str(exc))
+            return None
+
+    def _read_ahead(self) -> None:
+        """Read the next planned payload now, so it goes out on time whatever the storage costs."""
+        with self._cond:
+            cursor = self.player.cursor
+        if cursor < len(self.plan):
+            idx = int(self.plan[cursor])
+            data = self._read(idx)
+            self._ahead = (idx, data) if data is not None else None
 
     def _publish(self, pos: int) -> None:
         idx = int(self.plan[pos])
-        t_ns = int(self.bag.t_ns[idx])
+        data = self._read(idx)
+        if data is None:
+            return
         if self._clock_pub is not None:
-            self._send_clock(t_ns)
+            self._send_clock(int(self.bag.t_ns[idx]))
         pub = self.publishers_by_topic[int(self.bag.topic_index[idx])]
         for attempt in range(PUBLISH_ATTEMPTS):
             try:
-                pub.publish(self.bag.data[idx])
+                pub.publish(data)
                 break
             except Exception as exc:  # noqa: BLE001 - a failed publish is retried, then counted
                 # A reliable KEEP_ALL writer whose history is full refuses the sample after its
@@ -409,6 +402,8 @@ class ReplayNode(Node):
             self._cond.notify_all()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
+        if not self._thread.is_alive():
+            self.bag.close()
         super().destroy_node()
 
 

@@ -9,12 +9,13 @@ message is due at once). Paused: bag time is frozen; `play_next` hands out exact
 from __future__ import annotations
 
 import re
+import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .bag import Bag
+from .reader import Bag
 
 NS = 1_000_000_000
 
@@ -110,8 +111,6 @@ class Player:
         begin_ns: int | None = None,
         now_ns: Callable[[], int] | None = None,
     ) -> None:
-        import time
-
         self.t_ns = np.asarray(t_ns, dtype=np.int64)
         self._now = now_ns or time.monotonic_ns
         self.rate = float(rate)

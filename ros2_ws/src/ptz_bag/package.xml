@@ -1,0 +1,33 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>ptz_bag</name>
+  <version>0.1.0</version>
+  <description>rosbag2 bags without ROS: a streaming reader (sqlite3 and MCAP storage plugins, bounded memory), the split MCAP writer, the ptz_msgs typestore, QoS and playback timing; the record and replay nodes are thin adapters over it.</description>
+  <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <!-- library (ROS-free); the Python packages are installed from requirements.txt -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-zstandard</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
+  <exec_depend>python3-mcap</exec_depend>
+  <exec_depend>python3-rosbags</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- the record and replay nodes -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ptz_common</exec_depend>
+  <exec_depend>ptz_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>std_msgs</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
