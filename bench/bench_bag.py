@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
-"""Benchmark of the rosbag replay and recorder nodes (issue 6, item 6). Run by hand; prints figures.
+"""Benchmark of the rosbag replay and recorder nodes. Run by hand; prints figures.
 
   source scripts/env.sh && python bench/bench_bag.py [--messages 20000] [--out /tmp/bench_bag]
+  source scripts/env.sh && python bench/bench_bag.py --big-replay [--big-gb 1.0] [--big-path DIR]
 
-1. Read speed on one bag: rosbags' Reader (raw bytes, no deserialisation) vs ptz_sim.bag.open_bag.
+1. Read speed on one bag: rosbags' Reader (raw bytes, no deserialisation) vs ptz_bag (open_bag and
+   streaming every payload).
 2. Replay throughput at rate 0 (as fast as possible): messages/s published by the replay node, and
    how many a raw subscriber in another process received.
 3. Timing jitter at rate 1: lateness of each publish against the bag schedule, p50/p99 (node side),
    and of each reception at a subscriber in another process.
 4. Recorder: the highest publish rate (from another process) recorded without loss.
+
+--big-replay instead writes a bag of about --big-gb GB (a 4-camera run: bgr8 images, detections,
+PTZ states, camera infos, tracks, ground truth, plans; ptz_bag's writer) in a temporary folder (or
+--big-path, kept), replays it with the replay node process at rate 0 while sampling that process's
+memory, and prints its peak RSS, the messages/s it published and the bag's size.
 """
 
 from __future__ import annotations
@@ -27,10 +34,21 @@ import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import Reader
+from sensor_msgs.msg import CameraInfo, Image
 
-from ptz_sim.bag import open_bag
-from ptz_sim.bag.recording import SplitBagWriter, TypeCatalog
+from ptz_bag import QosSpec, SplitBagWriter, TypeCatalog, open_bag, to_rosbags_qos
+from ptz_msgs.msg import (
+    Detection,
+    DetectionArray,
+    GroundTruthArray,
+    NetworkPlan,
+    PtzState,
+    TargetState,
+    Track,
+    TrackArray,
+)
 
 DOMAIN = os.environ.get("ROS_DOMAIN_ID", "87")
 
@@ -108,7 +126,7 @@ def run_replay(bag: Path, rate: float, expect: int, timeout_s: float) -> tuple[o
     sub = subprocess.Popen([sys.executable, "-c", SUBSCRIBER, str(expect), str(timeout_s)],
                            stdout=subprocess.PIPE, text=True, env=env)
     assert sub.stdout.readline().strip() == "ready"
-    from ptz_sim.replay_node import ReplayNode
+    from ptz_bag.replay_node import ReplayNode  # after the subscriber process started
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=int(DOMAIN))
@@ -141,7 +159,7 @@ def run_replay(bag: Path, rate: float, expect: int, timeout_s: float) -> tuple[o
 
 
 def bench_recorder(out: Path, rates: list[float], n: int) -> list[tuple[float, int, int, int, float]]:
-    from ptz_sim.record_node import RecordNode
+    from ptz_bag.record_node import RecordNode  # only for this part of the benchmark
 
     rows = []
     env = dict(os.environ, ROS_DOMAIN_ID=DOMAIN, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
@@ -171,11 +189,176 @@ def bench_recorder(out: Path, rates: list[float], n: int) -> list[tuple[float, i
     return rows
 
 
+# --- large bag: memory of the replay node ---------------------------------------------------------
+IMAGE_W, IMAGE_H, CAMERAS = 640, 480, 4
+TICK_HZ, IMAGE_EVERY, PLAN_EVERY = 30, 3, 30  # detections/states at 30 Hz, images 10 Hz, plans 1 Hz
+BIG_DELAY_S = 3.0  # the replay waits this long (wall) before playing: its subscriber matches first
+
+
+def _big_topics() -> dict[str, tuple[str, int]]:
+    """topic -> (type, recorded keep_last depth) of a 4-camera run."""
+    topics = {"/tracks": ("ptz_msgs/msg/TrackArray", 10),
+              "/ground_truth": ("ptz_msgs/msg/GroundTruthArray", 10),
+              "/plan": ("ptz_msgs/msg/NetworkPlan", 10)}
+    for c in range(1, CAMERAS + 1):
+        topics[f"/cam{c}/image"] = ("sensor_msgs/msg/Image", 2)
+        topics[f"/cam{c}/detections"] = ("ptz_msgs/msg/DetectionArray", 10)
+        topics[f"/cam{c}/ptz/state"] = ("ptz_msgs/msg/PtzState", 10)
+        topics[f"/cam{c}/camera_info"] = ("sensor_msgs/msg/CameraInfo", 10)
+    return topics
+
+
+def _big_messages(tick: int, t_ns: int) -> list[tuple[str, object]]:
+    """The messages of one 1/30 s tick (ROS message objects, stamped t_ns)."""
+    out: list[tuple[str, object]] = []
+    stamp = (t_ns // 1_000_000_000, t_ns % 1_000_000_000)
+    for c in range(1, CAMERAS + 1):
+        if tick % IMAGE_EVERY == 0:
+            img = Image(height=IMAGE_H, width=IMAGE_W, encoding="bgr8", step=IMAGE_W * 3,
+                        data=_IMAGE_BYTES[c % 2])
+            out.append((f"/cam{c}/image", img))
+            out.append((f"/cam{c}/camera_info", CameraInfo(height=IMAGE_H, width=IMAGE_W)))
+        dets = [Detection(u_px=10.0 * k, v_px=5.0 * k, height_px=80.0, width_px=20.0, ground_truth_id=f"t{k}")
+                for k in range(6)]
+        out.append((f"/cam{c}/detections",
+                    DetectionArray(camera_id=f"cam{c}", frame_index=tick, detections=dets)))
+        out.append((f"/cam{c}/ptz/state", PtzState(camera_id=f"cam{c}", mode=PtzState.MODE_DWELLING)))
+    if tick % IMAGE_EVERY == 0:
+        tracks = [Track(id=f"track-{k}", covariance=[0.1] * 36, existence_probability=0.9) for k in range(8)]
+        out.append(("/tracks", TrackArray(tracks=tracks)))
+        gt = [TargetState(id=f"t{k}", height_m=1.8, visible_from=["cam1", "cam2"]) for k in range(8)]
+        out.append(("/ground_truth", GroundTruthArray(targets=gt)))
+    if tick % PLAN_EVERY == 0:
+        out.append(("/plan", NetworkPlan(policy="ilie_welch_selective", metric=2.5)))
+    for _, msg in out:
+        if hasattr(msg, "header"):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    return out
+
+
+_IMAGE_BYTES = [bytes(np.random.default_rng(k).integers(0, 256, IMAGE_W * IMAGE_H * 3, dtype=np.uint8))
+                for k in range(2)]
+
+
+def make_big_bag(path: Path, target_bytes: int) -> tuple[int, int]:
+    """Write about target_bytes of a 4-camera run with ptz_bag's writer; (messages, bytes on disk)."""
+    catalog = TypeCatalog()
+    w = SplitBagWriter(path, custom_data={"scenario": "bench_big"})
+    for topic, (msgtype, depth) in _big_topics().items():
+        msgdef, rihs = catalog.definition(msgtype)
+        w.add_topic(topic, msgtype, msgdef, rihs, [to_rosbags_qos(QosSpec(depth=depth))])
+    t0, tick, written = 1_700_000_000_000_000_000, 0, 0
+    while written < target_bytes:
+        t_ns = t0 + tick * 1_000_000_000 // TICK_HZ
+        for k, (topic, msg) in enumerate(_big_messages(tick, t_ns)):
+            data = serialize_message(msg)
+            w.write(topic, t_ns + k * 1000, data)  # a receive time per message, as a recorder logs
+            written += len(data)
+        tick += 1
+    w.close()
+    return w.total, sum(f.stat().st_size for f in path.iterdir())
+
+
+BIG_SUBSCRIBER = textwrap.dedent("""
+    import importlib, sys, time, rclpy
+    from rclpy.qos import QoSProfile
+    rclpy.init()
+    node = rclpy.create_node("bench_big_sub")
+    got = []
+    for item in sys.argv[2:]:
+        topic, _, typ = item.partition("=")
+        pkg, kind, name = typ.split("/")
+        cls = getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+        node.create_subscription(cls, topic, lambda m: got.append(time.time()), QoSProfile(depth=10),
+                                 raw=True)
+    deadline = time.time() + float(sys.argv[1])
+    print("ready", flush=True)
+    while time.time() < deadline and (not got or time.time() - got[-1] < 3.0):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(len(got), got[0] if got else 0.0, got[-1] if got else 0.0, flush=True)
+""")
+
+
+def _status_kb(pid: int) -> dict[str, int]:
+    """VmRSS / VmHWM (peak RSS) of a live process [kB], from /proc (Linux)."""
+    out = {}
+    with open(f"/proc/{pid}/status") as fh:
+        for line in fh:
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "VmHWM"):
+                out[key] = int(value.split()[0])
+    return out
+
+
+def _log_time_s(lines: list[str], needle: str) -> float:
+    """Wall time [s] of the first ROS log line containing `needle` ('[INFO] [<epoch s>] [node]: ...')."""
+    line = next(x for x in lines if needle in x)
+    return float(line.split("[")[2].split("]")[0])
+
+
+def big_replay(size_gb: float, path: Path | None, domain: str) -> None:
+    """Peak RSS of the replay node process playing a ~size_gb GB bag at rate 0; msgs/s; bag size."""
+    tmp = None if path is not None else tempfile.TemporaryDirectory(prefix="bench_bag_big_")
+    bag = path if path is not None else Path(tmp.name) / "big"
+    try:
+        if not (bag / "metadata.yaml").exists():
+            t = time.perf_counter()
+            n, nbytes = make_big_bag(bag, round(size_gb * 1e9))
+            print(f"wrote {bag}: {n:,} messages, {nbytes / 1e9:.3f} GB in {time.perf_counter() - t:.0f} s")
+        nbytes = sum(f.stat().st_size for f in bag.iterdir())
+        env = dict(os.environ, ROS_DOMAIN_ID=domain, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        # a raw subscriber on every topic in another process, as the re-run nodes of a replay are
+        topics = [f"{t}={typ}" for t, (typ, _) in _big_topics().items()]
+        sub = subprocess.Popen([sys.executable, "-c", BIG_SUBSCRIBER, "600", *topics], env=env,
+                               stdout=subprocess.PIPE, text=True)
+        assert sub.stdout.readline().strip() == "ready"
+        cmd = [sys.executable, "-m", "ptz_bag.replay_node", "--ros-args", "-p", f"bag_path:={bag}",
+               "-p", "rate:=0.0", "-p", "progress_period_s:=0.0", "-p", "publish_clock:=false",
+               "-p", f"delay_s:={BIG_DELAY_S}"]
+        with tempfile.TemporaryFile("w+") as log:
+            proc = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+            peak_kb, samples = 0, []
+            while proc.poll() is None:
+                try:
+                    st = _status_kb(proc.pid)
+                except (FileNotFoundError, ProcessLookupError):
+                    break
+                peak_kb = max(peak_kb, st.get("VmHWM", 0))
+                samples.append(st.get("VmRSS", 0))
+                time.sleep(0.02)
+            proc.wait()
+            log.seek(0)
+            lines = log.read().splitlines()
+        received, first_s, last_s = sub.communicate(timeout=700)[0].split()
+        done = next(x for x in lines if "playback finished" in x)
+        published = int(done.split("playback finished: ")[1].split()[0])
+        span_s = _log_time_s(lines, "playback finished") - _log_time_s(lines, "playing ") - BIG_DELAY_S
+        print(f"replay node (rate 0, exit code {proc.returncode}): bag {nbytes / 1e9:.3f} GB, "
+              f"{published:,} messages in {span_s:.1f} s = {published / span_s:,.0f} msgs/s "
+              f"({nbytes / 1e6 / span_s:,.0f} MB/s); subscriber (other process) received "
+              f"{int(received):,} in {float(last_s) - float(first_s):.1f} s")
+        print(f"replay node RSS: peak {peak_kb / 1024:.0f} MB (VmHWM), sampled max "
+              f"{max(samples) / 1024:.0f} MB, median {np.median(samples) / 1024:.0f} MB "
+              f"over {len(samples)} samples "
+              f"({'under' if peak_kb < 300 * 1024 else 'OVER'} the 300 MB bar)")
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--messages", type=int, default=20000)
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--big-replay", action="store_true",
+                    help="only the large-bag replay: peak RSS of the replay node, messages/s, bag size")
+    ap.add_argument("--big-gb", type=float, default=1.0, help="size of the large bag [GB]")
+    ap.add_argument("--big-path", type=Path, default=None,
+                    help="write (or reuse) the large bag here and keep it (default: a temporary folder)")
     args = ap.parse_args()
+    if args.big_replay:
+        big_replay(args.big_gb, args.big_path, DOMAIN)
+        return
     root = args.out or Path(tempfile.mkdtemp(prefix="bench_bag_"))
     root.mkdir(parents=True, exist_ok=True)
     n = args.messages
@@ -188,10 +371,11 @@ def main() -> None:
     dt_rosbags = time.perf_counter() - t
     t = time.perf_counter()
     b = open_bag(bag)
+    streamed = sum(1 for _ in b.messages())
     dt_ours = time.perf_counter() - t
-    assert count == b.message_count == n
+    assert count == b.message_count == streamed == n
     print(f"read: rosbags Reader {n / dt_rosbags:12,.0f} msgs/s | "
-          f"ptz_sim.bag.open_bag {n / dt_ours:12,.0f} msgs/s")
+          f"ptz_bag open_bag + messages() {n / dt_ours:12,.0f} msgs/s")
 
     rclpy.init()  # default context, for the type support
     (log, _, _, _), recv = run_replay(bag, 0.0, n, timeout_s=60)

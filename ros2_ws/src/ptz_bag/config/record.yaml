@@ -1,4 +1,4 @@
-# Parameters of ptz_sim record_node (rosbag2 recorder, Jazzy MCAP, metadata version 9).
+# Parameters of ptz_bag record_node (rosbag2 recorder, Jazzy MCAP, metadata version 9).
 # Pass with --ros-args --params-file record.yaml; output is usually given: -p output:=runs/bags/run1
 record:
   ros__parameters:

@@ -1,4 +1,4 @@
-# Parameters of ptz_sim replay_node (rosbag2 replay). Pass with --ros-args --params-file replay.yaml.
+# Parameters of ptz_bag replay_node (rosbag2 replay). Pass with --ros-args --params-file replay.yaml.
 # bag_path is usually given on the command line: -p bag_path:=/path/to/bag
 replay:
   ros__parameters:

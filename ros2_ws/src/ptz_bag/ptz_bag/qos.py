@@ -9,6 +9,7 @@ integer enums (metadata versions 4-8, rmw enum numbering) or as a YAML *list* wi
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -190,3 +191,26 @@ def playback_qos(offered: list[QosSpec], override: dict[str, Any] | None = None)
                 )
         spec = replace(spec, **clean)
     return spec, note
+
+
+def parse_qos_overrides(path: str, text: str) -> tuple[dict[str, dict[str, Any]], list[str]]:
+    """QoS overrides {topic: {policy: value}} from a YAML file and/or inline YAML (inline wins), and
+    the errors met (a missing file, malformed YAML) as messages naming the parameter."""
+    out: dict[str, dict[str, Any]] = {}
+    errors: list[str] = []
+    for src, content in (
+        ("qos_overrides_path", Path(path).read_text() if path and Path(path).exists() else None),
+        ("qos_overrides_yaml", text or None),
+    ):
+        if src == "qos_overrides_path" and path and content is None:
+            errors.append(f"qos_overrides_path {path} does not exist")
+        if not content:
+            continue
+        try:
+            doc = yaml.safe_load(content) or {}
+            if not isinstance(doc, dict) or not all(isinstance(v, dict) for v in doc.values()):
+                raise ValueError("expected {topic: {policy: value}}")
+            out.update({str(k): v for k, v in doc.items()})
+        except (yaml.YAMLError, ValueError) as exc:
+            errors.append(f"{src}: {exc}")
+    return out, errors

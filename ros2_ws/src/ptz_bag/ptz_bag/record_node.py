@@ -23,14 +23,60 @@ from typing import Any
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ptz_bag.qos import QosSpec
 from ptz_bag.recording import SplitBagWriter, TopicFilter, to_rosbags_qos
-from ptz_bag.ros_interop import load_msg_type, spec_from_profile, subscription_qos
+from ptz_bag.replay_node import load_msg_type
 from ptz_bag.typestore import TypeCatalog
 from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+
+_INFINITE_NS = 2**62
+
+
+def _ns(duration: Any) -> int | None:
+    ns = int(getattr(duration, "nanoseconds", 0))
+    return None if ns <= 0 or ns >= _INFINITE_NS else ns
+
+
+def spec_from_profile(q: QoSProfile) -> QosSpec:
+    """An rclpy QoSProfile (as a publisher offers it) -> QosSpec."""
+
+    def name(policy: Any, default: str) -> str:
+        n = getattr(policy, "name", "") or default
+        return n.lower()
+
+    return QosSpec(
+        history=name(q.history, "keep_last"),
+        depth=int(q.depth),
+        reliability=name(q.reliability, "reliable"),
+        durability=name(q.durability, "volatile"),
+        deadline_ns=_ns(q.deadline),
+        lifespan_ns=_ns(q.lifespan),
+        liveliness=name(q.liveliness, "system_default"),
+        liveliness_lease_ns=_ns(q.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions),
+    )
+
+
+def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
+    """A request every offer satisfies: reliable/transient_local only when all publishers offer it.
+
+    depth 0 = KEEP_ALL: with reliable publishers the middleware then holds samples back (flow
+    control) instead of overwriting the oldest when the recorder falls behind.
+    """
+    reliable = bool(offers) and all(o.reliability == "reliable" for o in offers)
+    latched = bool(offers) and all(o.durability == "transient_local" for o in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if depth == 0 else HistoryPolicy.KEEP_LAST,
+        depth=max(depth, 1),
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
+
 
 EARLY_KEEP_S = 10.0  # messages received this long (wall) before the first /clock are kept (written at it)
 

@@ -14,6 +14,7 @@ what is readable, then the node reports the problems and exits non-zero.
 
 from __future__ import annotations
 
+import importlib
 import threading
 import time
 from collections import deque
@@ -21,17 +22,15 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-import yaml
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ptz_bag.errors import BagError, QosError
 from ptz_bag.player import PlaybackOptions, Player, parse_remaps, plan_indices, select_topics, window_ns
-from ptz_bag.qos import QosSpec, playback_qos
+from ptz_bag.qos import QosSpec, parse_qos_overrides, playback_qos
 from ptz_bag.reader import open_bag
-from ptz_bag.ros_interop import load_msg_type, qos_profile
 from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
@@ -39,6 +38,39 @@ from ptz_msgs.srv import Seek, SetRate
 
 NS = 1_000_000_000
 PUBLISH_ATTEMPTS = 100  # tries of one message when the middleware refuses it (full reliable history)
+
+
+def load_msg_type(type_name: str) -> Any:
+    """'pkg/msg/Type' (or 'pkg/srv/Type_Event', 'pkg/Type') -> the installed Python message class."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ImportError(f"malformed type name {type_name!r}")
+    pkg, kind, name = parts
+    module = importlib.import_module(f"{pkg}.{kind}")
+    if hasattr(module, name):
+        return getattr(module, name)
+    base, _, suffix = name.rpartition("_")
+    if base and hasattr(module, base) and hasattr(getattr(module, base), suffix):
+        return getattr(getattr(module, base), suffix)  # e.g. test_msgs.srv.BasicTypes.Event
+    raise ImportError(f"{pkg}.{kind} has no {name}")
+
+
+def qos_profile(spec: QosSpec) -> QoSProfile:
+    """QosSpec (names) -> rclpy QoSProfile."""
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL if spec.history == "keep_all" else HistoryPolicy.KEEP_LAST,
+        depth=max(1, spec.depth),
+        reliability=(
+            ReliabilityPolicy.BEST_EFFORT if spec.reliability == "best_effort" else ReliabilityPolicy.RELIABLE
+        ),
+        durability=(
+            DurabilityPolicy.TRANSIENT_LOCAL
+            if spec.durability == "transient_local"
+            else DurabilityPolicy.VOLATILE
+        ),
+    )
 
 
 class ReplayNode(Node):
@@ -105,7 +137,9 @@ class ReplayNode(Node):
         self.bag = open_bag(Path(bag_path).expanduser())
         self._report_bag(bag_path)
         log = self.get_logger()
-        overrides = self._load_overrides(qos_path, qos_yaml)
+        overrides, errors = parse_qos_overrides(qos_path, qos_yaml)
+        for err in errors:
+            h.reject("bad_parameter", err)
 
         topic_ids, notes = select_topics(self.bag, self.opts)
         for n in notes:
@@ -209,25 +243,6 @@ class ReplayNode(Node):
             log.error(f"skipping topic {info.name}: cannot publish on {out_name!r} ({exc})")
             return
         self.qos_used[info.name] = spec
-
-    def _load_overrides(self, path: str, text: str) -> dict[str, dict[str, Any]]:
-        out: dict[str, dict[str, Any]] = {}
-        for src, content in (
-            ("qos_overrides_path", Path(path).read_text() if path and Path(path).exists() else None),
-            ("qos_overrides_yaml", text or None),
-        ):
-            if src == "qos_overrides_path" and path and content is None:
-                self.health.reject("bad_parameter", f"qos_overrides_path {path} does not exist")
-            if not content:
-                continue
-            try:
-                doc = yaml.safe_load(content) or {}
-                if not isinstance(doc, dict) or not all(isinstance(v, dict) for v in doc.values()):
-                    raise ValueError("expected {topic: {policy: value}}")
-                out.update({str(k): v for k, v in doc.items()})
-            except (yaml.YAMLError, ValueError) as exc:
-                self.health.reject("bad_parameter", f"{src}: {exc}")
-        return out
 
     # --- playback thread --------------------------------------------------------------------
     def _run(self) -> None:

@@ -16,7 +16,7 @@ from __future__ import annotations
 from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -51,6 +51,7 @@ class FileIndex:
         return len(self.t_ns)
 
 
+@runtime_checkable
 class StoragePlugin(Protocol):
     """A reader of one storage file (rosbags' ReaderProtocol, split into index and fetch)."""
 
