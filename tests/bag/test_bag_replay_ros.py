@@ -1,4 +1,4 @@
-"""Topic-level tests of the replay node on the stock rosbag2 bags (acceptance item 3 of issue 6).
+"""Topic-level tests of the replay node on the stock rosbag2 bags.
 
 Bytes are checked against the storage files read with sqlite3 / the mcap library (bagdata), timing
 against the bag's log times, both for every stock bag (both storages, metadata versions 4-8).
@@ -127,7 +127,7 @@ def test_replay_stock_bag_bytes_and_timing(ros, bag: Path):
         assert late_ms.min() >= -0.05, f"a message went out {-late_ms.min():.3f} ms early"
         assert np.all(np.diff(wall) >= 0)
         wall_span_s = (bag_t[-1] - bag_t[0]) / rate / 1e9
-        if len(pos) / max(wall_span_s, 1e-9) < 500:  # a schedule rclpy can keep (~0.2 ms/msg)
+        if len(pos) / max(wall_span_s, 1e-9) < 500:  # a schedule rclpy can keep
             assert np.median(late_ms) < 25.0, f"median lateness {np.median(late_ms):.2f} ms"
     # Non-zero exit only when the bag had messages but none of them could be played.
     assert replay.exit_code == (1 if n_expected == 0 and b.message_count else 0)

@@ -1,4 +1,4 @@
-"""Issue 6 acceptance 2: sim -> record -> replay into a fresh tracker gives the live run's tracks.
+"""Sim -> record -> replay into a fresh tracker gives the live run's tracks.
 
 Both runs go through the orchestrator on the sim clock: `sim --record` (world, drivers, tracker,
 a static planner, recorder), then `replay BAG --record` (the bag's detections, GPS, camera states and

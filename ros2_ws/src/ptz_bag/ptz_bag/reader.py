@@ -137,7 +137,7 @@ class _Files:
     tmpdir: TemporaryDirectory | None = None
 
     def decompressed(self, src: Path) -> Path:
-        import zstandard  # only for file-compressed bags
+        import zstandard  # import cost: only file-compressed bags need it
 
         if self.tmpdir is None:
             self.tmpdir = TemporaryDirectory(prefix="ptz_bag_")
@@ -174,14 +174,14 @@ def _index_files(layout: BagLayout) -> _Files:
 
 
 def _message_decompressor() -> Callable[[bytes], bytes]:
-    import zstandard  # only for message-compressed bags
+    import zstandard  # import cost: only message-compressed bags need it
 
     return zstandard.ZstdDecompressor().decompress
 
 
 def _drop_undecompressable(files: _Files, decompress: Callable[[bytes], bytes], problems: list[str]) -> None:
     """Message compression: read every message once; those that do not decompress are dropped."""
-    import zstandard  # only for message-compressed bags
+    import zstandard  # import cost: only message-compressed bags need it
 
     for k, (ix, plugin) in enumerate(zip(files.indexes, files.plugins, strict=True)):
         if plugin is None or not ix.message_count:

@@ -219,7 +219,7 @@ class RecordNode(Node):
     def _on_msg_and_drain(self, topic: str, data: bytes, info: Any) -> None:
         """Handle one message, then take what else is queued on that subscription right away.
 
-        rclpy's executor costs ~0.1-0.5 ms per callback; taking queued messages directly (as the
+        rclpy's executor adds an overhead to every callback; taking queued messages directly (as the
         executor itself does, `handle.take_message`) lets a burst be written without that overhead,
         so the middleware queue does not overflow (which would lose messages).
         """

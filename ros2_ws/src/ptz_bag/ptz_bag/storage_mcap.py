@@ -45,11 +45,11 @@ def _read_body(stream: ReadDataStream, length: int) -> bytes:
 def chunk_bytes(chunk: Chunk) -> bytes:
     """Decompressed content of a chunk, CRC-checked when the writer stored a CRC."""
     if chunk.compression == "zstd":
-        import zstandard  # only for zstd chunks
+        import zstandard  # import cost: only zstd chunks need it
 
         data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
     elif chunk.compression == "lz4":
-        import lz4.frame  # only for lz4 chunks
+        import lz4.frame  # import cost: only lz4 chunks need it
 
         data = lz4.frame.decompress(chunk.data)
     elif chunk.compression == "":
@@ -144,7 +144,7 @@ class McapStorage:
 
     def _index_chunk(self, chunk: Chunk, offset: int, builder: IndexBuilder, decl: _Declarations) -> None:
         """Split a chunk with struct over its decompressed bytes (the library's per-record parsing
-        in Python is ~3x slower); schema and channel records use the library's parsers."""
+        in Python is slower); schema and channel records use the library's parsers."""
         data = chunk_bytes(chunk)
         k = len(self._chunk_offsets)
         self._chunk_offsets.append(offset)

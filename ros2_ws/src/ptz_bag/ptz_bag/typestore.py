@@ -15,7 +15,8 @@ from rosbags.typesys.store import Typestore
 
 
 def _installed_share(pkg: str) -> Path:
-    from ament_index_python.packages import get_package_share_directory  # only when a type is missing
+    # import cost: the ament index is only needed for a type the typestore lacks
+    from ament_index_python.packages import get_package_share_directory
 
     return Path(get_package_share_directory(pkg))
 
