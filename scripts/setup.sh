@@ -86,6 +86,9 @@ src_hash=$(cd "$WS/src" && find . -type f \( -name package.xml -o -name setup.py
 build_key=$(printf '%s\n%s\n' "$paths_key" "$src_hash" | sha256sum | cut -d' ' -f1)
 if [ $FORCE = 1 ] || [ "$(cat "$STAMPS/build" 2>/dev/null)" != "$build_key" ] || [ ! -f "$WS/install/setup.bash" ]; then
   say "colcon build (symlink install) in $WS"
+  # a symlink install links each data file of the build tree to its source: one whose source was
+  # moved or deleted (e.g. a config file that changed package) would stop the build
+  [ -d "$WS/build" ] && find "$WS/build" "$WS/install" -xtype l -delete 2>/dev/null || true
   (
     cd "$WS"
     export PATH="$VENV/bin:$PATH" VIRTUAL_ENV="$VENV"
