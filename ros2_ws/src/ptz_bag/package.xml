@@ -26,6 +26,7 @@
   <test_depend>std_msgs</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
+  <test_depend>test_msgs</test_depend>  <!-- the stock rosbag2 test bags' types -->
 
   <export>
     <build_type>ament_python</build_type>
