@@ -1,4 +1,4 @@
-"""Topic-level tests of the replay node on the stock rosbag2 bags (acceptance item 3 of issue 6).
+"""Topic-level tests of the replay node on the stock rosbag2 bags.
 
 Bytes are checked against the storage files read with sqlite3 / the mcap library (bagdata), timing
 against the bag's log times, both for every stock bag (both storages, metadata versions 4-8).
@@ -23,9 +23,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from ptz_bag import open_bag
+from ptz_bag.replay_node import ReplayNode, load_msg_type
 from ptz_msgs.srv import Seek, SetRate
-from ptz_sim.bag import open_bag
-from ptz_sim.replay_node import ReplayNode, load_msg_type
 
 pytestmark = pytest.mark.ros
 ALL_KEEP_ALL = "{}"
@@ -127,7 +127,7 @@ def test_replay_stock_bag_bytes_and_timing(ros, bag: Path):
         assert late_ms.min() >= -0.05, f"a message went out {-late_ms.min():.3f} ms early"
         assert np.all(np.diff(wall) >= 0)
         wall_span_s = (bag_t[-1] - bag_t[0]) / rate / 1e9
-        if len(pos) / max(wall_span_s, 1e-9) < 500:  # a schedule rclpy can keep (~0.2 ms/msg)
+        if len(pos) / max(wall_span_s, 1e-9) < 500:  # a schedule rclpy can keep
             assert np.median(late_ms) < 25.0, f"median lateness {np.median(late_ms):.2f} ms"
     # Non-zero exit only when the bag had messages but none of them could be played.
     assert replay.exit_code == (1 if n_expected == 0 and b.message_count else 0)
@@ -234,7 +234,7 @@ def test_loop_plays_again(ros):
 
 # --- the process: exit codes and messages ---------------------------------------------------------
 def run_replay_process(ros, bag: Path, *extra: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "ptz_sim.replay_node", "--ros-args", "-p", f"bag_path:={bag}",
+    cmd = [sys.executable, "-m", "ptz_bag.replay_node", "--ros-args", "-p", f"bag_path:={bag}",
            "-p", "rate:=0.0", *extra]
     return subprocess.run(cmd, env=ros.env, capture_output=True, text=True, timeout=timeout_s,
                           cwd=os.fspath(ros.tmp_dir))
@@ -265,7 +265,7 @@ def test_process_exit_codes(ros, tmp_path):
 
 def test_topic_with_unknown_type_is_skipped_with_warning(ros, tmp_path):
     """A topic whose message package is not installed is skipped; the others still play."""
-    from ptz_sim.bag.recording import SplitBagWriter
+    from ptz_bag import SplitBagWriter
 
     w = SplitBagWriter(tmp_path / "mixed")
     w.add_topic("/known", "std_msgs/msg/String", "string data\n",

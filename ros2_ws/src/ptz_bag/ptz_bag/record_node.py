@@ -25,13 +25,14 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from ptz_bag.qos import QosSpec
+from ptz_bag.recording import SplitBagWriter, TopicFilter, to_rosbags_qos
+from ptz_bag.replay_node import load_msg_type
+from ptz_bag.typestore import TypeCatalog
 from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
-from ptz_sim.bag.qos import QosSpec
-from ptz_sim.bag.recording import SplitBagWriter, TopicFilter, TypeCatalog, to_rosbags_qos
-from ptz_sim.replay_node import load_msg_type
 
 _INFINITE_NS = 2**62
 
@@ -218,7 +219,7 @@ class RecordNode(Node):
     def _on_msg_and_drain(self, topic: str, data: bytes, info: Any) -> None:
         """Handle one message, then take what else is queued on that subscription right away.
 
-        rclpy's executor costs ~0.1-0.5 ms per callback; taking queued messages directly (as the
+        rclpy's executor adds an overhead to every callback; taking queued messages directly (as the
         executor itself does, `handle.take_message`) lets a burst be written without that overhead,
         so the middleware queue does not overflow (which would lose messages).
         """
