@@ -3,8 +3,8 @@
 Pinhole projection ``Proj = K [Rot | Tr]`` (Ilie & Welch 2012, Eq. 9-13) with the camera's mounting pose
 and the pan/tilt rotation applied about the mount's axes, zoom as an x-factor
 (``hfov = max_hfov / zoom``), plumb_bob lens distortion (k1 k2 p1 p2 k3, OpenCV's model, so that real
-calibrations can be used) and the analytic 2x3 measurement Jacobian ``H = d(u', v') / d(x, y, z)``
-(Eq. 14) including the distortion.
+calibrations can be used; ptz_core.camera.distortion) and the analytic 2x3 measurement Jacobian
+``H = d(u', v') / d(x, y, z)`` (Eq. 14) including the distortion.
 
 Frames (docs/CONTRACTS.md):
 - map: local ENU, metres.
@@ -28,10 +28,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-FloatArray = NDArray[np.float64]
-
-# Columns are the optical axes (x right, y down, z forward) expressed in the head frame (x fwd, y left, z up).
-R_HEAD_OPTICAL: FloatArray = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+from ptz_core.camera.distortion import distort, distortion_derivatives, on_monotonic_branch
+from ptz_core.camera.rotation import FloatArray, rot_y, rot_z
 
 #: Points closer than this in front of the optical centre (optical z, m) are treated as not projectable.
 MIN_DEPTH_M = 1e-6
@@ -44,45 +42,22 @@ def _scalar(a: Any) -> bool:
     return isinstance(a, _SCALAR_TYPES) or np.ndim(a) == 0
 
 
-def rot_x(angle_rad: ArrayLike) -> FloatArray:
-    """Rotation about x by ``angle_rad`` (right-handed), shape S + (3, 3)."""
-    a = np.asarray(angle_rad, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
-
-
-def rot_y(angle_rad: ArrayLike) -> FloatArray:
-    """Rotation about y by ``angle_rad`` (right-handed), shape S + (3, 3)."""
-    a = np.asarray(angle_rad, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
-
-
-def rot_z(angle_rad: ArrayLike) -> FloatArray:
-    """Rotation about z by ``angle_rad`` (right-handed), shape S + (3, 3)."""
-    a = np.asarray(angle_rad, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
-
-
-def rotation_from_rpy(roll_rad: float, pitch_rad: float, yaw_rad: float) -> FloatArray:
-    """REP-103 fixed-axis roll/pitch/yaw: ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``, shape (3, 3).
-
-    Used for a camera's mounting pose (R_map_mount); with REP-103 a positive pitch points x down.
-    """
-    return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
-
-
 def _as_vec(value: ArrayLike, n: int, name: str) -> FloatArray:
+    """``value`` as a finite float vector of n elements (ValueError naming the field otherwise)."""
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have {n} elements, got shape {np.shape(value)}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+def normalised_coordinates(Pc: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(1 / Z, X / Z, Y / Z) of optical-frame points (..., 3); NaN where Z <= MIN_DEPTH_M (behind)."""
+    Z = Pc[..., 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
+    return iz, Pc[..., 0] * iz, Pc[..., 1] * iz
 
 
 @dataclass(eq=False)  # identity equality: hashable, usable as a dict key (array fields have no ==)
@@ -182,6 +157,11 @@ class PtzCamera:
         """Horizontal focal length fx, px, shape S: ``(width / 2) / tan(hfov / 2)``."""
         return (self.width_px / 2.0) / np.tan(self.hfov_rad(zoom) / 2.0)
 
+    def focal_px_scalar(self, zoom: float) -> float:
+        """focal_px of one zoom with math.tan (the per-frame hot paths; the pixel values of every scalar
+        projection and Jacobian are computed with it)."""
+        return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)
+
     def vfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Vertical field of view, rad, shape S (pinhole, from fy and the image height)."""
         return 2.0 * np.arctan((self.height_px / 2.0) / (self.focal_px(zoom) * self.pixel_aspect))
@@ -237,14 +217,6 @@ class PtzCamera:
         return np.einsum("...ij,nj->...ni", R, P - self.position_m)
 
     # ------------------------------------------------------------------ projection
-    def _distort(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray]:
-        k1, k2, p1, p2, k3 = self.distortion
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-        return xd, yd
-
     def project(
         self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
@@ -277,7 +249,7 @@ class PtzCamera:
             x, y = X / Zs, Y / Zs
         r2 = x * x + y * y if (need_r2 and self.has_distortion) else None
         if self.has_distortion:
-            x, y = self._distort(x, y)
+            x, y = distort(self.distortion, x, y)
         fx = self.focal_px(zoom)[..., None]
         uv = np.stack([fx * x + self.cx, fx * self.pixel_aspect * y + self.cy], axis=-1)
         return uv, Z, r2
@@ -295,19 +267,16 @@ class PtzCamera:
         self, points_m: ArrayLike, pan: float, tilt: float, zoom: float, need_r2: bool
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
         _, Pc = self._camera_points_scalar(points_m, pan, tilt)
-        Z = Pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        _, x, y = normalised_coordinates(Pc)
         distorted = self.has_distortion
         r2 = x * x + y * y if (need_r2 and distorted) else None
         if distorted:
-            x, y = self._distort(x, y)
-        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
+            x, y = distort(self.distortion, x, y)
+        fx = self.focal_px_scalar(zoom)
         uv = np.empty((Pc.shape[0], 2))
         uv[:, 0] = fx * x + self.cx
         uv[:, 1] = fx * self.pixel_aspect * y + self.cy
-        return uv, Z, r2
+        return uv, Pc[:, 2], r2
 
     def project_with_jacobian(
         self, points_m: ArrayLike, pan: float, tilt: float, zoom: float
@@ -315,24 +284,18 @@ class PtzCamera:
         """``project`` and ``jacobian`` of one scalar setting in one pass (the tracker's per-frame hot path):
         (uv_px (N, 2), depth_m (N,), J (N, 2, 3)), the same values as the two calls."""
         R, Pc = self._camera_points_scalar(points_m, pan, tilt)
-        Z = Pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
-        xd, yd = self._distort(x, y) if self.has_distortion else (x, y)
-        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
+        iz, x, y = normalised_coordinates(Pc)
+        xd, yd = distort(self.distortion, x, y) if self.has_distortion else (x, y)
+        fx = self.focal_px_scalar(zoom)
         uv = np.empty((Pc.shape[0], 2))
         uv[:, 0] = fx * xd + self.cx
         uv[:, 1] = fx * self.pixel_aspect * yd + self.cy
-        return uv, Z, self._jacobian_from(R, iz, x, y, zoom)
+        return uv, Pc[:, 2], self._jacobian_from(R, iz, x, y, zoom)
 
     def _jacobian_scalar(self, points_m: ArrayLike, pan: float, tilt: float, zoom: float) -> FloatArray:
         """jacobian for one setting, (N, 2, 3)."""
         R, Pc = self._camera_points_scalar(points_m, pan, tilt)
-        Z = Pc[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-        x, y = Pc[:, 0] * iz, Pc[:, 1] * iz
+        iz, x, y = normalised_coordinates(Pc)
         return self._jacobian_from(R, iz, x, y, zoom)
 
     def _jacobian_from(
@@ -342,17 +305,11 @@ class PtzCamera:
         # d(x, y)/d(map point) = [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]] @ R
         dn0 = iz[:, None] * (R[0] - x[:, None] * R[2])  # (N,3)
         dn1 = iz[:, None] * (R[1] - y[:, None] * R[2])
-        fx = (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)  # focal_px, scalar
+        fx = self.focal_px_scalar(zoom)
         fy = fx * self.pixel_aspect
         J = np.empty((iz.shape[0], 2, 3))
         if self.has_distortion:
-            k1, k2, p1, p2, k3 = self.distortion
-            r2 = x * x + y * y
-            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-            dradial_dr2 = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
-            dxd_dx = radial + 2.0 * x * x * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x
-            dxd_dy = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
-            dyd_dy = radial + 2.0 * y * y * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x
+            dxd_dx, dxd_dy, dyd_dy = distortion_derivatives(self.distortion, x, y)
             J[:, 0] = fx * (dxd_dx[:, None] * dn0 + dxd_dy[:, None] * dn1)
             J[:, 1] = fy * (dxd_dy[:, None] * dn0 + dyd_dy[:, None] * dn1)  # dyd_dx == dxd_dy
         else:
@@ -371,9 +328,7 @@ class PtzCamera:
                 & (v <= self.height_px - margin_px)
             )
             if r2 is not None:
-                k1, k2, _, _, k3 = self.distortion
-                # d(r * radial(r)) / dr > 0: still on the monotonic branch of the radial distortion
-                inside &= 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
+                inside &= on_monotonic_branch(self.distortion, r2)
         return inside
 
     def jacobian(self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike) -> FloatArray:
@@ -388,25 +343,15 @@ class PtzCamera:
         R = self.R_cam_map(pan, tilt)  # S+(3,3)
         P = np.asarray(points_m, dtype=float).reshape(-1, 3)
         Pc = np.einsum("...ij,nj->...ni", R, P - self.position_m)
-        X, Y, Z = Pc[..., 0], Pc[..., 1], Pc[..., 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-        x, y = X * iz, Y * iz
+        iz, x, y = normalised_coordinates(Pc)
         # d(x, y)/d(Pc): [[1/Z, 0, -X/Z^2], [0, 1/Z, -Y/Z^2]]
         zero = np.zeros_like(iz)
         dn_dPc = np.stack(
             [np.stack([iz, zero, -x * iz], -1), np.stack([zero, iz, -y * iz], -1)], -2
         )  # S+(N,2,3)
         if self.has_distortion:
-            k1, k2, p1, p2, k3 = self.distortion
-            r2 = x * x + y * y
-            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-            dradial_dr2 = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2)
-            dxd_dx = radial + 2.0 * x * x * dradial_dr2 + 2.0 * p1 * y + 6.0 * p2 * x
-            dxd_dy = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
-            dyd_dx = 2.0 * x * y * dradial_dr2 + 2.0 * p1 * x + 2.0 * p2 * y
-            dyd_dy = radial + 2.0 * y * y * dradial_dr2 + 6.0 * p1 * y + 2.0 * p2 * x
-            dd_dn = np.stack([np.stack([dxd_dx, dxd_dy], -1), np.stack([dyd_dx, dyd_dy], -1)], -2)
+            dxd_dx, dxd_dy, dyd_dy = distortion_derivatives(self.distortion, x, y)  # dyd_dx == dxd_dy
+            dd_dn = np.stack([np.stack([dxd_dx, dxd_dy], -1), np.stack([dxd_dy, dyd_dy], -1)], -2)
             dn_dPc = dd_dn @ dn_dPc
         fx = self.focal_px(zoom)[..., None]
         scale = np.stack([fx, fx * self.pixel_aspect], -1)[..., None]  # S+(N or 1,2,1)
@@ -492,78 +437,3 @@ class PtzCamera:
 
         rvec, _ = cv2.Rodrigues(self.R_cam_map(pan, tilt))
         return rvec.reshape(3), self.t_cam_map(pan, tilt)
-
-
-# ---------------------------------------------------------------------- many cameras at once
-def rotation_cached(cam: PtzCamera, pan: float, tilt: float) -> FloatArray:
-    """cam.R_cam_map(pan, tilt) (3, 3), reused while the setting is unchanged (static or dwelling heads).
-
-    The cache lives on the camera object and is keyed by the exact setting and mount matrix; callers
-    must not modify the returned array.
-    """
-    cached = cam.__dict__.get("_rotation_cache")
-    key = (float(pan), float(tilt), id(cam.R_map_mount))
-    if cached is not None and cached[0] == key:
-        return cached[1]
-    R = cam.R_cam_map(pan, tilt)
-    cam.__dict__["_rotation_cache"] = (key, R)
-    return R
-
-
-_CONSTANTS_CACHE: dict[tuple[int, ...], tuple[list[PtzCamera], tuple[FloatArray, ...]]] = {}
-
-
-def _camera_constants(cams: list[PtzCamera]) -> tuple[FloatArray, ...]:
-    """(origins (C, 3), cx, cy, pixel_aspect, width_px, height_px (C, 1) each) of a camera list, kept
-    for the list's cameras (a few lists per run: the cameras exposing together)."""
-    key = tuple(id(c) for c in cams)
-    hit = _CONSTANTS_CACHE.get(key)
-    if hit is not None and all(a is b for a, b in zip(hit[0], cams, strict=True)):
-        return hit[1]
-    col = np.array([[c.cx, c.cy, c.pixel_aspect, float(c.width_px), float(c.height_px)] for c in cams]).T
-    consts = (np.array([c.position_m for c in cams]), *(col[i][:, None].copy() for i in range(5)))
-    if len(_CONSTANTS_CACHE) > 64:
-        _CONSTANTS_CACHE.clear()
-    _CONSTANTS_CACHE[key] = (list(cams), consts)
-    return consts
-
-
-def camera_origins(cams: list[PtzCamera]) -> FloatArray:
-    """Optical centres (C, 3) of a camera list, m (cached with the list's constants)."""
-    return _camera_constants(cams)[0]
-
-
-def project_in_frustum_many(
-    cams: list[PtzCamera], settings: list[tuple[float, float, float]], points_m: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]]:
-    """The same points (N, 3) seen by C cameras at their (pan, tilt, zoom) settings: u, v (C, N) px,
-    optical depth Z (C, N) m and the in-frustum flag (C, N) (margin 0), each bit-identical to
-    ``cams[k].project_in_frustum(points_m, *settings[k])`` (the scalar path).
-
-    Only elementwise operations run batched (their results do not depend on the batch); the matrix
-    products run per camera as in the scalar path. Points behind a camera get NaN u, v.
-    """
-    _, cx, cy, aspect, width, height = _camera_constants(cams)
-    Pc = np.stack([(points_m - c.position_m) @ rotation_cached(c, s[0], s[1]).T
-                   for c, s in zip(cams, settings, strict=True)])
-    Z = Pc[..., 2]  # (C, N)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iz = np.where(Z > MIN_DEPTH_M, 1.0 / Z, np.nan)
-    x, y = Pc[..., 0] * iz, Pc[..., 1] * iz
-    r2s: dict[int, FloatArray] = {}
-    for k, c in enumerate(cams):
-        if c.has_distortion:
-            r2s[k] = x[k] * x[k] + y[k] * y[k]
-            x[k], y[k] = c._distort(x[k], y[k])
-    # focal_px as _project_scalar computes it (math.tan) for the pixels
-    fx = np.array([(c.width_px / 2.0) / math.tan(c.max_hfov_rad / float(s[2]) / 2.0)
-                   for c, s in zip(cams, settings, strict=True)])[:, None]
-    u = fx * x + cx
-    v = fx * aspect * y + cy
-    with np.errstate(invalid="ignore"):
-        inside = (Z > MIN_DEPTH_M) & (u >= 0.0) & (u <= width) & (v >= 0.0) & (v <= height)
-        for k, r2 in r2s.items():
-            k1, k2, _, _, k3 = cams[k].distortion
-            # d(r * radial(r)) / dr > 0: still on the monotonic branch (as PtzCamera._inside)
-            inside[k] &= 1.0 + r2 * (3.0 * k1 + r2 * (5.0 * k2 + 7.0 * k3 * r2)) > 0.0
-    return u, v, Z, inside

@@ -1,0 +1,26 @@
+"""The one PTZ camera model of ptz-network (shared by simulator, tracker and planner).
+
+- ``model``: PtzCamera, pinhole projection with mounting pose, pan/tilt and zoom (Ilie & Welch 2012,
+  Eq. 9-13) and the analytic measurement Jacobian (Eq. 14); frames and broadcasting in its docstring.
+- ``distortion``: the plumb_bob lens distortion and its derivatives.
+- ``rotation``: rotation matrices (REP-103) and the FloatArray alias.
+- ``batch``: several cameras projecting the same points at once (hot paths).
+"""
+
+from ptz_core.camera.batch import camera_origins, project_in_frustum_many, rotation_cached
+from ptz_core.camera.model import MIN_DEPTH_M, PtzCamera
+from ptz_core.camera.rotation import R_HEAD_OPTICAL, FloatArray, rot_x, rot_y, rot_z, rotation_from_rpy
+
+__all__ = [
+    "MIN_DEPTH_M",
+    "R_HEAD_OPTICAL",
+    "FloatArray",
+    "PtzCamera",
+    "camera_origins",
+    "project_in_frustum_many",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "rotation_cached",
+    "rotation_from_rpy",
+]
