@@ -8,8 +8,7 @@ import pytest
 from ptz_core.camera import PtzCamera
 from ptz_core.measurement import (
     DetectionModel,
-    circle_of_confusion_px,
-    detection_probability,
+    focus_blur_px,
     noise_covariance_px2,
     predicted_pixel_std,
     simulate_frame,
@@ -72,9 +71,9 @@ def test_frustum_clipping_reduces_visibility_and_centre_outside_is_not_detected(
 
 def test_detection_probability_falls_with_size_and_visibility():
     m = DetectionModel(p_detect_max=0.9, min_height_px=10, full_height_px=30, min_visibility=0.2)
-    p = detection_probability(m, np.array([5.0, 10.0, 20.0, 30.0, 100.0]), np.ones(5))
+    p = m.detection_probability(np.array([5.0, 10.0, 20.0, 30.0, 100.0]), np.ones(5))
     np.testing.assert_allclose(p, [0, 0, 0.45, 0.9, 0.9])
-    p = detection_probability(m, np.full(4, 100.0), np.array([0.1, 0.2, 0.6, 1.0]))
+    p = m.detection_probability(np.full(4, 100.0), np.array([0.1, 0.2, 0.6, 1.0]))
     np.testing.assert_allclose(p, [0, 0, 0.45, 0.9])
     # a far (small) person is detected less often than a near one
     cam = cam_at_origin()
@@ -135,9 +134,9 @@ def test_noise_factors_follow_the_2008_paper():
     np.testing.assert_allclose(R[:, 0, 0], 1e-2 * np.array([100, 400]) + (1e-3 * 1280) ** 2)
     np.testing.assert_allclose(R[:, 1, 1], 1e-2 * np.array([100, 400]) + (1e-3 * 720) ** 2)
     # focus: no blur at the focus distance, more blur the further away from it, more at high zoom
-    cc = circle_of_confusion_px(cam, m, 1.0, np.array([10.0, 20.0, 40.0]), 20.0)
+    cc = focus_blur_px(cam, m, 1.0, np.array([10.0, 20.0, 40.0]), 20.0)
     assert cc[1] == 0 and cc[0] > 0 and cc[2] > 0
-    assert circle_of_confusion_px(cam, m, 10.0, np.array([10.0]), 20.0)[0] > 10 * cc[0]
+    assert focus_blur_px(cam, m, 10.0, np.array([10.0]), 20.0)[0] > 10 * cc[0]
 
 
 def test_false_positives_have_no_ground_truth_and_rate_is_poisson():
