@@ -16,6 +16,13 @@ import numpy as np
 from ptz_control.model import PlannerConfig, ROIEstimate
 from ptz_core import occlusion, surrogate
 from ptz_core.camera import PtzCamera
+from ptz_core.measurement import (
+    DETECTOR_AND_DISTANCE,
+    camera_distance_m,
+    detection_probability,
+    noise_variance_px2,
+    person_incidence_cos,
+)
 
 #: with at most this many ROIs, a camera's first visibility request computes all its ROIs at once
 #: (one vectorised batch costs about what three single-ROI ones do); above it, only those asked
@@ -102,11 +109,11 @@ class PlanningContext:
         )  # (R, 3) per-axis GPS noise sigma
         cam_pos = np.array([c.position_m for c in self.cameras]).reshape(-1, 3)
         ray = self.points[None] - cam_pos[:, None, None, None, :]  # (C, R, 2, T, 3)
-        self.range_m = np.maximum(np.linalg.norm(ray, axis=-1), 1e-6)  # (C, R, 2, T)
-        det = config.detection
-        cos_alpha = np.hypot(ray[..., 0], ray[..., 1]) / self.range_m
-        # per-point pixel noise variance (px^2): detector base + distance term (ptz_core.measurement)
-        self.r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * self.range_m**2 * cos_alpha
+        self.range_m = camera_distance_m(ray, 1e-6)  # (C, R, 2, T)
+        # per-point pixel noise variance (px^2): the 2008 model's detector and distance factors
+        r = noise_variance_px2(self.range_m, person_incidence_cos(ray, self.range_m),
+                               config.detection.noise_constants(), DETECTOR_AND_DISTANCE)
+        self.r_px2 = np.ascontiguousarray(r[..., 0])  # isotropic: R_uu = R_vv
         self.dynamic_occlusion = dynamic_occlusion
         self._cache: dict = {}
 
@@ -125,14 +132,14 @@ class PlanningContext:
             * self.config.person_height_m
             / self.range_m[cam][roi_idx][None, ..., 1:]
         )
-        ramp = np.clip((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0.0, 1.0)
         if need is None:
             vis = self.visible_rows(cam, roi_idx)
         else:
             vis = np.zeros((roi_idx.size, 2, self.H + 1), dtype=bool)
             if need.any():
                 vis[need] = self.visible_rows(cam, roi_idx[need])
-        return det.p_detect_max * ramp * vis[None, ..., 1:]
+        return detection_probability(h_px, det.p_detect_max, det.min_height_px, det.full_height_px,
+                                     vis[None, ..., 1:])
 
     def _occlusion_inputs(self):
         """Sample points (T, R, 2, 7, 3), cube boxes (T, R, 2, 3) x2 and centres (T, R, 3), once per cycle."""

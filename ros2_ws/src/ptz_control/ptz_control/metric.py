@@ -18,6 +18,12 @@ import numpy as np
 
 from ptz_control.context import PlanningContext
 from ptz_core import kalman
+from ptz_core.measurement import (
+    DETECTOR_AND_DISTANCE,
+    detection_probability,
+    noise_variance_px2,
+    person_incidence_cos,
+)
 
 _PROJ: dict[int, np.ndarray] = {}
 
@@ -403,16 +409,15 @@ def metric_reference(
                         det = cfg.detection
                         rng = float(np.linalg.norm(point - cam.position_m))
                         h_px = float(cam.focal_px(zoom)) * cfg.person_height_m / rng
-                        ramp = min(
-                            max((h_px - det.min_height_px) / (det.full_height_px - det.min_height_px), 0), 1
-                        )
-                        ms = det.p_detect_max * ramp
+                        ms = float(detection_probability(h_px, det.p_detect_max, det.min_height_px,
+                                                         det.full_height_px))
                         if ms <= 0:
                             continue
                         ms_c, kbar = frames_success(ms, cfg.frames_per_cycle)
                         ms = float(ms_c)
-                        cos_a = float(np.hypot(*(point - cam.position_m)[:2])) / rng
-                        r_px2 = det.base_noise_px**2 + det.distance_noise_px2_per_m2 * rng**2 * cos_a
+                        cos_a = float(person_incidence_cos(point - cam.position_m, rng))
+                        r_px2 = float(noise_variance_px2(rng, cos_a, det.noise_constants(),
+                                                         DETECTOR_AND_DISTANCE)[0])
                         r_px2 /= float(kbar)  # the mean of kbar frames' detections
                         J = cam.jacobian(point[None], pan, tilt, zoom)[0]
                         H = np.zeros((2, n))

@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike
 
 from ptz_core import occlusion, surrogate
 from ptz_core.camera import PtzCamera
+from ptz_core.measurement import NoiseConstants, NoiseFactors, circle_of_confusion_px, noise_variance_px2
 from ptz_core.motion import MotionModel
 
 # ----------------------------------------------------------------------------- DARE (Eq. 4-8)
@@ -238,31 +239,25 @@ class PssMetric:
         settings: np.ndarray,
         focus_m: np.ndarray | None,
     ) -> np.ndarray:
-        """Diagonal of R_k = R_k1 + R_k2 + R_k3 (Eq. 11-15): settings (S, 3), focus (S,) -> (S, N, 2) px^2."""
+        """Diagonal of R_k = R_k1 + R_k2 + R_k3 (Eq. 11-15) of the shared noise model (no detector factor),
+        incidence from the surface normals: settings (S, 3), focus (S,) -> (S, N, 2) px^2."""
         cfg = self.config
         ray = pts - cam.position_m  # (N, 3)
         D = np.linalg.norm(ray, axis=-1)
         u = ray / np.maximum(D, 1e-9)[:, None]
         nn = np.linalg.norm(normals, axis=-1)
         cos_a = np.where(nn > 0, np.abs(np.einsum("ni,ni->n", normals, -u)) / np.maximum(nn, 1e-12), 1.0)
-        r1 = cfg.distance_coef_px2_per_m2 * D**2 * cos_a  # Eq. 11 (N,)
         axis = cam.optical_axis_map(settings[:, 0], settings[:, 1])  # (S, 3)
         cos_t = np.clip(axis @ u.T, 0.0, 1.0)  # (S, N) off-axis angle
-        r2u = (cfg.ccd_noise * cam.width_px * cos_t) ** 2  # Eq. 12
-        r2v = (cfg.ccd_noise * cam.height_px * cos_t) ** 2  # Eq. 13
-        r = np.stack([r2u, r2v], axis=-1) + r1[None, :, None] + cfg.noise_floor_px2
+        cc_px = None
         if focus_m is not None:
-            f_px = cam.focal_px(settings[:, 2])  # (S,)
-            f_m = f_px * cfg.pixel_size_m
-            d = np.maximum(np.asarray(focus_m, float), f_m * 1.0001)
-            aperture_m = f_m / cfg.f_number
-            cc_px = (
-                (aperture_m / cfg.pixel_size_m * f_m / (d - f_m))[:, None]
-                * np.abs(D[None] - d[:, None])
-                / D[None]
-            )
-            r = r + (cc_px**2)[..., None]  # Eq. 14-15
-        return r
+            f_m = cam.focal_px(settings[:, 2])[:, None] * cfg.pixel_size_m  # (S, 1)
+            cc_px = circle_of_confusion_px(D[None], np.asarray(focus_m, float)[:, None], f_m, cfg.f_number,
+                                           1.0001, pixel_size_m=cfg.pixel_size_m)  # (S, N)
+        constants = NoiseConstants(distance_coef_px2_per_m2=cfg.distance_coef_px2_per_m2,
+                                   ccd_noise=cfg.ccd_noise, floor_px2=cfg.noise_floor_px2)
+        return noise_variance_px2(D, cos_a, constants, NoiseFactors(detector=False), cos_theta=cos_t,
+                                  image_size_px=(cam.width_px, cam.height_px), blur_px=cc_px)
 
     # -- the metric ----------------------------------------------------------------------------
     def information(
