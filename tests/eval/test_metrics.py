@@ -299,7 +299,7 @@ def test_cycle_time_is_the_median_and_p90_of_the_logged_compute_times():
 def test_default_mot_threshold_is_the_tracker_evaluations():
     import inspect
 
-    from ptz_tracking import evaluation
+    from ptz_eval import tracker_eval
 
-    default = inspect.signature(evaluation.evaluate).parameters["match_distance_m"].default
+    default = inspect.signature(tracker_eval.evaluate).parameters["match_distance_m"].default
     assert metrics.EvalParams().max_distance_m == default == 2.0

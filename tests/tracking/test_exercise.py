@@ -10,7 +10,7 @@ from __future__ import annotations
 import pytest
 
 from ptz_core.scenario import load_scenario
-from ptz_tracking.evaluation import common_rmse, evaluate
+from ptz_eval.tracker_eval import common_rmse, evaluate
 from ptz_tracking.tracker import TrackerConfig
 
 pytestmark = pytest.mark.slow

@@ -13,8 +13,8 @@ from sensor_msgs.msg import NavSatFix, NavSatStatus
 from ptz_common.conversions import s_to_stamp
 from ptz_core import geodesy
 from ptz_core.scenario import load_scenario
+from ptz_eval.tracker_eval import wide_static_settings
 from ptz_msgs.msg import Detection, DetectionArray, TrackArray
-from ptz_tracking.evaluation import wide_static_settings
 from ptz_tracking.tracker import STATUS_CONFIRMED
 from ptz_tracking.tracker_node import TrackerNode
 

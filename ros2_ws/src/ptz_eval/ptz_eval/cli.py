@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--window", default=None, metavar="T0,T1",
                    help="with --bag: score only [T0, T1] s (after the time offset), e.g. to skip start-up")
     p.add_argument("--max-distance", type=float, default=2.0,
-                   help="MOT matching threshold, m (> 0; 3D, as ptz_tracking.evaluation)")
+                   help="MOT matching threshold, m (> 0; 3D, as ptz_eval.tracker_eval)")
     p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
     p.add_argument("--metric-horizon", type=int, default=1,
                    help="cycles of executed settings the realised metric looks ahead (>= 1)")

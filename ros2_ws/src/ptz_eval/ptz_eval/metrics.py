@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ptz_eval.mot import MotScorer
 from ptz_eval.runlog import (
     MODE_FAULT,
     MODE_TRANSITIONING,
@@ -35,7 +36,7 @@ class EvalParams:
     """Evaluation settings (all metrics)."""
 
     # MOT matching threshold (Euclidean, 3D, between the target's centre at half height and the track's
-    # position): 2 m, the same as the tracker's own evaluation (ptz_tracking.evaluation), so that the two
+    # position): 2 m, the same as the tracker's own evaluation (ptz_eval.tracker_eval), so that the two
     # agree on the same camera settings; GPS-only tracks carry 1.5 m / 3 m (horizontal / vertical) noise.
     max_distance_m: float = 2.0
     eval_period_s: float = 0.2  # MOT grid period
@@ -113,41 +114,30 @@ def eval_grid(log: RunLog, period_s: float) -> np.ndarray:
 # MOT metrics and RMSE
 # ----------------------------------------------------------------------------------------------
 def mot_metrics(log: RunLog, params: EvalParams = EvalParams()) -> dict[str, float]:
-    """CLEAR-MOT metrics with py-motmetrics, and the RMSE of matched track positions.
-
-    At every grid time the present ground-truth targets are matched to the tracks (Hungarian on 3D
-    Euclidean distance, pairs beyond ``max_distance_m`` not allowed, motmetrics' identity-keeping
-    rule).  MOTP is the mean matched distance (m); rmse_m is sqrt(mean squared matched distance).
-    """
-    import motmetrics as mm
-
+    """CLEAR-MOT metrics (ptz_eval.mot) of the tracks against ground truth on the evaluation grid, and the
+    RMSE of matched track positions (sqrt(mean squared matched distance), m); the ids are the targets'
+    and tracks' indices in the log. Metrics undefined without ground truth (or matches) are NaN."""
     grid = eval_grid(log, params.eval_period_s)
     present, gpos = gt_on_grid(log, grid)
-    acc = mm.MOTAccumulator(auto_id=True)
+    scorer = MotScorer(params.max_distance_m)
     for k, t in enumerate(grid):
         oids = np.flatnonzero(present[k])
         hids, hpos = tracks_on_grid(log, float(t), params)
-        d = np.linalg.norm(gpos[k, oids][:, None, :] - hpos[None, :, :], axis=-1)
-        d = np.where(d <= params.max_distance_m, d, np.nan)
-        acc.update(oids.tolist(), hids.tolist(), d)
-    names = ["mota", "motp", "num_switches", "num_false_positives", "num_misses", "num_objects",
-             "num_matches", "num_fragmentations", "idf1", "mostly_tracked", "num_unique_objects"]
-    summary = mm.metrics.create().compute(acc, metrics=names, name="run")
-    row = summary.loc["run"]
-    ev = acc.mot_events
-    matched = ev[ev["Type"].isin(["MATCH", "SWITCH"])]["D"].to_numpy(dtype=float)
-    n_obj = int(row["num_objects"])
+        scorer.add_frame(oids.tolist(), gpos[k, oids], hids.tolist(), hpos)
+    s = scorer.score(extra_metrics=("num_fragmentations", "idf1"))
+    n_obj = s.num_objects
+    matched = s.matched_distances_m
     return {
-        "mota": float(row["mota"]) if n_obj else float("nan"),
-        "motp_m": float(row["motp"]) if matched.size else float("nan"),
-        "idsw": int(row["num_switches"]),
-        "fp": int(row["num_false_positives"]),
-        "fn": int(row["num_misses"]),
+        "mota": s.mota if n_obj else float("nan"),
+        "motp_m": s.motp_m if matched.size else float("nan"),
+        "idsw": s.idsw,
+        "fp": s.fp,
+        "fn": s.fn,
         "num_objects": n_obj,
-        "num_matches": int(row["num_matches"]),
-        "track_fragmentations": int(row["num_fragmentations"]),
-        "idf1": float(row["idf1"]) if n_obj else float("nan"),
-        "rmse_m": float(np.sqrt(np.mean(matched**2))) if matched.size else float("nan"),
+        "num_matches": s.num_matches,
+        "track_fragmentations": int(s.summary["num_fragmentations"]),
+        "idf1": s.summary["idf1"] if n_obj else float("nan"),
+        "rmse_m": s.rmse_m,
         "eval_frames": int(grid.size),
     }
 

@@ -226,7 +226,7 @@ _DEFINITIONS = """\
   policies).
 - **MOTA / MOTP / IDSW / FP / FN**: CLEAR-MOT with py-motmetrics on a {P} s grid over the whole run (start-up
   included), 3D Euclidean distance threshold {D} m between a target's centre at half height and a track's
-  position (the tracker's own evaluation, `ptz_tracking.evaluation`, uses 2 m too; GPS-only tracks carry
+  position (the tracker's own evaluation, `ptz_eval.tracker_eval`, uses 2 m too; GPS-only tracks carry
   1.5 m horizontal noise, so 1 m would count many of them as misses plus false positives). Hypotheses are
   the tracks the tracker reports (`/tracks`: confirmed and coasting; tentative tracks are never reported),
   extrapolated at constant velocity from the latest tracker output; ground truth interpolated. MOTA depends

@@ -4,7 +4,7 @@ Detections come from the simulator's ROS-free ptz_core.measurement.simulate_fram
 uses the same function), GPS fixes from the scenario's GpsUnitSpec (rate, horizontal/vertical noise,
 dropout).  Cameras are "wide static": zoom 1, each fixed where it sees the most of the scenario's activity.
 Scores: position RMSE over matched (track, target) pairs and CLEAR-MOT (MOTA, MOTP, IDSW, FP, FN)
-computed with py-motmetrics against ground truth.
+against ground truth, by the shared scorer ptz_eval.mot.
 """
 
 from __future__ import annotations
@@ -15,7 +15,9 @@ import numpy as np
 
 from ptz_core import geodesy
 from ptz_core.measurement import simulate_frame
+from ptz_core.occlusion import segments_hit_boxes
 from ptz_core.scenario import Scenario
+from ptz_eval.mot import MotScorer
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
 from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
 
@@ -24,8 +26,6 @@ def wide_static_settings(sc: Scenario, sample_period_s: float = 2.0) -> dict[str
     """Zoom-1 (widest) fixed setting per camera, aimed like an operator would: the pan/tilt (10 deg grid
     within the limits) whose frustum holds the most trajectory samples of the scenario's people
     (every sample_period_s) that no static occluder hides from the camera."""
-    from ptz_core.occlusion import segments_hit_boxes
-
     pts = []
     for t in np.arange(0.0, sc.duration_s, sample_period_s):
         _, pos, _ = sc.target_states(float(t))
@@ -113,17 +113,20 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
     return out
 
 
+def _rmse_m(errors_m: list[float]) -> float:
+    """Root mean square of position errors, m (NaN for none)."""
+    return float(np.sqrt(np.mean([e**2 for e in errors_m]))) if errors_m else float("nan")
+
+
 def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed: int = 0,
              config: TrackerConfig | None = None, eval_rate_hz: float = 5.0, match_distance_m: float = 2.0,
              duration_s: float | None = None, confirmed_only: bool = True) -> EvalResult:
-    """Run the tracker on the scenario and score it with py-motmetrics (Euclidean distance, metres)."""
-    import motmetrics as mm
-
+    """Run the tracker on the scenario and score it (ptz_eval.mot: Euclidean distance, metres)."""
     cfg = config or TrackerConfig(seed=seed)
     settings = wide_static_settings(sc)
     tr = Tracker([c.model for c in sc.cameras], cfg, datum=tuple(float(v) for v in sc.datum))
     stream = measurement_stream(sc, use_cameras, use_gps, seed, settings, duration_s)
-    acc = mm.MOTAccumulator(auto_id=True)
+    scorer = MotScorer(match_distance_m)
     T = float(duration_s if duration_s is not None else sc.duration_s)
     eval_times = list(np.arange(1.0, T, 1.0 / eval_rate_hz))
     gt_num: dict[str, int] = {}
@@ -140,39 +143,28 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
         ids, pos, _ = sc.target_states(t_eval)
         tracks = [t for t in tr.tracks(t_eval) if not (confirmed_only and t.status == STATUS_TENTATIVE)]
         tp = np.array([t.position_m for t in tracks]).reshape(-1, 3)
-        if len(ids) and len(tracks):
-            d = np.linalg.norm(pos[:, None, :] - tp[None], axis=-1)
-            dist = np.where(d <= match_distance_m, d, np.nan)
-        else:
-            dist = np.zeros((len(ids), len(tracks)))
-        # motmetrics wants numeric ids
+        # the scorer's ids are numbers: the ids' order of first appearance
         oids = [gt_num.setdefault(i, len(gt_num)) for i in ids]
         hids = [hyp_num.setdefault(t.id, len(hyp_num)) for t in tracks]
-        acc.update(oids, hids, dist)
-    ev = acc.mot_events
-    matched = ev[ev.Type.isin(["MATCH", "SWITCH"])]
+        scorer.add_frame(oids, pos, hids, tp)
+    s = scorer.score()
     gt_name = {v: k2 for k2, v in gt_num.items()}
     errors = {(int(fid), gt_name[int(o)]): float(d)
-              for (fid, _), o, d in zip(matched.index, matched.OId.values, matched.D.values, strict=True)
+              for fid, o, d in zip(s.matched_frames, s.matched_gt_ids, s.matched_distances_m, strict=True)
               if np.isfinite(d)}
-    err2 = [e**2 for e in errors.values()]
-    mh = mm.metrics.create()
-    s = mh.compute(acc, metrics=["mota", "motp", "num_switches", "num_false_positives", "num_misses",
-                                 "num_objects", "num_matches"], name="run")
-    row = s.loc["run"]
     return EvalResult(
-        rmse_m=float(np.sqrt(np.mean(err2))) if err2 else float("nan"),
-        n_matched=len(err2),
-        mota=float(row["mota"]),
-        motp_m=float(row["motp"]),
-        idsw=int(row["num_switches"]),
-        fp=int(row["num_false_positives"]),
-        fn=int(row["num_misses"]),
-        n_gt=int(row["num_objects"]),
-        summary={k2: float(v) for k2, v in row.items()},
+        rmse_m=_rmse_m(list(errors.values())),
+        n_matched=len(errors),
+        mota=s.mota,
+        motp_m=s.motp_m,
+        idsw=s.idsw,
+        fp=s.fp,
+        fn=s.fn,
+        n_gt=s.num_objects,
+        summary=s.summary,
         tracker=tr,
         errors_m=errors,
-        events=ev,
+        events=s.events,
         eval_times_s=[float(t) for t in eval_times],
         gt_names=gt_name,
         hyp_names={v: k2 for k2, v in hyp_num.items()},
@@ -182,6 +174,4 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
 def common_rmse(results: list[EvalResult]) -> tuple[float, ...]:
     """Position RMSE of each result over the (time, target) samples that every result matched."""
     common = set.intersection(*(set(r.errors_m) for r in results))
-    rm = [float(np.sqrt(np.mean([r.errors_m[k] ** 2 for k in common]))) if common else float("nan")
-          for r in results]
-    return (*rm, len(common))
+    return (*(_rmse_m([r.errors_m[k] for k in common]) for r in results), len(common))
