@@ -108,3 +108,34 @@ def test_unique_rows_matches_numpy_unique():
     assert len(first) == len(u_np)
     np.testing.assert_array_equal(a[first][inv], a)  # every row maps to an equal representative
     assert len({a[i].tobytes() for i in first}) == len(first)  # representatives are distinct
+
+
+def test_planner_noise_and_success_probability_come_from_the_shared_model():
+    """The context's per-point R (px^2) is the shared 2008 model with the planner's factors (detector and
+    distance), and ms of Eq. 30-31 the shared detection ramp times the occlusion test."""
+    from ptz_core.measurement import (
+        DETECTOR_AND_DISTANCE,
+        DetectionModel,
+        camera_distance_m,
+        detection_probability,
+        noise_variance_px2,
+        person_incidence_cos,
+    )
+
+    det = DetectionModel(base_noise_px=0.6, distance_noise_px2_per_m2=0.01, ccd_noise=0.01, p_detect_max=0.8)
+    rois = [roi("a", 0, 0, 1.0, 0), roi("b", 4, 2, 0, 0.6), roi("c", -9, 6, sigma_m=1.0)]
+    ctx = PlanningContext(ring_cameras(3), rois, PlannerConfig(horizon_steps=4, detection=det))
+    cam_pos = np.array([c.position_m for c in ctx.cameras])
+    ray = ctx.points[None] - cam_pos[:, None, None, None, :]
+    D = camera_distance_m(ray, 1e-6)
+    np.testing.assert_array_equal(ctx.range_m, D)
+    cos_alpha = person_incidence_cos(ray, D)
+    expect = noise_variance_px2(D, cos_alpha, det.noise_constants(), DETECTOR_AND_DISTANCE)
+    np.testing.assert_array_equal(ctx.r_px2, expect[..., 0])
+    np.testing.assert_allclose(ctx.r_px2, 0.6**2 + 0.01 * D**2 * cos_alpha, rtol=1e-14)  # no sensor term
+    f = np.array([800.0, 3000.0])
+    idx = np.arange(len(rois))
+    h_px = f[:, None, None, None] * ctx.config.person_height_m / ctx.range_m[1][None, ..., 1:]
+    vis = ctx.visible_rows(1, idx)[None, ..., 1:]
+    expect_ms = detection_probability(h_px, 0.8, det.min_height_px, det.full_height_px, vis)
+    np.testing.assert_array_equal(ctx.success_probability(1, f, idx), expect_ms)

@@ -127,3 +127,37 @@ def test_self_occlusion_and_points():
     faces_back = nrm[:12, 0] > 0.5  # faces pointing away from both cameras (+x)
     assert not res.observable[0, faces_back[:12]].any()
     assert res.observable[0, ~faces_back[:12]].any()
+
+
+def test_pss_noise_is_the_shared_model_with_surface_normals():
+    """PSS's R_k (Eq. 11-15) is the shared noise model without the detector factor, with PSS's constants,
+    the incidence from the surface normals and the lens given by its pixel pitch."""
+    import math
+
+    from ptz_core.measurement import NoiseConstants, NoiseFactors, circle_of_confusion_px, noise_variance_px2
+
+    cam = PtzCamera("c", position_m=[0.0, 0.0, 0.0])
+    cfg = PssConfig()
+    metric = PssMetric([cam], cfg)
+    pts = np.array([[10.0, 0.0, 0.0], [10.0, 10.0, 0.0], [5.0, 0.0, 5.0]])
+    nrm = np.array([[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # head-on, 45 deg, a cube centre
+    st = np.array([[0.0, 0.0, 1.0], [0.3, 0.1, 3.0]])
+    focus = np.array([4.0, 20.0])
+    r = metric.measurement_noise(cam, pts, nrm, st, focus)
+    D = np.linalg.norm(pts, axis=-1)
+    cos_a = np.array([1.0, math.sqrt(0.5), 1.0])
+    cos_t = np.clip(cam.optical_axis_map(st[:, 0], st[:, 1]) @ (pts / D[:, None]).T, 0.0, 1.0)
+    f_m = cam.focal_px(st[:, 2])[:, None] * cfg.pixel_size_m
+    cc = circle_of_confusion_px(D[None], focus[:, None], f_m, cfg.f_number, 1.0001,
+                                pixel_size_m=cfg.pixel_size_m)
+    consts = NoiseConstants(distance_coef_px2_per_m2=cfg.distance_coef_px2_per_m2, ccd_noise=cfg.ccd_noise,
+                            floor_px2=cfg.noise_floor_px2)
+    expect = noise_variance_px2(D, cos_a, consts, NoiseFactors(detector=False), cos_theta=cos_t,
+                                image_size_px=(cam.width_px, cam.height_px), blur_px=cc)
+    np.testing.assert_allclose(r, expect, rtol=1e-12)
+    # by hand, the head-on point on the optical axis at zoom 1: k_D D^2 + (n w|h)^2 + floor + cc^2
+    f = float(f_m[0, 0])
+    cc0 = (f / cfg.f_number / cfg.pixel_size_m) * (f / (4.0 - f)) * (10.0 - 4.0) / 10.0
+    base = cfg.distance_coef_px2_per_m2 * 100.0 + cfg.noise_floor_px2 + cc0**2
+    hand = [base + (cfg.ccd_noise * 1280) ** 2, base + (cfg.ccd_noise * 720) ** 2]
+    np.testing.assert_allclose(r[0, 0], hand, rtol=1e-12)

@@ -287,3 +287,38 @@ def test_world_visible_from_equals_the_per_camera_test():
         assert got == want
         n_seen += sum(map(len, got))
     assert n_seen > 0
+
+
+def test_simulator_noise_and_detection_come_from_the_shared_model():
+    """The simulated detector's R and p are the shared model's (ptz_core.measurement.noise / detection)
+    with its own constants, every factor, and a person as a vertical surface facing the camera."""
+    from ptz_core.measurement import (
+        camera_distance_m,
+        detection_probability,
+        noise_variance_px2,
+        person_incidence_cos,
+        visibility_ramp,
+    )
+
+    cam = cam_at_origin()
+    m = DetectionModel(base_noise_px=0.7, distance_noise_px2_per_m2=4e-3, ccd_noise=5e-4, f_number=2.8)
+    pan, tilt, zoom = 0.3, -0.1, 2.0
+    pts = np.array([[10.0, 3.0, 0.9], [25.0, -4.0, 1.7], [40.0, 12.0, 0.2]])
+    ray = pts - cam.position_m
+    D = camera_distance_m(ray, 1e-9)
+    cos_theta = np.minimum(np.maximum(ray @ cam.optical_axis_map(pan, tilt) / D, 0.0), 1.0)
+    for focus in (None, 18.0):
+        R = noise_covariance_px2(cam, m, pan, tilt, zoom, pts, focus)
+        blur = None if focus is None else focus_blur_px(cam, m, zoom, D, focus)
+        expect = noise_variance_px2(D, person_incidence_cos(ray, D), m.noise_constants(), cos_theta=cos_theta,
+                                    image_size_px=(cam.width_px, cam.height_px), blur_px=blur)
+        np.testing.assert_array_equal(R[:, [0, 1], [0, 1]], expect)
+        assert np.all(R[:, 0, 1] == 0) and np.all(R[:, 1, 0] == 0)
+    # a frame's detection probabilities are the shared ramp of the detected people's apparent heights
+    pos = np.array([[12.0, 1.0, 0.9], [30.0, -2.0, 0.9], [60.0, 0.0, 0.9]])
+    fr = simulate_frame(cam, DetectionModel(p_detect_max=1.0, **NO_FP), 0.0, -0.05, 1.0, ["a", "b", "c"], pos,
+                        np.full(3, 1.8), None, None, np.random.default_rng(1))
+    k = fr.target_index
+    assert len(k) > 0
+    expect_p = detection_probability(fr.height_px, 1.0, 12.0, 40.0, visibility_ramp(fr.visibility[k], 0.25))
+    np.testing.assert_array_equal(fr.p_detect[k], expect_p)

@@ -132,15 +132,8 @@ def focus_blur_px(
     )
 
 
-def predicted_pixel_std(
-    cam: PtzCamera,
-    model: DetectionModel,
-    pan: float,
-    tilt: float,
-    zoom: float,
-    points_m: FloatArray,
-    focus_distance_m: float | None = None,
-) -> FloatArray:
+def predicted_pixel_std(cam: PtzCamera, model: DetectionModel, pan: float, tilt: float, zoom: float,
+                        points_m: FloatArray, focus_distance_m: float | None = None) -> FloatArray:
     """The model's predicted per-axis pixel error std (N, 2), px (sqrt of R's diagonal)."""
     R = noise_covariance_px2(cam, model, pan, tilt, zoom, points_m, focus_distance_m)
     return np.sqrt(np.stack([R[:, 0, 0], R[:, 1, 1]], axis=-1))

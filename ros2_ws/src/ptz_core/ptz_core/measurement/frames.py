@@ -116,23 +116,10 @@ def simulate_frame(
                        focus_distance_m, autofocus)
 
 
-def draw_frame(
-    cam: PtzCamera,
-    model: DetectionModel,
-    pan: float,
-    tilt: float,
-    zoom: float,
-    target_ids: list[str],
-    pos: FloatArray,
-    uv_true: FloatArray,
-    h_px: FloatArray,
-    w_px: FloatArray,
-    vis: FloatArray,
-    p: FloatArray,
-    rng: np.random.Generator,
-    focus_distance_m: float | None,
-    autofocus: bool,
-) -> FrameDetections:
+def draw_frame(cam: PtzCamera, model: DetectionModel, pan: float, tilt: float, zoom: float,
+               target_ids: list[str], pos: FloatArray, uv_true: FloatArray, h_px: FloatArray,
+               w_px: FloatArray, vis: FloatArray, p: FloatArray, rng: np.random.Generator,
+               focus_distance_m: float | None, autofocus: bool) -> FrameDetections:
     """The random half of simulate_frame (steps 3-5) from the frame's geometry (M targets): every draw
     of a frame, in one order, so that simulate_frame and simulate_frames give the same detections."""
     M = len(pos)

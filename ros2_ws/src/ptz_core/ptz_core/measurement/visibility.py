@@ -35,16 +35,10 @@ def target_visibility(
     return visibility_from_samples(cam, pos, pts, seen, occluder_min_m, occluder_max_m, dynamic)
 
 
-def centre_in_view_and_visibility(
-    cam: PtzCamera,
-    pan: float,
-    tilt: float,
-    zoom: float,
-    positions_m: FloatArray,
-    occluder_min_m: FloatArray | None = None,
-    occluder_max_m: FloatArray | None = None,
-    dynamic: bool = True,
-) -> tuple[np.ndarray, FloatArray]:
+def centre_in_view_and_visibility(cam: PtzCamera, pan: float, tilt: float, zoom: float,
+                                  positions_m: FloatArray, occluder_min_m: FloatArray | None = None,
+                                  occluder_max_m: FloatArray | None = None,
+                                  dynamic: bool = True) -> tuple[np.ndarray, FloatArray]:
     """(centre in frustum (M,) bool, target_visibility (M,)) with one projection (world's visible_from)."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     M = len(pos)

@@ -100,7 +100,8 @@ def _camera_model(
     """The PtzCamera of the entry; the model's own ValueErrors become ScenarioErrors naming the entry."""
     try:
         if "calibration" in spec:
-            return _calibrated_model(r, spec, where, cid, pos, R, kwargs, base_dir)
+            extrinsics_and_limits = dict(position_m=pos, R_map_mount=R, **kwargs)
+            return _calibrated_model(r, spec, where, cid, extrinsics_and_limits, base_dir)
         if pos is None:
             raise r.fail(where, "missing key 'position_m' (or a calibration with rvec/tvec)")
         if "image_size_px" in spec:
@@ -118,16 +119,10 @@ def _camera_model(
 
 
 def _calibrated_model(
-    r: YamlReader,
-    spec: dict,
-    where: str,
-    cid: str,
-    pos: FloatArray | None,
-    R: FloatArray | None,
-    kwargs: dict[str, Any],
-    base_dir: Path,
+    r: YamlReader, spec: dict, where: str, cid: str, camera_kwargs: dict[str, Any], base_dir: Path
 ) -> PtzCamera:
-    """The camera of a calibration file (camera_info YAML or OpenCV storage) taken at calibrated_zoom."""
+    """The camera of a calibration file (camera_info YAML or OpenCV storage) taken at calibrated_zoom;
+    camera_kwargs: position_m and R_map_mount (None: the calibration's extrinsics), limits."""
     path = Path(r.string(spec, "calibration", where))
     path = path if path.is_absolute() else base_dir / path
     try:
@@ -136,9 +131,7 @@ def _calibrated_model(
             calib,
             cid,
             calibrated_zoom=r.num(spec, "calibrated_zoom", where, 1.0, lo=1.0),
-            position_m=pos,
-            R_map_mount=R,
-            **kwargs,
+            **camera_kwargs,
         )
     except CalibrationError as exc:
         raise r.fail(f"{where}.calibration", str(exc)) from None
