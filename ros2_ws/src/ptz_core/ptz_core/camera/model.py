@@ -131,22 +131,27 @@ class PtzCamera:
     # ------------------------------------------------------------------ intrinsics
     @property
     def max_hfov_rad(self) -> float:
+        """Horizontal field of view at zoom 1, rad."""
         return math.radians(self.max_hfov_deg)  # = float(np.radians(.)): both multiply by pi / 180
 
     @property
     def cx(self) -> float:
+        """Principal point u, px."""
         return float(self.principal_point_px[0])
 
     @property
     def cy(self) -> float:
+        """Principal point v, px."""
         return float(self.principal_point_px[1])
 
     @property
     def optical_frame(self) -> str:
+        """TF frame id of the optical frame (docs/CONTRACTS.md)."""
         return f"{self.camera_id}_optical"
 
     @property
     def has_distortion(self) -> bool:
+        """True when any plumb_bob coefficient is non-zero."""
         return bool(np.count_nonzero(self.distortion))  # = distortion.any(), cheaper on every projection
 
     def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
@@ -238,6 +243,7 @@ class PtzCamera:
     def _project(
         self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, need_r2: bool
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+        """(uv_px, depth_m, r2 of the undistorted points or None): r2 only with need_r2 and distortion."""
         if _scalar(pan) and _scalar(tilt) and _scalar(zoom):
             return self._project_scalar(points_m, pan, tilt, zoom, need_r2)
         pan, tilt, zoom = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (pan, tilt, zoom)))
@@ -266,6 +272,7 @@ class PtzCamera:
     def _project_scalar(
         self, points_m: ArrayLike, pan: float, tilt: float, zoom: float, need_r2: bool
     ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+        """_project for one setting (the tracker's per-frame hot path)."""
         _, Pc = self._camera_points_scalar(points_m, pan, tilt)
         _, x, y = normalised_coordinates(Pc)
         distorted = self.has_distortion
@@ -318,6 +325,7 @@ class PtzCamera:
         return J
 
     def _inside(self, uv: FloatArray, depth: FloatArray, r2: FloatArray | None, margin_px: float) -> NDArray:
+        """In front, inside the image shrunk by margin_px and (with r2) on the monotonic distortion branch."""
         u, v = uv[..., 0], uv[..., 1]
         with np.errstate(invalid="ignore"):
             inside = (

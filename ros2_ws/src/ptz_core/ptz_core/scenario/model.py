@@ -30,6 +30,7 @@ class CameraSpec:
 
     @property
     def id(self) -> str:
+        """The camera's id (its model's camera_id)."""
         return self.model.camera_id
 
 
@@ -54,10 +55,12 @@ class TargetSpec:
 
     @property
     def start_t_s(self) -> float:
+        """Time of the first waypoint, s (the target appears)."""
         return float(self.waypoints[0, 0])
 
     @property
     def end_t_s(self) -> float:
+        """Time of the last waypoint, s."""
         return float(self.waypoints[-1, 0])
 
 
@@ -104,12 +107,14 @@ class Scenario:
         self._build_tables()
 
     def _build_tables(self) -> None:
+        """Array views of the occluders and targets that the per-frame code reads."""
         self.occluder_min_m = np.array([o.min_m for o in self.occluders], dtype=float).reshape(-1, 3)
         self.occluder_max_m = np.array([o.max_m for o in self.occluders], dtype=float).reshape(-1, 3)
         self.target_ids = [t.id for t in self.targets]
         self.target_heights_m = np.array([t.height_m for t in self.targets], dtype=float)
 
     def camera(self, camera_id: str) -> CameraSpec:
+        """The camera with this id (KeyError naming the scenario's cameras otherwise)."""
         for c in self.cameras:
             if c.id == camera_id:
                 return c
@@ -117,9 +122,11 @@ class Scenario:
 
     @property
     def camera_ids(self) -> list[str]:
+        """Ids of the cameras, in scenario order."""
         return [c.id for c in self.cameras]
 
     def target(self, target_id: str) -> TargetSpec:
+        """The target with this id (KeyError otherwise)."""
         for t in self.targets:
             if t.id == target_id:
                 return t
@@ -156,6 +163,7 @@ class Scenario:
         return self._state(self.target(target_id), t_s)
 
     def _state(self, tg: TargetSpec, t_s: float) -> tuple[FloatArray, FloatArray] | None:
+        """(centre (3,), velocity (3,)) of a target at t_s by linear interpolation of its waypoints."""
         wp = tg.waypoints
         t0, t1 = wp[0, 0], wp[-1, 0]
         if t_s < t0 or (tg.leaves_at_end and t_s > t1):
