@@ -20,6 +20,7 @@ normal's), and the off-axis angle from the camera's optical axis.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -43,9 +44,9 @@ ALL_FACTORS = NoiseFactors()
 DETECTOR_AND_DISTANCE = NoiseFactors(sensor=False, focus=False)
 
 
-@dataclass(frozen=True)
-class NoiseConstants:
-    """The constants of the factors (each user keeps its own, under its own field names)."""
+class NoiseConstants(NamedTuple):
+    """The constants of the factors (each user keeps its own, under its own field names); a tuple
+    because the simulator builds one per frame."""
 
     base_noise_px: float = 0.0  # R0: detector noise std, px
     distance_coef_px2_per_m2: float = 0.0  # R1: k_D, px^2 / m^2
@@ -97,7 +98,7 @@ def sensor_variance_px2(
 ) -> FloatArray:
     """R2 of Eq. 12-13: [(n w cos th)^2, (n h cos th)^2], shape cos_theta.shape + (2,)."""
     w, h = image_size_px
-    return np.stack([(ccd_noise * w * cos_theta) ** 2, (ccd_noise * h * cos_theta) ** 2], axis=-1)
+    return (np.asarray(cos_theta)[..., None] * np.array([ccd_noise * w, ccd_noise * h])) ** 2
 
 
 def noise_variance_px2(
@@ -128,7 +129,8 @@ def noise_variance_px2(
         r = sensor_variance_px2(cos_theta, image_size_px, constants.ccd_noise) + iso
     else:
         r = np.zeros((*iso.shape[:-1], 2)) + iso
-    r = r + constants.floor_px2
+    if constants.floor_px2:
+        r = r + constants.floor_px2
     if factors.focus and blur_px is not None:
         r = r + (blur_px**2)[..., None]
     return r
