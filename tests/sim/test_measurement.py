@@ -8,8 +8,7 @@ import pytest
 from ptz_core.camera import PtzCamera
 from ptz_core.measurement import (
     DetectionModel,
-    circle_of_confusion_px,
-    detection_probability,
+    focus_blur_px,
     noise_covariance_px2,
     predicted_pixel_std,
     simulate_frame,
@@ -72,9 +71,9 @@ def test_frustum_clipping_reduces_visibility_and_centre_outside_is_not_detected(
 
 def test_detection_probability_falls_with_size_and_visibility():
     m = DetectionModel(p_detect_max=0.9, min_height_px=10, full_height_px=30, min_visibility=0.2)
-    p = detection_probability(m, np.array([5.0, 10.0, 20.0, 30.0, 100.0]), np.ones(5))
+    p = m.detection_probability(np.array([5.0, 10.0, 20.0, 30.0, 100.0]), np.ones(5))
     np.testing.assert_allclose(p, [0, 0, 0.45, 0.9, 0.9])
-    p = detection_probability(m, np.full(4, 100.0), np.array([0.1, 0.2, 0.6, 1.0]))
+    p = m.detection_probability(np.full(4, 100.0), np.array([0.1, 0.2, 0.6, 1.0]))
     np.testing.assert_allclose(p, [0, 0, 0.45, 0.9])
     # a far (small) person is detected less often than a near one
     cam = cam_at_origin()
@@ -135,9 +134,9 @@ def test_noise_factors_follow_the_2008_paper():
     np.testing.assert_allclose(R[:, 0, 0], 1e-2 * np.array([100, 400]) + (1e-3 * 1280) ** 2)
     np.testing.assert_allclose(R[:, 1, 1], 1e-2 * np.array([100, 400]) + (1e-3 * 720) ** 2)
     # focus: no blur at the focus distance, more blur the further away from it, more at high zoom
-    cc = circle_of_confusion_px(cam, m, 1.0, np.array([10.0, 20.0, 40.0]), 20.0)
+    cc = focus_blur_px(cam, m, 1.0, np.array([10.0, 20.0, 40.0]), 20.0)
     assert cc[1] == 0 and cc[0] > 0 and cc[2] > 0
-    assert circle_of_confusion_px(cam, m, 10.0, np.array([10.0]), 20.0)[0] > 10 * cc[0]
+    assert focus_blur_px(cam, m, 10.0, np.array([10.0]), 20.0)[0] > 10 * cc[0]
 
 
 def test_false_positives_have_no_ground_truth_and_rate_is_poisson():
@@ -288,3 +287,38 @@ def test_world_visible_from_equals_the_per_camera_test():
         assert got == want
         n_seen += sum(map(len, got))
     assert n_seen > 0
+
+
+def test_simulator_noise_and_detection_come_from_the_shared_model():
+    """The simulated detector's R and p are the shared model's (ptz_core.measurement.noise / detection)
+    with its own constants, every factor, and a person as a vertical surface facing the camera."""
+    from ptz_core.measurement import (
+        camera_distance_m,
+        detection_probability,
+        noise_variance_px2,
+        person_incidence_cos,
+        visibility_ramp,
+    )
+
+    cam = cam_at_origin()
+    m = DetectionModel(base_noise_px=0.7, distance_noise_px2_per_m2=4e-3, ccd_noise=5e-4, f_number=2.8)
+    pan, tilt, zoom = 0.3, -0.1, 2.0
+    pts = np.array([[10.0, 3.0, 0.9], [25.0, -4.0, 1.7], [40.0, 12.0, 0.2]])
+    ray = pts - cam.position_m
+    D = camera_distance_m(ray, 1e-9)
+    cos_theta = np.minimum(np.maximum(ray @ cam.optical_axis_map(pan, tilt) / D, 0.0), 1.0)
+    for focus in (None, 18.0):
+        R = noise_covariance_px2(cam, m, pan, tilt, zoom, pts, focus)
+        blur = None if focus is None else focus_blur_px(cam, m, zoom, D, focus)
+        expect = noise_variance_px2(D, person_incidence_cos(ray, D), m.noise_constants(), cos_theta=cos_theta,
+                                    image_size_px=(cam.width_px, cam.height_px), blur_px=blur)
+        np.testing.assert_array_equal(R[:, [0, 1], [0, 1]], expect)
+        assert np.all(R[:, 0, 1] == 0) and np.all(R[:, 1, 0] == 0)
+    # a frame's detection probabilities are the shared ramp of the detected people's apparent heights
+    pos = np.array([[12.0, 1.0, 0.9], [30.0, -2.0, 0.9], [60.0, 0.0, 0.9]])
+    fr = simulate_frame(cam, DetectionModel(p_detect_max=1.0, **NO_FP), 0.0, -0.05, 1.0, ["a", "b", "c"], pos,
+                        np.full(3, 1.8), None, None, np.random.default_rng(1))
+    k = fr.target_index
+    assert len(k) > 0
+    expect_p = detection_probability(fr.height_px, 1.0, 12.0, 40.0, visibility_ramp(fr.visibility[k], 0.25))
+    np.testing.assert_array_equal(fr.p_detect[k], expect_p)

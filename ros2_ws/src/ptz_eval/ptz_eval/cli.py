@@ -63,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-distance",
         type=float,
         default=2.0,
-        help="MOT matching threshold, m (> 0; 3D, as ptz_tracking.evaluation)",
+        help="MOT matching threshold, m (> 0; 3D, as ptz_eval.tracker_eval)",
     )
     p.add_argument("--eval-period", type=float, default=0.2, help="MOT evaluation grid period, s (> 0)")
     p.add_argument(
