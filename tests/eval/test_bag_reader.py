@@ -22,10 +22,12 @@ def _write_bag(path, storage: str) -> None:
 
     from ptz_msgs.msg import (
         Agency,
+        CameraPlan,
         Detection,
         DetectionArray,
         GroundTruthArray,
         NetworkPlan,
+        PlanStep,
         PtzState,
         TargetState,
         Track,
@@ -79,6 +81,10 @@ def _write_bag(path, storage: str) -> None:
         ag = Agency(id="a0", member_track_ids=["uuid-1"], camera_ids=["cam2"], diameter_m=2.0)
         ag.centroid.x = 1.5
         pl.agencies.append(ag)
+        step = PlanStep(agency_id="a0", purpose=PlanStep.PURPOSE_CAPTURE)
+        step.setting.pan_rad, step.setting.zoom = 0.3, 4.0
+        step.transition_start.sec, step.dwell_start.sec, step.dwell_end.sec = 1, 3, 9
+        pl.plans.append(CameraPlan(camera_id="cam2", agency_id="a0", steps=[step]))
         put("pl", pl, 1.0)
 
 
@@ -99,6 +105,8 @@ def test_read_bag_fills_every_field(tmp_path, storage):
     np.testing.assert_allclose(log.plan_t_s, [1.0])
     assert log.plan_metric.tolist() == [3.5] and log.plan_mode_used.tolist() == [1]
     assert log.ag_cameras.tolist() == [[False, True]] and log.ag_n_members.tolist() == [1]
+    assert log.st_row.tolist() == [0] and log.st_cam.tolist() == [1] and log.st_zoom.tolist() == [4.0]
+    assert [log.st_transition_start_s[0], log.st_dwell_start_s[0], log.st_dwell_end_s[0]] == [1.0, 3.0, 9.0]
     assert log.cs_cam.tolist() == [1, 1, 1]
     np.testing.assert_allclose(log.cs_pan_rad, [0.0, 0.1, 0.2])
     assert log.fr_n.tolist() == [2, 2, 2]

@@ -47,7 +47,8 @@ def _xyz(p) -> list[float]:
     return [float(p.x), float(p.y), float(p.z)]
 
 
-TIME_FIELDS = ("gt_t_s", "trk_t_s", "plan_t_s", "cs_t_s", "fr_t_s")
+TIME_FIELDS = ("gt_t_s", "trk_t_s", "plan_t_s", "cs_t_s", "fr_t_s", "st_transition_start_s",
+               "st_dwell_start_s", "st_dwell_end_s")
 
 
 def shift_times(log: RunLog, offset_s: float) -> RunLog:
@@ -94,8 +95,11 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
             policy = policy or m.policy
             agencies = [(np.array(_xyz(a.centroid)), float(a.diameter_m), list(a.camera_ids),
                          len(a.member_track_ids)) for a in m.agencies]
+            steps = [(cp.camera_id, _t(st.transition_start), _t(st.dwell_start), _t(st.dwell_end),
+                      float(st.setting.pan_rad), float(st.setting.tilt_rad), float(st.setting.zoom),
+                      int(st.purpose)) for cp in m.plans for st in cp.steps]
             b.add_plan(t, float(m.metric), int(m.search_mode_used), bool(m.budget_fallback),
-                       float(m.compute_time_s), agencies)
+                       float(m.compute_time_s), agencies, steps)
         elif kind == "ptz_msgs/msg/PtzState":
             c = m.current
             b.add_camera_state(t, m.camera_id, float(c.pan_rad), float(c.tilt_rad), float(c.zoom),
