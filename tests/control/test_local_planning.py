@@ -8,7 +8,7 @@ from cases import camera, roi
 from ptz_control.ilie_welch.aggregation import agency_metrics_batch
 from ptz_control.ilie_welch.build_plan import build_plan
 from ptz_control.ilie_welch.context import PlanningContext
-from ptz_control.ilie_welch.local_planning import find_choices, local_planning, selective_subset
+from ptz_control.ilie_welch.local_planning import AgencyJob, find_choices, plan_agencies, selective_subset
 from ptz_control.model import PlannerConfig
 from ptz_control.views import default_setting
 
@@ -40,7 +40,7 @@ def test_exhaustive_beats_or_equals_selective_beats_or_equals_heuristic():
     avail = dict.fromkeys(fs, True)
     far = time.perf_counter() + 60
     res = {
-        m: local_planning(ctx, "A", (0, 1), [0, 1], base, fs, avail, m, far)
+        m: plan_agencies(ctx, [AgencyJob("A", (0, 1), [0, 1])], base, fs, avail, m, far)["A"]
         for m in ("selective", "exhaustive")
     }
     m_h = agency_metrics_batch(ctx, (0, 1), [{c: base[c] for c in ("cam0", "cam1")}], fs)[0]
@@ -56,12 +56,13 @@ def test_exhaustive_beats_or_equals_selective_beats_or_equals_heuristic():
 def test_budget_exhausted_falls_back_and_says_so():
     ctx, fs, base = _case()
     avail = dict.fromkeys(fs, True)
-    res = local_planning(ctx, "A", (0, 1), [0, 1, 2], base, fs, avail, "exhaustive", time.perf_counter() - 1)
+    job = AgencyJob("A", (0, 1), [0, 1, 2])
+    res = plan_agencies(ctx, [job], base, fs, avail, "exhaustive", time.perf_counter() - 1)["A"]
     assert res.budget_fallback and res.mode_used == "heuristic"
     assert all(res.plans[c] is base[c] for c in fs)  # heuristic = BuildPlan's plans
     # too many combinations for exhaustive: falls back to selective even with time left
     ctx.config.max_exhaustive_plans = 2
-    res = local_planning(ctx, "A", (0, 1), [0, 1, 2], base, fs, avail, "exhaustive", time.perf_counter() + 60)
+    res = plan_agencies(ctx, [job], base, fs, avail, "exhaustive", time.perf_counter() + 60)["A"]
     assert res.budget_fallback and res.mode_used == "selective"
 
 

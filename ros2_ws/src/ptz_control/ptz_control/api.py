@@ -34,16 +34,9 @@ from ptz_core.scenario import Scenario
 
 
 def make_roi(
-    roi_id: str,
-    position_m,
-    velocity_m_s=(0.0, 0.0, 0.0),
-    sigma_m: float = 0.5,
-    velocity_sigma_m_s: float = 0.5,
-    importance: float = 1.0,
-    gps_period_steps: int = 0,
-    gps_sigma_m: float = 3.0,
-    model: MotionModel | None = None,
-    gps_vertical_sigma_m: float | None = None,
+    roi_id: str, position_m, velocity_m_s=(0.0, 0.0, 0.0), sigma_m: float = 0.5,
+    velocity_sigma_m_s: float = 0.5, importance: float = 1.0, gps_period_steps: int = 0,
+    gps_sigma_m: float = 3.0, model: MotionModel | None = None, gps_vertical_sigma_m: float | None = None,
 ) -> ROIEstimate:
     """A ROI estimate from a position (the person's centre, m), a velocity and isotropic sigmas."""
     model = model or PlannerConfig().motion

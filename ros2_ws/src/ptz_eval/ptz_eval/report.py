@@ -51,9 +51,15 @@ def plot_metric_over_time(comp: Comparison, path: Path) -> Path:
         if "metric" in s:
             ok = s["metric_n_rois"] > 0
             ax.plot(s["metric_t_s"][ok], s["metric"][ok], label=name, lw=1.2, **_line_style(k))
+    title = f"Metric over time, {comp.scenario} seed {comp.seed} (cf. Ilie & Welch 2012 Fig. 9)"
+    return _save_time_plot(plt, fig, ax, path, "Ilie-Welch metric (m), smaller is better", title)
+
+
+def _save_time_plot(plt, fig, ax, path: Path, ylabel: str, title: str) -> Path:
+    """Label a plot over time, save it (PNG) and close it."""
     ax.set_xlabel("time (s)")
-    ax.set_ylabel("Ilie-Welch metric (m), smaller is better")
-    ax.set_title(f"Metric over time, {comp.scenario} seed {comp.seed} (cf. Ilie & Welch 2012 Fig. 9)")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
@@ -95,15 +101,8 @@ def plot_metric_differences(comp: Comparison, path: Path) -> Path:
             continue
         ax.plot(t, d, label=f"{name} - {ref}", lw=1.2, **_line_style(k))
     ax.axhline(0.0, color="k", lw=0.8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("metric difference (m)")
-    ax.set_title(f"Differences in metric values over time (cf. Fig. 10), reference: {ref}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    title = f"Differences in metric values over time (cf. Fig. 10), reference: {ref}"
+    return _save_time_plot(plt, fig, ax, path, "metric difference (m)", title)
 
 
 def snapshot_times(log: RunLog, n: int = 3) -> list[float]:

@@ -49,62 +49,27 @@ STATUS_TENTATIVE = 0
 STATUS_CONFIRMED = 1
 STATUS_COASTING = 2
 
-# (name, dtype, trailing shape; "C" = number of cameras)
+# (dtype, trailing shape) of each array; "C" = number of cameras
+_F, _I, _U1, _B = ("f8", ()), ("i8", ()), ("u1", ()), ("?", ())
+_F3, _BC = ("f8", (3,)), ("?", ("C",))
 _FIELDS: dict[str, tuple[str, tuple]] = {
-    "gt_t_s": ("f8", ()),
-    "gt_row": ("i8", ()),
-    "gt_target": ("i8", ()),
-    "gt_pos_m": ("f8", (3,)),
-    "gt_vel_m_s": ("f8", (3,)),
-    "gt_visible": ("?", ("C",)),
-    "trk_t_s": ("f8", ()),
-    "trk_row": ("i8", ()),
-    "trk_track": ("i8", ()),
-    "trk_pos_m": ("f8", (3,)),
-    "trk_vel_m_s": ("f8", (3,)),
-    "trk_cov": ("f8", (6, 6)),
-    "trk_status": ("u1", ()),
-    "trk_existence": ("f8", ()),
-    "trk_gt": ("i8", ()),
-    "plan_t_s": ("f8", ()),
-    "plan_metric": ("f8", ()),
-    "plan_mode_used": ("u1", ()),
-    "plan_budget_fallback": ("?", ()),
-    "plan_compute_s": ("f8", ()),
-    "plan_n_agencies": ("i8", ()),
-    "ag_row": ("i8", ()),
-    "ag_centroid_m": ("f8", (3,)),
-    "ag_diameter_m": ("f8", ()),
-    "ag_cameras": ("?", ("C",)),
-    "ag_n_members": ("i8", ()),
-    "st_row": ("i8", ()),
-    "st_cam": ("i8", ()),
-    "st_transition_start_s": ("f8", ()),
-    "st_dwell_start_s": ("f8", ()),
-    "st_dwell_end_s": ("f8", ()),
-    "st_pan_rad": ("f8", ()),
-    "st_tilt_rad": ("f8", ()),
-    "st_zoom": ("f8", ()),
-    "st_purpose": ("u1", ()),
-    "cs_t_s": ("f8", ()),
-    "cs_cam": ("i8", ()),
-    "cs_pan_rad": ("f8", ()),
-    "cs_tilt_rad": ("f8", ()),
-    "cs_zoom": ("f8", ()),
-    "cs_hfov_rad": ("f8", ()),
-    "cs_mode": ("u1", ()),
-    "fr_t_s": ("f8", ()),
-    "fr_cam": ("i8", ()),
-    "fr_pan_rad": ("f8", ()),
-    "fr_tilt_rad": ("f8", ()),
-    "fr_zoom": ("f8", ()),
-    "fr_hfov_rad": ("f8", ()),
-    "fr_n": ("i8", ()),
-    "det_frame": ("i8", ()),
-    "det_gt": ("i8", ()),
-    "det_uv_px": ("f8", (2,)),
-    "det_height_px": ("f8", ()),
-    "det_width_px": ("f8", ()),
+    # ground truth at G instants, and its (instant, target) rows
+    "gt_t_s": _F, "gt_row": _I, "gt_target": _I, "gt_pos_m": _F3, "gt_vel_m_s": _F3, "gt_visible": _BC,
+    # tracker outputs, and their (output, track) rows
+    "trk_t_s": _F, "trk_row": _I, "trk_track": _I, "trk_pos_m": _F3, "trk_vel_m_s": _F3,
+    "trk_cov": ("f8", (6, 6)), "trk_status": _U1, "trk_existence": _F, "trk_gt": _I,
+    # planning cycles, their agencies and the cameras' planned steps
+    "plan_t_s": _F, "plan_metric": _F, "plan_mode_used": _U1, "plan_budget_fallback": _B, "plan_compute_s": _F,
+    "plan_n_agencies": _I,
+    "ag_row": _I, "ag_centroid_m": _F3, "ag_diameter_m": _F, "ag_cameras": _BC, "ag_n_members": _I,
+    "st_row": _I, "st_cam": _I, "st_transition_start_s": _F, "st_dwell_start_s": _F, "st_dwell_end_s": _F,
+    "st_pan_rad": _F, "st_tilt_rad": _F, "st_zoom": _F, "st_purpose": _U1,
+    # camera states (one row per PtzState)
+    "cs_t_s": _F, "cs_cam": _I, "cs_pan_rad": _F, "cs_tilt_rad": _F, "cs_zoom": _F, "cs_hfov_rad": _F,
+    "cs_mode": _U1,
+    # detection frames (one row per DetectionArray) and their detections
+    "fr_t_s": _F, "fr_cam": _I, "fr_pan_rad": _F, "fr_tilt_rad": _F, "fr_zoom": _F, "fr_hfov_rad": _F, "fr_n": _I,
+    "det_frame": _I, "det_gt": _I, "det_uv_px": ("f8", (2,)), "det_height_px": _F, "det_width_px": _F,
 }
 
 

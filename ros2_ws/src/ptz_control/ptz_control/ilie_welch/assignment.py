@@ -60,17 +60,10 @@ def greedy_assignment(
 class _Greedy:
     """The state of one GreedyAssignment: current and greedy assignments, their plans, trial plans."""
 
-    def __init__(
-        self,
-        ctx: PlanningContext,
-        agency_rois: dict[str, tuple[int, ...]],
-        assignment: dict[str, str | None],
-        available: dict[str, bool],
-        from_settings: dict[str, np.ndarray],
-        cur_steps: dict[str, Step | None],
-        purposes: dict[str, int] | None,
-        deadline_s: float,
-    ) -> None:
+    def __init__(self, ctx: PlanningContext, agency_rois: dict[str, tuple[int, ...]],  # greedy_assignment's
+                 assignment: dict[str, str | None], available: dict[str, bool],  # arguments (see there)
+                 from_settings: dict[str, np.ndarray], cur_steps: dict[str, Step | None],
+                 purposes: dict[str, int] | None, deadline_s: float) -> None:
         self.ctx, self.agency_rois, self.available = ctx, agency_rois, available
         self.from_settings, self.cur_steps, self.purposes = from_settings, cur_steps, purposes
         self.deadline_s = deadline_s

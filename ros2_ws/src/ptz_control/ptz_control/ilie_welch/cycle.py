@@ -271,16 +271,8 @@ class IlieWelchPolicy(Policy):
                 final[c] = CameraPlan(c, None, final[c].steps)
         cfg = self.config
         return PlanResult(
-            t_s,
-            final,
-            infos,
-            m,
-            policy=self.name,
-            mode_requested=cfg.search_mode,
-            mode_used=search.mode_used,
-            budget_fallback=search.budget_fallback,
-            global_assignment_ran=ag.reclustered,
-            plans_evaluated=search.plans_evaluated,
+            t_s, final, infos, m, policy=self.name, mode_requested=cfg.search_mode,
+            mode_used=search.mode_used, budget_fallback=search.budget_fallback,
+            global_assignment_ran=ag.reclustered, plans_evaluated=search.plans_evaluated, objective=objective,
             agency_metrics={a.id: float(per_roi[list(ag.rois[a.id])].sum()) for a in infos},
-            objective=objective,
         )

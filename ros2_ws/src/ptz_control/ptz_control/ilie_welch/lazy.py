@@ -21,13 +21,8 @@ from ptz_control.ilie_welch.plans import current_step
 from ptz_control.model import PURPOSE_PARK, CameraPlan, CameraState, Step
 
 
-def decision_due(
-    ctx: PlanningContext,
-    cam: int,
-    state: CameraState | None,
-    previous: CameraPlan | None,
-    agency_rois: tuple[int, ...] | None,
-) -> bool:
+def decision_due(ctx: PlanningContext, cam: int, state: CameraState | None, previous: CameraPlan | None,
+                 agency_rois: tuple[int, ...] | None) -> bool:
     """Lazy planning (section 4.3): is the keep-or-transition decision due this cycle?
 
     Only at the first cycle of a planning step: no plan yet, the current step ends at the next tick

@@ -164,23 +164,6 @@ def _seed_combos(cands: list[list[CameraPlan]], n_choices: int, max_plans: int) 
     return list(itertools.product(*per_cam))
 
 
-def local_planning(
-    ctx: PlanningContext,
-    agency_id: str,
-    roi_idx: tuple[int, ...],
-    cams: list[int],
-    base_plans: dict[str, CameraPlan],
-    from_settings: dict[str, np.ndarray],
-    available: dict[str, bool],
-    mode: str,
-    deadline_s: float,
-    purpose: int = PURPOSE_CAPTURE,
-) -> LocalResult:
-    """LocalPlanning(C_a, a, h) (Algorithms 5-6) of one agency, with the time budget's fallback."""
-    job = AgencyJob(agency_id, roi_idx, cams, purpose)
-    return plan_agencies(ctx, [job], base_plans, from_settings, available, mode, deadline_s)[agency_id]
-
-
 @dataclass
 class _Search:
     """One agency's search: its candidate plans per camera and the combinations evaluated so far."""
@@ -282,12 +265,8 @@ def _best_single_moves(st: _Search, start: tuple[int, ...]) -> tuple[int, ...]:
     return tuple(pick)
 
 
-def _selective(
-    ctx: PlanningContext,
-    searches: dict[str, _Search],
-    from_settings: dict[str, np.ndarray],
-    deadline_s: float,
-) -> None:
+def _selective(ctx: PlanningContext, searches: dict[str, _Search], from_settings: dict[str, np.ndarray],
+               deadline_s: float) -> None:
     """Selective search: 1. every combination (Algorithm 6's backtracking) of a small seed set per
     camera (its BuildPlan plan and a few spread first-step choices: narrower, shorter captures than
     BuildPlan's widest one), so joint moves of several cameras are found; 2. coordinate descent over
@@ -326,12 +305,8 @@ def _selective(
         sel = [aid for aid in sel if searches[aid].best != starts[aid]]
 
 
-def _exhaustive(
-    ctx: PlanningContext,
-    searches: dict[str, _Search],
-    from_settings: dict[str, np.ndarray],
-    deadline_s: float,
-) -> None:
+def _exhaustive(ctx: PlanningContext, searches: dict[str, _Search], from_settings: dict[str, np.ndarray],
+                deadline_s: float) -> None:
     """Exhaustive search: every combination (Algorithm 6's backtracking), in chunks, within the budget."""
     for aid, st in searches.items():
         if st.mode != "exhaustive" or st.n_total <= 1:
