@@ -59,8 +59,8 @@ _FIELDS: dict[str, tuple[str, tuple]] = {
     "trk_t_s": _F, "trk_row": _I, "trk_track": _I, "trk_pos_m": _F3, "trk_vel_m_s": _F3,
     "trk_cov": ("f8", (6, 6)), "trk_status": _U1, "trk_existence": _F, "trk_gt": _I,
     # planning cycles, their agencies and the cameras' planned steps
-    "plan_t_s": _F, "plan_metric": _F, "plan_mode_used": _U1, "plan_budget_fallback": _B, "plan_compute_s": _F,
-    "plan_n_agencies": _I,
+    "plan_t_s": _F, "plan_metric": _F, "plan_mode_used": _U1, "plan_budget_fallback": _B,
+    "plan_compute_s": _F, "plan_n_agencies": _I,
     "ag_row": _I, "ag_centroid_m": _F3, "ag_diameter_m": _F, "ag_cameras": _BC, "ag_n_members": _I,
     "st_row": _I, "st_cam": _I, "st_transition_start_s": _F, "st_dwell_start_s": _F, "st_dwell_end_s": _F,
     "st_pan_rad": _F, "st_tilt_rad": _F, "st_zoom": _F, "st_purpose": _U1,
