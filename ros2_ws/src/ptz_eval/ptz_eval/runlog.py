@@ -68,7 +68,8 @@ _FIELDS: dict[str, tuple[str, tuple]] = {
     "cs_t_s": _F, "cs_cam": _I, "cs_pan_rad": _F, "cs_tilt_rad": _F, "cs_zoom": _F, "cs_hfov_rad": _F,
     "cs_mode": _U1,
     # detection frames (one row per DetectionArray) and their detections
-    "fr_t_s": _F, "fr_cam": _I, "fr_pan_rad": _F, "fr_tilt_rad": _F, "fr_zoom": _F, "fr_hfov_rad": _F, "fr_n": _I,
+    "fr_t_s": _F, "fr_cam": _I, "fr_pan_rad": _F, "fr_tilt_rad": _F, "fr_zoom": _F, "fr_hfov_rad": _F,
+    "fr_n": _I,
     "det_frame": _I, "det_gt": _I, "det_uv_px": ("f8", (2,)), "det_height_px": _F, "det_width_px": _F,
 }
 
