@@ -2,37 +2,32 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from builtin_interfaces.msg import Time
 
+from ptz_core.clock import NS_PER_S, ns_to_s, s_to_ns
 from ptz_msgs.msg import PtzSetting
-
-_NS = 1_000_000_000
 
 
 def stamp_to_ns(stamp: Time) -> int:
     """builtin_interfaces/Time -> integer nanoseconds."""
-    return int(stamp.sec) * _NS + int(stamp.nanosec)
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 
 def stamp_to_s(stamp: Time) -> float:
-    """builtin_interfaces/Time -> float seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
+    """builtin_interfaces/Time -> float seconds (ptz_core.clock.ns_to_s)."""
+    return ns_to_s(stamp_to_ns(stamp))
 
 
 def ns_to_stamp(t_ns: int) -> Time:
     """Integer nanoseconds (>= 0) -> builtin_interfaces/Time."""
     t_ns = max(int(t_ns), 0)
-    return Time(sec=t_ns // _NS, nanosec=t_ns % _NS)
+    return Time(sec=t_ns // NS_PER_S, nanosec=t_ns % NS_PER_S)
 
 
 def s_to_stamp(t_s: float) -> Time:
-    """Float seconds (>= 0, finite) -> builtin_interfaces/Time, rounded to the nanosecond."""
-    if not math.isfinite(t_s):
-        raise ValueError(f"time must be finite, got {t_s}")
-    return ns_to_stamp(round(t_s * _NS))
+    """Float seconds (>= 0, finite) -> builtin_interfaces/Time, rounded to the nanosecond (ptz_core.clock)."""
+    return ns_to_stamp(s_to_ns(t_s))
 
 
 def ptz_setting_msg(pan_rad: float, tilt_rad: float, zoom: float, hfov_rad: float) -> PtzSetting:
