@@ -4,11 +4,19 @@ import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
+from ptz_tracking.camera_association import unambiguous
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
 from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
-from ptz_tracking.tracker import STATUS_CONFIRMED, Tracker, TrackerConfig, _unambiguous
+from ptz_tracking.tracker import STATUS_CONFIRMED, Tracker, TrackerConfig
 
 BIG = 1e9
+
+
+def _confirmed_track(tr: Tracker, pos_m: list[float], cov_m2: np.ndarray, unit: str = "u") -> None:
+    """A confirmed track at pos_m, as if born from a fix of unit at t = 0; the filter time 0."""
+    tr.initiator.birth(tr.state, ("test", tr.n_tracks), 0.0, np.array(pos_m, dtype=float), cov_m2,
+                       STATUS_CONFIRMED, unit, "")
+    tr.state.t_s = 0.0
 
 
 def test_unambiguous_pairs():
@@ -16,27 +24,27 @@ def test_unambiguous_pairs():
     margin = 2.0 * np.log(3.0)
     # two tracks, two detections, well separated: both pairs sure
     cost = np.array([[1.0, 40.0], [40.0, 1.0]])
-    assert _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).all()
+    assert unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).all()
     # crossing: the swap costs nearly the same -> neither pair is sure
     cost = np.array([[1.0, 1.5], [1.4, 1.0]])
-    assert not _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).any()
+    assert not unambiguous(cost, np.array([0, 1]), np.array([0, 1]), margin).any()
     # one detection, two tracks in its gate (the other hidden behind): ambiguous
     cost = np.array([[1.0], [1.8]])
-    assert not _unambiguous(cost, np.array([0]), np.array([0]), margin).any()
+    assert not unambiguous(cost, np.array([0]), np.array([0]), margin).any()
     # ... unless the other track is outside the gate
     cost = np.array([[1.0], [BIG]])
-    assert _unambiguous(cost, np.array([0]), np.array([0]), margin).all()
+    assert unambiguous(cost, np.array([0]), np.array([0]), margin).all()
     # one track, a second detection almost as likely (unassigned): ambiguous
     cost = np.array([[1.0, 2.0]])
-    assert not _unambiguous(cost, np.array([0]), np.array([0]), margin).any()
+    assert not unambiguous(cost, np.array([0]), np.array([0]), margin).any()
 
 
 def test_unambiguous_per_pair_margin():
     """The margin may differ per pair: the same gap passes the lower bar and fails the higher one."""
     cost = np.array([[1.0, BIG], [BIG, 1.0], [1.0 + 2.0 * np.log(5.0), BIG]])  # track 2 could take det 0
-    sure = _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), np.array([2.0 * np.log(10.0), 0.0]))
+    sure = unambiguous(cost, np.array([0, 1]), np.array([0, 1]), np.array([2.0 * np.log(10.0), 0.0]))
     assert sure.tolist() == [False, True]
-    assert _unambiguous(cost, np.array([0, 1]), np.array([0, 1]), 2.0 * np.log(3.0)).all()
+    assert unambiguous(cost, np.array([0, 1]), np.array([0, 1]), 2.0 * np.log(3.0)).all()
 
 
 def test_camera_silent_track_reacquires_only_at_the_higher_ratio():
@@ -46,15 +54,15 @@ def test_camera_silent_track_reacquires_only_at_the_higher_ratio():
     cfg = TrackerConfig(seed=0, ambiguity_likelihood_ratio=3.0, reacquire_likelihood_ratio=10.0)
     tr = Tracker(ring_cameras(2, radius_m=20.0), cfg, datum=DATUM)
     for k in range(2):
-        tr._birth(("test", k), 0.0, np.array([float(k), 0.0, 0.85]), np.eye(3), STATUS_CONFIRMED, f"u{k}", "")
-    tr._t = 2.0
+        _confirmed_track(tr, [float(k), 0.0, 0.85], np.eye(3), f"u{k}")
+    tr.state.t_s = 2.0
     cost = np.array([[1.0], [1.0 + 2.0 * np.log(5.0)]])  # track 0 five times likelier than track 1
     r, c = np.array([0]), np.array([0])
-    assert not tr._sure_pairs(cost, r, c, None).any()  # GPS-born, never seen by a camera
-    tr._meta[0].camera_update_s = 1.9  # a camera updated it 0.1 s ago
-    assert tr._sure_pairs(cost, r, c, None).all()
-    tr._meta[0].camera_update_s = 2.0 - cfg.coast_after_s - 0.1  # silent again
-    assert not tr._sure_pairs(cost, r, c, None).any()
+    assert not tr.associator.sure_pairs(tr.state, cost, r, c, None).any()  # GPS-born, never seen by a camera
+    tr.state.meta[0].camera_update_s = 1.9  # a camera updated it 0.1 s ago
+    assert tr.associator.sure_pairs(tr.state, cost, r, c, None).all()
+    tr.state.meta[0].camera_update_s = 2.0 - cfg.coast_after_s - 0.1  # silent again
+    assert not tr.associator.sure_pairs(tr.state, cost, r, c, None).any()
 
 
 def _crossing_ids(seed: int, **cfg) -> tuple[list[str], list[str]]:
@@ -107,8 +115,8 @@ def test_newcomer_unit_does_not_steal_an_established_track():
     for k in range(1, 4):
         tr.add_gps_fix(_fix("u2", 10.0 + k, [2.5, 0.0, 0.85]))
         tr.add_gps_fix(_fix("u1", 10.5 + k, [0.0, 0.0, 0.85]))
-    assert tr._unit_track["u1"] == t1.id
-    assert tr._unit_track["u2"] != t1.id
+    assert tr.state.units.track_of["u1"] == t1.id
+    assert tr.state.units.track_of["u2"] != t1.id
 
 
 def test_gps_born_track_confirmed_at_second_hit():
@@ -154,8 +162,7 @@ def test_grazing_one_camera_birth_declined():
 
 def _loose_track(tr: Tracker, pos: list[float], var_m2: float = 4.0) -> None:
     """A confirmed track (say GPS-only) with horizontal sigma sqrt(var_m2) at pos; filter time 0."""
-    tr._birth(("test", 0), 0.0, np.array(pos), np.diag([var_m2, var_m2, 0.02]), STATUS_CONFIRMED, "u", "")
-    tr._t = 0.0
+    _confirmed_track(tr, pos, np.diag([var_m2, var_m2, 0.02]))
 
 
 def test_zoomed_view_of_a_loose_track_prefers_the_false_alarm():
@@ -175,7 +182,7 @@ def test_zoomed_view_of_a_loose_track_prefers_the_false_alarm():
         assert cam.in_frustum(person, pan, tilt, zoom)[0]
         tr.add_camera_frame(CameraFrame("cam", 0.0, float(pan), float(tilt), zoom, uv, np.eye(2)[None] * 4.0))
         applied[(zoom, clutter)] = tr.stats["camera_updates"] == 1
-        assert applied[(zoom, clutter)] == (abs(tr._X[0, 1] - 1.0) < 0.1)
+        assert applied[(zoom, clutter)] == (abs(tr.state.X[0, 1] - 1.0) < 0.1)
     assert applied == {(1.0, 1.0): True, (8.0, 1.0): False, (8.0, 0.0): True}
 
 
@@ -205,16 +212,17 @@ def test_swapped_units_exchange_their_tracks():
         for k in range(5):
             tr.add_gps_fix(_fix("u1", float(k), [0.0, 0.0, 0.85]))
             tr.add_gps_fix(_fix("u2", k + 0.5, [3.0, 0.0, 0.85]))
-        a, b = tr._unit_track["u1"], tr._unit_track["u2"]
+        a, b = tr.state.units.track_of["u1"], tr.state.units.track_of["u2"]
         assert a != b
-        tr._unit_track["u1"], tr._unit_track["u2"] = b, a
+        tr.state.units.track_of["u1"], tr.state.units.track_of["u2"] = b, a
         for k in range(5, 12):
             for i in range(2):  # the cameras hold each track on its person
-                tr._X[i] = [3.0 * i, 0.0, 0.85, 0.0, 0.0, 0.0]
-                tr._P[i] = np.eye(6) * 0.01**2
+                tr.state.X[i] = [3.0 * i, 0.0, 0.85, 0.0, 0.0, 0.0]
+                tr.state.P[i] = np.eye(6) * 0.01**2
             tr.add_gps_fix(_fix("u1", float(k), [0.0, 0.0, 0.85]))
             tr.add_gps_fix(_fix("u2", k + 0.5, [3.0, 0.0, 0.85]))
-        assert (tr._unit_track["u1"], tr._unit_track["u2"]) == ((a, b) if repaired else (b, a))
+        bound = tr.state.units.track_of
+        assert (bound["u1"], bound["u2"]) == ((a, b) if repaired else (b, a))
         assert tr.stats["gps_swapped"] == int(repaired)
 
 
@@ -225,14 +233,13 @@ def _one_pairing(dof: float, offset_px: float) -> tuple[Tracker, np.ndarray, flo
     pan, tilt = cam.look_at(np.array([0.0, 0.0, 0.85]))
     cfg = TrackerConfig(seed=0, camera_noise_dof=dof, birth_ground_plane=False, birth_triangulation=False)
     tr = Tracker([cam], cfg, datum=DATUM)
-    tr._birth(("test", 0), 0.0, np.array([0.0, 0.0, 0.85]), np.eye(3) * 0.05**2, STATUS_CONFIRMED, "u", "")
-    tr._t = 0.0
-    uv, _, J = cam.project_with_jacobian(tr._X[:1, :3], pan, tilt, 1.0)
+    _confirmed_track(tr, [0.0, 0.0, 0.85], np.eye(3) * 0.05**2)
+    uv, _, J = cam.project_with_jacobian(tr.state.X[:1, :3], pan, tilt, 1.0)
     R = np.eye(2) * 4.0
-    S = J[0] @ tr._P[0, :3, :3] @ J[0].T + R
+    S = J[0] @ tr.state.P[0, :3, :3] @ J[0].T + R
     z = uv + np.array([[offset_px, 0.0]])
     d2 = float((z - uv)[0] @ np.linalg.solve(S, (z - uv)[0]))
-    before = tr._X[0, :3].copy()
+    before = tr.state.X[0, :3].copy()
     tr.add_camera_frame(CameraFrame("cam", 0.0, float(pan), float(tilt), 1.0, z, R[None]))
     assert tr.stats["camera_updates"] == 1
     return tr, before, d2
@@ -246,13 +253,13 @@ def test_student_t_pixel_noise_downweights_far_pairings():
         g, before, d2 = _one_pairing(float("inf"), offset)
         t, _, _ = _one_pairing(1.0, offset)
         assert (d2 > 2.0) == far and d2 < 11.8  # inside the 99.73% gate either way
-        shift_g = np.linalg.norm(g._X[0, :3] - before)
-        shift_t = np.linalg.norm(t._X[0, :3] - before)
+        shift_g = np.linalg.norm(g.state.X[0, :3] - before)
+        shift_t = np.linalg.norm(t.state.X[0, :3] - before)
         if far:
             assert shift_t < 0.7 * shift_g
             assert t.stats["camera_downweighted"] == 1
             # the posterior is less certain than the Gaussian one (R inflated), never more
-            assert np.trace(t._P[0, :3, :3]) > np.trace(g._P[0, :3, :3])
+            assert np.trace(t.state.P[0, :3, :3]) > np.trace(g.state.P[0, :3, :3])
         else:
             assert shift_t == pytest.approx(shift_g, rel=1e-12)
             assert t.stats["camera_downweighted"] == 0
