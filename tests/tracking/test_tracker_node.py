@@ -132,20 +132,20 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
     node = _tracker(ros, discover=True, discovery_period_s=0.2)
     probe = ros.make_node("probe")
     feeder = _Feeder(ros, probe)
-    ros.wait_until(lambda: len([t for t in node.tracker.tracks() if t.status == STATUS_CONFIRMED]) == 2, 10.0,
+    ros.wait_until(lambda: sum(t.status == STATUS_CONFIRMED for t in node.feed.tracker.tracks()) == 2, 10.0,
                    "two confirmed tracks")
     feeder.timer.cancel()
     # let frames still queued in the subscriptions drain (they would be replayed, changing the state)
     seen = {"n": -1, "t": time.monotonic()}
 
     def quiet():
-        n = node.tracker.stats["frames"] + node.tracker.stats["gps_fixes"]
+        n = node.feed.tracker.stats["frames"] + node.feed.tracker.stats["gps_fixes"]
         if n != seen["n"]:
             seen.update(n=n, t=time.monotonic())
         return time.monotonic() - seen["t"] > 0.5
 
     ros.wait_until(quiet, 5.0, "no more good input arriving")
-    ids0, x0, P0, t0 = node.tracker.state_arrays()
+    ids0, x0, P0, t0 = node.feed.tracker.state_arrays()
     rng = np.random.default_rng(5)
     now = t0
     bad_pub = probe.create_publisher(DetectionArray, "/cam9/detections", 10)
@@ -165,7 +165,7 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
         pub.publish(msg)
         ros.wait_until(lambda k=kind: node.health.rejections.get(k, 0) >= 1, 5.0,
                        f"rejection counted: {kind}")
-    ids1, x1, P1, t1 = node.tracker.state_arrays()
+    ids1, x1, P1, t1 = node.feed.tracker.state_arrays()
     assert ids1 == ids0 and t1 == t0
     np.testing.assert_array_equal(x1, x0)
     np.testing.assert_array_equal(P1, P0)

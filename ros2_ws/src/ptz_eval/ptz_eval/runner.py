@@ -8,9 +8,9 @@ them), their exposure and state grids (ptz_sim.driver.schedule, the lockstep dri
 simulated detections (ptz_core.measurement.simulate_frame, the driver node's code, its noise from
 measurement.frame_rng keyed by seed, camera and exposure slot as the driver draws it; the cameras
 exposing at one instant go through measurement.simulate_frames, which returns exactly their
-simulate_frame frames), the tracker core (ptz_tracking.tracker.Tracker, fed
-as the tracker node feeds it: in ptz_tracking.feed order, the tracks at t from the inputs stamped
-<= t - tracker_input_delay_s) and the planner core (ptz_control.api.Planner over any policy of
+simulate_frame frames), the tracker node's feed (ptz_tracking.feed.TrackerFeed:
+the tracks of each grid stamp t from the inputs stamped <= t - tracker_input_delay_s, in the node's
+order) and the planner core (ptz_control.api.Planner over any policy of
 ptz_control.registry, built as the planner node builds it).
 
 Events per tick of the simulated clock, in this order at equal times: ground truth sample, camera
@@ -44,9 +44,9 @@ from ptz_core.world import World
 from ptz_eval.runlog import RunLog, RunLogBuilder
 from ptz_sim.driver.axes import MODE_TRANSITIONING, PtzAxes
 from ptz_sim.driver.schedule import FIRST_FRAME_SLOT, TimeGrid
-from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
-from ptz_tracking.tracker import Tracker, TrackerConfig
+from ptz_tracking.tracker import TrackerConfig
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
 
@@ -107,21 +107,15 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
     cams = [c.model for c in sc.cameras]
     cam_ids = [c.camera_id for c in cams]
     axes = [PtzAxes(c.model, c.initial_ptz, 0.0) for c in sc.cameras]
-    tracker = Tracker(cams, replace(TrackerConfig(seed=seed), **rc.tracker_overrides), datum=tuple(sc.datum))
     world = World(sc, seed)
     gps_units = list(sc.gps_units)
-    # the tracker node's ordered feed: inputs applied in (stamp, kind, source) order, input_delay_s late
+    # the tracker node's feed: inputs applied in (stamp, kind, source) order, input_delay_s late; tracks
+    # at its grid stamps as the node publishes them (no tentative tracks).  The track ids come from
+    # TrackerConfig.seed, not from the node's derivation (TrackerFeed seed=): fcfs breaks ties by track id
     rank = {c.camera_id: i for i, c in enumerate(cams)}
     rank.update({u.id: i for i, u in enumerate(gps_units)})
-    feed = OrderedFeed(rank)
-    delay_ns = round(rc.tracker_input_delay_s * 1e9)
-
-    def feed_tracker(t_s: float) -> None:
-        for item in feed.pop_until(round(t_s * 1e9) - delay_ns):
-            if isinstance(item, CameraFrame):
-                tracker.add_camera_frame(item, now_s=t_s)
-            else:
-                tracker.add_gps_fix(item, now_s=t_s)
+    tracker = TrackerFeed(cams, replace(TrackerConfig(seed=seed), **rc.tracker_overrides), tuple(sc.datum),
+                          rc.tracker_rate_hz, rc.tracker_input_delay_s, source_rank=rank)
 
     builder = RunLogBuilder(cam_ids, meta={
         "scenario": sc.name, "seed": int(seed), "policy": policy, "source": "inprocess",
@@ -203,26 +197,26 @@ def run_inprocess(scenario_name: str, policy: str, seed: int = 0, config: RunCon
                 hfov = float(cam.hfov_rad(z))
                 gts = list(fd.ground_truth_ids)
                 builder.add_frame(t, cam.camera_id, p, ti, z, hfov, gts, fd.uv_px, fd.height_px, fd.width_px)
-                feed.push(round(t * 1e9), KIND_FRAME, cam.camera_id,
-                          CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
-                                      gts if any(gts) else None, frame_index[i]))
+                tracker.receive(round(t * 1e9), KIND_FRAME, cam.camera_id,
+                                CameraFrame(cam.camera_id, t, p, ti, z, fd.uv_px, fd.covariance_px2,
+                                            gts if any(gts) else None, frame_index[i]), t)
                 frame_index[i] += 1
         elif kind == "gps":
             for fix in world.gps.fixes_until(t):
                 # a NavSatFix carries no ground-truth id, so the tracker node passes none either
-                feed.push(round(fix.t_s * 1e9), KIND_GPS, fix.unit_id,
-                          GpsFix(fix.unit_id, fix.t_s, fix.lat_deg, fix.lon_deg, fix.alt_m,
-                                 fix.covariance_enu_m2, COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, ""))
-        elif kind == "tracks":  # as the tracker node publishes /tracks: no tentative tracks
-            feed_tracker(t)
-            tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
-            builder.add_tracks(t, [x.id for x in tr], np.array([x.position_m for x in tr]).reshape(-1, 3),
-                               np.array([x.velocity_m_s for x in tr]).reshape(-1, 3),
-                               np.array([x.covariance for x in tr]).reshape(-1, 6, 6), [x.status for x in tr],
-                               [x.existence_probability for x in tr], [x.ground_truth_id for x in tr])
+                tracker.receive(round(fix.t_s * 1e9), KIND_GPS, fix.unit_id,
+                                GpsFix(fix.unit_id, fix.t_s, fix.lat_deg, fix.lon_deg, fix.alt_m,
+                                       fix.covariance_enu_m2, COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, ""), t)
+        elif kind == "tracks":  # as the tracker node publishes /tracks
+            for t_k_ns, tr in tracker.due(round(t * 1e9)):
+                builder.add_tracks(t_k_ns / 1e9, [x.id for x in tr],
+                                   np.array([x.position_m for x in tr]).reshape(-1, 3),
+                                   np.array([x.velocity_m_s for x in tr]).reshape(-1, 3),
+                                   np.array([x.covariance for x in tr]).reshape(-1, 6, 6),
+                                   [x.status for x in tr], [x.existence_probability for x in tr],
+                                   [x.ground_truth_id for x in tr])
         elif kind == "plan":
-            feed_tracker(t)
-            tr = tracker.tracks(t, include_tentative=False, updated_window_s=1.0 / rc.tracker_rate_hz)
+            tr = tracker.latest_tracks  # the planner node plans on the latest /tracks
             # the planner node's conversion: the same expected GPS for every ROI
             rois = [r for x in tr if (r := roi_estimate(x.id, x.position_m, x.velocity_m_s, x.covariance,
                                                         rc.roi_gps_period_steps, rc.roi_gps_sigma_m))]

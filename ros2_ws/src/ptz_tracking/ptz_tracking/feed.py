@@ -1,4 +1,4 @@
-"""ROS-free deterministic input order of the tracker node: a reorder buffer and a publish grid.
+"""ROS-free deterministic input order and output grid of the tracker, shared by the node and the runner.
 
 The tracker core is fed in an order that does not depend on when messages arrive: every input is
 buffered with its stamp and released, once the clock has passed ``stamp + input_delay``, sorted by
@@ -6,12 +6,23 @@ buffered with its stamp and released, once the clock has passed ``stamp + input_
 t_k = k * period (k integer, times in ns since the clock's epoch), each from the inputs stamped
 <= t_k - input_delay. Two runs that receive the same messages (a live run and the replay of its bag)
 therefore give the same outputs, as long as every input arrives within input_delay of its stamp.
+
+TrackerFeed is that whole contract around one Tracker (OrderedFeed and PublishGrid are its parts):
+the tracker node adapts messages to it, and the in-process runner (ptz_eval.runner) drives it on
+simulated time, so both compute the same tracks from the same inputs.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import heapq
-from typing import Any
+from collections import Counter
+from typing import Any, Protocol
+
+from ptz_core.camera import PtzCamera
+from ptz_tracking.measurements import CameraFrame, GpsFix
+from ptz_tracking.tracker import Tracker, TrackerConfig, TrackEstimate
 
 KIND_FRAME = 0  # camera frames first at equal stamps (as the in-process runner orders them)
 KIND_GPS = 1
@@ -83,3 +94,141 @@ class PublishGrid:
         out = [k * self.period_ns for k in range(self.last_k + 1, k_now + 1)]
         self.last_k = max(self.last_k, k_now)
         return out
+
+
+def seeded_id_seed(seed: int, first_stamp_s: float) -> int:
+    """The track-id generator seed of a run: the run seed mixed with the stamp of its first input, so the
+    same inputs give the same ids but a restart (a later first stamp) does not reuse them."""
+    digest = hashlib.sha256(f"{seed}:{round(first_stamp_s * 1e9)}".encode()).digest()
+    return int.from_bytes(digest[:8], "big")
+
+
+class FeedHealth(Protocol):
+    """Where TrackerFeed reports rejected inputs and events (the node's ptz_common.diagnostics.NodeHealth)."""
+
+    def reject(self, kind: str, detail: str = "") -> None: ...
+
+    def count(self, key: str, n: int = 1) -> None: ...
+
+
+class FeedCounts:
+    """A FeedHealth that only counts (the in-process runner, tests)."""
+
+    def __init__(self) -> None:
+        self.rejections: Counter = Counter()
+        self.counters: Counter = Counter()
+
+    def reject(self, kind: str, detail: str = "") -> None:
+        self.rejections[kind] += 1
+
+    def count(self, key: str, n: int = 1) -> None:
+        self.counters[key] += n
+
+
+class TrackerFeed:
+    """One Tracker fed in deterministic order and read at the publish grid, as the tracker node does.
+
+    receive() buffers an input (a late one, stamped at or before an already computed horizon, goes to
+    the core at once through its out-of-order replay and is counted as ``late_input``; one stamped more
+    than ``max_future_s`` ahead of the clock is rejected as ``future_stamp``).  due(now_ns) computes
+    every grid stamp the clock has reached: the inputs stamped <= t_k - input_delay applied in order,
+    then the tracks predicted to t_k (tentative ones only with include_tentative; updated_by over one
+    publish period).  With a seed, the track ids come from seeded_id_seed(seed, first input's stamp).
+    Core rejections are forwarded to health one by one with the input's description.
+    """
+
+    def __init__(self, cameras: list[PtzCamera], config: TrackerConfig,
+                 datum: tuple[float, float, float] | None, rate_hz: float, input_delay_s: float,
+                 seed: int | None = None,
+                 source_rank: dict[str, int] | None = None, include_tentative: bool = False,
+                 health: FeedHealth | None = None) -> None:
+        self.config = config
+        self.datum = datum
+        self.seed = seed
+        self.rate_hz = float(rate_hz)
+        self.include_tentative = include_tentative
+        self.health: FeedHealth = health if health is not None else FeedCounts()
+        self._models = {c.camera_id: c for c in cameras}  # camera models incl. CameraInfo updates
+        self.tracker = Tracker(cameras, config, datum=datum)
+        self._seeded = False  # the core is rebuilt with the derived seed at the first input
+        self.inputs = OrderedFeed(source_rank)
+        self.grid = PublishGrid(rate_hz)
+        self.delay_ns = round(input_delay_s * 1e9)
+        self.horizon_ns: int | None = None  # inputs stamped <= this have been applied
+        self.latest_tracks: list[TrackEstimate] = []  # of the latest grid stamp (what /tracks last held)
+
+    def camera(self, camera_id: str) -> PtzCamera | None:
+        """The current model of a known camera, else None."""
+        return self._models.get(camera_id)
+
+    def add_camera(self, cam: PtzCamera) -> None:
+        """Register or replace a camera model (e.g. from a new CameraInfo)."""
+        self._models[cam.camera_id] = cam
+        self.tracker.add_camera(cam)
+
+    def receive(self, stamp_ns: int, kind: int, source: str, item: CameraFrame | GpsFix, now_s: float | None,
+                what: str = "") -> None:
+        """Take one input (KIND_FRAME / KIND_GPS from source, stamped stamp_ns); now_s is the clock, s
+        (None before it runs); what describes the input in rejection reports."""
+        if now_s is not None and item.t_s > now_s + self.config.max_future_s:
+            # rejected now: it would wait in the buffer
+            self.health.reject("future_stamp", f"{what}: {item.t_s - now_s:.3f} s ahead of the clock")
+            return
+        if self.horizon_ns is not None and stamp_ns <= self.horizon_ns:
+            self.health.count("late_input")
+            self._apply(item, now_s, what)
+            return
+        self.inputs.push(stamp_ns, kind, source, (item, what))
+
+    def stamps_due(self, now_ns: int) -> list[int]:
+        """The grid stamps (ns) the clock reading now_ns has reached since the last call."""
+        return self.grid.due(now_ns)
+
+    def output_at(self, t_k_ns: int) -> list[TrackEstimate]:
+        """Apply the inputs stamped <= t_k_ns - input_delay in order, then the tracks at t_k_ns."""
+        horizon = t_k_ns - self.delay_ns
+        t_k = t_k_ns / 1e9
+        for item, what in self.inputs.pop_until(horizon):
+            self._apply(item, t_k, what)
+        self.horizon_ns = horizon if self.horizon_ns is None else max(self.horizon_ns, horizon)
+        tracks = self.tracker.tracks(t_k, include_tentative=self.include_tentative,
+                                     updated_window_s=1.0 / self.rate_hz)
+        self.latest_tracks = tracks
+        return tracks
+
+    def due(self, now_ns: int) -> list[tuple[int, list[TrackEstimate]]]:
+        """(grid stamp ns, its tracks) for every grid stamp the clock reading now_ns has reached."""
+        return [(t_k_ns, self.output_at(t_k_ns)) for t_k_ns in self.stamps_due(now_ns)]
+
+    def _apply(self, item: CameraFrame | GpsFix, now_s: float | None, what: str) -> None:
+        """One input into the core (seeding the track ids at the first one); rejections reported."""
+        if not self._seeded:
+            self._seeded = True
+            if self.seed is not None:
+                cfg = dataclasses.replace(self.config, seed=seeded_id_seed(self.seed, item.t_s))
+                self.tracker = Tracker(list(self._models.values()), cfg, datum=self.datum)
+        before = dict(self.tracker.rejections)
+        try:
+            if isinstance(item, CameraFrame):
+                self.tracker.add_camera_frame(item, now_s=now_s)
+            else:
+                self.tracker.add_gps_fix(item, now_s=now_s)
+        except (ValueError, TypeError) as exc:
+            self.health.reject("malformed_detections" if isinstance(item, CameraFrame) else "malformed_fix",
+                               f"{what}: {exc}")
+            return
+        for kind, n in self.tracker.rejections.items():
+            for _ in range(n - before.get(kind, 0)):
+                self.health.reject(kind, what)
+
+    def diagnostics(self) -> dict[str, object]:
+        """Core statistics and feed counters for /diagnostics."""
+        tr = self.tracker
+        vals: dict[str, object] = {f"core.{k}": v for k, v in sorted(tr.stats.items())}
+        vals["n_tracks"] = tr.n_tracks
+        vals["filter_time_s"] = f"{tr.filter_time_s:.3f}"
+        vals["buffered_inputs"] = len(self.inputs)
+        vals["buffer_overflows"] = self.inputs.overflowed
+        vals["grid_stamps_skipped"] = self.grid.skipped
+        vals["clock_jumps_back"] = self.grid.jumps_back
+        return vals

@@ -1,4 +1,4 @@
-"""Tracker node (issue 4): thin ROS adapter around the ROS-free ptz_tracking.tracker.Tracker.
+"""Tracker node: thin ROS adapter around the ROS-free tracker feed (ptz_tracking.feed.TrackerFeed).
 
 In:  /<camera_id>/detections (ptz_msgs/DetectionArray, one per frame, PTZ setting at exposure),
      /<camera_id>/camera_info (sensor_msgs/CameraInfo: image size, principal point, distortion),
@@ -11,8 +11,9 @@ Cameras: the scenario's (parameter ``scenario``) or the listed ``camera_ids``; w
 node also subscribes to any /<id>/detections and /gps/<unit>/fix topic that appears (a detection
 from a camera without a model is rejected as unknown_camera).
 
-Deterministic input order (ptz_tracking.feed): detections and GPS fixes are buffered and applied to
-the core in (stamp, kind, source, sequence) order, never in arrival order. The TrackArray stamped
+Deterministic input order (ptz_tracking.feed.TrackerFeed, which the in-process runner drives too):
+detections and GPS fixes are buffered and applied to the core (ptz_tracking.tracker.Tracker) in
+(stamp, kind, source, sequence) order, never in arrival order. The TrackArray stamped
 t_k (published once the clock reaches t_k) holds the tracks predicted to t_k from every input
 stamped <= t_k - input_delay_s. A live run and the replay of its bag on the sim clock therefore give
 the same /tracks, provided each input arrives within input_delay_s of its stamp (clock time); a later
@@ -24,7 +25,6 @@ seed and the stamp of the first input, so they repeat between such runs but not 
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import math
 import re
 
@@ -42,9 +42,9 @@ from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_common.qos import LATCHED_QOS
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
-from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
 from ptz_tracking.measurements import CameraFrame, GpsFix
-from ptz_tracking.tracker import STATUS_TENTATIVE, Tracker, TrackerConfig
+from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig, TrackEstimate
 
 _DET_TOPIC = re.compile(r"^/([A-Za-z0-9_]+)/detections$")
 _GPS_TOPIC = re.compile(r"^/gps/([A-Za-z0-9_]+)/fix$")
@@ -76,7 +76,7 @@ def fix_from_msg(msg: NavSatFix, unit_id: str) -> GpsFix:
 
 
 class TrackerNode(Node):
-    """Parameters -> TrackerConfig; messages -> Tracker; timer -> TrackArray + markers."""
+    """Parameters -> TrackerConfig; messages -> TrackerFeed; timer -> TrackArray + markers."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("tracker", **kwargs)
@@ -230,17 +230,12 @@ class TrackerNode(Node):
             dat = tuple(float(v) for v in datum)
         elif self.sc is not None:
             dat = tuple(float(v) for v in self.sc.datum)
-        self._cfg, self._datum = cfg, dat
-        self._models = {c.camera_id: c for c in cams}  # camera models incl. CameraInfo updates
-        self._seeded = False  # the core is rebuilt with the derived seed at the first input
-        self.tracker = Tracker(cams, cfg, datum=dat)
         rank = {c.camera_id: i for i, c in enumerate(cams)}
         if self.sc is not None:
             rank.update({u.id: i for i, u in enumerate(self.sc.gps_units)})
-        self.feed = OrderedFeed(rank)
-        self.grid = PublishGrid(self.rate_hz)
-        self._delay_ns = round(self.input_delay_s * 1e9)
-        self._horizon_ns: int | None = None  # inputs stamped <= this have been applied
+        self.feed = TrackerFeed(cams, cfg, dat, self.rate_hz, self.input_delay_s,
+                                seed=self.seed if self.seed >= 0 else None, source_rank=rank,
+                                include_tentative=self.publish_tentative, health=h)
         self.qos = QoSProfile(depth=50)
         self._ptz: dict[str, tuple[float, float, float]] = {}
         self._subs: dict[str, object] = {}
@@ -261,7 +256,7 @@ class TrackerNode(Node):
         if self.discover:
             # steady clock: topics are found before the first /clock too
             self.create_timer(discovery_period_s, self._discover, clock=steady)
-        h.add_provider(self._diag_values)
+        h.add_provider(self.feed.diagnostics)
         self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
                                f"datum {dat}, publishing at {self.rate_hz} Hz, input delay "
                                f"{self.input_delay_s} s")
@@ -299,11 +294,6 @@ class TrackerNode(Node):
         t = self.get_clock().now().nanoseconds * 1e-9
         return t if t > 0.0 else None  # sim time before the first /clock: no clock check
 
-    def _forward_rejections(self, before: dict[str, int], what: str) -> None:
-        for kind, n in self.tracker.rejections.items():
-            for _ in range(n - before.get(kind, 0)):
-                self.health.reject(kind, what)
-
     def _on_detections(self, msg: DetectionArray, topic_cid: str) -> None:
         self.health.count("detection_arrays")
         cid = msg.camera_id or topic_cid
@@ -315,7 +305,8 @@ class TrackerNode(Node):
         except (ValueError, TypeError) as exc:
             self.health.reject("malformed_detections", f"{cid}: {exc}")
             return
-        self._receive(stamp_to_ns(msg.header.stamp), KIND_FRAME, cid, frame, f"detections of {cid}")
+        self.feed.receive(stamp_to_ns(msg.header.stamp), KIND_FRAME, cid, frame, self._now_s(),
+                          f"detections of {cid}")
 
     def _on_fix(self, msg: NavSatFix, topic_uid: str) -> None:
         self.health.count("gps_fixes")
@@ -325,40 +316,8 @@ class TrackerNode(Node):
         except (ValueError, TypeError) as exc:
             self.health.reject("malformed_fix", f"{uid}: {exc}")
             return
-        self._receive(stamp_to_ns(msg.header.stamp), KIND_GPS, uid, fix, f"GPS fix of {uid}")
-
-    def _receive(self, stamp_ns: int, kind: int, source: str, item: CameraFrame | GpsFix, what: str) -> None:
-        """Buffer an input for the ordered feed; a late one goes to the core at once, a future one is
-        rejected now (it would wait in the buffer)."""
-        now = self._now_s()
-        if now is not None and item.t_s > now + self._cfg.max_future_s:
-            self.health.reject("future_stamp", f"{what}: {item.t_s - now:.3f} s ahead of the clock")
-            return
-        if self._horizon_ns is not None and stamp_ns <= self._horizon_ns:
-            self.health.count("late_input")
-            self._apply(item, now, what)
-            return
-        self.feed.push(stamp_ns, kind, source, (item, what))
-
-    def _apply(self, item: CameraFrame | GpsFix, now_s: float | None, what: str) -> None:
-        """One input into the core (seeding the track ids at the first one); rejections counted."""
-        if not self._seeded:
-            self._seeded = True
-            if self.seed >= 0:
-                digest = hashlib.sha256(f"{self.seed}:{round(item.t_s * 1e9)}".encode()).digest()
-                cfg = dataclasses.replace(self._cfg, seed=int.from_bytes(digest[:8], "big"))
-                self.tracker = Tracker(list(self._models.values()), cfg, datum=self._datum)
-        before = dict(self.tracker.rejections)
-        try:
-            if isinstance(item, CameraFrame):
-                self.tracker.add_camera_frame(item, now_s=now_s)
-            else:
-                self.tracker.add_gps_fix(item, now_s=now_s)
-        except (ValueError, TypeError) as exc:
-            self.health.reject("malformed_detections" if isinstance(item, CameraFrame) else "malformed_fix",
-                               f"{what}: {exc}")
-            return
-        self._forward_rejections(before, what)
+        self.feed.receive(stamp_to_ns(msg.header.stamp), KIND_GPS, uid, fix, self._now_s(),
+                          f"GPS fix of {uid}")
 
     def _on_ptz(self, msg: PtzState, cid: str) -> None:
         c = msg.current
@@ -367,7 +326,7 @@ class TrackerNode(Node):
 
     def _on_camera_info(self, msg: CameraInfo, cid: str) -> None:
         """Take the image size, principal point and plumb_bob distortion of a known camera."""
-        cam = self.tracker.cameras.get(cid)
+        cam = self.feed.camera(cid)
         if cam is None:
             return
         try:
@@ -386,8 +345,7 @@ class TrackerNode(Node):
             if msg.distortion_model in ("plumb_bob", "rational_polynomial") and D.size >= 5:
                 base["distortion"] = D[:5].copy()
             model = type(cam)(**base)
-            self._models[cid] = model
-            self.tracker.add_camera(model)
+            self.feed.add_camera(model)
             self.health.count("camera_info_updates")
         except (ValueError, TypeError) as exc:
             self.health.reject("bad_camera_info", f"{cid}: {exc}")
@@ -398,16 +356,11 @@ class TrackerNode(Node):
         now_ns = self.get_clock().now().nanoseconds
         if now_ns <= 0:
             return  # sim time before the first /clock
-        due = self.grid.due(now_ns)
+        due = self.feed.stamps_due(now_ns)
         if due:
             self._drain()
         for t_k_ns in due:
-            horizon = t_k_ns - self._delay_ns
-            t_k = t_k_ns * 1e-9
-            for item, what in self.feed.pop_until(horizon):
-                self._apply(item, t_k, what)
-            self._horizon_ns = horizon if self._horizon_ns is None else max(self._horizon_ns, horizon)
-            self._publish(t_k_ns)
+            self._publish(t_k_ns, self.feed.output_at(t_k_ns))
 
     def _drain(self) -> None:
         """Take every detection / fix already queued in the middleware before a grid stamp is computed:
@@ -419,10 +372,7 @@ class TrackerNode(Node):
                 self.health.count("drained_before_grid")
                 cb(msg)
 
-    def _publish(self, t_k_ns: int) -> None:
-        t_pub = t_k_ns * 1e-9
-        tracks = self.tracker.tracks(t_pub, include_tentative=self.publish_tentative,
-                                     updated_window_s=1.0 / self.rate_hz)
+    def _publish(self, t_k_ns: int, tracks: list[TrackEstimate]) -> None:
         out = TrackArray()
         out.header.stamp = ns_to_stamp(t_k_ns)
         out.header.frame_id = "map"
@@ -469,17 +419,6 @@ class TrackerNode(Node):
         txt.color.r = txt.color.g = txt.color.b = txt.color.a = 1.0
         txt.text = t.id[:8]
         return [ell, txt]
-
-    def _diag_values(self) -> dict[str, object]:
-        tr = self.tracker
-        vals: dict[str, object] = {f"core.{k}": v for k, v in sorted(tr.stats.items())}
-        vals["n_tracks"] = tr.n_tracks
-        vals["filter_time_s"] = f"{tr.filter_time_s:.3f}"
-        vals["buffered_inputs"] = len(self.feed)
-        vals["buffer_overflows"] = self.feed.overflowed
-        vals["grid_stamps_skipped"] = self.grid.skipped
-        vals["clock_jumps_back"] = self.grid.jumps_back
-        return vals
 
 
 def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
