@@ -41,6 +41,7 @@ from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_common.qos import LATCHED_QOS
+from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
 from ptz_tracking.measurements import CameraFrame, GpsFix
@@ -219,8 +220,6 @@ class TrackerNode(Node):
         self.sc = None
         if scenario:
             try:
-                from ptz_core.scenario import load_scenario
-
                 self.sc = load_scenario(scenario)
             except Exception as exc:  # noqa: BLE001 - a bad scenario must not kill the node
                 h.reject("bad_parameter", f"scenario {scenario!r}: {exc}")
