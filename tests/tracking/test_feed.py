@@ -1,11 +1,16 @@
-"""The tracker node's deterministic input order (ptz_tracking.feed): reorder buffer and publish grid."""
+"""The tracker's deterministic input order (ptz_tracking.feed): reorder buffer, publish grid and the
+TrackerFeed that the node and the in-process runner share."""
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 import pytest
 
-from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid, TrackerFeed, seeded_id_seed
+from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
+from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig
 
 
 def test_items_come_out_in_stamp_kind_rank_sequence_order_whatever_the_arrival_order():
@@ -48,3 +53,108 @@ def test_grid_publishes_each_stamp_once_catches_up_and_restarts_after_a_jump_bac
     assert g.due(2_000_000_000) == [2_000_000_000] and g.jumps_back == 1
     with pytest.raises(ValueError):
         PublishGrid(0.0)
+
+
+# ------------------------------------------------------------------ TrackerFeed
+DELAY_S = 0.3
+
+
+def _inputs(steps: int = 30) -> tuple[list, list[tuple[int, int, str, object]]]:
+    """Three cameras at 10 Hz and two GPS units at 1 Hz seeing two walking people: the cameras and
+    [(stamp ns, kind, source, item)]."""
+    cams = ring_cameras(3, radius_m=20.0)
+    w = SyntheticWorld(cams, n_targets=2, seed=1, speed_m_s=0.8, extent_m=5.0)
+    out = []
+    for k in range(steps):
+        w.step(0.1)
+        out += [(round(w.t * 1e9), KIND_FRAME, c.camera_id, w.frame(c)) for c in cams]
+        if k % 10 == 0:
+            out += [(round(w.t * 1e9), KIND_GPS, f"gps{i + 1}", w.gps(i)) for i in range(2)]
+    return cams, out
+
+
+def _feed(cams, seed: int | None = 5, **kw) -> TrackerFeed:
+    return TrackerFeed(cams, TrackerConfig(), DATUM, 10.0, DELAY_S, seed=seed, **kw)
+
+
+def _published(feed: TrackerFeed, inputs, arrival_delay_s: np.ndarray, end_s: float = 3.5) -> list:
+    """Run a clock in 50 ms steps; each input arrives arrival_delay_s after its stamp; every grid output."""
+    arrive = [stamp + round(d * 1e9) for (stamp, *_), d in zip(inputs, arrival_delay_s, strict=True)]
+    order = sorted(range(len(inputs)), key=lambda i: arrive[i])
+    out, k = [], 0
+    for now_ns in range(0, round(end_s * 1e9), 50_000_000):
+        while k < len(order) and arrive[order[k]] <= now_ns:
+            feed.receive(*inputs[order[k]], now_s=now_ns / 1e9)
+            k += 1
+        for t_ns, tracks in feed.due(now_ns):
+            out.append((t_ns, [(t.id, t.status, t.position_m.tobytes(), t.covariance.tobytes())
+                               for t in tracks]))
+    return out
+
+
+def test_feed_output_does_not_depend_on_the_arrival_order():
+    cams, inputs = _inputs()
+    rng = np.random.default_rng(0)
+    runs = []
+    for spread in (0.0, 0.1, 0.25):  # every input within the input delay
+        feed = _feed(cams)
+        runs.append(_published(feed, inputs, rng.uniform(0.0, spread, len(inputs))))
+        assert feed.health.counters["late_input"] == 0 and not feed.health.rejections
+    assert runs[0] == runs[1] == runs[2]
+    assert sum(len(tracks) for _, tracks in runs[0]) > 0  # confirmed tracks were published
+    assert [t for t, _ in runs[0]] == list(range(0, 3_500_000_000, 100_000_000))  # one output per grid stamp
+
+
+def test_late_input_goes_to_the_core_at_once_and_is_counted():
+    cams, inputs = _inputs(10)
+    feed = _feed(cams)
+    for stamp, kind, source, item in inputs[:-3]:
+        feed.receive(stamp, kind, source, item, now_s=None)
+    feed.due(1_400_000_000)  # horizon 1.1 s: every input so far applied
+    frames = feed.tracker.stats["frames"]
+    stamp, kind, source, item = inputs[-1]  # a frame stamped 1.0 s arriving now
+    feed.receive(stamp, kind, source, item, now_s=1.45)
+    assert feed.health.counters["late_input"] == 1
+    assert feed.tracker.stats["frames"] == frames + 1 and len(feed.inputs) == 0
+
+
+def test_future_stamps_are_rejected_on_arrival():
+    cams, inputs = _inputs(1)
+    feed = _feed(cams)
+    stamp, kind, source, item = inputs[0]
+    item.t_s += 10.0
+    feed.receive(stamp + 10_000_000_000, kind, source, item, now_s=0.1)
+    assert feed.health.rejections["future_stamp"] == 1 and len(feed.inputs) == 0
+
+
+def test_core_rejections_are_reported_and_tentative_tracks_published_only_when_asked():
+    cams, inputs = _inputs(1)
+    inputs = inputs[:2]  # frames of two cameras: tracks born (one hit each) but not confirmed (3 of 5)
+    stranger = copy.deepcopy(inputs[0][3])
+    stranger.camera_id = "cam_nobody"
+    plain, tentative = _feed(cams), _feed(cams, include_tentative=True)
+    for feed in (plain, tentative):
+        for stamp, kind, source, item in inputs:
+            feed.receive(stamp, kind, source, item, now_s=None)
+        feed.receive(inputs[0][0], KIND_FRAME, "cam_nobody", stranger, now_s=None)
+    ((_, shown),) = plain.due(500_000_000)
+    ((_, everything),) = tentative.due(500_000_000)
+    assert plain.health.rejections["unknown_camera"] == 1
+    assert not shown and everything and all(t.status == STATUS_TENTATIVE for t in everything)
+
+
+def test_seeded_ids_depend_on_the_seed_and_the_first_stamp_only():
+    cams, inputs = _inputs(12)
+
+    def ids(seed: int, skip: int = 0) -> set[str]:
+        feed = _feed(cams, seed=seed)
+        for stamp, kind, source, item in inputs[skip:]:
+            feed.receive(stamp, kind, source, item, now_s=None)
+        feed.due(1_500_000_000)
+        return set(feed.tracker.state_arrays()[0])
+
+    first = ids(5)
+    assert first and ids(5) == first
+    assert not ids(6) & first  # another seed
+    assert not ids(5, skip=5) & first  # the first input one step later (a restart)
+    assert seeded_id_seed(5, 0.1) == seeded_id_seed(5, 0.1) != seeded_id_seed(5, 0.2)

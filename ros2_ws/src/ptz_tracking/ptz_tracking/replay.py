@@ -41,6 +41,10 @@ class OutOfOrderReplay:
         self._snaps: list[tuple[float, int, TrackState]] = [(-math.inf, 0, state.copy())]
         self._seq = 0
 
+    def __len__(self) -> int:
+        """Logged measurements (the ones a replay may re-apply; bounded by max_lag_s)."""
+        return len(self._log)
+
     def submit(self, state: TrackState, t_s: float, meas: Measurement, apply: Apply) -> None:
         """Apply meas (stamped t_s) to state through apply, in time order with the logged ones."""
         self._seq += 1
