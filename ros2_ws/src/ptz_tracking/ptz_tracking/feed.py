@@ -60,9 +60,6 @@ class OrderedFeed:
             out.append(heapq.heappop(self._heap)[-1])
         return out
 
-    def next_stamp_ns(self) -> int | None:
-        return self._heap[0][0] if self._heap else None
-
 
 class PublishGrid:
     """Grid stamps k * period_ns due at a clock reading: due(now_ns) -> new grid stamps (ns)."""

@@ -57,6 +57,7 @@ class OutOfOrderReplay:
         self._trim(state)
 
     def _maybe_snapshot(self, state: TrackState, t_s: float) -> None:
+        """Keep a copy of the state before applying a measurement at t_s, every snapshot_period_s."""
         last_t = self._snaps[-1][0]
         if t_s - last_t >= self.config.snapshot_period_s and state.t_s > -math.inf:
             self._snaps.append((state.t_s, self._log_offset + len(self._log), state.copy()))

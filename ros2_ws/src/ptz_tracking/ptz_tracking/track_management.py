@@ -63,6 +63,7 @@ class TrackManager:
         self._housekeeping(state, t_s)
 
     def _housekeeping(self, state: TrackState, t_s: float) -> None:
+        """Set coasting, delete silent tracks and those too uncertain to be useful (SqrtMaxDiag)."""
         cfg = self.config
         sigma2 = np.max(np.diagonal(state.P[:, :3, :3], axis1=1, axis2=2), axis=1)
         keep = np.ones(state.n, dtype=bool)
@@ -77,6 +78,7 @@ class TrackManager:
             self.delete(state, ~keep)
 
     def delete(self, state: TrackState, mask: np.ndarray) -> None:
+        """Delete the tracks where mask (N,) is True, counted in stats."""
         self.stats["deleted"] += state.delete(mask)
 
     def record(self, state: TrackState, idx: np.ndarray, hit: np.ndarray, t_s: float, sensor: str,

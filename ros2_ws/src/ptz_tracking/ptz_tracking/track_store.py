@@ -85,6 +85,7 @@ class UnitBindings:
     n_fixes: Counter = field(default_factory=Counter)
 
     def copy(self) -> UnitBindings:
+        """An independent copy (for a replay snapshot)."""
         return UnitBindings(dict(self.track_of), {u: dict(v) for u, v in self.scores.items()}, dict(self.fit),
                             Counter(self.n_fixes))
 
@@ -121,13 +122,16 @@ class TrackState:
 
     @classmethod
     def empty(cls, state_dim: int, datum: tuple[float, float, float] | None) -> TrackState:
+        """No tracks yet, filter time -inf; datum None: the first good GPS fix sets it."""
         return cls(np.zeros((0, state_dim)), np.zeros((0, state_dim, state_dim)), datum=datum)
 
     @property
     def n(self) -> int:
+        """Number of tracks."""
         return len(self.meta)
 
     def ids(self) -> list[str]:
+        """Track ids in row order."""
         return [m.id for m in self.meta]
 
     def copy(self) -> TrackState:

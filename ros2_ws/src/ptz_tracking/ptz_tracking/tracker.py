@@ -95,10 +95,12 @@ class Tracker:
     # ------------------------------------------------------------------ public API
     @property
     def filter_time_s(self) -> float:
+        """The time every track is predicted to (the latest applied measurement's), s."""
         return self.state.t_s
 
     @property
     def n_tracks(self) -> int:
+        """Tracks of every status."""
         return self.state.n
 
     @property
@@ -196,6 +198,7 @@ class Tracker:
 
     # ------------------------------------------------------------------ the filter loop
     def _check_time(self, t_s: float, now_s: float | None) -> str | None:
+        """The rejection reason of a stamp against the clock now_s and the out-of-order window, or None."""
         if now_s is not None and t_s > now_s + self.config.max_future_s:
             return "future_stamp"
         if now_s is not None and t_s < now_s - self.config.max_age_s:
