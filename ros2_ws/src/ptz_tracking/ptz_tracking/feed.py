@@ -184,7 +184,7 @@ class TrackerFeed:
     def output_at(self, t_k_ns: int) -> list[TrackEstimate]:
         """Apply the inputs stamped <= t_k_ns - input_delay in order, then the tracks at t_k_ns."""
         horizon = t_k_ns - self.delay_ns
-        t_k = t_k_ns / 1e9
+        t_k = t_k_ns / 1e9  # the correctly rounded seconds: the in-process runner's k / rate
         for item, what in self.inputs.pop_until(horizon):
             self._apply(item, t_k, what)
         self.horizon_ns = horizon if self.horizon_ns is None else max(self.horizon_ns, horizon)
