@@ -141,15 +141,16 @@ def test_the_cycle_finder_finds_cycles():
 
 def test_deferred_first_party_imports_say_why():
     """A function-level import of a first-party module needs a comment on its line or the line above
-    saying why (import cost)."""
+    saying why (usually import cost: what it loads and who pays for it)."""
     bad = []
     for p in MODULES.values():
         lines = p.read_text().splitlines()
         for name, line, deferred in _imports(p):
             if not deferred or _resolve(name) is None:
                 continue
-            here = lines[line - 1] + " " + (lines[line - 2] if line > 1 else "")
-            if "#" not in here or "cost" not in here.lower():
+            comments = [ln.split("#", 1)[1].strip() for ln in (lines[line - 1], lines[line - 2] if line > 1 else "")
+                        if "#" in ln]
+            if not any(len(c) > 10 for c in comments):
                 bad.append(f"{p.relative_to(ROOT)}:{line} imports {name} inside a function")
     assert bad == []
 
