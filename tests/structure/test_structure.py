@@ -148,8 +148,8 @@ def test_deferred_first_party_imports_say_why():
         for name, line, deferred in _imports(p):
             if not deferred or _resolve(name) is None:
                 continue
-            comments = [ln.split("#", 1)[1].strip() for ln in (lines[line - 1], lines[line - 2] if line > 1 else "")
-                        if "#" in ln]
+            near = (lines[line - 1], lines[line - 2] if line > 1 else "")
+            comments = [ln.split("#", 1)[1].strip() for ln in near if "#" in ln]
             if not any(len(c) > 10 for c in comments):
                 bad.append(f"{p.relative_to(ROOT)}:{line} imports {name} inside a function")
     assert bad == []
