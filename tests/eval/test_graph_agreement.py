@@ -1,6 +1,7 @@
-"""The ROS-graph run and the in-process run of `exercise` with the selective policy are the same run:
-identical plans (cycle times, agencies, every camera's steps), the same detections, track states
-equal to 1e-9, the same realised metric and MOTA; the speed ratio is printed.
+"""The ROS-graph run and the in-process run of `exercise` with the selective policy are the same run,
+to the last bit: identical plans (cycle times, metrics, agencies, every camera's planned steps),
+detections, camera states, track states and track ids, and so the same realised metric and MOTA;
+the speed ratio is printed.
 
 Runs the whole graph in lockstep (`./scripts/ptz sim --lockstep ... --record BAG`) on a sim clock:
 the drivers expose on their frame grids from the scenario's exact ground truth with the counter-based
@@ -8,10 +9,11 @@ noise of ptz_core.measurement.frame_rng, commands act at their cycle's time, the
 inputs in stamp order with its fixed input delay, the planner plans on the tracks and head states of
 each cycle stamp, and the world's clock waits for each cycle's plan. That is the in-process runner's
 event order (the driver's grids and command times, the tracker feed and the planner are the same
-objects in both), so for one seed both give the same run. The bag is read back with ptz_eval.bag and
-both logs are compared row by row and scored over [0, DURATION_S] with the same metric code. The graph's
-clock reads T0_S at scenario time 0 and its stamps are whole nanoseconds, so times and the states
-computed from them agree to about 1e-9, not to the last bit. Slow (about two minutes).
+objects in both), so for one seed both give the same run. The graph's clock reads T0_S at scenario
+time 0 and its stamps are whole nanoseconds; the in-process run is told so (RunConfig.clock_start_s)
+and computes its times as the nodes do. The bag is read back with ptz_eval.bag and both logs are
+compared array by array (rows of one stamp from several cameras in camera order: the bag has them in
+arrival order) and scored over [0, DURATION_S] with the same metric code. Slow (about two minutes).
 """
 
 from __future__ import annotations
@@ -50,11 +52,6 @@ LOCKSTEP_BREAKERS = ("late_input", "future_stamp", "late_command", "frames_skipp
                      "plan_wait_timeout", "dropped")
 
 
-# Agreement of the two runs' numbers: |graph - in-process| <= TOL (1 + |in-process|).  The graph's
-# stamps are whole nanoseconds of a clock at T0_S + t, the in-process times are t: exposures half a
-# nanosecond apart see a person walking 1.5 m/s 1e-9 m apart, and the tracks follow (about 1e-10 of
-# their values), so the runs agree to that, never more coarsely.
-TOL = 1e-9
 GT_RATE_HZ = 30.0  # the world node's ground_truth_rate_hz (config/world.yaml): the same ground-truth rows
 
 
@@ -62,8 +59,7 @@ def _first_difference(g, ip) -> str:
     """Where the two runs part: the first planning cycle whose metric differs (for the failure text)."""
     n = min(g.plan_t_s.size, ip.plan_t_s.size)
     for k in range(n):
-        tol = TOL * max(1.0, abs(ip.plan_metric[k]))
-        if abs(g.plan_t_s[k] - ip.plan_t_s[k]) > TOL or abs(g.plan_metric[k] - ip.plan_metric[k]) > tol:
+        if g.plan_t_s[k] != ip.plan_t_s[k] or g.plan_metric[k] != ip.plan_metric[k]:
             return (f"first differing plan: #{k} graph t={g.plan_t_s[k]:.9f} m={g.plan_metric[k]:.12f}, "
                     f"in-process t={ip.plan_t_s[k]:.9f} m={ip.plan_metric[k]:.12f}")
     sizes = ", ".join(f"{k} {getattr(g, k).size}/{getattr(ip, k).size}"
@@ -72,31 +68,45 @@ def _first_difference(g, ip) -> str:
             f"rows graph/in-process: {sizes}")
 
 
-def _same(g, ip, fields: tuple[str, ...], atol: float | None = TOL) -> None:
-    """The fields of both logs are equal (exactly when atol is None), row for row."""
-    for f in fields:
-        a, b = getattr(g, f), getattr(ip, f)
-        assert a.shape == b.shape, f"{f}: {a.shape} rows in the graph, {b.shape} in process"
-        if atol is None:
-            np.testing.assert_array_equal(a, b, err_msg=f)
-        else:
-            np.testing.assert_allclose(a, b, rtol=atol, atol=atol, err_msg=f)
+def _by_camera(log) -> dict[str, np.ndarray]:
+    """The log's frame, detection and camera-state arrays with each stamp's rows in camera order."""
+    out = {}
+    fo = np.lexsort((log.fr_cam, log.fr_t_s))
+    for f in ("fr_t_s", "fr_cam", "fr_pan_rad", "fr_tilt_rad", "fr_zoom", "fr_hfov_rad", "fr_n"):
+        out[f] = getattr(log, f)[fo]
+    new_index = np.empty_like(fo)
+    new_index[fo] = np.arange(fo.size)
+    do = np.lexsort((np.arange(log.det_frame.size), new_index[log.det_frame]))
+    out["det_frame"] = new_index[log.det_frame][do]
+    for f in ("det_gt", "det_uv_px", "det_height_px", "det_width_px"):
+        out[f] = getattr(log, f)[do]
+    co = np.lexsort((log.cs_cam, log.cs_t_s))
+    for f in ("cs_t_s", "cs_cam", "cs_pan_rad", "cs_tilt_rad", "cs_zoom", "cs_hfov_rad", "cs_mode"):
+        out[f] = getattr(log, f)[co]
+    return out
+
+
+def _names(ids: list[str], index: np.ndarray) -> np.ndarray:
+    """Target indices (-1: none) -> target ids."""
+    return np.array([*ids, ""], dtype=object)[index]
 
 
 def _assert_same_run(g, ip) -> None:
-    """Plans, detections and tracks of the two logs, field by field."""
-    _same(g, ip, ("plan_t_s", "ag_centroid_m", "ag_diameter_m", "st_transition_start_s", "st_dwell_start_s",
-                  "st_dwell_end_s", "st_pan_rad", "st_tilt_rad", "st_zoom"))
-    np.testing.assert_allclose(g.plan_metric, ip.plan_metric, rtol=TOL, atol=TOL, err_msg="plan_metric")
-    _same(g, ip, ("plan_mode_used", "plan_budget_fallback", "plan_n_agencies", "ag_row", "ag_cameras",
-                  "ag_n_members", "st_row", "st_cam", "st_purpose"), atol=None)
-    _same(g, ip, ("fr_t_s", "fr_pan_rad", "fr_tilt_rad", "fr_zoom"))
-    _same(g, ip, ("fr_cam", "fr_n", "det_frame", "det_gt"), atol=None)
-    _same(g, ip, ("det_uv_px",), atol=1e-6)  # px: exposures of the same ground truth to ~1e-13 m
-    _same(g, ip, ("trk_t_s", "trk_pos_m", "trk_vel_m_s", "trk_cov", "trk_existence"))
-    # the same tracks in the same rows (ids are random UUIDs: compared by order of appearance)
-    _same(g, ip, ("trk_row", "trk_track", "trk_status", "trk_gt"), atol=None)
-    assert len(g.track_ids) == len(ip.track_ids)
+    """Every array of the two logs (ground truth, tracks, plans with agencies and steps, camera states,
+    frames and detections) is equal, and the tracks have the same ids; not compared: the cycles' wall
+    times and which cameras see each target (ground truth's visible_from, see below)."""
+    ga, ia = _by_camera(g), _by_camera(ip)
+    for f in sorted(ip.arrays):
+        # each run's own wall time; the world node's visible_from (evaluation only) is recomputed at 5 Hz
+        # from the heads' latest ptz/state messages, not at every ground-truth sample from the heads
+        if f in ("plan_compute_s", "gt_visible"):
+            continue
+        a, b = ga.get(f, g.arrays[f]), ia.get(f, ip.arrays[f])
+        if f in ("gt_target", "trk_gt", "det_gt"):  # target indices: each log numbers the targets itself
+            a, b = _names(g.target_ids, a), _names(ip.target_ids, b)
+        assert a.shape == b.shape, f"{f}: {a.shape} rows in the graph, {b.shape} in process"
+        np.testing.assert_array_equal(a, b, err_msg=f)
+    assert g.track_ids == ip.track_ids and set(g.target_ids) <= set(ip.target_ids)
 
 
 @pytest.mark.ros
@@ -123,7 +133,7 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
               if key.split(".")[-1] in LOCKSTEP_BREAKERS and v not in ("0", "0.0")}
     w0 = time.perf_counter()
     ip = run_inprocess("exercise", "selective", 0,
-                       RunConfig(duration_s=DURATION_S, ground_truth_rate_hz=GT_RATE_HZ))
+                       RunConfig(duration_s=DURATION_S, ground_truth_rate_hz=GT_RATE_HZ, clock_start_s=T0_S))
     ip_wall = time.perf_counter() - w0
     shift_times(g, T0_S)  # the sim clock reads T0_S at scenario time 0
     # the graph ran TAIL_S longer so that its delayed outputs (tracks, frames) cover [0, DURATION_S]
@@ -137,6 +147,5 @@ def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     # lockstep promises every input in its slot; when one missed it, say which before comparing
     assert not broken, f"inputs missed their lockstep slots: {broken}; {_first_difference(g, ip)}"
     _assert_same_run(g, ip)
-    assert rg["metric_mean"] == pytest.approx(ri["metric_mean"], rel=TOL, abs=0.0), _first_difference(g, ip)
-    for k in ("mota", "idsw", "fp", "fn", "num_matches"):
+    for k in ("metric_mean", "mota", "motp_m", "idsw", "fp", "fn", "num_matches", "rmse_m"):
         assert rg[k] == ri[k], (k, rg[k], ri[k])
