@@ -229,11 +229,8 @@ class RunLogBuilder:
         pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
         vel = np.asarray(velocities_m_s, dtype=float).reshape(-1, 3)
         for i, tid in enumerate(ids):
-            self._cols["gt_row"].append(k)
-            self._cols["gt_target"].append(self.target_index(tid))
-            self._cols["gt_pos_m"].append(pos[i])
-            self._cols["gt_vel_m_s"].append(vel[i])
-            self._cols["gt_visible"].append(self._visible_mask(list(visible_from[i])))
+            self._row(gt_row=k, gt_target=self.target_index(tid), gt_pos_m=pos[i], gt_vel_m_s=vel[i],
+                      gt_visible=self._visible_mask(list(visible_from[i])))
 
     def add_tracks(self, t_s: float, ids: list[str], positions_m: np.ndarray, velocities_m_s: np.ndarray,
                    covariances: np.ndarray, status: list[int], existence: list[float],
@@ -245,14 +242,9 @@ class RunLogBuilder:
         vel = np.asarray(velocities_m_s, dtype=float).reshape(-1, 3)
         cov = np.asarray(covariances, dtype=float).reshape(-1, 6, 6)
         for i, tid in enumerate(ids):
-            self._cols["trk_row"].append(k)
-            self._cols["trk_track"].append(self._track_index(tid))
-            self._cols["trk_pos_m"].append(pos[i])
-            self._cols["trk_vel_m_s"].append(vel[i])
-            self._cols["trk_cov"].append(cov[i])
-            self._cols["trk_status"].append(int(status[i]))
-            self._cols["trk_existence"].append(float(existence[i]))
-            self._cols["trk_gt"].append(self.target_index(gt_ids[i]))
+            self._row(trk_row=k, trk_track=self._track_index(tid), trk_pos_m=pos[i], trk_vel_m_s=vel[i],
+                      trk_cov=cov[i], trk_status=int(status[i]), trk_existence=float(existence[i]),
+                      trk_gt=self.target_index(gt_ids[i]))
 
     def add_plan(self, t_s: float, metric: float, mode_used: int, budget_fallback: bool,
                  compute_time_s: float, agencies: list[tuple[np.ndarray, float, list[str], int]],
@@ -261,25 +253,17 @@ class RunLogBuilder:
         cameras' steps as (camera_id, transition_start_s, dwell_start_s, dwell_end_s, pan_rad, tilt_rad,
         zoom, purpose)."""
         k = len(self._cols["plan_t_s"])
-        self._cols["plan_t_s"].append(float(t_s))
-        self._cols["plan_metric"].append(float(metric))
-        self._cols["plan_mode_used"].append(int(mode_used))
-        self._cols["plan_budget_fallback"].append(bool(budget_fallback))
-        self._cols["plan_compute_s"].append(float(compute_time_s))
-        self._cols["plan_n_agencies"].append(len(agencies))
+        self._row(plan_t_s=float(t_s), plan_metric=float(metric), plan_mode_used=int(mode_used),
+                  plan_budget_fallback=bool(budget_fallback), plan_compute_s=float(compute_time_s),
+                  plan_n_agencies=len(agencies))
         for centroid, diameter, cams, n_members in agencies:
-            self._cols["ag_row"].append(k)
-            self._cols["ag_centroid_m"].append(np.asarray(centroid, dtype=float).reshape(3))
-            self._cols["ag_diameter_m"].append(float(diameter))
-            self._cols["ag_cameras"].append(self._visible_mask(list(cams)))
-            self._cols["ag_n_members"].append(int(n_members))
+            self._row(ag_row=k, ag_centroid_m=np.asarray(centroid, dtype=float).reshape(3),
+                      ag_diameter_m=float(diameter), ag_cameras=self._visible_mask(list(cams)),
+                      ag_n_members=int(n_members))
         for cam_id, t0, t1, t2, pan, tilt, zoom, purpose in steps:
-            cam = self._cam_index.get(cam_id, -1)
-            for key, v in (("st_row", k), ("st_cam", cam), ("st_transition_start_s", float(t0)),
-                           ("st_dwell_start_s", float(t1)), ("st_dwell_end_s", float(t2)),
-                           ("st_pan_rad", float(pan)), ("st_tilt_rad", float(tilt)), ("st_zoom", float(zoom)),
-                           ("st_purpose", int(purpose))):
-                self._cols[key].append(v)
+            self._row(st_row=k, st_cam=self._cam_index.get(cam_id, -1), st_transition_start_s=float(t0),
+                      st_dwell_start_s=float(t1), st_dwell_end_s=float(t2), st_pan_rad=float(pan),
+                      st_tilt_rad=float(tilt), st_zoom=float(zoom), st_purpose=int(purpose))
 
     def add_camera_state(self, t_s: float, camera_id: str, pan_rad: float, tilt_rad: float, zoom: float,
                          hfov_rad: float, mode: int) -> None:
@@ -287,9 +271,8 @@ class RunLogBuilder:
         c = self._cam_index.get(camera_id)
         if c is None:
             return
-        for k, v in (("cs_t_s", t_s), ("cs_cam", c), ("cs_pan_rad", pan_rad), ("cs_tilt_rad", tilt_rad),
-                     ("cs_zoom", zoom), ("cs_hfov_rad", hfov_rad), ("cs_mode", mode)):
-            self._cols[k].append(v)
+        self._row(cs_t_s=t_s, cs_cam=c, cs_pan_rad=pan_rad, cs_tilt_rad=tilt_rad, cs_zoom=zoom,
+                  cs_hfov_rad=hfov_rad, cs_mode=mode)
 
     def add_frame(self, t_s: float, camera_id: str, pan_rad: float, tilt_rad: float, zoom: float,
                   hfov_rad: float, gt_ids: list[str], uv_px: np.ndarray, height_px: np.ndarray,
@@ -299,18 +282,19 @@ class RunLogBuilder:
         if c is None:
             return
         f = len(self._cols["fr_t_s"])
-        for k, v in (("fr_t_s", t_s), ("fr_cam", c), ("fr_pan_rad", pan_rad), ("fr_tilt_rad", tilt_rad),
-                     ("fr_zoom", zoom), ("fr_hfov_rad", hfov_rad), ("fr_n", len(gt_ids))):
-            self._cols[k].append(v)
+        self._row(fr_t_s=t_s, fr_cam=c, fr_pan_rad=pan_rad, fr_tilt_rad=tilt_rad, fr_zoom=zoom,
+                  fr_hfov_rad=hfov_rad, fr_n=len(gt_ids))
         uv = np.asarray(uv_px, dtype=float).reshape(-1, 2)
         h = np.asarray(height_px, dtype=float).reshape(-1)
         w = np.asarray(width_px, dtype=float).reshape(-1)
         for i, g in enumerate(gt_ids):
-            self._cols["det_frame"].append(f)
-            self._cols["det_gt"].append(self.target_index(g))
-            self._cols["det_uv_px"].append(uv[i])
-            self._cols["det_height_px"].append(h[i])
-            self._cols["det_width_px"].append(w[i])
+            self._row(det_frame=f, det_gt=self.target_index(g), det_uv_px=uv[i], det_height_px=h[i],
+                      det_width_px=w[i])
+
+    def _row(self, **values: Any) -> None:
+        """Append one row: a value per column."""
+        for k, v in values.items():
+            self._cols[k].append(v)
 
     def finish(self) -> RunLog:
         C = len(self.camera_ids)
