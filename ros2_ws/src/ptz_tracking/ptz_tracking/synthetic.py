@@ -43,13 +43,13 @@ class SyntheticWorld:
 
     cameras: list[PtzCamera]
     n_targets: int = 1
+    seed: int = 0
     q_m2_s3: tuple[float, float, float] = (0.3, 0.3, 0.0)
     pixel_sigma_px: float = 1.5
     gps_sigma_m: float = 2.0
     extent_m: float = 12.0
     center_height_m: float = 0.85
     speed_m_s: float = 1.2
-    seed: int = 0
     velocity_sigma_m_s: float | None = None  # Gaussian initial velocity (consistency tests) instead of speed
     height_sigma_m: float = 0.0  # spread of the centre height about center_height_m
     steer: bool = False  # gently steer targets back into the box (a manoeuvre the PV model does not know)

@@ -58,24 +58,24 @@ def existence_probability(alpha: np.ndarray, t_since_s: np.ndarray, rate_hz: flo
 class DetectorModel:
     """Zoom-dependent detector (section IV-B, Fig. 1a): rates as functions of the person's image height.
 
-    p(d=1 | e=1) peaks at ``favoured_height_px`` (log-normal bump between tp_min and tp_max);
-    p(d=1 | e=0) rises at high resolution (false positives on large images, Fig. 1a's decline).
+    p(d=1 | e=1) peaks at ``favoured_height_px`` (a log-normal bump within ``true_positive`` (min, max));
+    p(d=1 | e=0) rises at high resolution within ``false_positive`` (min, max) (false positives on
+    large images, Fig. 1a's decline).
     """
 
     favoured_height_px: float = 120.0
     log_width: float = 0.8
-    tp_min: float = 0.05
-    tp_max: float = 0.95
-    fp_min: float = 0.02
-    fp_max: float = 0.25
+    true_positive: tuple[float, float] = (0.05, 0.95)
+    false_positive: tuple[float, float] = (0.02, 0.25)
     fp_height_px: float = 500.0
 
     def rates(self, height_px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(p(d|e=1), p(d|e=0)) of the image heights (...,) px."""
         h = np.maximum(np.asarray(height_px, float), 1e-3)
         bump = np.exp(-0.5 * (np.log(h / self.favoured_height_px) / self.log_width) ** 2)
-        tp = self.tp_min + (self.tp_max - self.tp_min) * bump
-        fp = self.fp_min + (self.fp_max - self.fp_min) / (
+        (tp_min, tp_max), (fp_min, fp_max) = self.true_positive, self.false_positive
+        tp = tp_min + (tp_max - tp_min) * bump
+        fp = fp_min + (fp_max - fp_min) / (
             1.0 + np.exp(-(h - self.fp_height_px) / (0.2 * self.fp_height_px))
         )
         return tp, fp

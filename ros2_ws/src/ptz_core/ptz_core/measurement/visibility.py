@@ -11,14 +11,8 @@ from ptz_core.camera import FloatArray, PtzCamera
 
 
 def target_visibility(
-    cam: PtzCamera,
-    pan: float,
-    tilt: float,
-    zoom: float,
-    positions_m: FloatArray,
-    occluder_min_m: FloatArray | None = None,
-    occluder_max_m: FloatArray | None = None,
-    dynamic: bool = True,
+    cam: PtzCamera, pan: float, tilt: float, zoom: float, positions_m: FloatArray,
+    occluder_min_m: FloatArray | None = None, occluder_max_m: FloatArray | None = None, dynamic: bool = True,
 ) -> FloatArray:
     """Visible fraction in [0, 1] of each person's surrogate (M,) from one camera setting.
 

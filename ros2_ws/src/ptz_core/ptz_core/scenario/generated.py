@@ -7,15 +7,8 @@ from typing import Any
 import numpy as np
 
 from ptz_core.camera import PtzCamera, rotation_from_rpy
-from ptz_core.scenario.model import (
-    BoxOccluder,
-    CameraSpec,
-    EntryZone,
-    GpsUnitSpec,
-    Scenario,
-    ScenarioError,
-    TargetSpec,
-)
+from ptz_core.scenario import model
+from ptz_core.scenario.model import Scenario, ScenarioError
 
 _ARG_NAMES = {"cameras": "n_cameras", "targets": "n_targets", "occluders": "n_occluders"}
 
@@ -76,13 +69,15 @@ def generate_scenario(
     cameras = []
     for c in cams:
         pan, tilt = c.look_at(centre)
-        cameras.append(CameraSpec(c, initial_ptz=np.array([*c.clip_setting(pan, tilt, 1.0)], dtype=float)))
+        initial = np.array([*c.clip_setting(pan, tilt, 1.0)], dtype=float)
+        cameras.append(model.CameraSpec(c, initial_ptz=initial))
     occ = []
     for k in range(n_occluders):
         c = rng.uniform(-0.6 * half, 0.6 * half, 2)
         s = rng.uniform(2.0, 10.0, 2)
         h = rng.uniform(2.0, 6.0)
-        occ.append(BoxOccluder(f"box{k + 1}", np.array([*(c - s / 2), 0.0]), np.array([*(c + s / 2), h])))
+        lo, hi = np.array([*(c - s / 2), 0.0]), np.array([*(c + s / 2), h])
+        occ.append(model.BoxOccluder(f"box{k + 1}", lo, hi))
     targets = []
     for m in range(n_targets):
         t = 0.0
@@ -97,9 +92,10 @@ def generate_scenario(
             t += dt
             wp.append([t, *q])
             p = q
-        targets.append(TargetSpec(f"t{m + 1}", float(rng.uniform(1.5, 1.95)), np.array(wp), "walker", False))
-    gps = [GpsUnitSpec(f"gps_{t.id}", t.id) for t in targets]
-    zones = [EntryZone("edge_w", np.array([-half, 0.0, 0.0]), 5.0)]
+        height = float(rng.uniform(1.5, 1.95))
+        targets.append(model.TargetSpec(f"t{m + 1}", height, np.array(wp), "walker", False))
+    gps = [model.GpsUnitSpec(f"gps_{t.id}", t.id) for t in targets]
+    zones = [model.EntryZone("edge_w", np.array([-half, 0.0, 0.0]), 5.0)]
     return Scenario(
         name=f"generated_{layout}_{n_cameras}c_{n_targets}t_{n_occluders}o",
         duration_s=duration_s,

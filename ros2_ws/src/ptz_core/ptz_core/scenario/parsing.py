@@ -222,19 +222,9 @@ def scenario_from_dict(
         _parse_target(r, t, f"targets[{i}]") for i, t in enumerate(r.seq(d.get("targets", []), "targets"))
     ]
     sc = Scenario(
-        name=name,
-        duration_s=duration,
-        extent_m=extent,
-        datum=datum,
-        cameras=cameras,
-        occluders=occluders,
-        targets=targets,
-        gps_units=_parse_gps_units(r, d),
-        entry_zones=_parse_entry_zones(r, d, ground_z),
-        description=str(d.get("description", "")),
-        seed=int(seed),
-        ground_z_m=ground_z,
-        source=source,
+        name=name, duration_s=duration, extent_m=extent, datum=datum, cameras=cameras, occluders=occluders,
+        targets=targets, gps_units=_parse_gps_units(r, d), entry_zones=_parse_entry_zones(r, d, ground_z),
+        description=str(d.get("description", "")), seed=int(seed), ground_z_m=ground_z, source=source,
     )
     _cross_check(r, sc)
     return sc
