@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark of the tracker (issue 4, acceptance 6). Run by hand; prints figures, asserts nothing.
+"""Benchmark of the tracker. Run by hand; prints figures, asserts nothing.
 
 1. Core throughput: 8 cameras x 30 Hz x 20 targets (every target seen by every camera), detections/s
    of Tracker.add_camera_frame and the real-time factor against that network's 4800 detections/s

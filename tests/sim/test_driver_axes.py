@@ -1,4 +1,4 @@
-"""Acceptance 2 (core level): transition time = slowest axis's distance / speed; plan step honoured."""
+"""Core level: transition time = slowest axis's distance / speed; plan step honoured."""
 
 import numpy as np
 import pytest

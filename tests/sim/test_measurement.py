@@ -1,4 +1,4 @@
-"""Acceptance 3 and 4 (core level): occlusion, detection probability, noise statistics."""
+"""Core level: occlusion, detection probability, noise statistics."""
 
 import itertools
 
@@ -23,7 +23,7 @@ def cam_at_origin(**kw):
 
 
 def test_target_behind_box_not_detected_and_detected_again_when_out():
-    """Acceptance 3: a person walks along y at x = 20 behind a 4 m wide, 3 m tall box at x = 10."""
+    """A person walks along y at x = 20 behind a 4 m wide, 3 m tall box at x = 10."""
     cam = cam_at_origin()
     model = DetectionModel(p_detect_max=1.0, **NO_FP)
     box_min, box_max = np.array([[9.0, -2.0, 0.0]]), np.array([[11.0, 2.0, 3.5]])
@@ -96,7 +96,7 @@ def test_detection_probability_falls_with_size_and_visibility():
 
 
 def test_pixel_error_std_matches_model_prediction_over_10000_detections():
-    """Acceptance 4: over 10,000 detections the pixel error std is within 10% of the prediction."""
+    """Over 10,000 detections the pixel error std is within 10% of the prediction."""
     cam = cam_at_origin()
     model = DetectionModel(p_detect_max=1.0, base_noise_px=0.5, dynamic_occlusion=False, **NO_FP)
     rng = np.random.default_rng(3)

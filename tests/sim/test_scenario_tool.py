@@ -1,4 +1,4 @@
-"""Acceptance 6: the built-in scenarios load and run; the tool writes a top-down PNG of each."""
+"""The built-in scenarios load and run; the tool writes a top-down PNG of each."""
 
 import matplotlib.image as mpimg
 import pytest

@@ -50,7 +50,7 @@ def command(pan, tilt, zoom, camera_id="cam1", start_s=None, dwell_end_s=None):
 
 
 def test_transition_time_and_no_detections_while_transitioning(ros):
-    """Acceptance 2: the move lasts the slowest axis's distance / speed (within one state period)."""
+    """The move lasts the slowest axis's distance / speed (within one state period)."""
     drv = ros.add_node(
         CameraDriverNode(
             context=ros.context,
@@ -106,7 +106,7 @@ def test_transition_time_and_no_detections_while_transitioning(ros):
 
 
 def test_detections_at_predicted_pixel_with_world_running(ros):
-    """Acceptance 5: world + one driver (a separate process, namespaced); a PTZ command aims at a target;
+    """World + one driver (a separate process, namespaced); a PTZ command aims at a target;
     its detections appear at the pixel predicted from ground truth within 3 sigma."""
     ros.add_node(
         WorldNode(
@@ -380,7 +380,7 @@ targets:
 
 
 def test_target_behind_box_disappears_and_reappears_on_the_topics(ros, tmp_path):
-    """Acceptance 3 end to end: world + driver; the walker is hidden behind the box (|y| < ~4 m)."""
+    """Occlusion end to end: world + driver; the walker is hidden behind the box (|y| < ~4 m)."""
     path = tmp_path / "occ.yaml"
     path.write_text(OCCLUSION_SCENARIO)
     ros.add_node(WorldNode(context=ros.context, parameter_overrides=overrides(scenario=str(path))))

@@ -1,4 +1,4 @@
-"""Acceptance 1: filter consistency (NEES) of the PV tracker with cameras only, GPS only, and both.
+"""Filter consistency (NEES) of the PV tracker with cameras only, GPS only, and both.
 
 Truth follows the PV model with the same q the filter assumes (process noise drawn from Table I's Q),
 pixel and GPS noise are known, so the position NEES (x - x^)^T P^-1 (x - x^) is chi-square with 3

@@ -1,4 +1,4 @@
-"""Acceptance 2 and 3 on the `exercise` scenario with wide static cameras (in-process, no ROS).
+"""Accuracy and CLEAR-MOT on the `exercise` scenario with wide static cameras (in-process, no ROS).
 
 Detections come from the simulator's ptz_core.measurement.simulate_frame (occlusion, detection
 probability, noise factors, false positives), GPS from the scenario's units (1 Hz, 1.5 m / 3 m noise,
@@ -26,7 +26,7 @@ def runs():
 
 
 def test_fusion_beats_each_sensor_alone(runs):
-    """Acceptance 2: RMSE (each run over its matched samples) with cameras + GPS < GPS alone and < cameras
+    """RMSE (each run over its matched samples) with cameras + GPS < GPS alone and < cameras
     alone; the RMSE over the samples all three matched is printed too."""
     both, gps, cams = runs["both"], runs["gps"], runs["cameras"]
     rb, rg, rc, n = common_rmse([both, gps, cams])
@@ -53,7 +53,7 @@ def both_by_seed(runs):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_multi_target_clear_mot(both_by_seed, seed):
-    """Acceptance 3: MOTA >= 0.95 (and report MOTP, IDSW, FP, FN)."""
+    """MOTA >= 0.95 (and report MOTP, IDSW, FP, FN)."""
     r = both_by_seed[seed]
     print(f"\nseed {seed}: MOTA {r.mota:.3f} MOTP {r.motp_m:.3f} m IDSW {r.idsw} FP {r.fp} FN {r.fn} "
           f"(ground-truth samples {r.n_gt})")
@@ -62,7 +62,7 @@ def test_multi_target_clear_mot(both_by_seed, seed):
 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_multi_target_id_switches(both_by_seed, seed):
-    """Acceptance 3, second half: at most 2 id switches over the run (and MOTA >= 0.95)."""
+    """At most 2 id switches over the run (and MOTA >= 0.95)."""
     r = both_by_seed[seed]
     ev = r.events
     times = [round(r.eval_times_s[int(f)], 1) for (f, _) in ev[ev.Type == "SWITCH"].index]

@@ -73,7 +73,7 @@ def test_tracks_all_targets_with_stable_ids(tracked):
 @pytest.mark.parametrize("case", ["nan_pixel", "unknown_camera", "bad_covariance", "gps_no_fix", "too_old",
                                   "future_stamp"])
 def test_bad_input_rejected_counted_and_harmless(tracked, case):
-    """Acceptance 4: each bad input is rejected, counted under its reason, and leaves the tracks alone."""
+    """Each bad input is rejected, counted under its reason, and leaves the tracks alone."""
     cams, w, tr = tracked
     tr = copy.deepcopy(tr)
     t_now = tr.filter_time_s

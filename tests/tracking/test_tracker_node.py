@@ -111,7 +111,7 @@ def _good_tracks(msgs):
 
 
 def test_confirmed_tracks_within_2s_matching_truth(ros):
-    """Acceptance 5: detections + GPS into the node give confirmed tracks within 2 s, within 3 sigma."""
+    """Detections + GPS into the node give confirmed tracks within 2 s, within 3 sigma."""
     _tracker(ros)
     probe = ros.make_node("probe")
     tracks = ros.collect(probe, TrackArray, "/tracks")
