@@ -144,3 +144,13 @@ def test_config_overrides_reach_the_run_and_bad_ones_are_refused(tmp_path, capsy
     assert summary["policies"]["static"]["num_matches"] == 0
     assert summary["policies"]["static"]["fn"] == summary["policies"]["static"]["num_objects"] > 0
     assert RunLog.load(tmp_path / "runs" / "static.npz").trk_row.size == 0
+
+
+def test_clock_start_runs_on_the_graphs_clock_and_a_negative_one_is_refused(tmp_path, capsys):
+    assert cli.main(["--policies", "static", "--duration", "2", "--clock-start", "1000",
+                     "--out", str(tmp_path), "--quiet"]) == 0
+    log = RunLog.load(tmp_path / "runs" / "static.npz")
+    assert log.meta["clock_start_s"] == 1000.0 and log.trk_t_s.size > 0
+    assert log.trk_t_s.min() >= 0.0 and log.trk_t_s.max() <= 2.0  # logged in scenario time
+    assert cli.main(["--policies", "static", "--clock-start", "-1", "--out", str(tmp_path), "--quiet"]) == 2
+    assert "--clock-start" in capsys.readouterr().err

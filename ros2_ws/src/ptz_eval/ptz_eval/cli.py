@@ -2,6 +2,7 @@
 
 ptz_eval --scenario exercise --seed 0 --policies static,selective --out runs/eval [--duration S]
 ptz_eval --scenario exercise --bag runs/bag1 --out runs/eval_bag          # a recorded graph run
+ptz_eval --policies selective --clock-start 1000       # = ptz sim --lockstep --set world.clock_start_s=1000
 ptz_eval --list-policies
 """
 
@@ -93,6 +94,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="override a TrackerConfig field for every run (repeatable)",
     )
     p.add_argument(
+        "--clock-start",
+        type=float,
+        default=None,
+        metavar="S",
+        help="run on a lockstep graph's clock: its world's clock_start_s (>= 0), to reproduce "
+        "`ptz sim --lockstep --set world.clock_start_s=S` to the last bit",
+    )
+    p.add_argument(
         "--list-policies",
         action="store_true",
         help="print every policy name with a one-line description and exit",
@@ -123,6 +132,7 @@ def _range_error(args: argparse.Namespace) -> str | None:
         ("--metric-horizon", args.metric_horizon, args.metric_horizon >= 1),
         ("--seen-hold", args.seen_hold, args.seen_hold > 0),
         ("--duration", args.duration, args.duration is None or args.duration > 0),
+        ("--clock-start", args.clock_start, args.clock_start is None or args.clock_start >= 0),
     ):
         if not ok:
             return f"{name} out of range: {v}"
@@ -185,6 +195,7 @@ def _run_policies(
     rc = runner.RunConfig(
         planner_overrides=_overrides(args.planner_set, PlannerConfig),
         tracker_overrides=_overrides(args.tracker_set, TrackerConfig),
+        clock_start_s=args.clock_start,
     )
     return compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc, log=log)
 
