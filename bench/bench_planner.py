@@ -3,7 +3,7 @@
 1. Planning cycle time on `exercise` (6 cameras, 6 ROIs, horizon 20) for heuristic, selective and
    exhaustive search, on the same inputs (a selective closed loop; each cycle every mode plans
    from the same planner state).  Bar: selective median <= 100 ms.
-2. Metric evaluations per second: the vectorised core (ptz_control.metric.evaluate) vs the
+2. Metric evaluations per second: the vectorised core (ptz_control.ilie_welch.metric.evaluate) vs the
    straightforward filterpy loop of Algorithm 1 (metric_reference) on the same plans, values
    asserted equal (1e-9).  Bar: >= 20x.
 3. Scale sweep up to 32 cameras x 64 ROIs (ptz_core.scenario.generate_scenario) with selective

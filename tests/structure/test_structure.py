@@ -185,3 +185,14 @@ def _ros_free(module: str) -> bool:
 @pytest.mark.parametrize("module", sorted(m for m in MODULES if _ros_free(m)))
 def test_ros_free_cores_never_reach_ros(module: str):
     assert _reaches_ros(module) == []
+
+
+@pytest.mark.parametrize("pkg", FIRST_PARTY)
+def test_every_module_folder_is_a_package_setuptools_installs(pkg: str):
+    """A folder without __init__.py is left out by find_packages: a plain (not --symlink-install)
+    colcon build would install the package without it."""
+    from setuptools import find_packages  # only this test needs setuptools
+
+    found = set(find_packages(str(SRC / pkg), exclude=["test"]))
+    folders = {".".join(f.parent.relative_to(SRC / pkg).parts) for f in (SRC / pkg / pkg).rglob("*.py")}
+    assert folders <= found, f"not installed by setup.py: {sorted(folders - found)}"

@@ -2,7 +2,7 @@
 
 - Ilie-Welch metric over time (2012, Eq. 32): see ``ilie_welch_series`` (realised metric of the
   tracker's estimates under the settings the cameras actually executed, through the planner's own
-  metric code ptz_control.metric.evaluate) and ``reported_metric_series`` (what the policy reported
+  metric code ptz_control.ilie_welch.metric.evaluate) and ``reported_metric_series`` (what the policy reported
   on /plan; its meaning depends on the policy's objective).
 - Tracking: MOTA / MOTP / IDSW / FP / FN with py-motmetrics and position RMSE of matched pairs, on
   a regular evaluation grid (tracks extrapolated from the latest tracker output, ground truth
@@ -342,13 +342,13 @@ def executed_timeline(log: RunLog, t0_s: float, H: int, dt_s: float) -> tuple[np
 
 def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
                       planner_config=None) -> dict[str, np.ndarray]:
-    """Realised Ilie-Welch metric (Eq. 32) at every planning cycle, through ptz_control.metric.
+    """Realised Ilie-Welch metric (Eq. 32) at every planning cycle, through ptz_control.ilie_welch.metric.
 
     At each cycle time t (the logged plan times; a 1 s grid when there are none) the ROIs are the
     tracker's current estimates (latest output at or before t, of the evaluated statuses, state
     predicted to t); the camera plan is what the cameras actually executed over the next
     ``metric_horizon_steps`` cycles (settings and transitions from the PtzState log); the metric is
-    ptz_control.metric.evaluate on a PlanningContext of the scenario's cameras and occluders, with
+    ptz_control.ilie_welch.metric.evaluate on a PlanningContext of the scenario's cameras and occluders, with
     GPS of the tracked targets at the scenario's GPS rates.  Units: m (sum over ROIs, mean over
     time steps and model points: u_r = 1, v_t = 1/H, w_p = 1/2).
 

@@ -4,7 +4,7 @@ One player per camera, no central planner; players exchange ``Proposal`` values 
 /game/proposals, ``play_in_process`` by direct calls).  A cycle is keyed by an integer (the game
 node: its TrackArray stamp, ns).  Round 0: each player proposes its current setting.  When every
 round-0 proposal is in (or ``round_timeout_s`` passed) each player builds the same game from them
-(the caller's builder, ptz_control.potential_game.build_game).  Rounds r >= 1: players act in the
+(the caller's builder, ptz_control.other_papers.potential_game.build_game).  Rounds r >= 1: players act in the
 order of ``camera_ids``; a player's turn comes when the players before it have proposed for round r
 (or the round timed out); it best-responds to the latest proposals (round r for the players before
 it, r - 1 for the others, each mapped to the game's nearest candidate) and proposes.  A round in which
@@ -33,7 +33,7 @@ class CandidateTerms(Protocol):
 
 
 class Game(Protocol):
-    """What the protocol needs of a cycle's game (ptz_control.potential_game.GameState)."""
+    """What the protocol needs of a cycle's game (ptz_control.other_papers.potential_game.GameState)."""
 
     terms: Sequence[CandidateTerms]
 

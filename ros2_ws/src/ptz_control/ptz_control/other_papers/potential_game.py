@@ -330,7 +330,8 @@ class PotentialGamePolicy(SettingsPolicy):
     def decide(
         self, t_s: float, rois: Sequence[ROIEstimate], current: np.ndarray
     ) -> tuple[np.ndarray, float]:
-        """One cycle of the game nodes' protocol (ptz_control.game_protocol), players in process."""
+        """One cycle of the game nodes' protocol (ptz_control.other_papers.game_protocol), players in
+        process."""
         games: list[GameState] = []
 
         def build(settings: np.ndarray) -> GameState:

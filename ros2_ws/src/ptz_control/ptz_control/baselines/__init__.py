@@ -1,0 +1,1 @@
+"""Baseline policies every claim is compared against: fixed views and the rule-based baselines."""
