@@ -1,6 +1,6 @@
 """The game nodes' protocol without ROS (ptz_control.other_papers.game_protocol): players exchanging
-proposals by direct calls reach the centralised game's equilibrium; camera order, round timeouts, convergence and
-pre-emption on a clock passed in."""
+proposals by direct calls reach the centralised game's equilibrium; camera order, round timeouts,
+convergence and pre-emption on a clock passed in."""
 
 from __future__ import annotations
 
