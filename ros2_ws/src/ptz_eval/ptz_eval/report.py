@@ -215,11 +215,12 @@ _DEFINITIONS = """\
 ## What the numbers are
 
 - **metric (m)**: the Ilie & Welch 2012 metric (Eq. 32, smaller is better) *realised* by the run: at every
-  planning cycle, the tracker's current estimates (confirmed and coasting tracks) are scored by the planner's
-  own metric code (`ptz_control.ilie_welch.metric.evaluate`) under the camera settings the cameras actually
-  executed in the following {H} cycle(s) (from the PtzState log, no capture while transitioning), with the
-  scenario's occluders and GPS rates; summed over tracks, averaged over time steps and the two surrogate
-  cubes. Mean over cycles with at least one track. **metric / target**: the same divided by the number of tracks.
+  planning cycle, the tracker's current estimates (confirmed and coasting tracks) are scored by the
+  planner's own metric code (`ptz_control.ilie_welch.metric.evaluate`) under the camera settings the cameras
+  actually executed in the following {H} cycle(s) (from the PtzState log, no capture while transitioning),
+  with the scenario's occluders and GPS rates; summed over tracks, averaged over time steps and the two
+  surrogate cubes. Mean over cycles with at least one track. **metric / target**: the same divided by the
+  number of tracks.
 - **reported objective**: mean of what the policy itself reported per cycle (`NetworkPlan.metric`): for the
   Ilie-Welch policies and static, the predicted Eq. 32 value of its chosen plans over the planning horizon
   (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable across
