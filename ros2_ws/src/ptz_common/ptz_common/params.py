@@ -1,8 +1,11 @@
-"""Parameter declaration with description and range; a bad value is rejected, never fatal."""
+"""Parameter declaration with description and range; a bad value is rejected, never fatal.
+
+A node declares its parameters from its schema file (ptz_core.parameters) with declare_params.
+"""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from rcl_interfaces.msg import (
@@ -13,24 +16,7 @@ from rcl_interfaces.msg import (
 from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.node import Node
 
-
-def _check(name: str, value: Any, default: Any, min_value: float | None, max_value: float | None,
-           choices: Sequence[Any] | None) -> str | None:
-    """Return why `value` is not acceptable for the parameter, or None when it is."""
-    if isinstance(default, bool) != isinstance(value, bool):
-        return f"{name}: expected {type(default).__name__}, got {value!r}"
-    if isinstance(default, (int, float)) and not isinstance(default, bool):
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            return f"{name}: expected a number, got {value!r}"
-        if value != value:  # NaN
-            return f"{name}: NaN is not allowed"
-        if min_value is not None and value < min_value:
-            return f"{name}: {value} is below the minimum {min_value}"
-        if max_value is not None and value > max_value:
-            return f"{name}: {value} is above the maximum {max_value}"
-    if choices is not None and value not in choices:
-        return f"{name}: {value!r} is not one of {list(choices)}"
-    return None
+from ptz_core.parameters import ParamSpec, value_problem
 
 
 def declare(node: Node, name: str, default: Any, description: str, *,
@@ -62,7 +48,7 @@ def declare(node: Node, name: str, default: Any, description: str, *,
         value = override.value
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
-        why = _check(name, value, default, min_value, max_value, choices)
+        why = value_problem(name, value, default, min_value, max_value, choices)
         if why is not None:
             node.get_logger().error(f"rejected parameter {why}; using the default {default!r}")
             if health is not None:
@@ -77,3 +63,21 @@ def declare(node: Node, name: str, default: Any, description: str, *,
         return node.declare_parameter(name, default, descriptor, ignore_override=True).value
 
 
+
+
+def declare_params(node: Node, specs: Iterable[ParamSpec], health: Any | None,
+                   choices: Mapping[str, Sequence[Any]] | None = None) -> dict[str, Any]:
+    """Declare every spec in order with `declare` (a bad override is rejected, the default used).
+
+    Returns the values by parameter name. `choices` gives the allowed values of the specs marked
+    dynamic_choices (known only at start, e.g. the registered policies): one list for each of them.
+    """
+    specs = tuple(specs)
+    given = dict(choices or {})
+    dynamic = {s.name for s in specs if s.dynamic_choices}
+    if set(given) != dynamic:
+        raise ValueError(f"choices given for {sorted(given)}, but the dynamic-choice parameters are "
+                         f"{sorted(dynamic)}")
+    return {s.name: declare(node, s.name, s.default, s.description, min_value=s.min, max_value=s.max,
+                            choices=given.get(s.name, s.choices), read_only=s.read_only, health=health)
+            for s in specs}
