@@ -17,6 +17,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <!-- the record and replay nodes -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ptz_core</exec_depend>
   <exec_depend>ptz_common</exec_depend>
   <exec_depend>ptz_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -15,6 +15,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
+    package_data={"ptz_tracking": ["params/*.yaml"]},  # the nodes' parameter schemas (ptz_core.parameters)
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="ptz-network developers",

@@ -29,10 +29,11 @@ from ptz_bag.qos import QosSpec
 from ptz_bag.recording import SplitBagWriter, TopicFilter, to_rosbags_qos
 from ptz_bag.replay_node import load_msg_type
 from ptz_bag.typestore import TypeCatalog
-from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
+from ptz_core.parameters import load_schema
 
 _INFINITE_NS = 2**62
 
@@ -86,39 +87,11 @@ class RecordNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("record", **kwargs)
-        self.health = NodeHealth(self, period_s=1.0)
-        h = self.health
-        p = lambda *a, **k: params.declare(self, *a, health=h, **k)  # noqa: E731
-        output = p("output", "", "Bag folder to create (must not exist); empty = ./record_<UTC time>.")
-        names = [t for t in p("topics", [""], "Topics to record (exact names).") if t]
-        regex = p("topics_regex", "", "Also record topics matching this regex (Python re).")
-        all_topics = p("all_topics", False, "Record every topic (except hidden ones unless include_hidden).")
-        exclude = p(
-            "exclude_regex",
-            "",
-            "Never record topics matching this regex (names given in `topics` are always recorded).",
-        )
-        include_hidden = p(
-            "include_hidden", False, "With all_topics, also /rosout, /parameter_events and hidden topics."
-        )
-        discovery_s = p(
-            "discovery_period_s", 0.5, "Period of topic discovery [s].", min_value=0.05, max_value=60.0
-        )
-        max_bytes = p(
-            "max_bag_size_bytes", 0, "Split when a file exceeds this size [bytes] (0 = never).", min_value=0
-        )
-        max_dur = p(
-            "max_bag_duration_s",
-            0.0,
-            "Split when a file spans this much time [s] (0 = never).",
-            min_value=0.0,
-        )
-        scenario = p("scenario", "", "Scenario name or YAML text stored as custom_data 'scenario'.")
-        custom = [c for c in p("custom_data", [""], "More 'key=value' pairs for custom_data.") if c]
-        self.depth = p(
-            "queue_depth", 0, "Subscription queue depth (keep_last N); 0 = keep_all (flow control).",
-            min_value=0, max_value=100000
-        )
+        self.health = h = NodeHealth(self, period_s=1.0)
+        p = declare_params(self, load_schema("ptz_bag", "record"), h)
+        names, regex, all_topics = [t for t in p["topics"] if t], p["topics_regex"], p["all_topics"]
+        exclude, include_hidden = p["exclude_regex"], p["include_hidden"]
+        self.depth = p["queue_depth"]
         try:
             self.filter = TopicFilter(names, regex, all_topics, exclude, include_hidden)
         except Exception as exc:  # noqa: BLE001 - a bad regex must not kill the node
@@ -129,19 +102,19 @@ class RecordNode(Node):
                 "no topics chosen (topics, topics_regex or all_topics): recording nothing"
             )
         custom_data = {}
-        if scenario:
-            custom_data["scenario"] = scenario
-        for item in custom:
+        if p["scenario"]:
+            custom_data["scenario"] = p["scenario"]
+        for item in (c for c in p["custom_data"] if c):
             k, sep, v = item.partition("=")
             if not sep or not k:
                 h.reject("bad_parameter", f"custom_data item {item!r} is not key=value")
                 continue
             custom_data[k.strip()] = v
-        path = Path(output) if output else Path(f"record_{datetime.now(UTC):%Y%m%d_%H%M%S}")
+        path = Path(p["output"]) if p["output"] else Path(f"record_{datetime.now(UTC):%Y%m%d_%H%M%S}")
         self.writer = SplitBagWriter(
             path.expanduser(),
-            max_bytes=max_bytes,
-            max_duration_ns=round(max_dur * 1e9),
+            max_bytes=p["max_bag_size_bytes"],
+            max_duration_ns=round(p["max_bag_duration_s"] * 1e9),
             custom_data=custom_data,
         )
         self.catalog = TypeCatalog()
@@ -167,7 +140,8 @@ class RecordNode(Node):
         self._discover()
         # steady clock: on use_sim_time, topics must be found before the first /clock (a sim-clock
         # timer would first fire after the clock has run and miss the start of the data)
-        self.create_timer(discovery_s, self._discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
         self.get_logger().info(f"recording to {self.writer.path}")
 
     # --- discovery --------------------------------------------------------------------------

@@ -31,9 +31,10 @@ from ptz_bag.errors import BagError, QosError
 from ptz_bag.player import PlaybackOptions, Player, parse_remaps, plan_indices, select_topics, window_ns
 from ptz_bag.qos import QosSpec, parse_qos_overrides, playback_qos
 from ptz_bag.reader import open_bag
-from ptz_common import params
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
+from ptz_core.parameters import load_schema
 from ptz_msgs.srv import Seek, SetRate
 
 NS = 1_000_000_000
@@ -78,57 +79,17 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("replay", **kwargs)
-        self.health = NodeHealth(self, period_s=1.0)
-        h = self.health
-        p = lambda *a, **k: params.declare(self, *a, health=h, **k)  # noqa: E731
-        bag_path = p("bag_path", "", "rosbag2 folder, or a single .mcap/.db3 file, to play.")
+        self.health = h = NodeHealth(self, period_s=1.0)
+        p = declare_params(self, load_schema("ptz_bag", "replay"), h)
+        bag_path = p["bag_path"]
         self.opts = PlaybackOptions(
-            topics=[t for t in p("topics", [""], "Topics to play (exact names); empty = all.") if t],
-            topics_regex=p("topics_regex", "", "Also play topics matching this regex (Python re)."),
-            exclude_topics=[t for t in p("exclude_topics", [""], "Topics never played.") if t],
-            exclude_regex=p("exclude_regex", "", "Do not play topics matching this regex."),
-            start_offset_s=p(
-                "start_offset_s", 0.0, "Start this many seconds after the bag start.", min_value=0.0
-            ),
-            duration_s=p("duration_s", 0.0, "Play this many bag seconds (0 = to the end).", min_value=0.0),
-            until_ns=p(
-                "until_ns", 0, "Stop at this bag time, ns since the epoch (0 = no limit).", min_value=0
-            ),
-            loop=p("loop", False, "Start over at the end."),
-            rate=p(
-                "rate",
-                1.0,
-                "Playback rate factor (1 = recorded timing, 0 = as fast as possible).",
-                min_value=0.0,
-                max_value=1000.0,
-            ),
-            start_paused=p("start_paused", False, "Start paused (use ~/resume or ~/play_next)."),
-        )
-        remap_items = p("remap", [""], "Topic remaps 'from:=to' applied to published topics.")
-        self.publish_clock = p("publish_clock", False, "Publish the bag time on /clock.")
-        clock_hz = p(
-            "clock_hz", 100.0, "Rate of /clock messages while playing [Hz].", min_value=1.0, max_value=10000.0
-        )
-        qos_path = p(
-            "qos_overrides_path",
-            "",
-            "YAML file {topic: {reliability, durability, history,"
-            " depth}} overriding the recorded QoS (like ros2 bag play's).",
-        )
-        qos_yaml = p("qos_overrides_yaml", "", "The same overrides inline, as a YAML string.")
-        progress_s = p(
-            "progress_period_s",
-            1.0,
-            "Period of the progress log line [s] (0 = off).",
-            min_value=0.0,
-            max_value=3600.0,
-        )
-        self.exit_on_end = p("exit_on_end", True, "Shut the process down when playback ends.")
-        delay_s = p(
-            "delay_s", 0.0, "Wall seconds to wait before playing (discovery).", min_value=0.0, max_value=600.0
-        )
+            topics=[t for t in p["topics"] if t], topics_regex=p["topics_regex"],
+            exclude_topics=[t for t in p["exclude_topics"] if t], exclude_regex=p["exclude_regex"],
+            start_offset_s=p["start_offset_s"], duration_s=p["duration_s"], until_ns=p["until_ns"],
+            loop=p["loop"], rate=p["rate"], start_paused=p["start_paused"])
+        self.publish_clock, self.exit_on_end = p["publish_clock"], p["exit_on_end"]
         try:
-            self.opts.remap = parse_remaps(remap_items)
+            self.opts.remap = parse_remaps(p["remap"])
         except ValueError as exc:
             h.reject("bad_parameter", str(exc))
         if not bag_path:
@@ -137,7 +98,7 @@ class ReplayNode(Node):
         self.bag = open_bag(Path(bag_path).expanduser())
         self._report_bag(bag_path)
         log = self.get_logger()
-        overrides, errors = parse_qos_overrides(qos_path, qos_yaml)
+        overrides, errors = parse_qos_overrides(p["qos_overrides_path"], p["qos_overrides_yaml"])
         for err in errors:
             h.reject("bad_parameter", err)
 
@@ -174,9 +135,9 @@ class ReplayNode(Node):
             self.create_publisher(Clock, "/clock", QoSProfile(depth=1)) if self.publish_clock else None
         )
         if self._clock_pub is not None:
-            self.create_timer(1.0 / clock_hz, self._on_clock_timer)
-        if progress_s > 0:
-            self.create_timer(progress_s, self._log_progress)
+            self.create_timer(1.0 / p["clock_hz"], self._on_clock_timer)
+        if p["progress_period_s"] > 0:
+            self.create_timer(p["progress_period_s"], self._log_progress)
         self.create_service(Trigger, "~/pause", self._srv_pause)
         self.create_service(Trigger, "~/resume", self._srv_resume)
         self.create_service(Trigger, "~/play_next", self._srv_play_next)
@@ -198,8 +159,8 @@ class ReplayNode(Node):
             f"version {self.bag.version}, rate {self.opts.rate:g}"
             f"{', looping' if self.opts.loop else ''}{', paused' if self.opts.start_paused else ''}"
         )
-        self._delay_s = delay_s
-        self._waiting = delay_s > 0  # in the initial delay: /clock stays at the bag's start
+        self._delay_s = p["delay_s"]
+        self._waiting = self._delay_s > 0  # in the initial delay: /clock stays at the bag's start
         self._ahead: tuple[int, bytes] | None = None  # (bag index, payload) read ahead of its time
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self._thread.start()

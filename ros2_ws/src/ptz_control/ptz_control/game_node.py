@@ -17,13 +17,14 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
 
-from ptz_common import params
 from ptz_common.conversions import ns_to_stamp, ptz_setting_msg, row_major_to_matrix, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
 from ptz_control.model import ROIEstimate
 from ptz_control.other_papers.game_protocol import Actions, CycleOutcome, GameProtocol, Proposal
 from ptz_control.other_papers.potential_game import GameConfig, GameState, ViewAngleMemory, build_game
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import PtzCommand, TrackArray
 
@@ -34,66 +35,24 @@ class GameNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("game_node", **kwargs)
         self.health = NodeHealth(self)
-        h = self.health
-        self.camera_id = params.declare(self, "camera_id", "cam1", "This node's camera", health=h)
-        scenario = params.declare(
-            self, "scenario", "exercise", "Scenario (name or YAML path) giving all cameras' models", health=h
-        )
-        self.max_rounds = params.declare(
-            self, "max_rounds", 10, "Round bound per cycle", min_value=1, max_value=100, health=h
-        )
-        self.round_timeout_s = params.declare(
-            self,
-            "round_timeout_s",
-            0.5,
-            "Wait this long for a camera's proposal before using its last one",
-            min_value=0.01,
-            max_value=10.0,
-            health=h,
-        )
-        self.dt_s = params.declare(
-            self, "cycle_s", 1.0, "Prediction horizon of a cycle, s", min_value=0.05, max_value=10.0, health=h
-        )
-        noise = params.declare(
-            self,
-            "pixel_noise_px",
-            1.0,
-            "Measurement noise sigma, px",
-            min_value=0.01,
-            max_value=100.0,
-            health=h,
-        )
-        p_bar = params.declare(
-            self,
-            "p_bar",
-            100.0,
-            "Tracking threshold on U_T (Eq. 14), 1/m^2",
-            min_value=0.0,
-            max_value=1e9,
-            health=h,
-        )
-        seed = params.declare(self, "seed", 0, "Seed of the samples of the predicted positions (Eq. 16), "
-                              "as the potential_game policy's run seed", min_value=0, max_value=2**31 - 1,
-                              health=h)
-        tracks_topic = params.declare(self, "tracks_topic", "/tracks", "TrackArray input", health=h)
-        prop_topic = params.declare(
-            self, "proposals_topic", "/game/proposals", "Shared proposals topic", health=h
-        )
+        p = declare_params(self, load_schema("ptz_control", "game_node"), self.health)
+        self.camera_id, self.dt_s, scenario = p["camera_id"], p["cycle_s"], p["scenario"]
         sc = load_scenario(scenario)
         self.cameras = [c.model for c in sc.cameras]
         self.ids = [c.camera_id for c in self.cameras]
         if self.camera_id not in self.ids:
             raise ValueError(f"camera_id '{self.camera_id}' is not in scenario '{scenario}' ({self.ids})")
         self.me = self.ids.index(self.camera_id)
-        self.config = GameConfig(max_rounds=self.max_rounds, pixel_noise_px=noise, p_bar=p_bar, seed=seed)
+        self.config = GameConfig(max_rounds=p["max_rounds"], pixel_noise_px=p["pixel_noise_px"],
+                                 p_bar=p["p_bar"], seed=p["seed"])
         self.box_min, self.box_max = sc.occluder_min_m, sc.occluder_max_m
         initial = {c.id: np.asarray(c.initial_ptz, float) for c in sc.cameras}
-        self.protocol = GameProtocol(self.ids, self.camera_id, initial, self.max_rounds, self.round_timeout_s)
+        self.protocol = GameProtocol(self.ids, self.camera_id, initial, p["max_rounds"], p["round_timeout_s"])
         self.view_angles = ViewAngleMemory(self.cameras, self.config)
-        self.pub_prop = self.create_publisher(PtzCommand, prop_topic, 50)
+        self.pub_prop = self.create_publisher(PtzCommand, p["proposals_topic"], 50)
         self.pub_cmd = self.create_publisher(PtzCommand, f"/{self.camera_id}/ptz/command", 10)
-        self.create_subscription(PtzCommand, prop_topic, self._on_proposal, 50)
-        self.create_subscription(TrackArray, tracks_topic, self._on_tracks, 10)
+        self.create_subscription(PtzCommand, p["proposals_topic"], self._on_proposal, 50)
+        self.create_subscription(TrackArray, p["tracks_topic"], self._on_tracks, 10)
         self.create_timer(0.02, self._step)
         self._rois: dict[int, list[ROIEstimate]] = {}  # the ROIs of the cycle being played
         self.cycles_done = 0

@@ -18,18 +18,21 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ptz_common import params
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
 from ptz_control.api import scenario_planner
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
@@ -37,9 +40,14 @@ from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step, timed_step
 from ptz_control.registry import policy_names
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
+# parameters (params/planner.yaml) that are PlannerConfig fields of the same name; cycle_period_s is dt_s
+PLANNER_CONFIG_PARAMS = ("horizon_steps", "min_dwell_steps", "max_dwell_steps", "frames_per_cycle",
+                         "occlusion_threshold", "cluster_diameter_m", "cluster_hysteresis", "search_mode",
+                         "lazy", "budget_s", "global_period_cycles", "max_range_m")
 LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
 
 MODE_ENUM = {
@@ -85,145 +93,32 @@ def step_msg(step: Step, t0_s: float, dt_s: float, hfov_rad: float) -> PlanStep:
     return m
 
 
+def planner_config(p: Mapping[str, Any]) -> PlannerConfig:
+    """The node's parameter values -> PlannerConfig (max_dwell_steps raised to min_dwell_steps)."""
+    cfg = PlannerConfig(dt_s=p["cycle_period_s"], **{f: p[f] for f in PLANNER_CONFIG_PARAMS})
+    return cfg.with_(max_dwell_steps=max(cfg.max_dwell_steps, cfg.min_dwell_steps))
+
+
 class PlannerNode(Node):
     """Parameters -> PlannerConfig; /tracks + ptz/state -> Planner.step every cycle -> commands, plan."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
         self.health = h = NodeHealth(self)
-        d = PlannerConfig()
-
-        def p(name, default, desc, **kw):
-            return params.declare(self, name, default, desc, health=h, **kw)
-
-        scenario = p(
-            "scenario", "exercise", "Scenario name or YAML path: camera models, occluders, entry zones."
-        )
-        policy = p("policy", "ilie_welch", "Planning policy.", choices=policy_names())
-        cfg = PlannerConfig(
-            dt_s=p(
-                "cycle_period_s", d.dt_s, "Planning cycle (tick) period, s.", min_value=0.1, max_value=10.0
-            ),
-            horizon_steps=p(
-                "horizon_steps", d.horizon_steps, "Planning horizon H in cycles.", min_value=2, max_value=60
-            ),
-            min_dwell_steps=p(
-                "min_dwell_steps",
-                d.min_dwell_steps,
-                "Uninterruptible dwell, cycles.",
-                min_value=1,
-                max_value=30,
-            ),
-            max_dwell_steps=p(
-                "max_dwell_steps",
-                d.max_dwell_steps,
-                "Longest capture explored, cycles.",
-                min_value=1,
-                max_value=60,
-            ),
-            frames_per_cycle=p(
-                "frames_per_cycle",
-                d.frames_per_cycle,
-                "Camera frames per planning cycle the metric counts (1: the paper's one measurement "
-                "per cycle; frame rate x cycle for every frame, each detected with ms).",
-                min_value=1,
-                max_value=1000,
-            ),
-            occlusion_threshold=p(
-                "occlusion_threshold",
-                d.occlusion_threshold,
-                "Visibility below which a surrogate cube is occluded.",
-                min_value=0.0,
-                max_value=1.0,
-            ),
-            cluster_diameter_m=p(
-                "cluster_diameter_m",
-                d.cluster_diameter_m,
-                "Agency diameter D, m.",
-                min_value=0.5,
-                max_value=500.0,
-            ),
-            cluster_hysteresis=p(
-                "cluster_hysteresis",
-                d.cluster_hysteresis,
-                "Split only beyond D (1 + this).",
-                min_value=0.0,
-                max_value=2.0,
-            ),
-            search_mode=p(
-                "search_mode",
-                d.search_mode,
-                "Local planning exploration.",
-                choices=["heuristic", "selective", "exhaustive"],
-            ),
-            lazy=p(
-                "lazy",
-                d.lazy,
-                "Lazy local planning (section 4.3): a camera's keep-or-transition decision is made at "
-                "the first cycle of its planning step and left in place until the step or its capture "
-                "ends; false re-decides every available camera every cycle.",
-            ),
-            budget_s=p(
-                "budget_s",
-                d.budget_s,
-                "Compute budget per cycle, s (cheaper mode beyond).",
-                min_value=0.01,
-                max_value=60.0,
-            ),
-            global_period_cycles=p(
-                "global_period_cycles",
-                d.global_period_cycles,
-                "Global assignment every N cycles.",
-                min_value=1,
-                max_value=100,
-            ),
-            max_range_m=p("max_range_m", d.max_range_m, "IsClose range, m.", min_value=1.0, max_value=1e4),
-        )
-        cfg = cfg.with_(max_dwell_steps=max(cfg.max_dwell_steps, cfg.min_dwell_steps))
-        self.gps_period_steps = p(
-            "gps_period_steps",
-            1,
-            "Expected GPS fix period per ROI in cycles for the metric's prediction (0: no GPS).",
-            min_value=0,
-            max_value=100,
-        )
-        self.gps_sigma_m = p(
-            "gps_sigma_m", 1.5, "Expected GPS noise sigma, m.", min_value=0.01, max_value=100.0
-        )
-        self.state_timeout_s = p(
-            "state_timeout_s",
-            2.0,
-            "A camera whose ptz/state is older is not planned.",
-            min_value=0.1,
-            max_value=60.0,
-        )
-        self.track_timeout_s = p(
-            "track_timeout_s",
-            3.0,
-            "Ignore a /tracks message older than this, s.",
-            min_value=0.1,
-            max_value=60.0,
-        )
-        use_zones = p("entry_zones", True, "Survey the scenario's entry zones as static ROIs (section 5.4).")
-        follow = p("follow_track_id", "", "Track id to follow (importance follow_importance); empty: none.")
-        follow_u = p(
-            "follow_importance", 10.0, "Importance of the followed track.", min_value=1.0, max_value=1e3
-        )
-        zone_u = p(
-            "entry_zone_importance", 0.3, "Importance of entry-zone ROIs.", min_value=0.0, max_value=100.0
-        )
-
-        sc = load_scenario(scenario)
+        self.params = p = declare_params(self, load_schema("ptz_control", "planner"), h,
+                                         choices={"policy": policy_names()})
+        cfg = planner_config(p)
+        sc = load_scenario(p["scenario"])
         self.cameras = {c.id: c.model for c in sc.cameras}
         self.config = cfg
         self.planner = scenario_planner(
             sc,
             cfg,
-            policy,
-            entry_zones=use_zones,
-            entry_zone_importance=zone_u,
-            follow_id=follow or None,
-            follow_importance=follow_u,
+            p["policy"],
+            entry_zones=p["entry_zones"],
+            entry_zone_importance=p["entry_zone_importance"],
+            follow_id=p["follow_track_id"] or None,
+            follow_importance=p["follow_importance"],
         )
         self.searches = isinstance(self.planner.policy, IlieWelchPolicy)  # reports the search mode it used
         self.states: dict[str, tuple[float, CameraState]] = {}
@@ -233,8 +128,7 @@ class PlannerNode(Node):
         self.cmd_pubs = {
             cid: self.create_publisher(PtzCommand, f"/{cid}/ptz/command", 10) for cid in self.cameras
         }
-        self.lockstep = p("cycle_on_tracks", False, "Plan once per TrackArray stamped on the cycle grid, "
-                          "with the camera states stamped then (lockstep; no cycle timer).")
+        self.lockstep = p["cycle_on_tracks"]
         # lockstep: the tracks and states of scenario t = 0 come once, while the clock is held; latched
         # (transient_local) they reach this node even if it matched their publishers after that
         in_qos = LATCHED_QOS if self.lockstep else 10
@@ -246,13 +140,11 @@ class PlannerNode(Node):
         self.plan_pub = self.create_publisher(NetworkPlan, "/plan", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
         if self.lockstep:
-            from rclpy.clock import Clock, ClockType
-
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
         else:
             self.timer = self.create_timer(cfg.dt_s, self._cycle)
-        h.set_value("policy", policy)
+        h.set_value("policy", p["policy"])
         h.set_value("cameras_known", len(self.cameras))
 
     # ------------------------------------------------------------------ inputs
@@ -282,7 +174,8 @@ class PlannerNode(Node):
 
     def _try_cycle(self) -> None:
         """Lockstep: plan the pending cycle once every reporting camera's state stamped T is in."""
-        cycle = self._lockstep.take(list(self.cameras), time.monotonic(), round(self.state_timeout_s * 1e9))
+        timeout_ns = round(self.params["state_timeout_s"] * 1e9)
+        cycle = self._lockstep.take(list(self.cameras), time.monotonic(), timeout_ns)
         if cycle is None:
             return
         t_ns, tracks, states, counts = cycle
@@ -292,9 +185,9 @@ class PlannerNode(Node):
 
     # ------------------------------------------------------------------ cycle
     def _cycle(self) -> None:
-        now = self._now_s()
-        live = [cid for cid, (t_rx, _) in self.states.items() if now - t_rx <= self.state_timeout_s]
-        tracks = self.tracks if self.tracks is not None and now - self.tracks_rx_s <= self.track_timeout_s \
+        now, p = self._now_s(), self.params
+        live = [cid for cid, (t_rx, _) in self.states.items() if now - t_rx <= p["state_timeout_s"]]
+        tracks = self.tracks if self.tracks is not None and now - self.tracks_rx_s <= p["track_timeout_s"] \
             else None
         self._plan(now, tracks, {c: self.states[c][1] for c in self.cameras if c in live})
 
@@ -307,7 +200,7 @@ class PlannerNode(Node):
             for t in tracks.tracks:
                 if t.status == Track.STATUS_TENTATIVE:
                     continue
-                r = roi_from_track(t, self.gps_period_steps, self.gps_sigma_m)
+                r = roi_from_track(t, self.params["gps_period_steps"], self.params["gps_sigma_m"])
                 if r is None:
                     self.health.reject("track_malformed", t.id)
                     continue

@@ -33,14 +33,15 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from ptz_common import params
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
 from ptz_msgs.msg import (
     Detection,
@@ -79,100 +80,11 @@ class CameraDriverNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("camera_driver", **kwargs)
-        self.health = NodeHealth(self)
-        h = self.health
-        self.scenario_name = params.declare(
-            self, "scenario", "exercise", "Scenario name or YAML path (camera and occluders come from it).",
-            health=h)  # fmt: skip
-        self.seed = params.declare(
-            self,
-            "seed",
-            0,
-            "Random seed of detections (mixed with the camera id).",
-            min_value=0,
-            max_value=2**31 - 1,
-            health=h,
-        )
-        cid = params.declare(
-            self, "camera_id", "", "Camera id in the scenario; empty = the node's namespace.", health=h
-        )
-        self.state_rate_hz = params.declare(
-            self,
-            "state_rate_hz",
-            20.0,
-            "Rate of ptz/state, joint_states and camera_info, Hz (>= 10).",
-            min_value=10.0,
-            max_value=200.0,
-            health=h,
-        )
-        frame_rate = params.declare(
-            self,
-            "frame_rate_hz",
-            0.0,
-            "Frame (detection) rate, Hz; 0 = the scenario's.",
-            min_value=0.0,
-            max_value=240.0,
-            health=h,
-        )
-        self.gt_timeout_s = params.declare(
-            self, "ground_truth_timeout_s", 1.0, "Ground truth older than this, s, is not used.",
-            min_value=0.01, max_value=60.0, health=h)  # fmt: skip
-        self.autofocus = params.declare(
-            self,
-            "autofocus",
-            True,
-            "Focus on the person nearest the image centre (others blur, 2008 Eq. 14); false = all in focus.",
-            health=h,
-        )
-        fp = params.declare(
-            self,
-            "false_positives_per_frame",
-            -1.0,
-            "Override of the scenario's false-positive rate (mean per frame); negative = the scenario's.",
-            max_value=100.0,
-            health=h,
-        )
-        self.publish_image = params.declare(
-            self, "publish_image", False, "Publish a rendered view on image.", health=h
-        )
-        self.image_rate_hz = params.declare(
-            self,
-            "image_rate_hz",
-            2.0,
-            "Rate of the rendered view, Hz.",
-            min_value=0.1,
-            max_value=30.0,
-            health=h,
-        )
-        self.scenario_start_s = params.declare(
-            self, "scenario_start_s", 0.0,
-            "Lockstep with the in-process runner (module doc) when > 0: ROS time (s) of scenario t = 0 "
-            "(the world's clock_start_s); 0 = off (timer-driven frames from /ground_truth).",
-            min_value=0.0, health=h)  # fmt: skip
-        self.frame_delay_s = params.declare(
-            self, "frame_delay_s", 0.1,
-            "Lockstep: simulate an exposure this long (clock s) after its time, once the commands of "
-            "its planning cycle are in.", min_value=0.0, max_value=5.0, health=h)  # fmt: skip
-        self.plan_cycle_s = params.declare(
-            self, "plan_cycle_s", 0.0,
-            "Lockstep with a planner: its cycle period, s; nothing stamped after a cycle is computed "
-            "before that cycle's /plan is in, so every command of the cycle acts at its stamp "
-            "(ptz_sim.driver.axes.PlanGate). 0 = do not wait for /plan.", min_value=0.0,
-            max_value=10.0, health=h)  # fmt: skip
-        self.plan_wait_s = params.declare(
-            self, "plan_wait_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s (then "
-            "counted plan_wait_timeout).", min_value=0.1, max_value=600.0, health=h)  # fmt: skip
-        self.image_scale = params.declare(
-            self,
-            "image_scale",
-            0.5,
-            "Rendered view size / image size.",
-            min_value=0.05,
-            max_value=1.0,
-            health=h,
-        )
+        self.health = h = NodeHealth(self)
+        self.params = p = declare_params(self, load_schema("ptz_sim", "camera_driver"), h)
+        self.seed, self.scenario_start_s = p["seed"], p["scenario_start_s"]
         ns = self.get_namespace().strip("/")
-        self.camera_id = cid or ns.split("/")[-1]
+        self.camera_id = p["camera_id"] or ns.split("/")[-1]
         self.fault_reason = ""
         self.spec: CameraSpec | None = None
         self.scenario: Scenario | None = None
@@ -180,7 +92,7 @@ class CameraDriverNode(Node):
             self.fault_reason = "no camera_id parameter and no namespace"
         else:
             try:
-                self.scenario = load_scenario(self.scenario_name, seed=self.seed)
+                self.scenario = load_scenario(p["scenario"], seed=self.seed)
                 self.spec = self.scenario.camera(self.camera_id)
             except (ScenarioError, KeyError) as exc:
                 self.fault_reason = str(exc)
@@ -193,13 +105,13 @@ class CameraDriverNode(Node):
             self.get_logger().error(f"camera driver in fault: {self.fault_reason}")
             h.reject("bad_configuration", self.fault_reason)
             h.set_value("fault", self.fault_reason)
-            self.create_timer(1.0 / self.state_rate_hz, self._publish_fault)
+            self.create_timer(1.0 / p["state_rate_hz"], self._publish_fault)
             return
         self.cam = self.spec.model
         self.model = self.spec.detection
-        if fp >= 0:
-            self.model = replace(self.model, false_positives_per_frame=float(fp))
-        self.frame_rate_hz = frame_rate if frame_rate > 0 else self.spec.frame_rate_hz
+        if p["false_positives_per_frame"] >= 0:
+            self.model = replace(self.model, false_positives_per_frame=float(p["false_positives_per_frame"]))
+        self.frame_rate_hz = p["frame_rate_hz"] if p["frame_rate_hz"] > 0 else self.spec.frame_rate_hz
         self.rng = np.random.default_rng([self.seed, *self.camera_id.encode()])
         self.lockstep = self.scenario_start_s > 0
         self.head = DriverHead(self.cam, self.spec.initial_ptz,
@@ -218,25 +130,25 @@ class CameraDriverNode(Node):
         self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
         if self.lockstep:
             gate = None
-            if self.plan_cycle_s > 0:
-                gate = PlanGate(self.scenario_start_s, self.plan_cycle_s, self.plan_wait_s)
+            if p["plan_cycle_s"] > 0:
+                gate = PlanGate(self.scenario_start_s, p["plan_cycle_s"], p["plan_wait_s"])
                 self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
-            self._schedule = LockstepSchedule(self.scenario_start_s, self.frame_rate_hz, self.state_rate_hz,
-                                              self.frame_delay_s, gate)
+            self._schedule = LockstepSchedule(self.scenario_start_s, self.frame_rate_hz, p["state_rate_hz"],
+                                              p["frame_delay_s"], gate)
             # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
             # state stamped on it
             self.create_timer(0.01, self._lockstep_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
-            self.create_timer(1.0 / self.state_rate_hz, self._publish_state)
+            self.create_timer(1.0 / p["state_rate_hz"], self._publish_state)
             self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
-        if self.publish_image:
+        if p["publish_image"]:
             self.image_pub = self.create_publisher(Image, prefix + "image", 2)
-            self.create_timer(1.0 / self.image_rate_hz, self._publish_image)
+            self.create_timer(1.0 / p["image_rate_hz"], self._publish_image)
         self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
         h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})
         self.get_logger().info(
             f"camera '{self.camera_id}' of '{self.scenario.name}' at {self.cam.position_m.tolist()}, "
-            f"{self.frame_rate_hz:g} Hz frames, state {self.state_rate_hz:g} Hz"
+            f"{self.frame_rate_hz:g} Hz frames, state {p['state_rate_hz']:g} Hz"
         )
 
     # ------------------------------------------------------------------ helpers
@@ -331,7 +243,7 @@ class CameraDriverNode(Node):
 
     def _truth_at(self, t_s: float) -> tuple[list[str], np.ndarray, np.ndarray]:
         msg = self._truth
-        if msg is None or abs(t_s - self._truth_t_s) > self.gt_timeout_s:
+        if msg is None or abs(t_s - self._truth_t_s) > self.params["ground_truth_timeout_s"]:
             return [], np.zeros((0, 3)), np.zeros(0)
         n = len(msg.targets)
         ids = [tg.id for tg in msg.targets]
@@ -368,7 +280,7 @@ class CameraDriverNode(Node):
             heights,
             *self._static,
             rng,
-            autofocus=self.autofocus,
+            autofocus=self.params["autofocus"],
         )
         msg = DetectionArray(
             camera_id=self.camera_id,
@@ -413,7 +325,7 @@ class CameraDriverNode(Node):
             heights,
             ids,
             *self._static,
-            scale=self.image_scale,
+            scale=self.params["image_scale"],
             transitioning=self.axes.transitioning(t),
         )
         msg = Image(

@@ -26,11 +26,12 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import NavSatFix, NavSatStatus
 
-from ptz_common import params
 from ptz_common.conversions import s_to_stamp
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
 from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
@@ -43,111 +44,18 @@ class WorldNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("world", **kwargs)
-        self.health = NodeHealth(self)
-        h = self.health
-        self.scenario_name = params.declare(
-            self, "scenario", "exercise",
-            "Scenario: built-in name (exercise, lab, hallway), 'generated:cameras=8,targets=30,...' "
-            "or a YAML path.",
-            health=h)  # fmt: skip
-        self.seed = params.declare(
-            self,
-            "seed",
-            0,
-            "Random seed of GPS noise and dropouts.",
-            min_value=0,
-            max_value=2**31 - 1,
-            health=h,
-        )
-        self.rate = params.declare(
-            self,
-            "rate",
-            1.0,
-            "Sim-time factor with publish_clock (1 = real time).",
-            min_value=0.01,
-            max_value=100.0,
-            health=h,
-        )
-        self.publish_clock = params.declare(
-            self, "publish_clock", False, "Publish /clock (sim time) for nodes running with use_sim_time.",
-            health=h)  # fmt: skip
-        self.clock_rate_hz = params.declare(
-            self,
-            "clock_rate_hz",
-            100.0,
-            "Wall-clock rate of /clock ticks, Hz.",
-            min_value=1.0,
-            max_value=1000.0,
-            health=h,
-        )
-        self.clock_start_s = params.declare(
-            self, "clock_start_s", 0.0,
-            "ROS time (s) of scenario t = 0 with publish_clock; 0 = the wall-clock time at start.",
-            min_value=0.0, health=h)  # fmt: skip
-        self.start_hold_s = params.declare(
-            self, "start_hold_s", 0.0,
-            "With publish_clock: wall seconds to hold /clock at scenario t = 0 before time runs and "
-            "anything else is published (subscribers match; nodes see the clock before any data).",
-            min_value=0.0, max_value=600.0, health=h)  # fmt: skip
-        self.start_subscribers = params.declare(
-            self, "start_subscribers", 0,
-            "With publish_clock: the start hold also lasts until every /gps/<unit>/fix publisher has this "
-            "many subscribers (the tracker, a recorder), at most 30 s (wall) more.",
-            min_value=0, max_value=100, health=h)  # fmt: skip
-        self.start_clock_subscribers = params.declare(
-            self, "start_clock_subscribers", 0,
-            "With publish_clock: the start hold also lasts until /clock has this many subscribers (every "
-            "node on use_sim_time, so that each one, a recorder too, reads scenario t = 0 before anything "
-            "is stamped later), at most 30 s (wall) more.",
-            min_value=0, max_value=1000, health=h)  # fmt: skip
-        self.gt_rate_hz = params.declare(
-            self,
-            "ground_truth_rate_hz",
-            30.0,
-            "Rate of /ground_truth, Hz.",
-            min_value=1.0,
-            max_value=200.0,
-            health=h,
-        )
-        self.loop = params.declare(self, "loop", False, "Restart the scenario when it ends.", health=h)
-        self.visibility_threshold = params.declare(
-            self, "visibility_threshold", 0.75, "Surrogate visibility to list a camera in visible_from.",
-            min_value=0.0, max_value=1.0, health=h)  # fmt: skip
-        self.visible_rate_hz = params.declare(
-            self, "visible_from_rate_hz", 5.0, "Rate of recomputing visible_from (reused in between), Hz.",
-            min_value=0.1, max_value=200.0, health=h)  # fmt: skip
-        self.lockstep = params.declare(
-            self, "lockstep", False, "With publish_clock: ground truth on its exact time grid and the "
-            "clock held at every planning cycle until its /plan is in (module doc).", health=h)  # fmt: skip
-        self.cycle_s = params.declare(
-            self, "cycle_s", 1.0, "Lockstep: the planner's cycle_period_s, s.", min_value=0.1,
-            max_value=10.0, health=h)  # fmt: skip
-        self.barrier_lead_s = params.declare(
-            self, "barrier_lead_s", 0.02, "Lockstep: how far past a cycle the clock runs before it waits "
-            "for that cycle's /plan, s (the tracker must reach the cycle's stamp).", min_value=0.0,
-            max_value=1.0, health=h)  # fmt: skip
-        self.barrier_timeout_s = params.declare(
-            self, "barrier_timeout_s", 10.0, "Lockstep: longest wait for a cycle's /plan, wall s.",
-            min_value=0.1, max_value=600.0, health=h)  # fmt: skip
-        self.pace_lead_s = params.declare(
-            self, "pace_lead_s", 0.15, "Lockstep: the clock runs at most this far ahead of the newest "
-            "/tracks and ptz/state stamps, s. More than the tracker's and the drivers' state periods, and "
-            "at most the tracker's input_delay_s (0.3) - the drivers' frame_delay_s (0.1) - a margin, so "
-            "that every frame is out before the tracker applies its stamp.",
-            min_value=0.02, max_value=10.0, health=h)  # fmt: skip
-        self.start_timeout_s = params.declare(
-            self, "start_timeout_s", 120.0, "Lockstep: longest start hold waiting for the first /plan "
-            "(every node up and on the clock), wall s; the clock then starts anyway (counted "
-            "start_timeout: the run is no longer deterministic).", min_value=1.0, max_value=3600.0,
-            health=h)  # fmt: skip
+        self.health = h = NodeHealth(self)
+        self.params = p = declare_params(self, load_schema("ptz_sim", "world"), h)  # params/world.yaml
+        self.rate = p["rate"]  # ~/set_rate changes it
+        self.publish_clock, self.lockstep = p["publish_clock"], p["lockstep"]
         self._barrier: CycleBarrier | None = None  # lockstep: built once the scenario is known
         self._gt_k = 0
         self._visible: dict[str, list[str]] = {}
         self._next_visible_s = 0.0
         self.world: World | None = None
         try:
-            sc = load_scenario(self.scenario_name, seed=self.seed)
-            self.world = World(sc, seed=self.seed, loop=self.loop)
+            sc = load_scenario(p["scenario"], seed=p["seed"])
+            self.world = World(sc, seed=p["seed"], loop=p["loop"])
         except ScenarioError as exc:
             self.get_logger().error(f"cannot load scenario: {exc}")
             h.reject("bad_scenario", str(exc))
@@ -181,19 +89,19 @@ class WorldNode(Node):
                 self.set_parameters([Parameter("use_sim_time", value=False)])
             self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
             # whole seconds when taken from the wall clock: grid stamps of rates dividing 1 Hz align
-            self._t0_ros_s = self.clock_start_s if self.clock_start_s > 0 else float(math.floor(time.time()))
-            self._hold_until = time.monotonic() + self.start_hold_s
+            self._t0_ros_s = p["clock_start_s"] if p["clock_start_s"] > 0 else float(math.floor(time.time()))
+            self._hold_until = time.monotonic() + p["start_hold_s"]
             self._wall0 = time.monotonic()
             self._sim_at_wall0 = 0.0
             steady = Clock(clock_type=ClockType.STEADY_TIME)
-            self.create_timer(1.0 / self.clock_rate_hz, self._tick_clock, clock=steady)
+            self.create_timer(1.0 / p["clock_rate_hz"], self._tick_clock, clock=steady)
             if self.lockstep:
-                self._barrier = CycleBarrier(len(sc.cameras), self.cycle_s,
-                                             self.barrier_lead_s, self.barrier_timeout_s, self.pace_lead_s)
+                self._barrier = CycleBarrier(len(sc.cameras), p["cycle_s"], p["barrier_lead_s"],
+                                             p["barrier_timeout_s"], p["pace_lead_s"])
                 self.create_subscription(NetworkPlan, "/plan", self._on_plan, in_qos)
                 self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
         else:
-            self.create_timer(1.0 / max(self.gt_rate_hz, 10.0), self._tick_ros)
+            self.create_timer(1.0 / max(p["ground_truth_rate_hz"], 10.0), self._tick_ros)
         self._last_t_s = 0.0
         self.create_service(SetRate, "~/set_rate", self._on_set_rate)
         h.add_provider(lambda: {"sim_time_s": f"{self._last_t_s:.3f}", "gps_dropped": self.world.gps.dropped})
@@ -207,15 +115,16 @@ class WorldNode(Node):
             now = time.monotonic()
             # lockstep: also until the first cycle's /plan (every node is up and on the clock by then)
             no_plan = self._barrier is not None and self._barrier.plan_s < 0.0
-            first_plan_due = no_plan and now < self._hold_until + self.start_timeout_s
-            missing = any(pub.get_subscription_count() < self.start_subscribers
+            p = self.params
+            first_plan_due = no_plan and now < self._hold_until + p["start_timeout_s"]
+            missing = any(pub.get_subscription_count() < p["start_subscribers"]
                           for pub in self.gps_pubs.values()) or \
-                self.clock_pub.get_subscription_count() < self.start_clock_subscribers
+                self.clock_pub.get_subscription_count() < p["start_clock_subscribers"]
             unmatched = missing and now < self._hold_until + 30.0
             if now < self._hold_until or first_plan_due or unmatched:
                 self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s)))
                 return
-            held_s = now - self._hold_until + self.start_hold_s
+            held_s = now - self._hold_until + p["start_hold_s"]
             if no_plan:
                 self.health.reject("start_timeout", f"no /plan after {held_s:.1f} s; the clock starts anyway")
             if missing:
@@ -279,13 +188,14 @@ class WorldNode(Node):
     def _step(self, t_s: float) -> None:
         self._last_t_s = t_s
         assert self.world is not None
+        gt_rate_hz = self.params["ground_truth_rate_hz"]
         if self.lockstep:
-            while self._gt_k / self.gt_rate_hz <= t_s:
-                self._publish_ground_truth(self._gt_k / self.gt_rate_hz)
+            while self._gt_k / gt_rate_hz <= t_s:
+                self._publish_ground_truth(self._gt_k / gt_rate_hz)
                 self._gt_k += 1
         elif t_s >= self._next_gt_s:
             self._publish_ground_truth(t_s)
-            self._next_gt_s = max(self._next_gt_s + 1.0 / self.gt_rate_hz, t_s)
+            self._next_gt_s = max(self._next_gt_s + 1.0 / gt_rate_hz, t_s)
         for fix in self.world.gps.fixes_until(t_s, time_map=self.world.scenario_time_s):
             self._publish_fix(fix)
 
@@ -295,9 +205,10 @@ class WorldNode(Node):
     def _publish_ground_truth(self, t_s: float) -> None:
         truth = self.world.ground_truth(t_s)
         if t_s >= self._next_visible_s:  # the costly part (ray casting per camera): at a lower rate
-            vis_list = self.world.visible_from(truth, dict(self.camera_settings), self.visibility_threshold)
+            vis_list = self.world.visible_from(truth, dict(self.camera_settings),
+                                               self.params["visibility_threshold"])
             self._visible = dict(zip(truth.ids, vis_list, strict=True))
-            self._next_visible_s = t_s + 1.0 / self.visible_rate_hz
+            self._next_visible_s = t_s + 1.0 / self.params["visible_from_rate_hz"]
         vis = [self._visible.get(i, []) for i in truth.ids]
         msg = GroundTruthArray()
         msg.header.stamp = self._stamp(t_s)

@@ -27,6 +27,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -35,12 +37,13 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ptz_common import params
 from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
+from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
@@ -49,6 +52,18 @@ from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig, TrackEstimate
 
 _DET_TOPIC = re.compile(r"^/([A-Za-z0-9_]+)/detections$")
 _GPS_TOPIC = re.compile(r"^/gps/([A-Za-z0-9_]+)/fix$")
+# parameters (params/tracker.yaml) that are TrackerConfig fields of the same name
+TRACKER_CONFIG_PARAMS = (
+    "ground_plane", "vertical_model", "vertical_velocity_sigma_m_s", "target_center_height_m",
+    "center_height_sigma_m", "gate_probability", "gps_gate_probability", "confirm_hits", "confirm_window",
+    "coast_after_s", "delete_after_s", "tentative_delete_after_s", "max_position_sigma_m", "max_lag_s",
+    "max_future_s", "max_age_s", "gps_default_sigma_m", "birth_from_gps", "birth_triangulation",
+    "birth_ground_plane", "birth_window_s", "initial_velocity_sigma_m_s",
+    "initial_vertical_velocity_sigma_m_s",
+    "ambiguity_likelihood_ratio", "reacquire_likelihood_ratio", "gps_takeover_min_fixes",
+    "gps_birth_confirm_hits", "birth_ground_plane_max_sigma_m", "merge_coobserved_window_s",
+    "clutter_per_frame", "min_depth_sigmas", "gps_swap_margin", "camera_noise_dof",
+)
 
 
 def frame_from_msg(msg: DetectionArray, camera_id: str, fallback_ptz: tuple[float, float, float] | None
@@ -76,147 +91,25 @@ def fix_from_msg(msg: NavSatFix, unit_id: str) -> GpsFix:
                   int(msg.position_covariance_type), int(msg.status.status))
 
 
+def tracker_config(p: Mapping[str, Any]) -> TrackerConfig:
+    """The node's parameter values -> TrackerConfig (seed None: the node seeds the feed's track ids)."""
+    cfg = TrackerConfig(motion_order=p["motion_model"], q_horizontal_m2_s3=p["q_horizontal"],
+                        q_vertical_m2_s3=p["q_vertical"], seed=None,
+                        **{f: p[f] for f in TRACKER_CONFIG_PARAMS})
+    # a parameter cannot be inf: >= 1e9 stands for it
+    return dataclasses.replace(cfg, **{f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
+                                       if getattr(cfg, f) >= 1e9})
+
+
 class TrackerNode(Node):
     """Parameters -> TrackerConfig; messages -> TrackerFeed; timer -> TrackArray + markers."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("tracker", **kwargs)
         self.health = h = NodeHealth(self)
-        d = TrackerConfig()
-
-        def p(name, default, desc, **kw):
-            return params.declare(self, name, default, desc, health=h, **kw)
-
-        scenario = p("scenario", "exercise", "Scenario name or YAML path giving camera models and the datum; "
-                     "empty for none.")
-        camera_ids = p("camera_ids", [""], "Camera ids to subscribe to (empty: all of the scenario's).")
-        self.discover = p("discover", True, "Also subscribe to /<id>/detections and /gps/<unit>/fix topics "
-                          "that appear (checked every discovery_period_s).")
-        discovery_period_s = p("discovery_period_s", 1.0, "Topic discovery period, s.", min_value=0.1,
-                               max_value=60.0)
-        gps_units = p("gps_units", [""], "GPS unit ids to subscribe to (empty: the scenario's).")
-        datum = p("datum", [0.0], "Map datum [lat_deg, lon_deg, alt_m]; one element: the scenario's, "
-                  "else the first good GPS fix.")
-        self.rate_hz = p("publish_rate_hz", 10.0, "Rate of /tracks and /tracks/markers, Hz.", min_value=0.5,
-                         max_value=200.0)
-        self.publish_tentative = p("publish_tentative", False, "Also publish tentative tracks.")
-        self.marker_sigma = p("marker_sigma", 2.0, "Covariance ellipsoid size in standard deviations.",
-                              min_value=0.5, max_value=5.0)
-        self.input_delay_s = p("input_delay_s", 0.3, "Inputs are applied in stamp order once the clock "
-                               "is this far past their stamp; the TrackArray stamped t_k uses the inputs "
-                               "stamped <= t_k - input_delay_s (node clock, s).", min_value=0.0,
-                               max_value=10.0)
-        self.seed = p("seed", -1, "Track UUID seed (mixed with the stamp of the first input: the same "
-                      "inputs give the same ids); -1 = OS entropy.", min_value=-1, max_value=2**31 - 1)
-        cfg = TrackerConfig(
-            motion_order=p("motion_model", d.motion_order, "Motion model (Ilie-Welch 2012 Table I).",
-                           choices=["P", "PV", "PVA"]),
-            q_horizontal_m2_s3=p("q_horizontal", d.q_horizontal_m2_s3, "Process noise density of the "
-                                 "highest derivative in x, y (PV: m^2/s^3).", min_value=0.0, max_value=1e3),
-            q_vertical_m2_s3=p("q_vertical", d.q_vertical_m2_s3, "Process noise density in z.", min_value=0.0,
-                               max_value=1e3),
-            ground_plane=p("ground_plane", d.ground_plane, "Fix z at target_center_height_m (no z state)."),
-            vertical_model=p("vertical_model", d.vertical_model, "P: z is a random walk (density q_vertical, "
-                             "m^2/s) and vz is held at 0; same: z follows motion_model like x and y.",
-                             choices=["P", "same"]),
-            vertical_velocity_sigma_m_s=p("vertical_velocity_sigma_m_s", d.vertical_velocity_sigma_m_s,
-                                          "Constant sigma of the held vz with vertical_model P, m/s.",
-                                          min_value=1e-4, max_value=10.0),
-            target_center_height_m=p("target_center_height_m", d.target_center_height_m, "Height of a "
-                                     "person's reference point (centre) above ground, m.", min_value=0.0,
-                                     max_value=10.0),
-            center_height_sigma_m=p("center_height_sigma_m", d.center_height_sigma_m, "Spread of that "
-                                    "height, m (ground-plane birth).", min_value=0.001, max_value=5.0),
-            gate_probability=p("gate_probability", d.gate_probability, "Chi-square gate of camera "
-                               "innovations.", min_value=0.5, max_value=0.999999),
-            gps_gate_probability=p("gps_gate_probability", d.gps_gate_probability, "Chi-square gate of GPS "
-                                   "association.", min_value=0.5, max_value=0.9999999),
-            confirm_hits=p("confirm_hits", d.confirm_hits, "M of M-of-N confirmation.", min_value=1,
-                           max_value=100),
-            confirm_window=p("confirm_window", d.confirm_window, "N of M-of-N confirmation.", min_value=1,
-                             max_value=100),
-            coast_after_s=p("coast_after_s", d.coast_after_s, "Confirmed -> coasting after this silence, s.",
-                            min_value=0.0, max_value=60.0),
-            delete_after_s=p("delete_after_s", d.delete_after_s, "Delete a track after this silence, s.",
-                             min_value=0.1, max_value=600.0),
-            tentative_delete_after_s=p("tentative_delete_after_s", d.tentative_delete_after_s, "Delete a "
-                                       "tentative track after this silence, s.", min_value=0.05,
-                                       max_value=60.0),
-            max_position_sigma_m=p("max_position_sigma_m", d.max_position_sigma_m, "Delete a track whose "
-                                   "position sigma (sqrt max diagonal) exceeds this, m.", min_value=0.1,
-                                   max_value=1e4),
-            max_lag_s=p("max_lag_s", d.max_lag_s, "Out-of-order window: older input is replayed in time "
-                        "order within it, dropped beyond it, s.", min_value=0.0, max_value=10.0),
-            max_future_s=p("max_future_s", d.max_future_s, "Reject stamps further ahead of the clock, s.",
-                           min_value=0.0, max_value=60.0),
-            max_age_s=p("max_age_s", d.max_age_s, "Reject stamps older than the clock by this, s.",
-                        min_value=0.1, max_value=3600.0),
-            gps_default_sigma_m=p("gps_default_sigma_m", d.gps_default_sigma_m, "GPS sigma when a fix "
-                                  "states no covariance, m.", min_value=0.01, max_value=1e3),
-            birth_from_gps=p("birth_from_gps", d.birth_from_gps, "Start tracks from unassociated GPS fixes."),
-            birth_triangulation=p("birth_triangulation", d.birth_triangulation, "Start tracks by "
-                                  "triangulating unexplained detections of two cameras."),
-            birth_ground_plane=p("birth_ground_plane", d.birth_ground_plane, "Start tracks from one "
-                                 "camera's detection on the ground-plane assumption."),
-            birth_window_s=p("birth_window_s", d.birth_window_s, "Max time between the two detections of "
-                             "a triangulation birth, s.", min_value=0.0, max_value=5.0),
-            initial_velocity_sigma_m_s=p("initial_velocity_sigma_m_s", d.initial_velocity_sigma_m_s,
-                                         "Velocity sigma of a new track, m/s.", min_value=0.01,
-                                         max_value=100.0),
-            initial_vertical_velocity_sigma_m_s=p(
-                "initial_vertical_velocity_sigma_m_s", d.initial_vertical_velocity_sigma_m_s,
-                "Vertical velocity sigma of a new track, m/s (people keep their height).", min_value=0.0,
-                max_value=5.0),
-            ambiguity_likelihood_ratio=p(
-                "ambiguity_likelihood_ratio", d.ambiguity_likelihood_ratio, "Delayed commitment: a camera "
-                "pairing is applied only when this many times likelier than the best one-step alternative "
-                "(<= 1: off).", min_value=0.0, max_value=1000.0),
-            reacquire_likelihood_ratio=p(
-                "reacquire_likelihood_ratio", d.reacquire_likelihood_ratio, "Delayed commitment for a "
-                "track no camera updated for coast_after_s: a camera pairing is applied only when this many "
-                "times likelier than the best one-step alternative (re-acquisition after a mutual "
-                "occlusion); below ambiguity_likelihood_ratio acts as that ratio.", min_value=0.0,
-                max_value=1000.0),
-            gps_takeover_min_fixes=p(
-                "gps_takeover_min_fixes", d.gps_takeover_min_fixes,
-                "Fixes a GPS unit needs before it may take a track bound to another unit.", min_value=1,
-                max_value=20),
-            gps_birth_confirm_hits=p(
-                "gps_birth_confirm_hits", d.gps_birth_confirm_hits, "A track born from a GPS fix is "
-                "confirmed at this many hits (the birth fix, camera pairings, later fixes); until then it is "
-                "tentative but kept like a confirmed track (1: confirmed at birth).", min_value=1,
-                max_value=20),
-            birth_ground_plane_max_sigma_m=p(
-                "birth_ground_plane_max_sigma_m", d.birth_ground_plane_max_sigma_m,
-                "No one-camera birth whose horizontal position sigma exceeds this (far, grazing views), m.",
-                min_value=0.1,
-                max_value=100.0),
-            merge_coobserved_window_s=p(
-                "merge_coobserved_window_s", d.merge_coobserved_window_s, "Never merge two tracks one frame "
-                "saw separately within this window, s.", min_value=0.0, max_value=5.0),
-            clutter_per_frame=p(
-                "clutter_per_frame", d.clutter_per_frame, "Expected false detections per camera frame, "
-                "spread over the image: a detection updates a track only where the track's predicted pixel "
-                "density exceeds that clutter density (a loose track seen through a zoomed lens takes only "
-                "detections near its prediction); 0 = off.", min_value=0.0, max_value=10.0),
-            min_depth_sigmas=p(
-                "min_depth_sigmas", d.min_depth_sigmas, "A track takes a camera's detections only when it is "
-                "this many depth sigmas in front of the camera (0: only depth > 0.1 m).", min_value=0.0,
-                max_value=10.0),
-            gps_swap_margin=p(
-                "gps_swap_margin", d.gps_swap_margin, "Two seasoned GPS units exchange their tracks when the "
-                "exchanged pairing's average GPS cost is lower by this much; >= 1e9 = never.",
-                min_value=0.0, max_value=1e9),
-            camera_noise_dof=p(
-                "camera_noise_dof", d.camera_noise_dof, "Degrees of freedom of the Student-t camera pixel "
-                "noise: a pairing with squared Mahalanobis innovation d2 updates with R scaled by "
-                "max(1, (dof + d2) / (dof + 2)) (a far-off detection in a crowd is often someone else's); "
-                ">= 1e9 = Gaussian.", min_value=0.0, max_value=1e9),
-            seed=None,
-        )
-        # a parameter cannot be inf: >= 1e9 stands for it
-        cfg = dataclasses.replace(cfg, **{f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
-                                          if getattr(cfg, f) >= 1e9})
+        self.params = p = declare_params(self, load_schema("ptz_tracking", "tracker"), h)
+        cfg = tracker_config(p)
+        scenario, datum = p["scenario"], p["datum"]
         self.sc = None
         if scenario:
             try:
@@ -232,16 +125,17 @@ class TrackerNode(Node):
         rank = {c.camera_id: i for i, c in enumerate(cams)}
         if self.sc is not None:
             rank.update({u.id: i for i, u in enumerate(self.sc.gps_units)})
+        self.rate_hz, self.input_delay_s = p["publish_rate_hz"], p["input_delay_s"]
         self.feed = TrackerFeed(cams, cfg, dat, self.rate_hz, self.input_delay_s,
-                                seed=self.seed if self.seed >= 0 else None, source_rank=rank,
-                                include_tentative=self.publish_tentative, health=h)
+                                seed=p["seed"] if p["seed"] >= 0 else None, source_rank=rank,
+                                include_tentative=p["publish_tentative"], health=h)
         self.qos = QoSProfile(depth=50)
         self._ptz: dict[str, tuple[float, float, float]] = {}
         self._subs: dict[str, object] = {}
-        ids = [c for c in camera_ids if c] or [c.camera_id for c in cams]
+        ids = [c for c in p["camera_ids"] if c] or [c.camera_id for c in cams]
         for cid in ids:
             self._subscribe_camera(cid)
-        units = [u for u in gps_units if u] or ([u.id for u in self.sc.gps_units] if self.sc else [])
+        units = [u for u in p["gps_units"] if u] or ([u.id for u in self.sc.gps_units] if self.sc else [])
         for uid in units:
             self._subscribe_gps(uid)
         # transient_local: a subscriber that asks for it (the lockstep planner and world) gets the latest
@@ -252,9 +146,9 @@ class TrackerNode(Node):
         # or planning barrier) must still see the grid stamp it stands on published
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(min(0.5 / self.rate_hz, 0.02), self._tick, clock=steady)
-        if self.discover:
+        if p["discover"]:
             # steady clock: topics are found before the first /clock too
-            self.create_timer(discovery_period_s, self._discover, clock=steady)
+            self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
         h.add_provider(self.feed.diagnostics)
         self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
                                f"datum {dat}, publishing at {self.rate_hz} Hz, input delay "
@@ -299,24 +193,24 @@ class TrackerNode(Node):
         if cid != topic_cid:
             self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on /{topic_cid}/detections")
             return
-        try:
-            frame = frame_from_msg(msg, cid, self._ptz.get(cid))
-        except (ValueError, TypeError) as exc:
-            self.health.reject("malformed_detections", f"{cid}: {exc}")
-            return
-        self.feed.receive(stamp_to_ns(msg.header.stamp), KIND_FRAME, cid, frame, self._now_s(),
-                          f"detections of {cid}")
+        self._receive(msg, KIND_FRAME, cid, lambda: frame_from_msg(msg, cid, self._ptz.get(cid)),
+                      "malformed_detections", f"detections of {cid}")
 
     def _on_fix(self, msg: NavSatFix, topic_uid: str) -> None:
         self.health.count("gps_fixes")
         uid = msg.header.frame_id or topic_uid
+        self._receive(msg, KIND_GPS, uid, lambda: fix_from_msg(msg, uid), "malformed_fix",
+                      f"GPS fix of {uid}")
+
+    def _receive(self, msg: DetectionArray | NavSatFix, kind: int, source: str,
+                 convert: Callable[[], CameraFrame | GpsFix], malformed: str, what: str) -> None:
+        """Convert an input message and hand it to the feed at its stamp; a malformed one is rejected."""
         try:
-            fix = fix_from_msg(msg, uid)
+            item = convert()
         except (ValueError, TypeError) as exc:
-            self.health.reject("malformed_fix", f"{uid}: {exc}")
+            self.health.reject(malformed, f"{source}: {exc}")
             return
-        self.feed.receive(stamp_to_ns(msg.header.stamp), KIND_GPS, uid, fix, self._now_s(),
-                          f"GPS fix of {uid}")
+        self.feed.receive(stamp_to_ns(msg.header.stamp), kind, source, item, self._now_s(), what)
 
     def _on_ptz(self, msg: PtzState, cid: str) -> None:
         c = msg.current
@@ -405,7 +299,7 @@ class TrackerNode(Node):
         qw, qx, qy, qz = _quat_from_matrix(V)
         ell.pose.orientation.w, ell.pose.orientation.x = qw, qx
         ell.pose.orientation.y, ell.pose.orientation.z = qy, qz
-        s = 2.0 * self.marker_sigma * np.sqrt(np.clip(w, 1e-8, None))
+        s = 2.0 * self.params["marker_sigma"] * np.sqrt(np.clip(w, 1e-8, None))
         ell.scale.x, ell.scale.y, ell.scale.z = (float(v) for v in s)
         tentative = t.status == STATUS_TENTATIVE
         ell.color.r, ell.color.g, ell.color.b, ell.color.a = (0.9, 0.6, 0.1, 0.4) if tentative else (

@@ -1,0 +1,58 @@
+# Parameters of ptz_bag record_node: each declared once, here; the node declares them from this file
+# (ptz_common.params.declare_params; format: ptz_core.parameters). The values the orchestrator
+# passes are in config/record.yaml (a test checks that they pass these specs).
+record:
+  output:
+    type: string
+    default: ""
+    description: Bag folder to create (must not exist); empty = ./record_<UTC time>.
+  topics:
+    type: string_array
+    default: [""]
+    description: Topics to record (exact names).
+  topics_regex:
+    type: string
+    default: ""
+    description: Also record topics matching this regex (Python re).
+  all_topics:
+    type: bool
+    default: false
+    description: Record every topic (except hidden ones unless include_hidden).
+  exclude_regex:
+    type: string
+    default: ""
+    description: Never record topics matching this regex (names given in `topics` are always recorded).
+  include_hidden:
+    type: bool
+    default: false
+    description: With all_topics, also /rosout, /parameter_events and hidden topics.
+  discovery_period_s:
+    type: double
+    default: 0.5
+    min: 0.05
+    max: 60.0
+    description: Period of topic discovery [s].
+  max_bag_size_bytes:
+    type: int
+    default: 0
+    min: 0
+    description: Split when a file exceeds this size [bytes] (0 = never).
+  max_bag_duration_s:
+    type: double
+    default: 0.0
+    min: 0.0
+    description: Split when a file spans this much time [s] (0 = never).
+  scenario:
+    type: string
+    default: ""
+    description: Scenario name or YAML text stored as custom_data 'scenario'.
+  custom_data:
+    type: string_array
+    default: [""]
+    description: More 'key=value' pairs for custom_data.
+  queue_depth:
+    type: int
+    default: 0
+    min: 0
+    max: 100000
+    description: Subscription queue depth (keep_last N); 0 = keep_all (flow control).

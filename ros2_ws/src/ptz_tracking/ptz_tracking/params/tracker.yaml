@@ -1,0 +1,295 @@
+# Parameters of ptz_tracking tracker_node: each declared once, here; the node declares them from this file
+# (ptz_common.params.declare_params; format: ptz_core.parameters). The values the orchestrator
+# passes are in config/tracker.yaml (a test checks that they pass these specs).
+tracker:
+  scenario:
+    type: string
+    default: "exercise"
+    description: Scenario name or YAML path giving camera models and the datum; empty for none.
+  camera_ids:
+    type: string_array
+    default: [""]
+    description: >-
+      Camera ids to subscribe to (empty: all of the scenario's).
+  discover:
+    type: bool
+    default: true
+    description: >-
+      Also subscribe to /<id>/detections and /gps/<unit>/fix topics that appear (checked every
+      discovery_period_s).
+  discovery_period_s:
+    type: double
+    default: 1.0
+    min: 0.1
+    max: 60.0
+    description: Topic discovery period, s.
+  gps_units:
+    type: string_array
+    default: [""]
+    description: >-
+      GPS unit ids to subscribe to (empty: the scenario's).
+  datum:
+    type: double_array
+    default: [0.0]
+    description: >-
+      Map datum [lat_deg, lon_deg, alt_m]; one element: the scenario's, else the first good GPS fix.
+  publish_rate_hz:
+    type: double
+    default: 10.0
+    min: 0.5
+    max: 200.0
+    description: Rate of /tracks and /tracks/markers, Hz.
+  publish_tentative:
+    type: bool
+    default: false
+    description: Also publish tentative tracks.
+  marker_sigma:
+    type: double
+    default: 2.0
+    min: 0.5
+    max: 5.0
+    description: Covariance ellipsoid size in standard deviations.
+  input_delay_s:
+    type: double
+    default: 0.3
+    min: 0.0
+    max: 10.0
+    description: >-
+      Inputs are applied in stamp order once the clock is this far past their stamp; the TrackArray
+      stamped t_k uses the inputs stamped <= t_k - input_delay_s (node clock, s).
+  seed:
+    type: int
+    default: -1
+    min: -1
+    max: 2147483647
+    description: >-
+      Track UUID seed (mixed with the stamp of the first input: the same inputs give the same ids);
+      -1 = OS entropy.
+  motion_model:
+    type: string
+    default: "PV"
+    choices: ["P", "PV", "PVA"]
+    description: Motion model (Ilie-Welch 2012 Table I).
+  q_horizontal:
+    type: double
+    default: 1.0
+    min: 0.0
+    max: 1000.0
+    description: >-
+      Process noise density of the highest derivative in x, y (PV: m^2/s^3).
+  q_vertical:
+    type: double
+    default: 0.001
+    min: 0.0
+    max: 1000.0
+    description: Process noise density in z.
+  ground_plane:
+    type: bool
+    default: false
+    description: Fix z at target_center_height_m (no z state).
+  vertical_model:
+    type: string
+    default: "P"
+    choices: ["P", "same"]
+    description: >-
+      P: z is a random walk (density q_vertical, m^2/s) and vz is held at 0; same: z follows
+      motion_model like x and y.
+  vertical_velocity_sigma_m_s:
+    type: double
+    default: 0.05
+    min: 0.0001
+    max: 10.0
+    description: Constant sigma of the held vz with vertical_model P, m/s.
+  target_center_height_m:
+    type: double
+    default: 0.85
+    min: 0.0
+    max: 10.0
+    description: Height of a person's reference point (centre) above ground, m.
+  center_height_sigma_m:
+    type: double
+    default: 0.15
+    min: 0.001
+    max: 5.0
+    description: Spread of that height, m (ground-plane birth).
+  gate_probability:
+    type: double
+    default: 0.9973
+    min: 0.5
+    max: 0.999999
+    description: Chi-square gate of camera innovations.
+  gps_gate_probability:
+    type: double
+    default: 0.9999
+    min: 0.5
+    max: 0.9999999
+    description: Chi-square gate of GPS association.
+  confirm_hits:
+    type: int
+    default: 3
+    min: 1
+    max: 100
+    description: M of M-of-N confirmation.
+  confirm_window:
+    type: int
+    default: 5
+    min: 1
+    max: 100
+    description: N of M-of-N confirmation.
+  coast_after_s:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 60.0
+    description: Confirmed -> coasting after this silence, s.
+  delete_after_s:
+    type: double
+    default: 3.0
+    min: 0.1
+    max: 600.0
+    description: Delete a track after this silence, s.
+  tentative_delete_after_s:
+    type: double
+    default: 0.5
+    min: 0.05
+    max: 60.0
+    description: Delete a tentative track after this silence, s.
+  max_position_sigma_m:
+    type: double
+    default: 5.0
+    min: 0.1
+    max: 10000.0
+    description: Delete a track whose position sigma (sqrt max diagonal) exceeds this, m.
+  max_lag_s:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 10.0
+    description: >-
+      Out-of-order window: older input is replayed in time order within it, dropped beyond it, s.
+  max_future_s:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 60.0
+    description: Reject stamps further ahead of the clock, s.
+  max_age_s:
+    type: double
+    default: 5.0
+    min: 0.1
+    max: 3600.0
+    description: Reject stamps older than the clock by this, s.
+  gps_default_sigma_m:
+    type: double
+    default: 3.0
+    min: 0.01
+    max: 1000.0
+    description: GPS sigma when a fix states no covariance, m.
+  birth_from_gps:
+    type: bool
+    default: true
+    description: Start tracks from unassociated GPS fixes.
+  birth_triangulation:
+    type: bool
+    default: true
+    description: Start tracks by triangulating unexplained detections of two cameras.
+  birth_ground_plane:
+    type: bool
+    default: true
+    description: Start tracks from one camera's detection on the ground-plane assumption.
+  birth_window_s:
+    type: double
+    default: 0.25
+    min: 0.0
+    max: 5.0
+    description: Max time between the two detections of a triangulation birth, s.
+  initial_velocity_sigma_m_s:
+    type: double
+    default: 1.5
+    min: 0.01
+    max: 100.0
+    description: Velocity sigma of a new track, m/s.
+  initial_vertical_velocity_sigma_m_s:
+    type: double
+    default: 0.2
+    min: 0.0
+    max: 5.0
+    description: Vertical velocity sigma of a new track, m/s (people keep their height).
+  ambiguity_likelihood_ratio:
+    type: double
+    default: 3.0
+    min: 0.0
+    max: 1000.0
+    description: >-
+      Delayed commitment: a camera pairing is applied only when this many times likelier than the
+      best one-step alternative (<= 1: off).
+  reacquire_likelihood_ratio:
+    type: double
+    default: 10.0
+    min: 0.0
+    max: 1000.0
+    description: >-
+      Delayed commitment for a track no camera updated for coast_after_s: a camera pairing is
+      applied only when this many times likelier than the best one-step alternative (re-acquisition
+      after a mutual occlusion); below ambiguity_likelihood_ratio acts as that ratio.
+  gps_takeover_min_fixes:
+    type: int
+    default: 3
+    min: 1
+    max: 20
+    description: Fixes a GPS unit needs before it may take a track bound to another unit.
+  gps_birth_confirm_hits:
+    type: int
+    default: 2
+    min: 1
+    max: 20
+    description: >-
+      A track born from a GPS fix is confirmed at this many hits (the birth fix, camera pairings,
+      later fixes); until then it is tentative but kept like a confirmed track (1: confirmed at
+      birth).
+  birth_ground_plane_max_sigma_m:
+    type: double
+    default: 2.0
+    min: 0.1
+    max: 100.0
+    description: No one-camera birth whose horizontal position sigma exceeds this (far, grazing views), m.
+  merge_coobserved_window_s:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 5.0
+    description: Never merge two tracks one frame saw separately within this window, s.
+  clutter_per_frame:
+    type: double
+    default: 0.02
+    min: 0.0
+    max: 10.0
+    description: >-
+      Expected false detections per camera frame, spread over the image: a detection updates a track
+      only where the track's predicted pixel density exceeds that clutter density (a loose track
+      seen through a zoomed lens takes only detections near its prediction); 0 = off.
+  min_depth_sigmas:
+    type: double
+    default: 3.0
+    min: 0.0
+    max: 10.0
+    description: >-
+      A track takes a camera's detections only when it is this many depth sigmas in front of the
+      camera (0: only depth > 0.1 m).
+  gps_swap_margin:
+    type: double
+    default: 6.0
+    min: 0.0
+    max: 1000000000.0
+    description: >-
+      Two seasoned GPS units exchange their tracks when the exchanged pairing's average GPS cost is
+      lower by this much; >= 1e9 = never.
+  camera_noise_dof:
+    type: double
+    default: 1.0
+    min: 0.0
+    max: 1000000000.0
+    description: >-
+      Degrees of freedom of the Student-t camera pixel noise: a pairing with squared Mahalanobis
+      innovation d2 updates with R scaled by max(1, (dof + d2) / (dof + 2)) (a far-off detection in
+      a crowd is often someone else's); >= 1e9 = Gaussian.
