@@ -27,6 +27,7 @@ from ptz_control.model import PlannerConfig
 from ptz_control.planner_node import PLANNER_CONFIG_PARAMS, PlannerNode, planner_config
 from ptz_control.registry import policy_names
 from ptz_core.parameters import NodeSchema, ParamSpec, load_schema
+from ptz_msgs.srv import SetRate
 from ptz_sim.camera_driver_node import CameraDriverNode
 from ptz_sim.world_node import WorldNode
 from ptz_tracking.tracker_config import TrackerConfig
@@ -163,6 +164,16 @@ def test_a_bad_override_is_rejected_counted_and_the_default_used(ros, tmp_path: 
     assert node.params["loop"] is False  # a string for a bool
     assert node.params["seed"] == 7  # a good override is kept
     assert node.health.rejections["bad_parameter"] == 2
+
+
+@pytest.mark.ros
+def test_the_world_takes_set_rate_within_the_rate_parameters_range(ros, tmp_path: Path):
+    node, _ = start(ros, "world", tmp_path, publish_clock=True)
+    top = schema("world")["rate"].max
+    bad = node._on_set_rate(SetRate.Request(rate=top * 10), SetRate.Response())
+    assert not bad.success and bad.message == "rate must be in [0.01, 100], got 1000.0"
+    ok = node._on_set_rate(SetRate.Request(rate=top), SetRate.Response())
+    assert ok.success and node.rate == top
 
 
 @pytest.mark.ros

@@ -45,8 +45,10 @@ class WorldNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("world", **kwargs)
         self.health = h = NodeHealth(self)
-        self.params = p = declare_params(self, load_schema("ptz_sim", "world"), h)  # params/world.yaml
-        self.rate = p["rate"]  # ~/set_rate changes it
+        schema = load_schema("ptz_sim", "world")  # params/world.yaml
+        self.params = p = declare_params(self, schema, h)
+        self.rate = p["rate"]  # ~/set_rate changes it, within the parameter's range
+        self._rate_range = (schema["rate"].min, schema["rate"].max)
         self.publish_clock, self.lockstep = p["publish_clock"], p["lockstep"]
         self._barrier: CycleBarrier | None = None  # lockstep: built once the scenario is known
         self._gt_k = 0
@@ -163,10 +165,12 @@ class WorldNode(Node):
         self._step(now - self._t0_ros_s)
 
     def _on_set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
+        lo, hi = self._rate_range
         if not self.publish_clock:
             response.success, response.message = False, "rate applies only with publish_clock"
-        elif not (np.isfinite(request.rate) and 0.01 <= request.rate <= 100.0):
-            response.success, response.message = False, f"rate must be in [0.01, 100], got {request.rate}"
+        elif not (np.isfinite(request.rate) and lo <= request.rate <= hi):
+            response.success = False
+            response.message = f"rate must be in [{lo:g}, {hi:g}], got {request.rate}"
             self.health.reject("bad_rate", response.message)
         else:
             self._sim_at_wall0, self._wall0 = self._sim_t_s(), time.monotonic()
