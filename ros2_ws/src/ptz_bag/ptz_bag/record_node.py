@@ -27,11 +27,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ptz_bag.qos import QosSpec
 from ptz_bag.recording import SplitBagWriter, TopicFilter, to_rosbags_qos
-from ptz_bag.replay_node import load_msg_type
+from ptz_bag.replay_node import load_msg_type, run_bag_node
 from ptz_bag.typestore import TypeCatalog
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
-from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
 from ptz_core.parameters import load_schema
 
@@ -260,6 +259,11 @@ class RecordNode(Node):
         """Messages known lost: middleware events + sequence gaps + write failures."""
         return sum(self.lost_events.values()) + sum(self.seq_gaps.values()) + self.write_errors
 
+    @property
+    def exit_code(self) -> int:
+        """The process's exit code after a clean run: 1 when messages were lost or left undrained."""
+        return 1 if self.dropped or self.undrained else 0
+
     def _stats(self) -> dict[str, object]:
         with self._lock:
             return self._stats_locked()
@@ -343,19 +347,9 @@ class RecordNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point (console script record_node); exit code 1 when messages were lost."""
-    holder: dict[str, RecordNode] = {}
-
-    def factory() -> RecordNode:
-        holder["node"] = RecordNode()
-        return holder["node"]
-
     # stop_on_signal: Ctrl-C / SIGTERM end the spin between callbacks, so no KeyboardInterrupt lands
     # inside a bag write; destroy_node() then drains the subscriptions and closes the bag.
-    code = run_node(factory, args, stop_on_signal=True)
-    node = holder.get("node")
-    if code == 0 and node is not None and (node.dropped or node.undrained):
-        code = 1
-    return code
+    return run_bag_node(RecordNode, args, stop_on_signal=True)
 
 
 if __name__ == "__main__":

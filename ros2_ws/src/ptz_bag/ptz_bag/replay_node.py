@@ -18,6 +18,7 @@ import importlib
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -383,18 +384,23 @@ class ReplayNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    """Entry point (console script replay_node); exit code 1 when the bag had problems."""
-    holder: dict[str, ReplayNode] = {}
+def run_bag_node(node_class: Callable[[], Node], args: list[str] | None, stop_on_signal: bool = False) -> int:
+    """run_node for the bag nodes: when the run itself ended well, the node's exit_code (its problems)."""
+    holder: dict[str, Any] = {}
 
-    def factory() -> ReplayNode:
-        holder["node"] = ReplayNode()
+    def factory() -> Node:
+        holder["node"] = node_class()
         return holder["node"]
 
-    code = run_node(factory, args)
+    code = run_node(factory, args, stop_on_signal=stop_on_signal)
     if code == 0 and "node" in holder:
         code = holder["node"].exit_code
     return code
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point (console script replay_node); exit code 1 when the bag had problems."""
+    return run_bag_node(ReplayNode, args)
 
 
 if __name__ == "__main__":
