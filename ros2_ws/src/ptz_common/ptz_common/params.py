@@ -63,8 +63,6 @@ def declare(node: Node, name: str, default: Any, description: str, *,
         return node.declare_parameter(name, default, descriptor, ignore_override=True).value
 
 
-
-
 def declare_params(node: Node, specs: Iterable[ParamSpec], health: Any | None,
                    choices: Mapping[str, Sequence[Any]] | None = None) -> dict[str, Any]:
     """Declare every spec in order with `declare` (a bad override is rejected, the default used).

@@ -143,8 +143,8 @@ class NodeSchema:
         return [s.name for s in self.specs]
 
     def defaults(self) -> dict[str, Any]:
-        """Parameter name -> default."""
-        return {s.name: s.default for s in self.specs}
+        """Parameter name -> default (arrays copied: the specs stay as loaded)."""
+        return {s.name: list(s.default) if isinstance(s.default, list) else s.default for s in self.specs}
 
 
 def _bound(raw: Mapping[str, Any], key: str, param_type: str, fail: _Fail) -> float | None:
