@@ -21,7 +21,7 @@ def _reasons(rejections):
 
 def test_command_for_another_camera_is_rejected(cam):
     cmd, rej = interpret_command(CommandRequest("other", (0.1, 0.0, 2.0, 0.0)), "c", cam, now_s=5.0)
-    assert cmd is None and _reasons(rej) == ["unknown_camera"] and "'other'" in rej[0].text
+    assert cmd is None and _reasons(rej) == ["camera_id_mismatch"] and "'other'" in rej[0].text
     cmd, rej = interpret_command(CommandRequest("", (0.1, 0.0, 2.0, 0.0)), "c", cam, now_s=5.0)
     assert cmd is not None and not rej  # no camera id: for this driver
 

@@ -199,7 +199,7 @@ def test_bad_commands_are_rejected_or_clipped_and_counted(ros):
     pub.publish(command(0.1, 0.0, 1.0, camera_id="cam9"))
     pub.publish(command(0.2, -3.0, 99.0, camera_id="cam2"))  # tilt and zoom beyond the limits
     ros.wait_until(
-        lambda: {"non_finite_goal", "unknown_camera", "out_of_limit"} <= set(drv.health.rejections),
+        lambda: {"non_finite_goal", "camera_id_mismatch", "out_of_limit"} <= set(drv.health.rejections),
         5,
         "the three rejections",
     )

@@ -1,6 +1,7 @@
 """The developer documents name only what exists: every first-party dotted name (``ptz_pkg.module``,
 ``ptz_pkg.module.Name``, ``ptz_pkg.module.Class.member``) and every module path (``dir/module.py``)
-written in backticks in README.md, docs/ARCHITECTURE.md and docs/CONTRACTS.md resolves in the sources.
+written in backticks in README.md, docs/ARCHITECTURE.md and docs/CONTRACTS.md resolves in the sources;
+so does every first-party dotted name a source file's docstrings and comments write.
 
 Names are resolved with ``ast`` (nothing is imported): the longest prefix that is a module, then a
 top-level definition, assignment or import of that module, then a member of that class.
@@ -127,6 +128,26 @@ def test_the_documents_name_modules():
 def test_every_named_module_exists(doc: str, kind: str, name: str):
     ok = resolves(name) if kind == "name" else _path_exists(name)
     assert ok, f"{doc} names `{name}`, which is not in the sources"
+
+
+def _source_mentions() -> list[tuple[str, int, str]]:
+    """(file, line, name) of every first-party dotted name in the project's Python files (generated
+    message packages and module dunders aside)."""
+    files = [*SOURCES, *(ROOT / "tests").rglob("*.py"), *(ROOT / "bench").rglob("*.py"),
+             *(ROOT / "scripts").rglob("*.py")]
+    out = []
+    for f in files:
+        if f == Path(__file__).resolve():
+            continue
+        for i, line in enumerate(f.read_text().splitlines(), 1):
+            out += [(str(f.relative_to(ROOT)), i, m) for m in DOTTED.findall(line)
+                    if not m.startswith("ptz_msgs.") and not m.endswith(".py") and ".__" not in m]
+    return out
+
+
+def test_every_dotted_name_in_the_sources_exists():
+    bad = [f"{f}:{i}: {name}" for f, i, name in _source_mentions() if not resolves(name)]
+    assert not bad, "names of modules or objects that do not exist:\n" + "\n".join(bad)
 
 
 def test_the_resolver_rejects_what_does_not_exist():

@@ -1,7 +1,7 @@
 """game_node: one camera's player in the distributed potential game (Ding et al., Algorithm 1).
 
 One node per camera, no central planner.  Every cycle (one TrackArray on ``tracks_topic``) the node
-plays the protocol of ptz_control.game_protocol (rounds, camera order, timeouts, convergence,
+plays the protocol of ptz_control.other_papers.game_protocol (rounds, camera order, timeouts, convergence,
 pre-emption) with the other nodes over ``proposals_topic``: a proposal is a PtzCommand with camera_id,
 goal = proposed setting, header.stamp = the cycle's TrackArray stamp, step_index = round.  Every node
 builds the same game (potential_game.build_game: all cameras' candidates and terms from the same
@@ -30,7 +30,7 @@ from ptz_msgs.msg import PtzCommand, TrackArray
 
 
 class GameNode(Node):
-    """Thin ROS adapter: messages <-> ptz_control.game_protocol.GameProtocol for one camera."""
+    """Thin ROS adapter: messages <-> ptz_control.other_papers.game_protocol.GameProtocol for one camera."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("game_node", **kwargs)

@@ -72,7 +72,7 @@ def interpret_command(req: CommandRequest, camera_id: str, cam: PtzCamera,
     """
     out: list[Rejection] = []
     if req.camera_id and req.camera_id != camera_id:
-        return None, [Rejection("unknown_camera", f"command for '{req.camera_id}' sent to '{camera_id}'")]
+        return None, [Rejection("camera_id_mismatch", f"command for '{req.camera_id}' sent to '{camera_id}'")]
     g = req.goal
     s = req.step_setting
     if g[2] == 0.0 and g[3] == 0.0 and (s[2] != 0.0 or s[3] != 0.0):
