@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from ptz_core.camera import PtzCamera, project_in_frustum_many, rotation_from_rpy
+from ptz_core.camera import PtzCamera, project_in_frustum_many, quaternion_xyzw, rotation_from_rpy
 
 
 def random_camera(rng: np.random.Generator, distortion: bool = True) -> PtzCamera:
@@ -221,3 +221,14 @@ def test_many_cameras_at_once_equal_each_camera_alone_bit_for_bit():
         assert np.array_equal(v[k], uv1[:, 1], equal_nan=True)
         assert np.array_equal(Z[k], z1) and np.array_equal(inside[k], in1)
     assert inside.any() and not inside.all()
+
+
+def test_quaternion_xyzw_round_trips_rotations():
+    from scipy.spatial.transform import Rotation
+
+    mats = [*Rotation.random(200, random_state=4).as_matrix(), np.eye(3), np.diag([1.0, -1.0, -1.0]),
+            np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]
+    for R in mats:
+        q = np.array(quaternion_xyzw(R))
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-12 and q[3] >= 0.0
+        assert np.allclose(Rotation.from_quat(q).as_matrix(), R, atol=1e-12)

@@ -21,16 +21,15 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Point
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from std_msgs.msg import ColorRGBA
-from visualization_msgs.msg import Marker, MarkerArray
+from std_msgs.msg import Header
+from visualization_msgs.msg import MarkerArray
 
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
+from ptz_common.markers import PlanMarkers
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
@@ -139,6 +138,7 @@ class PlannerNode(Node):
         self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
         self.plan_pub = self.create_publisher(NetworkPlan, "/plan", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
+        self.plan_markers = PlanMarkers(self.planner.site.extent_m, self.planner.site.ground_z_m)
         if self.lockstep:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
@@ -216,7 +216,7 @@ class PlannerNode(Node):
         for cid, step in res.commands.items():
             self._command(cid, step, now)
         self.plan_pub.publish(self._plan_msg(res, now))
-        self.marker_pub.publish(self._markers(res, live))
+        self.marker_pub.publish(self._markers(res, live, now))
         h = self.health
         h.count("cycles")
         h.count("plans_evaluated", res.plans_evaluated)
@@ -277,59 +277,18 @@ class PlannerNode(Node):
         m.compute_time_s = float(res.compute_time_s)
         return m
 
-    def _markers(self, res: PlanResult, live: list[str]) -> MarkerArray:
-        out = MarkerArray()
-        life = Duration(sec=int(self.config.dt_s * 2), nanosec=0)
-        clear = Marker()
-        clear.action = Marker.DELETEALL
-        out.markers.append(clear)
-        for i, cid in enumerate(live):
-            cam = self.cameras[cid]
+    def _markers(self, res: PlanResult, live: list[str], now: float) -> MarkerArray:
+        """Fields of view at the cameras' current settings (capturing: dwelling and not waiting for a
+        step to start) and the agencies, stamped like the plan."""
+        views = []
+        for cid in live:
+            st = self.states[cid][1]
             plan = res.plans.get(cid)
             step = plan.step_at(0) if plan else None
-            st = self.states[cid][1]
-            pan, tilt, zoom = (st.pan_rad, st.tilt_rad, st.zoom)
-            mk = Marker()
-            mk.header.frame_id = "map"
-            mk.ns, mk.id, mk.type, mk.action = "fov", i, Marker.LINE_LIST, Marker.ADD
-            mk.scale.x = 0.08
             capturing = not st.transitioning and not (step is not None and step.dwell_start > 0)
-            mk.color = (
-                ColorRGBA(r=0.1, g=0.9, b=0.1, a=0.9) if capturing else ColorRGBA(r=0.2, g=0.4, b=1.0, a=0.9)
-            )
-            mk.lifetime = life
-            R = cam.R_cam_map(pan, tilt)  # map -> optical
-            th, tv = math.tan(float(cam.hfov_rad(zoom)) / 2), math.tan(float(cam.vfov_rad(zoom)) / 2)
-            o = cam.position_m
-            corners = [
-                o + 30.0 * (R.T @ np.array([sx * th, sy * tv, 1.0]))
-                for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
-            ]
-            for k, c in enumerate(corners):
-                mk.points += [
-                    Point(x=float(o[0]), y=float(o[1]), z=float(o[2])),
-                    Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
-                ]
-                n = corners[(k + 1) % 4]
-                mk.points += [
-                    Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
-                    Point(x=float(n[0]), y=float(n[1]), z=float(n[2])),
-                ]
-            out.markers.append(mk)
-        for j, a in enumerate(res.agencies):
-            mk = Marker()
-            mk.header.frame_id = "map"
-            mk.ns, mk.id, mk.type, mk.action = "agency", j, Marker.CYLINDER, Marker.ADD
-            mk.pose.position = Point(x=float(a.centroid_m[0]), y=float(a.centroid_m[1]), z=0.05)
-            mk.pose.orientation.w = 1.0
-            dia = max(1.0, a.diameter_m + 1.0)
-            mk.scale.x = mk.scale.y = dia
-            mk.scale.z = 0.1
-            g = 0.3 + 0.6 * ((j * 0.37) % 1.0)
-            mk.color = ColorRGBA(r=g, g=g, b=g, a=0.5)
-            mk.lifetime = life
-            out.markers.append(mk)
-        return out
+            views.append((self.cameras[cid], st.pan_rad, st.tilt_rad, st.zoom, capturing))
+        header = Header(stamp=s_to_stamp(now), frame_id="map")
+        return self.plan_markers.array(header, views, res.agencies, lifetime_s=2.0 * self.config.dt_s)
 
 
 def main(args=None) -> int:

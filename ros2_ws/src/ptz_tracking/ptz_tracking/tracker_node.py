@@ -35,11 +35,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
-from visualization_msgs.msg import Marker, MarkerArray
+from visualization_msgs.msg import MarkerArray
 
 from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
+from ptz_common.markers import TrackMarkers
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
@@ -142,6 +143,7 @@ class TrackerNode(Node):
         # arrays even when it matched after they were sent (t = 0 comes once, while the clock is held)
         self.pub = self.create_publisher(TrackArray, "/tracks", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
+        self.track_markers = TrackMarkers(self.params["marker_sigma"])
         # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
         # or planning barrier) must still see the grid stamp it stands on published
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -269,9 +271,7 @@ class TrackerNode(Node):
         out = TrackArray()
         out.header.stamp = ns_to_stamp(t_k_ns)
         out.header.frame_id = "map"
-        markers = MarkerArray(markers=[Marker(action=Marker.DELETEALL)])
-        markers.markers[0].header = out.header
-        for k, t in enumerate(tracks):
+        for t in tracks:
             m = Track()
             m.id = t.id
             m.status = int(t.status)
@@ -283,51 +283,10 @@ class TrackerNode(Node):
             m.updated_by = list(t.updated_by)
             m.ground_truth_id = t.ground_truth_id
             out.tracks.append(m)
-            markers.markers.extend(self._markers(out.header, k, t))
         self.pub.publish(out)
-        self.marker_pub.publish(markers)
+        self.marker_pub.publish(self.track_markers.array(out.header, tracks, STATUS_TENTATIVE))
         self.health.count("track_arrays")
         self.health.set_value("tracks", len(tracks))
-
-    def _markers(self, header, k: int, t) -> list[Marker]:
-        """A 2-sigma ellipsoid of the position covariance (eigen-decomposed) and a text label."""
-        w, V = np.linalg.eigh(t.covariance[:3, :3])
-        if np.linalg.det(V) < 0:
-            V[:, 0] = -V[:, 0]
-        ell = Marker(header=header, ns="track_covariance", id=k, type=Marker.SPHERE, action=Marker.ADD)
-        ell.pose.position.x, ell.pose.position.y, ell.pose.position.z = (float(v) for v in t.position_m)
-        qw, qx, qy, qz = _quat_from_matrix(V)
-        ell.pose.orientation.w, ell.pose.orientation.x = qw, qx
-        ell.pose.orientation.y, ell.pose.orientation.z = qy, qz
-        s = 2.0 * self.params["marker_sigma"] * np.sqrt(np.clip(w, 1e-8, None))
-        ell.scale.x, ell.scale.y, ell.scale.z = (float(v) for v in s)
-        tentative = t.status == STATUS_TENTATIVE
-        ell.color.r, ell.color.g, ell.color.b, ell.color.a = (0.9, 0.6, 0.1, 0.4) if tentative else (
-            0.1, 0.7, 0.2, 0.5)
-        txt = Marker(header=header, ns="track_id", id=k, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD)
-        txt.pose.position.x, txt.pose.position.y = float(t.position_m[0]), float(t.position_m[1])
-        txt.pose.position.z = float(t.position_m[2]) + 1.2
-        txt.pose.orientation.w = 1.0
-        txt.scale.z = 0.5
-        txt.color.r = txt.color.g = txt.color.b = txt.color.a = 1.0
-        txt.text = t.id[:8]
-        return [ell, txt]
-
-
-def _quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
-    """Rotation matrix -> unit quaternion (w, x, y, z)."""
-    tr = np.trace(R)
-    if tr > 0:
-        s = 2.0 * math.sqrt(tr + 1.0)
-        return (0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s)
-    i = int(np.argmax(np.diag(R)))
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = 2.0 * math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-12))
-    q = [0.0, 0.0, 0.0]
-    q[i] = 0.25 * s
-    q[j] = (R[j, i] + R[i, j]) / s
-    q[k] = (R[k, i] + R[i, k]) / s
-    return ((R[k, j] - R[j, k]) / s, q[0], q[1], q[2])
 
 
 def main(args=None) -> int:

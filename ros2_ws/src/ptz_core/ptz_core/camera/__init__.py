@@ -9,7 +9,15 @@
 
 from ptz_core.camera.batch import camera_origins, project_in_frustum_many, rotation_cached
 from ptz_core.camera.model import MIN_DEPTH_M, PtzCamera
-from ptz_core.camera.rotation import R_HEAD_OPTICAL, FloatArray, rot_x, rot_y, rot_z, rotation_from_rpy
+from ptz_core.camera.rotation import (
+    R_HEAD_OPTICAL,
+    FloatArray,
+    quaternion_xyzw,
+    rot_x,
+    rot_y,
+    rot_z,
+    rotation_from_rpy,
+)
 
 __all__ = [
     "MIN_DEPTH_M",
@@ -18,6 +26,7 @@ __all__ = [
     "PtzCamera",
     "camera_origins",
     "project_in_frustum_many",
+    "quaternion_xyzw",
     "rot_x",
     "rot_y",
     "rot_z",

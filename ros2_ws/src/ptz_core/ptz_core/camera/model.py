@@ -215,6 +215,14 @@ class PtzCamera:
         """Unit viewing direction in the map frame, shape S + (3,)."""
         return self.R_cam_map(pan, tilt)[..., 2, :]
 
+    def frustum_corners_m(self, pan: float, tilt: float, zoom: float, depth_m: float) -> FloatArray:
+        """The four corners (4, 3) of the image rectangle at optical depth ``depth_m``, in the map frame,
+        in the order top-left, top-right, bottom-right, bottom-left (pinhole, no distortion)."""
+        th = math.tan(float(self.hfov_rad(zoom)) / 2.0)
+        tv = math.tan(float(self.vfov_rad(zoom)) / 2.0)
+        rays = np.array([[-th, -tv, 1.0], [th, -tv, 1.0], [th, tv, 1.0], [-th, tv, 1.0]]) * depth_m
+        return self.position_m + rays @ self.R_cam_map(pan, tilt)
+
     def to_camera(self, points_m: ArrayLike, pan: ArrayLike, tilt: ArrayLike) -> FloatArray:
         """Points (N, 3) map -> optical frame, shape S + (N, 3)."""
         P = np.asarray(points_m, dtype=float).reshape(-1, 3)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -41,3 +43,28 @@ def rotation_from_rpy(roll_rad: float, pitch_rad: float, yaw_rad: float) -> Floa
     Used for a camera's mounting pose (R_map_mount); with REP-103 a positive pitch points x down.
     """
     return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
+
+
+def quaternion_xyzw(R: ArrayLike) -> tuple[float, float, float, float]:
+    """A proper rotation matrix (3, 3) as a unit quaternion (x, y, z, w), w >= 0 (geometry_msgs order).
+
+    Shepperd's method: the largest of the four squared components is taken first, so the division
+    is never by a small number.
+    """
+    m = np.asarray(R, dtype=float)
+    tr = float(np.trace(m))
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
+        q = [0.0, 0.0, 0.0, (m[k, j] - m[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (m[j, i] + m[i, j]) / s
+        q[k] = (m[k, i] + m[i, k]) / s
+    n = math.sqrt(sum(v * v for v in q))
+    sign = -1.0 if q[3] < 0.0 else 1.0
+    x, y, z, w = (sign * v / n for v in q)
+    return x, y, z, w
