@@ -7,12 +7,15 @@ import pytest
 from ptz_core.calibration import (
     CalibrationError,
     camera_from_calibration,
+    camera_info_fields,
     load_calibration,
     load_camera_info_yaml,
     load_opencv_storage,
+    scaled_size_px,
     write_camera_info_yaml,
 )
 from ptz_core.camera import PtzCamera, rotation_from_rpy
+from ptz_core.camera.distortion import distort
 
 K_TRUE = np.array([[812.5, 0.0, 640.7], [0.0, 815.25, 359.1], [0.0, 0.0, 1.0]])
 D_TRUE = np.array([-0.21, 0.043, 0.0012, -0.0007, 0.0051])
@@ -132,3 +135,20 @@ def test_opencv_missing_camera_matrix(tmp_path):
         load_opencv_storage(p)
     with pytest.raises(CalibrationError, match="not found"):
         load_opencv_storage(tmp_path / "missing.xml")
+
+
+def test_camera_info_of_a_resized_image_scales_the_intrinsics_with_its_size():
+    cam = PtzCamera("c", [0.0, 0.0, 3.0], width_px=1280, height_px=721, distortion=[0.1, -0.02, 0, 0, 0])
+    full, small = camera_info_fields(cam, 2.0), camera_info_fields(cam, 2.0, scale=0.5)
+    assert (small["width"], small["height"]) == scaled_size_px(cam, 0.5) == (640, 360)
+    k, k_full = np.reshape(small["k"], (3, 3)), np.reshape(full["k"], (3, 3))
+    assert np.allclose(k[0], k_full[0] * 640 / 1280) and np.allclose(k[1], k_full[1] * 360 / 721)
+    assert small["d"] == full["d"] and np.allclose(np.reshape(small["p"], (3, 4))[:, :3], k)
+    # a point projected at full size lands, scaled to the small image, where the small intrinsics put it
+    pt = np.array([[8.0, 1.5, 1.0]])
+    uv_full, _ = cam.project(pt, 0.1, -0.2, 2.0)
+    Xc = cam.to_camera(pt, 0.1, -0.2)[0]
+    x, y = Xc[:2] / Xc[2]
+    xd, yd = distort(cam.distortion, np.array([x]), np.array([y]))
+    uv_small = (k @ [xd[0], yd[0], 1.0])[:2]
+    assert np.allclose(uv_small, uv_full[0] * [640 / 1280, 360 / 721], atol=1e-9)

@@ -301,10 +301,19 @@ def test_optional_rendered_view(ros):
         )
     )
     probe = ros.make_node("probe")
-    images = ros.collect(probe, Image, "/cam5/image")
+    images = ros.collect(probe, Image, "/cam5/preview/image")
+    infos = ros.collect(probe, CameraInfo, "/cam5/preview/camera_info")
+    full = ros.collect(probe, CameraInfo, "/cam5/camera_info")
     m = images.wait_for(1, timeout_s=10)[0]
     assert (m.width, m.height, m.encoding) == (320, 180, "bgr8") and len(m.data) == 320 * 180 * 3
     assert np.frombuffer(bytes(m.data), np.uint8).std() > 5  # something is drawn
+    # the preview's camera_info describes the preview: its size, the intrinsics scaled, the same stamp
+    ros.wait_until(lambda: any(i.header.stamp == m.header.stamp for i in infos.messages), 10, "preview info")
+    info = next(i for i in infos.messages if i.header.stamp == m.header.stamp)
+    ref = full.wait_for(1, timeout_s=10)[0]
+    assert (info.width, info.height) == (m.width, m.height) and info.header.frame_id == m.header.frame_id
+    k, k_full = np.reshape(info.k, (3, 3)), np.reshape(ref.k, (3, 3))
+    assert np.allclose(k[:2], 0.25 * k_full[:2]) and list(info.d) == list(ref.d)
 
 
 def test_graph_runs_faster_than_real_time_on_the_sim_clock(ros):

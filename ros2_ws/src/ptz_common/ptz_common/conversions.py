@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from sensor_msgs.msg import CameraInfo
 
+from ptz_core.calibration import camera_info_fields
+from ptz_core.camera import PtzCamera
 from ptz_core.clock import NS_PER_S, ns_to_s, s_to_ns
 from ptz_msgs.msg import PtzSetting
 
@@ -34,6 +37,17 @@ def ptz_setting_msg(pan_rad: float, tilt_rad: float, zoom: float, hfov_rad: floa
     """Build a ptz_msgs/PtzSetting."""
     return PtzSetting(pan_rad=float(pan_rad), tilt_rad=float(tilt_rad), zoom=float(zoom),
                       hfov_rad=float(hfov_rad))
+
+
+def camera_info_msg(cam: PtzCamera, zoom: float, stamp: Time, scale: float = 1.0) -> CameraInfo:
+    """sensor_msgs/CameraInfo of the camera at `zoom` in its optical frame; `scale` != 1 describes the
+    image resized by it (ptz_core.calibration.camera_info_fields)."""
+    f = camera_info_fields(cam, zoom, scale)
+    info = CameraInfo(width=f["width"], height=f["height"], distortion_model=f["distortion_model"], d=f["d"],
+                      k=f["k"], r=f["r"], p=f["p"])
+    info.header.stamp = stamp
+    info.header.frame_id = cam.optical_frame
+    return info
 
 
 def matrix_to_row_major(m: np.ndarray) -> list[float]:

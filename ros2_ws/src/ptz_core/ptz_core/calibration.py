@@ -236,14 +236,27 @@ def camera_from_calibration(
     )
 
 
-def camera_info_fields(cam: PtzCamera, zoom: float) -> dict[str, Any]:
-    """sensor_msgs/CameraInfo contents at one zoom (K, D, R, P row-major), for drivers and YAML export."""
+def scaled_size_px(cam: PtzCamera, scale: float) -> tuple[int, int]:
+    """(width, height) px of the camera's image resized by ``scale`` (at least 1 px each)."""
+    return max(1, round(cam.width_px * scale)), max(1, round(cam.height_px * scale))
+
+
+def camera_info_fields(cam: PtzCamera, zoom: float, scale: float = 1.0) -> dict[str, Any]:
+    """sensor_msgs/CameraInfo contents at one zoom (K, D, R, P row-major), for drivers and YAML export.
+
+    ``scale`` != 1 describes the image resized to scaled_size_px: fx, cx scale with the width and
+    fy, cy with the height (as image_proc's resize does); the distortion, on normalised
+    coordinates, is unchanged.
+    """
+    width, height = scaled_size_px(cam, scale) if scale != 1.0 else (cam.width_px, cam.height_px)
     K = cam.K(zoom)
+    K[0] *= width / cam.width_px
+    K[1] *= height / cam.height_px
     P = np.zeros((3, 4))
     P[:, :3] = K
     return {
-        "width": cam.width_px,
-        "height": cam.height_px,
+        "width": width,
+        "height": height,
         "distortion_model": "plumb_bob",
         "d": cam.distortion.tolist(),
         "k": K.reshape(-1).tolist(),

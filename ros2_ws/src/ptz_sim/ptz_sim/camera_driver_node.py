@@ -4,7 +4,8 @@ In (relative to the namespace, /<camera_id>/ when the node runs in the root name
 ``ptz/command`` (ptz_msgs/PtzCommand) and the world's ``/ground_truth``.
 Out: ``ptz/state`` (ptz_msgs/PtzState), ``joint_states`` (<id>_pan, <id>_tilt, <id>_zoom) and
 ``camera_info`` (intrinsics at the current zoom) at state_rate_hz; ``detections`` (ptz_msgs/DetectionArray,
-one per captured frame, none while the head is transitioning); optionally ``image`` (a rendered view).
+one per captured frame, none while the head is transitioning); optionally ``preview/image`` (a rendered
+view) with its own ``preview/camera_info``.
 
 The axes move per ptz_sim.driver.axes (plan step honoured); what a command means (validation,
 clipping, lockstep stamping) is ptz_sim.driver.commands, the lockstep exposure and state grids
@@ -33,13 +34,12 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
+from ptz_common.conversions import camera_info_msg, ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
-from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
@@ -142,7 +142,9 @@ class CameraDriverNode(Node):
             self.create_timer(1.0 / p["state_rate_hz"], self._publish_state)
             self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
         if p["publish_image"]:
-            self.image_pub = self.create_publisher(Image, prefix + "image", 2)
+            # the rendered view is image_scale x the camera's size: its own camera_info beside it
+            self.image_pub = self.create_publisher(Image, prefix + "preview/image", 2)
+            self.preview_info_pub = self.create_publisher(CameraInfo, prefix + "preview/camera_info", 2)
             self.create_timer(1.0 / p["image_rate_hz"], self._publish_image)
         self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
         h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})
@@ -227,19 +229,7 @@ class CameraDriverNode(Node):
         js = JointState(name=self.joint_names, position=[pan, tilt, zoom], velocity=[float(v) for v in vel])
         js.header.stamp = stamp
         self.joint_pub.publish(js)
-        f = camera_info_fields(self.cam, zoom)
-        info = CameraInfo(
-            width=f["width"],
-            height=f["height"],
-            distortion_model=f["distortion_model"],
-            d=f["d"],
-            k=f["k"],
-            r=f["r"],
-            p=f["p"],
-        )
-        info.header.stamp = stamp
-        info.header.frame_id = self.cam.optical_frame
-        self.info_pub.publish(info)
+        self.info_pub.publish(camera_info_msg(self.cam, zoom, stamp))
 
     def _truth_at(self, t_s: float) -> tuple[list[str], np.ndarray, np.ndarray]:
         msg = self._truth
@@ -339,6 +329,8 @@ class CameraDriverNode(Node):
         msg.header.stamp = s_to_stamp(t) if t > 0 else self.get_clock().now().to_msg()
         msg.header.frame_id = self.cam.optical_frame
         self.image_pub.publish(msg)
+        scale = self.params["image_scale"]
+        self.preview_info_pub.publish(camera_info_msg(self.cam, zoom, msg.header.stamp, scale))
 
 
 def main(args=None) -> int:

@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from ptz_core import surrogate
+from ptz_core.calibration import scaled_size_px
 from ptz_core.camera import FloatArray, PtzCamera
 
 _CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=float)
@@ -30,8 +31,9 @@ def render_view(
     scale: float = 0.5,
     transitioning: bool = False,
 ) -> np.ndarray:
-    """BGR image (round(h * scale), round(w * scale), 3) uint8."""
-    w, h = max(1, round(cam.width_px * scale)), max(1, round(cam.height_px * scale))
+    """BGR image (height, width, 3) uint8 of calibration.scaled_size_px(cam, scale)."""
+    w, h = scaled_size_px(cam, scale)
+    to_img = np.array([w / cam.width_px, h / cam.height_px])  # full-size px -> this image's px
     img = np.full((h, w, 3), (90, 110, 90), dtype=np.uint8)
     # sky above the horizon: points far away at the camera's height
     ax = cam.optical_axis_map(pan, tilt)
@@ -42,7 +44,7 @@ def render_view(
         far = cam.position_m + 1e4 * horiz + np.outer([-2e4, 2e4], side)
         uv, depth = cam.project(far, pan, tilt, zoom)
         if np.all(depth > 0) and np.all(np.isfinite(uv)):
-            p1, p2 = uv * scale
+            p1, p2 = uv * to_img
             poly = np.array([p1, p2, [p2[0], -1e5], [p1[0], -1e5]])
             cv2.fillPoly(img, [np.clip(poly, -1e5, 1e5).astype(np.int32)], (200, 170, 120))
     items = []  # (depth, kind, data)
@@ -51,13 +53,13 @@ def render_view(
         uv, depth = cam.project(corners, pan, tilt, zoom)
         ok = depth > 0.1
         if ok.sum() >= 3:
-            items.append((float(depth[ok].mean()), "box", uv[ok] * scale))
+            items.append((float(depth[ok].mean()), "box", uv[ok] * to_img))
     for i in range(len(positions_m)):
         bmin, bmax = surrogate.cube_boxes_m(positions_m[i])
         corners = _box_corners(bmin.min(axis=0), bmax.max(axis=0))
         uv, depth = cam.project(corners, pan, tilt, zoom)
         if np.all(depth > 0.1):
-            items.append((float(depth.mean()), "person", (uv * scale, ids[i] if i < len(ids) else "")))
+            items.append((float(depth.mean()), "person", (uv * to_img, ids[i] if i < len(ids) else "")))
     for _, kind, data in sorted(items, key=lambda it: -it[0]):
         if kind == "box":
             hull = cv2.convexHull(np.clip(data, -1e5, 1e5).astype(np.int32))

@@ -47,7 +47,7 @@ camera_driver:
   publish_image:
     type: bool
     default: false
-    description: Publish a rendered view on image.
+    description: Publish a rendered view on preview/image (with preview/camera_info).
   image_rate_hz:
     type: double
     default: 2.0
