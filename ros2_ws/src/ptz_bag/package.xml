@@ -7,26 +7,27 @@
   <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
   <license>Apache-2.0</license>
 
-  <!-- library (ROS-free); the Python packages are installed from requirements.txt -->
+  <!-- run time (rosdep keys; the Python ones come from requirements.txt in this repo's venv) -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>  <!-- message definitions of the installed interface packages -->
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
-  <exec_depend>python3-lz4</exec_depend>
-  <exec_depend>python3-mcap</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
-  <!-- the record and replay nodes -->
-  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>ptz_core</exec_depend>
   <exec_depend>ptz_common</exec_depend>
   <exec_depend>ptz_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>std_srvs</exec_depend>
+  <!-- pip only: rosdep has no key for these (requirements.txt pins them) -->
+  <!-- pip exec_depend: mcap -->
+  <!-- pip exec_depend: zstandard (zstd-compressed bags and chunks) -->
+  <!-- pip exec_depend: lz4 (lz4 MCAP chunks) -->
 
+  <!-- its tests (tests/ in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
   <test_depend>python3-pytest</test_depend>
-  <test_depend>std_msgs</test_depend>
-  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
   <test_depend>test_msgs</test_depend>  <!-- the stock rosbag2 test bags' types -->
 
   <export>

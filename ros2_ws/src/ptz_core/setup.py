@@ -15,8 +15,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
-    package_data={"ptz_core": ["scenarios/*.yaml"]},
+    package_data={"ptz_core": ["py.typed", "scenarios/*.yaml"]},
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=True,
     maintainer="ptz-network developers",
     maintainer_email="ptz-network@example.com",

@@ -7,15 +7,27 @@
   <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- run time (rosdep keys; the Python ones come from requirements.txt in this repo's venv) -->
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>  <!-- the report's plots -->
   <exec_depend>ptz_core</exec_depend>
   <exec_depend>ptz_bag</exec_depend>
   <exec_depend>ptz_sim</exec_depend>
   <exec_depend>ptz_tracking</exec_depend>
   <exec_depend>ptz_control</exec_depend>
+  <!-- pip only: rosdep has no key for these (requirements.txt pins them) -->
+  <!-- pip exec_depend: motmetrics (CLEAR-MOT) -->
+
+  <!-- its tests (tests/ in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>rclpy</test_depend>
+  <test_depend>ament_index_python</test_depend>
+  <test_depend>ptz_common</test_depend>
+  <test_depend>ptz_msgs</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

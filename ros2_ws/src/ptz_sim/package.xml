@@ -7,14 +7,22 @@
   <maintainer email="ptz-network@example.com">ptz-network developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- run time (rosdep keys; the Python ones come from requirements.txt in this repo's venv) -->
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>  <!-- the rendered camera image -->
+  <exec_depend>python3-matplotlib</exec_depend>  <!-- scenario_tool plot -->
   <exec_depend>ptz_core</exec_depend>
   <exec_depend>ptz_common</exec_depend>
   <exec_depend>ptz_msgs</exec_depend>
-  <exec_depend>rclpy</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>visualization_msgs</exec_depend>
+
+  <!-- its tests (tests/ in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>ament_index_python</test_depend>
+  <test_depend>python3-yaml</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -15,8 +15,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
     ],
-    package_data={"ptz_sim": ["params/*.yaml"]},  # the nodes' parameter schemas (ptz_core.parameters)
+    package_data={"ptz_sim": ["py.typed", "params/*.yaml"]},  # PEP 561 marker, node parameter schemas
     install_requires=["setuptools"],
+    extras_require={"test": ["pytest"]},  # colcon test runs pytest (setup.cfg [tool:pytest])
     zip_safe=True,
     maintainer="ptz-network developers",
     maintainer_email="ptz-network@example.com",
