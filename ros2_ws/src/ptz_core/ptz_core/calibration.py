@@ -156,13 +156,14 @@ def load_opencv_storage(path: str | Path) -> Calibration:
             # the common calibrateCamera sample writes no size: assume the principal point is central
             width, height = round(2 * K[0, 2]), round(2 * K[1, 2])
         rvec, tvec = mat("rvec"), mat("tvec")
-        R = t = None
+        R: FloatArray | None = None
+        t: FloatArray | None = None
         if (rvec is None) != (tvec is None):
             raise CalibrationError(f"{path}: rvec and tvec must be given together")
         if rvec is not None and tvec is not None:
             rvec = _matrix(rvec, 3, 1, f"{path}: rvec")
             t = _matrix(tvec, 3, 1, f"{path}: tvec").reshape(3)
-            R, _ = cv2.Rodrigues(rvec)
+            R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=float)
         return Calibration(
             K=K,
             distortion=D,
@@ -216,7 +217,7 @@ def camera_from_calibration(
     if position_m is None:
         position_m = calib.position_m
     if R_map_mount is None and calib.R_cam_map is not None:
-        probe = PtzCamera(camera_id, position_m=[0, 0, 0])
+        probe = PtzCamera(camera_id, position_m=np.zeros(3))
         R_mount_opt = probe.R_mount_head(calibrated_pan_rad, calibrated_tilt_rad) @ R_HEAD_OPTICAL
         R_map_opt = calib.R_cam_map.T
         R_map_mount = R_map_opt @ R_mount_opt.T

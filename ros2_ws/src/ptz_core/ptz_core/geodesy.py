@@ -13,7 +13,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
+
+Datum = Sequence[float] | NDArray[np.float64]  # (lat_deg, lon_deg, alt_m)
 
 WGS84_A_M = 6378137.0
 WGS84_F = 1.0 / 298.257223563
@@ -65,7 +67,7 @@ def _R_enu_ecef(lat0_deg: float, lon0_deg: float) -> np.ndarray:
 
 
 def wgs84_to_enu(
-    lat_deg: ArrayLike, lon_deg: ArrayLike, alt_m: ArrayLike, datum: Sequence[float]
+    lat_deg: ArrayLike, lon_deg: ArrayLike, alt_m: ArrayLike, datum: Datum
 ) -> np.ndarray:
     """Geodetic -> local ENU about datum (lat_deg, lon_deg, alt_m); returns (..., 3) [e, n, u], m."""
     lat0, lon0, alt0 = (float(v) for v in datum)
@@ -74,7 +76,7 @@ def wgs84_to_enu(
 
 
 def enu_to_wgs84(
-    enu_m: ArrayLike, datum: Sequence[float]
+    enu_m: ArrayLike, datum: Datum
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Local ENU (..., 3) about datum -> (lat_deg, lon_deg, alt_m), each (...)."""
     lat0, lon0, alt0 = (float(v) for v in datum)

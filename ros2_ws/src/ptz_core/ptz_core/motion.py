@@ -81,14 +81,14 @@ class MotionModel:
         self._frozen = np.zeros(self.n_axes, dtype=bool)
         if self.ground_plane_z is not None:
             self._frozen[2] = True
-        self.vertical_random_walk_sigma_v_m_s = None
-        rw_z = vertical_random_walk_sigma_v_m_s is not None and self.ground_plane_z is None
-        if rw_z:
+        self.vertical_random_walk_sigma_v_m_s: float | None = None
+        sigma_v = vertical_random_walk_sigma_v_m_s if self.ground_plane_z is None else None
+        if sigma_v is not None:
             if self.n_derivs != 2 or self.n_axes < 3:
                 raise ValueError("a vertical random walk needs the PV model with a z axis")
-            if not np.isfinite(vertical_random_walk_sigma_v_m_s) or vertical_random_walk_sigma_v_m_s <= 0:
+            if not np.isfinite(sigma_v) or sigma_v <= 0:
                 raise ValueError("vertical_random_walk_sigma_v_m_s must be finite and > 0")
-            self.vertical_random_walk_sigma_v_m_s = float(vertical_random_walk_sigma_v_m_s)
+            sigma_v = self.vertical_random_walk_sigma_v_m_s = float(sigma_v)
         # full-state coefficient / exponent tables: M(dt) = coef * dt**exp (one vectorised expression)
         ones = np.ones((self.n_axes, 1, 1))
         f_blocks = ones * self._f_coef
@@ -98,10 +98,10 @@ class MotionModel:
             f_blocks[self._frozen] = frozen
         q_blocks = self._q_coef * self.q[:, None, None]
         q_exp = ones * self._q_exp
-        if rw_z:  # z: P model (Q = q dt); vz: held at 0, constant variance (Q = sigma^2 dt^0)
+        if sigma_v is not None:  # z: P model (Q = q dt); vz: held at 0, constant variance (Q = sigma^2 dt^0)
             f_blocks[2] = np.array([[1.0, 0.0], [0.0, 0.0]])
             q_blocks = q_blocks.copy()
-            q_blocks[2] = np.array([[self.q[2], 0.0], [0.0, self.vertical_random_walk_sigma_v_m_s**2]])
+            q_blocks[2] = np.array([[self.q[2], 0.0], [0.0, sigma_v**2]])
             q_exp = q_exp.copy()
             q_exp[2] = np.array([[1.0, 0.0], [0.0, 0.0]])
         self._F_coef = self._expand(f_blocks)

@@ -59,7 +59,7 @@ def segments_hit_boxes(
         box_min = box_min.reshape(-1, 3)
     if box_min.shape[-2] == 0:
         return np.zeros(np.broadcast_shapes(np.shape(origins), np.shape(points))[:-1], dtype=bool)
-    return segment_box_hits(origins, points, box_min, box_max, eps).any(axis=-1)
+    return np.asarray(segment_box_hits(origins, points, box_min, box_max, eps).any(axis=-1))
 
 
 def cube_visibility(
@@ -83,12 +83,12 @@ def cube_visibility(
     pts = surrogate.sample_points_m(tgts)  # (M, 2, 7, 3)
     origins = cams[:, None, None, None, :]  # (C, 1, 1, 1, 3)
     blocked = np.zeros((C, M, 2, 7), dtype=bool)
-    if static_min_m is not None and np.size(static_min_m) > 0:
+    if static_min_m is not None and static_max_m is not None and np.size(static_min_m) > 0:
         blocked |= segments_hit_boxes(origins, pts[None], static_min_m, static_max_m)
     if dynamic and M > 1:
         dmin, dmax = surrogate.cube_boxes_m(tgts)  # (M, 2, 3)
         hits = segment_box_hits(origins, pts[None], dmin.reshape(-1, 3), dmax.reshape(-1, 3))
-        hits = hits.reshape(C, M, 2, 7, M, 2).any(axis=-1)  # (C, M, 2, 7, M_occluder)
+        hits = np.asarray(hits.reshape(C, M, 2, 7, M, 2).any(axis=-1))  # (C, M, 2, 7, M_occluder)
         own = np.eye(M, dtype=bool)[None, :, None, None, :]
         blocked |= (hits & ~own).any(axis=-1)
     return surrogate.cube_visibility_from_samples(~blocked)

@@ -18,7 +18,7 @@ import numpy as np
 from ptz_core import geodesy, surrogate
 from ptz_core.camera import FloatArray
 from ptz_core.measurement import centre_in_view_and_visibility_many
-from ptz_core.scenario import Scenario
+from ptz_core.scenario import GpsUnitSpec, Scenario
 
 
 @dataclass
@@ -79,7 +79,9 @@ class GpsSimulator:
         out.sort(key=lambda f: f.t_s)
         return out
 
-    def _fix(self, unit, t_s: float, scenario_t_s: float, rng: np.random.Generator) -> GpsFix | None:
+    def _fix(
+        self, unit: GpsUnitSpec, t_s: float, scenario_t_s: float, rng: np.random.Generator
+    ) -> GpsFix | None:
         state = self.scenario.target_state(unit.target_id, scenario_t_s)
         # draw the random numbers first so that presence does not shift the stream of other fixes
         drop = rng.random() < unit.dropout_prob
@@ -139,7 +141,8 @@ class World:
                 cams.append(sc.camera(cid).model)
             except KeyError:
                 continue
-            setts.append(tuple(float(v) for v in setting))
+            pan, tilt, zoom = (float(v) for v in setting)
+            setts.append((pan, tilt, zoom))
             cids.append(cid)
         # all cameras in one pass (the same values as centre_in_view_and_visibility per camera)
         centre_in, vis = centre_in_view_and_visibility_many(

@@ -6,6 +6,9 @@ normalised coordinates (X / Z, Y / Z in the optical frame), of any shape.
 
 from __future__ import annotations
 
+import numpy as np
+from numpy.typing import NDArray
+
 from ptz_core.camera.rotation import FloatArray
 
 
@@ -34,7 +37,7 @@ def distortion_derivatives(
     return dxd_dx, dxd_dy, dyd_dy
 
 
-def on_monotonic_branch(coeffs: FloatArray, r2: FloatArray) -> FloatArray:
+def on_monotonic_branch(coeffs: FloatArray, r2: FloatArray) -> NDArray[np.bool_]:
     """True where d(r * radial(r)) / dr > 0 at r^2 = ``r2``: the point lies before the first turning point
     of the radial polynomial (beyond it far off-axis points fold back into the image)."""
     k1, k2, _, _, k3 = coeffs

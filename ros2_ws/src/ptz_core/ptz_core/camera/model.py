@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeGuard
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,7 +37,7 @@ MIN_DEPTH_M = 1e-6
 _SCALAR_TYPES = (float, int, np.floating, np.integer)
 
 
-def _scalar(a: Any) -> bool:
+def _scalar(a: Any) -> TypeGuard[float]:
     """True for a single PTZ value (the tracker's per-frame case): cheaper than np.ndim for Python floats."""
     return isinstance(a, _SCALAR_TYPES) or np.ndim(a) == 0
 
@@ -137,11 +137,13 @@ class PtzCamera:
     @property
     def cx(self) -> float:
         """Principal point u, px."""
+        assert self.principal_point_px is not None  # __post_init__ sets it
         return float(self.principal_point_px[0])
 
     @property
     def cy(self) -> float:
         """Principal point v, px."""
+        assert self.principal_point_px is not None  # __post_init__ sets it
         return float(self.principal_point_px[1])
 
     @property
@@ -443,7 +445,7 @@ class PtzCamera:
             "max_tilt_speed_deg_s": float(np.degrees(self.max_tilt_speed_rad_s)),
             "zoom_speed_per_s": self.zoom_speed_per_s,
             "distortion": self.distortion.tolist(),
-            "principal_point_px": self.principal_point_px.tolist(),
+            "principal_point_px": [self.cx, self.cy],
             "pixel_aspect": self.pixel_aspect,
         }
 
@@ -452,4 +454,4 @@ class PtzCamera:
         import cv2  # local: only tests, benchmarks and calibration import need OpenCV
 
         rvec, _ = cv2.Rodrigues(self.R_cam_map(pan, tilt))
-        return rvec.reshape(3), self.t_cam_map(pan, tilt)
+        return np.asarray(rvec, dtype=float).reshape(3), self.t_cam_map(pan, tilt)

@@ -53,8 +53,8 @@ def _geometry_many(
     # visibility (visibility_from_samples): static boxes for every camera and person at once (inactive
     # people have no sample in view, so their blocked flags do not matter), dynamic pairs culled per camera
     seen = inside[:, s0:].reshape(C, M, 2, 7)
-    active = seen.any(axis=(2, 3))  # (C, M): some sample in the frustum (before any occlusion)
-    if occluder_min_m is not None and np.size(occluder_min_m) > 0:
+    active = np.asarray(seen.any(axis=(2, 3)))  # (C, M): some sample in the frustum (before any occlusion)
+    if occluder_min_m is not None and occluder_max_m is not None and np.size(occluder_min_m) > 0:
         flat = seen.reshape(-1)
         sel = np.flatnonzero(flat)  # only the samples in the frustum can be hidden
         if len(sel):

@@ -16,12 +16,14 @@ from ptz_core.camera import FloatArray
 
 def height_ramp(height_px: ArrayLike, min_height_px: float, full_height_px: float) -> FloatArray:
     """0 below min_height_px, 1 above full_height_px, linear between (apparent height of a person, px)."""
-    return np.clip((height_px - min_height_px) / (full_height_px - min_height_px), 0.0, 1.0)
+    h = np.asarray(height_px, dtype=float)
+    return np.clip((h - min_height_px) / (full_height_px - min_height_px), 0.0, 1.0)
 
 
 def visibility_ramp(visibility: ArrayLike, min_visibility: float) -> FloatArray:
     """0 below min_visibility, 1 at full visibility, linear between (visible fraction in [0, 1])."""
-    return np.clip((visibility - min_visibility) / (1.0 - min_visibility), 0.0, 1.0)
+    vis = np.asarray(visibility, dtype=float)
+    return np.clip((vis - min_visibility) / (1.0 - min_visibility), 0.0, 1.0)
 
 
 def detection_probability(
@@ -33,4 +35,4 @@ def detection_probability(
 ) -> FloatArray:
     """p = p_detect_max * height_ramp(height_px) [* visibility_factor], broadcast over the inputs."""
     p = p_detect_max * height_ramp(height_px, min_height_px, full_height_px)
-    return p if visibility_factor is None else p * visibility_factor
+    return p if visibility_factor is None else p * np.asarray(visibility_factor, dtype=float)

@@ -47,7 +47,7 @@ def autofocus_from(cam: PtzCamera, pos: FloatArray, uv: FloatArray, visibility: 
     pos (M, 3), projected centres uv (M, 2)) nearest the image centre; None when nobody is visible."""
     if len(pos) == 0 or not np.any(visibility > 0):
         return None
-    off = np.linalg.norm(uv - cam.principal_point_px, axis=-1)
+    off = np.linalg.norm(uv - np.array([cam.cx, cam.cy]), axis=-1)
     off = np.where((visibility > 0) & np.isfinite(off), off, np.inf)
     k = int(np.argmin(off))
     if not np.isfinite(off[k]):

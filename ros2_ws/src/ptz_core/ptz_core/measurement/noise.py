@@ -83,11 +83,12 @@ def circle_of_confusion_px(
     ps = f / f_px, so a / ps = f_px / N; the simulator) or by the pixel pitch (``pixel_size_m``; PSS).
     All arguments broadcast together.
     """
+    distance_m, focal_m = np.asarray(distance_m, dtype=float), np.asarray(focal_m, dtype=float)
     d = np.maximum(focus_m, min_focus_ratio * focal_m)
     if pixel_size_m is None:
         if focal_px is None:
             raise ValueError("circle_of_confusion_px needs focal_px or pixel_size_m")
-        gain = (focal_px / f_number) * (focal_m / (d - focal_m))
+        gain = (np.asarray(focal_px, dtype=float) / f_number) * (focal_m / (d - focal_m))
     else:
         gain = focal_m / f_number / pixel_size_m * focal_m / (d - focal_m)
     return gain * np.abs(distance_m - d) / distance_m
@@ -119,7 +120,8 @@ def noise_variance_px2(
     """
     r0 = constants.base_noise_px**2 if factors.detector else 0.0
     if factors.distance:
-        iso = r0 + constants.distance_coef_px2_per_m2 * distance_m**2 * cos_alpha
+        D, cos_a = np.asarray(distance_m, dtype=float), np.asarray(cos_alpha, dtype=float)
+        iso = r0 + constants.distance_coef_px2_per_m2 * D**2 * cos_a
     else:
         iso = np.full(np.broadcast_shapes(np.shape(distance_m), np.shape(cos_alpha)), r0)
     iso = np.asarray(iso)[..., None]

@@ -62,7 +62,7 @@ def visibility_from_samples(
         idx = np.flatnonzero(active)
         sub = pts[idx]  # (A, 2, 7, 3)
         blocked = np.zeros(sub.shape[:-1], dtype=bool)
-        if occluder_min_m is not None and np.size(occluder_min_m) > 0:
+        if occluder_min_m is not None and occluder_max_m is not None and np.size(occluder_min_m) > 0:
             blocked |= occlusion.segments_hit_boxes(cam.position_m, sub, occluder_min_m, occluder_max_m)
         if dynamic and M > 1:
             blocked |= _dynamic_occlusion(cam.position_m, pos, idx, sub)

@@ -140,7 +140,7 @@ def _calibrated_model(
 def _detection_model(r: YamlReader, spec: dict, where: str, noise_px: float) -> DetectionModel:
     """The simulated detector of the entry's ``detection`` mapping (base_noise_px: pixel_noise_px)."""
     det_raw = r.mapping(spec.get("detection", {}), f"{where}.detection", _DETECTION_KEYS)
-    det_kwargs = {}
+    det_kwargs: dict[str, Any] = {}  # DetectionModel fields by name (_DETECTION_KEYS)
     for k in det_raw:
         if k == "dynamic_occlusion":
             det_kwargs[k] = r.boolean(det_raw, k, f"{where}.detection", True)

@@ -73,10 +73,10 @@ def generate_scenario(
         cameras.append(model.CameraSpec(c, initial_ptz=initial))
     occ = []
     for k in range(n_occluders):
-        c = rng.uniform(-0.6 * half, 0.6 * half, 2)
+        mid = rng.uniform(-0.6 * half, 0.6 * half, 2)
         s = rng.uniform(2.0, 10.0, 2)
         h = rng.uniform(2.0, 6.0)
-        lo, hi = np.array([*(c - s / 2), 0.0]), np.array([*(c + s / 2), h])
+        lo, hi = np.array([*(mid - s / 2), 0.0]), np.array([*(mid + s / 2), h])
         occ.append(model.BoxOccluder(f"box{k + 1}", lo, hi))
     targets = []
     for m in range(n_targets):
