@@ -21,8 +21,10 @@ Example::
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ptz_control.ilie_welch.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
 from ptz_control.model import CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate
@@ -34,7 +36,7 @@ from ptz_core.scenario import Scenario
 
 
 def make_roi(
-    roi_id: str, position_m, velocity_m_s=(0.0, 0.0, 0.0), sigma_m: float = 0.5,
+    roi_id: str, position_m: ArrayLike, velocity_m_s: ArrayLike = (0.0, 0.0, 0.0), sigma_m: float = 0.5,
     velocity_sigma_m_s: float = 0.5, importance: float = 1.0, gps_period_steps: int = 0,
     gps_sigma_m: float = 3.0, model: MotionModel | None = None, gps_vertical_sigma_m: float | None = None,
 ) -> ROIEstimate:
@@ -53,7 +55,7 @@ def make_roi(
     )
 
 
-def _occluders(occluders) -> Occluders:
+def _occluders(occluders: Occluders | Iterable[Any] | None) -> Occluders:
     if occluders is None:
         return Occluders()
     if isinstance(occluders, Occluders):
@@ -73,16 +75,16 @@ class Planner:
     def __init__(
         self,
         cameras: Iterable[PtzCamera],
-        occluders=None,
+        occluders: Occluders | Iterable[Any] | None = None,
         config: PlannerConfig | None = None,
         policy: str | Policy = "ilie_welch",
-        scene_center_m=None,
+        scene_center_m: np.ndarray | None = None,
         entry_zones: Iterable[EntryZoneSpec] = (),
         entry_zone_importance: float = 0.3,
         importance: dict[str, float] | None = None,
         follow_id: str | None = None,
         follow_importance: float = 10.0,
-        extent_m=None,
+        extent_m: np.ndarray | None = None,
         ground_z_m: float = 0.0,
         seed: int = 0,
     ) -> None:
@@ -93,7 +95,8 @@ class Planner:
             policy if isinstance(policy, Policy) else make_policy(policy, self.config, self.site, seed)
         )
         self.occluders = self.site.occluders
-        self.scene_center_m = self.site.scene_center_m
+        assert self.site.scene_center_m is not None  # Site.__post_init__ sets it
+        self.scene_center_m: np.ndarray = self.site.scene_center_m
         self.entry_zones = list(entry_zones)
         self.entry_zone_importance = entry_zone_importance
         self.importance = importance
@@ -127,7 +130,7 @@ def scenario_planner(
     policy: str | Policy = "ilie_welch",
     entry_zones: bool = False,
     seed: int = 0,
-    **planner_kw,
+    **planner_kw: Any,
 ) -> Planner:
     """A Planner for a scenario: its cameras, occluders, ground extent and height (the scene centre
     is the extent's centre at 0.9 m), and with ``entry_zones`` its entry zones (section 5.4)."""
@@ -151,12 +154,12 @@ def scenario_planner(
 def plan_network(
     cameras: Iterable[PtzCamera],
     rois: Iterable[ROIEstimate],
-    occluders=None,
+    occluders: Occluders | Iterable[Any] | None = None,
     camera_states: dict[str, CameraState] | None = None,
     config: PlannerConfig | None = None,
     policy: str = "ilie_welch",
     t_s: float = 0.0,
-    **planner_kw,
+    **planner_kw: Any,
 ) -> PlanResult:
     """Plan one cycle from scratch (no memory): the plan of every camera and the network metric."""
     return Planner(cameras, occluders, config, policy, **planner_kw).step(t_s, rois, camera_states)

@@ -12,6 +12,7 @@ end of a cycle the node publishes its own setting on /<camera_id>/ptz/command.
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -32,7 +33,7 @@ from ptz_msgs.msg import PtzCommand, TrackArray
 class GameNode(Node):
     """Thin ROS adapter: messages <-> ptz_control.other_papers.game_protocol.GameProtocol for one camera."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("game_node", **kwargs)
         self.health = NodeHealth(self)
         p = declare_params(self, load_schema("ptz_control", "game_node"), self.health)
@@ -114,7 +115,7 @@ class GameNode(Node):
         return m
 
     def _finish(self, o: CycleOutcome) -> None:
-        if o.game is not None:
+        if isinstance(o.game, GameState):  # the game build() made
             self.view_angles.record(o.game, o.choices[-1], self._rois.get(o.cycle, []))
         self.pub_cmd.publish(self._msg(o.setting, self.get_clock().now().to_msg(), f"{self.camera_id}_mount"))
         self.last_rounds, self.last_converged = o.rounds, o.converged
@@ -124,5 +125,5 @@ class GameNode(Node):
         self.health.set_value("last_rounds", o.rounds)
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return run_node(GameNode, args)

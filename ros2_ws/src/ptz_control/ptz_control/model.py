@@ -8,7 +8,9 @@ dwell_start) and a dwell [dwell_start, dwell_end) in ticks; the camera captures 
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +34,7 @@ class Occluders:
     box_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
 
     @classmethod
-    def from_boxes(cls, boxes) -> Occluders:
+    def from_boxes(cls, boxes: Iterable[Any]) -> Occluders:
         """From objects with min_m / max_m (ptz_core.scenario.BoxOccluder) or (min, max) pairs."""
         mins, maxs = [], []
         for b in boxes:
@@ -100,7 +102,7 @@ class PlannerConfig:
         if int(self.frames_per_cycle) != self.frames_per_cycle or self.frames_per_cycle < 1:
             raise ValueError(f"frames_per_cycle must be an integer >= 1, got {self.frames_per_cycle!r}")
 
-    def with_(self, **kw) -> PlannerConfig:
+    def with_(self, **kw: Any) -> PlannerConfig:
         """A copy with some fields changed."""
         return replace(self, **kw)
 
@@ -139,6 +141,12 @@ class CameraState:
     @property
     def setting(self) -> np.ndarray:
         return np.array([self.pan_rad, self.tilt_rad, self.zoom])
+
+
+def setting_tuple(setting: Iterable[Any]) -> tuple[float, float, float]:
+    """(pan_rad, tilt_rad, zoom) as floats from any 3-sequence (ValueError otherwise)."""
+    pan, tilt, zoom = (float(v) for v in setting)
+    return pan, tilt, zoom
 
 
 @dataclass(frozen=True)

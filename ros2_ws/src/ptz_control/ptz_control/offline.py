@@ -19,8 +19,9 @@ import numpy as np
 from ptz_control import api
 from ptz_control.ilie_welch import metric
 from ptz_control.ilie_welch.context import PlanningContext
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate
+from ptz_control.model import CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate, setting_tuple
 from ptz_core import kalman
+from ptz_core.camera import PtzCamera
 from ptz_core.scenario import Scenario
 
 
@@ -79,14 +80,13 @@ def run_loop(
                         gps_vertical_sigma_m=g.vertical_noise_std_m if g is not None else None,
                     )
                 )
-        rec = LoopRecord(t_s, None)
+        shadows: dict[str, PlanResult] = {}
         for mode in shadow_modes:
             shadow = copy.deepcopy(planner)
             shadow.policy.config = shadow.config = cfg.with_(search_mode=mode)
-            rec.shadow[mode] = shadow.step(t_s, rois, states)
+            shadows[mode] = shadow.step(t_s, rois, states)
         res = planner.step(t_s, rois, states)
-        rec.result = res
-        records.append(rec)
+        records.append(LoopRecord(t_s, res, shadows))
         # execute tick 1 of the plans; propagate the targets' covariances to the next cycle
         nxt = {}
         for c in ids:
@@ -94,15 +94,16 @@ def run_loop(
             S, cap = res.plans[c].timeline(1, hold)
             nxt[c] = (S[0], bool(cap[0]))
             goal_step = res.plans[c].step_at(1)
-            goal = tuple(goal_step.setting) if goal_step is not None else tuple(S[0])
-            states[c] = CameraState(c, *map(float, S[0]), transitioning=not cap[0], goal=goal)
+            goal = setting_tuple(goal_step.setting if goal_step is not None else S[0])
+            states[c] = CameraState(c, *setting_tuple(S[0]), transitioning=not cap[0], goal=goal)
         executed = nxt
         if tid:
             _propagate(cams, planner.occluders, cfg, rois, executed, P_of)
     return records
 
 
-def _propagate(cams, occluders, cfg: PlannerConfig, rois: list[ROIEstimate], executed, P_of) -> None:
+def _propagate(cams: list[PtzCamera], occluders: Occluders, cfg: PlannerConfig, rois: list[ROIEstimate],
+               executed: dict[str, tuple[np.ndarray, bool]], P_of: dict[str, np.ndarray]) -> None:
     """One cycle of the per-target covariance filter under the executed camera settings (Eq. 16, 31)."""
     one = cfg.with_(horizon_steps=1)
     ctx = PlanningContext(cams, rois, one, occluders)

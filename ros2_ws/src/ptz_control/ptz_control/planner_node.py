@@ -16,6 +16,7 @@ commands and /plan are stamped T.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Mapping
@@ -37,7 +38,15 @@ from ptz_control.api import scenario_planner
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step, timed_step
+from ptz_control.model import (
+    CameraState,
+    PlannerConfig,
+    PlanResult,
+    ROIEstimate,
+    Step,
+    setting_tuple,
+    timed_step,
+)
 from ptz_control.registry import policy_names
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
@@ -72,7 +81,7 @@ def state_from_msg(msg: PtzState) -> CameraState | None:
     goal = (g.pan_rad, g.tilt_rad, g.zoom) if moving and g.zoom >= 1.0 else None
     return CameraState(
         msg.camera_id,
-        *map(float, vals),
+        *setting_tuple(vals),
         transitioning=moving,
         time_to_goal_s=float(msg.time_to_goal_s),
         goal=goal,
@@ -101,7 +110,7 @@ def planner_config(p: Mapping[str, Any]) -> PlannerConfig:
 class PlannerNode(Node):
     """Parameters -> PlannerConfig; /tracks + ptz/state -> Planner.step every cycle -> commands, plan."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("planner", **kwargs)
         self.health = h = NodeHealth(self)
         self.params = p = declare_params(self, load_schema("ptz_control", "planner"), h,
@@ -132,7 +141,7 @@ class PlannerNode(Node):
         # (transient_local) they reach this node even if it matched their publishers after that
         in_qos = LATCHED_QOS if self.lockstep else 10
         for cid in self.cameras:
-            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m),
+            self.create_subscription(PtzState, f"/{cid}/ptz/state", functools.partial(self._on_state, cid),
                                      in_qos)
         self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
         self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
@@ -291,7 +300,7 @@ class PlannerNode(Node):
         return self.plan_markers.array(header, views, res.agencies, lifetime_s=2.0 * self.config.dt_s)
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return run_node(PlannerNode, args)
 
 

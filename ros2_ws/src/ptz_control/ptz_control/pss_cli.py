@@ -15,14 +15,16 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from ptz_control.other_papers.pss import PssConfig, PssMetric
+from ptz_core.camera import PtzCamera
 from ptz_core.scenario import load_scenario
 
 
-def _parse_setting(text: str, cam, centroid: np.ndarray, default_zoom: float) -> np.ndarray:
+def _parse_setting(text: str, cam: PtzCamera, centroid: np.ndarray, default_zoom: float) -> np.ndarray:
     if text.startswith("aim"):
         zoom = float(text.split(":", 1)[1]) if ":" in text else default_zoom
         p, t = cam.look_at(centroid)
@@ -80,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, KeyError, OSError) as exc:
         print(f"pss_score: {exc}", file=sys.stderr)
         return 2
-    rows = []
+    rows: list[dict[str, Any]] = []
     for k, z in enumerate(zooms):
         sig = res.sigma_m[k][res.observable[k]]
         rows.append(

@@ -44,6 +44,7 @@ class SettingsPolicy(Policy):
 
     @property
     def extent_m(self) -> np.ndarray:
+        assert self.site.extent_m is not None  # Site.__post_init__ sets it
         return self.site.extent_m
 
     @property

@@ -43,7 +43,7 @@ def scan_setpoints(
     hfov = float(cam.hfov_rad(zoom))
     # footprint at a typical range: the extent's centre distance
     centre = np.array([(extent_m[0] + extent_m[1]) / 2, (extent_m[2] + extent_m[3]) / 2, ground_z_m])
-    rng_m = max(np.linalg.norm(centre - cam.position_m), 3.0)
+    rng_m = max(float(np.linalg.norm(centre - cam.position_m)), 3.0)
     spacing = max(2.0 * rng_m * np.tan(hfov / 2.0) * 0.8, 1.0)
     pts = ground_grid(extent_m, spacing, ground_z_m + 0.9)
     d = np.linalg.norm(pts - cam.position_m, axis=-1)

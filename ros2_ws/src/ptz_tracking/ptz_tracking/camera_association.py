@@ -94,7 +94,7 @@ class FrameAssociation:
             hit = is_hit[opp]
         gts = None
         if gt_ids is not None:
-            det_of = ({} if self.hit_tracks is None
+            det_of = ({} if self.hit_tracks is None or self.hit_dets is None
                       else dict(zip(self.hit_tracks.tolist(), self.hit_dets.tolist(), strict=True)))
             gts = [gt_ids[det_of[i]] if i in det_of else "" for i in opp.tolist()]
         return opp, hit, gts
@@ -126,7 +126,7 @@ class CameraAssociator:
         H = self.model.H_from_position(J)  # (K,2,n)
         HPH = kalman.innovation_covariance(P_o, H, 0.0)  # (K,2,2)
         d2, logdet, gated = self._gate(cam, HPH, up, Z, R)
-        explained = (d2 < self.suppress2).any(axis=0)
+        explained = np.asarray((d2 < self.suppress2).any(axis=0))
         if not gated.any():
             return FrameAssociation(inside, explained)
         cost = np.where(gated, d2 + logdet, BIG_COST)
@@ -134,7 +134,7 @@ class CameraAssociator:
         good = gated[r, c]
         if not good.all():
             r, c = r[good], c[good]
-        ti = r if all_ok else oi[r]
+        ti = r if oi is None else oi[r]
         hit_tracks, hit_dets = ti, c
         # a pair can only be ambiguous if its track gates another detection or its detection another track
         # (every other alternative costs BIG_COST): the common sparse case is free

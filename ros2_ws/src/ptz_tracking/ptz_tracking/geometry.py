@@ -6,6 +6,8 @@ distortion) to start tracks from detections that no track explains.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from ptz_core.camera import PtzCamera
@@ -73,7 +75,9 @@ def triangulate_two_rays(
     return 0.5 * (p1 + p2), gap, s1, s2
 
 
-def numeric_point_jacobian(fun, uv: np.ndarray, eps_px: float = 0.5) -> np.ndarray:
+def numeric_point_jacobian(
+    fun: Callable[[np.ndarray], np.ndarray], uv: np.ndarray, eps_px: float = 0.5
+) -> np.ndarray:
     """Central-difference d point / d (u, v) of a pixel -> point map, (M, 3, 2)."""
     cols = []
     for k in range(2):

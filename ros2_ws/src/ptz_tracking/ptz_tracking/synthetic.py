@@ -8,6 +8,7 @@ noise converted to WGS-84 about a datum.  No occlusion, no clutter unless asked.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,7 +33,9 @@ def ring_cameras(n: int, radius_m: float = 25.0, height_m: float = 6.0, width_px
     return cams
 
 
-def camera_pose_at_center(cam: PtzCamera, target=(0.0, 0.0, 0.85)) -> tuple[float, float, float]:
+def camera_pose_at_center(
+    cam: PtzCamera, target: Sequence[float] = (0.0, 0.0, 0.85)
+) -> tuple[float, float, float]:
     pan, tilt = cam.look_at(np.asarray(target, dtype=float))
     return float(pan), float(tilt), 1.0
 

@@ -80,7 +80,9 @@ class Tracker:
             cameras = {c.camera_id: c for c in cameras}
         self.cameras: dict[str, PtzCamera] = {k: _with_pose_cache(c) for k, c in (cameras or {}).items()}
         self.model = _motion_model(cfg)
-        datum = None if datum is None else tuple(float(v) for v in datum)
+        if datum is not None:
+            lat, lon, alt = (float(v) for v in datum)
+            datum = (lat, lon, alt)
         self.state = TrackState.empty(self.model.state_dim, datum)
         self.rejections: Counter = Counter()
         self.stats: Counter = Counter()
@@ -285,5 +287,6 @@ def _with_pose_cache(cam: PtzCamera) -> PtzCamera:
             return R
         return base(c, pan, tilt)
 
-    c.R_cam_map = R_cam_map
+    # the copy's own memoising R_cam_map (docstring), for the float / array PTZ values the tracker passes
+    c.R_cam_map = R_cam_map  # type: ignore[method-assign, assignment]
     return c

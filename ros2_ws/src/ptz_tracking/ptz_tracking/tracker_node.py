@@ -25,15 +25,17 @@ seed and the stamp of the first input, so they repeat between such runs but not 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
+from rclpy.subscription import Subscription
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import MarkerArray
 
@@ -98,14 +100,15 @@ def tracker_config(p: Mapping[str, Any]) -> TrackerConfig:
                         q_vertical_m2_s3=p["q_vertical"], seed=None,
                         **{f: p[f] for f in TRACKER_CONFIG_PARAMS})
     # a parameter cannot be inf: >= 1e9 stands for it
-    return dataclasses.replace(cfg, **{f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
-                                       if getattr(cfg, f) >= 1e9})
+    unbounded: dict[str, Any] = {f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
+                                 if getattr(cfg, f) >= 1e9}
+    return dataclasses.replace(cfg, **unbounded)
 
 
 class TrackerNode(Node):
     """Parameters -> TrackerConfig; messages -> TrackerFeed; timer -> TrackArray + markers."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("tracker", **kwargs)
         self.health = h = NodeHealth(self)
         self.params = p = declare_params(self, load_schema("ptz_tracking", "tracker"), h)
@@ -120,9 +123,9 @@ class TrackerNode(Node):
         cams = [c.model for c in self.sc.cameras] if self.sc is not None else []
         dat = None
         if len(datum) == 3 and all(math.isfinite(v) for v in datum):
-            dat = tuple(float(v) for v in datum)
+            dat = _datum(datum)
         elif self.sc is not None:
-            dat = tuple(float(v) for v in self.sc.datum)
+            dat = _datum(self.sc.datum)
         rank = {c.camera_id: i for i, c in enumerate(cams)}
         if self.sc is not None:
             rank.update({u.id: i for i, u in enumerate(self.sc.gps_units)})
@@ -132,7 +135,7 @@ class TrackerNode(Node):
                                 include_tentative=p["publish_tentative"], health=h)
         self.qos = QoSProfile(depth=50)
         self._ptz: dict[str, tuple[float, float, float]] = {}
-        self._subs: dict[str, object] = {}
+        self._subs: dict[str, Subscription | tuple[Subscription, ...]] = {}
         ids = [c for c in p["camera_ids"] if c] or [c.camera_id for c in cams]
         for cid in ids:
             self._subscribe_camera(cid)
@@ -163,17 +166,18 @@ class TrackerNode(Node):
             return
         self._subs[key] = (
             self.create_subscription(DetectionArray, f"/{cid}/detections",
-                                     lambda m, c=cid: self._on_detections(m, c), self.qos),
+                                     functools.partial(self._on_detections, topic_cid=cid), self.qos),
             self.create_subscription(CameraInfo, f"/{cid}/camera_info",
-                                     lambda m, c=cid: self._on_camera_info(m, c), 10),
-            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_ptz(m, c), 10),
+                                     functools.partial(self._on_camera_info, cid=cid), 10),
+            self.create_subscription(PtzState, f"/{cid}/ptz/state",
+                                     functools.partial(self._on_ptz, cid=cid), 10),
         )
 
     def _subscribe_gps(self, uid: str) -> None:
         key = "gps:" + uid
         if key not in self._subs:
-            self._subs[key] = self.create_subscription(NavSatFix, f"/gps/{uid}/fix",
-                                                       lambda m, u=uid: self._on_fix(m, u), self.qos)
+            on_fix = functools.partial(self._on_fix, topic_uid=uid)
+            self._subs[key] = self.create_subscription(NavSatFix, f"/gps/{uid}/fix", on_fix, self.qos)
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
@@ -230,7 +234,7 @@ class TrackerNode(Node):
             if msg.width <= 0 or msg.height <= 0 or not np.all(np.isfinite(K)) or K[0, 0] <= 0:
                 raise ValueError("bad image size or K")
             same = (cam.width_px == msg.width and cam.height_px == msg.height
-                    and np.allclose(cam.principal_point_px, K[:2, 2])
+                    and np.allclose([cam.cx, cam.cy], K[:2, 2])
                     and (D.size == 0 or np.allclose(cam.distortion[: D.size], D[:5])))
             if same:
                 return
@@ -289,7 +293,12 @@ class TrackerNode(Node):
         self.health.set_value("tracks", len(tracks))
 
 
-def main(args=None) -> int:
+def _datum(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
+    lat, lon, alt = (float(v) for v in values)
+    return lat, lon, alt
+
+
+def main(args: list[str] | None = None) -> int:
     return run_node(TrackerNode, args)
 
 

@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -23,7 +24,7 @@ class ScanPolicy(SettingsPolicy):
 
     name = "scan"
 
-    def setup(self, zoom: float = 2.0, scan_dwell_steps: int = 1, max_range_m: float = 80.0) -> None:
+    def setup(self, *, zoom: float = 2.0, scan_dwell_steps: int = 1, max_range_m: float = 80.0) -> None:
         """The scan's zoom, cycles per set point and the farthest ground it scans, m."""
         self.zoom = float(zoom)
         self.scan_dwell_steps = max(int(scan_dwell_steps), 1)
@@ -63,7 +64,7 @@ class TargetSelectionPolicy(ScanPolicy):
 
     name = "fcfs"
 
-    def setup(self, rule: str = "fcfs", target_dwell_steps: int = 3, **scan: float) -> None:
+    def setup(self, *, rule: str = "fcfs", target_dwell_steps: int = 3, **scan: Any) -> None:
         """``rule``: fcfs or random; ``target_dwell_steps``: cycles on a target; ``scan``: ScanPolicy's."""
         if rule not in ("fcfs", "random"):
             raise ValueError("rule must be 'fcfs' or 'random'")

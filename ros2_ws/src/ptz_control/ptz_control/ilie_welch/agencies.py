@@ -116,11 +116,12 @@ class _Step:
         """The two closest agencies merge (the larger keeps its id) while their union fits within D."""
         dist, idx, ag = self.dist, self.idx, self.ag
         while len(ag) > 1:
-            best = None
+            best: tuple[float, str, str] | None = None
             for a1, a2 in itertools.combinations(sorted(ag), 2):
                 d = max(dist[idx[p], idx[q]] for p in ag[a1] for q in ag[a2])
                 if best is None or d < best[0]:
                     best = (d, a1, a2)
+            assert best is not None  # two agencies or more: some pair
             d, a1, a2 = best
             if d > self.D:
                 break

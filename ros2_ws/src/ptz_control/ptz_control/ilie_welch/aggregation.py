@@ -39,7 +39,9 @@ def agency_metrics_batch(
 ) -> np.ndarray:
     """Metric({a}, P_a) of one agency for K alternative sets of its cameras' plans (Algorithm 1 over
     the agency's ROIs, only the agency's cameras measuring): rows[k] maps camera id -> plan."""
-    return agencies_metrics(ctx, [(roi_idx, row) for row in rows], holds)
+    out = agencies_metrics(ctx, [(roi_idx, row) for row in rows], holds)
+    assert out is not None  # None only past a deadline, and there is none
+    return out
 
 
 def _agency_calls(

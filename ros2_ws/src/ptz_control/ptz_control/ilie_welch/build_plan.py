@@ -16,7 +16,7 @@ import numpy as np
 
 from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.ilie_welch.plans import hold_plan
-from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, CameraPlan, Step
+from ptz_control.model import PURPOSE_CAPTURE, PURPOSE_PARK, CameraPlan, Step, setting_tuple
 
 
 def widest_end(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...], d: int, stop: int) -> int:
@@ -108,7 +108,7 @@ def build_plan(
         tr = ctx.transition_ticks(cam, setting, aim)
         d = min(t + tr, stop)
         if d >= stop:
-            steps.append(Step(t, stop, stop, *map(float, aim), agency_id, purpose))
+            steps.append(Step(t, stop, stop, *setting_tuple(aim), agency_id, purpose))
             break
         occ_start = next_occlusion_start(ctx, cam, roi_idx, d, stop)
         if occ_start == d:  # occluded when the dwell would start: move so it ends with the occlusion
@@ -132,7 +132,7 @@ def build_plan(
         else:
             occ_end = next_occlusion_end(ctx, cam, roi_idx, occ_start, stop)
             nxt = max(e, occ_end - tr2) if occ_end < stop else stop
-        steps.append(Step(t, d, nxt, *map(float, new), agency_id, purpose))
+        steps.append(Step(t, d, nxt, *setting_tuple(new), agency_id, purpose))
         setting, t = new, nxt
     return CameraPlan(camera_id, agency_id, tuple(steps))
 

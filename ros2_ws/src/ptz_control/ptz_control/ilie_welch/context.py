@@ -15,6 +15,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ptz_control.ilie_welch import visibility
 from ptz_control.ilie_welch.settings import compute_settings, compute_settings_table
@@ -139,7 +140,7 @@ class PlanningContext:
         self._agency_rows: dict[int, dict[tuple, float]] = {}
 
     def success_probability(
-        self, cam: int, focal_px: np.ndarray, roi_idx, need: np.ndarray | None = None
+        self, cam: int, focal_px: np.ndarray, roi_idx: ArrayLike, need: np.ndarray | None = None
     ) -> np.ndarray:
         """ms of Eq. 30-31 for in-frustum, dwelling points: detection probability by apparent height
         (person_height * focal / range, the simulator's ramp) times the occlusion test.
@@ -202,14 +203,14 @@ class PlanningContext:
         done[cam, rois] = True
         return self._vis
 
-    def visibility_rows(self, cam: int, roi_idx) -> np.ndarray:
+    def visibility_rows(self, cam: int, roi_idx: ArrayLike) -> np.ndarray:
         """Visibility in [0, 1] of the model points of ROIs ``roi_idx`` from camera ``cam``: (R', 2, T)."""
         roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
         if roi_idx.size == 0:
             return np.ones((0, 2, self.H + 1))
         return self._ensure_visibility(cam, roi_idx)[cam, roi_idx]
 
-    def visible_rows(self, cam: int, roi_idx) -> np.ndarray:
+    def visible_rows(self, cam: int, roi_idx: ArrayLike) -> np.ndarray:
         """Model points of ROIs ``roi_idx`` not occluded from camera ``cam``: (R', 2, T) bool."""
         return self.visibility_rows(cam, roi_idx) >= self.config.occlusion_threshold
 
@@ -226,6 +227,7 @@ class PlanningContext:
         table = self._vis
         for c in range(C):
             table = self._ensure_visibility(c, np.arange(R))
+        assert table is not None  # C > 0: the loop ran
         return table
 
     @property
@@ -240,7 +242,8 @@ class PlanningContext:
         key = (cam, roi_idx)
         out = self._agency_visible.get(key)
         if out is None:
-            out = self._agency_visible[key] = self.visible_rows(cam, list(roi_idx)).any(axis=(0, 1))
+            seen = self.visible_rows(cam, list(roi_idx)).any(axis=(0, 1))
+            out = self._agency_visible[key] = np.asarray(seen)
         return out
 
     # ------------------------------------------------------------------ memo tables of the search

@@ -24,7 +24,7 @@ import numpy as np
 from ptz_control.ilie_welch.aggregation import agencies_metrics
 from ptz_control.ilie_welch.build_plan import build_plan, prolong_capture, widest_end
 from ptz_control.ilie_welch.context import PlanningContext
-from ptz_control.model import PURPOSE_CAPTURE, SEARCH_MODES, CameraPlan, Step
+from ptz_control.model import PURPOSE_CAPTURE, SEARCH_MODES, CameraPlan, Step, setting_tuple
 
 
 @dataclass
@@ -78,7 +78,7 @@ def _first_step_plan(
     new = ctx.settings_for(cam, roi_idx, d, max(e, d + 1))
     d = min(ctx.transition_ticks(cam, from_setting, new), stop)
     e = min(max(e, d + 1), stop)
-    first = Step(0, d, e, *map(float, new), agency_id, purpose)
+    first = Step(0, d, e, *setting_tuple(new), agency_id, purpose)
     return build_plan(
         ctx,
         cam,
@@ -112,13 +112,13 @@ def candidate_plans(
     # every e; selective: a few spread ones, ``selective_keeps``)
     stop = ctx.H + 1
     cover = prolong_capture(
-        ctx, cam, Step(0, 0, 1, *map(float, from_setting), agency_id, purpose), roi_idx, stop
+        ctx, cam, Step(0, 0, 1, *setting_tuple(from_setting), agency_id, purpose), roi_idx, stop
     )
     keep_ends = list(range(min(ctx.config.min_dwell_steps, stop), max(cover.dwell_end, 1) + 1))
     if mode == "selective":
         keep_ends = selective_subset(keep_ends, ctx.config.selective_keeps)
     for e in keep_ends:
-        keep = Step(0, 0, e, *map(float, from_setting), agency_id, purpose)
+        keep = Step(0, 0, e, *setting_tuple(from_setting), agency_id, purpose)
         kp = build_plan(ctx, cam, roi_idx, agency_id, 0, from_setting, first_steps=(keep,), purpose=purpose)
         if all(kp.steps != p.steps for p in out):
             out.append(kp)
@@ -236,6 +236,7 @@ def _evaluate(
     if not batch:
         return
     m = agencies_metrics(ctx, [searches[aid].row(combo) for aid, combo in batch], from_settings)
+    assert m is not None  # None only past a deadline, and there is none
     for (aid, combo), v in zip(batch, m, strict=True):
         st = searches[aid]
         st.n_eval += 1

@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ptz_control.ilie_welch.context import PlanningContext, TermStore
 from ptz_core import kalman
@@ -77,7 +78,8 @@ def _setting_rows(
         Rr, H = pts.shape[0], pts.shape[2]
         flat = pts.reshape(-1, 3)
         inf = camera.in_frustum(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H)
-        need = inf.any(axis=(0, 2, 3))  # only ROIs some setting frames need occlusion and Jacobians
+        # only ROIs some setting frames need occlusion and Jacobians
+        need = np.asarray(inf.any(axis=(0, 2, 3)))
         J = np.zeros((len(sub), Rr, 2, H, 2, 3))
         if need.any():
             J[:, need] = camera.jacobian(pts[need].reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2]).reshape(
@@ -101,6 +103,7 @@ def _setting_terms(
     """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3) (zero where ms = 0) and ms
     (U, R', 2, H) (frustum, occlusion and apparent size, before capture).  Cached per cycle."""
     store, rows = _setting_rows(ctx, np.asarray(roi_idx, dtype=int), cam, uniq)
+    assert store.J is not None and store.ms is not None  # _setting_rows stored every setting's terms
     return store.J[rows], store.ms[rows]
 
 
@@ -157,17 +160,19 @@ def _filters(
     Cn = cam_idx.size
     ms_all = np.zeros((Cn, K, H, Rr, 2))
     sid_all = np.full((Cn, K, H, Rr, 2), -1, dtype=np.intp)  # store row of the setting where measured
-    stores = []
+    stores: list[np.ndarray] = []  # per camera: its store's J
     t_idx = np.arange(H)[None, :]
     for j, c in enumerate(cam_idx):
         flat = settings[:, j].reshape(-1, 3)
         first, inv = _unique_rows(flat)
         store, rows = _setting_rows(ctx, roi_idx, int(c), flat[first])
         row = rows[inv].reshape(K, H)
+        assert store.ms is not None  # _setting_rows stored every setting's terms
         ms = store.ms[row, :, :, t_idx] * capture[:, j, :, None, None]  # (K, H, R', 2)
         ms_all[j] = ms
         sid_all[j] = np.where(ms > 0, row[:, :, None, None], -1)
-        stores.append(store)
+        assert store.J is not None
+        stores.append(store.J)
     # J, ms and R of an update are functions of (camera, setting, ROI, point, tick), so a filter's
     # measurement sequence is identified by its ROI-point and its settings where it is measured.
     keys = sid_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
@@ -184,7 +189,7 @@ def _filters(
     for j in range(Cn):
         m = e_c == j
         if m.any():
-            e_jac[m] = stores[j].J[e_sid[m], f_r[e_f[m]], f_p[e_f[m]], e_t[m]]
+            e_jac[m] = stores[j][e_sid[m], f_r[e_f[m]], f_p[e_f[m]], e_t[m]]
     e_r = ctx.r_px2[cam_idx[e_c], roi_idx[f_r[e_f]], f_p[e_f], e_t + 1]
     return _Filters(
         K,
@@ -308,8 +313,8 @@ def evaluate_many(
 
 def evaluate(
     ctx: PlanningContext,
-    roi_idx,
-    cam_idx,
+    roi_idx: ArrayLike,
+    cam_idx: ArrayLike,
     settings: np.ndarray,
     capture: np.ndarray,
     per_roi: bool = False,
@@ -328,7 +333,7 @@ def evaluate(
 
 
 def metric_reference(
-    ctx: PlanningContext, roi_idx, cam_idx, settings: np.ndarray, capture: np.ndarray
+    ctx: PlanningContext, roi_idx: ArrayLike, cam_idx: ArrayLike, settings: np.ndarray, capture: np.ndarray
 ) -> np.ndarray:
     """The same metric as ``evaluate``, written as Algorithm 1's plain loops with filterpy (test oracle)."""
     from filterpy.kalman import KalmanFilter

@@ -41,7 +41,8 @@ class IlieWelchMetric(Objective):
 
 
 def evaluate_with(
-    ctx: PlanningContext, roi_idx, cam_idx, settings: np.ndarray, capture: np.ndarray, per_roi: bool = False
+    ctx: PlanningContext, roi_idx: np.ndarray, cam_idx: np.ndarray, settings: np.ndarray, capture: np.ndarray,
+    per_roi: bool = False,
 ) -> np.ndarray:
     """Score with the context's objective, or Eq. 32 when it has none."""
     return evaluate_with_many(ctx, [(roi_idx, cam_idx, settings, capture)], per_roi=per_roi)[0]

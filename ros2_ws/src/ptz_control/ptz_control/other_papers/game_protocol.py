@@ -35,7 +35,8 @@ class CandidateTerms(Protocol):
 class Game(Protocol):
     """What the protocol needs of a cycle's game (ptz_control.other_papers.potential_game.GameState)."""
 
-    terms: Sequence[CandidateTerms]
+    @property
+    def terms(self) -> Sequence[CandidateTerms]: ...  # read-only: a game's own list type is fine
 
     def best_response(self, i: int, choice: Sequence[int]) -> int: ...
 

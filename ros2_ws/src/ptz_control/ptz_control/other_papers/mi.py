@@ -208,10 +208,10 @@ class MiPolicy(SettingsPolicy):
     def candidates(self, k: int, target_pos: np.ndarray) -> np.ndarray:
         """(A, 3) candidate settings of camera k: look-at points x zoom levels, plus target framings."""
         cam = self.cameras[k]
-        pts = [self._lattice]
+        parts = [self._lattice]
         if target_pos.shape[0]:
-            pts += [target_pos, target_pos.mean(axis=0, keepdims=True)]
-        pts = np.concatenate(pts)
+            parts += [target_pos, target_pos.mean(axis=0, keepdims=True)]
+        pts = np.concatenate(parts)
         d = np.linalg.norm(pts - cam.position_m, axis=-1)
         pts = pts[(d <= self.mi.max_range_m) & (d > 0.5)]
         zooms = np.unique(np.clip(self.mi.zoom_levels, *cam.zoom_limits))
@@ -282,7 +282,7 @@ class MiPolicy(SettingsPolicy):
             H = np.zeros((cands.shape[0], M, 2, 4))
             if M:
                 J = cam.jacobian(pos, cands[:, 0], cands[:, 1], cands[:, 2])  # (A, M, 2, 3)
-                bad = ~np.isfinite(J).all(axis=(-1, -2))
+                bad = ~np.asarray(np.isfinite(J).all(axis=(-1, -2)))
                 w = np.where(bad, 0.0, w)
                 H[..., :2] = np.where(bad[..., None, None], 0.0, J[..., :2])
             seen, tp, fp = self._cell_terms(k, cands)
@@ -346,6 +346,7 @@ class MiPolicy(SettingsPolicy):
             self.last_gains[self.camera_ids[k]] = u
             if cfg.coordination == "sequential":
                 if M:
+                    assert Pn is not None  # sequential: computed above
                     P_cur = Pn[best]
                 cells = np.nonzero(seen[best])[0]
                 free = a1[cells, T // 2 :].sum(axis=-1) + a0[cells, T // 2 :].sum(axis=-1) == 0

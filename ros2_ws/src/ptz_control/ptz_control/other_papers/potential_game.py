@@ -250,7 +250,7 @@ def build_game(
             continue
         flat = samples.reshape(-1, 3)
         seen = cam.in_frustum(flat, cands[:, 0], cands[:, 1], cands[:, 2]).reshape(A, M, K)
-        if box_min_m is not None and np.size(box_min_m):
+        if box_min_m is not None and box_max_m is not None and np.size(box_min_m):
             hidden = occlusion.segments_hit_boxes(cam.position_m, samples, box_min_m, box_max_m)
             seen &= ~hidden[None]
         J = cam.jacobian(flat, cands[:, 0], cands[:, 1], cands[:, 2]).reshape(A, M, K, 2, 3)[..., :2]

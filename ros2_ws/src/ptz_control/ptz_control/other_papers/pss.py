@@ -149,7 +149,8 @@ def person_points(positions_m: ArrayLike, kind: str = "surface") -> tuple[np.nda
     """
     pos = np.asarray(positions_m, float).reshape(-1, 3)
     centres = surrogate.cube_centers_m(pos)  # (M, 2, 3)
-    offs, nrms = [], []
+    offs: list[np.ndarray] = []
+    nrms: list[np.ndarray] = []
     if kind == "surface":
         for k in range(2):
             base = surrogate.CUBE_CENTER_OFFSETS_M[k]
@@ -159,11 +160,11 @@ def person_points(positions_m: ArrayLike, kind: str = "surface") -> tuple[np.nda
             vz = np.array([0.0, 0.0, -1.0 if k == 0 else 1.0])
             offs.append(base + 0.5 * vz)
             nrms.append(vz)
-    offs = np.array(offs).reshape(-1, 3)
-    nrms = np.array(nrms).reshape(-1, 3)
-    surf = pos[:, None, :] + offs[None]  # (M, F, 3)
+    off_m = np.array(offs).reshape(-1, 3)
+    normals = np.array(nrms).reshape(-1, 3)
+    surf = pos[:, None, :] + off_m[None]  # (M, F, 3)
     pts = np.concatenate([surf, centres], axis=1)  # (M, F+2, 3)
-    nrm = np.concatenate([np.broadcast_to(nrms, surf.shape), np.zeros_like(centres)], axis=1)
+    nrm = np.concatenate([np.broadcast_to(normals, surf.shape), np.zeros_like(centres)], axis=1)
     owner = np.repeat(np.arange(pos.shape[0]), pts.shape[1])
     return pts.reshape(-1, 3), nrm.reshape(-1, 3), owner
 
@@ -204,6 +205,7 @@ class PssMetric:
             np.zeros((0, 3)) if box_max_m is None else np.asarray(box_max_m, float).reshape(-1, 3)
         )
         model = self.config.motion
+        assert model is not None  # PssConfig.__post_init__ sets it
         self.A = model.F(self.config.dt_s)
         self.Q = model.Q(self.config.dt_s)
         self.n = model.state_dim
@@ -226,7 +228,7 @@ class PssMetric:
                 hits = occlusion.segment_box_hits(
                     cam.position_m, pts, dmin.reshape(-1, 3), dmax.reshape(-1, 3)
                 )
-                hits = hits.reshape(-1, M, 2).any(axis=-1)  # (N, M)
+                hits = np.asarray(hits.reshape(-1, M, 2).any(axis=-1))  # (N, M)
                 hits[np.arange(pts.shape[0]), owner] = False  # own cubes never hide own points
                 hidden |= hits.any(axis=-1)
         return hidden
@@ -301,7 +303,8 @@ class PssMetric:
         info = np.zeros((s.shape[0], pts.shape[0], 3, 3))
         if seen.any():
             J = cam.jacobian(pts, s[:, 0], s[:, 1], s[:, 2])  # (S, N, 2, 3)
-            r = self.measurement_noise(cam, pts, nrm, s, focus_m)
+            focus = None if focus_m is None else np.asarray(focus_m, float)
+            r = self.measurement_noise(cam, pts, nrm, s, focus)
             Jw = np.where(seen[..., None, None], J / np.sqrt(r)[..., None], 0.0)
             info = np.swapaxes(Jw, -1, -2) @ Jw
         return info, seen
@@ -324,6 +327,7 @@ class PssMetric:
             # changing one camera leaves most points' information unchanged)
             uniq, inverse = np.unique(info[obs].reshape(-1, 9), axis=0, return_inverse=True)
             Mfull = np.zeros((uniq.shape[0], self.n, self.n))
+            assert cfg.motion is not None  # PssConfig.__post_init__ sets it
             pi = cfg.motion.position_index
             Mfull[:, pi[:, None], pi[None, :]] = uniq.reshape(-1, 3, 3)
             P = dare_eigenstructure(self.A, self.Q, M=Mfull)  # (U, n, n)

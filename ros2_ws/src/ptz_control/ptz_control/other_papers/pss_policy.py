@@ -54,8 +54,8 @@ class PssPolicy(SettingsPolicy):
         # each camera's information share per candidate (candidate 0 = current setting), computed once
         shares = [self.metric.camera_information(k, cands[k], people) for k in range(C)]
         choice = [0] * C
-        total_info = sum(shares[k][0][0] for k in range(C))
-        total_seen = sum(shares[k][1][0].astype(int) for k in range(C))
+        total_info = np.asarray(sum(shares[k][0][0] for k in range(C)))
+        total_seen = np.asarray(sum(shares[k][1][0].astype(int) for k in range(C)))
         best = float(self.metric.from_information(total_info[None], total_seen[None]).score[0])
         for _ in range(self.sweeps):
             improved = False

@@ -60,7 +60,7 @@ def camera_distance_m(ray_m: FloatArray, min_distance_m: float) -> FloatArray:
     return np.maximum(np.sqrt(np.add.reduce(ray_m * ray_m, axis=-1)), min_distance_m)
 
 
-def person_incidence_cos(ray_m: FloatArray, distance_m: FloatArray) -> FloatArray:
+def person_incidence_cos(ray_m: FloatArray, distance_m: FloatArray | float) -> FloatArray:
     """cos(alpha) of Eq. 11 for a person taken as a vertical surface facing the camera: the ray's
     horizontal length over its length, shape (...)."""
     return np.hypot(ray_m[..., 0], ray_m[..., 1]) / distance_m
