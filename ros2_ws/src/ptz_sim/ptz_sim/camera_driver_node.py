@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -78,7 +79,7 @@ def command_request(msg: PtzCommand) -> CommandRequest:
 class CameraDriverNode(Node):
     """Thin adapter: parameters, messages <-> PtzAxes / simulate_frame, timers, diagnostics."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("camera_driver", **kwargs)
         self.health = h = NodeHealth(self)
         self.params = p = declare_params(self, load_schema("ptz_sim", "camera_driver"), h)
@@ -146,6 +147,7 @@ class CameraDriverNode(Node):
             self.image_pub = self.create_publisher(Image, prefix + "preview/image", 2)
             self.preview_info_pub = self.create_publisher(CameraInfo, prefix + "preview/camera_info", 2)
             self.create_timer(1.0 / p["image_rate_hz"], self._publish_image)
+        assert self.scenario is not None  # the spec came from it
         self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
         h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})
         self.get_logger().info(
@@ -196,6 +198,7 @@ class CameraDriverNode(Node):
         if due.frames_skipped:
             self.health.count("frames_skipped_clock_jump", due.frames_skipped)
         t0 = self.scenario_start_s
+        assert self.scenario is not None  # frames are captured only without a fault
         for k, t_k in due.frames:
             axes = self.head.frame_axes(t_k)
             if axes.transitioning(t_k):
@@ -333,5 +336,5 @@ class CameraDriverNode(Node):
         self.preview_info_pub.publish(camera_info_msg(self.cam, zoom, msg.header.stamp, scale))
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return run_node(CameraDriverNode, args)

@@ -4,6 +4,8 @@ near. ROS-free (OpenCV drawing)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import cv2
 import numpy as np
 
@@ -47,7 +49,7 @@ def render_view(
             p1, p2 = uv * to_img
             poly = np.array([p1, p2, [p2[0], -1e5], [p1[0], -1e5]])
             cv2.fillPoly(img, [np.clip(poly, -1e5, 1e5).astype(np.int32)], (200, 170, 120))
-    items = []  # (depth, kind, data)
+    items: list[tuple[float, str, Any]] = []  # (depth, kind, data: uv, or (uv, label) for a person)
     for k in range(len(occluder_min_m)):
         corners = _box_corners(occluder_min_m[k], occluder_max_m[k])
         uv, depth = cam.project(corners, pan, tilt, zoom)

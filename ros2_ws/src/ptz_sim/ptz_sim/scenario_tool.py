@@ -39,9 +39,11 @@ def plot_scenario(
     rng_m = fov_range_m or 0.35 * span
     fig, ax = plt.subplots(figsize=(10, 10 * (ymax - ymin) / (xmax - xmin) + 0.8), dpi=110)
     for o in sc.occluders:
-        ax.add_patch(Rectangle(o.min_m[:2], *(o.max_m[:2] - o.min_m[:2]), color="firebrick", alpha=0.55))
+        (x0, y0), (w, h) = o.min_m[:2], o.max_m[:2] - o.min_m[:2]
+        ax.add_patch(Rectangle((float(x0), float(y0)), float(w), float(h), color="firebrick", alpha=0.55))
         ax.text(
-            *((o.min_m[:2] + o.max_m[:2]) / 2),
+            float(x0 + w / 2),
+            float(y0 + h / 2),
             f"{o.id}\n{o.max_m[2] - o.min_m[2]:.1f} m",
             ha="center",
             va="center",
@@ -49,8 +51,9 @@ def plot_scenario(
             color="white",
         )
     for z in sc.entry_zones:
-        ax.add_patch(Circle(z.center_m[:2], z.radius_m, fill=False, ls="--", color="gray"))
-        ax.text(*z.center_m[:2], z.id, fontsize=7, color="gray", ha="center")
+        zx, zy = float(z.center_m[0]), float(z.center_m[1])
+        ax.add_patch(Circle((zx, zy), z.radius_m, fill=False, ls="--", color="gray"))
+        ax.text(zx, zy, z.id, fontsize=7, color="gray", ha="center")
     colors = plt.cm.tab10(np.linspace(0, 1, max(len(sc.targets), 1)))
     for tg, col in zip(sc.targets, colors, strict=False):
         wp = tg.waypoints
@@ -115,10 +118,13 @@ def dry_run(sc: Scenario, rate_hz: float = 2.0, seed: int = 0) -> dict[str, dict
         for f in world.gps.fixes_until(float(t)):
             stats[f.target_id]["gps_fixes"] += 1
         for c in sc.cameras:
+            pan, tilt, zoom = (float(v) for v in c.initial_ptz)
             fr = simulate_frame(
                 c.model,
                 c.detection,
-                *c.initial_ptz,
+                pan,
+                tilt,
+                zoom,
                 truth.ids,
                 truth.positions_m,
                 truth.heights_m,

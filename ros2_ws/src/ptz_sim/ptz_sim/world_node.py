@@ -16,10 +16,13 @@ ptz/state stamp: a loaded machine slows the sim clock down instead of making inp
 
 from __future__ import annotations
 
+import functools
 import math
 import time
+from typing import Any
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -42,7 +45,7 @@ from ptz_sim.world_clock import CycleBarrier
 class WorldNode(Node):
     """Thin adapter around ptz_core.world.World (ground truth, GPS) with an optional sim clock."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__("world", **kwargs)
         self.health = h = NodeHealth(self)
         schema = load_schema("ptz_sim", "world")  # params/world.yaml
@@ -57,7 +60,7 @@ class WorldNode(Node):
         self.world: World | None = None
         try:
             sc = load_scenario(p["scenario"], seed=p["seed"])
-            self.world = World(sc, seed=p["seed"], loop=p["loop"])
+            self.world = world = World(sc, seed=p["seed"], loop=p["loop"])
         except ScenarioError as exc:
             self.get_logger().error(f"cannot load scenario: {exc}")
             h.reject("bad_scenario", str(exc))
@@ -78,7 +81,7 @@ class WorldNode(Node):
         in_qos = LATCHED_QOS if self.lockstep else 10
         for c in sc.cameras:
             self.create_subscription(
-                PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), in_qos
+                PtzState, f"/{c.id}/ptz/state", functools.partial(self._on_state, c.id), in_qos
             )
         self._next_gt_s = 0.0
         self._t0_ros_s: float | None = None
@@ -106,9 +109,15 @@ class WorldNode(Node):
             self.create_timer(1.0 / max(p["ground_truth_rate_hz"], 10.0), self._tick_ros)
         self._last_t_s = 0.0
         self.create_service(SetRate, "~/set_rate", self._on_set_rate)
-        h.add_provider(lambda: {"sim_time_s": f"{self._last_t_s:.3f}", "gps_dropped": self.world.gps.dropped})
+        h.add_provider(lambda: {"sim_time_s": f"{self._last_t_s:.3f}", "gps_dropped": world.gps.dropped})
 
     # ------------------------------------------------------------------ time
+    @property
+    def _t0_s(self) -> float:
+        """ROS time of scenario t = 0: set at start with publish_clock, else at the first tick."""
+        assert self._t0_ros_s is not None
+        return self._t0_ros_s
+
     def _sim_t_s(self) -> float:
         return self._sim_at_wall0 + self.rate * (time.monotonic() - self._wall0)
 
@@ -124,7 +133,7 @@ class WorldNode(Node):
                 self.clock_pub.get_subscription_count() < p["start_clock_subscribers"]
             unmatched = missing and now < self._hold_until + 30.0
             if now < self._hold_until or first_plan_due or unmatched:
-                self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s)))
+                self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_s)))
                 return
             held_s = now - self._hold_until + p["start_hold_s"]
             if no_plan:
@@ -144,17 +153,19 @@ class WorldNode(Node):
             if held < t:
                 self._sim_at_wall0, self._wall0 = held, now  # time resumes from there, no jump
                 t = held
-        self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_ros_s + t)))
+        self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_s + t)))
         self._step(t)
 
     def _on_plan(self, msg: NetworkPlan) -> None:
+        assert self._barrier is not None  # subscribed in lockstep only
         self._barrier.on_plan(self._msg_t(msg.header.stamp))
 
     def _on_tracks(self, msg: TrackArray) -> None:
+        assert self._barrier is not None  # subscribed in lockstep only
         self._barrier.on_tracks(self._msg_t(msg.header.stamp))
 
-    def _msg_t(self, stamp) -> float:
-        return stamp.sec + stamp.nanosec * 1e-9 - self._t0_ros_s
+    def _msg_t(self, stamp: Time) -> float:
+        return stamp.sec + stamp.nanosec * 1e-9 - self._t0_s
 
     def _tick_ros(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -203,10 +214,11 @@ class WorldNode(Node):
         for fix in self.world.gps.fixes_until(t_s, time_map=self.world.scenario_time_s):
             self._publish_fix(fix)
 
-    def _stamp(self, t_s: float):
-        return s_to_stamp(self._t0_ros_s + t_s)
+    def _stamp(self, t_s: float) -> Time:
+        return s_to_stamp(self._t0_s + t_s)
 
     def _publish_ground_truth(self, t_s: float) -> None:
+        assert self.world is not None
         truth = self.world.ground_truth(t_s)
         if t_s >= self._next_visible_s:  # the costly part (ray casting per camera): at a lower rate
             vis_list = self.world.visible_from(truth, dict(self.camera_settings),
@@ -238,5 +250,5 @@ class WorldNode(Node):
         self.health.count("gps_fixes_published")
 
 
-def main(args=None) -> int:
+def main(args: list[str] | None = None) -> int:
     return run_node(WorldNode, args)

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ptz_core.camera import FloatArray, PtzCamera
 
@@ -56,7 +57,7 @@ class PtzAxes:
     # ------------------------------------------------------------------ commands
     def command(
         self,
-        goal_ptz: FloatArray,
+        goal_ptz: ArrayLike,
         t_now_s: float,
         speeds: FloatArray | None = None,
         transition_start_s: float | None = None,
@@ -141,7 +142,8 @@ class StampedCommands:
         self._cursor = dict.fromkeys(heads, 0)
         self._done_s = dict.fromkeys(heads, -math.inf)
 
-    def push(self, eff_s: float, goal_ptz, speeds, transition_start_s, dwell_end_s) -> bool:
+    def push(self, eff_s: float, goal_ptz: ArrayLike, speeds: FloatArray | None,
+             transition_start_s: float | None, dwell_end_s: float | None) -> bool:
         """Queue a command effective at ``eff_s``; True when some head had already passed it."""
         self._seq += 1
         args = (goal_ptz, speeds, transition_start_s, dwell_end_s)
