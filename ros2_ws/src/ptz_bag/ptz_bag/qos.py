@@ -174,7 +174,7 @@ def playback_qos(offered: list[QosSpec], override: dict[str, Any] | None = None)
             durability=durability,
         )
     if override:
-        clean = {}
+        clean: dict[str, Any] = {}  # QosSpec fields by name
         for key, val in override.items():
             if key == "depth":
                 clean[key] = int(val)

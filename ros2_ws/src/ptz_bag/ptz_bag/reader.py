@@ -160,13 +160,14 @@ def _index_files(layout: BagLayout) -> _Files:
                 continue
         kind = layout.storage_id or STORAGE_SUFFIXES.get(real.suffix)
         try:
-            plugin: StoragePlugin | None = storage_plugin(kind or real.suffix)(real)
+            opened = storage_plugin(kind or real.suffix)(real)
         except UnknownStorageError as exc:
-            plugin = None
+            plugin: StoragePlugin | None = None
             empty = np.zeros(0, dtype=np.int64)
             out.indexes.append(FileIndex(real, {}, empty, empty, empty, [f"{real.name}: {exc}"]))
         else:
-            out.indexes.append(plugin.index())
+            plugin = opened
+            out.indexes.append(opened.index())
         out.plugins.append(plugin)
     for ix in out.indexes:
         layout.problems.extend(ix.problems)

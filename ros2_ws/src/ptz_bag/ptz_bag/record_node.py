@@ -13,6 +13,7 @@ on SIGINT/SIGTERM between two callbacks, never with an exception inside a bag wr
 
 from __future__ import annotations
 
+import functools
 import threading
 import time
 from collections import deque
@@ -175,11 +176,11 @@ class RecordNode(Node):
                 self.health.count("skipped_topics")
                 continue
             self.writer.add_topic(topic, msgtype, msgdef, rihs01, [to_rosbags_qos(o) for o in offers])
-            events = SubscriptionEventCallbacks(message_lost=lambda info, t=topic: self._on_lost(t, info))
+            events = SubscriptionEventCallbacks(message_lost=functools.partial(self._on_lost, topic))
             self.subs[topic] = self.create_subscription(
                 msg_cls,
                 topic,
-                lambda data, info, t=topic: self._on_msg_and_drain(t, data, info),
+                functools.partial(self._on_msg_and_drain, topic),  # (data, MessageInfo): rclpy passes both
                 subscription_qos(offers, self.depth),
                 raw=True,
                 event_callbacks=events,

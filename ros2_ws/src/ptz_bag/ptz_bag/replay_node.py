@@ -282,6 +282,7 @@ class ReplayNode(Node):
         self._last_clock_ns = bag_ns
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(bag_ns, NS)
+        assert self._clock_pub is not None  # called only with a /clock publisher
         try:
             self._clock_pub.publish(msg)
         except Exception as exc:  # noqa: BLE001
@@ -329,7 +330,7 @@ class ReplayNode(Node):
         )
 
     # --- services ---------------------------------------------------------------------------
-    def _control(self, fn) -> tuple[bool, str]:
+    def _control(self, fn: Callable[[], Any]) -> tuple[bool, str]:
         with self._cond:
             try:
                 msg = fn()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from builtin_interfaces.msg import Time
+from numpy.typing import ArrayLike
 from sensor_msgs.msg import CameraInfo
 
 from ptz_core.calibration import camera_info_fields
@@ -55,7 +56,7 @@ def matrix_to_row_major(m: np.ndarray) -> list[float]:
     return [float(v) for v in np.asarray(m, dtype=float).ravel()]
 
 
-def row_major_to_matrix(values, n: int) -> np.ndarray:
+def row_major_to_matrix(values: ArrayLike, n: int) -> np.ndarray:
     """Flat row-major sequence of n*n floats -> (n, n) array (ValueError on a wrong length)."""
     arr = np.asarray(values, dtype=float)
     if arr.size != n * n:

@@ -39,11 +39,11 @@ def _deserialized(path: str | Path, types: Iterable[str],
             problems.extend(bag.problems)
 
 
-def _t(stamp) -> float:
+def _t(stamp: Any) -> float:  # a deserialised builtin_interfaces/Time
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
-def _xyz(p) -> list[float]:
+def _xyz(p: Any) -> list[float]:  # a deserialised geometry_msgs/Point or Vector3
     return [float(p.x), float(p.y), float(p.z)]
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ptz_core.scenario import load_scenario
+from ptz_core.scenario import Scenario, load_scenario
 from ptz_eval import metrics
 from ptz_eval.runlog import RunLog
 from ptz_eval.runner import RunConfig, run_inprocess
@@ -65,7 +65,7 @@ class Comparison:
         return list(self.runs)
 
 
-def score(log: RunLog, scenario, params: metrics.EvalParams, policy: str | None = None,
+def score(log: RunLog, scenario: Scenario | None, params: metrics.EvalParams, policy: str | None = None,
           log_path: Path | None = None) -> PolicyRun:
     """Summarise one log (the table row adds the run's speed when the log has it)."""
     row, series = metrics.summarize(log, scenario, params)
@@ -77,7 +77,7 @@ def score(log: RunLog, scenario, params: metrics.EvalParams, policy: str | None 
 
 def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: str | Path,
                    duration_s: float | None = None, params: metrics.EvalParams | None = None,
-                   run_config=None, log: Callable[[str], None] = print) -> Comparison:
+                   run_config: RunConfig | None = None, log: Callable[[str], None] = print) -> Comparison:
     """Run every policy in-process on the same scenario and seed; save each log; score each."""
     params = params or metrics.EvalParams()
     sc = load_scenario(scenario_name, seed=seed)
@@ -120,7 +120,7 @@ def compare_logs(scenario_name: str, seed: int, logs: dict[str, RunLog],
     return comp
 
 
-def format_cell(value, fmt: str) -> str:
+def format_cell(value: float | int | str | None, fmt: str) -> str:
     """A table cell: NaN / missing as 'n/a', integers and floats per the column's format."""
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "n/a"

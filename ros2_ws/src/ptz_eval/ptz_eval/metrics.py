@@ -24,6 +24,7 @@ import numpy as np
 from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.ilie_welch.metric import evaluate
 from ptz_control.model import Occluders, PlannerConfig, ROIEstimate
+from ptz_core.scenario import Scenario
 from ptz_eval.mot import MotScorer
 from ptz_eval.runlog import (
     MODE_FAULT,
@@ -302,8 +303,8 @@ def fragmentation(log: RunLog, params: EvalParams = EvalParams()) -> dict[str, f
     ``fragmentation`` is their mean over targets seen at least once (1 = never lost once found),
     ``reacquisitions`` the mean of (segments - 1).  The _gt variants use visible_from instead.
     """
-    det = detection_counts_at_gt(log, params.seen_hold_s).any(axis=1)
-    vis = log.gt_visible.any(axis=1)
+    det = np.asarray(detection_counts_at_gt(log, params.seen_hold_s).any(axis=1))
+    vis = np.asarray(log.gt_visible.any(axis=1))
     tg = log.gt_t_s[log.gt_row]
     out = {}
     for suffix, seen in (("", det), ("_gt", vis)):
@@ -340,8 +341,8 @@ def executed_timeline(log: RunLog, t0_s: float, H: int, dt_s: float) -> tuple[np
     return np.moveaxis(st, 0, 1), capture.T
 
 
-def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
-                      planner_config=None) -> dict[str, np.ndarray]:
+def ilie_welch_series(log: RunLog, scenario: Scenario, params: EvalParams = EvalParams(),
+                      planner_config: PlannerConfig | None = None) -> dict[str, np.ndarray]:
     """Realised Ilie-Welch metric (Eq. 32) at every planning cycle, through ptz_control.ilie_welch.metric.
 
     At each cycle time t (the logged plan times; a 1 s grid when there are none) the ROIs are the
@@ -402,8 +403,8 @@ def ilie_welch_series(log: RunLog, scenario, params: EvalParams = EvalParams(),
     return {"t_s": np.asarray(times, dtype=float), "metric": out_m, "per_target": per, "n_rois": out_n}
 
 
-def summarize(log: RunLog, scenario=None, params: EvalParams = EvalParams(),
-              planner_config=None) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+def summarize(log: RunLog, scenario: Scenario | None = None, params: EvalParams = EvalParams(),
+              planner_config: PlannerConfig | None = None) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Every scalar metric of a run (the comparison table's row) and the metric time series."""
     row: dict[str, float] = {}
     series: dict[str, np.ndarray] = {}

@@ -13,12 +13,18 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ptz_core.scenario import load_scenario
+from ptz_core.scenario import Scenario, load_scenario
 from ptz_eval.compare import TABLE_COLUMNS, Comparison, markdown_table
 from ptz_eval.runlog import MODE_TRANSITIONING, STATUS_TENTATIVE, RunLog
+
+if TYPE_CHECKING:  # matplotlib is imported where a plot is drawn (import cost)
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 
 def _plt():
@@ -55,7 +61,7 @@ def plot_metric_over_time(comp: Comparison, path: Path) -> Path:
     return _save_time_plot(plt, fig, ax, path, "Ilie-Welch metric (m), smaller is better", title)
 
 
-def _save_time_plot(plt, fig, ax, path: Path, ylabel: str, title: str) -> Path:
+def _save_time_plot(plt: ModuleType, fig: Figure, ax: Axes, path: Path, ylabel: str, title: str) -> Path:
     """Label a plot over time, save it (PNG) and close it."""
     ax.set_xlabel("time (s)")
     ax.set_ylabel(ylabel)
@@ -115,7 +121,7 @@ def snapshot_times(log: RunLog, n: int = 3) -> list[float]:
     return [float(t[np.argmin(np.abs(t - w))]) for w in want]
 
 
-def plot_snapshots(log: RunLog, scenario, path: Path, times: list[float] | None = None) -> Path:
+def plot_snapshots(log: RunLog, scenario: Scenario, path: Path, times: list[float] | None = None) -> Path:
     """Top-down views (Figs. 6-8): occluders, cameras and their fields of view, agencies, targets, tracks."""
     plt = _plt()
     from matplotlib.patches import Circle, Polygon, Rectangle
@@ -250,7 +256,7 @@ _DEFINITIONS = """\
 """
 
 
-def write_report(comp: Comparison, out_dir: str | Path, scenario=None) -> Path:
+def write_report(comp: Comparison, out_dir: str | Path, scenario: Scenario | None = None) -> Path:
     """Write plots, report.md and summary.json into out_dir; returns the report's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -34,6 +34,7 @@ camera_ids, target_ids, track_ids, max_hfov_rad (per camera), cycle_s and free-f
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -107,7 +108,8 @@ class RunLog:
         """Write ``<path>`` (.npz, meta stored as a JSON string under ``meta_json``)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(path, meta_json=np.array(json.dumps(self.meta)), **self.arrays)
+        arrays: dict[str, Any] = {"meta_json": np.array(json.dumps(self.meta)), **self.arrays}
+        np.savez_compressed(path, **arrays)
         return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
     @classmethod
@@ -248,7 +250,7 @@ class RunLogBuilder:
 
     def add_plan(self, t_s: float, metric: float, mode_used: int, budget_fallback: bool,
                  compute_time_s: float, agencies: list[tuple[np.ndarray, float, list[str], int]],
-                 steps: list[tuple[str, float, float, float, float, float, float, int]] = ()) -> None:
+                 steps: Sequence[tuple[str, float, float, float, float, float, float, int]] = ()) -> None:
         """One planning cycle; agencies as (centroid_m (3,), diameter_m, camera_ids, n_members); the
         cameras' steps as (camera_id, transition_start_s, dwell_start_s, dwell_end_s, pan_rad, tilt_rad,
         zoom, purpose)."""

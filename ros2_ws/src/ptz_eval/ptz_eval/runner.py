@@ -43,7 +43,7 @@ import numpy as np
 
 from ptz_control.api import scenario_planner
 from ptz_control.inputs import roi_estimate
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, timed_step
+from ptz_control.model import CameraState, PlannerConfig, PlanResult, setting_tuple, timed_step
 from ptz_control.registry import POLICIES
 from ptz_core import surrogate
 from ptz_core.clock import ns_to_s, s_to_ns, stamped_s
@@ -247,7 +247,7 @@ class InProcessRun:
         truth = self.world.ground_truth(t)
         at = self.clock.at(t)
         settings = {
-            c.camera_id: tuple(float(v) for v in ax.setting_at(at))
+            c.camera_id: setting_tuple(ax.setting_at(at))
             for c, ax in zip(self.cams, self.axes, strict=True)
         }
         vis = self.world.visible_from(truth, settings, self.rc.visibility_threshold)
@@ -265,7 +265,7 @@ class InProcessRun:
         # an exposure time (and a ground-truth tick then) share the sample, World keeps the last one
         truth = self.world.ground_truth(clock.scenario(shots[0][2]))
         ids, pos, heights = truth.ids, truth.positions_m, truth.heights_m
-        setts = [tuple(float(v) for v in self.axes[i].setting_at(t_k)) for i, _, t_k in shots]
+        setts = [setting_tuple(self.axes[i].setting_at(t_k)) for i, _, t_k in shots]
         rngs = [frame_rng(self.seed, self.cam_ids[i], k) for i, k, _ in shots]  # the slot: the noise key
         models = [sc.cameras[i].detection for i, _, _ in shots]
         cams = [self.cams[i] for i, _, _ in shots]
@@ -392,7 +392,7 @@ class InProcessRun:
                 float(cur[2]),
                 transitioning=moving,
                 time_to_goal_s=ax.time_to_goal_s(at),
-                goal=tuple(float(v) for v in ax.goal_ptz),
+                goal=setting_tuple(ax.goal_ptz),
             )
         res = self.planner.step(now, rois, states)
         self.n_plans += 1

@@ -10,6 +10,7 @@ against ground truth, by the shared scorer ptz_eval.mot.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -78,7 +79,7 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
     rng = np.random.default_rng(seed)
     settings = settings or wide_static_settings(sc)
     T = float(duration_s if duration_s is not None else sc.duration_s)
-    events: list[tuple[float, int, object]] = []
+    events: list[tuple[float, int, tuple[Any, ...]]] = []  # (t, order, ("cam", ...) or ("gps", unit))
     if use_cameras:
         for ci, spec in enumerate(sc.cameras):
             pan, tilt, zoom = settings[spec.id]

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import copy
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -73,7 +74,7 @@ class Tracker:
         self,
         cameras: dict[str, PtzCamera] | list[PtzCamera] | None = None,
         config: TrackerConfig | None = None,
-        datum: tuple[float, float, float] | None = None,
+        datum: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         self.config = cfg = config or TrackerConfig()
         if isinstance(cameras, list | tuple):
