@@ -14,8 +14,12 @@ rc=$?
 echo "[test] ruff check"
 ruff check --quiet .
 lint=$?
+echo "[test] mypy"
+mypy
+types=$?
 set -e
 if [ $rc -eq 5 ]; then echo "[test] ERROR: no tests were collected" >&2; exit 1; fi
 if [ $rc -ne 0 ]; then echo "[test] FAILED: pytest exit code $rc" >&2; exit $rc; fi
 if [ $lint -ne 0 ]; then echo "[test] FAILED: ruff found problems (above)" >&2; exit 1; fi
+if [ $types -ne 0 ]; then echo "[test] FAILED: mypy found problems (above)" >&2; exit 1; fi
 echo "[test] all passed"
