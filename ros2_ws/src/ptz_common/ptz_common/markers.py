@@ -103,7 +103,7 @@ class PlanMarkers:
     """/plan/markers: each planned camera's field of view as a pyramid reaching across the scene
     (green while capturing, blue while moving) and each agency as a disc, coloured by agency id."""
 
-    def __init__(self, extent_m: Sequence[float], ground_z_m: float = 0.0) -> None:
+    def __init__(self, extent_m: Sequence[float] | np.ndarray, ground_z_m: float = 0.0) -> None:
         x0, x1, y0, y1 = (float(v) for v in extent_m)
         self.corners_m = np.array([[x, y, ground_z_m] for x in (x0, x1) for y in (y0, y1)])
         self.cam_ids, self.agency_ids = MarkerIds(), MarkerIds()

@@ -147,7 +147,9 @@ class PlannerNode(Node):
         self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
         self.plan_pub = self.create_publisher(NetworkPlan, "/plan", LATCHED_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
-        self.plan_markers = PlanMarkers(self.planner.site.extent_m, self.planner.site.ground_z_m)
+        extent_m = self.planner.site.extent_m
+        assert extent_m is not None  # Site.__post_init__ sets it
+        self.plan_markers = PlanMarkers(extent_m, self.planner.site.ground_z_m)
         if self.lockstep:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
