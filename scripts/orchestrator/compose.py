@@ -59,7 +59,7 @@ REPLAY_DELAY_S = 3.0
 
 
 def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
-    """The node list of a run, in dependency order: world, drivers, tracker, planner."""
+    """The node list of a run, in dependency order: world, drivers, camera_tf, tracker, planner."""
     overrides = _overrides(args)
     sim_time = with_sim and args.rate > 0
     common = {"use_sim_time": sim_time}
@@ -80,8 +80,9 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
             "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
-            # ... and every node on the sim clock has matched /clock (drivers, tracker, planner, recorder)
-            "start_clock_subscribers": (len(cameras) + 1 + int(with_planner)
+            # ... and every node on the sim clock has matched /clock (drivers, camera_tf, tracker, planner,
+            # recorder)
+            "start_clock_subscribers": (len(cameras) + 2 + int(with_planner)
                                         + int(bool(getattr(args, "record", None)))) if sim_time else 0,
             **({"lockstep": with_planner, "clock_start_s": t0, "cycle_s": cycle_s} if lockstep else {})}),
             "world.yaml", args, overrides))
@@ -94,6 +95,10 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                                                   **({"plan_cycle_s": cycle_s} if lockstep and with_planner
                                                      else {})}),
                                  "camera_driver.yaml", args, overrides))
+    # TF of the network (map -> mounts from the scenario, heads from each ptz/state): sim, live, replay
+    specs.append(_finish(NodeSpec("camera_tf", "ptz_tf", "camera_tf_node", stage=1,
+                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
+                         "camera_tf.yaml", args, overrides))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
                                   params={**common, "scenario": args.scenario, "seed": args.seed}),
                          "tracker.yaml", args, overrides))
@@ -124,10 +129,11 @@ def recorder_spec(args: argparse.Namespace) -> NodeSpec:
 def replay_exclusions(with_planner: bool) -> str:
     """Recorded topics the replay must not publish: what the re-run nodes produce themselves.
 
-    The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks;
-    with the planner also /plan and the PTZ commands.
+    The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks,
+    camera_tf /tf and /tf_static from the replayed ptz/state; with the planner also /plan and the PTZ
+    commands.
     """
-    topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics"]
+    topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics", r"/tf", r"/tf_static"]
     if with_planner:
         topics += [r"/plan(/.*)?", r"/[^/]+/ptz/command"]
     return "^(" + "|".join(topics) + ")$"

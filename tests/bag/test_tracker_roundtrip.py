@@ -4,7 +4,8 @@ Both runs go through the orchestrator on the sim clock: `sim --record` (world, d
 a static planner, recorder), then `replay BAG --record` (the bag's detections, GPS, camera states and
 infos with the bag's /clock into a fresh tracker, its /tracks recorded). The tracker's deterministic
 input order (ptz_tracking.feed) makes the two /tracks streams equal per stamp: same ids in the same
-order, positions, velocities and covariances within 1e-6.
+order, positions, velocities and covariances within 1e-6. camera_tf re-creates /tf from the replayed
+camera states: the replay plays no recorded /tf, so each transform arrives once and equals the live one.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import pytest
 from bagdata import payloads
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message
+from tf2_msgs.msg import TFMessage
 
 from ptz_bag import open_bag
 from ptz_msgs.msg import TrackArray
@@ -67,12 +69,13 @@ def _run(ros, args: list[str], timeout_s: float) -> str:
 def test_replayed_bag_gives_the_live_runs_tracks(ros, tmp_path):
     live_bag, replay_bag = tmp_path / "live", tmp_path / "replayed"
     # the tracker's inputs, its output and its diagnostics (the live run's /tracks are the reference)
-    topics = [r"/cam[0-9]+/(detections|camera_info|ptz/state)", r"/gps/.*", "/tracks", "/diagnostics"]
+    topics = [r"/cam[0-9]+/(detections|camera_info|ptz/state)", r"/gps/.*", "/tracks", "/diagnostics", "/tf",
+              "/tf_static"]
     _run(ros, ["sim", "--scenario", "exercise", "--policy", "static", "--rate", str(RATE), "--duration",
                str(DURATION_S), "--record", str(live_bag), "--topics", *topics, "--quiet",
                "--run-dir", str(tmp_path / "run1")], timeout_s=DURATION_S / RATE + 90)
     _run(ros, ["replay", str(live_bag), "--scenario", "exercise", "--rate", str(RATE), "--record",
-               str(replay_bag), "--topics", "/tracks", "/diagnostics", "--quiet",
+               str(replay_bag), "--topics", "/tracks", "/diagnostics", "/tf", "/tf_static", "--quiet",
                "--run-dir", str(tmp_path / "run2")], timeout_s=DURATION_S / RATE + 90)
     live = _by_stamp(_messages(live_bag, "/tracks", TrackArray))
     again = _by_stamp(_messages(replay_bag, "/tracks", TrackArray))
@@ -96,3 +99,18 @@ def test_replayed_bag_gives_the_live_runs_tracks(ros, tmp_path):
     # the premise of the equality: no input reached either tracker later than its input delay
     assert _late_inputs(live_bag) == 0 and _late_inputs(replay_bag) == 0
     print(f"{len(common)} common stamps, {compared} track states equal within 1e-6")
+    _check_tf(live_bag, replay_bag)
+
+
+def _check_tf(live_bag, replay_bag) -> None:
+    """The replay's /tf is camera_tf's from the replayed states alone: once per state, the live values."""
+    def key(m: TFMessage) -> tuple:
+        return tuple((t.header.frame_id, t.child_frame_id, t.header.stamp.sec, t.header.stamp.nanosec,
+                      t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+                      t.transform.rotation.w) for t in m.transforms)
+
+    live = [key(m) for m in _messages(live_bag, "/tf", TFMessage)]
+    again = [key(m) for m in _messages(replay_bag, "/tf", TFMessage)]
+    assert len(set(again)) == len(again), "a transform came twice: the replay also played the recorded /tf"
+    assert set(again) <= set(live) and len(again) >= 0.9 * len(live), (len(live), len(again))
+    assert len(_messages(replay_bag, "/tf_static", TFMessage)) == 1

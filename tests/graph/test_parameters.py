@@ -30,6 +30,7 @@ from ptz_core.parameters import NodeSchema, ParamSpec, load_schema
 from ptz_msgs.srv import SetRate
 from ptz_sim.camera_driver_node import CameraDriverNode
 from ptz_sim.world_node import WorldNode
+from ptz_tf.camera_tf_node import CameraTfNode
 from ptz_tracking.tracker_config import TrackerConfig
 from ptz_tracking.tracker_node import TRACKER_CONFIG_PARAMS, TrackerNode, tracker_config
 
@@ -43,6 +44,7 @@ NODES = {
     "tracker": ("ptz_tracking", TrackerNode),
     "record": ("ptz_bag", RecordNode),
     "replay": ("ptz_bag", ReplayNode),
+    "camera_tf": ("ptz_tf", CameraTfNode),
 }
 DYNAMIC_CHOICES = {"planner": {"policy": policy_names()}}
 ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,

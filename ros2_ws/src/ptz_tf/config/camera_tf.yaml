@@ -1,0 +1,6 @@
+# Parameters of ptz_tf camera_tf_node (schema: ptz_tf/params/camera_tf.yaml; README "TF").
+camera_tf:
+  ros__parameters:
+    scenario: exercise            # the camera network: scenario name or live network YAML
+    seed: 0
+    camera_ids: [""]              # empty: all of the scenario's cameras
