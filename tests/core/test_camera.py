@@ -4,7 +4,14 @@ import cv2
 import numpy as np
 import pytest
 
-from ptz_core.camera import PtzCamera, project_in_frustum_many, quaternion_xyzw, rotation_from_rpy
+from ptz_core.camera import (
+    PtzCamera,
+    project_in_frustum_many,
+    quaternion_xyzw,
+    rot_z,
+    rotation_from_quaternion,
+    rotation_from_rpy,
+)
 
 
 def random_camera(rng: np.random.Generator, distortion: bool = True) -> PtzCamera:
@@ -232,3 +239,8 @@ def test_quaternion_xyzw_round_trips_rotations():
         q = np.array(quaternion_xyzw(R))
         assert abs(np.linalg.norm(q) - 1.0) < 1e-12 and q[3] >= 0.0
         assert np.allclose(Rotation.from_quat(q).as_matrix(), R, atol=1e-12)
+        np.testing.assert_allclose(rotation_from_quaternion(q), R, rtol=0, atol=2e-15)
+    x, y, z, w = quaternion_xyzw(rot_z(0.5))
+    assert (x, y) == (0.0, 0.0) and z == pytest.approx(np.sin(0.25)) and w == pytest.approx(np.cos(0.25))
+    with pytest.raises(ValueError):
+        quaternion_xyzw(np.eye(4))

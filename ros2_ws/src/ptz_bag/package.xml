@@ -27,6 +27,7 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>tf2_msgs</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>test_msgs</test_depend>  <!-- the stock rosbag2 test bags' types -->
 

@@ -16,6 +16,7 @@ from ptz_core.camera.rotation import (
     rot_x,
     rot_y,
     rot_z,
+    rotation_from_quaternion,
     rotation_from_rpy,
 )
 
@@ -31,5 +32,6 @@ __all__ = [
     "rot_y",
     "rot_z",
     "rotation_cached",
+    "rotation_from_quaternion",
     "rotation_from_rpy",
 ]

@@ -52,6 +52,8 @@ def quaternion_xyzw(R: ArrayLike) -> tuple[float, float, float, float]:
     is never by a small number.
     """
     m = np.asarray(R, dtype=float)
+    if m.shape != (3, 3):
+        raise ValueError(f"a rotation matrix is (3, 3), got {m.shape}")
     tr = float(np.trace(m))
     if tr > 0.0:
         s = 2.0 * math.sqrt(tr + 1.0)
@@ -68,3 +70,13 @@ def quaternion_xyzw(R: ArrayLike) -> tuple[float, float, float, float]:
     sign = -1.0 if q[3] < 0.0 else 1.0
     x, y, z, w = (sign * v / n for v in q)
     return x, y, z, w
+
+
+def rotation_from_quaternion(q_xyzw: ArrayLike) -> FloatArray:
+    """Rotation matrix (3, 3) of a quaternion (x, y, z, w), normalised first; inverse of quaternion_xyzw."""
+    x, y, z, w = np.asarray(q_xyzw, dtype=float) / np.linalg.norm(q_xyzw)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
