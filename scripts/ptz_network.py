@@ -25,6 +25,7 @@ import sys
 from collections.abc import Sequence
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info
+from orchestrator.params import ParamError, check_node_args
 from orchestrator.supervision import executable_path, run_graph
 
 
@@ -65,8 +66,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """`ptz run PACKAGE EXECUTABLE`: become that node (as `ros2 run`)."""
+    """`ptz run PACKAGE EXECUTABLE`: become that node (as `ros2 run`), its -p / --params-file values
+    checked against its schema first."""
     path = executable_path(args.package, args.executable)
+    check_node_args(args.package, args.executable, args.node_args)
     os.execv(str(path), [str(path), *args.node_args])
     return 1  # not reached
 
@@ -91,11 +94,11 @@ def build_parser() -> argparse.ArgumentParser:
     def graph_opts(sp: argparse.ArgumentParser, sim: bool) -> None:
         sp.add_argument("--scenario", default="exercise", help="built-in name or scenario YAML path")
         sp.add_argument("--seed", type=int, default=0)
-        sp.add_argument("--policy", default="ilie_welch",
-                        help="planner policy (the planner node's `policy` parameter)")
-        sp.add_argument("--search-mode", default="selective",
-                        choices=["heuristic", "selective", "exhaustive"],
-                        help="local planning exploration of the ilie_welch policy")
+        sp.add_argument("--policy", default=None,
+                        help="planner policy (the planner node's `policy` parameter; default: its config's)")
+        sp.add_argument("--search-mode", default=None,
+                        help="local planning exploration of the ilie_welch policy (the planner's "
+                             "`search_mode`; default: its config's)")
         sp.add_argument("--duration", type=float, default=None,
                         help="stop after this many seconds of (sim) time; default: the scenario's")
         if sim:
@@ -108,7 +111,8 @@ def build_parser() -> argparse.ArgumentParser:
                                  "clock waits for each cycle's plan (needs --rate > 0)")
         sp.add_argument("--params-file", action="append", help="extra ROS parameter YAML for all nodes")
         sp.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE",
-                        help="override one parameter of one node (e.g. planner.horizon_s=20)")
+                        help="override one parameter of one node, by label (cam1.driver) or name (driver: "
+                             "every driver), e.g. planner.horizon_steps=20")
         sp.add_argument("--record", metavar="BAG_DIR", help="also record topics to this bag")
         sp.add_argument("--topics", nargs="*", help="topics (names or regex) to record; default all")
         sp.add_argument("--max-restarts", type=int, default=3)
@@ -148,9 +152,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Parse the command line and run the subcommand; its exit code."""
+    """Parse the command line and run the subcommand; its exit code (2: a parameter no node takes)."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except ParamError as exc:
+        print(f"[ptz] error: {exc}", file=sys.stderr, flush=True)
+        return 2
 
 
 if __name__ == "__main__":

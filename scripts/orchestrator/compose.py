@@ -1,6 +1,8 @@
 """Graph composition per subcommand: which nodes a run starts, in which stage, with which parameters
 (each node's shipped config YAML, then this run's settings, then the user's ``--params-file``s and
-``--set`` overrides)."""
+``--set`` overrides, all checked against the nodes' schemas by orchestrator.params before any node
+starts). Values derived for several nodes (the lockstep cycle, the clock start) come from the final
+values of the node that owns them (orchestrator.params.RunParams.effective)."""
 
 from __future__ import annotations
 
@@ -10,8 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from orchestrator.params import RunParams
 from orchestrator.supervision import NodeSpec, log, package_config
 
 
@@ -23,31 +24,13 @@ def scenario_info(scenario: str, seed: int) -> tuple[list[str], float]:
     return [c.id for c in sc.cameras], float(sc.duration_s)
 
 
-def _user_param_files(args: argparse.Namespace) -> list[Path]:
-    return [Path(p).resolve() for p in (args.params_file or [])]
-
-
-def _overrides(args: argparse.Namespace) -> dict[str, dict[str, Any]]:
-    """`--set node.param=value` overrides (value parsed as YAML), by node label."""
-    out: dict[str, dict[str, Any]] = {}
-    for item in args.set or []:
-        key, _, value = item.partition("=")
-        node, _, param = key.rpartition(".")
-        if not node or not param or not _:
-            raise SystemExit(f"[ptz] --set expects node.param=value, got {item!r}")
-        out.setdefault(node, {})[param] = yaml.safe_load(value)
-    return out
-
-
-def _finish(spec: NodeSpec, config: str | None, args: argparse.Namespace,
-            overrides: dict[str, dict[str, Any]]) -> NodeSpec:
+def _finish(spec: NodeSpec, config: str | None) -> NodeSpec:
+    """The spec with its package's shipped parameter file; the user's files and --set are merged in by
+    orchestrator.params.RunParams.apply (run_graph), after checking them."""
     if config:
         shipped = package_config(spec.package, config)
         if shipped is not None:
             spec.param_files.insert(0, shipped)
-    spec.param_files += _user_param_files(args)
-    spec.params.update(overrides.get(spec.label, {}))
-    spec.params.update(overrides.get(spec.name, {}))
     return spec
 
 
@@ -58,9 +41,14 @@ WORLD_HOLD_S = 2.0
 REPLAY_DELAY_S = 3.0
 
 
+def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
+    """--policy and --search-mode when given (otherwise the shipped config's values hold)."""
+    return {k: v for k, v in (("policy", args.policy), ("search_mode", args.search_mode)) if v is not None}
+
+
 def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
     """The node list of a run, in dependency order: world, drivers, tracker, planner."""
-    overrides = _overrides(args)
+    run_params = RunParams(args)
     sim_time = with_sim and args.rate > 0
     common = {"use_sim_time": sim_time}
     specs: list[NodeSpec] = []
@@ -68,41 +56,47 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
     if getattr(args, "lockstep", False) and not lockstep:
         log("--lockstep needs the sim clock (--rate > 0); running without it")
-    t0 = None
-    cycle_s = float(overrides.get("planner", {}).get("cycle_period_s", 1.0))
-    if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
-        t0 = float(overrides.get("world", {}).get("clock_start_s") or int(time.time()))
+    planner = None
+    if with_planner:
+        planner = _finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
+                                   params={**common, "scenario": args.scenario, **_planner_options(args),
+                                           **({"cycle_on_tracks": True} if lockstep else {})}),
+                          "planner.yaml")
+    # lockstep: the world's barrier and the drivers' plan gate run on the planner's cycle, whatever set it
+    # (its shipped config, a --params-file or --set)
+    cycle = {} if planner is None else {"cycle_s": run_params.effective(planner)["cycle_period_s"]}
     if with_sim:
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
-        specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
-            **common, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
-            "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
+        world = _finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
+            **common, "scenario": args.scenario, "seed": args.seed,
+            **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
+            "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
             "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
             # ... and every node on the sim clock has matched /clock (drivers, tracker, planner, recorder)
             "start_clock_subscribers": (len(cameras) + 1 + int(with_planner)
-                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0,
-            **({"lockstep": with_planner, "clock_start_s": t0, "cycle_s": cycle_s} if lockstep else {})}),
-            "world.yaml", args, overrides))
+                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0}),
+            "world.yaml")
+        t0 = None
+        if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
+            t0 = run_params.effective(world)["clock_start_s"] or float(int(time.time()))
+            world.params.update({"lockstep": with_planner, "clock_start_s": t0, **cycle})
+        specs.append(world)
         for cam in cameras:
             specs.append(_finish(NodeSpec("driver", "ptz_sim", "camera_driver_node", namespace=f"/{cam}",
                                           stage=1,
                                           params={**common, "scenario": args.scenario, "seed": args.seed,
                                                   "camera_id": cam,
                                                   **({"scenario_start_s": t0} if lockstep else {}),
-                                                  **({"plan_cycle_s": cycle_s} if lockstep and with_planner
+                                                  **({"plan_cycle_s": cycle["cycle_s"]} if lockstep and cycle
                                                      else {})}),
-                                 "camera_driver.yaml", args, overrides))
+                                 "camera_driver.yaml"))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
                                   params={**common, "scenario": args.scenario, "seed": args.seed}),
-                         "tracker.yaml", args, overrides))
-    if with_planner:
-        specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
-                                      params={**common, "scenario": args.scenario, "policy": args.policy,
-                                              "search_mode": args.search_mode,
-                                              **({"cycle_on_tracks": True} if lockstep else {})}),
-                             "planner.yaml", args, overrides))
+                         "tracker.yaml"))
+    if planner is not None:
+        specs.append(planner)
     return specs
 
 
@@ -117,8 +111,7 @@ def recorder_spec(args: argparse.Namespace) -> NodeSpec:
         params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
     if not names and not patterns:
         params["all_topics"] = True
-    return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1),
-                   "record.yaml", args, _overrides(args))
+    return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1), "record.yaml")
 
 
 def replay_exclusions(with_planner: bool) -> str:
@@ -139,4 +132,4 @@ def replay_spec(args: argparse.Namespace) -> NodeSpec:
                             params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
                                     "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
                                     "exclude_regex": replay_exclusions(args.with_planner)}),
-                   "replay.yaml", args, _overrides(args))
+                   "replay.yaml")

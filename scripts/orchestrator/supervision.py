@@ -20,6 +20,8 @@ from typing import Any
 
 import yaml
 
+from orchestrator.params import RunParams
+
 
 def log(msg: str) -> None:
     """Orchestrator's own messages, prefixed like the nodes' lines."""
@@ -315,7 +317,11 @@ class Graph:
 
 def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float | None,
               use_sim_time: bool, label: str) -> int:
-    """Start, supervise until `duration_s` of (sim) time has passed or Ctrl-C; stop; exit code."""
+    """Start, supervise until `duration_s` of (sim) time has passed or Ctrl-C; stop; exit code.
+
+    Every node's parameters are checked first (orchestrator.params: a ParamError before any node starts).
+    """
+    RunParams(args).apply(specs)
     run_dir = Path(args.run_dir or tempfile.mkdtemp(prefix="ptz-run-")).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
     log(f"run directory (node logs, parameters): {run_dir}")

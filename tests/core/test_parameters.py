@@ -67,8 +67,10 @@ demo:
     ("type: int\ndefault: 1\nmax: 2.5\ndescription: d", "p.max", "expected int"),
     ("type: string_array\ndefault: []\ndescription: d", "p.default", "non-empty list"),
     ("type: double_array\ndefault: [0]\ndescription: d", "p.default", "item 0"),
-    ("type: string\ndefault: a\nchoices: [a]\ndynamic_choices: true\ndescription: d", "p.choices",
+    ("type: string\ndefault: a\nchoices: [a]\ndynamic_choices: m:f\ndescription: d", "p.choices",
      "not both"),
+    ("type: string\ndefault: a\ndynamic_choices: true\ndescription: d", "p.dynamic_choices",
+     "expected module:function"),
     ("type: string\ndefault: a\nread_only: yes please\ndescription: d", "p.read_only", "true or false"),
     ("type: string\ndefault: a\ndescription: ''", "p.description", "non-empty"),
 ])
@@ -100,8 +102,10 @@ def test_a_missing_schema_file_is_named():
 
 
 def test_dynamic_choices_are_checked_against_the_choices_given():
-    spec = parse_one("type: string\ndefault: a\ndynamic_choices: true\ndescription: d")
-    assert spec.dynamic_choices and spec.choices is None
+    spec = parse_one("type: string\ndefault: a\ndynamic_choices: ptz_control.registry:policy_names\n"
+                     "description: d")
+    assert spec.dynamic_choices == "ptz_control.registry:policy_names" and spec.choices is None
+    assert "ilie_welch" in spec.resolved_choices()  # what the function gives, asked now
     assert spec.problem("z") is None  # nothing to check against until the node passes the choices
     assert "not one of" in spec.problem("z", choices=["a", "b"])
     assert spec.problem("b", choices=["a", "b"]) is None
@@ -127,3 +131,55 @@ def test_value_problem_is_the_override_check_of_the_nodes():
     assert value_problem("x", "a", 1, None, None, None) == "x: expected a number, got 'a'"
     assert value_problem("x", "c", "a", None, None, ("a", "b")) == "x: 'c' is not one of ['a', 'b']"
     assert value_problem("x", 1.5, 1.0, 0.0, 2.0, None) is None
+
+
+def test_an_integer_for_a_double_is_converted_and_nothing_else_is():
+    rate = parse_one("type: double\ndefault: 1.0\ndescription: d")
+    assert rate.coerce(20) == 20.0 and isinstance(rate.coerce(20), float)
+    assert rate.coerce(True) is True and rate.coerce("2") == "2"  # refused by problem(), not converted
+    count = parse_one("type: int\ndefault: 1\ndescription: d")
+    assert count.coerce(3) == 3 and isinstance(count.coerce(3), int)
+
+
+def test_allowed_says_what_a_parameter_takes():
+    assert parse_one("type: int\ndefault: 3\nmin: 2\nmax: 60\ndescription: d").allowed() == "int in [2, 60]"
+    assert parse_one("type: double\ndefault: 1.0\nmin: 0\ndescription: d").allowed() == "double >= 0.0"
+    assert parse_one("type: int\ndefault: 1\nmax: 9\ndescription: d").allowed() == "int <= 9"
+    assert parse_one("type: string\ndefault: a\nchoices: [a, b]\ndescription: d").allowed() == "one of a, b"
+    assert parse_one('type: string_array\ndefault: [""]\ndescription: d').allowed() == "string list"
+    assert parse_one("type: bool\ndefault: true\ndescription: d").allowed() == "bool"
+
+
+REFUSAL_SCHEMA = """
+demo:
+  horizon_steps: {type: int, default: 20, min: 2, max: 60, description: d}
+  mode: {type: string, default: a, choices: [a, b], description: d}
+  scenario: {type: string, default: x, read_only: true, description: d}
+  rate_hz: {type: double, default: 1.0, min: 0.5, description: d}
+"""
+
+
+@pytest.mark.parametrize(("name", "value", "at_runtime", "why"), [
+    ("horizon_steps", 10, True, None),
+    ("rate_hz", 20, True, None),  # an integer for a double
+    ("use_sim_time", True, True, None),  # rclpy's own parameter
+    ("horizon_steps", 100, False, "horizon_steps: 100 is above the maximum 60"),
+    ("horizon_steps", "ten", False, "horizon_steps: expected int, got 'ten'"),
+    ("mode", "bogus", True, "mode: 'bogus' is not one of ['a', 'b']"),
+    ("scenario", "y", True, "scenario is read-only: it is fixed when the node starts"),
+    ("scenario", "y", False, None),  # at start a read-only parameter takes any good value
+    ("horizon_step", 10, False, "demo has no parameter 'horizon_step' (did you mean horizon_steps?); it has "
+     "horizon_steps, mode, scenario, rate_hz"),
+    ("rate_hz", float("nan"), True, "rate_hz: NaN is not allowed"),
+])
+def test_refusal_says_why_a_node_refuses_a_name_and_value(name, value, at_runtime, why):
+    schema = parse_schema(REFUSAL_SCHEMA, SOURCE, "demo")
+    assert schema.refusal(name, value, at_runtime=at_runtime) == why
+
+
+def test_refusal_checks_dynamic_choices_given():
+    schema = load_schema("ptz_control", "planner")
+    choices = schema.dynamic_choices()
+    assert "selective" in choices["policy"]
+    assert schema.refusal("policy", "selectve", choices).startswith("policy: 'selectve' is not one of")
+    assert schema.refusal("policy", "static", choices) is None

@@ -1,9 +1,10 @@
 """Every node's parameters come from its schema file (<package>/params/<node>.yaml, ptz_core.parameters).
 
 Checked here: a node declares exactly its schema's parameters, with the schema's types, defaults,
-descriptions and ranges in the ParameterDescriptor; the shipped config files (the values the
-orchestrator passes) set only declared parameters, each to a value its spec accepts; the schema
-defaults give the config dataclasses' defaults; a bad override is rejected and the default used.
+descriptions, ranges and read-only flags in the ParameterDescriptor; the shipped config files (the
+values the orchestrator passes) set only declared parameters, each to its spec's default; the config
+dataclasses' defaults are the schema defaults and every field is a parameter (but the track-id seed);
+a bad override is rejected and the default used; an integer override of a double is taken.
 """
 
 from __future__ import annotations
@@ -23,15 +24,17 @@ from ptz_bag.record_node import RecordNode
 from ptz_bag.replay_node import ReplayNode
 from ptz_common.params import declare_params
 from ptz_control.game_node import GameNode
+from ptz_control.model import FIELD_PARAMS as PLANNER_FIELD_PARAMS
 from ptz_control.model import PlannerConfig
-from ptz_control.planner_node import PLANNER_CONFIG_PARAMS, PlannerNode, planner_config
+from ptz_control.planner_node import PlannerNode
 from ptz_control.registry import policy_names
 from ptz_core.parameters import NodeSchema, ParamSpec, load_schema
 from ptz_msgs.srv import SetRate
 from ptz_sim.camera_driver_node import CameraDriverNode
 from ptz_sim.world_node import WorldNode
+from ptz_tracking.tracker_config import FIELD_PARAMS as TRACKER_FIELD_PARAMS
 from ptz_tracking.tracker_config import TrackerConfig
-from ptz_tracking.tracker_node import TRACKER_CONFIG_PARAMS, TrackerNode, tracker_config
+from ptz_tracking.tracker_node import TrackerNode
 
 SRC = Path(__file__).resolve().parents[2] / "ros2_ws" / "src"
 # schema name -> (package, node class); each package's config/<name>.yaml holds that node's values
@@ -82,25 +85,54 @@ def test_the_config_file_sets_declared_parameters_to_values_their_specs_accept(n
     assert not unknown, f"config/{name}.yaml sets parameters {name} does not declare: {unknown}"
     problems = [sch[k].problem(v, choices=choices_of(name, sch[k])) for k, v in values.items()]
     assert [p for p in problems if p] == []
+    # the values are the declarations' (one source): a different value belongs in the schema
+    differ = {k: (v, sch.default(k)) for k, v in values.items() if v != sch.default(k)}
+    assert differ == {}, f"config/{name}.yaml: values other than the schema defaults: {differ}"
 
 
-def test_the_schema_defaults_are_the_config_dataclasses_defaults():
-    def fields(cfg: Any, names: tuple[str, ...]) -> dict[str, Any]:
-        return {f: getattr(cfg, f) for f in names}
+def comparable(cfg: Any) -> dict[str, Any]:
+    """A config's fields, its motion model as (order, q)."""
+    out = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cfg)}
+    if "motion" in out:
+        out["motion"] = (cfg.motion.order, cfg.motion.q.tolist())
+    return out
 
-    planner_fields = ("dt_s", *PLANNER_CONFIG_PARAMS)
-    assert fields(planner_config(schema("planner").defaults()), planner_fields) == fields(
-        PlannerConfig(), planner_fields)
-    tracker_fields = ("motion_order", "q_horizontal_m2_s3", "q_vertical_m2_s3", *TRACKER_CONFIG_PARAMS)
-    inf = {f: math.inf for f in ("gps_swap_margin", "camera_noise_dof") if getattr(TrackerConfig(), f) >= 1e9}
-    assert fields(tracker_config(schema("tracker").defaults()), tracker_fields) == fields(
-        dataclasses.replace(TrackerConfig(), **inf), tracker_fields)
+
+def test_the_config_dataclasses_defaults_are_the_schema_defaults():
+    assert comparable(PlannerConfig.from_params(schema("planner").defaults())) == comparable(PlannerConfig())
+    assert comparable(TrackerConfig.from_params(schema("tracker").defaults())) == comparable(TrackerConfig())
+
+
+@pytest.mark.parametrize(("config", "name", "mapped", "not_params"), [
+    (PlannerConfig, "planner", PLANNER_FIELD_PARAMS, {"detection", "motion"}),
+    (TrackerConfig, "tracker", TRACKER_FIELD_PARAMS, {"seed", "birth_z_range_m"}),
+])
+def test_every_config_field_is_a_parameter(config: type, name: str, mapped: dict[str, str],
+                                           not_params: set[str]):
+    """A new field needs its parameter (detection and motion are parameters detection_* and motion_q;
+    birth_z_range_m is birth_z_min_m / birth_z_max_m; the seed is derived by the feed)."""
+    names = set(schema(name).names())
+    missing = [f.name for f in dataclasses.fields(config)
+               if f.name not in not_params and mapped.get(f.name, f.name) not in names]
+    assert missing == []
 
 
 def test_a_large_value_stands_for_inf_in_the_tracker_config():
     values = schema("tracker").defaults() | {"gps_swap_margin": 1e9, "camera_noise_dof": 5.0}
-    cfg = tracker_config(values)
+    cfg = TrackerConfig.from_params(values)
     assert cfg.gps_swap_margin == math.inf and cfg.camera_noise_dof == 5.0
+
+
+def test_the_planner_config_takes_the_metrics_detection_and_motion_parameters():
+    values = schema("planner").defaults() | {
+        "detection_min_height_px": 20.0, "detection_full_height_px": 60.0, "motion_q": 0.5,
+        "min_dwell_steps": 12}
+    cfg = PlannerConfig.from_params(values)
+    assert (cfg.detection.min_height_px, cfg.detection.full_height_px) == (20.0, 60.0)
+    assert cfg.motion.order == "PV" and cfg.motion.q.tolist() == [0.5, 0.5, 0.5]
+    assert cfg.min_dwell_steps == cfg.max_dwell_steps == 12  # the longest dwell raised to the shortest
+    with pytest.raises(ValueError, match="full_height_px"):
+        PlannerConfig.from_params(values | {"detection_full_height_px": 10.0})
 
 
 # ------------------------------------------------------------------ what the nodes declare
@@ -167,13 +199,32 @@ def test_a_bad_override_is_rejected_counted_and_the_default_used(ros, tmp_path: 
 
 
 @pytest.mark.ros
-def test_the_world_takes_set_rate_within_the_rate_parameters_range(ros, tmp_path: Path):
+def test_an_integer_override_of_a_double_is_taken(ros, tmp_path: Path):
+    node, _ = start(ros, "tracker", tmp_path, publish_rate_hz=20)
+    assert node.params["publish_rate_hz"] == 20.0 and isinstance(node.params["publish_rate_hz"], float)
+    assert node.get_parameter("publish_rate_hz").type_ == Parameter.Type.DOUBLE
+    assert node.feed.rate_hz == 20.0 and "bad_parameter" not in node.health.rejections
+
+
+@pytest.mark.ros
+def test_the_world_takes_set_rate_as_a_set_of_its_rate_parameter(ros, tmp_path: Path):
     node, _ = start(ros, "world", tmp_path, publish_clock=True)
     top = schema("world")["rate"].max
     bad = node._on_set_rate(SetRate.Request(rate=top * 10), SetRate.Response())
-    assert not bad.success and bad.message == "rate must be in [0.01, 100], got 1000.0"
+    assert not bad.success and "out of range" in bad.message and "100.0" in bad.message
+    assert node.health.rejections["refused_parameter"] == 1
     ok = node._on_set_rate(SetRate.Request(rate=top), SetRate.Response())
-    assert ok.success and node.rate == top
+    assert ok.success and node.rate == top and node.get_parameter("rate").value == top
+    assert node.set_parameters([Parameter("rate", value=2)])[0].successful  # an integer for the double
+    assert node.rate == 2.0
+
+
+@pytest.mark.ros
+def test_the_world_refuses_a_rate_without_its_clock(ros, tmp_path: Path):
+    node, _ = start(ros, "world", tmp_path)
+    res = node._on_set_rate(SetRate.Request(rate=2.0), SetRate.Response())
+    assert not res.success and res.message == "rate applies only with publish_clock"
+    assert node.rate == 1.0 and node.get_parameter("rate").value == 1.0
 
 
 @pytest.mark.ros
@@ -181,6 +232,19 @@ def test_dynamic_choices_must_be_given_for_exactly_the_specs_that_have_them(ros)
     node = ros.make_node("choices_probe")
     specs = schema("planner")
     with pytest.raises(ValueError, match="dynamic-choice parameters are"):
-        declare_params(node, specs, None)
+        declare_params(node, specs, None, choices={})
     with pytest.raises(ValueError, match="dynamic-choice parameters are"):
         declare_params(node, specs, None, choices={"policy": ["static"], "scenario": ["exercise"]})
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize(("name", "overrides", "check"), [
+    ("planner", {"detection_full_height_px": 5.0},
+     lambda node: node.config.detection.full_height_px == 40.0),
+    ("tracker", {"birth_z_min_m": 3.0, "birth_z_max_m": 1.0},
+     lambda node: node.feed.config.birth_z_range_m == (0.2, 2.5)),
+])
+def test_values_that_do_not_fit_together_at_start_give_the_default_configuration(ros, tmp_path: Path, name,
+                                                                                 overrides, check):
+    node, _ = start(ros, name, tmp_path, **overrides)  # each value passes alone: declared as given
+    assert node.health.rejections["bad_parameter"] == 1 and check(node)

@@ -6,6 +6,8 @@ import re
 import subprocess
 import sys
 
+import param_tables
+
 from ptz_testing import REPO_ROOT
 
 README = (REPO_ROOT / "README.md").read_text()
@@ -44,3 +46,11 @@ def test_readme_console_commands_run_after_sourcing_env():
                          capture_output=True, text=True, timeout=120, cwd=REPO_ROOT)
     assert out.returncode == 0, out.stdout + out.stderr
     assert "selective" in out.stdout and "static" in out.stdout
+
+
+def test_readme_parameter_tables_are_the_schemas():
+    """README.md's table of every node's parameters is what scripts/param_tables.py makes of the schemas
+    (run it after changing a schema); every schema has its table."""
+    assert param_tables.readme_with_tables(README) == README, "run: python scripts/param_tables.py"
+    for package, schema in param_tables.schemas():
+        assert f"#### `{schema.node}` ({package}, " in README

@@ -11,6 +11,7 @@ import pytest
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, OrderedFeed, PublishGrid, TrackerFeed, seeded_id_seed
 from ptz_tracking.synthetic import DATUM, SyntheticWorld, ring_cameras
 from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig
+from ptz_tracking.tracker_config import chi2_quantile
 
 
 def test_items_come_out_in_stamp_kind_rank_sequence_order_whatever_the_arrival_order():
@@ -158,3 +159,39 @@ def test_seeded_ids_depend_on_the_seed_and_the_first_stamp_only():
     assert not ids(6) & first  # another seed
     assert not ids(5, skip=5) & first  # the first input one step later (a restart)
     assert seeded_id_seed(5, 0.1) == seeded_id_seed(5, 0.1) != seeded_id_seed(5, 0.2)
+
+
+# ------------------------------------------------------------------ run-time reconfiguration
+def test_the_grid_goes_on_at_a_new_rate_after_its_last_stamp():
+    g = PublishGrid(10.0)
+    assert g.due(1_000_000_000) == [1_000_000_000]
+    g.retime(20.0)
+    assert g.due(1_120_000_000) == [1_050_000_000, 1_100_000_000]  # none repeated, none before 1.0 s
+    g.retime(4.0)
+    assert g.due(1_600_000_000) == [1_250_000_000, 1_500_000_000]  # the first after 1.1 s
+    fresh = PublishGrid(10.0)
+    fresh.retime(20.0)  # nothing published yet: the first call gives the latest stamp of the new grid
+    assert fresh.due(1_120_000_000) == [1_100_000_000]
+    with pytest.raises(ValueError):
+        g.retime(0.0)
+
+
+def test_a_reconfigured_feed_keeps_its_tracks_and_uses_the_new_gates_rate_and_delay():
+    cams, inputs = _inputs()
+    feed = _feed(cams)
+    for stamp, kind, source, item in inputs[:60]:
+        feed.receive(stamp, kind, source, item, now_s=None)
+    feed.due(2_000_000_000)
+    ids_before = set(feed.tracker.state_arrays()[0])
+    seed_before = feed.tracker.config.seed
+    cfg = TrackerConfig(gate_probability=0.99, confirm_hits=2, gps_gate_probability=0.999)
+    feed.reconfigure(cfg, 20.0, 0.1, include_tentative=True)
+    assert feed.tracker.config.gate_probability == 0.99 and feed.tracker.config.seed == seed_before
+    assert feed.tracker.associator.gate2 == pytest.approx(chi2_quantile(2, 0.99))
+    assert feed.tracker.binder.gate2[3] == pytest.approx(chi2_quantile(3, 0.999))
+    assert feed.tracker.manager.config.confirm_hits == 2
+    assert set(feed.tracker.state_arrays()[0]) == ids_before  # the tracks stay
+    assert [t for t, _ in feed.due(2_120_000_000)] == [2_050_000_000, 2_100_000_000]
+    assert feed.delay_ns == 100_000_000 and feed.include_tentative
+    with pytest.raises(ValueError, match="cannot change motion_order"):
+        feed.reconfigure(TrackerConfig(motion_order="PVA"), 20.0, 0.1, include_tentative=True)

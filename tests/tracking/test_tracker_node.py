@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 
@@ -190,3 +191,49 @@ def test_node_executable_with_config_file_publishes(ros):
     except BaseException:
         print(proc.output())
         raise
+
+
+def test_publish_rate_and_gates_set_at_run_time_take_effect_and_the_motion_model_is_read_only(ros):
+    """publish_rate_hz set (as an integer, for the double) through the node's set_parameters service:
+    /tracks comes on the new grid; a gate set reaches the associator; a read-only parameter and a value
+    out of range are refused with the reason and counted."""
+    from rcl_interfaces.srv import SetParameters
+
+    from ptz_tracking.tracker_config import chi2_quantile
+
+    node = _tracker(ros, publish_rate_hz=10.0)
+    probe = ros.make_node("probe")
+    tracks = ros.collect(probe, TrackArray, "/tracks")
+    client = probe.create_client(SetParameters, "/tracker/set_parameters")
+
+    def set_params(**values):
+        ros.wait_until(client.service_is_ready, 10.0, "the tracker's set_parameters service")
+        req = SetParameters.Request(parameters=[Parameter(k, value=v).to_parameter_msg()
+                                                for k, v in values.items()])
+        future = client.call_async(req)
+        ros.wait_until(future.done, 10.0, "set_parameters to answer")
+        return future.result().results
+
+    def grid_ns(after: int) -> int:
+        """The grid period of the /tracks stamps received since message `after` (one lost is no matter:
+        every gap is a multiple of it)."""
+        stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in tracks.messages[after:]]
+        gaps = [b - a for a, b in itertools.pairwise(stamps)]
+        assert gaps and all(g % min(gaps) == 0 for g in gaps), gaps
+        return min(gaps)
+
+    tracks.wait_for(4, timeout_s=20.0)
+    assert grid_ns(0) == 100_000_000
+    results = set_params(publish_rate_hz=20, gate_probability=0.99)
+    assert all(r.successful for r in results), [r.reason for r in results]
+    n = len(tracks.messages)
+    tracks.wait_for(n + 6, timeout_s=20.0)
+    assert grid_ns(n + 1) == 50_000_000  # the grid goes on at 20 Hz
+    assert node.get_parameter("publish_rate_hz").value == 20.0 and node.feed.rate_hz == 20.0
+    assert node.feed.tracker.associator.gate2 == pytest.approx(chi2_quantile(2, 0.99))
+    (read_only,) = set_params(motion_model="PVA")
+    assert not read_only.successful and "read-only" in read_only.reason
+    (too_big,) = set_params(gate_probability=1.5)
+    assert not too_big.successful and "out of range" in too_big.reason
+    assert node.feed.tracker.config.motion_order == "PV" and node.params["gate_probability"] == 0.99
+    assert node.health.rejections["refused_parameter"] == 2

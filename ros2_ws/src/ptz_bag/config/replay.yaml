@@ -14,7 +14,7 @@ replay:
     loop: false
     rate: 1.0                 # 1 = recorded timing, 0 = as fast as possible
     start_paused: false       # then use ~/resume or ~/play_next
-    publish_clock: true       # bag time on /clock, for nodes with use_sim_time:=true
+    publish_clock: false      # true: bag time on /clock, for nodes with use_sim_time:=true
     clock_hz: 100.0
     qos_overrides_path: ""    # YAML {topic: {reliability, durability, history, depth}}
     qos_overrides_yaml: ""    # the same, inline

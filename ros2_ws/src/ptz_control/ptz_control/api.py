@@ -25,7 +25,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from ptz_control.ilie_welch.tasks import EntryZoneSpec, apply_importance, entry_zone_rois
-from ptz_control.model import CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate
+from ptz_control.model import PARAMS, CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate
 from ptz_control.policy import PlanningProblem, Policy, Site
 from ptz_control.registry import make_policy
 from ptz_core.camera import PtzCamera
@@ -78,10 +78,10 @@ class Planner:
         policy: str | Policy = "ilie_welch",
         scene_center_m=None,
         entry_zones: Iterable[EntryZoneSpec] = (),
-        entry_zone_importance: float = 0.3,
+        entry_zone_importance: float = PARAMS.default("entry_zone_importance"),
         importance: dict[str, float] | None = None,
         follow_id: str | None = None,
-        follow_importance: float = 10.0,
+        follow_importance: float = PARAMS.default("follow_importance"),
         extent_m=None,
         ground_z_m: float = 0.0,
         seed: int = 0,
@@ -99,6 +99,11 @@ class Planner:
         self.importance = importance
         self.follow_id = follow_id
         self.follow_importance = follow_importance
+
+    def configure(self, config: PlannerConfig) -> None:
+        """Plan with these tunables from the next ``step`` on (the policy keeps its decisions)."""
+        self.config = config
+        self.policy.configure(config)
 
     def step(
         self,

@@ -8,18 +8,19 @@ dwell_start) and a dwell [dwell_start, dwell_end) in ticks; the camera captures 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
 
 from ptz_core.measurement import DetectionModel
 from ptz_core.motion import MotionModel
+from ptz_core.parameters import load_schema
 
 PURPOSE_CAPTURE = 0
 PURPOSE_SURVEY = 1
 PURPOSE_PARK = 2
-
-SEARCH_MODES = ("heuristic", "selective", "exhaustive")
 
 SETTING_TOL = np.array([1e-3, 1e-3, 1e-2])  # pan rad, tilt rad, zoom: "the same setting"
 
@@ -44,51 +45,84 @@ class Occluders:
         return cls(np.array(mins).reshape(-1, 3), np.array(maxs).reshape(-1, 3))
 
 
+#: the planner node's parameters (params/planner.yaml): every PlannerConfig default is declared there
+PARAMS = load_schema("ptz_control", "planner")
+_d = PARAMS.default
+#: PlannerConfig fields whose parameter has another name
+FIELD_PARAMS = {"dt_s": "cycle_period_s"}
+#: the metric's DetectionModel fields that are parameters ``detection_<field>`` (the others, false
+#: positives, visibility ramp, sensor and focus noise, are not part of the planner's metric)
+DETECTION_PARAMS = ("p_detect_max", "min_height_px", "full_height_px", "base_noise_px",
+                    "distance_noise_px2_per_m2")
+SEARCH_MODES = PARAMS["search_mode"].choices or ()
+
+
+def _detection(values: Mapping[str, Any]) -> DetectionModel:
+    return DetectionModel(**{f: values[f"detection_{f}"] for f in DETECTION_PARAMS})
+
+
+def _motion(values: Mapping[str, Any]) -> MotionModel:
+    # PV: the tracks' state (TrackArray: position, velocity, 6x6 covariance) is what the metric predicts
+    return MotionModel("PV", q=values["motion_q"])
+
+
 @dataclass
 class PlannerConfig:
-    """Tunables of the Ilie-Welch planner (paper values where it gives them)."""
+    """Tunables of the Ilie-Welch planner; each default is its parameter's (params/planner.yaml, the
+    paper's values where it gives them), ``from_params`` maps the node's values."""
 
-    dt_s: float = 1.0  # planning cycle (section 4)
-    horizon_steps: int = 20  # H, 10-28 in section 6.1.2
-    min_dwell_steps: int = 2  # c.UninterruptibleDwellDuration (ticks)
-    max_dwell_steps: int = 10  # longest capture explored ("predefined number of seconds")
-    occlusion_threshold: float = 0.75  # section 6.1.1
+    dt_s: float = _d("cycle_period_s")  # planning cycle (section 4)
+    horizon_steps: int = _d("horizon_steps")  # H, 10-28 in section 6.1.2
+    min_dwell_steps: int = _d("min_dwell_steps")  # c.UninterruptibleDwellDuration (ticks)
+    max_dwell_steps: int = _d("max_dwell_steps")  # longest capture explored ("predefined number of seconds")
+    occlusion_threshold: float = _d("occlusion_threshold")  # section 6.1.1
     # measurement model shared with the simulator (ptz_core.measurement): ms ramps with the person's
     # apparent height (Eq. 30-31), R grows with distance (section 3.1.2, the 2008 paper's factors)
-    detection: DetectionModel = field(default_factory=DetectionModel)
-    person_height_m: float = 1.8
-    fov_margin: float = 0.1  # fractional FoV margin of ComputeSettings (Algorithm 8)
+    detection: DetectionModel = field(default_factory=lambda: _detection(PARAMS.defaults()))
+    person_height_m: float = _d("person_height_m")
+    fov_margin: float = _d("fov_margin")  # fractional FoV margin of ComputeSettings (Algorithm 8)
     # D of Algorithm 2 (the paper varied it over 2.5-25 m without a default).  Agencies are exclusive
     # (one camera, one agency), so D must let several cameras share a group: 90 deg cameras 30-80 m
     # away see about 60 m (the README's evaluation shows what smaller D does)
-    cluster_diameter_m: float = 60.0
-    cluster_hysteresis: float = 0.25  # an agency splits only beyond D (1 + hysteresis)
-    max_range_m: float = 120.0  # IsClose(): cameras farther than this from an agency are not tried
-    search_mode: str = "selective"
-    selective_choices: int = 10  # first-step end choices per camera in selective mode (spread subset)
-    selective_keeps: int = 3  # selective: lengths of keeping the current settings (spread subset)
-    selective_rounds: int = 3  # coordinate-descent rounds of selective mode (stops when no gain)
-    selective_seed_choices: int = 5  # selective: first-step choices per camera whose combinations are
-    #   all tried (Algorithm 6's backtracking over a small set) before the coordinate descent
-    selective_seed_plans: int = 32  # at most this many seed combinations per agency
-    max_exhaustive_plans: int = 20000  # more combinations than this fall back to selective
-    budget_s: float = 0.8  # per-cycle compute budget; over it, cheaper modes are used
-    global_period_cycles: int = 1  # global assignment every N cycles (section 4)
-    switch_margin: float = 0.01  # a camera changes agency only for a relative gain above this
-    max_agencies_per_camera: int = 4  # IsClose(): only the nearest few agencies are tried per camera
-    global_budget_fraction: float = 0.5  # share of budget_s global assignment may use
-    motion: MotionModel = field(default_factory=lambda: MotionModel("PV", q=1.0))
-    chunk_plans: int = 512  # metric batch size (memory vs overhead)
+    cluster_diameter_m: float = _d("cluster_diameter_m")
+    cluster_hysteresis: float = _d("cluster_hysteresis")  # an agency splits only beyond D (1 + hysteresis)
+    # IsClose(): cameras farther than this from an agency are not tried
+    max_range_m: float = _d("max_range_m")
+    search_mode: str = _d("search_mode")
+    selective_choices: int = _d("selective_choices")  # first-step end choices per camera (spread subset)
+    selective_keeps: int = _d("selective_keeps")  # lengths of keeping the current settings (spread subset)
+    selective_rounds: int = _d("selective_rounds")  # coordinate-descent rounds (stops when no gain)
+    selective_seed_choices: int = _d("selective_seed_choices")  # choices per camera whose combinations
+    #   are all tried (Algorithm 6's backtracking over a small set) before the coordinate descent
+    selective_seed_plans: int = _d("selective_seed_plans")  # at most this many seed combinations per agency
+    max_exhaustive_plans: int = _d("max_exhaustive_plans")  # more combinations fall back to selective
+    budget_s: float = _d("budget_s")  # per-cycle compute budget; over it, cheaper modes are used
+    global_period_cycles: int = _d("global_period_cycles")  # global assignment every N cycles (section 4)
+    switch_margin: float = _d("switch_margin")  # a camera changes agency only for a relative gain above this
+    max_agencies_per_camera: int = _d("max_agencies_per_camera")  # IsClose(): the nearest few agencies
+    # share of budget_s global assignment may use
+    global_budget_fraction: float = _d("global_budget_fraction")
+    motion: MotionModel = field(default_factory=lambda: _motion(PARAMS.defaults()))
+    chunk_plans: int = _d("chunk_plans")  # metric batch size (memory vs overhead)
     # lazy planning (section 4.3, ptz_control.ilie_welch.lazy): a camera's keep-or-transition decision
     # is made at the first cycle of its planning step and left in place until it is due again; False
     # re-decides every camera Algorithm 3 finds available at every cycle (the README compares both)
-    lazy: bool = True
+    lazy: bool = _d("lazy")
     # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
     # detects the person independently with ms, so the cycle's measurement succeeds when any frame
     # does, ms_c = 1 - (1 - ms)^n, and then averages the E[k | k >= 1] = n ms / ms_c detections
     # (R divided by that).  1: the paper's one measurement per cycle (Eq. 30-31).  Counting every
     # frame makes wide views worth much more: a person detected in few frames is still seen each cycle.
-    frames_per_cycle: int = 1
+    frames_per_cycle: int = _d("frames_per_cycle")
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any]) -> PlannerConfig:
+        """The planner node's parameter values (every one of params/planner.yaml) -> PlannerConfig;
+        max_dwell_steps is raised to min_dwell_steps. ValueError for values that do not fit together."""
+        kw = {f.name: values[FIELD_PARAMS.get(f.name, f.name)] for f in fields(cls)
+              if f.name not in ("detection", "motion")}
+        kw["max_dwell_steps"] = max(kw["max_dwell_steps"], kw["min_dwell_steps"])
+        return cls(detection=_detection(values), motion=_motion(values), **kw)
 
     def __post_init__(self) -> None:
         if self.search_mode not in SEARCH_MODES:

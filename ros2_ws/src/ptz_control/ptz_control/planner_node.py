@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -32,22 +31,16 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
-from ptz_common.params import declare_params
+from ptz_common.params import declare_params, refuses_unbuildable
 from ptz_common.qos import LATCHED_QOS
 from ptz_control.api import scenario_planner
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
-from ptz_control.model import CameraState, PlannerConfig, PlanResult, ROIEstimate, Step, timed_step
-from ptz_control.registry import policy_names
-from ptz_core.parameters import load_schema
+from ptz_control.model import PARAMS, CameraState, PlannerConfig, PlanResult, ROIEstimate, Step, timed_step
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import Agency, CameraPlan, NetworkPlan, PlanStep, PtzCommand, PtzState, Track, TrackArray
 
-# parameters (params/planner.yaml) that are PlannerConfig fields of the same name; cycle_period_s is dt_s
-PLANNER_CONFIG_PARAMS = ("horizon_steps", "min_dwell_steps", "max_dwell_steps", "frames_per_cycle",
-                         "occlusion_threshold", "cluster_diameter_m", "cluster_hysteresis", "search_mode",
-                         "lazy", "budget_s", "global_period_cycles", "max_range_m")
 LOCKSTEP_STATE_WAIT_S = 10.0  # cycle_on_tracks: longest wait (wall) for the camera states of a cycle
 
 MODE_ENUM = {
@@ -93,33 +86,33 @@ def step_msg(step: Step, t0_s: float, dt_s: float, hfov_rad: float) -> PlanStep:
     return m
 
 
-def planner_config(p: Mapping[str, Any]) -> PlannerConfig:
-    """The node's parameter values -> PlannerConfig (max_dwell_steps raised to min_dwell_steps)."""
-    cfg = PlannerConfig(dt_s=p["cycle_period_s"], **{f: p[f] for f in PLANNER_CONFIG_PARAMS})
-    return cfg.with_(max_dwell_steps=max(cfg.max_dwell_steps, cfg.min_dwell_steps))
+# why parameter values make no PlannerConfig (e.g. a detection ramp upside down), or None
+config_problem = refuses_unbuildable(PlannerConfig.from_params)
 
 
 class PlannerNode(Node):
-    """Parameters -> PlannerConfig; /tracks + ptz/state -> Planner.step every cycle -> commands, plan."""
+    """Parameters -> PlannerConfig; /tracks + ptz/state -> Planner.step every cycle -> commands, plan.
+
+    A parameter set at run time (every one not read-only in params/planner.yaml) takes effect at the
+    next cycle: the configuration is rebuilt and handed to the planner, which keeps its decisions.
+    """
 
     def __init__(self, **kwargs) -> None:
         super().__init__("planner", **kwargs)
         self.health = h = NodeHealth(self)
-        self.params = p = declare_params(self, load_schema("ptz_control", "planner"), h,
-                                         choices={"policy": policy_names()})
-        cfg = planner_config(p)
+        self.params = p = declare_params(self, PARAMS, h, validate=config_problem,
+                                         on_change=self._on_params)
+        self._params_changed = False
+        why = config_problem(p)
+        if why is not None:  # values that pass one by one but not together: the configuration's defaults
+            h.reject("bad_parameter", f"{why}; planning with the default configuration")
+        cfg = PlannerConfig.from_params(p) if why is None else PlannerConfig(dt_s=p["cycle_period_s"])
         sc = load_scenario(p["scenario"])
         self.cameras = {c.id: c.model for c in sc.cameras}
         self.config = cfg
-        self.planner = scenario_planner(
-            sc,
-            cfg,
-            p["policy"],
-            entry_zones=p["entry_zones"],
-            entry_zone_importance=p["entry_zone_importance"],
-            follow_id=p["follow_track_id"] or None,
-            follow_importance=p["follow_importance"],
-        )
+        self.planner = scenario_planner(sc, cfg, p["policy"], entry_zones=True)
+        self._entry_zones = list(self.planner.entry_zones)  # surveyed while entry_zones is true
+        self._apply_tasks()
         self.searches = isinstance(self.planner.policy, IlieWelchPolicy)  # reports the search mode it used
         self.states: dict[str, tuple[float, CameraState]] = {}
         self.tracks: TrackArray | None = None
@@ -146,6 +139,26 @@ class PlannerNode(Node):
             self.timer = self.create_timer(cfg.dt_s, self._cycle)
         h.set_value("policy", p["policy"])
         h.set_value("cameras_known", len(self.cameras))
+
+    # ------------------------------------------------------------------ parameters
+    def _on_params(self, changed: dict[str, Any]) -> None:
+        """A successful set: the next cycle plans with it."""
+        self._params_changed = True
+
+    def _apply_tasks(self) -> None:
+        p, planner = self.params, self.planner
+        planner.entry_zones = self._entry_zones if p["entry_zones"] else []
+        planner.entry_zone_importance = p["entry_zone_importance"]
+        planner.follow_id = p["follow_track_id"] or None
+        planner.follow_importance = p["follow_importance"]
+
+    def _apply_params(self) -> None:
+        """Rebuild the configuration from the current values and give it to the planner."""
+        self._params_changed = False
+        self.config = PlannerConfig.from_params(self.params)
+        self.planner.configure(self.config)
+        self._apply_tasks()
+        self.health.count("reconfigured")
 
     # ------------------------------------------------------------------ inputs
     def _now_s(self) -> float:
@@ -194,6 +207,8 @@ class PlannerNode(Node):
     def _plan(self, now: float, tracks: TrackArray | None, states: dict[str, CameraState]) -> None:
         """One planning cycle at time ``now`` from these tracks and camera states."""
         t0 = time.perf_counter()
+        if self._params_changed:
+            self._apply_params()
         live = list(states)
         rois: list[ROIEstimate] = []
         if tracks is not None:

@@ -100,6 +100,11 @@ class Policy(ABC):
         """Forget every decision (a new run)."""
         self.last_commanded = {}
 
+    def configure(self, config: PlannerConfig) -> None:
+        """Plan with these tunables from the next cycle on, keeping the decisions made so far (a
+        parameter set at run time); a policy that derives state from the configuration updates it."""
+        self.config = config
+
     @abstractmethod
     def plan(self, problem: PlanningProblem) -> PlanResult:
         """Plan one cycle: the cameras' plans, the commands whose transition starts now, the metric."""

@@ -16,16 +16,26 @@ order::
         description: Planning horizon H in cycles.
 
 Spec keys: ``type`` (one of TYPES), ``default`` and ``description`` are required; ``min`` / ``max``
-(int and double only, inclusive); ``choices`` (the values allowed); ``dynamic_choices`` (true: the
-choices are known only at start and the node passes them, e.g. the registered policies);
-``read_only`` (rclpy refuses a set at run time). An integer is accepted for a double, as the nodes
-accept one. The loader checks the schema itself: an unknown key or type, a default of the wrong type
-or outside its own bounds or choices is a SchemaError naming the file and the key.
+(int and double only, inclusive); ``choices`` (the values allowed); ``dynamic_choices`` (the choices
+are known only at run time: ``module:function`` names a function returning them, e.g.
+``ptz_control.registry:policy_names``, so the node and the orchestrator's start-up check ask the
+same one); ``read_only`` (true: fixed when the node starts, rclpy refuses a set at run time with the
+reason; false: the node applies a new value at its next cycle). An integer is accepted for a double
+(converted by ``ParamSpec.coerce``), as the nodes and the orchestrator accept one. The loader checks
+the schema itself: an unknown key or type, a default of the wrong type or outside its own bounds or
+choices is a SchemaError naming the file and the key.
+
+Beyond one value (``ParamSpec.problem``), ``NodeSchema.refusal`` says why a node refuses a name and
+value (unknown, read-only at run time, wrong type, out of range, not a choice) and
+``ParamSpec.allowed`` what it would take: the text of the nodes' set_parameters refusals
+(ptz_common.params) and of the orchestrator's one-line start-up errors alike.
 """
 
 from __future__ import annotations
 
 import contextlib
+import difflib
+import importlib
 import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -40,6 +50,7 @@ TYPES = (*SCALAR_TYPES, *(f"{t}_array" for t in SCALAR_TYPES))
 SPEC_KEYS = ("type", "default", "description", "min", "max", "choices", "dynamic_choices", "read_only")
 _REQUIRED = ("type", "default", "description")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_PROVIDER = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$")
 _Fail = Callable[[str, str], "SchemaError"]  # (key, why) -> the error naming file, node, parameter, key
 
 
@@ -109,7 +120,7 @@ class ParamSpec:
     min: float | None = None
     max: float | None = None
     choices: tuple[Any, ...] | None = None
-    dynamic_choices: bool = False
+    dynamic_choices: str | None = None  # "module:function" giving the choices at run time
     read_only: bool = False
 
     def problem(self, value: Any, choices: Sequence[Any] | None = None) -> str | None:
@@ -119,6 +130,41 @@ class ParamSpec:
             return f"{self.name}: {why}"
         allowed = self.choices if choices is None else choices
         return value_problem(self.name, value, self.default, self.min, self.max, allowed)
+
+    def coerce(self, value: Any) -> Any:
+        """The value as the node holds it: an integer for a double becomes a float (rclpy would refuse it)."""
+        if self.type == "double" and isinstance(value, int) and not isinstance(value, bool):
+            return float(value)
+        return value
+
+    def resolved_choices(self) -> tuple[Any, ...] | None:
+        """The allowed values: the static ones, or those the dynamic_choices function gives now."""
+        if self.dynamic_choices is None:
+            return self.choices
+        module, _, function = self.dynamic_choices.partition(":")
+        return tuple(getattr(importlib.import_module(module), function)())
+
+    def bounds(self, show: Callable[[Any], str] = str) -> str:
+        """The range as text: "[2, 60]", ">= 0.0", "<= 9", or "" when unbounded."""
+        lo, hi = (None if v is None else show(v) for v in (self.min, self.max))
+        if lo is not None and hi is not None:
+            return f"[{lo}, {hi}]"
+        return f">= {lo}" if lo is not None else f"<= {hi}" if hi is not None else ""
+
+    def allowed(self, choices: Sequence[Any] | None = None) -> str:
+        """What the parameter takes, in words: "int in [2, 60]", "one of a, b", "double >= 0.0"."""
+        listed = self.choices if choices is None else choices
+        if listed is not None:
+            return "one of " + ", ".join(map(str, listed))
+        kind = self.type.replace("_array", " list")
+        bounds = self.bounds()
+        return f"{kind} in {bounds}" if bounds.startswith("[") else f"{kind} {bounds}".rstrip()
+
+
+#: parameters rclpy declares on every node; a parameter file or the orchestrator may set them too
+ROS_BUILTIN = (ParamSpec("use_sim_time", "bool", False, "Follow /clock instead of the system clock."),
+               ParamSpec("start_type_description_service", "bool", True,
+                         "Serve the node's message type descriptions."))
 
 
 @dataclass(frozen=True)
@@ -144,7 +190,36 @@ class NodeSchema:
 
     def defaults(self) -> dict[str, Any]:
         """Parameter name -> default (arrays copied: the specs stay as loaded)."""
-        return {s.name: list(s.default) if isinstance(s.default, list) else s.default for s in self.specs}
+        return {s.name: self.default(s.name) for s in self.specs}
+
+    def default(self, name: str) -> Any:
+        """One parameter's default (an array copied): what a config dataclass field defaults to."""
+        value = self[name].default
+        return list(value) if isinstance(value, list) else value
+
+    def dynamic_choices(self) -> dict[str, tuple[Any, ...]]:
+        """The allowed values of every dynamic-choice parameter, from its function (imported now)."""
+        return {s.name: s.resolved_choices() or () for s in self.specs if s.dynamic_choices}
+
+    def lookup(self, name: str) -> ParamSpec | None:
+        """The spec of one of the node's parameters or of rclpy's own (ROS_BUILTIN), else None."""
+        for spec in (*self.specs, *ROS_BUILTIN):
+            if spec.name == name:
+                return spec
+        return None
+
+    def refusal(self, name: str, value: Any, choices: Mapping[str, Sequence[Any]] | None = None,
+                at_runtime: bool = False) -> str | None:
+        """Why the node refuses `name` = `value` (an unknown name, a read-only one set at run time, a
+        value its spec refuses), or None. `choices`: the dynamic choices (dynamic_choices())."""
+        spec = self.lookup(name)
+        if spec is None:
+            near = difflib.get_close_matches(name, self.names(), n=1)
+            hint = f" (did you mean {near[0]}?)" if near else ""
+            return f"{self.node} has no parameter {name!r}{hint}; it has {', '.join(self.names())}"
+        if at_runtime and spec.read_only:
+            return f"{name} is read-only: it is fixed when the node starts"
+        return spec.problem(spec.coerce(value), (choices or {}).get(name))
 
 
 def _bound(raw: Mapping[str, Any], key: str, param_type: str, fail: _Fail) -> float | None:
@@ -170,9 +245,19 @@ def _choices(raw: Mapping[str, Any], param_type: str, fail: _Fail) -> tuple[Any,
         why = type_problem(param_type, v)
         if why is not None:
             raise fail("choices", why)
-    if raw.get("dynamic_choices", False):
+    if raw.get("dynamic_choices") is not None:
         raise fail("choices", "give choices or dynamic_choices, not both")
     return tuple(values)
+
+
+def _provider(raw: Mapping[str, Any], fail: _Fail) -> str | None:
+    """The `dynamic_choices` entry: "module:function" (a function of no arguments returning the choices)."""
+    value = raw.get("dynamic_choices")
+    if value is None:
+        return None
+    if not isinstance(value, str) or not _PROVIDER.match(value):
+        raise fail("dynamic_choices", f"expected module:function, got {value!r}")
+    return value
 
 
 def _flag(raw: Mapping[str, Any], key: str, fail: _Fail) -> bool:
@@ -213,7 +298,7 @@ def parse_spec(name: str, raw: Any, where: str) -> ParamSpec:
     if isinstance(default, list):
         default = list(default)
     spec = ParamSpec(name, param_type, default, raw["description"], lo, hi, _choices(raw, param_type, fail),
-                     _flag(raw, "dynamic_choices", fail), _flag(raw, "read_only", fail))
+                     _provider(raw, fail), _flag(raw, "read_only", fail))
     why = spec.problem(default)  # dynamic choices are checked when the node passes them
     if why is not None:
         raise fail("default", why.removeprefix(f"{name}: "))

@@ -45,9 +45,9 @@ from ptz_control.api import scenario_planner
 from ptz_control.inputs import roi_estimate
 from ptz_control.model import CameraState, PlannerConfig, PlanResult, timed_step
 from ptz_control.registry import POLICIES
-from ptz_core import surrogate
 from ptz_core.clock import ns_to_s, s_to_ns, stamped_s
 from ptz_core.measurement import frame_rng, simulate_frame, simulate_frames
+from ptz_core.parameters import load_schema
 from ptz_core.scenario import Scenario, load_scenario
 from ptz_core.world import World
 from ptz_eval.runlog import RunLog, RunLogBuilder
@@ -64,22 +64,32 @@ SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
 ORDER = {"gt": 0, "frame": 1, "gps": 2, "tracks": 3, "state": 4, "plan": 5}
 
 
+# the nodes' parameter schemas: the run's rates and options default to the graph's node parameters
+_PLANNER = load_schema("ptz_control", "planner").default
+_TRACKER = load_schema("ptz_tracking", "tracker").default
+_DRIVER = load_schema("ptz_sim", "camera_driver").default
+_WORLD = load_schema("ptz_sim", "world").default
+
+
 @dataclass
 class RunConfig:
-    """Rates and options of an in-process run."""
+    """Rates and options of an in-process run; each default is the node parameter it stands for."""
 
     duration_s: float | None = None  # None: the scenario's duration
-    cycle_s: float = 1.0  # planning cycle (section 4)
-    tracker_rate_hz: float = 10.0  # TrackArray outputs
+    cycle_s: float = _PLANNER("cycle_period_s")  # planning cycle (section 4)
+    tracker_rate_hz: float = _TRACKER("publish_rate_hz")  # TrackArray outputs
+    # the log's ground-truth rate (an evaluation setting: the world node publishes at its own
+    # ground_truth_rate_hz, 30 Hz; the run itself does not depend on it)
     ground_truth_rate_hz: float = 10.0
-    camera_state_rate_hz: float = 20.0  # the driver's state_rate_hz
-    tracker_input_delay_s: float = 0.3  # the tracker node's input_delay_s: tracks at t use inputs <= t - this
-    visibility_threshold: float = surrogate.DEFAULT_OCCLUSION_THRESHOLD  # visible_from (section 6.1.1)
+    camera_state_rate_hz: float = _DRIVER("state_rate_hz")  # the driver's ptz/state rate
+    # the tracker node's input_delay_s: tracks at t use inputs <= t - this
+    tracker_input_delay_s: float = _TRACKER("input_delay_s")
+    visibility_threshold: float = _WORLD("visibility_threshold")  # visible_from (section 6.1.1)
     planner_overrides: dict[str, Any] = field(default_factory=dict)  # PlannerConfig fields
     tracker_overrides: dict[str, Any] = field(default_factory=dict)  # TrackerConfig fields
-    entry_zones: bool = True  # the planner node's entry_zones
-    roi_gps_period_steps: int = 1  # the planner node's gps_period_steps: expected GPS per ROI, cycles
-    roi_gps_sigma_m: float = 1.5  # the planner node's gps_sigma_m
+    entry_zones: bool = _PLANNER("entry_zones")  # the planner node's entry_zones
+    roi_gps_period_steps: int = _PLANNER("gps_period_steps")  # expected GPS per ROI, cycles
+    roi_gps_sigma_m: float = _PLANNER("gps_sigma_m")  # the planner node's gps_sigma_m
     # cameras exposing together simulated in one pass (measurement.simulate_frames); False: one
     # simulate_frame per camera, the driver node's call. The log is the same either way.
     batch_frames: bool = True

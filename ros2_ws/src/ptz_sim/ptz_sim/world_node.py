@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -45,10 +47,10 @@ class WorldNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("world", **kwargs)
         self.health = h = NodeHealth(self)
-        schema = load_schema("ptz_sim", "world")  # params/world.yaml
-        self.params = p = declare_params(self, schema, h)
-        self.rate = p["rate"]  # ~/set_rate changes it, within the parameter's range
-        self._rate_range = (schema["rate"].min, schema["rate"].max)
+        # params/world.yaml; rate, visibility_threshold and visible_from_rate_hz may change at run time
+        self.params = p = declare_params(self, load_schema("ptz_sim", "world"), h,
+                                         validate=self._params_problem, on_change=self._on_params)
+        self.rate = p["rate"]  # a set of the parameter (or ~/set_rate, which sets it) changes it
         self.publish_clock, self.lockstep = p["publish_clock"], p["lockstep"]
         self._barrier: CycleBarrier | None = None  # lockstep: built once the scenario is known
         self._gt_k = 0
@@ -164,18 +166,21 @@ class WorldNode(Node):
             self._t0_ros_s = now
         self._step(now - self._t0_ros_s)
 
-    def _on_set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
-        lo, hi = self._rate_range
-        if not self.publish_clock:
-            response.success, response.message = False, "rate applies only with publish_clock"
-        elif not (np.isfinite(request.rate) and lo <= request.rate <= hi):
-            response.success = False
-            response.message = f"rate must be in [{lo:g}, {hi:g}], got {request.rate}"
-            self.health.reject("bad_rate", response.message)
-        else:
+    def _params_problem(self, values: Mapping[str, Any]) -> str | None:
+        if values["rate"] != self.params["rate"] and not self.publish_clock:
+            return "rate applies only with publish_clock"
+        return None
+
+    def _on_params(self, changed: dict[str, Any]) -> None:
+        if "rate" in changed:  # sim time goes on from now at the new rate, without a jump
             self._sim_at_wall0, self._wall0 = self._sim_t_s(), time.monotonic()
-            self.rate = float(request.rate)
-            response.success, response.message = True, f"rate {self.rate}"
+            self.rate = float(changed["rate"])
+
+    def _on_set_rate(self, request: SetRate.Request, response: SetRate.Response) -> SetRate.Response:
+        """~/set_rate: a set of the ``rate`` parameter (the same checks, the parameter stays current)."""
+        result = self.set_parameters([Parameter("rate", value=float(request.rate))])[0]
+        response.success = result.successful
+        response.message = f"rate {self.rate}" if result.successful else result.reason
         return response
 
     # ------------------------------------------------------------------ publishing

@@ -104,9 +104,13 @@ class CameraAssociator:
     """Gate, GNN and delayed commitment of one camera frame's detections to the tracks."""
 
     def __init__(self, config: TrackerConfig, model: MotionModel, stats: Counter) -> None:
-        self.config = config
         self.model = model
         self.stats = stats
+        self.configure(config)
+
+    def configure(self, config: TrackerConfig) -> None:
+        """Gates and commitment thresholds of this configuration, from the next frame on."""
+        self.config = config
         self.gate2 = chi2_quantile(2, config.gate_probability)
         self.suppress2 = chi2_quantile(2, config.birth_suppress_probability)
         ratio = config.ambiguity_likelihood_ratio

@@ -73,6 +73,15 @@ class PublishGrid:
         self.skipped = 0
         self.jumps_back = 0
 
+    def retime(self, rate_hz: float) -> None:
+        """Go on at another rate: the next stamp is the new grid's first after the last one given."""
+        if not rate_hz > 0:
+            raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+        last_ns = None if self.last_k is None else self.last_k * self.period_ns
+        self.period_ns = round(1e9 / rate_hz)
+        if last_ns is not None:
+            self.last_k = last_ns // self.period_ns
+
     def due(self, now_ns: int) -> list[int]:
         """Grid stamps in (last published, now_ns]; the first call gives only the latest one.
 
@@ -153,6 +162,18 @@ class TrackerFeed:
         self.delay_ns = round(input_delay_s * 1e9)
         self.horizon_ns: int | None = None  # inputs stamped <= this have been applied
         self.latest_tracks: list[TrackEstimate] = []  # of the latest grid stamp (what /tracks last held)
+
+    def reconfigure(self, config: TrackerConfig, rate_hz: float, input_delay_s: float,
+                    include_tentative: bool) -> None:
+        """New tunables, output rate and input delay from the next grid stamp on (a parameter set at run
+        time): the tracks and buffered inputs stay, the grid goes on at the new rate after its last stamp."""
+        self.config = config
+        self.tracker.reconfigure(dataclasses.replace(config, seed=self.tracker.config.seed))
+        if rate_hz != self.rate_hz:
+            self.grid.retime(rate_hz)
+            self.rate_hz = float(rate_hz)
+        self.delay_ns = round(input_delay_s * 1e9)
+        self.include_tentative = include_tentative
 
     def camera(self, camera_id: str) -> PtzCamera | None:
         """The current model of a known camera, else None."""

@@ -66,8 +66,12 @@ class GpsBinder:
     """Which track a GPS unit's fix updates: per-unit forgotten scores, sticky bindings, takeover, swaps."""
 
     def __init__(self, config: TrackerConfig, stats: Counter) -> None:
-        self.config = config
         self.stats = stats
+        self.configure(config)
+
+    def configure(self, config: TrackerConfig) -> None:
+        """The GPS gates of this configuration, from the next fix on."""
+        self.config = config
         self.gate2 = {k: chi2_quantile(k, config.gps_gate_probability) for k in (2, 3)}
 
     @staticmethod

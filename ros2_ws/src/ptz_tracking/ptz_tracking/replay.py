@@ -32,15 +32,19 @@ class OutOfOrderReplay:
     """The measurement log and state snapshots of one tracker; ``submit`` applies in time order."""
 
     def __init__(self, config: TrackerConfig, state: TrackState, ids: TrackIds, stats: Counter) -> None:
-        self.config = config
         self.ids = ids
         self.stats = stats
-        self.merge_gate = chi2_quantile(3, config.merge_gate_probability)
+        self.configure(config)
         self._log: list[tuple[float, int, Measurement]] = []  # (t_s, seq, measurement), time-ordered
         self._log_offset = 0  # absolute index of self._log[0]
         self._snaps: list[tuple[float, int, TrackState]] = [(-math.inf, 0, state.copy())]
         self._seq = 0
 
+
+    def configure(self, config: TrackerConfig) -> None:
+        """Lag window, snapshot period and merge gate of this configuration, from the next input on."""
+        self.config = config
+        self.merge_gate = chi2_quantile(3, config.merge_gate_probability)
     def __len__(self) -> int:
         """Logged measurements (the ones a replay may re-apply; bounded by max_lag_s)."""
         return len(self._log)

@@ -36,12 +36,16 @@ class TrackManager:
 
     def __init__(self, config: TrackerConfig, model: MotionModel, cameras: dict[str, PtzCamera],
                  stats: Counter) -> None:
-        self.config = config
         self.model = model
         self.cameras = cameras  # the tracker's camera registry (a sensor id that is a camera's)
         self.stats = stats
-        self.merge_gate = chi2_quantile(3, config.merge_gate_probability)
         self._fq_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self.configure(config)
+
+    def configure(self, config: TrackerConfig) -> None:
+        """Confirmation, coasting, deletion and merging of this configuration, from the next update on."""
+        self.config = config
+        self.merge_gate = chi2_quantile(3, config.merge_gate_probability)
 
     def advance(self, state: TrackState, t_s: float) -> None:
         """Predict every track to t_s (Eq. 15-16); every housekeeping_period_s also set coasting and

@@ -44,7 +44,13 @@ from ptz_tracking.measurements import (
 from ptz_tracking.replay import OutOfOrderReplay
 from ptz_tracking.track_management import TrackManager
 from ptz_tracking.track_store import TrackIds, TrackState
-from ptz_tracking.tracker_config import STATUS_COASTING, STATUS_CONFIRMED, STATUS_TENTATIVE, TrackerConfig
+from ptz_tracking.tracker_config import (
+    FIXED_FIELDS,
+    STATUS_COASTING,
+    STATUS_CONFIRMED,
+    STATUS_TENTATIVE,
+    TrackerConfig,
+)
 
 __all__ = ["STATUS_COASTING", "STATUS_CONFIRMED", "STATUS_TENTATIVE", "TrackEstimate", "Tracker",
            "TrackerConfig"]
@@ -91,6 +97,20 @@ class Tracker:
         self.updater = CameraUpdater(cfg, self.stats)
         self.binder = GpsBinder(cfg, self.stats)
         self.initiator = Initiator(cfg, self.model, self.cameras, ids, self.stats)
+
+    def reconfigure(self, config: TrackerConfig) -> None:
+        """Use these tunables from the next input on (a parameter set at run time); the tracks stay.
+
+        The motion model, the state layout and the id seed are fixed for a tracker's life
+        (tracker_config.FIXED_FIELDS): a config that changes one is a ValueError.
+        """
+        moved = [f for f in FIXED_FIELDS if getattr(config, f) != getattr(self.config, f)]
+        if moved:
+            raise ValueError(f"a running tracker cannot change {', '.join(moved)}")
+        self.config = config
+        for part in (self.replay, self.manager, self.associator, self.binder):
+            part.configure(config)
+        self.updater.config = self.initiator.config = config
 
     # ------------------------------------------------------------------ public API
     @property

@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -41,29 +41,17 @@ from ptz_common.conversions import matrix_to_row_major, ns_to_stamp, s_to_stamp,
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
-from ptz_common.params import declare_params
+from ptz_common.params import declare_params, refuses_unbuildable
 from ptz_common.qos import LATCHED_QOS
-from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
 from ptz_tracking.measurements import CameraFrame, GpsFix
 from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig, TrackEstimate
+from ptz_tracking.tracker_config import PARAMS
 
 _DET_TOPIC = re.compile(r"^/([A-Za-z0-9_]+)/detections$")
 _GPS_TOPIC = re.compile(r"^/gps/([A-Za-z0-9_]+)/fix$")
-# parameters (params/tracker.yaml) that are TrackerConfig fields of the same name
-TRACKER_CONFIG_PARAMS = (
-    "ground_plane", "vertical_model", "vertical_velocity_sigma_m_s", "target_center_height_m",
-    "center_height_sigma_m", "gate_probability", "gps_gate_probability", "confirm_hits", "confirm_window",
-    "coast_after_s", "delete_after_s", "tentative_delete_after_s", "max_position_sigma_m", "max_lag_s",
-    "max_future_s", "max_age_s", "gps_default_sigma_m", "birth_from_gps", "birth_triangulation",
-    "birth_ground_plane", "birth_window_s", "initial_velocity_sigma_m_s",
-    "initial_vertical_velocity_sigma_m_s",
-    "ambiguity_likelihood_ratio", "reacquire_likelihood_ratio", "gps_takeover_min_fixes",
-    "gps_birth_confirm_hits", "birth_ground_plane_max_sigma_m", "merge_coobserved_window_s",
-    "clutter_per_frame", "min_depth_sigmas", "gps_swap_margin", "camera_noise_dof",
-)
 
 
 def frame_from_msg(msg: DetectionArray, camera_id: str, fallback_ptz: tuple[float, float, float] | None
@@ -91,24 +79,26 @@ def fix_from_msg(msg: NavSatFix, unit_id: str) -> GpsFix:
                   int(msg.position_covariance_type), int(msg.status.status))
 
 
-def tracker_config(p: Mapping[str, Any]) -> TrackerConfig:
-    """The node's parameter values -> TrackerConfig (seed None: the node seeds the feed's track ids)."""
-    cfg = TrackerConfig(motion_order=p["motion_model"], q_horizontal_m2_s3=p["q_horizontal"],
-                        q_vertical_m2_s3=p["q_vertical"], seed=None,
-                        **{f: p[f] for f in TRACKER_CONFIG_PARAMS})
-    # a parameter cannot be inf: >= 1e9 stands for it
-    return dataclasses.replace(cfg, **{f: math.inf for f in ("gps_swap_margin", "camera_noise_dof")
-                                       if getattr(cfg, f) >= 1e9})
+# why parameter values make no TrackerConfig (e.g. a birth height range upside down), or None
+config_problem = refuses_unbuildable(TrackerConfig.from_params)
 
 
 class TrackerNode(Node):
-    """Parameters -> TrackerConfig; messages -> TrackerFeed; timer -> TrackArray + markers."""
+    """Parameters -> TrackerConfig; messages -> TrackerFeed; timer -> TrackArray + markers.
+
+    A parameter set at run time (every one not read-only in params/tracker.yaml: gates, confirmation,
+    deletion, births, publish rate, input delay, ...) takes effect at the next grid stamp.
+    """
 
     def __init__(self, **kwargs) -> None:
         super().__init__("tracker", **kwargs)
         self.health = h = NodeHealth(self)
-        self.params = p = declare_params(self, load_schema("ptz_tracking", "tracker"), h)
-        cfg = tracker_config(p)
+        self.params = p = declare_params(self, PARAMS, h, validate=config_problem, on_change=self._on_params)
+        self._params_changed = False
+        why = config_problem(p)
+        if why is not None:  # values that pass one by one but not together: the configuration's defaults
+            h.reject("bad_parameter", f"{why}; tracking with the default configuration")
+        cfg = TrackerConfig.from_params(p) if why is None else TrackerConfig()
         scenario, datum = p["scenario"], p["datum"]
         self.sc = None
         if scenario:
@@ -144,8 +134,8 @@ class TrackerNode(Node):
         self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
         # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
         # or planning barrier) must still see the grid stamp it stands on published
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(min(0.5 / self.rate_hz, 0.02), self._tick, clock=steady)
+        self._steady = steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._tick_timer = self.create_timer(min(0.5 / self.rate_hz, 0.02), self._tick, clock=steady)
         if p["discover"]:
             # steady clock: topics are found before the first /clock too
             self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
@@ -153,6 +143,25 @@ class TrackerNode(Node):
         self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
                                f"datum {dat}, publishing at {self.rate_hz} Hz, input delay "
                                f"{self.input_delay_s} s")
+
+    # ------------------------------------------------------------------ parameters
+    def _on_params(self, changed: dict[str, Any]) -> None:
+        """A successful set: applied before the next grid stamp."""
+        self._params_changed = True
+
+    def _apply_params(self) -> None:
+        """The current values into the feed (configuration, rate, delay) and the grid timer."""
+        self._params_changed = False
+        p = self.params
+        rate_hz = p["publish_rate_hz"]
+        self.feed.reconfigure(TrackerConfig.from_params(p), rate_hz, p["input_delay_s"],
+                              p["publish_tentative"])
+        self.input_delay_s = p["input_delay_s"]
+        if rate_hz != self.rate_hz:
+            self.rate_hz = rate_hz
+            self.destroy_timer(self._tick_timer)
+            self._tick_timer = self.create_timer(min(0.5 / rate_hz, 0.02), self._tick, clock=self._steady)
+        self.health.count("reconfigured")
 
     # ------------------------------------------------------------------ subscriptions
     def _subscribe_camera(self, cid: str) -> None:
@@ -246,6 +255,8 @@ class TrackerNode(Node):
     # ------------------------------------------------------------------ output
     def _tick(self) -> None:
         """Publish every grid stamp the clock has reached, each after applying its inputs in order."""
+        if self._params_changed:
+            self._apply_params()
         now_ns = self.get_clock().now().nanoseconds
         if now_ns <= 0:
             return  # sim time before the first /clock

@@ -4,54 +4,66 @@
 record:
   output:
     type: string
+    read_only: true
     default: ""
     description: Bag folder to create (must not exist); empty = ./record_<UTC time>.
   topics:
     type: string_array
+    read_only: true
     default: [""]
     description: Topics to record (exact names).
   topics_regex:
     type: string
+    read_only: true
     default: ""
     description: Also record topics matching this regex (Python re).
   all_topics:
     type: bool
+    read_only: true
     default: false
     description: Record every topic (except hidden ones unless include_hidden).
   exclude_regex:
     type: string
+    read_only: true
     default: ""
     description: Never record topics matching this regex (names given in `topics` are always recorded).
   include_hidden:
     type: bool
+    read_only: true
     default: false
     description: With all_topics, also /rosout, /parameter_events and hidden topics.
   discovery_period_s:
     type: double
+    read_only: true
     default: 0.5
     min: 0.05
     max: 60.0
     description: Period of topic discovery [s].
   max_bag_size_bytes:
     type: int
+    read_only: true
     default: 0
     min: 0
     description: Split when a file exceeds this size [bytes] (0 = never).
   max_bag_duration_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     description: Split when a file spans this much time [s] (0 = never).
   scenario:
     type: string
+    read_only: true
     default: ""
     description: Scenario name or YAML text stored as custom_data 'scenario'.
   custom_data:
     type: string_array
+    read_only: true
     default: [""]
     description: More 'key=value' pairs for custom_data.
   queue_depth:
     type: int
+    read_only: true
     default: 0
     min: 0
     max: 100000

@@ -4,89 +4,110 @@
 replay:
   bag_path:
     type: string
+    read_only: true
     default: ""
     description: rosbag2 folder, or a single .mcap/.db3 file, to play.
   topics:
     type: string_array
+    read_only: true
     default: [""]
     description: Topics to play (exact names); empty = all.
   topics_regex:
     type: string
+    read_only: true
     default: ""
     description: Also play topics matching this regex (Python re).
   exclude_topics:
     type: string_array
+    read_only: true
     default: [""]
     description: Topics never played.
   exclude_regex:
     type: string
+    read_only: true
     default: ""
     description: Do not play topics matching this regex.
   start_offset_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     description: Start this many seconds after the bag start.
   duration_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     description: Play this many bag seconds (0 = to the end).
   until_ns:
     type: int
+    read_only: true
     default: 0
     min: 0
     description: Stop at this bag time, ns since the epoch (0 = no limit).
   loop:
     type: bool
+    read_only: true
     default: false
     description: Start over at the end.
   rate:
     type: double
+    read_only: true
     default: 1.0
     min: 0.0
     max: 1000.0
-    description: Playback rate factor (1 = recorded timing, 0 = as fast as possible).
+    description: >-
+      Playback rate factor at start (1 = recorded timing, 0 = as fast as possible); at run time
+      ~/set_rate changes it.
   start_paused:
     type: bool
+    read_only: true
     default: false
     description: Start paused (use ~/resume or ~/play_next).
   remap:
     type: string_array
+    read_only: true
     default: [""]
     description: Topic remaps 'from:=to' applied to published topics.
   publish_clock:
     type: bool
+    read_only: true
     default: false
     description: Publish the bag time on /clock.
   clock_hz:
     type: double
+    read_only: true
     default: 100.0
     min: 1.0
     max: 10000.0
     description: Rate of /clock messages while playing [Hz].
   qos_overrides_path:
     type: string
+    read_only: true
     default: ""
     description: >-
       YAML file {topic: {reliability, durability, history, depth}} overriding the recorded QoS (like
       ros2 bag play's).
   qos_overrides_yaml:
     type: string
+    read_only: true
     default: ""
     description: The same overrides inline, as a YAML string.
   progress_period_s:
     type: double
+    read_only: true
     default: 1.0
     min: 0.0
     max: 3600.0
     description: Period of the progress log line [s] (0 = off).
   exit_on_end:
     type: bool
+    read_only: true
     default: true
     description: Shut the process down when playback ends.
   delay_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     max: 600.0

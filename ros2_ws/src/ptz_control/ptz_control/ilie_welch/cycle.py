@@ -11,7 +11,7 @@ final plans are scored by Eq. 32 (ilie_welch.aggregation).  The wall-clock budge
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -32,6 +32,7 @@ from ptz_control.model import (
     SEARCH_MODES,
     AgencyInfo,
     CameraPlan,
+    PlannerConfig,
     PlanResult,
     Step,
 )
@@ -79,6 +80,17 @@ class IlieWelchPolicy(Policy):
         self.last_t_s: float | None = None
         self.cycle = 0
         self.tail_s = 0.0  # time of the last cycle's final evaluation, reserved out of the budget
+
+    def configure(self, config: PlannerConfig) -> None:
+        """New tunables from the next cycle on; the agencies keep their members under the new D, and the
+        plans carried over (lazy decisions) end within the new horizon (ticks up to H + 1)."""
+        super().configure(config)
+        self.clustering.D = float(config.cluster_diameter_m)
+        self.clustering.hysteresis = float(config.cluster_hysteresis)
+        end = config.horizon_steps + 1
+        self.plans = {cid: replace(plan, steps=tuple(
+            replace(s, dwell_start=min(s.dwell_start, end), dwell_end=min(s.dwell_end, end))
+            for s in plan.steps if s.transition_start < end)) for cid, plan in self.plans.items()}
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
         cfg = self.config

@@ -4,16 +4,19 @@
 planner:
   scenario:
     type: string
+    read_only: true
     default: "exercise"
     description: >-
       Scenario name or YAML path: camera models, occluders, entry zones.
   policy:
     type: string
+    read_only: true
     default: "ilie_welch"
-    dynamic_choices: true  # the node passes ptz_control.registry.policy_names()
+    dynamic_choices: ptz_control.registry:policy_names
     description: Planning policy.
   cycle_period_s:
     type: double
+    read_only: true
     default: 1.0
     min: 0.1
     max: 10.0
@@ -67,6 +70,48 @@ planner:
     default: "selective"
     choices: ["heuristic", "selective", "exhaustive"]
     description: Local planning exploration.
+  selective_choices:
+    type: int
+    default: 10
+    min: 1
+    max: 1000
+    description: >-
+      Selective search: first-step end choices per camera (a spread subset).
+  selective_keeps:
+    type: int
+    default: 3
+    min: 0
+    max: 1000
+    description: >-
+      Selective search: lengths of keeping the current settings tried (a spread subset).
+  selective_rounds:
+    type: int
+    default: 3
+    min: 1
+    max: 100
+    description: >-
+      Selective search: coordinate-descent rounds (it stops early when a round gains nothing).
+  selective_seed_choices:
+    type: int
+    default: 5
+    min: 1
+    max: 100
+    description: >-
+      Selective search: first-step choices per camera whose combinations are all tried (Algorithm
+      6's backtracking over a small set) before the coordinate descent.
+  selective_seed_plans:
+    type: int
+    default: 32
+    min: 1
+    max: 100000
+    description: >-
+      Selective search: at most this many seed combinations per agency.
+  max_exhaustive_plans:
+    type: int
+    default: 20000
+    min: 1
+    max: 100000000
+    description: Exhaustive search falls back to selective for an agency with more combinations.
   lazy:
     type: bool
     default: true
@@ -140,7 +185,83 @@ planner:
     description: Importance of entry-zone ROIs.
   cycle_on_tracks:
     type: bool
+    read_only: true
     default: false
     description: >-
       Plan once per TrackArray stamped on the cycle grid, with the camera states stamped then
       (lockstep; no cycle timer).
+  global_budget_fraction:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 1.0
+    description: Share of budget_s the global assignment may use.
+  switch_margin:
+    type: double
+    default: 0.01
+    min: 0.0
+    max: 10.0
+    description: >-
+      A camera changes agency only for a relative gain above this (global assignment hysteresis).
+  max_agencies_per_camera:
+    type: int
+    default: 4
+    min: 1
+    max: 1000
+    description: Only the nearest this many agencies are tried per camera (IsClose()).
+  person_height_m:
+    type: double
+    default: 1.8
+    min: 0.1
+    max: 5.0
+    description: A person's height in the metric's detection probability (apparent height), m.
+  fov_margin:
+    type: double
+    default: 0.1
+    min: 0.0
+    max: 1.0
+    description: Fractional field-of-view margin of ComputeSettings (Algorithm 8).
+  motion_q:
+    type: double
+    default: 1.0
+    min: 0.0
+    max: 1000.0
+    description: >-
+      Process noise density of the metric's PV motion model (the tracks' state), every axis, m^2/s^3.
+  detection_p_detect_max:
+    type: double
+    default: 0.95
+    min: 0.0
+    max: 1.0
+    description: The metric's detection probability of a large, unoccluded person (ms ramp top).
+  detection_min_height_px:
+    type: double
+    default: 12.0
+    min: 0.0
+    max: 10000.0
+    description: Apparent height below which the metric's detection probability is 0, px.
+  detection_full_height_px:
+    type: double
+    default: 40.0
+    min: 0.0
+    max: 10000.0
+    description: >-
+      Apparent height from which it is detection_p_detect_max, px (above detection_min_height_px).
+  detection_base_noise_px:
+    type: double
+    default: 1.0
+    min: 0.0
+    max: 1000.0
+    description: Detector localisation noise R0 of the metric's measurement model, px (std).
+  detection_distance_noise_px2_per_m2:
+    type: double
+    default: 0.0025
+    min: 0.0
+    max: 1000.0
+    description: Distance factor R1 = k D^2 cos(incidence) of the metric's measurement noise, px^2/m^2.
+  chunk_plans:
+    type: int
+    default: 512
+    min: 1
+    max: 1000000
+    description: Candidate plans scored per vectorised metric batch (memory against overhead).

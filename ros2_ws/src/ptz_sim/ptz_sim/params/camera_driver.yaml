@@ -4,26 +4,31 @@
 camera_driver:
   scenario:
     type: string
+    read_only: true
     default: "exercise"
     description: Scenario name or YAML path (camera and occluders come from it).
   seed:
     type: int
+    read_only: true
     default: 0
     min: 0
     max: 2147483647
     description: Random seed of detections (mixed with the camera id).
   camera_id:
     type: string
+    read_only: true
     default: ""
     description: Camera id in the scenario; empty = the node's namespace.
   state_rate_hz:
     type: double
+    read_only: true
     default: 20.0
     min: 10.0
     max: 200.0
     description: Rate of ptz/state, joint_states and camera_info, Hz (>= 10).
   frame_rate_hz:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     max: 240.0
@@ -41,21 +46,25 @@ camera_driver:
       Focus on the person nearest the image centre (others blur, 2008 Eq. 14); false = all in focus.
   false_positives_per_frame:
     type: double
+    read_only: true
     default: -1.0
     max: 100.0
     description: Override of the scenario's false-positive rate (mean per frame); negative = the scenario's.
   publish_image:
     type: bool
+    read_only: true
     default: false
     description: Publish a rendered view on image.
   image_rate_hz:
     type: double
+    read_only: true
     default: 2.0
     min: 0.1
     max: 30.0
     description: Rate of the rendered view, Hz.
   scenario_start_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     description: >-
@@ -63,6 +72,7 @@ camera_driver:
       world's clock_start_s); 0 = off (timer-driven frames from /ground_truth).
   frame_delay_s:
     type: double
+    read_only: true
     default: 0.1
     min: 0.0
     max: 5.0
@@ -71,6 +81,7 @@ camera_driver:
       planning cycle are in.
   plan_cycle_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     max: 10.0
@@ -80,6 +91,7 @@ camera_driver:
       (ptz_sim.driver.axes.PlanGate). 0 = do not wait for /plan.
   plan_wait_s:
     type: double
+    read_only: true
     default: 10.0
     min: 0.1
     max: 600.0

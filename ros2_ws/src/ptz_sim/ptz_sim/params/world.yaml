@@ -4,12 +4,14 @@
 world:
   scenario:
     type: string
+    read_only: true
     default: "exercise"
     description: >-
       Scenario: built-in name (exercise, lab, hallway), 'generated:cameras=8,targets=30,...' or a
       YAML path.
   seed:
     type: int
+    read_only: true
     default: 0
     min: 0
     max: 2147483647
@@ -19,24 +21,29 @@ world:
     default: 1.0
     min: 0.01
     max: 100.0
-    description: Sim-time factor with publish_clock (1 = real time).
+    description: >-
+      Sim-time factor with publish_clock (1 = real time); ~/set_rate sets this parameter too.
   publish_clock:
     type: bool
+    read_only: true
     default: false
     description: Publish /clock (sim time) for nodes running with use_sim_time.
   clock_rate_hz:
     type: double
+    read_only: true
     default: 100.0
     min: 1.0
     max: 1000.0
     description: Wall-clock rate of /clock ticks, Hz.
   clock_start_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     description: ROS time (s) of scenario t = 0 with publish_clock; 0 = the wall-clock time at start.
   start_hold_s:
     type: double
+    read_only: true
     default: 0.0
     min: 0.0
     max: 600.0
@@ -45,6 +52,7 @@ world:
       anything else is published (subscribers match; nodes see the clock before any data).
   start_subscribers:
     type: int
+    read_only: true
     default: 0
     min: 0
     max: 100
@@ -53,6 +61,7 @@ world:
       many subscribers (the tracker, a recorder), at most 30 s (wall) more.
   start_clock_subscribers:
     type: int
+    read_only: true
     default: 0
     min: 0
     max: 1000
@@ -62,12 +71,14 @@ world:
       is stamped later), at most 30 s (wall) more.
   ground_truth_rate_hz:
     type: double
+    read_only: true
     default: 30.0
     min: 1.0
     max: 200.0
     description: Rate of /ground_truth, Hz.
   loop:
     type: bool
+    read_only: true
     default: false
     description: Restart the scenario when it ends.
   visibility_threshold:
@@ -84,12 +95,14 @@ world:
     description: Rate of recomputing visible_from (reused in between), Hz.
   lockstep:
     type: bool
+    read_only: true
     default: false
     description: >-
       With publish_clock: ground truth on its exact time grid and the clock held at every planning
       cycle until its /plan is in (module doc).
   cycle_s:
     type: double
+    read_only: true
     default: 1.0
     min: 0.1
     max: 10.0
@@ -97,6 +110,7 @@ world:
       Lockstep: the planner's cycle_period_s, s.
   barrier_lead_s:
     type: double
+    read_only: true
     default: 0.02
     min: 0.0
     max: 1.0
@@ -105,6 +119,7 @@ world:
       tracker must reach the cycle's stamp).
   barrier_timeout_s:
     type: double
+    read_only: true
     default: 10.0
     min: 0.1
     max: 600.0
@@ -112,6 +127,7 @@ world:
       Lockstep: longest wait for a cycle's /plan, wall s.
   pace_lead_s:
     type: double
+    read_only: true
     default: 0.15
     min: 0.02
     max: 10.0
@@ -122,6 +138,7 @@ world:
       before the tracker applies its stamp.
   start_timeout_s:
     type: double
+    read_only: true
     default: 120.0
     min: 1.0
     max: 3600.0

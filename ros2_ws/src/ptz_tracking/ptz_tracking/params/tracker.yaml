@@ -4,32 +4,38 @@
 tracker:
   scenario:
     type: string
+    read_only: true
     default: "exercise"
     description: Scenario name or YAML path giving camera models and the datum; empty for none.
   camera_ids:
     type: string_array
+    read_only: true
     default: [""]
     description: >-
       Camera ids to subscribe to (empty: all of the scenario's).
   discover:
     type: bool
+    read_only: true
     default: true
     description: >-
       Also subscribe to /<id>/detections and /gps/<unit>/fix topics that appear (checked every
       discovery_period_s).
   discovery_period_s:
     type: double
+    read_only: true
     default: 1.0
     min: 0.1
     max: 60.0
     description: Topic discovery period, s.
   gps_units:
     type: string_array
+    read_only: true
     default: [""]
     description: >-
       GPS unit ids to subscribe to (empty: the scenario's).
   datum:
     type: double_array
+    read_only: true
     default: [0.0]
     description: >-
       Map datum [lat_deg, lon_deg, alt_m]; one element: the scenario's, else the first good GPS fix.
@@ -59,6 +65,7 @@ tracker:
       stamped t_k uses the inputs stamped <= t_k - input_delay_s (node clock, s).
   seed:
     type: int
+    read_only: true
     default: -1
     min: -1
     max: 2147483647
@@ -67,11 +74,13 @@ tracker:
       -1 = OS entropy.
   motion_model:
     type: string
+    read_only: true
     default: "PV"
     choices: ["P", "PV", "PVA"]
     description: Motion model (Ilie-Welch 2012 Table I).
   q_horizontal:
     type: double
+    read_only: true
     default: 1.0
     min: 0.0
     max: 1000.0
@@ -79,16 +88,19 @@ tracker:
       Process noise density of the highest derivative in x, y (PV: m^2/s^3).
   q_vertical:
     type: double
+    read_only: true
     default: 0.001
     min: 0.0
     max: 1000.0
     description: Process noise density in z.
   ground_plane:
     type: bool
+    read_only: true
     default: false
     description: Fix z at target_center_height_m (no z state).
   vertical_model:
     type: string
+    read_only: true
     default: "P"
     choices: ["P", "same"]
     description: >-
@@ -96,18 +108,21 @@ tracker:
       motion_model like x and y.
   vertical_velocity_sigma_m_s:
     type: double
+    read_only: true
     default: 0.05
     min: 0.0001
     max: 10.0
     description: Constant sigma of the held vz with vertical_model P, m/s.
   target_center_height_m:
     type: double
+    read_only: true
     default: 0.85
     min: 0.0
     max: 10.0
     description: Height of a person's reference point (centre) above ground, m.
   center_height_sigma_m:
     type: double
+    read_only: true
     default: 0.15
     min: 0.001
     max: 5.0
@@ -293,3 +308,75 @@ tracker:
       Degrees of freedom of the Student-t camera pixel noise: a pairing with squared Mahalanobis
       innovation d2 updates with R scaled by max(1, (dof + d2) / (dof + 2)) (a far-off detection in
       a crowd is often someone else's); >= 1e9 = Gaussian.
+  birth_suppress_probability:
+    type: double
+    default: 0.99999
+    min: 0.5
+    max: 0.99999999
+    description: A detection inside this chi-square gate of a track never starts a new one.
+  merge_gate_probability:
+    type: double
+    default: 0.99
+    min: 0.5
+    max: 0.99999999
+    description: Chi-square gate (3 dof) within which two tracks may merge.
+  merge_max_distance_m:
+    type: double
+    default: 2.0
+    min: 0.0
+    max: 1000.0
+    description: Confirmed tracks merge only when this close (and inside the merge gate), m.
+  housekeeping_period_s:
+    type: double
+    default: 0.05
+    min: 0.0
+    max: 10.0
+    description: Coasting, deletion and duplicate checks at most this often, s.
+  snapshot_period_s:
+    type: double
+    default: 0.1
+    min: 0.001
+    max: 10.0
+    description: Out-of-order replay keeps a state snapshot this often (within max_lag_s), s.
+  gps_birth_confirmed:
+    type: bool
+    default: true
+    description: >-
+      A track born from a GPS fix is confirmed after gps_birth_confirm_hits hits (false: by M-of-N
+      like any other).
+  gps_score_forgetting:
+    type: double
+    default: 0.7
+    min: 0.0
+    max: 1.0
+    description: Per-fix forgetting factor of a GPS unit's association score with a track.
+  birth_max_ray_gap_m:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 100.0
+    description: Largest gap between the two rays of a triangulation birth, m.
+  birth_min_depth_m:
+    type: double
+    default: 0.5
+    min: 0.0
+    max: 10000.0
+    description: Nearest depth of a birth in front of its camera(s), m.
+  birth_max_depth_m:
+    type: double
+    default: 300.0
+    min: 0.0
+    max: 100000.0
+    description: Farthest depth of a birth in front of its camera(s), m (above birth_min_depth_m).
+  birth_z_min_m:
+    type: double
+    default: 0.2
+    min: -1000.0
+    max: 1000.0
+    description: Lowest plausible centre height of a triangulated birth, m.
+  birth_z_max_m:
+    type: double
+    default: 2.5
+    min: -1000.0
+    max: 1000.0
+    description: Highest plausible centre height of a triangulated birth, m (at least birth_z_min_m).
