@@ -22,6 +22,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>ament_index_python</test_depend>
   <test_depend>python3-yaml</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
   <test_depend>python3-scipy</test_depend>  <!-- test oracle of the PSS Riccati solution -->
   <test_depend>python3-filterpy-pip</test_depend>  <!-- test oracle of the Ilie-Welch metric (metric_reference) -->
 

@@ -26,6 +26,7 @@
   <test_depend>ptz_common</test_depend>
   <test_depend>ptz_msgs</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
 
