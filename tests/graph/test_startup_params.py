@@ -61,8 +61,8 @@ CASES = {
                             ["--set plannr.x=1: no node 'plannr' in this run (its nodes: world, cam1.driver,",
                              "tracker, planner)"]),
     "node not in this run": (["live", "--set", "world.rate=2"],
-                             ["--set world.rate=2: no node 'world' in this run (its nodes: tracker, "
-                              "planner)"]),
+                             ["--set world.rate=2: no node 'world' in this run (its nodes: camera_tf, "
+                              "tracker, planner)"]),
     "unknown policy": (["sim", "--policy", "selectve"],
                        ["planner: parameter policy = 'selectve' (from --policy) refused: 'selectve' is "
                         "not one of [", "'selective'"]),
