@@ -7,6 +7,7 @@ There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user
     ./scripts/ptz live --scenario my_network.yaml          # tracker + planner for real drivers
     ./scripts/ptz record --out runs/bag1 [--topics ...] sim ...
     ./scripts/ptz replay BAG [--rate 1] [--with-planner]
+    ./scripts/ptz sim --namespace a ... & ./scripts/ptz sim --namespace b ...   # two networks, one domain
     ./scripts/ptz eval [--scenario exercise] [--policies static,selective] [--out runs/eval]
     ./scripts/ptz run PACKAGE EXECUTABLE [--ros-args ...]   # one node, like `ros2 run`
 
@@ -25,25 +26,38 @@ import sys
 from collections.abc import Sequence
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info
-from orchestrator.supervision import executable_path, run_graph
+from orchestrator.network import apply_network, bag_namespace, clock_topic, network_namespace
+from orchestrator.supervision import NodeSpec, executable_path, run_graph
+
+
+def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, duration_s: float | None,
+         use_sim_time: bool, label: str) -> int:
+    """Every node into the run's namespace (with the remaps), then run the graph."""
+    apply_network(specs, args, namespace)
+    if namespace != "/":
+        label = f"{label} in {namespace}"
+    return run_graph(specs, args, duration_s, use_sim_time=use_sim_time, label=label,
+                     clock_topic=clock_topic(namespace))
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
     """`ptz sim`: the whole simulated graph (and a recorder) for the scenario's duration."""
     _, duration = scenario_info(args.scenario, args.seed)
     duration = args.duration or duration
+    namespace = network_namespace(args)
     specs = compose(args, with_sim=True)
     if args.record:
-        specs.append(recorder_spec(args))
-    return run_graph(specs, args, duration, use_sim_time=args.rate > 0, label=f"sim {args.scenario}")
+        specs.append(recorder_spec(args, namespace))
+    return _run(specs, args, namespace, duration, use_sim_time=args.rate > 0, label=f"sim {args.scenario}")
 
 
 def cmd_live(args: argparse.Namespace) -> int:
     """`ptz live`: tracker and planner for real drivers, until --duration or Ctrl-C."""
+    namespace = network_namespace(args)
     specs = compose(args, with_sim=False)
     if args.record:
-        specs.append(recorder_spec(args))
-    return run_graph(specs, args, args.duration, use_sim_time=False, label="live")
+        specs.append(recorder_spec(args, namespace))
+    return _run(specs, args, namespace, args.duration, use_sim_time=False, label="live")
 
 
 def cmd_record(args: argparse.Namespace) -> int:
@@ -53,15 +67,18 @@ def cmd_record(args: argparse.Namespace) -> int:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    """`ptz replay BAG`: the bag on its own clock into a re-run tracker (and planner)."""
+    """`ptz replay BAG`: the bag on its own clock into a re-run tracker (and planner), in --namespace
+    (default: the namespace the bag was recorded in)."""
     args.rate_sim = True
-    specs = [replay_spec(args)]
+    recorded = bag_namespace(args.bag)
+    namespace = network_namespace(args) if args.namespace else recorded
+    specs = [replay_spec(args, namespace, recorded)]
     specs += compose(args, with_sim=False, with_planner=args.with_planner)
     if args.record:  # e.g. the re-run tracker's /tracks, to compare with the recorded ones
-        specs.append(recorder_spec(args))
+        specs.append(recorder_spec(args, namespace))
     for s in specs[1:]:
         s.params["use_sim_time"] = True
-    return run_graph(specs, args, None, use_sim_time=True, label="replay")
+    return _run(specs, args, namespace, None, use_sim_time=True, label="replay")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -109,8 +126,16 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--params-file", action="append", help="extra ROS parameter YAML for all nodes")
         sp.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE",
                         help="override one parameter of one node (e.g. planner.horizon_s=20)")
+        sp.add_argument("--namespace", metavar="NS",
+                        help="run the whole network in this namespace (its nodes in /NS, drivers in "
+                             "/NS/<camera>, the sim clock on /NS/clock); replay: default the bag's")
+        sp.add_argument("--remap", action="append", metavar="FROM:=TO",
+                        help="a topic remap for every node (repeatable; relative names are in the "
+                             "network namespace, e.g. cam1/detections:=cam1/raw)")
         sp.add_argument("--record", metavar="BAG_DIR", help="also record topics to this bag")
-        sp.add_argument("--topics", nargs="*", help="topics (names or regex) to record; default all")
+        sp.add_argument("--topics", nargs="*",
+                        help="topics (names or regex, relative to the namespace) to record; default all "
+                             "of the network's")
         sp.add_argument("--max-restarts", type=int, default=3)
         sp.add_argument("--run-dir", help="where node logs and parameter files go (default: a temp dir)")
         sp.add_argument("--quiet", action="store_true", help="do not echo node output (it is still logged)")

@@ -12,6 +12,7 @@ from typing import Any
 
 import yaml
 
+from orchestrator.network import namespace_regex, record_topics
 from orchestrator.supervision import NodeSpec, log, package_config
 
 
@@ -63,6 +64,11 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     overrides = _overrides(args)
     sim_time = with_sim and args.rate > 0
     common = {"use_sim_time": sim_time}
+    # the simulated drivers and the replay offer reliable: subscribing reliable loses nothing under load
+    # (lockstep and the replay-equals-live runs need every input); real drivers (`live`) may offer best
+    # effort, which the nodes' default best_effort subscriptions accept
+    replay = getattr(args, "command", "") == "replay"
+    sensor = {"sensor_qos_reliability": "reliable"} if with_sim or replay else {}
     specs: list[NodeSpec] = []
     cameras, _ = scenario_info(args.scenario, args.seed)
     lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
@@ -76,7 +82,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
         specs.append(_finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
-            **common, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
+            **common, **sensor, "scenario": args.scenario, "seed": args.seed, "rate": float(args.rate),
             "publish_clock": sim_time, "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
             "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
@@ -95,48 +101,58 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                                                      else {})}),
                                  "camera_driver.yaml", args, overrides))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
-                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
+                                  params={**common, **sensor, "scenario": args.scenario, "seed": args.seed}),
                          "tracker.yaml", args, overrides))
     if with_planner:
         specs.append(_finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
-                                      params={**common, "scenario": args.scenario, "policy": args.policy,
+                                      params={**common, **sensor, "scenario": args.scenario,
+                                              "policy": args.policy,
                                               "search_mode": args.search_mode,
                                               **({"cycle_on_tracks": True} if lockstep else {})}),
                              "planner.yaml", args, overrides))
     return specs
 
 
-def recorder_spec(args: argparse.Namespace) -> NodeSpec:
+def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
+    """The recorder of --record: the network's topics (--topics relative to its namespace, default all of
+    them); a namespaced network's bag says its namespace in custom_data (replay and ptz_eval read it)."""
     params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario,
                               "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live"}
-    names = [t for t in args.topics or [] if re.fullmatch(r"[A-Za-z0-9_/~]+", t)]
-    patterns = [t for t in args.topics or [] if t not in names]
+    names, patterns = record_topics(args.topics or [], namespace)
     if names:
         params["topics"] = names
     if patterns:
         params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
     if not names and not patterns:
-        params["all_topics"] = True
+        if namespace == "/":
+            params["all_topics"] = True
+        else:
+            params["topics_regex"] = namespace_regex(namespace)
+    if namespace != "/":
+        params["custom_data"] = [f"namespace={namespace}"]
     return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1),
                    "record.yaml", args, _overrides(args))
 
 
-def replay_exclusions(with_planner: bool) -> str:
+def replay_exclusions(with_planner: bool, bag_namespace: str = "/") -> str:
     """Recorded topics the replay must not publish: what the re-run nodes produce themselves.
 
     The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks;
-    with the planner also /plan and the PTZ commands.
+    with the planner also /plan and the PTZ commands. Names in the bag's recorded namespace.
     """
     topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics"]
     if with_planner:
         topics += [r"/plan(/.*)?", r"/[^/]+/ptz/command"]
-    return "^(" + "|".join(topics) + ")$"
+    return "^" + re.escape(bag_namespace.rstrip("/")) + "(" + "|".join(topics) + ")$"
 
 
-def replay_spec(args: argparse.Namespace) -> NodeSpec:
-    """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end."""
+def replay_spec(args: argparse.Namespace, namespace: str = "/", bag_namespace: str = "/") -> NodeSpec:
+    """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end;
+    the topics recorded in bag_namespace are published in the run's namespace."""
+    moved = {"namespace": namespace, "bag_namespace": bag_namespace} if namespace != bag_namespace else {}
     return _finish(NodeSpec("replay", "ptz_bag", "replay_node", stage=10, ends_run=True,
                             params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
                                     "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
-                                    "exclude_regex": replay_exclusions(args.with_planner)}),
+                                    "exclude_regex": replay_exclusions(args.with_planner, bag_namespace),
+                                    **moved}),
                    "replay.yaml", args, _overrides(args))

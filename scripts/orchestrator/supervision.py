@@ -33,7 +33,7 @@ class NodeSpec:
     name: str
     package: str
     executable: str
-    namespace: str = ""
+    namespace: str = ""  # inside the network's ("/cam1" for a driver)
     params: dict[str, Any] = field(default_factory=dict)
     param_files: list[Path] = field(default_factory=list)
     extra_args: list[str] = field(default_factory=list)
@@ -41,15 +41,23 @@ class NodeSpec:
     critical: bool = True  # the run fails when this node cannot be kept running
     stage: int = 0  # nodes of one stage start together; a stage starts when the previous one is up
     ends_run: bool = False  # a finite node (replay): its clean exit ends the run, a failed one fails it
+    network: str = ""  # the run's network namespace ("/a"; "" = the root): orchestrator.network
+
+    @property
+    def full_namespace(self) -> str:
+        """The node's namespace: the network's, then its own ("/a/cam1"; "" at the root)."""
+        parts = [p for p in f"{self.network}/{self.namespace}".split("/") if p]
+        return "/" + "/".join(parts) if parts else ""
 
     @property
     def fqn(self) -> str:
-        ns = self.namespace.rstrip("/")
-        return f"{ns}/{self.name}" if ns else f"/{self.name}"
+        return f"{self.full_namespace}/{self.name}"
 
     @property
     def label(self) -> str:
-        return self.fqn.lstrip("/").replace("/", ".")
+        """The node's name for --set and its log file: namespace and name without the network's."""
+        ns = self.namespace.strip("/")
+        return f"{ns}/{self.name}".lstrip("/").replace("/", ".")
 
 
 def executable_path(package: str, executable: str) -> Path:
@@ -98,8 +106,8 @@ class Supervised:
         s = self.spec
         cmd = [str(executable_path(s.package, s.executable)), *s.extra_args, "--ros-args",
                "-r", f"__node:={s.name}"]
-        if s.namespace:
-            cmd += ["-r", f"__ns:={s.namespace}"]
+        if s.full_namespace:
+            cmd += ["-r", f"__ns:={s.full_namespace}"]
         for f in s.param_files:
             cmd += ["--params-file", str(f)]
         if s.params:
@@ -151,7 +159,7 @@ class StartInterruptedError(Exception):
 class GraphProbe:
     """An rclpy node of the orchestrator: sees which nodes are up and follows the sim clock."""
 
-    def __init__(self, use_sim_time: bool) -> None:
+    def __init__(self, use_sim_time: bool, clock_topic: str = "/clock") -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
@@ -164,7 +172,7 @@ class GraphProbe:
         self.node = Node("ptz_orchestrator")
         self.sim_time_s: float | None = None
         if use_sim_time:
-            self.node.create_subscription(Clock, "/clock", self._on_clock, qos_profile_sensor_data)
+            self.node.create_subscription(Clock, clock_topic, self._on_clock, qos_profile_sensor_data)
         self._executor = SingleThreadedExecutor()
         self._executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -228,8 +236,10 @@ class Graph:
     """Starts NodeSpecs in order, waits for each, supervises and stops them."""
 
     def __init__(self, specs: Sequence[NodeSpec], run_dir: Path, use_sim_time: bool,
-                 max_restarts: int = 3, start_timeout_s: float = 60.0, quiet: bool = False) -> None:
+                 max_restarts: int = 3, start_timeout_s: float = 60.0, quiet: bool = False,
+                 clock_topic: str = "/clock") -> None:
         self.specs = list(specs)
+        self.clock_topic = clock_topic  # the network's sim clock (orchestrator.network.clock_topic)
         self.run_dir = run_dir
         self.use_sim_time = use_sim_time
         self.max_restarts = max_restarts
@@ -244,7 +254,7 @@ class Graph:
         self.interrupted = False  # set by the Ctrl-C handler; start-up stops waiting at once
 
     def start(self) -> None:
-        self.probe = GraphProbe(self.use_sim_time)
+        self.probe = GraphProbe(self.use_sim_time, self.clock_topic)
         for stage in sorted({s.stage for s in self.specs}):
             if self.interrupted:
                 raise StartInterruptedError()
@@ -314,12 +324,13 @@ class Graph:
 
 
 def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float | None,
-              use_sim_time: bool, label: str) -> int:
+              use_sim_time: bool, label: str, clock_topic: str = "/clock") -> int:
     """Start, supervise until `duration_s` of (sim) time has passed or Ctrl-C; stop; exit code."""
     run_dir = Path(args.run_dir or tempfile.mkdtemp(prefix="ptz-run-")).resolve()
     run_dir.mkdir(parents=True, exist_ok=True)
     log(f"run directory (node logs, parameters): {run_dir}")
-    graph = Graph(specs, run_dir, use_sim_time, max_restarts=args.max_restarts, quiet=args.quiet)
+    graph = Graph(specs, run_dir, use_sim_time, max_restarts=args.max_restarts, quiet=args.quiet,
+                  clock_topic=clock_topic)
     interrupted = False
 
     def _sigint(signum, frame):

@@ -285,3 +285,31 @@ def test_topic_with_unknown_type_is_skipped_with_warning(ros, tmp_path):
     ros.wait_until(replay.done.is_set, 10.0, "end of playback")
     ros.wait_until(lambda: probe.count() >= 5, 5.0, "the known topic's messages")
     assert probe.got["/known"] == payloads and replay.exit_code == 0
+
+
+def test_namespace_moves_the_recorded_network(ros, tmp_path):
+    """A bag recorded in /a (custom_data namespace) replayed with namespace /b: the topics under /a are
+    published under /b with their bytes, others keep their names, remaps still win."""
+    from ptz_bag import SplitBagWriter
+
+    w = SplitBagWriter(tmp_path / "ns", custom_data={"namespace": "/a"})
+    hash_ = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
+    topics = ("/a/cam1/detections", "/a/tracks", "/ab/other", "/a/plan")
+    for t in topics:
+        w.add_topic(t, "std_msgs/msg/String", "string data\n", hash_, [])
+    sent = [b"\x00\x01\x00\x00\x02\x00\x00\x00" + bytes([65 + i]) + b"\x00" for i in range(3)]
+    for i, d in enumerate(sent):
+        for k, t in enumerate(topics):
+            w.write(t, 1000 + 10 * i + k, d)
+    w.close()
+    replay = make_replay(ros, tmp_path / "ns", start_paused=True, rate=0.0, namespace="b",
+                         remap=["/a/plan:=/elsewhere/plan"], qos_overrides_yaml=ALL_KEEP_ALL)
+    names = sorted(p.topic_name for p in replay.publishers_by_topic.values())
+    assert names == ["/ab/other", "/b/cam1/detections", "/b/tracks", "/elsewhere/plan"]
+    probe = RawProbe(ros, replay)
+    call(ros, Trigger, "/replay/resume", Trigger.Request())
+    ros.wait_until(lambda: probe.count() >= 3 * len(topics), 10.0, "every message")
+    assert probe.got["/a/cam1/detections"] == sent  # kept by bag topic name, received on /b/cam1/detections
+    bad = make_replay(ros, tmp_path / "ns", start_paused=True, namespace="1b")
+    assert bad.health.rejections.get("bad_parameter") == 1
+    assert "/a/tracks" in [p.topic_name for p in bad.publishers_by_topic.values()]  # names as recorded

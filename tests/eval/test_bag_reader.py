@@ -139,3 +139,32 @@ def test_cli_scores_a_bag(tmp_path):
     row = json.loads((out / "summary.json").read_text())["policies"]["graph"]
     assert (row["num_objects"], row["num_matches"], row["fn"]) == (4, 2, 2)
     assert cli.main(["--bag", str(bag), "--window", "bad", "--out", str(out), "--quiet"]) == 2
+
+
+def test_read_bag_reads_one_networks_namespace(tmp_path):
+    """A bag holding two namespaced networks: the recorded namespace's (custom_data) by default, another
+    on request; diagnostics names relative to it, as for a network at the root."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    from ptz_bag import SplitBagWriter, TypeCatalog
+    from ptz_eval.bag import read_diagnostics
+    from ptz_msgs.msg import Track, TrackArray
+
+    w = SplitBagWriter(tmp_path / "two", custom_data={"namespace": "/a"})
+    catalog = TypeCatalog()
+    for ns in ("/a", "/b"):
+        for topic, msgtype in (("tracks", "ptz_msgs/msg/TrackArray"),
+                               ("diagnostics", "diagnostic_msgs/msg/DiagnosticArray")):
+            w.add_topic(f"{ns}/{topic}", msgtype, *catalog.definition(msgtype), [])
+        tr = TrackArray(tracks=[Track(id=f"track{ns[1:]}", covariance=list(np.eye(6).ravel()))])
+        _stamp(tr, 1.0)
+        w.write(f"{ns}/tracks", 1000, rclpy_serialization.serialize_message(tr))
+        diag = DiagnosticArray(status=[DiagnosticStatus(name=f"{ns}/tracker", values=[
+            KeyValue(key="count.frames", value=ns)])])
+        w.write(f"{ns}/diagnostics", 1001, rclpy_serialization.serialize_message(diag))
+    w.close()
+    assert read_bag(tmp_path / "two").track_ids == ["tracka"]
+    assert read_bag(tmp_path / "two", namespace="b").track_ids == ["trackb"]
+    assert read_bag(tmp_path / "two", namespace="/").track_ids == ["tracka", "trackb"]  # every topic
+    assert read_diagnostics(tmp_path / "two") == {"/tracker": {"count.frames": "/a"}}
+    assert read_diagnostics(tmp_path / "two", namespace="/b") == {"/tracker": {"count.frames": "/b"}}

@@ -75,7 +75,7 @@ def test_the_config_file_sets_declared_parameters_to_values_their_specs_accept(n
     pkg = NODES[name][0]
     doc = yaml.safe_load((SRC / pkg / "config" / f"{name}.yaml").read_text())
     (node_key, section), = doc.items()
-    assert node_key in (name, "/**")
+    assert node_key in (f"/**/{name}", "/**")  # any namespace: `--namespace` moves the nodes
     values = section["ros__parameters"]
     sch = schema(name)
     unknown = sorted(set(values) - set(sch.names()))

@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numpy as np
 import pytest
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
-from sensor_msgs.msg import NavSatFix, NavSatStatus
+from rclpy.qos import ReliabilityPolicy, qos_profile_sensor_data
+from sensor_msgs.msg import CameraInfo, NavSatFix, NavSatStatus
 
 from ptz_common.conversions import s_to_stamp
 from ptz_core import geodesy
+from ptz_core.calibration import camera_info_fields
 from ptz_core.scenario import load_scenario
 from ptz_eval.tracker_eval import wide_static_settings
 from ptz_msgs.msg import Detection, DetectionArray, TrackArray
@@ -74,10 +78,10 @@ def _fix(t_s: float, rng, status=NavSatStatus.STATUS_FIX) -> NavSatFix:
 class _Feeder:
     """Publishes every camera's detections at 15 Hz and a GPS fix at 1 Hz, stamped with the clock."""
 
-    def __init__(self, ros, probe):
+    def __init__(self, ros, probe, qos=50):
         self.rng = np.random.default_rng(0)
         self.probe = probe
-        self.pubs = {c.id: probe.create_publisher(DetectionArray, f"/{c.id}/detections", 50)
+        self.pubs = {c.id: probe.create_publisher(DetectionArray, f"/{c.id}/detections", qos)
                      for c in SC.cameras}
         self.gps = probe.create_publisher(NavSatFix, "/gps/gps_marine1/fix", 10)
         self.k = 0
@@ -126,6 +130,43 @@ def test_confirmed_tracks_within_2s_matching_truth(ros):
     assert msg.header.frame_id == "map"
     assert all(len(t.id) == 36 for t in msg.tracks)
     feeder.timer.cancel()
+
+
+def test_best_effort_detections_and_camera_info_are_tracked(ros):
+    """Issue 14, acceptance 3: publishers with the sensor-data profile (best effort, as camera drivers
+    usually offer) are tracked by the default node; a reliable-only subscription (the node's former
+    QoS, now sensor_qos_reliability: reliable) matches none of them."""
+    strict = TrackerNode(context=ros.context, cli_args=["--ros-args", "-r", "__ns:=/strict"],
+                         parameter_overrides=[Parameter("discover", value=False),
+                                              Parameter("sensor_qos_reliability", value="reliable")])
+    ros.add_node(strict)
+    node = _tracker(ros)  # the default: best_effort
+    probe = ros.make_node("probe")
+    refused = threading.Event()
+    events = PublisherEventCallbacks(incompatible_qos=lambda _info: refused.set())
+    probe.create_publisher(DetectionArray, "/strict/cam1/detections", qos_profile_sensor_data,
+                           event_callbacks=events)
+    ros.wait_until(refused.is_set, 10.0, "the reliable subscription refusing a best-effort publisher")
+    tracks = ros.collect(probe, TrackArray, "/tracks")
+    info_pub = probe.create_publisher(CameraInfo, "/cam1/camera_info", qos_profile_sensor_data)
+    f = camera_info_fields(SC.camera("cam1").model, SETTINGS["cam1"][2])
+    f["k"][2] += 0.25  # a principal point 0.25 px off the model's: the node takes it (and counts it)
+    info = CameraInfo(**f)
+    feeder = _Feeder(ros, probe, qos=qos_profile_sensor_data)
+    pubs = [info_pub, *feeder.pubs.values()]
+    assert all(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in pubs)
+    for pub in pubs:
+        ros.wait_for_subscribers(pub)
+
+    def info_taken():
+        info_pub.publish(info)
+        return node.health.counters.get("camera_info_updates", 0) >= 1
+
+    ros.wait_until(info_taken, 10.0, "the best-effort camera_info taken by the tracker")
+    ros.wait_until(lambda: len(_good_tracks(tracks.messages)) == 2, 10.0,
+                   "two confirmed tracks from best-effort detections")
+    feeder.timer.cancel()
+    assert strict.health.counters.get("detection_arrays", 0) == 0
 
 
 def test_bad_input_through_the_node_is_rejected_and_harmless(ros):

@@ -1,6 +1,6 @@
 # Parameters of ptz_bag record_node (rosbag2 recorder, Jazzy MCAP, metadata version 9).
 # Pass with --ros-args --params-file record.yaml; output is usually given: -p output:=runs/bags/run1
-record:
+/**/record:
   ros__parameters:
     output: ""                # bag folder to create (must not exist); empty = ./record_<UTC time>
     topics: [""]              # exact topic names

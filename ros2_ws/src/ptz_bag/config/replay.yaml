@@ -1,6 +1,6 @@
 # Parameters of ptz_bag replay_node (rosbag2 replay). Pass with --ros-args --params-file replay.yaml.
 # bag_path is usually given on the command line: -p bag_path:=/path/to/bag
-replay:
+/**/replay:
   ros__parameters:
     bag_path: ""              # rosbag2 folder (metadata.yaml + .mcap/.db3) or a single .mcap/.db3
     topics: [""]              # exact topic names to play; empty = all

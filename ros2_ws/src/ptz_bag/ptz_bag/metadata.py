@@ -145,3 +145,8 @@ def declared_info(meta: dict[str, Any] | None, warnings: list[str]) -> DeclaredI
     total = meta.get("message_count")
     info.message_count = total if isinstance(total, int) else None
     return info
+
+
+def declared_custom_data(path: str | Path) -> dict[str, str]:
+    """A bag's custom_data from its metadata.yaml alone (no storage file is read); {} without one."""
+    return declared_info(find_layout(Path(path)).meta, []).custom_data

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ptz_core.names import move_namespace, normalize_namespace
+
 from .reader import Bag
 
 NS = 1_000_000_000
@@ -29,6 +31,8 @@ class PlaybackOptions:
     exclude_topics: list[str] = field(default_factory=list)
     exclude_regex: str = ""
     remap: dict[str, str] = field(default_factory=dict)  # bag topic -> published topic
+    namespace: str = ""  # non-empty: topics under bag_namespace are published under this one instead
+    bag_namespace: str = "/"  # the namespace the bag was recorded in (custom_data 'namespace')
     start_offset_s: float = 0.0
     duration_s: float = 0.0  # 0 = to the end
     until_ns: int = 0  # 0 = no bag-time limit
@@ -49,6 +53,21 @@ def parse_remaps(items: Iterable[str]) -> dict[str, str]:
             raise ValueError(f"remap {item!r} is not 'from:=to'")
         out[src.strip()] = dst.strip()
     return out
+
+
+def recorded_namespace(bag: Bag) -> str:
+    """The namespace a bag was recorded in (its custom_data 'namespace', as ./scripts/ptz record
+    stores it), "/" when it does not say; ValueError when the recorded value is not a namespace."""
+    return normalize_namespace(bag.custom_data.get("namespace", "/"))
+
+
+def published_name(name: str, opts: PlaybackOptions) -> str:
+    """The name a bag topic is published on: its remap, else moved from the bag's namespace to
+    ``opts.namespace`` ("/a/cam1/detections" recorded in /a, namespace /b -> "/b/cam1/detections"),
+    else unchanged."""
+    if name in opts.remap:
+        return opts.remap[name]
+    return move_namespace(name, opts.bag_namespace, opts.namespace) if opts.namespace else name
 
 
 def select_topics(bag: Bag, opts: PlaybackOptions) -> tuple[list[int], list[str]]:

@@ -8,8 +8,12 @@ the node's memory does not grow with the bag. QoS per topic comes from the
 recorded offered profiles (latched topics stay transient_local) with overrides. Services (node
 private): ~/pause, ~/resume, ~/play_next (std_srvs/Trigger), ~/seek (ptz_msgs/Seek),
 ~/set_rate (ptz_msgs/SetRate). With publish_clock, /clock (rosgraph_msgs/Clock) carries the bag time
-for nodes on use_sim_time. A bag with problems (truncated, corrupt, unsupported serialization) plays
-what is readable, then the node reports the problems and exits non-zero.
+for nodes on use_sim_time (remap it with the network's: ``-r /clock:=/NS/clock``). Topics are published
+on their recorded (absolute) names, remapped by ``remap``; with ``namespace`` those under the bag's
+recorded namespace (``bag_namespace``, default its custom_data 'namespace', else the root) move into
+that namespace (the bag of a network recorded in /a replayed for a network in /b). A bag with
+problems (truncated, corrupt, unsupported serialization) plays what is readable, then the node
+reports the problems and exits non-zero.
 """
 
 from __future__ import annotations
@@ -29,12 +33,22 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ptz_bag.errors import BagError, QosError
-from ptz_bag.player import PlaybackOptions, Player, parse_remaps, plan_indices, select_topics, window_ns
+from ptz_bag.player import (
+    PlaybackOptions,
+    Player,
+    parse_remaps,
+    plan_indices,
+    published_name,
+    recorded_namespace,
+    select_topics,
+    window_ns,
+)
 from ptz_bag.qos import QosSpec, parse_qos_overrides, playback_qos
 from ptz_bag.reader import open_bag
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
+from ptz_core.names import normalize_namespace
 from ptz_core.parameters import load_schema
 from ptz_msgs.srv import Seek, SetRate
 
@@ -98,6 +112,7 @@ class ReplayNode(Node):
 
         self.bag = open_bag(Path(bag_path).expanduser())
         self._report_bag(bag_path)
+        self._set_namespaces(p["namespace"], p["bag_namespace"])
         log = self.get_logger()
         overrides, errors = parse_qos_overrides(p["qos_overrides_path"], p["qos_overrides_yaml"])
         for err in errors:
@@ -167,6 +182,16 @@ class ReplayNode(Node):
         self._thread.start()
 
     # --- configuration ----------------------------------------------------------------------
+    def _set_namespaces(self, namespace: str, bag_namespace: str) -> None:
+        """The namespace to publish in and the bag's own (a bad value is rejected: names as recorded)."""
+        try:
+            self.opts.bag_namespace = normalize_namespace(bag_namespace) if bag_namespace else \
+                recorded_namespace(self.bag)
+            self.opts.namespace = normalize_namespace(namespace) if namespace else ""
+        except ValueError as exc:
+            self.health.reject("bad_parameter", str(exc))
+            self.opts.namespace = ""
+
     def _report_bag(self, bag_path: str) -> None:
         log = self.get_logger()
         for w in self.bag.warnings:
@@ -190,7 +215,7 @@ class ReplayNode(Node):
             log.warning(f"skipping topic {info.name}: type {info.type} cannot be loaded ({exc})")
             self.health.count("skipped_topics")
             return
-        out_name = self.opts.remap.get(info.name, info.name)
+        out_name = published_name(info.name, self.opts)
         try:
             spec, note = playback_qos(info.offered_qos, overrides.get(info.name) or overrides.get(out_name))
         except QosError as exc:

@@ -11,14 +11,17 @@ from rclpy.qos import QoSProfile
 
 
 class NodeHealth:
-    """Counts rejections and events of one node and publishes them on /diagnostics.
+    """Counts rejections and events of one node and publishes them on ``diagnostics``.
+
+    The topic is relative, so it moves with the node's namespace (a network in NS reports on
+    NS/diagnostics); a camera driver in NS/<camera_id> passes its network's absolute name.
 
     `reject(kind, detail)` logs a warning at most once per kind per `log_period_s` (with the number of
     further rejections since the last log) and never raises, so a node survives any bad input.
     """
 
     def __init__(self, node: Node, name: str | None = None, period_s: float = 1.0,
-                 log_period_s: float = 10.0, hardware_id: str = "") -> None:
+                 log_period_s: float = 10.0, hardware_id: str = "", topic: str = "diagnostics") -> None:
         self._node = node
         self.name = name or node.get_fully_qualified_name()
         self.hardware_id = hardware_id
@@ -29,7 +32,7 @@ class NodeHealth:
         self._unlogged: dict[str, int] = {}
         self._log_period_s = log_period_s
         self._rejections_at_last_publish = 0
-        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", QoSProfile(depth=10))
+        self._pub = node.create_publisher(DiagnosticArray, topic, QoSProfile(depth=10))
         self._extra: list[Callable[[], dict[str, object]]] = []
         self._timer = node.create_timer(period_s, self.publish) if period_s > 0 else None
 

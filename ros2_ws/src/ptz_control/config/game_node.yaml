@@ -1,6 +1,6 @@
 # One game_node per camera (distributed potential game, Ding et al.); override camera_id per node:
 #   ros2 run ptz_control game_node --ros-args --params-file config/game_node.yaml -p camera_id:=cam2
-game_node:
+/**/game_node:
   ros__parameters:
     camera_id: cam1
     scenario: exercise          # gives every camera's model (the game needs all of them)
@@ -9,5 +9,5 @@ game_node:
     cycle_s: 1.0                # prediction horizon of one cycle, s
     pixel_noise_px: 1.0
     p_bar: 100.0                # tracking threshold of Eq. 14 on U_T, 1/m^2
-    tracks_topic: /tracks
-    proposals_topic: /game/proposals
+    tracks_topic: tracks
+    proposals_topic: game/proposals

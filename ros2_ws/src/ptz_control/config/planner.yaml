@@ -1,6 +1,6 @@
 # Ilie-Welch 2012 planner (ptz_control planner_node):
 #   ros2 run ptz_control planner_node --ros-args --params-file config/planner.yaml
-planner:
+/**/planner:
   ros__parameters:
     scenario: exercise          # camera models, occluders, entry zones
     policy: ilie_welch          # ilie_welch | static | random

@@ -6,7 +6,8 @@ pre-emption) with the other nodes over ``proposals_topic``: a proposal is a PtzC
 goal = proposed setting, header.stamp = the cycle's TrackArray stamp, step_index = round.  Every node
 builds the same game (potential_game.build_game: all cameras' candidates and terms from the same
 tracks and round-0 settings, the view angles remembered by potential_game.ViewAngleMemory).  At the
-end of a cycle the node publishes its own setting on /<camera_id>/ptz/command.
+end of a cycle the node publishes its own setting on <camera_id>/ptz/command (names relative to the
+node's namespace, the network's).
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ class GameNode(Node):
         self.protocol = GameProtocol(self.ids, self.camera_id, initial, p["max_rounds"], p["round_timeout_s"])
         self.view_angles = ViewAngleMemory(self.cameras, self.config)
         self.pub_prop = self.create_publisher(PtzCommand, p["proposals_topic"], 50)
-        self.pub_cmd = self.create_publisher(PtzCommand, f"/{self.camera_id}/ptz/command", 10)
+        self.pub_cmd = self.create_publisher(PtzCommand, f"{self.camera_id}/ptz/command", 10)
         self.create_subscription(PtzCommand, p["proposals_topic"], self._on_proposal, 50)
         self.create_subscription(TrackArray, p["tracks_topic"], self._on_tracks, 10)
         self.create_timer(0.02, self._step)

@@ -1,11 +1,13 @@
 """planner_node: thin ROS adapter over the planner core (ptz_control.api.Planner, any registered policy).
 
-In:  /tracks (ptz_msgs/TrackArray): the tracker's estimates (the ROIs);
-     /<camera_id>/ptz/state (ptz_msgs/PtzState) for every camera of the scenario.
-Out: /<camera_id>/ptz/command (ptz_msgs/PtzCommand) when a planned step starts;
-     /plan (ptz_msgs/NetworkPlan) every cycle; /plan/markers (visualization_msgs/MarkerArray: fields of
-     view, green capturing / blue transitioning, agencies as discs); /diagnostics (cycle time, plans
-     evaluated, mode used, metric, rejected inputs).
+Topic names are relative to the node's namespace (the network's).
+In:  tracks (ptz_msgs/TrackArray): the tracker's estimates (the ROIs);
+     <camera_id>/ptz/state (ptz_msgs/PtzState) for every camera of the scenario (``sensor_qos_reliability``;
+     latched in lockstep).
+Out: <camera_id>/ptz/command (ptz_msgs/PtzCommand) when a planned step starts;
+     plan (ptz_msgs/NetworkPlan, latched) every cycle; plan/markers (visualization_msgs/MarkerArray:
+     fields of view, green capturing / blue transitioning, agencies as discs); diagnostics (cycle time,
+     plans evaluated, mode used, metric, rejected inputs).
 Cameras whose state is older than state_timeout_s are left out of planning until they report again.
 
 With ``cycle_on_tracks`` (lockstep, ``./scripts/ptz sim --lockstep``) a cycle is not timer-driven: it
@@ -33,7 +35,7 @@ from ptz_common.conversions import ptz_setting_msg, s_to_stamp, stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
-from ptz_common.qos import LATCHED_QOS
+from ptz_common.qos import LATCHED_QOS, sensor_qos
 from ptz_control.api import scenario_planner
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.inputs import roi_estimate
@@ -126,19 +128,20 @@ class PlannerNode(Node):
         self.tracks_rx_s = -1e9
         self.step_index: dict[str, int] = {}
         self.cmd_pubs = {
-            cid: self.create_publisher(PtzCommand, f"/{cid}/ptz/command", 10) for cid in self.cameras
+            cid: self.create_publisher(PtzCommand, f"{cid}/ptz/command", 10) for cid in self.cameras
         }
         self.lockstep = p["cycle_on_tracks"]
         # lockstep: the tracks and states of scenario t = 0 come once, while the clock is held; latched
         # (transient_local) they reach this node even if it matched their publishers after that
         in_qos = LATCHED_QOS if self.lockstep else 10
+        state_qos = LATCHED_QOS if self.lockstep else sensor_qos(p["sensor_qos_reliability"])
         for cid in self.cameras:
-            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m),
-                                     in_qos)
-        self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
+            self.create_subscription(PtzState, f"{cid}/ptz/state", lambda m, c=cid: self._on_state(c, m),
+                                     state_qos)
+        self.create_subscription(TrackArray, "tracks", self._on_tracks, in_qos)
         self._lockstep = LockstepCycle(round(cfg.dt_s * 1e9), wait_s=LOCKSTEP_STATE_WAIT_S)
-        self.plan_pub = self.create_publisher(NetworkPlan, "/plan", LATCHED_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, "/plan/markers", 10)
+        self.plan_pub = self.create_publisher(NetworkPlan, "plan", LATCHED_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, "plan/markers", 10)
         if self.lockstep:
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.timer = self.create_timer(0.1, self._try_cycle, clock=steady)  # the states' wait timeout
@@ -153,11 +156,11 @@ class PlannerNode(Node):
 
     def _on_state(self, cid: str, msg: PtzState) -> None:
         if msg.camera_id and msg.camera_id != cid:
-            self.health.reject("state_wrong_camera", f"{msg.camera_id} on /{cid}/ptz/state")
+            self.health.reject("state_wrong_camera", f"{msg.camera_id} on {cid}/ptz/state")
             return
         st = state_from_msg(msg)
         if st is None:
-            self.health.reject("state_malformed", f"/{cid}/ptz/state")
+            self.health.reject("state_malformed", f"{cid}/ptz/state")
             return
         cs = CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal)
         self.states[cid] = (self._now_s(), cs)

@@ -1,8 +1,10 @@
 """Build a RunLog from a rosbag2 bag recorded from the ROS graph (no ROS needed: ptz_bag).
 
-Topics read (by message type, so namespaces may vary): ptz_msgs/msg/GroundTruthArray (/ground_truth),
-TrackArray (/tracks), NetworkPlan (/plan), PtzState (/<cam>/ptz/state) and DetectionArray
-(/<cam>/detections).  The bag is streamed with ptz_bag's reader and each message deserialised with
+Topics read (by message type, so names may vary): ptz_msgs/msg/GroundTruthArray (ground_truth),
+TrackArray (tracks), NetworkPlan (plan), PtzState (<cam>/ptz/state) and DetectionArray
+(<cam>/detections), those of one network: the topics inside the namespace given, else inside the one
+the bag was recorded in (custom_data 'namespace', which ./scripts/ptz record --namespace stores),
+else every topic.  The bag is streamed with ptz_bag's reader and each message deserialised with
 ptz_bag.ptz_typestore (rosbags' Jazzy typestore extended with the ptz_msgs definitions).  Times are
 the messages' header stamps (the sim clock).
 """
@@ -15,7 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from ptz_bag import open_bag, ptz_typestore
+from ptz_bag import Bag, open_bag, ptz_typestore
+from ptz_bag.player import recorded_namespace
+from ptz_core.names import normalize_namespace, strip_namespace
 from ptz_eval.runlog import RunLog, RunLogBuilder
 
 WANTED_TYPES = frozenset({
@@ -24,19 +28,24 @@ WANTED_TYPES = frozenset({
 })
 
 
-def _deserialized(path: str | Path, types: Iterable[str],
+def network_namespace(bag: Bag, namespace: str | None = None) -> str:
+    """The namespace whose topics are read: ``namespace``, else the bag's recorded one, else "/"."""
+    return normalize_namespace(namespace) if namespace is not None else recorded_namespace(bag)
+
+
+def _deserialized(bag: Bag, types: Iterable[str], namespace: str,
                   problems: list[str] | None = None) -> Iterator[tuple[str, Any]]:
-    """(type name, message) of every message of the given types, streamed in the bag's log-time
-    order; what the bag reader found wrong (truncated file, missing messages) goes to `problems`."""
+    """(type name, message) of every message of the given types on a topic inside ``namespace``,
+    streamed in the bag's log-time order; what the bag reader found wrong (truncated file, missing
+    messages) goes to `problems`."""
     store = ptz_typestore()
     wanted = set(types)
-    with open_bag(path) as bag:
-        ids = [t.index for t in bag.topics if t.type in wanted]
-        for ti, _t_ns, raw in bag.messages(np.flatnonzero(np.isin(bag.topic_index, ids))):
-            msgtype = bag.topics[ti].type
-            yield msgtype, store.deserialize_cdr(raw, msgtype)
-        if problems is not None:
-            problems.extend(bag.problems)
+    ids = [t.index for t in bag.topics if t.type in wanted and strip_namespace(t.name, namespace) is not None]
+    for ti, _t_ns, raw in bag.messages(np.flatnonzero(np.isin(bag.topic_index, ids))):
+        msgtype = bag.topics[ti].type
+        yield msgtype, store.deserialize_cdr(raw, msgtype)
+    if problems is not None:
+        problems.extend(bag.problems)
 
 
 def _t(stamp) -> float:
@@ -59,15 +68,18 @@ def shift_times(log: RunLog, offset_s: float) -> RunLog:
     return log
 
 
-def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict | None = None) -> RunLog:
+def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict | None = None,
+             namespace: str | None = None) -> RunLog:
     """Read a bag directory (or single .mcap / .db3) into a RunLog.
 
     camera_ids: the network's cameras in order (default: from the PtzState / DetectionArray messages,
-    sorted).  meta: extra entries (scenario, seed, policy, max_hfov_rad...).  A damaged bag gives
-    what is readable, its problems listed in meta["bag_problems"].
+    sorted).  meta: extra entries (scenario, seed, policy, max_hfov_rad...).  namespace: the network
+    to read (default: the bag's recorded namespace, else every topic).  A damaged bag gives what is
+    readable, its problems listed in meta["bag_problems"].
     """
     problems: list[str] = []
-    msgs = list(_deserialized(path, WANTED_TYPES, problems))
+    with open_bag(path) as bag:
+        msgs = list(_deserialized(bag, WANTED_TYPES, network_namespace(bag, namespace), problems))
     if camera_ids is None:
         camera_ids = sorted({m.camera_id for k, m in msgs
                              if k in ("ptz_msgs/msg/PtzState", "ptz_msgs/msg/DetectionArray")})
@@ -117,16 +129,21 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
     return b.finish()
 
 
-def read_diagnostics(path: str | Path) -> dict[str, dict[str, str]]:
-    """The last value of every /diagnostics key per status name (node) in a bag.
+def read_diagnostics(path: str | Path, namespace: str | None = None) -> dict[str, dict[str, str]]:
+    """The last value of every diagnostics key per status name (node) in a bag.
 
     Every node of the graph reports its counters (``count.*``, ``rejected.*`` and its own values)
-    there, so a recorded run can be checked afterwards for late inputs, timeouts or drops.
+    there, so a recorded run can be checked afterwards for late inputs, timeouts or drops. As
+    read_bag, one network's (``namespace``, else the recorded one), its node names relative to that
+    namespace ("/a/tracker" recorded in /a -> "/tracker").
     """
     out: dict[str, dict[str, str]] = {}
-    for _, msg in _deserialized(path, {"diagnostic_msgs/msg/DiagnosticArray"}):
-        for status in msg.status:
-            vals = out.setdefault(status.name, {})
-            for kv in status.values:
-                vals[kv.key] = kv.value
+    with open_bag(path) as bag:
+        ns = network_namespace(bag, namespace)
+        for _, msg in _deserialized(bag, {"diagnostic_msgs/msg/DiagnosticArray"}, ns):
+            for status in msg.status:
+                rel = strip_namespace(status.name, ns)
+                vals = out.setdefault(status.name if rel is None else "/" + rel, {})
+                for kv in status.values:
+                    vals[kv.key] = kv.value
     return out

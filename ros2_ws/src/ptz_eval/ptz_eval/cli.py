@@ -48,6 +48,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="evaluate a recorded bag instead of running (repeatable; NAME=PATH to name it)",
     )
     p.add_argument(
+        "--bag-namespace",
+        default=None,
+        metavar="NS",
+        help="with --bag: read the network in this namespace (default: the one the bag was recorded "
+        "in, from its custom_data, else every topic)",
+    )
+    p.add_argument(
         "--time-offset",
         type=float,
         default=None,
@@ -163,6 +170,7 @@ def _compare_bags(
                 "seed": args.seed,
                 "max_hfov_rad": [float(c.model.max_hfov_rad) for c in sc.cameras],
             },
+            namespace=args.bag_namespace,
         )
         if args.time_offset is not None:
             shift_times(lg, args.time_offset)

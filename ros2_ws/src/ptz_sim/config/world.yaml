@@ -1,6 +1,6 @@
 # Parameters of ptz_sim world_node (ground truth, GPS, optional sim clock).
 # Run: ros2_ws/install/ptz_sim/lib/ptz_sim/world_node --ros-args --params-file ros2_ws/src/ptz_sim/config/world.yaml
-world:
+/**/world:
   ros__parameters:
     scenario: exercise          # exercise | lab | hallway | generated:cameras=8,targets=30,occluders=4,layout=ring | path.yaml
     seed: 0                     # GPS noise / dropouts

@@ -1,7 +1,10 @@
 """Simulated PTZ camera driver, one per camera, namespaced by camera id.
 
-In (relative to the namespace, /<camera_id>/ when the node runs in the root namespace):
-``ptz/command`` (ptz_msgs/PtzCommand) and the world's ``/ground_truth``.
+Names (ptz_core.names.camera_namespace): in the camera's namespace (NS/<camera_id>, camera_id from
+its last component or the parameter) the camera topics are relative and the network's (the world's
+``ground_truth``, lockstep ``plan``, ``diagnostics``) are the parent NS's; in a network namespace NS
+(or the root) with a ``camera_id`` parameter they are ``<camera_id>/...`` and ``ground_truth``.
+In: ``ptz/command`` (ptz_msgs/PtzCommand) and ``ground_truth``.
 Out: ``ptz/state`` (ptz_msgs/PtzState), ``joint_states`` (<id>_pan, <id>_tilt, <id>_zoom) and
 ``camera_info`` (intrinsics at the current zoom) at state_rate_hz; ``detections`` (ptz_msgs/DetectionArray,
 one per captured frame, none while the head is transitioning); optionally ``image`` (a rendered view).
@@ -41,6 +44,7 @@ from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
 from ptz_core.calibration import camera_info_fields
 from ptz_core.measurement import frame_rng, simulate_frame
+from ptz_core.names import camera_namespace
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
 from ptz_msgs.msg import (
@@ -80,11 +84,15 @@ class CameraDriverNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__("camera_driver", **kwargs)
-        self.health = h = NodeHealth(self)
+        # the network's topics (diagnostics among them) are the parent namespace's when this node runs in
+        # its camera's namespace: the camera_id override is needed before the declarations
+        override = self._parameter_overrides.get("camera_id")
+        cam_param = override.value if override is not None and isinstance(override.value, str) else ""
+        self.names = camera_namespace(self.get_namespace(), cam_param)
+        self.health = h = NodeHealth(self, topic=self.names.network("diagnostics"))
         self.params = p = declare_params(self, load_schema("ptz_sim", "camera_driver"), h)
         self.seed, self.scenario_start_s = p["seed"], p["scenario_start_s"]
-        ns = self.get_namespace().strip("/")
-        self.camera_id = p["camera_id"] or ns.split("/")[-1]
+        self.camera_id = self.names.camera_id
         self.fault_reason = ""
         self.spec: CameraSpec | None = None
         self.scenario: Scenario | None = None
@@ -96,10 +104,10 @@ class CameraDriverNode(Node):
                 self.spec = self.scenario.camera(self.camera_id)
             except (ScenarioError, KeyError) as exc:
                 self.fault_reason = str(exc)
-        prefix = "" if ns else f"/{self.camera_id or 'unknown_camera'}/"
+        cam_topic, net_topic = self.names.camera, self.names.network
         # lockstep: the state stamped t = 0 comes once, while the clock is held; latched (transient_local)
         # it still reaches the planner and world if they match this publisher later
-        self.state_pub = self.create_publisher(PtzState, prefix + "ptz/state",
+        self.state_pub = self.create_publisher(PtzState, cam_topic("ptz/state"),
                                                LATCHED_QOS if self.scenario_start_s > 0 else 10)
         if self.spec is None:
             self.get_logger().error(f"camera driver in fault: {self.fault_reason}")
@@ -123,16 +131,16 @@ class CameraDriverNode(Node):
         self._truth: GroundTruthArray | None = None
         self._truth_t_s = 0.0
         self.joint_names = [f"{self.camera_id}_pan", f"{self.camera_id}_tilt", f"{self.camera_id}_zoom"]
-        self.joint_pub = self.create_publisher(JointState, prefix + "joint_states", 10)
-        self.info_pub = self.create_publisher(CameraInfo, prefix + "camera_info", 10)
-        self.det_pub = self.create_publisher(DetectionArray, prefix + "detections", 10)
-        self._cmd_sub = self.create_subscription(PtzCommand, prefix + "ptz/command", self._on_command, 10)
-        self.create_subscription(GroundTruthArray, "/ground_truth", self._on_truth, 10)
+        self.joint_pub = self.create_publisher(JointState, cam_topic("joint_states"), 10)
+        self.info_pub = self.create_publisher(CameraInfo, cam_topic("camera_info"), 10)
+        self.det_pub = self.create_publisher(DetectionArray, cam_topic("detections"), 10)
+        self._cmd_sub = self.create_subscription(PtzCommand, cam_topic("ptz/command"), self._on_command, 10)
+        self.create_subscription(GroundTruthArray, net_topic("ground_truth"), self._on_truth, 10)
         if self.lockstep:
             gate = None
             if p["plan_cycle_s"] > 0:
                 gate = PlanGate(self.scenario_start_s, p["plan_cycle_s"], p["plan_wait_s"])
-                self.create_subscription(NetworkPlan, "/plan", self._on_plan, 10)
+                self.create_subscription(NetworkPlan, net_topic("plan"), self._on_plan, 10)
             self._schedule = LockstepSchedule(self.scenario_start_s, self.frame_rate_hz, p["state_rate_hz"],
                                               p["frame_delay_s"], gate)
             # a steady (wall) timer reading the node clock: a sim clock held at a cycle still gets the
@@ -142,7 +150,7 @@ class CameraDriverNode(Node):
             self.create_timer(1.0 / p["state_rate_hz"], self._publish_state)
             self.create_timer(1.0 / self.frame_rate_hz, self._capture_frame)
         if p["publish_image"]:
-            self.image_pub = self.create_publisher(Image, prefix + "image", 2)
+            self.image_pub = self.create_publisher(Image, cam_topic("image"), 2)
             self.create_timer(1.0 / p["image_rate_hz"], self._publish_image)
         self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
         h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})

@@ -1,9 +1,11 @@
 """World node: advances a scenario's ground truth and publishes it with simulated GPS.
 
-Publishes ``/ground_truth`` (ptz_msgs/GroundTruthArray, evaluation only), ``/gps/<unit_id>/fix``
+Publishes ``ground_truth`` (ptz_msgs/GroundTruthArray, latched, evaluation only), ``gps/<unit_id>/fix``
 (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance) and, with ``publish_clock``, ``/clock`` so
 the graph (started with use_sim_time) runs at ``rate`` x real time. Subscribes to every scenario
-camera's ``/<camera_id>/ptz/state`` to fill TargetState.visible_from.
+camera's ``<camera_id>/ptz/state`` (``sensor_qos_reliability``) to fill TargetState.visible_from.
+Topic names are relative to the node's namespace but ``/clock``, absolute as rclpy's sim-time
+subscription is: a network in a namespace NS remaps it for every node (``-r /clock:=/NS/clock``).
 
 Lockstep (``lockstep`` with publish_clock, for ``./scripts/ptz sim --lockstep``): ground truth is
 published at the exact grid times k / ground_truth_rate_hz, and the clock waits at each planning
@@ -30,7 +32,7 @@ from ptz_common.conversions import s_to_stamp
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
-from ptz_common.qos import LATCHED_QOS
+from ptz_common.qos import LATCHED_QOS, sensor_qos
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
@@ -69,16 +71,16 @@ class WorldNode(Node):
             f"{len(sc.gps_units)} GPS units, {sc.duration_s:.0f} s; clock {clock}"
         )
         # latched: a recorder that matched late still gets the ground truth of the run's first instants
-        self.gt_pub = self.create_publisher(GroundTruthArray, "/ground_truth",
-                                            LATCHED_QOS)
-        self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"/gps/{u.id}/fix", 10) for u in sc.gps_units}
+        self.gt_pub = self.create_publisher(GroundTruthArray, "ground_truth", LATCHED_QOS)
+        self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"gps/{u.id}/fix", 10) for u in sc.gps_units}
         self.camera_settings: dict[str, tuple[float, float, float]] = {}
         # lockstep: states, tracks and the first plan come once at t = 0 while the clock is held; asking
         # for the latched (transient_local) history, this node gets them even if it matched late
         in_qos = LATCHED_QOS if self.lockstep else 10
+        state_qos = LATCHED_QOS if self.lockstep else sensor_qos(p["sensor_qos_reliability"])
         for c in sc.cameras:
             self.create_subscription(
-                PtzState, f"/{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), in_qos
+                PtzState, f"{c.id}/ptz/state", lambda m, cid=c.id: self._on_state(cid, m), state_qos
             )
         self._next_gt_s = 0.0
         self._t0_ros_s: float | None = None
@@ -100,8 +102,8 @@ class WorldNode(Node):
             if self.lockstep:
                 self._barrier = CycleBarrier(len(sc.cameras), p["cycle_s"], p["barrier_lead_s"],
                                              p["barrier_timeout_s"], p["pace_lead_s"])
-                self.create_subscription(NetworkPlan, "/plan", self._on_plan, in_qos)
-                self.create_subscription(TrackArray, "/tracks", self._on_tracks, in_qos)
+                self.create_subscription(NetworkPlan, "plan", self._on_plan, in_qos)
+                self.create_subscription(TrackArray, "tracks", self._on_tracks, in_qos)
         else:
             self.create_timer(1.0 / max(p["ground_truth_rate_hz"], 10.0), self._tick_ros)
         self._last_t_s = 0.0

@@ -1,5 +1,5 @@
 # Parameters of ptz_tracking/tracker_node (see the node's docstring and README).
-tracker:
+/**/tracker:
   ros__parameters:
     scenario: exercise            # camera models and datum; "" for none
     camera_ids: [""]              # empty: all of the scenario's cameras

@@ -1,15 +1,18 @@
 """Tracker node: thin ROS adapter around the ROS-free tracker feed (ptz_tracking.feed.TrackerFeed).
 
-In:  /<camera_id>/detections (ptz_msgs/DetectionArray, one per frame, PTZ setting at exposure),
-     /<camera_id>/camera_info (sensor_msgs/CameraInfo: image size, principal point, distortion),
-     /<camera_id>/ptz/state (ptz_msgs/PtzState: fallback pose when a frame carries no valid setting),
-     /gps/<unit_id>/fix (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance per REP-145).
-Out: /tracks (ptz_msgs/TrackArray) at the grid stamps t_k = k / publish_rate_hz of the node clock;
-     /tracks/markers (visualization_msgs/MarkerArray: 2-sigma position covariance ellipsoids + ids);
-     /diagnostics (rejected input by reason, counts).
+Topic names are relative to the node's namespace (the network's, e.g. /a with ``-r __ns:=/a``).
+In:  <camera_id>/detections (ptz_msgs/DetectionArray, one per frame, PTZ setting at exposure),
+     <camera_id>/camera_info (sensor_msgs/CameraInfo: image size, principal point, distortion),
+     <camera_id>/ptz/state (ptz_msgs/PtzState: fallback pose when a frame carries no valid setting),
+     gps/<unit_id>/fix (sensor_msgs/NavSatFix, frame_id = unit id, ENU covariance per REP-145);
+     all with the ``sensor_qos_reliability`` subscription (best_effort by default: matches best-effort
+     sensor-data publishers and reliable ones).
+Out: tracks (ptz_msgs/TrackArray, latched) at the grid stamps t_k = k / publish_rate_hz of the node
+     clock; tracks/markers (visualization_msgs/MarkerArray: 2-sigma position covariance ellipsoids +
+     ids); diagnostics (rejected input by reason, counts).
 Cameras: the scenario's (parameter ``scenario``) or the listed ``camera_ids``; with ``discover`` the
-node also subscribes to any /<id>/detections and /gps/<unit>/fix topic that appears (a detection
-from a camera without a model is rejected as unknown_camera).
+node also subscribes to any <id>/detections and gps/<unit>/fix topic of its namespace that appears (a
+detection from a camera without a model is rejected as unknown_camera).
 
 Deterministic input order (ptz_tracking.feed.TrackerFeed, which the in-process runner drives too):
 detections and GPS fixes are buffered and applied to the core (ptz_tracking.tracker.Tracker) in
@@ -33,7 +36,6 @@ from typing import Any
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -42,7 +44,8 @@ from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
-from ptz_common.qos import LATCHED_QOS
+from ptz_common.qos import LATCHED_QOS, sensor_qos
+from ptz_core.names import strip_namespace
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
@@ -50,8 +53,9 @@ from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
 from ptz_tracking.measurements import CameraFrame, GpsFix
 from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig, TrackEstimate
 
-_DET_TOPIC = re.compile(r"^/([A-Za-z0-9_]+)/detections$")
-_GPS_TOPIC = re.compile(r"^/gps/([A-Za-z0-9_]+)/fix$")
+# discovered topics, relative to the node's namespace
+_DET_TOPIC = re.compile(r"^([A-Za-z0-9_]+)/detections$")
+_GPS_TOPIC = re.compile(r"^gps/([A-Za-z0-9_]+)/fix$")
 # parameters (params/tracker.yaml) that are TrackerConfig fields of the same name
 TRACKER_CONFIG_PARAMS = (
     "ground_plane", "vertical_model", "vertical_velocity_sigma_m_s", "target_center_height_m",
@@ -129,7 +133,8 @@ class TrackerNode(Node):
         self.feed = TrackerFeed(cams, cfg, dat, self.rate_hz, self.input_delay_s,
                                 seed=p["seed"] if p["seed"] >= 0 else None, source_rank=rank,
                                 include_tentative=p["publish_tentative"], health=h)
-        self.qos = QoSProfile(depth=50)
+        self.qos = sensor_qos(p["sensor_qos_reliability"], depth=50)  # detections and fixes
+        self.state_qos = sensor_qos(p["sensor_qos_reliability"], depth=10)  # camera_info and ptz/state
         self._ptz: dict[str, tuple[float, float, float]] = {}
         self._subs: dict[str, object] = {}
         ids = [c for c in p["camera_ids"] if c] or [c.camera_id for c in cams]
@@ -140,8 +145,8 @@ class TrackerNode(Node):
             self._subscribe_gps(uid)
         # transient_local: a subscriber that asks for it (the lockstep planner and world) gets the latest
         # arrays even when it matched after they were sent (t = 0 comes once, while the clock is held)
-        self.pub = self.create_publisher(TrackArray, "/tracks", LATCHED_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, "/tracks/markers", 10)
+        self.pub = self.create_publisher(TrackArray, "tracks", LATCHED_QOS)
+        self.marker_pub = self.create_publisher(MarkerArray, "tracks/markers", 10)
         # a steady (wall) timer reading the node clock: a sim clock that stands still (the world's hold
         # or planning barrier) must still see the grid stamp it stands on published
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -160,21 +165,26 @@ class TrackerNode(Node):
         if key in self._subs:
             return
         self._subs[key] = (
-            self.create_subscription(DetectionArray, f"/{cid}/detections",
+            self.create_subscription(DetectionArray, f"{cid}/detections",
                                      lambda m, c=cid: self._on_detections(m, c), self.qos),
-            self.create_subscription(CameraInfo, f"/{cid}/camera_info",
-                                     lambda m, c=cid: self._on_camera_info(m, c), 10),
-            self.create_subscription(PtzState, f"/{cid}/ptz/state", lambda m, c=cid: self._on_ptz(m, c), 10),
+            self.create_subscription(CameraInfo, f"{cid}/camera_info",
+                                     lambda m, c=cid: self._on_camera_info(m, c), self.state_qos),
+            self.create_subscription(PtzState, f"{cid}/ptz/state", lambda m, c=cid: self._on_ptz(m, c),
+                                     self.state_qos),
         )
 
     def _subscribe_gps(self, uid: str) -> None:
         key = "gps:" + uid
         if key not in self._subs:
-            self._subs[key] = self.create_subscription(NavSatFix, f"/gps/{uid}/fix",
+            self._subs[key] = self.create_subscription(NavSatFix, f"gps/{uid}/fix",
                                                        lambda m, u=uid: self._on_fix(m, u), self.qos)
 
     def _discover(self) -> None:
-        for name, types in self.get_topic_names_and_types():
+        ns = self.get_namespace()
+        for full, types in self.get_topic_names_and_types():
+            name = strip_namespace(full, ns)
+            if name is None:
+                continue
             m = _DET_TOPIC.match(name)
             if m and "ptz_msgs/msg/DetectionArray" in types:
                 self._subscribe_camera(m.group(1))
@@ -191,7 +201,7 @@ class TrackerNode(Node):
         self.health.count("detection_arrays")
         cid = msg.camera_id or topic_cid
         if cid != topic_cid:
-            self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on /{topic_cid}/detections")
+            self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on {topic_cid}/detections")
             return
         self._receive(msg, KIND_FRAME, cid, lambda: frame_from_msg(msg, cid, self._ptz.get(cid)),
                       "malformed_detections", f"detections of {cid}")

@@ -55,6 +55,20 @@ replay:
     type: string_array
     default: [""]
     description: Topic remaps 'from:=to' applied to published topics.
+  namespace:
+    type: string
+    default: ""
+    read_only: true
+    description: >-
+      Publish the topics recorded under bag_namespace under this namespace instead (e.g. /b); empty =
+      the recorded names. remap entries take precedence.
+  bag_namespace:
+    type: string
+    default: ""
+    read_only: true
+    description: >-
+      The namespace the bag was recorded in, that namespace replaces; empty = the bag's custom_data
+      'namespace' (./scripts/ptz record stores it), else the root.
   publish_clock:
     type: bool
     default: false

@@ -50,9 +50,9 @@ game_node:
       seed
   tracks_topic:
     type: string
-    default: "/tracks"
-    description: TrackArray input
+    default: "tracks"
+    description: TrackArray input, relative to the node's namespace (the network's)
   proposals_topic:
     type: string
-    default: "/game/proposals"
-    description: Shared proposals topic
+    default: "game/proposals"
+    description: Shared proposals topic, relative to the node's namespace (the network's)

@@ -144,3 +144,13 @@ planner:
     description: >-
       Plan once per TrackArray stamped on the cycle grid, with the camera states stamped then
       (lockstep; no cycle timer).
+  sensor_qos_reliability:
+    type: string
+    default: "best_effort"
+    choices: ["best_effort", "reliable"]
+    read_only: true
+    description: >-
+      Subscription reliability of the cameras' ptz/state (not in cycle_on_tracks, whose inputs are
+      latched): best_effort matches best-effort (sensor-data) and reliable publishers alike but may
+      drop under load; reliable loses nothing a reliable publisher sends and matches no best-effort
+      one (the orchestrator's sim and replay).

@@ -129,3 +129,13 @@ world:
       Lockstep: longest start hold waiting for the first /plan (every node up and on the clock),
       wall s; the clock then starts anyway (counted start_timeout: the run is no longer
       deterministic).
+  sensor_qos_reliability:
+    type: string
+    default: "best_effort"
+    choices: ["best_effort", "reliable"]
+    read_only: true
+    description: >-
+      Subscription reliability of the cameras' ptz/state (not in lockstep, whose inputs are latched):
+      best_effort matches best-effort (sensor-data) and reliable publishers alike but may drop under
+      load; reliable loses nothing a reliable publisher sends and matches no best-effort one (the
+      orchestrator's sim and replay).

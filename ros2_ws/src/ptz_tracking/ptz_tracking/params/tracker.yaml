@@ -293,3 +293,13 @@ tracker:
       Degrees of freedom of the Student-t camera pixel noise: a pairing with squared Mahalanobis
       innovation d2 updates with R scaled by max(1, (dof + d2) / (dof + 2)) (a far-off detection in
       a crowd is often someone else's); >= 1e9 = Gaussian.
+  sensor_qos_reliability:
+    type: string
+    default: "best_effort"
+    choices: ["best_effort", "reliable"]
+    read_only: true
+    description: >-
+      Subscription reliability of detections, camera_info, ptz/state and GPS fixes: best_effort
+      matches best-effort (sensor-data) and reliable publishers alike but may drop under load;
+      reliable loses nothing a reliable publisher sends and matches no best-effort one (the
+      orchestrator's sim and replay).
