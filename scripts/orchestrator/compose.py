@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from orchestrator.network import namespace_regex, record_topics
 from orchestrator.params import RunParams
 from orchestrator.supervision import NodeSpec, log, package_config
 
@@ -51,6 +52,11 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     run_params = RunParams(args)
     sim_time = with_sim and args.rate > 0
     common = {"use_sim_time": sim_time}
+    # the simulated drivers and the replay offer reliable: subscribing reliable loses nothing under load
+    # (lockstep and the replay-equals-live runs need every input); real drivers (`live`) may offer best
+    # effort, which the nodes' default best_effort subscriptions accept
+    replay = getattr(args, "command", "") == "replay"
+    sensor = {"sensor_qos_reliability": "reliable"} if with_sim or replay else {}
     specs: list[NodeSpec] = []
     cameras, _ = scenario_info(args.scenario, args.seed)
     lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
@@ -59,7 +65,8 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     planner = None
     if with_planner:
         planner = _finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
-                                   params={**common, "scenario": args.scenario, **_planner_options(args),
+                                   params={**common, **sensor, "scenario": args.scenario,
+                                           **_planner_options(args),
                                            **({"cycle_on_tracks": True} if lockstep else {})}),
                           "planner.yaml")
     # lockstep: the world's barrier and the drivers' plan gate run on the planner's cycle, whatever set it
@@ -69,7 +76,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
         world = _finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
-            **common, "scenario": args.scenario, "seed": args.seed,
+            **common, **sensor, "scenario": args.scenario, "seed": args.seed,
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
             "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
@@ -95,47 +102,56 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                                  "camera_driver.yaml"))
     # TF of the network (map -> mounts from the scenario, heads from each ptz/state): sim, live, replay
     specs.append(_finish(NodeSpec("camera_tf", "ptz_tf", "camera_tf_node", stage=1,
-                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
+                                  params={**common, **sensor, "scenario": args.scenario, "seed": args.seed}),
                          "camera_tf.yaml"))
     specs.append(_finish(NodeSpec("tracker", "ptz_tracking", "tracker_node", stage=2,
-                                  params={**common, "scenario": args.scenario, "seed": args.seed}),
+                                  params={**common, **sensor, "scenario": args.scenario, "seed": args.seed}),
                          "tracker.yaml"))
     if planner is not None:
         specs.append(planner)
     return specs
 
 
-def recorder_spec(args: argparse.Namespace) -> NodeSpec:
+def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
+    """The recorder of --record: the network's topics (--topics relative to its namespace, default all of
+    them); a namespaced network's bag says its namespace in custom_data (replay and ptz_eval read it)."""
     params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario,
                               "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live"}
-    names = [t for t in args.topics or [] if re.fullmatch(r"[A-Za-z0-9_/~]+", t)]
-    patterns = [t for t in args.topics or [] if t not in names]
+    names, patterns = record_topics(args.topics or [], namespace)
     if names:
         params["topics"] = names
     if patterns:
         params["topics_regex"] = "|".join(f"(?:{p})" for p in patterns)
     if not names and not patterns:
-        params["all_topics"] = True
+        if namespace == "/":
+            params["all_topics"] = True
+        else:
+            params["topics_regex"] = namespace_regex(namespace)
+    if namespace != "/":
+        params["custom_data"] = [f"namespace={namespace}"]
     return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1), "record.yaml")
 
 
-def replay_exclusions(with_planner: bool) -> str:
+def replay_exclusions(with_planner: bool, bag_namespace: str = "/") -> str:
     """Recorded topics the replay must not publish: what the re-run nodes produce themselves.
 
     The replay publishes its own /clock from the bag's time line; the tracker re-creates /tracks,
     camera_tf /tf and /tf_static from the replayed ptz/state; with the planner also /plan and the PTZ
-    commands.
+    commands. Names in the bag's recorded namespace.
     """
     topics = [r"/clock", r"/tracks(/.*)?", r"/diagnostics", r"/tf", r"/tf_static"]
     if with_planner:
         topics += [r"/plan(/.*)?", r"/[^/]+/ptz/command"]
-    return "^(" + "|".join(topics) + ")$"
+    return "^" + re.escape(bag_namespace.rstrip("/")) + "(" + "|".join(topics) + ")$"
 
 
-def replay_spec(args: argparse.Namespace) -> NodeSpec:
-    """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end."""
+def replay_spec(args: argparse.Namespace, namespace: str = "/", bag_namespace: str = "/") -> NodeSpec:
+    """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end;
+    the topics recorded in bag_namespace are published in the run's namespace."""
+    moved = {"namespace": namespace, "bag_namespace": bag_namespace} if namespace != bag_namespace else {}
     return _finish(NodeSpec("replay", "ptz_bag", "replay_node", stage=10, ends_run=True,
                             params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
                                     "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
-                                    "exclude_regex": replay_exclusions(args.with_planner)}),
+                                    "exclude_regex": replay_exclusions(args.with_planner, bag_namespace),
+                                    **moved}),
                    "replay.yaml")

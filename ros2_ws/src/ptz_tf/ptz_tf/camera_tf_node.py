@@ -9,9 +9,10 @@ publishes, with relative topic names (a namespace moves them):
   ``<cam>/ptz/state`` one message with ``<cam>_mount`` -> ``<cam>_head`` -> ``<cam>_optical`` at the
   state's current pan/tilt, stamped with the state's header stamp.
 
-States are taken best effort (a driver publishing with the sensor-data profile matches; reliable ones
-too). The transforms come from ptz_core.frames over the one camera model; which states become
-transforms is ptz_tf.network (a refused state is counted in /diagnostics by kind, never fatal).
+States are taken with ``sensor_qos_reliability`` (best effort by default: a driver publishing with the
+sensor-data profile matches, reliable ones too). The transforms come from ptz_core.frames over the one
+camera model; which states become transforms is ptz_tf.network (a refused state is counted in
+/diagnostics by kind, never fatal).
 """
 
 from __future__ import annotations
@@ -22,13 +23,14 @@ from typing import Any
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import TransformStamped
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from tf2_msgs.msg import TFMessage
 
 from ptz_common.conversions import stamp_to_ns
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
+from ptz_common.qos import sensor_qos
 from ptz_core.frames import Transform
 from ptz_core.parameters import load_schema
 from ptz_core.scenario import ScenarioError, load_scenario
@@ -38,8 +40,6 @@ from ptz_tf.network import CameraState, NetworkTf, StateRefusedError, select_cam
 # tf2_ros's StaticBroadcasterQoS and DynamicBroadcasterQoS (tf2_ros/qos.hpp)
 TF_STATIC_QOS = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 TF_QOS = QoSProfile(depth=100)
-# accepts best-effort and reliable publishers of ptz/state
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def transform_msg(tf: Transform, stamp: Time) -> TransformStamped:
@@ -73,8 +73,9 @@ class CameraTfNode(Node):
             self.network = NetworkTf([])
             return
         self.network = NetworkTf(cameras)
+        state_qos = sensor_qos(p["sensor_qos_reliability"])
         for cid in self.network.camera_ids:
-            self.create_subscription(PtzState, f"{cid}/ptz/state", partial(self._on_state, cid), STATE_QOS)
+            self.create_subscription(PtzState, f"{cid}/ptz/state", partial(self._on_state, cid), state_qos)
         stamp = self.get_clock().now().to_msg()
         self.static_pub.publish(TFMessage(
             transforms=[transform_msg(tf, stamp) for tf in self.network.static_transforms()]))

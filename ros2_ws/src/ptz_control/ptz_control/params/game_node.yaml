@@ -59,10 +59,10 @@ game_node:
   tracks_topic:
     type: string
     read_only: true
-    default: "/tracks"
-    description: TrackArray input
+    default: "tracks"
+    description: TrackArray input, relative to the node's namespace (the network's)
   proposals_topic:
     type: string
     read_only: true
-    default: "/game/proposals"
-    description: Shared proposals topic
+    default: "game/proposals"
+    description: Shared proposals topic, relative to the node's namespace (the network's)

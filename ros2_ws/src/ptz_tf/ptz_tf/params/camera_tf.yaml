@@ -22,3 +22,12 @@ camera_tf:
     read_only: true
     description: >-
       Cameras to publish TF for (empty: all of the scenario's).
+  sensor_qos_reliability:
+    type: string
+    default: "best_effort"
+    choices: ["best_effort", "reliable"]
+    read_only: true
+    description: >-
+      Subscription reliability of the cameras' ptz/state: best_effort matches best-effort
+      (sensor-data) and reliable publishers alike but may drop under load; reliable loses nothing a
+      reliable publisher sends and matches no best-effort one (the orchestrator's sim and replay).

@@ -380,3 +380,13 @@ tracker:
     min: -1000.0
     max: 1000.0
     description: Highest plausible centre height of a triangulated birth, m (at least birth_z_min_m).
+  sensor_qos_reliability:
+    type: string
+    default: "best_effort"
+    choices: ["best_effort", "reliable"]
+    read_only: true
+    description: >-
+      Subscription reliability of detections, camera_info, ptz/state and GPS fixes: best_effort
+      matches best-effort (sensor-data) and reliable publishers alike but may drop under load;
+      reliable loses nothing a reliable publisher sends and matches no best-effort one (the
+      orchestrator's sim and replay).
