@@ -24,6 +24,7 @@ from ptz_tracking.tracker_node import TrackerNode
 
 sys.path.insert(0, str(REPO_ROOT / "scripts"))  # the orchestrator lives in scripts/
 import ptz_network as cli  # noqa: I001 - the `ptz` command line
+from orchestrator.params import RunParams
 from orchestrator.supervision import Supervised
 
 SCRIPT = REPO_ROOT / "scripts" / "ptz_network.py"
@@ -35,6 +36,7 @@ def _composed(monkeypatch, tmp_path, *argv: str) -> tuple[dict[str, list[str]], 
     seen = {}
 
     def fake_run_graph(specs, args, duration_s, use_sim_time, label, clock_topic="/clock"):
+        RunParams(args).apply(specs)  # what run_graph does first: the checked parameter layers
         seen.update(specs=specs, clock=clock_topic)
         return 0
 
@@ -59,8 +61,8 @@ def test_namespace_and_remaps_reach_every_node(monkeypatch, tmp_path):
                                    "--remap", "cam1/detections:=cam1/raw", "--remap", "planner:plan:=/x/plan",
                                    "--set", "cam2.driver.frame_rate_hz=5")
     assert clock == "/a/clock"
-    assert sorted(cmds) == ["cam1.driver", "cam2.driver", "cam3.driver", "cam4.driver", "planner", "tracker",
-                            "world"]
+    assert sorted(cmds) == ["cam1.driver", "cam2.driver", "cam3.driver", "cam4.driver", "camera_tf",
+                            "planner", "tracker", "world"]
     for label, cmd in cmds.items():
         ns = "/a/" + label.split(".")[0] if "driver" in label else "/a"
         rules = _rules(cmd)
@@ -73,13 +75,13 @@ def test_namespace_and_remaps_reach_every_node(monkeypatch, tmp_path):
     driver_params = _params(cmds["cam2.driver"], "cam2.driver")["/a/cam2/driver"]["ros__parameters"]
     assert driver_params["frame_rate_hz"] == 5  # --set labels do not name the network
     # the orchestrator's own publishers offer reliable: its sim subscribes reliable
-    for label in ("tracker", "planner", "world"):
+    for label in ("tracker", "planner", "world", "camera_tf"):
         assert specs[label].params["sensor_qos_reliability"] == "reliable"
 
 
 def test_root_network_is_unchanged(monkeypatch, tmp_path):
     cmds, specs, clock = _composed(monkeypatch, tmp_path, "live", "--scenario", "hallway")
-    assert clock == "/clock" and sorted(cmds) == ["planner", "tracker"]
+    assert clock == "/clock" and sorted(cmds) == ["camera_tf", "planner", "tracker"]
     assert _rules(cmds["tracker"]) == ["__node:=tracker"] and specs["tracker"].fqn == "/tracker"
     assert "sensor_qos_reliability" not in specs["tracker"].params  # live: the default, best effort
 
