@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from orchestrator.network import namespace_regex, record_topics
+from orchestrator.network import namespace_regex, network_namespace, record_topics
 from orchestrator.params import RunParams
 from orchestrator.supervision import NodeSpec, log, package_config
 
@@ -50,6 +50,10 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
 def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
     """The node list of a run, in dependency order: world, drivers, camera_tf, tracker, planner."""
     run_params = RunParams(args)
+    # the network namespace now, not only when the run starts: a user's file may key a node by its full
+    # name (/a/planner), and the lockstep cycle below reads the values that file gives
+    ns = network_namespace(args)
+    network = "" if ns == "/" else ns
     sim_time = with_sim and args.rate > 0
     common = {"use_sim_time": sim_time}
     # the simulated drivers and the replay offer reliable: subscribing reliable loses nothing under load
@@ -64,7 +68,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
         log("--lockstep needs the sim clock (--rate > 0); running without it")
     planner = None
     if with_planner:
-        planner = _finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3,
+        planner = _finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3, network=network,
                                    params={**common, **sensor, "scenario": args.scenario,
                                            **_planner_options(args),
                                            **({"cycle_on_tracks": True} if lockstep else {})}),
@@ -75,7 +79,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     if with_sim:
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
-        world = _finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, params={
+        world = _finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, network=network, params={
             **common, **sensor, "scenario": args.scenario, "seed": args.seed,
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
             "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,

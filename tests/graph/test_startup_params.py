@@ -141,7 +141,8 @@ def test_an_integer_for_a_double_is_passed_as_a_double(tmp_path: Path):
     assert "budget_s" not in tracker  # a wildcard section gives each node only what it declares
 
 
-@pytest.mark.parametrize("source", ["--set", "--params-file", "the shipped config"])
+@pytest.mark.parametrize("source", ["--set", "--params-file", "a namespaced --params-file",
+                                    "the shipped config"])
 def test_the_lockstep_cycle_follows_the_planners_cycle_period(tmp_path: Path, source: str,
                                                                monkeypatch: pytest.MonkeyPatch):
     argv = ["sim", "--scenario", "hallway", "--lockstep"]
@@ -150,6 +151,9 @@ def test_the_lockstep_cycle_follows_the_planners_cycle_period(tmp_path: Path, so
     elif source == "--params-file":
         doc = {"planner": {"ros__parameters": {"cycle_period_s": 2}}}
         argv += ["--params-file", param_file(tmp_path, doc)]
+    elif source == "a namespaced --params-file":  # keyed by the node's full name in the network
+        doc = {"/a/planner": {"ros__parameters": {"cycle_period_s": 2}}}
+        argv += ["--namespace", "a", "--params-file", param_file(tmp_path, doc)]
     else:  # a shipped config whose value is 2 s (the real one holds the schema's default)
         shipped = tmp_path / "planner.yaml"
         shipped.write_text(yaml.safe_dump({"planner": {"ros__parameters": {"cycle_period_s": 2.0}}}))
