@@ -115,6 +115,7 @@ def test_tf_and_camera_info_project_ground_truth_where_the_camera_model_does(ros
         return all(checked.get(cid, 0) >= MIN_PER_CAMERA for cid in cams)
 
     ros.wait_until(enough, 60, f"{MIN_PER_CAMERA} compared stamps per camera (so far {checked})", poll_s=0.5)
+    print(f"compared stamps per camera {checked}; largest miss {WORST_PX[0]:.2e} px")
 
 
 def compare(cams, static_msgs, tf_msgs, truth_msgs, states, infos) -> dict[str, int]:
@@ -147,4 +148,8 @@ def compare(cams, static_msgs, tf_msgs, truth_msgs, states, infos) -> dict[str, 
             err = np.linalg.norm(uv_tf.reshape(-1, 2) - uv_model[inside], axis=1)
             assert np.all(err < 1.0), f"{cid} at {s_ns} ns (pan {pan}, tilt {tilt}, zoom {zoom}): {err} px"
             out[cid] = out.get(cid, 0) + 1
+            WORST_PX[0] = max(WORST_PX[0], float(err.max()))
     return out
+
+
+WORST_PX = [0.0]  # the largest TF-vs-model miss seen, printed by the test
