@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import argparse
 import re
+import tempfile
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +42,17 @@ def _finish(spec: NodeSpec, config: str | None) -> NodeSpec:
 WORLD_HOLD_S = 2.0
 # The replay waits this long (wall s) before playing: its publishers match the re-run nodes first.
 REPLAY_DELAY_S = 3.0
+
+
+def world_resume_file(args: argparse.Namespace) -> str:
+    """The restarted world's resume state (world_node ``resume_file``) in the run directory: when no
+    --run-dir is given, compose names the temp dir run_graph then makes; a file an earlier run left
+    there is removed (a run starts at scenario t = 0, only a restarted world resumes)."""
+    if not getattr(args, "run_dir", None):
+        args.run_dir = str(Path(tempfile.gettempdir()) / f"ptz-run-{uuid.uuid4().hex[:12]}")
+    path = Path(args.run_dir).resolve() / "world.resume.json"
+    path.unlink(missing_ok=True)
+    return str(path)
 
 
 def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -82,7 +95,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
         world = _finish(NodeSpec("world", "ptz_sim", "world_node", stage=4, network=network, params={
             **common, **sensor, "scenario": args.scenario, "seed": args.seed,
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
-            "use_sim_time": False, "start_hold_s": WORLD_HOLD_S,
+            "use_sim_time": False, "start_hold_s": WORLD_HOLD_S, "resume_file": world_resume_file(args),
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
             "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
             # ... and every node on the sim clock has matched /clock (drivers, camera_tf, tracker, planner,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ptz_core.camera import PtzCamera
-from ptz_sim.driver.commands import MAX_FUTURE_STEP_S, CommandRequest, DriverHead, interpret_command
+from ptz_sim.driver.commands import CommandBounds, CommandRequest, DriverHead, interpret_command
 
 
 @pytest.fixture
@@ -41,20 +41,62 @@ def test_non_finite_goal_is_rejected(cam, goal):
     assert cmd is None and _reasons(rej) == ["non_finite_goal"]
 
 
-def test_bad_speed_is_counted_but_the_command_goes_ahead_at_max_speed(cam):
-    head = DriverHead(cam, [0.0, 0.0, 1.0], t_s=0.0, lockstep=False)
-    out = head.command(CommandRequest("c", (1.0, 0.0, 1.0, 0.0), speeds=(-1.0, np.nan, 0.0)), "c", 0.0)
-    assert _reasons(out.rejections) == ["bad_speed"] and out.goal_ptz is not None
-    assert head.axes.transition_end_s == pytest.approx(1.0)  # 1 rad at the max 1 rad/s
+@pytest.mark.parametrize("speeds", [(-1.0, 0.0, 0.0), (0.0, np.nan, 0.0), (0.0, 0.0, np.inf)])
+def test_non_finite_or_negative_speed_is_refused(cam, speeds):
+    cmd, rej = interpret_command(CommandRequest("c", (1.0, 0.0, 1.0, 0.0), speeds=speeds), "c", cam, 1.0)
+    assert cmd is None and _reasons(rej) == ["bad_speed"]
 
 
-def test_plan_step_too_far_in_the_future_is_rejected(cam):
-    now = 100.0
-    ok = CommandRequest("c", (0.1, 0.0, 1.0, 0.0), transition_start_s=now + MAX_FUTURE_STEP_S - 1.0)
-    bad = CommandRequest("c", (0.1, 0.0, 1.0, 0.0), transition_start_s=now + MAX_FUTURE_STEP_S + 1.0)
-    assert interpret_command(ok, "c", cam, now)[0] is not None
-    cmd, rej = interpret_command(bad, "c", cam, now)
-    assert cmd is None and _reasons(rej) == ["bad_step"]
+def test_speed_below_the_floor_is_refused_and_zero_means_the_max(cam):
+    bounds = CommandBounds(min_speed_fraction=0.05, max_step_lead_s=60.0)
+    # the floor is per axis: 0.05 x (1.0 rad/s, 0.5 rad/s, 4.0 /s)
+    for speeds in [(1e-6, 0.0, 0.0), (0.0, 0.02, 0.0), (0.0, 0.0, 0.19)]:
+        cmd, rej = interpret_command(CommandRequest("c", (1.0, 0.0, 1.0, 0.0), speeds=speeds), "c", cam,
+                                     1.0, bounds)
+        assert cmd is None and _reasons(rej) == ["slow_speed"], speeds
+    cmd, rej = interpret_command(CommandRequest("c", (1.0, 0.0, 1.0, 0.0), speeds=(0.05, 0.025, 0.2)),
+                                 "c", cam, 1.0, bounds)
+    assert cmd is not None and not rej  # at the floor
+    head = DriverHead(cam, [0.0, 0.0, 1.0], t_s=0.0, lockstep=False, bounds=bounds)
+    out = head.command(CommandRequest("c", (1.0, 0.0, 1.0, 0.0), speeds=(0.0, 0.0, 0.0)), "c", 0.0)
+    assert out.goal_ptz is not None and not out.rejections
+    assert head.axes.transition_end_s == pytest.approx(1.0)  # 0 = the max: 1 rad at 1 rad/s
+
+
+@pytest.mark.parametrize("lockstep", [False, True])
+def test_a_refused_command_leaves_the_head_on_its_last_valid_goal(cam, lockstep):
+    head = DriverHead(cam, [0.0, 0.0, 1.0], t_s=0.0, lockstep=lockstep)
+    assert head.command(CommandRequest("c", (0.5, 0.0, 2.0, 0.0), stamp_s=1.0), "c", 1.0).goal_ptz is not None
+    for req in (CommandRequest("c", (-1.0, 0.2, 1.0, 0.0), speeds=(1e-6, 1e-6, 1e-6), stamp_s=2.0),
+                CommandRequest("c", (-1.0, 0.2, 1.0, 0.0), dwell_end_s=2.0 + 1e6, stamp_s=2.0)):
+        out = head.command(req, "c", 2.0)
+        assert out.goal_ptz is None and len(out.rejections) == 1
+    axes = head.state_axes(5.0)
+    np.testing.assert_allclose(axes.goal_ptz, [0.5, 0.0, 2.0])
+    assert not axes.transitioning(5.0)  # arrived: the refused commands never started a move
+    np.testing.assert_allclose(head.frame_axes(5.0).setting_at(5.0), [0.5, 0.0, 2.0])
+
+
+@pytest.mark.parametrize("field, kind", [("transition_start_s", "far_transition_start"),
+                                         ("dwell_end_s", "far_dwell_end")])
+def test_plan_step_too_far_ahead_is_refused(cam, field, kind):
+    now, bounds = 100.0, CommandBounds(max_step_lead_s=60.0)
+    ok = CommandRequest("c", (0.1, 0.0, 1.0, 0.0), **{field: now + 59.0})
+    bad = CommandRequest("c", (0.1, 0.0, 1.0, 0.0), **{field: now + 61.0})
+    cmd, rej = interpret_command(ok, "c", cam, now, bounds)
+    assert cmd is not None and not rej
+    cmd, rej = interpret_command(bad, "c", cam, now, bounds)
+    assert cmd is None and _reasons(rej) == [kind] and "61 s ahead" in rej[0].text
+    # before the clock has started (sim time 0) the lead cannot be judged: not checked
+    assert interpret_command(bad, "c", cam, 0.0, bounds)[0] is not None
+
+
+def test_the_bounds_default_to_the_driver_parameters():
+    from ptz_core.parameters import load_schema
+
+    schema = load_schema("ptz_sim", "camera_driver")
+    assert CommandBounds() == CommandBounds(schema.default("min_speed_fraction"),
+                                            schema.default("max_step_lead_s"))
 
 
 @pytest.mark.parametrize("lockstep", [False, True])

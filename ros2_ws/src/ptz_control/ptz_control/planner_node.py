@@ -8,7 +8,10 @@ Out: <camera_id>/ptz/command (ptz_msgs/PtzCommand) when a planned step starts;
      plan (ptz_msgs/NetworkPlan, latched) every cycle; plan/markers (visualization_msgs/MarkerArray:
      fields of view, green capturing / blue transitioning, agencies as discs); diagnostics (cycle time,
      plans evaluated, mode used, metric, rejected inputs).
-Cameras whose state is older than state_timeout_s are left out of planning until they report again.
+Cameras whose state is older than state_timeout_s are left out of planning until they report again and
+named in diagnostics (``stale_cameras``, ``stale_camera_count``); a camera whose transition outlives
+the plan (a time to goal beyond the horizon, or still moving after its commanded step ended) is
+pre-empted and re-commanded (ptz_control.camera_watch).
 
 With ``cycle_on_tracks`` (lockstep, ``./scripts/ptz sim --lockstep``) a cycle is not timer-driven: it
 runs for the TrackArray stamped on the cycle grid T = k * cycle_period_s, with each camera's
@@ -36,6 +39,7 @@ from ptz_common.node_main import run_node
 from ptz_common.params import declare_params, refuses_unbuildable
 from ptz_common.qos import LATCHED_QOS, sensor_qos
 from ptz_control.api import scenario_planner
+from ptz_control.camera_watch import CameraWatch, Review, recommand
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.inputs import roi_estimate
 from ptz_control.lockstep import LockstepCycle
@@ -125,7 +129,8 @@ class PlannerNode(Node):
         self._entry_zones = list(self.planner.entry_zones)  # surveyed while entry_zones is true
         self._apply_tasks()
         self.searches = isinstance(self.planner.policy, IlieWelchPolicy)  # reports the search mode it used
-        self.states: dict[str, tuple[float, CameraState]] = {}
+        self.watch = CameraWatch(list(self.cameras))  # receive times, stale cameras, overlong transitions
+        self._stale: set[str] = set()
         self.tracks: TrackArray | None = None
         self.tracks_rx_s = -1e9
         self.step_index: dict[str, int] = {}
@@ -188,7 +193,7 @@ class PlannerNode(Node):
             self.health.reject("state_malformed", f"{cid}/ptz/state")
             return
         cs = CameraState(cid, st.pan_rad, st.tilt_rad, st.zoom, st.transitioning, st.time_to_goal_s, st.goal)
-        self.states[cid] = (self._now_s(), cs)
+        self.watch.on_state(cid, self._now_s(), cs)
         if self.lockstep:
             self._lockstep.add_state(cid, stamp_to_ns(msg.header.stamp), cs)
             self._try_cycle()
@@ -209,21 +214,42 @@ class PlannerNode(Node):
         t_ns, tracks, states, counts = cycle
         for name in counts:
             self.health.count(name)
-        self._plan(t_ns * 1e-9, tracks, states)
+        self._plan(t_ns * 1e-9, tracks, self._review(t_ns * 1e-9, states))
 
     # ------------------------------------------------------------------ cycle
     def _cycle(self) -> None:
         now, p = self._now_s(), self.params
-        live = [cid for cid, (t_rx, _) in self.states.items() if now - t_rx <= p["state_timeout_s"]]
         tracks = self.tracks if self.tracks is not None and now - self.tracks_rx_s <= p["track_timeout_s"] \
             else None
-        self._plan(now, tracks, {c: self.states[c][1] for c in self.cameras if c in live})
+        self._plan(now, tracks, self._review(now))
 
-    def _plan(self, now: float, tracks: TrackArray | None, states: dict[str, CameraState]) -> None:
-        """One planning cycle at time ``now`` from these tracks and camera states."""
+    def _review(self, now: float, states: dict[str, CameraState] | None = None) -> Review:
+        """The cameras to plan with (ptz_control.camera_watch): stale ones named in diagnostics and
+        logged when they go silent or come back, overlong transitions pre-empted."""
+        cfg, h = self.config, self.health
+        review = self.watch.review(now, self.params["state_timeout_s"], cfg.horizon_steps * cfg.dt_s,
+                                   cfg.dt_s, states)
+        stale = set(review.stale)
+        if stale - self._stale:
+            self.get_logger().warning(f"cameras silent for over state_timeout_s, left out of planning: "
+                                      f"{', '.join(sorted(stale - self._stale))}")
+            h.count("cameras_gone_stale", len(stale - self._stale))
+        if self._stale - stale:
+            self.get_logger().info(f"cameras reporting again: {', '.join(sorted(self._stale - stale))}")
+        self._stale = stale
+        h.set_value("stale_cameras", ",".join(review.stale))
+        h.set_value("stale_camera_count", len(review.stale))
+        for cid, why in review.preempted.items():
+            h.reject("overlong_transition", f"{cid}: {why}; re-planned and re-commanded")
+            self.planner.policy.release(cid)
+        return review
+
+    def _plan(self, now: float, tracks: TrackArray | None, review: Review) -> None:
+        """One planning cycle at time ``now`` from these tracks and the reviewed camera states."""
         t0 = time.perf_counter()
         if self._params_changed:
             self._apply_params()
+        states = review.states
         live = list(states)
         rois: list[ROIEstimate] = []
         if tracks is not None:
@@ -243,10 +269,12 @@ class PlannerNode(Node):
         except Exception as exc:  # noqa: BLE001 - never let a bad cycle kill the node
             self.health.reject("planning_error", repr(exc))
             return
-        for cid, step in res.commands.items():
+        for cid, step in recommand(res, review.preempted, states).items():
+            if cid not in res.commands:  # a pre-empted camera the policy did not command itself
+                self.planner.policy.last_commanded[cid] = step.setting
             self._command(cid, step, now)
         self.plan_pub.publish(self._plan_msg(res, now))
-        self.marker_pub.publish(self._markers(res, live, now))
+        self.marker_pub.publish(self._markers(res, states, now))
         h = self.health
         h.count("cycles")
         h.count("plans_evaluated", res.plans_evaluated)
@@ -268,6 +296,7 @@ class PlannerNode(Node):
         hfov = float(cam.hfov_rad(step.zoom))
         m.goal = ptz_setting_msg(step.pan_rad, step.tilt_rad, step.zoom, hfov)
         m.step = step_msg(step, now, self.config.dt_s, hfov)
+        self.watch.on_command(cid, timed_step(step, now, self.config.dt_s).dwell_end_s)
         self.step_index[cid] = self.step_index.get(cid, -1) + 1
         m.step_index = self.step_index[cid]
         self.cmd_pubs[cid].publish(m)
@@ -307,12 +336,11 @@ class PlannerNode(Node):
         m.compute_time_s = float(res.compute_time_s)
         return m
 
-    def _markers(self, res: PlanResult, live: list[str], now: float) -> MarkerArray:
+    def _markers(self, res: PlanResult, states: dict[str, CameraState], now: float) -> MarkerArray:
         """Fields of view at the cameras' current settings (capturing: dwelling and not waiting for a
         step to start) and the agencies, stamped like the plan."""
         views = []
-        for cid in live:
-            st = self.states[cid][1]
+        for cid, st in states.items():
             plan = res.plans.get(cid)
             step = plan.step_at(0) if plan else None
             capturing = not st.transitioning and not (step is not None and step.dwell_start > 0)

@@ -105,6 +105,11 @@ class Policy(ABC):
         parameter set at run time); a policy that derives state from the configuration updates it."""
         self.config = config
 
+    def release(self, camera_id: str) -> None:
+        """Forget the decisions for one camera (the planner pre-empted its transition,
+        ptz_control.camera_watch): it is planned afresh from its reported state and re-commanded."""
+        self.last_commanded.pop(camera_id, None)
+
     @abstractmethod
     def plan(self, problem: PlanningProblem) -> PlanResult:
         """Plan one cycle: the cameras' plans, the commands whose transition starts now, the metric."""

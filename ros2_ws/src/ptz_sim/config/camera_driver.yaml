@@ -16,3 +16,5 @@
     publish_image: false        # rendered view on image (sensor_msgs/Image, bgr8)
     image_rate_hz: 2.0
     image_scale: 0.5
+    min_speed_fraction: 0.05    # refuse slew speeds (> 0) below this x the axis's max (0 = max speed)
+    max_step_lead_s: 60.0       # refuse plan steps starting / ending further ahead of the clock, s

@@ -14,7 +14,9 @@ The axes move per ptz_sim.driver.axes (plan step honoured); what a command means
 clipping, lockstep stamping) is ptz_sim.driver.commands, the lockstep exposure and state grids
 ptz_sim.driver.schedule (shared with the in-process runner); frames are simulated by
 ptz_core.measurement.simulate_frame from the latest ground truth extrapolated to the exposure time.
-Bad commands (NaN, out of limits, for another camera) are clipped or rejected, counted, never fatal.
+Bad commands are clipped (out of limits) or refused (NaN, for another camera, slew speeds below
+``min_speed_fraction`` of the max, a plan step more than ``max_step_lead_s`` ahead), counted by kind in
+diagnostics, never fatal: the head keeps its last valid command.
 
 Lockstep (``scenario_start_s`` > 0, the ROS time of scenario t = 0, as the world's clock_start_s):
 the driver replicates the in-process runner (ptz_eval.runner) exactly. Exposures are on the grid
@@ -58,7 +60,7 @@ from ptz_msgs.msg import (
     PtzState,
 )
 from ptz_sim.driver.axes import MODE_FAULT, PlanGate
-from ptz_sim.driver.commands import CommandRequest, DriverHead
+from ptz_sim.driver.commands import CommandBounds, CommandRequest, DriverHead
 from ptz_sim.driver.schedule import LockstepSchedule
 
 
@@ -124,7 +126,8 @@ class CameraDriverNode(Node):
         self.rng = np.random.default_rng([self.seed, *self.camera_id.encode()])
         self.lockstep = self.scenario_start_s > 0
         self.head = DriverHead(self.cam, self.spec.initial_ptz,
-                               self.scenario_start_s if self.lockstep else self._now_s(), self.lockstep)
+                               self.scenario_start_s if self.lockstep else self._now_s(), self.lockstep,
+                               CommandBounds(p["min_speed_fraction"], p["max_step_lead_s"]))
         self.axes = self.head.axes
         self.frame_index = 0
         self._t_first_s: float | None = None

@@ -14,6 +14,12 @@ cycle T = n * cycle_s (plus ``barrier_lead_s``) until a /plan stamped >= T has a
 cycle T reach the drivers before they expose after T however long the planning took. The clock also
 never runs more than ``pace_lead_s`` ahead of the newest /tracks stamp and of every camera's newest
 ptz/state stamp: a loaded machine slows the sim clock down instead of making inputs late.
+
+Restart (``resume_file``, ptz_sim.world_resume): the node keeps a resume state there; started again
+(after a SIGKILL, by the orchestrator) it continues the same clock origin, rate and scenario time
+from the file's bound instead of scenario t = 0 (no start hold: only a wait of at most
+``RESUME_MATCH_S`` for its publishers to be matched again), so /clock never jumps and people do not
+go back to their starts.
 """
 
 from __future__ import annotations
@@ -42,7 +48,9 @@ from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_core.world import GpsFix, World
 from ptz_msgs.msg import GroundTruthArray, NetworkPlan, PtzState, TargetState, TrackArray
 from ptz_msgs.srv import SetRate
+from ptz_sim import world_resume
 from ptz_sim.world_clock import CycleBarrier
+from ptz_sim.world_resume import RESUME_MATCH_S, ResumeError, ResumeState, ResumeWriter
 
 
 class WorldNode(Node):
@@ -74,6 +82,7 @@ class WorldNode(Node):
             f"scenario '{sc.name}': {len(sc.cameras)} cameras, {len(sc.targets)} targets, "
             f"{len(sc.gps_units)} GPS units, {sc.duration_s:.0f} s; clock {clock}"
         )
+        resumed = self._load_resume()
         # latched: a recorder that matched late still gets the ground truth of the run's first instants
         self.gt_pub = self.create_publisher(GroundTruthArray, "ground_truth", LATCHED_QOS)
         self.gps_pubs = {u.id: self.create_publisher(NavSatFix, f"gps/{u.id}/fix", 10) for u in sc.gps_units}
@@ -87,8 +96,12 @@ class WorldNode(Node):
                 PtzState, f"{c.id}/ptz/state", functools.partial(self._on_state, c.id), state_qos
             )
         self._next_gt_s = 0.0
-        self._t0_ros_s: float | None = None
+        self._t0_ros_s: float | None = None if resumed is None else resumed.t0_s
         self._hold_until: float | None = None
+        self._match_wait_s, self._plan_wait_s = 30.0, p["start_timeout_s"]  # longest start-hold waits
+        self._t_floor_s = 0.0  # scenario time never goes below this (a resumed world's start)
+        self._resume: ResumeWriter | None = None
+        self._fast_forward = resumed is not None and not self.publish_clock  # ROS clock: at the first tick
         if self.publish_clock:
             if self.get_parameter("use_sim_time").value:
                 self.get_logger().warning(
@@ -97,10 +110,15 @@ class WorldNode(Node):
                 self.set_parameters([Parameter("use_sim_time", value=False)])
             self.clock_pub = self.create_publisher(ClockMsg, "/clock", 10)
             # whole seconds when taken from the wall clock: grid stamps of rates dividing 1 Hz align
-            self._t0_ros_s = p["clock_start_s"] if p["clock_start_s"] > 0 else float(math.floor(time.time()))
+            if self._t0_ros_s is None:  # (a resumed world keeps its file's)
+                self._t0_ros_s = p["clock_start_s"] or float(math.floor(time.time()))
             self._hold_until = time.monotonic() + p["start_hold_s"]
             self._wall0 = time.monotonic()
             self._sim_at_wall0 = 0.0
+            if resumed is not None and resumed.started:  # no start hold: only matching, briefly
+                self._hold_until = time.monotonic()
+                self._match_wait_s = self._plan_wait_s = RESUME_MATCH_S
+                self._t_floor_s = resumed.t_s
             steady = Clock(clock_type=ClockType.STEADY_TIME)
             self.create_timer(1.0 / p["clock_rate_hz"], self._tick_clock, clock=steady)
             if self.lockstep:
@@ -111,8 +129,75 @@ class WorldNode(Node):
         else:
             self.create_timer(1.0 / max(p["ground_truth_rate_hz"], 10.0), self._tick_ros)
         self._last_t_s = 0.0
+        if resumed is not None and self.publish_clock:
+            self._resume_clock(resumed)
+        if p["resume_file"] and self._t0_ros_s is not None:
+            self._start_writer(resumed)
         self.create_service(SetRate, "~/set_rate", self._on_set_rate)
         h.add_provider(lambda: {"sim_time_s": f"{self._last_t_s:.3f}", "gps_dropped": world.gps.dropped})
+
+    # ------------------------------------------------------------------ restart
+    def _load_resume(self) -> ResumeState | None:
+        """The resume_file's state when this is a restart of the same run (else None; a file that
+        cannot be used is refused and counted, and the scenario starts at t = 0)."""
+        p = self.params
+        if not p["resume_file"]:
+            return None
+        try:
+            state = world_resume.load(p["resume_file"])
+            if state is not None:
+                state.check(scenario=p["scenario"], seed=p["seed"], loop=p["loop"],
+                            publish_clock=p["publish_clock"], lockstep=p["lockstep"])
+                if p["publish_clock"] and p["clock_start_s"] > 0:
+                    state.check(t0_ns=round(p["clock_start_s"] * 1e9))
+        except ResumeError as exc:
+            self.health.reject("resume_refused", f"{exc}; starting at scenario t = 0")
+            return None
+        if state is not None:
+            self.get_logger().info(
+                f"restarted: resuming from {p['resume_file']} (scenario t {state.t_s:.3f} s, clock origin "
+                f"{state.t0_s:.3f} s, rate {state.rate:g}{'' if state.started else ', start hold again'})")
+        return state
+
+    def _resume_clock(self, state: ResumeState) -> None:
+        """A restarted sim clock: the file's rate (a ~/set_rate survives), and, once time had started,
+        the scenario from the file's bound on."""
+        if state.rate != self.rate:
+            res = self.set_parameters([Parameter("rate", value=state.rate)])[0]
+            if not res.successful:
+                self.health.reject("resume_refused", f"rate {state.rate}: {res.reason}; rate {self.rate}")
+        self._wall0 = time.monotonic()
+        self._sim_at_wall0 = state.t_s if state.started else 0.0
+        if state.started:
+            self._resume_from(state.t_s)
+
+    def _resume_from(self, t_s: float) -> None:
+        """Continue the scenario at ``t_s``: the GPS fixes and ground truth due before it are skipped
+        (the GPS noise stream stays the one of an uninterrupted run)."""
+        assert self.world is not None
+        self.world.gps.fixes_until(t_s, time_map=self.world.scenario_time_s)
+        self._gt_k = math.ceil(t_s * self.params["ground_truth_rate_hz"] - 1e-9)
+        self._next_gt_s = self._next_visible_s = self._last_t_s = t_s
+        self.health.count("resumed")
+        self.health.set_value("resumed_at_s", f"{t_s:.3f}")
+
+    def _start_writer(self, resumed: ResumeState | None) -> None:
+        p = self.params
+        state = resumed or ResumeState(p["scenario"], p["seed"], p["loop"], p["publish_clock"], p["lockstep"],
+                                       round(self._t0_s * 1e9), 0, float(self.rate), False)
+        try:
+            self._resume = ResumeWriter(p["resume_file"], state)
+        except OSError as exc:
+            self.health.reject("resume_write_failed", f"{p['resume_file']}: {exc}; a restart starts at t = 0")
+
+    def _allow(self, t_s: float, started: bool = True) -> None:
+        """Before publishing scenario time ``t_s``: the resume file's bound covers it."""
+        if self._resume is None:
+            return
+        try:
+            self._resume.allow(t_s, self.rate if self.publish_clock else 1.0, started)
+        except OSError as exc:
+            self.health.reject("resume_write_failed", f"{self.params['resume_file']}: {exc}")
 
     # ------------------------------------------------------------------ time
     @property
@@ -130,32 +215,40 @@ class WorldNode(Node):
             # lockstep: also until the first cycle's /plan (every node is up and on the clock by then)
             no_plan = self._barrier is not None and self._barrier.plan_s < 0.0
             p = self.params
-            first_plan_due = no_plan and now < self._hold_until + p["start_timeout_s"]
+            first_plan_due = no_plan and now < self._hold_until + self._plan_wait_s
             missing = any(pub.get_subscription_count() < p["start_subscribers"]
                           for pub in self.gps_pubs.values()) or \
                 self.clock_pub.get_subscription_count() < p["start_clock_subscribers"]
-            unmatched = missing and now < self._hold_until + 30.0
+            unmatched = missing and now < self._hold_until + self._match_wait_s
             if now < self._hold_until or first_plan_due or unmatched:
-                self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_s)))
+                held_t = self._sim_at_wall0  # scenario t = 0, or where a restarted world resumes
+                self._allow(held_t, started=held_t > 0.0)
+                self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_s + held_t)))
                 return
             held_s = now - self._hold_until + p["start_hold_s"]
             if no_plan:
                 self.health.reject("start_timeout", f"no /plan after {held_s:.1f} s; the clock starts anyway")
             if missing:
-                self.health.reject("start_unmatched", "GPS fixes or /clock lack subscribers after 30 s; "
-                                   "starting")
-            self.get_logger().info(f"scenario time starts (start hold {held_s:.1f} s)")
+                self.health.reject("start_unmatched", "GPS fixes or /clock lack subscribers after "
+                                   f"{self._match_wait_s:g} s; starting")
+            if self._t_floor_s > 0.0:
+                self.get_logger().info(f"scenario time resumes at {self._t_floor_s:.3f} s "
+                                       f"(held {held_s - p['start_hold_s']:.1f} s)")
+            else:
+                self.get_logger().info(f"scenario time starts (start hold {held_s:.1f} s)")
             self._hold_until = None
             self._wall0 = time.monotonic()  # scenario time starts now
         t = self._sim_t_s()
         if self._barrier is not None:
             now = time.monotonic()
             held, timed_out = self._barrier.limit(t, now)
+            held = max(held, self._t_floor_s)  # a resumed world's start may lie past a cycle's wait
             for cycle_t in timed_out:
                 self.health.reject("barrier_timeout", f"no /plan for t = {cycle_t:.1f} s; clock goes on")
             if held < t:
                 self._sim_at_wall0, self._wall0 = held, now  # time resumes from there, no jump
                 t = held
+        self._allow(t)
         self.clock_pub.publish(ClockMsg(clock=s_to_stamp(self._t0_s + t)))
         self._step(t)
 
@@ -176,7 +269,14 @@ class WorldNode(Node):
             return
         if self._t0_ros_s is None:
             self._t0_ros_s = now
-        self._step(now - self._t0_ros_s)
+            if self.params["resume_file"]:
+                self._start_writer(None)
+        t = now - self._t0_ros_s
+        if self._fast_forward:  # resumed on the ROS clock: the scenario went on while the node was down
+            self._fast_forward = False
+            self._resume_from(t)
+        self._allow(t)
+        self._step(t)
 
     def _params_problem(self, values: Mapping[str, Any]) -> str | None:
         if values["rate"] != self.params["rate"] and not self.publish_clock:

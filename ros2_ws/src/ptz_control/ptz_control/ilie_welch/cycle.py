@@ -92,6 +92,11 @@ class IlieWelchPolicy(Policy):
             replace(s, dwell_start=min(s.dwell_start, end), dwell_end=min(s.dwell_end, end))
             for s in plan.steps if s.transition_start < end)) for cid, plan in self.plans.items()}
 
+    def release(self, camera_id: str) -> None:
+        """Also its carried-over plan: lazy planning would keep a step the camera never reached."""
+        super().release(camera_id)
+        self.plans.pop(camera_id, None)
+
     def plan(self, problem: PlanningProblem) -> PlanResult:
         cfg = self.config
         t0 = time.perf_counter()

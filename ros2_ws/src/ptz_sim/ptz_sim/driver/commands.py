@@ -1,10 +1,13 @@
 """ROS-free command semantics of the simulated PTZ driver: what a PtzCommand means for the head.
 
 A command arrives as plain values (``CommandRequest``, the fields of ptz_msgs/PtzCommand with its
-stamps in seconds, None where unset).  ``interpret_command`` validates it: a command for another
-camera, a non-finite goal or a plan step starting more than ``MAX_FUTURE_STEP_S`` in the future is
-rejected; an empty goal means the plan step's setting; a goal given as a field of view (zoom 0,
-hfov > 0) is converted to the zoom; bad speeds are reported and the axes' maxima used.
+stamps in seconds, None where unset).  ``interpret_command`` validates it against ``CommandBounds``:
+a command for another camera, a non-finite goal, a non-finite or negative slew speed, a speed below
+``min_speed_fraction`` of its axis's maximum (0 still means the maximum), or a plan step whose
+transition_start or dwell_end lies more than ``max_step_lead_s`` ahead of now is refused (a 1e-6 rad/s
+slew would leave the head "transitioning" for weeks, capturing nothing); the head keeps its last valid
+command.  An empty goal means the plan step's setting; a goal given as a field of view (zoom 0,
+hfov > 0) is converted to the zoom.
 ``DriverHead.command`` applies a valid command to the head: at once (timer-driven driver) or, in
 lockstep, at its header stamp on every timeline (ptz_sim.driver.axes.StampedCommands); a goal beyond
 the limits is clipped and reported.  Every rejection carries the diagnostics key and its text.
@@ -17,9 +20,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.parameters import load_schema
 from ptz_sim.driver.axes import PtzAxes, StampedCommands
 
-MAX_FUTURE_STEP_S = 3600.0  # a plan step starting later than this is rejected as malformed
+_DRIVER = load_schema("ptz_sim", "camera_driver").default  # the bounds' defaults are the parameters'
+
+
+
+@dataclass(frozen=True)
+class CommandBounds:
+    """What the driver accepts (its parameters min_speed_fraction and max_step_lead_s)."""
+
+    min_speed_fraction: float = _DRIVER("min_speed_fraction")  # a speed > 0 is at least this x the max
+    max_step_lead_s: float = _DRIVER("max_step_lead_s")  # step times at most this far ahead of now, s
 
 
 @dataclass(frozen=True)
@@ -48,7 +61,7 @@ class HeadCommand:
     """A validated command: the goal as sent (before clipping to the limits) and the step's times."""
 
     goal_ptz: tuple[float, float, float]  # pan_rad, tilt_rad, zoom
-    speeds: FloatArray  # (3,) as sent; PtzAxes uses the max for invalid ones
+    speeds: FloatArray  # (3,) as sent, each 0 (the axis's max) or within the bounds
     transition_start_s: float | None
     dwell_end_s: float | None
     effective_s: float  # lockstep: the command acts on the head from this time (its stamp)
@@ -63,14 +76,14 @@ class CommandOutcome:
     late: bool = False  # lockstep: stamped before a time a timeline had already computed
 
 
-def interpret_command(req: CommandRequest, camera_id: str, cam: PtzCamera,
-                      now_s: float) -> tuple[HeadCommand | None, list[Rejection]]:
+def interpret_command(req: CommandRequest, camera_id: str, cam: PtzCamera, now_s: float,
+                      bounds: CommandBounds | None = None) -> tuple[HeadCommand | None, list[Rejection]]:
     """Validate a command for camera ``camera_id`` at clock time ``now_s`` (module doc).
 
-    Returns the command (None when rejected) and the rejections to count; a bad speed is counted but
-    does not reject the command.
+    Returns the command (None when refused) and the rejections to count.  The lead of the plan step's
+    times is not checked while the clock has not started (``now_s`` <= 0).
     """
-    out: list[Rejection] = []
+    b = bounds or CommandBounds()
     if req.camera_id and req.camera_id != camera_id:
         return None, [Rejection("camera_id_mismatch", f"command for '{req.camera_id}' sent to '{camera_id}'")]
     g = req.goal
@@ -84,13 +97,19 @@ def interpret_command(req: CommandRequest, camera_id: str, cam: PtzCamera,
         return None, [Rejection("non_finite_goal", f"pan={pan} tilt={tilt} zoom={zoom}")]
     speeds = np.array(req.speeds, dtype=float)
     if np.any(~np.isfinite(speeds) | (speeds < 0)):
-        out.append(Rejection("bad_speed", f"speeds {speeds.tolist()} (max speed used)"))
-    start = req.transition_start_s
-    if start is not None and start > now_s + MAX_FUTURE_STEP_S:
-        out.append(Rejection("bad_step", f"transition_start {start - now_s:.0f} s in the future"))
-        return None, out
+        return None, [Rejection("bad_speed", f"speeds {speeds.tolist()}: not finite or negative")]
+    floor = b.min_speed_fraction * cam.axis_speeds
+    if np.any((speeds > 0) & (speeds < floor)):
+        return None, [Rejection("slow_speed", f"speeds {speeds.tolist()} below {b.min_speed_fraction:g} x "
+                                              f"the axes' max {cam.axis_speeds.tolist()}")]
+    start, dwell_end = req.transition_start_s, req.dwell_end_s
+    if now_s > 0:
+        for kind, t in (("far_transition_start", start), ("far_dwell_end", dwell_end)):
+            if t is not None and t > now_s + b.max_step_lead_s:
+                return None, [Rejection(kind, f"{kind[4:]} {t - now_s:.0f} s ahead (max_step_lead_s "
+                                              f"{b.max_step_lead_s:g})")]
     eff = req.stamp_s if req.stamp_s is not None else now_s
-    return HeadCommand((pan, tilt, zoom), speeds, start, req.dwell_end_s, eff), out
+    return HeadCommand((pan, tilt, zoom), speeds, start, dwell_end, eff), []
 
 
 class DriverHead:
@@ -102,8 +121,10 @@ class DriverHead:
     ``axes`` is the head whose state is published.
     """
 
-    def __init__(self, cam: PtzCamera, initial_ptz: FloatArray, t_s: float, lockstep: bool) -> None:
+    def __init__(self, cam: PtzCamera, initial_ptz: FloatArray, t_s: float, lockstep: bool,
+                 bounds: CommandBounds | None = None) -> None:
         self.cam = cam
+        self.bounds = bounds or CommandBounds()
         self.axes = PtzAxes(cam, initial_ptz, t_s=t_s)
         self._stamped: StampedCommands | None = None
         if lockstep:
@@ -112,7 +133,7 @@ class DriverHead:
 
     def command(self, req: CommandRequest, camera_id: str, now_s: float) -> CommandOutcome:
         """Validate ``req`` (interpret_command) and apply it to the head (class doc)."""
-        cmd, rejections = interpret_command(req, camera_id, self.cam, now_s)
+        cmd, rejections = interpret_command(req, camera_id, self.cam, now_s, self.bounds)
         out = CommandOutcome(rejections=rejections)
         if cmd is None:
             return out

@@ -97,6 +97,25 @@ camera_driver:
     max: 600.0
     description: >-
       Lockstep: longest wait for a cycle's /plan, wall s (then counted plan_wait_timeout).
+  min_speed_fraction:
+    type: double
+    read_only: true
+    default: 0.05
+    min: 0.0
+    max: 1.0
+    description: >-
+      A command's slew speed (> 0; 0 = the axis's max) below this fraction of its axis's max speed is
+      refused (bad input: a 1e-6 rad/s slew would keep the head transitioning for weeks); non-finite
+      or negative speeds are refused too.
+  max_step_lead_s:
+    type: double
+    read_only: true
+    default: 60.0
+    min: 1.0
+    max: 86400.0
+    description: >-
+      A command whose plan step's transition_start or dwell_end lies further ahead of the clock is
+      refused, s (keep it above the planner's horizon, horizon_steps x cycle_period_s).
   image_scale:
     type: double
     default: 0.5

@@ -156,3 +156,12 @@ world:
       best_effort matches best-effort (sensor-data) and reliable publishers alike but may drop under
       load; reliable loses nothing a reliable publisher sends and matches no best-effort one (the
       orchestrator's sim and replay).
+  resume_file:
+    type: string
+    read_only: true
+    default: ""
+    description: >-
+      Resume state of a restarted world (ptz_sim.world_resume): written there atomically at most
+      every 0.2 s; when the file exists at start, the world continues its clock origin, rate and
+      scenario time from it (no /clock jump, people where they were) instead of scenario t = 0.
+      Empty = off. The orchestrator sets it in the run directory.
