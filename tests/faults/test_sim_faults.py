@@ -185,8 +185,19 @@ def _ids(msg: TrackArray) -> set[str]:
 @pytest.mark.slow
 def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_their_ids(ros, tmp_path):
     probe = ros.make_node("probe")
-    clock, truth, tracks = Timed(), Timed(), Timed()
-    probe.create_subscription(Clock, "/clock", clock, 100)
+    clocks: list[tuple[float, int, int]] = []  # (value s, publication sequence number, publish time ns)
+    clock_lock = threading.Lock()
+
+    def on_clock(msg: Clock, info: dict) -> None:
+        with clock_lock:
+            clocks.append((_clock_s(msg), info["publication_sequence_number"], info["source_timestamp"]))
+
+    def clock_snapshot() -> list[tuple[float, int, int]]:
+        with clock_lock:
+            return list(clocks)
+
+    truth, tracks = Timed(), Timed()
+    probe.create_subscription(Clock, "/clock", on_clock, 100)
     probe.create_subscription(GroundTruthArray, "/ground_truth", truth, 100)
     probe.create_subscription(TrackArray, "/tracks", tracks, 100)
     run_dir, log_path = tmp_path / "run", tmp_path / "orchestrator.log"
@@ -209,14 +220,15 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         assert len(worlds) == 1, worlds
         before_ids = _ids(tracks.snapshot()[-1][1])
         os.kill(worlds[0], signal.SIGKILL)
-        t_kill = time.monotonic()
+        t_kill_ns = time.time_ns()
         bound_s = t0 + json.loads((run_dir / "world.resume.json").read_text())["t_ns"] * 1e-9
-        # resumed: after the silence of the restart, the new world's /clock runs (times printed)
-        gap = wait_until(lambda: _restart_gap(clock.snapshot(), t_kill), RESUME_WAIT_S,
-                         "the restarted world's clock to run")
-        (w_last, last_before), (w_first, first_after), w_running = gap
-        print(f"world: last /clock {w_last - t_kill:+.3f} s from its SIGKILL, the restarted world's first "
-              f"{w_first - t_kill:.2f} s after it, running {w_running - t_kill:.2f} s after it")
+        # resumed: the new world's /clock (its publisher's sequence numbers start again) runs
+        split = wait_until(lambda: _restart(clock_snapshot()), RESUME_WAIT_S, "the restarted world's clock")
+        old, new = clock_snapshot()[:split], clock_snapshot()[split:]
+        last_before, first_after = max(v for v, _, _ in old), new[0][0]
+        print(f"world: last /clock published {(old[-1][2] - t_kill_ns) * 1e-9:+.3f} s from its SIGKILL, the "
+              f"restarted world's first {(new[0][2] - t_kill_ns) * 1e-9:.2f} s after it, running "
+              f"{(next(ts for v, _, ts in new if v > first_after) - t_kill_ns) * 1e-9:.2f} s after it")
         # 4 s of sim time after the restart the tracker has the same people under the same ids
         wait_until(lambda: any(_clock_s_of(m) > first_after + 4.0 for _, m in tracks.snapshot()), 120,
                    "tracks 4 s after the restart")
@@ -231,15 +243,15 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(10)
-    values = np.array([_clock_s(m) for _, m in clock.snapshot()])
+    values = np.array([v for v, _, _ in clock_snapshot()])
     steps = np.diff(values)
     assert steps.min() >= 0.0, "the clock went back"
     restart_step = first_after - last_before
-    normal = np.delete(steps, np.flatnonzero(values[1:] == first_after)[:1]).max()
+    normal = np.delete(steps, split - 1).max()
     print(f"/clock steps: over the restart {restart_step:.3f} s (the resume bound "
           f"{bound_s - last_before:.3f} s past the last /clock received), elsewhere at most {normal:.3f} s")
     # the restarted world continues at the bound its predecessor wrote, which is at most
-    # rate x RESUME_PERIOD_S past what that one published; the probe may have missed the last
+    # rate x RESUME_PERIOD_S past what that one published; the probe may not have received the last
     # publications of the killed process (allowed: 1 s of wall time of them)
     assert first_after == pytest.approx(bound_s, abs=2e-5)  # float s of a 1.8e9 s stamp
     assert last_before <= bound_s and restart_step <= RATE * (2 * RESUME_PERIOD_S + 1.0), restart_step
@@ -258,14 +270,12 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
     assert gt_t.max() >= DURATION_S - 0.5, gt_t.max()  # the run did not stop at the restart
 
 
-def _restart_gap(items: list[tuple[float, Clock]], t_kill: float, silence_s: float = 0.5):
-    """Once the restarted world's clock runs: ((wall, value) of the last /clock before the restart's
-    silence, (wall, value) of the first after it, wall time it first ran past that), else None."""
-    after = [(w, _clock_s(m)) for w, m in items if w > t_kill - 0.5]
-    for i in range(1, len(after)):
-        if after[i][0] - after[i - 1][0] > silence_s and after[i - 1][0] < t_kill + silence_s:
-            running = [w for w, v in after[i:] if v > after[i][1]]
-            return (after[i - 1], after[i], running[0]) if running else None
+def _restart(items: list[tuple[float, int, int]]) -> int | None:
+    """Once the restarted world's clock runs past its first value: the index of that world's first
+    /clock (where the publication sequence numbers start again), else None."""
+    for i in range(1, len(items)):
+        if items[i][1] < items[i - 1][1]:
+            return i if any(v > items[i][0] for v, _, _ in items[i:]) else None
     return None
 
 
