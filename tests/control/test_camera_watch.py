@@ -29,6 +29,12 @@ def test_stale_cameras_are_the_silent_and_the_never_heard_once_that_long():
     assert list(review.states) == ["cam2"]  # only the reporting cameras are planned
     w.on_state("cam1", 12.7, _state("cam1"))
     assert w.review(12.8, 2.0, 20.0, 1.0).stale == ["cam3"]
+    # a state received while a sim clock still read 0 (lockstep: latched states before the first /clock)
+    w = CameraWatch(CAMS)
+    for c in CAMS:
+        w.on_state(c, 0.0, _state(c))
+    assert w.review(1.7e9, 2.0, 20.0, 1.0).stale == []
+    assert w.review(1.7e9 + 2.5, 2.0, 20.0, 1.0).stale == CAMS  # and silent since
 
 
 def test_a_transition_beyond_the_horizon_or_past_its_step_is_pre_empted():

@@ -45,11 +45,13 @@ class CameraWatch:
         self.step_end_s[camera_id] = float(dwell_end_s)
 
     def stale(self, now_s: float, state_timeout_s: float) -> list[str]:
-        """Cameras silent for longer than ``state_timeout_s`` (never heard: once the watch is that old)."""
+        """Cameras silent for longer than ``state_timeout_s`` (never heard: once the watch is that old;
+        heard before the watch's start, e.g. while a sim clock read 0: as at its start)."""
         if self.start_s is None:
             self.start_s = float(now_s)
         start = self.start_s
-        return [c for c in self.camera_ids if now_s - self.heard_s.get(c, start) > state_timeout_s]
+        heard = {c: max(self.heard_s.get(c, start), start) for c in self.camera_ids}
+        return [c for c in self.camera_ids if now_s - heard[c] > state_timeout_s]
 
     def review(self, now_s: float, state_timeout_s: float, horizon_s: float, grace_s: float,
                states: dict[str, CameraState] | None = None) -> Review:
