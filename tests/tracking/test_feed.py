@@ -37,11 +37,16 @@ def test_items_come_out_in_stamp_kind_rank_sequence_order_whatever_the_arrival_o
     assert orders[0] == ["c2-50", "c1-100a", "c1-100b", "c2-100", "g100", "|", "cam9-200", "unknown-200"]
 
 
-def test_overflow_drops_the_oldest_and_counts():
-    feed = OrderedFeed(max_items=3)
-    for t in (5, 1, 4, 2):
-        feed.push(t, KIND_FRAME, "cam1", t)
-    assert feed.overflowed == 1 and feed.pop_until(10) == [2, 4, 5]
+def test_overflow_refuses_the_newest_by_reason_and_a_flooding_source_leaves_room_for_the_others():
+    feed = OrderedFeed(max_items=4, max_per_source=3)
+    assert [feed.push(t, KIND_FRAME, "cam1", t) for t in (5, 1, 4, 2)] == [None, None, None,
+                                                                           "source_queue_full"]
+    assert feed.push(3, KIND_FRAME, "cam2", "c2") is None
+    assert feed.push(6, KIND_FRAME, "cam3", "c3") == "queue_full"
+    assert feed.overflows == {"source_queue_full": 1, "queue_full": 1} and feed.overflowed == 2
+    assert feed.most_held() == 3 and feed.pop_until(4) == [1, "c2", 4]
+    assert feed.push(2, KIND_FRAME, "cam1", 2) is None  # room again once popped
+    assert feed.pop_until(10) == [2, 5] and len(feed) == 0 and feed.most_held() == 0
 
 
 def test_grid_publishes_each_stamp_once_catches_up_and_restarts_after_a_jump_back():

@@ -13,21 +13,16 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.parameter import Parameter
 from rclpy.qos import ReliabilityPolicy, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, NavSatFix, NavSatStatus
+from tracker_inputs import SC, SETTINGS, TRUTH, detection_array, gps_fix
 
-from ptz_common.conversions import s_to_stamp
-from ptz_core import geodesy
+from ptz_core import kalman
 from ptz_core.calibration import camera_info_fields
-from ptz_core.scenario import load_scenario
-from ptz_eval.tracker_eval import wide_static_settings
-from ptz_msgs.msg import Detection, DetectionArray, TrackArray
-from ptz_tracking.tracker import STATUS_CONFIRMED
+from ptz_msgs.msg import DetectionArray, TrackArray
+from ptz_tracking.tracker import STATUS_CONFIRMED, STATUS_TENTATIVE
 from ptz_tracking.tracker_node import TrackerNode
 
 pytestmark = pytest.mark.ros
 
-SC = load_scenario("exercise")
-SETTINGS = wide_static_settings(SC)
-TRUTH = {"alpha": np.array([40.0, 25.0, 0.9]), "bravo": np.array([52.0, 30.0, 0.9])}
 SIGMA_PX = 1.0
 
 
@@ -40,40 +35,11 @@ def _tracker(ros, **kw):
 
 
 def _detections(cam_id: str, t_s: float, rng, uv_override=None, camera_id=None) -> DetectionArray:
-    spec = SC.camera(cam_id)
-    pan, tilt, zoom = SETTINGS[cam_id]
-    msg = DetectionArray(camera_id=camera_id or cam_id)
-    msg.header.stamp = s_to_stamp(t_s)
-    msg.header.frame_id = f"{cam_id}_optical"
-    msg.ptz.pan_rad, msg.ptz.tilt_rad, msg.ptz.zoom = pan, tilt, zoom
-    msg.width_px, msg.height_px = spec.model.width_px, spec.model.height_px
-    P = np.array(list(TRUTH.values()))
-    uv, _ = spec.model.project(P, pan, tilt, zoom)
-    vis = spec.model.in_frustum(P, pan, tilt, zoom)
-    for gid, (u, v), ok in zip(TRUTH, uv, vis, strict=True):
-        if not ok:
-            continue
-        nu, nv = SIGMA_PX * rng.standard_normal(2)
-        d = Detection(u_px=float(u + nu), v_px=float(v + nv),
-                      covariance_px2=[SIGMA_PX**2, 0.0, 0.0, SIGMA_PX**2], confidence=0.9,
-                      ground_truth_id=gid)
-        if uv_override is not None:
-            d.u_px, d.v_px = uv_override
-        msg.detections.append(d)
-    return msg
+    return detection_array(cam_id, t_s, rng, SIGMA_PX, uv_override, camera_id)
 
 
 def _fix(t_s: float, rng, status=NavSatStatus.STATUS_FIX) -> NavSatFix:
-    enu = TRUTH["alpha"] + 1.0 * rng.standard_normal(3)
-    lat, lon, alt = geodesy.enu_to_wgs84(enu, SC.datum)
-    msg = NavSatFix()
-    msg.header.stamp = s_to_stamp(t_s)
-    msg.header.frame_id = "gps_marine1"
-    msg.status.status = status
-    msg.latitude, msg.longitude, msg.altitude = float(lat), float(lon), float(alt)
-    msg.position_covariance = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
-    msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
-    return msg
+    return gps_fix(t_s, TRUTH["alpha"] + 1.0 * rng.standard_normal(3), status=status)
 
 
 class _Feeder:
@@ -171,7 +137,11 @@ def test_best_effort_detections_and_camera_info_are_tracked(ros):
 
 
 def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
-    node = _tracker(ros, discover=True, discovery_period_s=0.2)
+    """Each bad input is refused with its reason and changes no track: the confirmed tracks afterwards
+    are the ones before, predicted to the filter's new time (its clock moves on without input; long
+    deletion times keep them)."""
+    node = _tracker(ros, discover=True, discovery_period_s=0.2, delete_after_s=600.0,
+                    max_position_sigma_m=10000.0, coast_after_s=60.0)
     probe = ros.make_node("probe")
     feeder = _Feeder(ros, probe)
     ros.wait_until(lambda: sum(t.status == STATUS_CONFIRMED for t in node.feed.tracker.tracks()) == 2, 10.0,
@@ -187,30 +157,47 @@ def test_bad_input_through_the_node_is_rejected_and_harmless(ros):
         return time.monotonic() - seen["t"] > 0.5
 
     ros.wait_until(quiet, 5.0, "no more good input arriving")
-    ids0, x0, P0, t0 = node.feed.tracker.state_arrays()
+
+    def confirmed() -> tuple[dict[str, int], np.ndarray, np.ndarray, float]:
+        tr = node.feed.tracker
+        _, x, P, t = tr.state_arrays()
+        rows = {m.id: i for i, m in enumerate(tr.state.meta) if m.status != STATUS_TENTATIVE}
+        return rows, x, P, t
+
+    rows0, x0, P0, t0 = confirmed()
     rng = np.random.default_rng(5)
-    now = t0
     bad_pub = probe.create_publisher(DetectionArray, "/cam9/detections", 10)
     ros.wait_until(lambda: bad_pub.get_subscription_count() >= 1, 5.0, "tracker discovered /cam9/detections")
+
+    def now() -> float:
+        return probe.get_clock().now().nanoseconds * 1e-9
+
+    def indefinite(t_s: float) -> DetectionArray:
+        msg = _detections("cam4", t_s, rng)
+        for d in msg.detections:
+            d.covariance_px2 = [1.0, 2.0, 2.0, 1.0]
+        return msg
+
     cases = {
-        "nan_pixel": (feeder.pubs["cam1"], _detections("cam1", now, rng, uv_override=(math.nan, 10.0))),
-        "unknown_camera": (bad_pub, _detections("cam1", now, rng, camera_id="cam9")),
-        "too_old": (feeder.pubs["cam2"], _detections("cam2", now - 10.0, rng)),
-        "future_stamp": (feeder.pubs["cam3"], _detections("cam3", now + 10.0, rng)),
+        "nan_pixel": (feeder.pubs["cam1"],
+                      lambda: _detections("cam1", now(), rng, uv_override=(math.nan, 10.0))),
+        "unknown_camera": (bad_pub, lambda: _detections("cam1", now(), rng, camera_id="cam9")),
+        "too_old": (feeder.pubs["cam2"], lambda: _detections("cam2", now() - 10.0, rng)),
+        "future_stamp": (feeder.pubs["cam3"], lambda: _detections("cam3", now() + 10.0, rng)),
+        "bad_covariance": (feeder.pubs["cam4"], lambda: indefinite(now())),
+        "gps_no_fix": (feeder.gps, lambda: _fix(now(), rng, status=NavSatStatus.STATUS_NO_FIX)),
     }
-    indefinite = _detections("cam4", now, rng)
-    for d in indefinite.detections:
-        d.covariance_px2 = [1.0, 2.0, 2.0, 1.0]
-    cases["bad_covariance"] = (feeder.pubs["cam4"], indefinite)
-    cases["gps_no_fix"] = (feeder.gps, _fix(now, rng, status=NavSatStatus.STATUS_NO_FIX))
-    for kind, (pub, msg) in cases.items():
-        pub.publish(msg)
+    for kind, (pub, make) in cases.items():
+        pub.publish(make())
         ros.wait_until(lambda k=kind: node.health.rejections.get(k, 0) >= 1, 5.0,
                        f"rejection counted: {kind}")
-    ids1, x1, P1, t1 = node.feed.tracker.state_arrays()
-    assert ids1 == ids0 and t1 == t0
-    np.testing.assert_array_equal(x1, x0)
-    np.testing.assert_array_equal(P1, P0)
+    rows1, x1, P1, t1 = confirmed()
+    assert rows1.keys() == rows0.keys() and t1 >= t0
+    model = node.feed.tracker.model
+    i0, i1 = [rows0[k] for k in rows0], [rows1[k] for k in rows0]
+    xp, Pp = kalman.predict(x0[i0], P0[i0], model.F(t1 - t0), model.Q(t1 - t0))
+    np.testing.assert_allclose(x1[i1], xp, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(P1[i1], Pp, rtol=1e-9, atol=1e-9)
 
 
 def test_node_executable_with_config_file_publishes(ros):

@@ -9,6 +9,7 @@
 
   <!-- run time (rosdep keys; the Python ones come from requirements.txt in this repo's venv) -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

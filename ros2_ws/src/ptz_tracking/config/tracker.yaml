@@ -29,6 +29,13 @@
     max_lag_s: 0.5
     max_future_s: 0.5
     max_age_s: 5.0
+    max_detections_per_frame: 500     # a frame with more is rejected whole (too_many_detections)
+    max_births_per_frame: 50
+    max_tracks: 1000
+    off_image_margin_px: 50.0
+    gps_max_distance_m: 5000.0        # fixes farther from the datum are rejected (gps_too_far)
+    max_buffered_inputs: 2000         # a new input is refused beyond it (queue_full)
+    max_buffered_per_source: 500      # ... or beyond this for one camera / GPS unit (source_queue_full)
     gps_default_sigma_m: 3.0
     birth_from_gps: true
     birth_triangulation: true

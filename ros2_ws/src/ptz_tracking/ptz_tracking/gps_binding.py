@@ -55,6 +55,15 @@ def gps_measurement(fix: GpsFix, state: TrackState, config: TrackerConfig, model
     return GpsMeasurement(enu, C, has_alt, enu[rows], C[np.ix_(rows, rows)], H)
 
 
+def gps_distance_m(fix: GpsFix, datum: tuple[float, float, float] | None) -> float:
+    """Distance of a fix from the datum (3D, horizontal for a 2D fix), m; 0 without a datum (the first
+    fix then becomes it)."""
+    if datum is None:
+        return 0.0
+    alt = fix.alt_m if np.isfinite(fix.alt_m) else datum[2]
+    return float(np.linalg.norm(geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, alt, datum)))
+
+
 def gps_update(state: TrackState, idx: int, gm: GpsMeasurement) -> None:
     """Kalman update of track idx with the fix (Eq. 17-19, linear H)."""
     X, P = state.X, state.P

@@ -1,8 +1,9 @@
 """ROS-free measurement records of the tracker and their validation (reasons for rejection).
 
 A camera frame is one DetectionArray (all detections of one exposure, with the camera's PTZ setting
-at exposure); a GPS fix is one NavSatFix.  ``validate_*`` return None when the input is usable or
-a short rejection reason (the key counted in diagnostics).
+at exposure); a GPS fix is one NavSatFix; a ClockTick is the tracker's clock passing a time with no
+input (coasting and deletion go on without measurements).  ``validate_*`` return None when the input
+is usable or a short rejection reason (the key counted in diagnostics).
 """
 
 from __future__ import annotations
@@ -57,6 +58,13 @@ class GpsFix:
     gt_id: str = ""
 
 
+@dataclass
+class ClockTick:
+    """The tracker's clock at t_s with no measurement: time update and housekeeping only."""
+
+    t_s: float
+
+
 def _is_spd(C: np.ndarray) -> np.ndarray:
     """Batched symmetric-positive-definite test of (..., k, k) matrices via Cholesky-free eigvalsh."""
     sym = np.all(np.abs(C - np.swapaxes(C, -1, -2)) <= 1e-9 * (1.0 + np.abs(C)), axis=(-1, -2))
@@ -65,33 +73,47 @@ def _is_spd(C: np.ndarray) -> np.ndarray:
     return sym & np.all(ev > 0.0, axis=-1) & np.all(np.isfinite(C), axis=(-1, -2))
 
 
-def detection_validity(frame: CameraFrame) -> tuple[np.ndarray, dict[str, int]]:
+def detection_validity(frame: CameraFrame, image_size_px: tuple[int, int] | None = None,
+                       margin_px: float = 0.0) -> tuple[np.ndarray, dict[str, int]]:
     """Per-detection validity mask (M,) and counts of rejected detections by reason.
 
-    Rejects non-finite pixels ("nan_pixel") and covariances that are not symmetric positive definite
-    ("bad_covariance").  The rest of the frame is still used: one bad detection does not spoil a frame.
+    Rejects non-finite pixels ("nan_pixel"), pixels farther than margin_px outside the image of
+    image_size_px (width, height) ("off_image": a detector reports points inside its image, so one far
+    outside is corrupt and would pull a track along a ray the camera cannot see) and covariances that
+    are not symmetric positive definite ("bad_covariance").  The rest of the frame is still used: one
+    bad detection does not spoil a frame.
     """
     uv = np.asarray(frame.uv_px, dtype=float).reshape(-1, 2)
     cov = np.asarray(frame.cov_px2, dtype=float).reshape(-1, 2, 2)
     finite = np.all(np.isfinite(uv), axis=1)
+    inside = finite
+    if image_size_px is not None:
+        w, h = image_size_px
+        with np.errstate(invalid="ignore"):
+            inside = finite & (uv[:, 0] >= -margin_px) & (uv[:, 0] <= w + margin_px) & (
+                uv[:, 1] >= -margin_px) & (uv[:, 1] <= h + margin_px)
     # 2x2 SPD in closed form: symmetric, a > 0, det > 0 (NaN compares False)
     a, b, c, d = cov[:, 0, 0], cov[:, 0, 1], cov[:, 1, 0], cov[:, 1, 1]
     with np.errstate(invalid="ignore"):
         spd = (np.abs(b - c) <= 1e-9 * (1.0 + np.abs(b))) & (a > 0) & (a * d - b * c > 0) & np.isfinite(d)
-    valid = finite & spd
+    valid = inside & spd
     if valid.all():
         return valid, {}
     reasons: dict[str, int] = {}
     if (~finite).any():
         reasons["nan_pixel"] = int((~finite).sum())
-    bad_cov = finite & ~spd
+    if (finite & ~inside).any():
+        reasons["off_image"] = int((finite & ~inside).sum())
+    bad_cov = inside & ~spd
     if bad_cov.any():
         reasons["bad_covariance"] = int(bad_cov.sum())
     return valid, reasons
 
 
-def validate_frame_header(frame: CameraFrame) -> str | None:
-    """Frame-level checks: finite time and PTZ setting, zoom >= 1, array shapes agree."""
+def validate_frame_header(frame: CameraFrame, max_detections: int | None = None) -> str | None:
+    """Frame-level checks: finite time and PTZ setting, zoom >= 1, array shapes agree, at most
+    max_detections detections ("too_many_detections": the whole frame is refused, since its work,
+    association and births, grows with its size and no real frame comes near the cap)."""
     if not np.isfinite(frame.t_s):
         return "bad_stamp"
     finite = np.isfinite(frame.pan_rad) and np.isfinite(frame.tilt_rad) and np.isfinite(frame.zoom)
@@ -101,6 +123,8 @@ def validate_frame_header(frame: CameraFrame) -> str | None:
     cov = np.asarray(frame.cov_px2)
     if uv.ndim != 2 or uv.shape[1] != 2 or cov.shape != (uv.shape[0], 2, 2):
         return "bad_shape"
+    if max_detections is not None and uv.shape[0] > max_detections:
+        return "too_many_detections"
     return None
 
 

@@ -1,12 +1,12 @@
 """Out-of-order input for the tracker: buffer and replay.
 
-Every measurement is logged with its time.  One older than the filter time (but within
-``max_lag_s``, the caller checks) is applied in time order by restoring the newest state snapshot
-before it and re-applying the logged measurements after it; snapshots are taken every
-``snapshot_period_s`` of filter time, and log entries and snapshots older than the lag are
-forgotten.  Births redone during a replay keep their original UUIDs (TrackIds keys them by the
-detections that caused them), and a track that a replay starts from other detections than before
-takes the id of the pre-replay track it replaces (GNN on position inside a 3D gate).
+Every measurement (and every clock tick of tracker.Tracker.advance_to) is logged with its time.  One
+older than the filter time (but within ``max_lag_s``, the caller checks) is applied in time order by
+restoring the newest state snapshot before it and re-applying the logged measurements after it;
+snapshots are taken every ``snapshot_period_s`` of filter time, and log entries and snapshots older
+than the lag are forgotten.  Births redone during a replay keep their original UUIDs (TrackIds keys
+them by the detections that caused them), and a track that a replay starts from other detections
+than before takes the id of the pre-replay track it replaces (GNN on position inside a 3D gate).
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ptz_core import kalman
-from ptz_tracking.measurements import CameraFrame, GpsFix
+from ptz_tracking.measurements import CameraFrame, ClockTick, GpsFix
 from ptz_tracking.track_store import TrackIds, TrackState
 from ptz_tracking.tracker_config import BIG_COST, TrackerConfig, chi2_quantile
 
-Measurement = CameraFrame | GpsFix
+Measurement = CameraFrame | GpsFix | ClockTick
 Apply = Callable[[TrackState, Measurement], None]
 
 

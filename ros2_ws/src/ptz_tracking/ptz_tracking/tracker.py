@@ -17,6 +17,10 @@ detect-associate-update-delete-initiate loop:
 - gps_binding.GpsBinder: a GPS fix's sticky unit -> track binding and its linear update;
 - initiation.Initiator: births from GPS fixes, two-camera triangulation and the ground plane.
 
+Work per input is bounded: a frame above ``max_detections_per_frame`` is refused whole, at most
+``max_births_per_frame`` of a frame's unexplained detections may start tracks and none while
+``max_tracks`` exist. ``advance_to`` runs coasting and deletion on the clock when no input comes.
+
 Ids are random RFC 4122 UUIDs (track_store.TrackIds), never reused.
 """
 
@@ -33,10 +37,11 @@ from ptz_core import kalman
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
 from ptz_tracking.camera_association import CameraAssociator, CameraUpdater
-from ptz_tracking.gps_binding import GpsBinder, gps_measurement, gps_update
+from ptz_tracking.gps_binding import GpsBinder, gps_distance_m, gps_measurement, gps_update
 from ptz_tracking.initiation import Initiator
 from ptz_tracking.measurements import (
     CameraFrame,
+    ClockTick,
     GpsFix,
     detection_validity,
     validate_frame_header,
@@ -100,6 +105,7 @@ class Tracker:
         self.updater = CameraUpdater(cfg, self.stats)
         self.binder = GpsBinder(cfg, self.stats)
         self.initiator = Initiator(cfg, self.model, self.cameras, ids, self.stats)
+        self._submitted: object = None  # the input being submitted (a replay re-applies others too)
 
     def reconfigure(self, config: TrackerConfig) -> None:
         """Use these tunables from the next input on (a parameter set at run time); the tracks stay.
@@ -135,17 +141,30 @@ class Tracker:
         """Register (or replace, e.g. after a new CameraInfo) a camera model."""
         self.cameras[cam.camera_id] = _with_pose_cache(cam)
 
+    def precheck(self, item: CameraFrame | GpsFix, now_s: float | None = None) -> str | None:
+        """The rejection reason of an input by itself and its stamp (no filter state needed but the
+        datum and the time window), or None: the feed runs it at receipt, so a refused input is never
+        buffered; add_camera_frame / add_gps_fix run it again when they apply it."""
+        cfg = self.config
+        if isinstance(item, CameraFrame):
+            reason = validate_frame_header(item, cfg.max_detections_per_frame)
+            if reason is None and item.camera_id not in self.cameras:
+                reason = "unknown_camera"
+        else:
+            reason = validate_gps(item)
+            if reason is None and gps_distance_m(item, self.state.datum) > cfg.gps_max_distance_m:
+                reason = "gps_too_far"
+        return reason or self._check_time(item.t_s, now_s)
+
     def add_camera_frame(self, frame: CameraFrame, now_s: float | None = None) -> str | None:
         """Validate and apply one camera frame.  Returns None or the frame-level rejection reason."""
-        reason = validate_frame_header(frame)
-        if reason is None and frame.camera_id not in self.cameras:
-            reason = "unknown_camera"
-        if reason is None:
-            reason = self._check_time(frame.t_s, now_s)
+        reason = self.precheck(frame, now_s)
         if reason is not None:
             self.rejections[reason] += 1
             return reason
-        valid, reasons = detection_validity(frame)
+        cam = self.cameras[frame.camera_id]
+        valid, reasons = detection_validity(frame, (cam.width_px, cam.height_px),
+                                            self.config.off_image_margin_px)
         self.rejections.update(reasons)
         if not valid.all():
             frame = CameraFrame(
@@ -161,18 +180,35 @@ class Tracker:
             )
         self.stats["frames"] += 1
         self.stats["detections"] += frame.n
-        self.replay.submit(self.state, frame.t_s, frame, self._apply)
+        self._submit(frame.t_s, frame)
         return None
 
     def add_gps_fix(self, fix: GpsFix, now_s: float | None = None) -> str | None:
         """Validate and apply one GPS fix.  Returns None or the rejection reason."""
-        reason = validate_gps(fix) or self._check_time(fix.t_s, now_s)
+        reason = self.precheck(fix, now_s)
         if reason is not None:
             self.rejections[reason] += 1
             return reason
         self.stats["gps_fixes"] += 1
-        self.replay.submit(self.state, fix.t_s, fix, self._apply)
+        self._submit(fix.t_s, fix)
         return None
+
+    def advance_to(self, t_s: float) -> None:
+        """The clock reached t_s: when no input has moved the filter for housekeeping_period_s, predict
+        to t_s and run coasting and deletion there (logged like an input, so a later out-of-order input
+        replays it in order).  Without it a tracker whose input stopped would keep its tracks forever."""
+        st = self.state
+        if st.meta and t_s - st.t_s >= self.config.housekeeping_period_s:
+            self.stats["clock_ticks"] += 1
+            self._submit(t_s, ClockTick(t_s))
+
+    def _submit(self, t_s: float, meas: CameraFrame | GpsFix | ClockTick) -> None:
+        """Through the out-of-order replay; rejections inside _apply count for this input only."""
+        self._submitted = meas
+        try:
+            self.replay.submit(self.state, t_s, meas, self._apply)
+        finally:
+            self._submitted = None
 
     def tracks(
         self, t_s: float | None = None, include_tentative: bool = True, updated_window_s: float = 0.5
@@ -230,12 +266,28 @@ class Tracker:
             return "too_old"
         return None
 
-    def _apply(self, state: TrackState, meas: CameraFrame | GpsFix) -> None:
+    def _apply(self, state: TrackState, meas: CameraFrame | GpsFix | ClockTick) -> None:
         """One measurement, in time order (the replay calls this again for re-applied ones)."""
         if isinstance(meas, CameraFrame):
             self._apply_frame(state, meas)
-        else:
+        elif isinstance(meas, GpsFix):
             self._apply_gps(state, meas)
+        else:
+            self.manager.advance(state, meas.t_s)
+
+    def _refuse(self, meas: object, reason: str, n: int) -> None:
+        """Count n refused births of meas (once: not again when a replay re-applies it)."""
+        if n > 0 and meas is self._submitted:
+            self.rejections[reason] += n
+
+    def _birth_room(self, state: TrackState, meas: object, wanted: int, per_input: int) -> int:
+        """How many of `wanted` births meas may make (per_input cap, max_tracks in all); the rest counted."""
+        room = max(self.config.max_tracks - state.n, 0)
+        k = min(wanted, per_input, room)
+        if k < wanted:
+            self._refuse(meas, "too_many_births" if per_input < min(wanted, room) else "too_many_tracks",
+                         wanted - k)
+        return k
 
     def _apply_frame(self, state: TrackState, fr: CameraFrame) -> None:
         """Predict, associate and update, record the opportunities, start tracks, merge duplicates."""
@@ -253,6 +305,8 @@ class Tracker:
             explained = a.explained
         new = np.flatnonzero(~explained)
         if new.size:
+            new = new[: self._birth_room(state, fr, new.size, self.config.max_births_per_frame)]
+        if new.size:
             self.initiator.from_detections(state, fr, cam, new, Z, R)
         if state.merge_pending:
             state.merge_pending = False
@@ -267,7 +321,7 @@ class Tracker:
             gps_update(state, idx, gm)
             self.stats["gps_updates"] += 1
             self.manager.record(state, np.array([idx]), np.array([True]), fix.t_s, fix.unit_id, [fix.gt_id])
-        elif self.config.birth_from_gps:
+        elif self.config.birth_from_gps and self._birth_room(state, fix, 1, 1):
             m = self.initiator.from_gps(state, fix, gm.enu_m, gm.cov_m2, gm.has_alt)
             self.binder.bind(state, fix.unit_id, m.id)
 

@@ -70,6 +70,16 @@ class TrackerConfig:
     max_lag_s: float = _d("max_lag_s")
     max_future_s: float = _d("max_future_s")
     max_age_s: float = _d("max_age_s")  # with a clock (now_s): stamps older than now - max_age_s are dropped
+    # bounded work per input: a frame above the cap is refused whole; births per frame and tracks in all
+    max_detections_per_frame: int = _d("max_detections_per_frame")
+    max_births_per_frame: int = _d("max_births_per_frame")
+    max_tracks: int = _d("max_tracks")
+    # plausibility: pixels this far outside the image, fixes this far from the datum are rejected
+    off_image_margin_px: float = _d("off_image_margin_px")
+    gps_max_distance_m: float = _d("gps_max_distance_m")
+    # the feed's input buffer (ptz_tracking.feed): all sources together, and per source
+    max_buffered_inputs: int = _d("max_buffered_inputs")
+    max_buffered_per_source: int = _d("max_buffered_per_source")
     snapshot_period_s: float = _d("snapshot_period_s")
     gps_default_sigma_m: float = _d("gps_default_sigma_m")
     gps_birth_confirmed: bool = _d("gps_birth_confirmed")

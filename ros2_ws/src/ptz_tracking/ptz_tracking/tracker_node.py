@@ -23,6 +23,13 @@ the same /tracks, provided each input arrives within input_delay_s of its stamp 
 one is applied at once through the core's out-of-order replay (within max_lag_s) and counted as
 ``late_input`` in /diagnostics. With seed >= 0 the track UUIDs come from a generator seeded by the
 seed and the stamp of the first input, so they repeat between such runs but not after a restart.
+
+Bounded and honest under faults: an input is judged against the freshest clock (rclpy's executor runs
+timers before subscriptions, so the grid timer's drain would otherwise judge fresh input by a /clock
+reading as old as the node's last stall, and call it future_stamp); a grid stamp drains at most a
+subscription's depth; a frame above max_detections_per_frame is refused before it is converted; input
+the middleware lost on the way (message-lost events, sequence gaps of a single publisher) is counted
+``lost_in_transport``.
 """
 
 from __future__ import annotations
@@ -36,8 +43,10 @@ from typing import Any
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.subscription import Subscription
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import CameraInfo, NavSatFix
 from visualization_msgs.msg import MarkerArray
 
@@ -51,11 +60,12 @@ from ptz_common.qos import LATCHED_QOS, sensor_qos
 from ptz_core.names import strip_namespace
 from ptz_core.scenario import load_scenario
 from ptz_msgs.msg import DetectionArray, PtzState, Track, TrackArray
-from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
+from ptz_tracking.feed import KIND_FRAME, KIND_GPS, SequenceGaps, TrackerFeed
 from ptz_tracking.measurements import CameraFrame, GpsFix
 from ptz_tracking.tracker import STATUS_TENTATIVE, TrackerConfig, TrackEstimate
 from ptz_tracking.tracker_config import PARAMS
 
+DEPTH = 50  # detections and fixes queued per subscription; also the most a grid stamp drains of one
 # discovered topics, relative to the node's namespace
 _DET_TOPIC = re.compile(r"^([A-Za-z0-9_]+)/detections$")
 _GPS_TOPIC = re.compile(r"^gps/([A-Za-z0-9_]+)/fix$")
@@ -126,10 +136,11 @@ class TrackerNode(Node):
         self.feed = TrackerFeed(cams, cfg, dat, self.rate_hz, self.input_delay_s,
                                 seed=p["seed"] if p["seed"] >= 0 else None, source_rank=rank,
                                 include_tentative=p["publish_tentative"], health=h)
-        self.qos = sensor_qos(p["sensor_qos_reliability"], depth=50)  # detections and fixes
+        self.qos = sensor_qos(p["sensor_qos_reliability"], depth=DEPTH)  # detections and fixes
         self.state_qos = sensor_qos(p["sensor_qos_reliability"], depth=10)  # camera_info and ptz/state
         self._ptz: dict[str, tuple[float, float, float]] = {}
         self._subs: dict[str, Subscription | tuple[Subscription, ...]] = {}
+        self.gaps = SequenceGaps()  # lost_in_transport: sequence gaps of single-publisher inputs
         ids = [c for c in p["camera_ids"] if c] or [c.camera_id for c in cams]
         for cid in ids:
             self._subscribe_camera(cid)
@@ -145,9 +156,8 @@ class TrackerNode(Node):
         # or planning barrier) must still see the grid stamp it stands on published
         self._steady = steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._tick_timer = self.create_timer(min(0.5 / self.rate_hz, 0.02), self._tick, clock=steady)
-        if p["discover"]:
-            # steady clock: topics are found before the first /clock too
-            self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
+        # steady clock: topics are found before the first /clock too
+        self.create_timer(p["discovery_period_s"], self._graph_changes, clock=steady)
         h.add_provider(self.feed.diagnostics)
         self.get_logger().info(f"tracker: {len(ids)} cameras, {len(units)} GPS units, "
                                f"datum {dat}, publishing at {self.rate_hz} Hz, input delay "
@@ -179,7 +189,8 @@ class TrackerNode(Node):
             return
         self._subs[key] = (
             self.create_subscription(DetectionArray, f"{cid}/detections",
-                                     functools.partial(self._on_detections, topic_cid=cid), self.qos),
+                                     functools.partial(self._on_detections, topic_cid=cid), self.qos,
+                                     event_callbacks=self._lost_events(key)),
             self.create_subscription(CameraInfo, f"{cid}/camera_info",
                                      functools.partial(self._on_camera_info, cid=cid), self.state_qos),
             self.create_subscription(PtzState, f"{cid}/ptz/state",
@@ -190,7 +201,24 @@ class TrackerNode(Node):
         key = "gps:" + uid
         if key not in self._subs:
             on_fix = functools.partial(self._on_fix, topic_uid=uid)
-            self._subs[key] = self.create_subscription(NavSatFix, f"gps/{uid}/fix", on_fix, self.qos)
+            self._subs[key] = self.create_subscription(NavSatFix, f"gps/{uid}/fix", on_fix, self.qos,
+                                                       event_callbacks=self._lost_events(key))
+
+    def _lost_events(self, key: str) -> SubscriptionEventCallbacks:
+        return SubscriptionEventCallbacks(message_lost=functools.partial(self._on_lost, key=key))
+
+    def _on_lost(self, info: Any, key: str) -> None:
+        """The middleware says messages to this subscription were lost (best effort, or overrun)."""
+        for _ in range(max(int(getattr(info, "total_count_change", 1) or 1), 1)):
+            self.health.reject("lost_in_transport", f"{key}: lost by the middleware")
+
+    def _graph_changes(self) -> None:
+        """Which inputs have a single publisher (their sequence gaps are losses); new topics."""
+        for key, subs in self._subs.items():
+            sub = subs[0] if isinstance(subs, tuple) else subs
+            self.gaps.set_single(key, self.count_publishers(sub.topic_name) == 1)
+        if self.params["discover"]:
+            self._discover()
 
     def _discover(self) -> None:
         ns = self.get_namespace()
@@ -206,21 +234,42 @@ class TrackerNode(Node):
                 self._subscribe_gps(m.group(1))
 
     # ------------------------------------------------------------------ input
+    def _fresh_clock(self) -> None:
+        """Apply the newest /clock already queued for rclpy's time source (its own callback) before the
+        clock is read: the executor runs timers before subscriptions, so after any stall the grid
+        timer's drain would otherwise judge fresh inputs against the clock of before the stall."""
+        for sub in self.subscriptions:
+            if sub.msg_type is ClockMsg:  # the time source's (use_sim_time)
+                for msg, _ in take_queued(sub, 10, self.health, "clock"):
+                    sub.callback(msg)
+
     def _now_s(self) -> float | None:
+        self._fresh_clock()
         t = self.get_clock().now().nanoseconds * 1e-9
         return t if t > 0.0 else None  # sim time before the first /clock: no clock check
 
-    def _on_detections(self, msg: DetectionArray, topic_cid: str) -> None:
+    def _on_detections(self, msg: DetectionArray, info: Any, topic_cid: str) -> None:
         self.health.count("detection_arrays")
+        self._sequence("cam:" + topic_cid, info)
         cid = msg.camera_id or topic_cid
         if cid != topic_cid:
             self.health.reject("camera_id_mismatch", f"{msg.camera_id!r} on {topic_cid}/detections")
             return
+        what = f"detections of {cid}"
+        if self.feed.refuses_frame_size(len(msg.detections), what):
+            return  # before converting it: its work is what the cap bounds
         self._receive(msg, KIND_FRAME, cid, lambda: frame_from_msg(msg, cid, self._ptz.get(cid)),
-                      "malformed_detections", f"detections of {cid}")
+                      "malformed_detections", what)
 
-    def _on_fix(self, msg: NavSatFix, topic_uid: str) -> None:
+    def _sequence(self, key: str, info: Any) -> None:
+        """Count the messages a single publisher sent that never reached this subscription."""
+        seq = info.get("publication_sequence_number", 0) if isinstance(info, dict) else 0
+        for _ in range(self.gaps.missed(key, seq)):
+            self.health.reject("lost_in_transport", f"{key}: sequence gap")
+
+    def _on_fix(self, msg: NavSatFix, info: Any, topic_uid: str) -> None:
         self.health.count("gps_fixes")
+        self._sequence("gps:" + topic_uid, info)
         uid = msg.header.frame_id or topic_uid
         self._receive(msg, KIND_GPS, uid, lambda: fix_from_msg(msg, uid), "malformed_fix",
                       f"GPS fix of {uid}")
@@ -271,6 +320,7 @@ class TrackerNode(Node):
         """Publish every grid stamp the clock has reached, each after applying its inputs in order."""
         if self._params_changed:
             self._apply_params()
+        self._fresh_clock()
         now_ns = self.get_clock().now().nanoseconds
         if now_ns <= 0:
             return  # sim time before the first /clock
@@ -281,14 +331,15 @@ class TrackerNode(Node):
             self._publish(t_k_ns, self.feed.output_at(t_k_ns))
 
     def _drain(self) -> None:
-        """Take every detection / fix already queued in the middleware before a grid stamp is computed:
-        the executor may run this timer before the subscriptions that are ready with it."""
+        """Take the detections / fixes already queued in the middleware before a grid stamp is computed
+        (the executor may run this timer before the subscriptions that are ready with it): at most a
+        queue's depth per subscription, so a flooding source cannot keep the grid from being computed."""
         for key, subs in list(self._subs.items()):
             sub = subs[0] if isinstance(subs, tuple) else subs
             cb = sub.callback
-            for msg, _ in take_queued(sub, 1000, self.health, key):
+            for msg, info in take_queued(sub, DEPTH, self.health, key):
                 self.health.count("drained_before_grid")
-                cb(msg)
+                cb(msg, info)
 
     def _publish(self, t_k_ns: int, tracks: list[TrackEstimate]) -> None:
         out = TrackArray()

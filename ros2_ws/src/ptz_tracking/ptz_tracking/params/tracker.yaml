@@ -194,6 +194,60 @@ tracker:
     min: 0.1
     max: 3600.0
     description: Reject stamps older than the clock by this, s.
+  max_detections_per_frame:
+    type: int
+    default: 500
+    min: 1
+    max: 100000
+    description: >-
+      A camera frame with more detections is rejected whole (too_many_detections): a frame's work
+      grows with its size, and a real frame holds a few dozen at most.
+  max_births_per_frame:
+    type: int
+    default: 50
+    min: 1
+    max: 10000
+    description: >-
+      At most this many of one frame's unexplained detections may start a track or wait for a
+      triangulation partner; the rest are dropped and counted (too_many_births).
+  max_tracks:
+    type: int
+    default: 1000
+    min: 1
+    max: 100000
+    description: >-
+      No birth while this many tracks exist (too_many_tracks): bounds the per-input association and
+      duplicate checks.
+  off_image_margin_px:
+    type: double
+    default: 50.0
+    min: 0.0
+    max: 100000.0
+    description: >-
+      A detection farther than this outside its camera's image is rejected (off_image), px.
+  gps_max_distance_m:
+    type: double
+    default: 5000.0
+    min: 1.0
+    max: 20000000.0
+    description: >-
+      A GPS fix farther than this from the datum is rejected (gps_too_far), m.
+  max_buffered_inputs:
+    type: int
+    default: 2000
+    min: 1
+    max: 1000000
+    description: >-
+      Inputs waiting for their grid stamp, all sources together; beyond it a new input is refused
+      (queue_full), the buffered ones kept.
+  max_buffered_per_source:
+    type: int
+    default: 500
+    min: 1
+    max: 1000000
+    description: >-
+      Inputs of one camera or GPS unit waiting for their grid stamp; beyond it that source's new
+      input is refused (source_queue_full), so a flooding source cannot crowd out the others.
   gps_default_sigma_m:
     type: double
     default: 3.0
