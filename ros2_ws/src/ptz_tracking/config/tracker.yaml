@@ -31,7 +31,7 @@
     max_age_s: 5.0
     max_detections_per_frame: 500     # a frame with more is rejected whole (too_many_detections)
     max_births_per_frame: 50
-    max_tracks: 1000
+    max_tracks: 200                   # no birth beyond (too_many_tracks): bounds association and merging
     off_image_margin_px: 50.0
     gps_max_distance_m: 5000.0        # fixes farther from the datum are rejected (gps_too_far)
     max_buffered_inputs: 2000         # a new input is refused beyond it (queue_full)

@@ -212,7 +212,7 @@ tracker:
       triangulation partner; the rest are dropped and counted (too_many_births).
   max_tracks:
     type: int
-    default: 1000
+    default: 200
     min: 1
     max: 100000
     description: >-
