@@ -24,21 +24,26 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info
+from orchestrator.graph import WATCHDOG_S, run_graph
 from orchestrator.network import apply_network, bag_namespace, clock_topic, network_namespace
 from orchestrator.params import ParamError, check_node_args
-from orchestrator.supervision import NodeSpec, executable_path, run_graph
+from orchestrator.supervision import NodeSpec, executable_path, prepare_run_dir
+from ptz_core.names import in_namespace
 
 
 def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, duration_s: float | None,
-         use_sim_time: bool, label: str) -> int:
-    """Every node into the run's namespace (with the remaps), then run the graph."""
+         use_sim_time: bool, label: str, clock_rate: float | None = None) -> int:
+    """Every node into the run's namespace (with the remaps), then run the graph (its heartbeats on the
+    network's diagnostics; clock_rate: the world's, whose /clock jumps are reported)."""
     apply_network(specs, args, namespace)
     if namespace != "/":
         label = f"{label} in {namespace}"
     return run_graph(specs, args, duration_s, use_sim_time=use_sim_time, label=label,
-                     clock_topic=clock_topic(namespace))
+                     clock_topic=clock_topic(namespace),
+                     diagnostics_topic=in_namespace(namespace, "diagnostics"), clock_rate=clock_rate)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -49,7 +54,8 @@ def cmd_sim(args: argparse.Namespace) -> int:
     specs = compose(args, with_sim=True)
     if args.record:
         specs.append(recorder_spec(args, namespace))
-    return _run(specs, args, namespace, duration, use_sim_time=args.rate > 0, label=f"sim {args.scenario}")
+    return _run(specs, args, namespace, duration, use_sim_time=args.rate > 0, label=f"sim {args.scenario}",
+                clock_rate=args.rate if args.rate > 0 else None)
 
 
 def cmd_live(args: argparse.Namespace) -> int:
@@ -140,8 +146,14 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--topics", nargs="*",
                         help="topics (names or regex, relative to the namespace) to record; default all "
                              "of the network's")
-        sp.add_argument("--max-restarts", type=int, default=3)
-        sp.add_argument("--run-dir", help="where node logs and parameter files go (default: a temp dir)")
+        sp.add_argument("--max-restarts", type=int, default=3,
+                        help="restarts of a crashed (or frozen) node before giving up on it; a critical "
+                             "node given up on ends the run, the recorder does not")
+        sp.add_argument("--watchdog-s", type=float, default=WATCHDOG_S,
+                        help="restart a running node that sent no heartbeat on /diagnostics for this many "
+                             "wall seconds (0: no watchdog)")
+        sp.add_argument("--run-dir", help="where node logs, parameter files and the orchestrator's log go "
+                                          "(default: a temp dir)")
         sp.add_argument("--quiet", action="store_true", help="do not echo node output (it is still logged)")
 
     sp = sub.add_parser("sim", help="world + drivers + tracker + planner on a scenario")
@@ -179,10 +191,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse the command line and run the subcommand; its exit code (2: a parameter no node takes)."""
     args = build_parser().parse_args(argv)
+    created = False
+    if hasattr(args, "run_dir"):  # a graph: its run dir is known before it is composed
+        created = not (args.run_dir and Path(args.run_dir).exists())
+        args.run_dir = str(prepare_run_dir(args.run_dir))
     try:
         return int(args.func(args) or 0)
     except ParamError as exc:
         print(f"[ptz] error: {exc}", file=sys.stderr, flush=True)
+        if created and not any(Path(args.run_dir).iterdir()):
+            Path(args.run_dir).rmdir()  # nothing started: leave no empty run dir behind
         return 2
 
 

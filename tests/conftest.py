@@ -1,10 +1,17 @@
-"""Shared pytest fixtures: `ros`, an isolated ROS 2 environment per test (see ptz_testing)."""
+"""Shared pytest fixtures and hooks: `ros`, an isolated ROS 2 environment per test (see ptz_testing); an
+unhandled exception in any thread fails the test during which it happened."""
 
 from __future__ import annotations
 
 import pytest
 
 from ptz_testing import RosHarness
+
+
+def pytest_configure(config):
+    """pytest reports an exception no thread handled (threading.excepthook) as a warning at the end of
+    the phase (setup, call, teardown) in which it happened; as an error, it fails that test."""
+    config.addinivalue_line("filterwarnings", "error::pytest.PytestUnhandledThreadExceptionWarning")
 
 
 @pytest.fixture

@@ -32,6 +32,7 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 LOCK_DIR = Path(tempfile.gettempdir()) / "ptz-test-domains"
 # Domains 1..101 are valid for any participant count with the default port mapping; 0 is the user's.
 DOMAIN_RANGE = range(1, 102)
+SPIN_POLL_S = 0.1  # longest wait of the background spin before it sees a stop request
 
 
 def shared_dir() -> Path:
@@ -176,12 +177,16 @@ class RosHarness:
         self.executor = SingleThreadedExecutor(context=self.context)
         self._nodes: list[Node] = []
         self.processes: list[ManagedProcess] = []
+        self._stop_spin = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
+        # spin_once in a loop the harness ends itself: rclpy's executor.shutdown() racing a spin() in
+        # another thread can hand that thread a destroyed guard condition
         with contextlib.suppress(ExternalShutdownException):
-            self.executor.spin()
+            while not self._stop_spin.is_set() and self.context.ok():
+                self.executor.spin_once(timeout_sec=SPIN_POLL_S)
 
     # --- in-process nodes -------------------------------------------------------------------
     def make_node(self, name: str = "test_probe", **kwargs: Any) -> Node:
@@ -253,11 +258,23 @@ class RosHarness:
         for p in self.processes:
             p.stop()
             logs.append(f"----- {p.name} (exit {p.popen.returncode}) -----\n{p.output()}")
+        # The executor stops (its thread joined) before any node is destroyed: a node destroyed under a
+        # spinning executor makes it raise InvalidHandle in its thread.
+        self.stop_executor()
         for node in self._nodes:
-            self.executor.remove_node(node)
             node.destroy_node()
-        self.executor.shutdown(timeout_sec=5.0)
+        self._nodes.clear()
         rclpy.try_shutdown(context=self.context)
-        self._thread.join(timeout=5.0)
         self.lease.release()
         return "\n".join(logs)
+
+    def stop_executor(self, timeout_s: float = 10.0) -> None:
+        """Stop spinning: the spin thread ends (after its current callback) and is joined, then the
+        executor shuts down (idempotent)."""
+        self._stop_spin.set()
+        self.executor.wake()
+        self._thread.join(timeout=timeout_s)
+        if self._thread.is_alive():
+            raise RuntimeError(f"the test executor's thread did not stop within {timeout_s:.0f} s")
+        self.executor.shutdown(timeout_sec=timeout_s)
+

@@ -7,6 +7,7 @@ values of the node that owns them (orchestrator.params.RunParams.effective)."""
 from __future__ import annotations
 
 import argparse
+import functools
 import re
 import tempfile
 import time
@@ -17,14 +18,36 @@ from typing import Any
 from orchestrator.network import namespace_regex, network_namespace, record_topics
 from orchestrator.params import RunParams
 from orchestrator.supervision import NodeSpec, log, package_config
+from ptz_core.names import in_namespace
+
+
+@functools.cache
+def _scenario_ids(scenario: str, seed: int) -> tuple[tuple[str, ...], float, tuple[str, ...]]:
+    from ptz_core.scenario import load_scenario  # numpy and the scenario stack: not for `ptz --help`
+
+    sc = load_scenario(scenario, seed=seed)
+    return tuple(c.id for c in sc.cameras), float(sc.duration_s), tuple(u.id for u in sc.gps_units)
 
 
 def scenario_info(scenario: str, seed: int) -> tuple[list[str], float]:
     """(camera ids, duration_s) of a scenario, from the shared ROS-free scenario loader."""
-    from ptz_core.scenario import load_scenario  # numpy and the scenario stack: not for `ptz --help`
+    cameras, duration_s, _ = _scenario_ids(scenario, seed)
+    return list(cameras), duration_s
 
-    sc = load_scenario(scenario, seed=seed)
-    return [c.id for c in sc.cameras], float(sc.duration_s)
+
+def records_gps(args: argparse.Namespace) -> bool:
+    """Whether this run's recorder (--record with its --topics) records a GPS fix topic of the
+    scenario: only then must the world's start gate wait for it to match the GPS publishers."""
+    if not getattr(args, "record", None):
+        return False
+    from ptz_bag.recording import TopicFilter  # the recorder's own topic choice
+
+    spec = recorder_spec(args, network_namespace(args))
+    p = spec.params
+    chosen = TopicFilter(list(p.get("topics", [])), p.get("topics_regex", ""), bool(p.get("all_topics")))
+    namespace = network_namespace(args)
+    units = _scenario_ids(args.scenario, args.seed)[2]
+    return any(chosen.wants(in_namespace(namespace, f"gps/{u}/fix")) for u in units)
 
 
 def _finish(spec: NodeSpec, config: str | None) -> NodeSpec:
@@ -96,8 +119,9 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             **common, **sensor, "scenario": args.scenario, "seed": args.seed,
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
             "use_sim_time": False, "start_hold_s": WORLD_HOLD_S, "resume_file": world_resume_file(args),
-            # the tracker (and a recorder) must have matched the GPS publishers before the first fix
-            "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
+            # the tracker (and a recorder of GPS fixes) must have matched the GPS publishers before the
+            # first fix
+            "start_subscribers": 1 + int(records_gps(args)),
             # ... and every node on the sim clock has matched /clock (drivers, camera_tf, tracker, planner,
             # recorder)
             "start_clock_subscribers": (len(cameras) + 2 + int(with_planner)
@@ -146,7 +170,10 @@ def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
             params["topics_regex"] = namespace_regex(namespace)
     if namespace != "/":
         params["custom_data"] = [f"namespace={namespace}"]
-    return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1), "record.yaml")
+    # not critical: a recorder that fails (again and again) never ends the network; restarted, it gets
+    # the same output path (a new split of the same bag)
+    return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1, critical=False,
+                            recorder=True), "record.yaml")
 
 
 def replay_exclusions(with_planner: bool, bag_namespace: str = "/") -> str:

@@ -1,10 +1,10 @@
-"""Node specs and supervision: start a graph of node processes in stages, wait for each in the ROS
-graph, forward their output, restart crashed ones (bounded), stop them cleanly; ``run_graph`` runs one
-graph until its duration, its end or Ctrl-C.  There is no `ros2 launch` in a PyPI install of Jazzy."""
+"""Node specs and supervised node processes: the command line of each node, its output prefixed,
+forwarded and kept line by line in the run directory, its stop (SIGINT, SIGTERM, SIGKILL) and a kill
+for the watchdog; the run directory, the orchestrator's log and the progress bar.  The graph that starts
+and supervises them is orchestrator.graph.  There is no `ros2 launch` in a PyPI install of Jazzy."""
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import os
 import signal
@@ -13,19 +13,45 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from orchestrator.params import RunParams
+from orchestrator.liveness import NodeRecord, lost_from_line
+
+_LOG_FILE: list[Any] = []  # the run directory's orchestrator.log, once open_run_log opened it
 
 
 def log(msg: str) -> None:
-    """Orchestrator's own messages, prefixed like the nodes' lines."""
-    print(f"[ptz] {msg}", flush=True)
+    """Orchestrator's own messages, prefixed like the nodes' lines; also in the run's orchestrator.log
+    (flushed per line: a log that outlives the orchestrator)."""
+    line = f"[ptz] {msg}"
+    print(line, flush=True)
+    for f in _LOG_FILE:
+        with contextlib.suppress(ValueError, OSError):
+            f.write(line + "\n")
+
+
+def prepare_run_dir(run_dir: str | None) -> Path:
+    """The run directory (node logs, parameter files, the world's resume state): `run_dir` resolved and
+    created, or a new temp dir. Resolved before the graph is composed, so a node's parameters may name
+    files in it."""
+    path = Path(run_dir or tempfile.mkdtemp(prefix="ptz-run-")).resolve()
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def open_run_log(run_dir: Path) -> None:
+    """Keep the orchestrator's own lines in `run_dir`/orchestrator.log from now on (line-buffered)."""
+    close_run_log()
+    _LOG_FILE.append(open(run_dir / "orchestrator.log", "a", buffering=1))  # noqa: SIM115
+
+
+def close_run_log() -> None:
+    while _LOG_FILE:
+        _LOG_FILE.pop().close()
 
 
 @dataclass
@@ -43,6 +69,7 @@ class NodeSpec:
     critical: bool = True  # the run fails when this node cannot be kept running
     stage: int = 0  # nodes of one stage start together; a stage starts when the previous one is up
     ends_run: bool = False  # a finite node (replay): its clean exit ends the run, a failed one fails it
+    recorder: bool = False  # its lost messages (diagnostics count.lost / its log) are the run's losses
     network: str = ""  # the run's network namespace ("/a"; "" = the root): orchestrator.network
 
     @property
@@ -88,7 +115,8 @@ def package_config(package: str, filename: str) -> Path | None:
 
 
 class Supervised:
-    """A running node process: output prefixed and forwarded, restarts counted."""
+    """A running node process: output prefixed, forwarded and logged line by line; restarts counted in
+    its NodeRecord (orchestrator.liveness), which outlives each process."""
 
     def __init__(self, spec: NodeSpec, run_dir: Path, env: dict[str, str], max_restarts: int,
                  quiet: bool) -> None:
@@ -97,12 +125,20 @@ class Supervised:
         self.env = env
         self.max_restarts = max_restarts
         self.quiet = quiet
-        self.restarts = 0
+        self.record = NodeRecord(spec.fqn, records=spec.recorder)
         self.proc: subprocess.Popen | None = None
-        self.failed = False
+        self.failed = False  # given up on (or left stopped): not supervised any more
         self.stopping = False
+        self.up = False  # in the ROS graph since its last start
+        self.started_s = 0.0  # monotonic s of the last start
+        self.restart_at_s: float | None = None  # a restart waiting for its back-off
+        self.watchdog_kill = False  # the current process was killed by the watchdog
         self._reader: threading.Thread | None = None
         self.log_path = run_dir / f"{spec.label}.log"
+
+    @property
+    def restarts(self) -> int:
+        return len(self.record.restarts)
 
     def command(self) -> list[str]:
         s = self.spec
@@ -120,6 +156,8 @@ class Supervised:
 
     def start(self) -> None:
         cmd = self.command()
+        self.record.new_run()
+        self.up, self.watchdog_kill, self.started_s = False, False, time.monotonic()
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      env=self.env, start_new_session=True, text=True, bufsize=1)
         self._reader = threading.Thread(target=self._pump, args=(self.proc,), daemon=True)
@@ -127,9 +165,11 @@ class Supervised:
 
     def _pump(self, proc: subprocess.Popen) -> None:
         prefix = f"[{self.spec.label}] "
-        with open(self.log_path, "a") as logf:
+        with open(self.log_path, "a", buffering=1) as logf:  # line-buffered: readable while it runs
             for line in proc.stdout:  # type: ignore[union-attr]
                 logf.write(line)
+                if self.spec.recorder:
+                    self.record.note_lost(lost_from_line(line))
                 if not self.quiet:
                     sys.stdout.write(prefix + line)
                     sys.stdout.flush()
@@ -137,14 +177,32 @@ class Supervised:
     def poll(self) -> int | None:
         return None if self.proc is None else self.proc.poll()
 
+    def kill(self) -> None:
+        """SIGKILL the node's process group (a stopped or hung process takes no other signal) and reap it."""
+        p = self.proc
+        if p is None or p.poll() is not None:
+            return
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(p.pid, signal.SIGKILL)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            p.wait(5.0)
+
+    def join_output(self, timeout_s: float = 3.0) -> None:
+        """Wait until the exited process's last lines are read (its loss report)."""
+        if self._reader is not None:
+            self._reader.join(timeout_s)
+
     def stop(self, timeout_s: float = 8.0) -> None:
         self.stopping = True
+        self.restart_at_s = None
         p = self.proc
         if p is None or p.poll() is not None:
             return
         for sig, wait_s in ((signal.SIGINT, timeout_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
             try:
                 os.killpg(p.pid, sig)
+                if sig != signal.SIGKILL:
+                    os.killpg(p.pid, signal.SIGCONT)  # a stopped process must run to take the signal
             except ProcessLookupError:
                 return
             try:
@@ -156,51 +214,6 @@ class Supervised:
 
 class StartInterruptedError(Exception):
     """Ctrl-C (SIGINT/SIGTERM) arrived while the graph was starting."""
-
-
-class GraphProbe:
-    """An rclpy node of the orchestrator: sees which nodes are up and follows the sim clock."""
-
-    def __init__(self, use_sim_time: bool, clock_topic: str = "/clock") -> None:
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-        from rclpy.qos import qos_profile_sensor_data
-        from rosgraph_msgs.msg import Clock
-
-        self._rclpy = rclpy
-        # The orchestrator handles Ctrl-C itself (it must stop the nodes first), so rclpy must not.
-        rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = Node("ptz_orchestrator")
-        self.sim_time_s: float | None = None
-        if use_sim_time:
-            self.node.create_subscription(Clock, clock_topic, self._on_clock, qos_profile_sensor_data)
-        self._executor = SingleThreadedExecutor()
-        self._executor.add_node(self.node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-
-        with contextlib.suppress(ExternalShutdownException):
-            self._executor.spin()
-
-    def _on_clock(self, msg: Any) -> None:
-        self.sim_time_s = msg.clock.sec + msg.clock.nanosec * 1e-9
-
-    def node_up(self, fqn: str) -> bool:
-        for name, ns in self.node.get_node_names_and_namespaces():
-            full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
-            if full == fqn:
-                return True
-        return False
-
-    def close(self) -> None:
-        self._rclpy.try_shutdown()  # ends the spin thread with ExternalShutdownException
-        self._thread.join(timeout=5.0)
-        self._executor.shutdown(timeout_sec=2.0)
-        self.node.destroy_node()
 
 
 class Progress:
@@ -232,158 +245,3 @@ class Progress:
     def finish(self) -> None:
         if self.tty:
             sys.stderr.write("\n")
-
-
-class Graph:
-    """Starts NodeSpecs in order, waits for each, supervises and stops them."""
-
-    def __init__(self, specs: Sequence[NodeSpec], run_dir: Path, use_sim_time: bool,
-                 max_restarts: int = 3, start_timeout_s: float = 60.0, quiet: bool = False,
-                 clock_topic: str = "/clock") -> None:
-        self.specs = list(specs)
-        self.clock_topic = clock_topic  # the network's sim clock (orchestrator.network.clock_topic)
-        self.run_dir = run_dir
-        self.use_sim_time = use_sim_time
-        self.max_restarts = max_restarts
-        self.start_timeout_s = start_timeout_s
-        self.env = dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_LOGGING_BUFFERED_STREAM="0",
-                        RCUTILS_COLORIZED_OUTPUT="0")
-        self.procs: list[Supervised] = []
-        self.quiet = quiet
-        self.probe: GraphProbe | None = None
-        self.failure: str | None = None
-        self.finished = False
-        self.interrupted = False  # set by the Ctrl-C handler; start-up stops waiting at once
-
-    def start(self) -> None:
-        self.probe = GraphProbe(self.use_sim_time, self.clock_topic)
-        for stage in sorted({s.stage for s in self.specs}):
-            if self.interrupted:
-                raise StartInterruptedError()
-            started = []
-            for spec in (s for s in self.specs if s.stage == stage):
-                sup = Supervised(spec, self.run_dir, self.env, self.max_restarts, self.quiet)
-                self.procs.append(sup)
-                log(f"starting {spec.fqn} ({spec.package}/{spec.executable})")
-                sup.start()
-                started.append(sup)
-            for sup in started:
-                self._wait_up(sup)
-
-    def _wait_up(self, sup: Supervised) -> None:
-        deadline = time.monotonic() + self.start_timeout_s
-        while not self.probe.node_up(sup.spec.fqn):  # type: ignore[union-attr]
-            if self.interrupted:  # Ctrl-C while starting (the node may have got the SIGINT too)
-                raise StartInterruptedError()
-            code = sup.poll()
-            if code is not None:
-                raise RuntimeError(f"{sup.spec.fqn} exited with code {code} while starting "
-                                   f"(log: {sup.log_path})")
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"{sup.spec.fqn} did not come up within {self.start_timeout_s:.0f} s "
-                                   f"(log: {sup.log_path})")
-            time.sleep(0.05)
-        log(f"{sup.spec.fqn} is up")
-
-    def supervise_once(self) -> bool:
-        """Restart crashed nodes (bounded); False once the run is over (finished or failed)."""
-        for sup in self.procs:
-            code = sup.poll()
-            if code is None or sup.stopping:
-                continue
-            if sup.spec.ends_run:
-                sup.stopping = True
-                if code == 0:
-                    log(f"{sup.spec.fqn} finished")
-                    self.finished = True
-                else:
-                    self.failure = f"{sup.spec.fqn} exited with code {code}"
-                return False
-            if sup.restarts < self.max_restarts:
-                sup.restarts += 1
-                log(f"{sup.spec.fqn} exited with code {code}; restarting it "
-                    f"({sup.restarts}/{self.max_restarts})")
-                sup.start()
-                try:
-                    self._wait_up(sup)
-                except RuntimeError as exc:
-                    log(str(exc))
-            elif not sup.failed:
-                sup.failed = True
-                log(f"{sup.spec.fqn} exited with code {code} and was restarted {sup.restarts} times "
-                    "already; giving up on it")
-                if sup.spec.critical:
-                    self.failure = f"{sup.spec.fqn} kept failing"
-                    return False
-        return True
-
-    def stop(self) -> None:
-        for sup in reversed(self.procs):
-            sup.stop()
-        if self.probe is not None:
-            self.probe.close()
-            self.probe = None
-
-
-def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float | None,
-              use_sim_time: bool, label: str, clock_topic: str = "/clock") -> int:
-    """Start, supervise until `duration_s` of (sim) time has passed or Ctrl-C; stop; exit code.
-
-    Every node's parameters are checked first (orchestrator.params: a ParamError before any node starts).
-    """
-    RunParams(args).apply(specs)
-    run_dir = Path(args.run_dir or tempfile.mkdtemp(prefix="ptz-run-")).resolve()
-    run_dir.mkdir(parents=True, exist_ok=True)
-    log(f"run directory (node logs, parameters): {run_dir}")
-    graph = Graph(specs, run_dir, use_sim_time, max_restarts=args.max_restarts, quiet=args.quiet,
-                  clock_topic=clock_topic)
-    interrupted = False
-
-    def _sigint(signum, frame):
-        nonlocal interrupted
-        interrupted = True
-        graph.interrupted = True
-
-    old = signal.signal(signal.SIGINT, _sigint)
-    signal.signal(signal.SIGTERM, _sigint)
-    code = 0
-    try:
-        graph.start()
-        progress = Progress(duration_s, label) if duration_s else None
-        t_wall0 = time.monotonic()
-        t_sim0: float | None = None
-        while not interrupted:
-            if not graph.supervise_once():
-                code = 0 if graph.finished and not graph.failure else 1
-                break
-            if duration_s:
-                if use_sim_time:
-                    now = graph.probe.sim_time_s  # type: ignore[union-attr]
-                    if now is not None and t_sim0 is None:
-                        t_sim0 = now
-                    done = 0.0 if now is None or t_sim0 is None else now - t_sim0
-                else:
-                    done = time.monotonic() - t_wall0
-                progress.update(done)  # type: ignore[union-attr]
-                if done >= duration_s:
-                    progress.finish()  # type: ignore[union-attr]
-                    log(f"{label}: reached {duration_s:.1f} s; stopping")
-                    break
-            time.sleep(0.1)
-        if interrupted:
-            log("interrupted; stopping the graph")
-    except StartInterruptedError:
-        log("interrupted while starting; stopping the graph")
-    except RuntimeError as exc:
-        log(f"ERROR: {exc}")
-        code = 1
-    finally:
-        graph.stop()
-        signal.signal(signal.SIGINT, old)
-    restarted = [f"{p.spec.fqn} x{p.restarts}" for p in graph.procs if p.restarts]
-    if restarted:
-        log("restarted during the run: " + ", ".join(restarted))
-    if graph.failure:
-        log(f"FAILED: {graph.failure}")
-    log("done" if code == 0 else f"exit code {code}")
-    return code

@@ -1,4 +1,5 @@
-"""Input-health bookkeeping: count rejected input by kind, log once per kind, publish diagnostics."""
+"""Input-health bookkeeping: count rejected input by kind, log once per kind, publish diagnostics, and a
+heartbeat the orchestrator's watchdog follows."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import time
 from collections.abc import Callable
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
@@ -18,6 +20,11 @@ class NodeHealth:
 
     `reject(kind, detail)` logs a warning at most once per kind per `log_period_s` (with the number of
     further rejections since the last log) and never raises, so a node survives any bad input.
+
+    Heartbeat: the message goes out every `period_s` of wall (steady) time, whatever the node's clock
+    does (a sim clock held or stopped, a node idle without input), with `heartbeat` (1, 2, 3, ... per
+    message of this process) and `stamp_s` (the node's clock); a node whose executor is frozen or stuck
+    in a callback falls silent, which is what the orchestrator's watchdog restarts it for.
     """
 
     def __init__(self, node: Node, name: str | None = None, period_s: float = 1.0,
@@ -34,7 +41,9 @@ class NodeHealth:
         self._rejections_at_last_publish = 0
         self._pub = node.create_publisher(DiagnosticArray, topic, QoSProfile(depth=10))
         self._extra: list[Callable[[], dict[str, object]]] = []
-        self._timer = node.create_timer(period_s, self.publish) if period_s > 0 else None
+        self.heartbeat = 0
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._timer = node.create_timer(period_s, self.publish, clock=steady) if period_s > 0 else None
 
     def reject(self, kind: str, detail: str = "") -> None:
         """Count one rejected input of `kind`; warn once per kind per log period."""
@@ -82,9 +91,14 @@ class NodeHealth:
                                 hardware_id=self.hardware_id, values=values)
 
     def publish(self) -> None:
-        """Publish one DiagnosticArray now."""
+        """Publish one DiagnosticArray now (one heartbeat)."""
         msg = DiagnosticArray()
-        msg.header.stamp = self._node.get_clock().now().to_msg()
-        msg.status = [self.status()]
+        now = self._node.get_clock().now()
+        msg.header.stamp = now.to_msg()
+        self.heartbeat += 1
+        status = self.status()
+        status.values += [KeyValue(key="heartbeat", value=str(self.heartbeat)),
+                          KeyValue(key="stamp_s", value=f"{now.nanoseconds * 1e-9:.3f}")]
+        msg.status = [status]
         self._rejections_at_last_publish = self.total_rejections
         self._pub.publish(msg)
