@@ -47,7 +47,8 @@ TRANSPORT = "UDPv4"
 
 def node_env(transport: str = TRANSPORT) -> dict[str, str]:
     """The nodes' environment: unbuffered Python and ROS logging (their lines reach the run's logs as
-    they are written) and the chosen DDS transport (the user's FASTDDS_BUILTIN_TRANSPORTS wins)."""
+    they are written) and the chosen DDS transport (the user's FASTDDS_BUILTIN_TRANSPORTS wins; with
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps sets shared memory and UDP itself)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1", RCUTILS_LOGGING_BUFFERED_STREAM="0",
                RCUTILS_COLORIZED_OUTPUT="0")
     if transport:
@@ -80,6 +81,9 @@ class Graph:
         self.interrupted = False  # set by the Ctrl-C handler; start-up stops waiting at once
 
     def start(self) -> None:
+        transport = self.env.get("FASTDDS_BUILTIN_TRANSPORTS")
+        if transport:  # the orchestrator's own participant on the nodes' transport too
+            os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", transport)
         on_jump = (lambda j: log(j.describe())) if self.clock_rate is not None else None
         self.probe = GraphProbe(self.use_sim_time, self.clock_topic, self.diagnostics_topic,
                                 rate=self.clock_rate or 1.0, watchdog_s=self.watchdog_s, on_jump=on_jump)

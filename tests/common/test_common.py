@@ -57,6 +57,8 @@ class _Publisher:
 
 
 class _Clock:
+    nanoseconds = 1_000_000_000
+
     def now(self) -> _Clock:
         return self
 
@@ -108,3 +110,7 @@ def test_the_status_warns_only_for_rejections_since_the_last_publish():
     health.publish()
     assert len(node.publisher.sent) == 1
     assert health.status().level == DiagnosticStatus.OK
+    sent = {kv.key: kv.value for kv in node.publisher.sent[0].status[0].values}
+    assert (sent["heartbeat"], sent["stamp_s"]) == ("1", "1.000")  # and one heartbeat per message
+    health.publish()
+    assert {kv.key: kv.value for kv in node.publisher.sent[1].status[0].values}["heartbeat"] == "2"

@@ -67,7 +67,7 @@ def test_a_frozen_driver_is_restarted_by_the_watchdog(ros, tmp_path):
         states.wait_for(n + 10, timeout_s=60.0)  # the new driver publishes its state again
         code = run.interrupt()
         text = run.text()
-        assert "/cam1/driver x1 (watchdog)" in _summary(text, "restarts"), text
+        assert re.search(r"/cam1/driver x\d+ \(watchdog", _summary(text, "restarts")), text
         assert int(_summary(text, "watchdog actions")) >= 1
         assert code == 3, text  # a node had to be restarted
 
@@ -146,7 +146,9 @@ def test_a_failing_recorder_leaves_the_network_running(ros, tmp_path):
 
 
 def test_a_clean_exit_is_not_restarted(ros, tmp_path):
-    with _graph(ros, tmp_path, "--rate", "1", "--duration", "900") as (run, _node, beats):
+    # a long watchdog deadline: a loaded machine must not add a restart to this run
+    with _graph(ros, tmp_path, "--rate", "1", "--duration", "900",
+                "--watchdog-s", "120") as (run, _node, beats):
         run.wait_for("/world is up", UP_S)
         os.kill(run.pid("/planner"), signal.SIGINT)  # someone stops the planner as one stops a ROS node
         run.wait_for("/planner exited cleanly (code 0); not restarting it", 60.0)

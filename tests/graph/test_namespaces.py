@@ -35,9 +35,10 @@ def _composed(monkeypatch, tmp_path, *argv: str) -> tuple[dict[str, list[str]], 
     """The command line of every node `ptz ARGV` would start (by label), its specs, its clock topic."""
     seen = {}
 
-    def fake_run_graph(specs, args, duration_s, use_sim_time, label, clock_topic="/clock"):
+    def fake_run_graph(specs, args, duration_s, use_sim_time, label, clock_topic="/clock",
+                       diagnostics_topic="/diagnostics", clock_rate=None):
         RunParams(args).apply(specs)  # what run_graph does first: the checked parameter layers
-        seen.update(specs=specs, clock=clock_topic)
+        seen.update(specs=specs, clock=clock_topic, diagnostics=diagnostics_topic)
         return 0
 
     monkeypatch.setattr(cli, "run_graph", fake_run_graph)
@@ -222,8 +223,8 @@ def test_two_namespaced_networks_share_a_domain(ros, tmp_path):
         assert probe.count_publishers("/a/clock") == probe.count_publishers("/b/clock") == 1
         for ns, cams in cameras.items():  # each network's planner, and no other, commands its drivers
             assert [probe.count_publishers(f"/{ns}/{c}/ptz/command") for c in cams] == [1] * len(cams)
-        for p, _ in runs.values():
-            assert p.wait(240) == 0
+        for ns, (p, _) in runs.items():  # 3: the run lost messages or restarted a node (its summary)
+            assert p.wait(240) == 0, (tmp_path / f"{ns}.log").read_text()[-3000:]
     finally:
         for p, log in runs.values():
             if p.poll() is None:

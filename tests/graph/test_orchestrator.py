@@ -65,9 +65,11 @@ def test_killed_tracker_is_restarted_and_the_run_completes(ros, tmp_path):
         assert "/tracker exited with code -9; restarting it (1/3)" in text, text
         assert text.count("/tracker is up") == 2, text
         assert "reached 12.0 s; stopping" in text, text
-        assert proc.returncode == 0, text
-        # The restarted tracker kept working: its log shows it started twice and the run ended cleanly.
+        # The restarted tracker kept working: its log shows it started twice and the run ended cleanly,
+        # with exit code 3: its output was lost while it restarted (README "Reliability")
+        assert proc.returncode == 3, text
         assert "restarted during the run: /tracker x1" in text
+        assert "[ptz] summary: restarts: /tracker x1 (exit -9)" in text
         # Every node process is gone after the run.
         assert _children(proc.pid) == []
     finally:

@@ -42,8 +42,8 @@ class NodeHealth:
         self._pub = node.create_publisher(DiagnosticArray, topic, QoSProfile(depth=10))
         self._extra: list[Callable[[], dict[str, object]]] = []
         self.heartbeat = 0
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._timer = node.create_timer(period_s, self.publish, clock=steady) if period_s > 0 else None
+        steady = Clock(clock_type=ClockType.STEADY_TIME) if period_s > 0 else None
+        self._timer = node.create_timer(period_s, self.publish, clock=steady) if steady else None
 
     def reject(self, kind: str, detail: str = "") -> None:
         """Count one rejected input of `kind`; warn once per kind per log period."""
