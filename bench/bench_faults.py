@@ -285,7 +285,15 @@ def fault_tracker_flood(ros: RosHarness, work: Path, args: argparse.Namespace) -
         detected = min((t for t in (counted, watchdog) if t is not None), default=None)
         recovered = tracks.wait_after(t0, 120.0, lambda m: sim_s(m.header.stamp) > stamp_s + 0.5 and any(
             t.status == Track.STATUS_CONFIRMED for t in m.tracks))
-        note = "rejected and counted" if counted else ("restarted by the watchdog" if watchdog else "")
+        note = "restarted by the watchdog" if watchdog else ""
+        if counted:
+            def last_values(ms: list[Any]) -> dict[str, str]:
+                return next(({kv.key: kv.value for kv in s.values} for m in reversed(ms) for s in m.status
+                             if s.name == "/tracker"), {})
+
+            old, new = last_values([m for t, m in diags.timed if t <= t0]), last_values(diags.messages)
+            grown = sorted(k for k, v in new.items() if k.startswith("rejected.") and v != old.get(k, "0"))
+            note = f"counted {', '.join(grown)}"
         return Row("tracker_flood", since(t0, detected), since(t0, recovered), lost(g), note)
 
 
@@ -358,7 +366,7 @@ def on_main() -> dict[str, bool]:
     from ptz_core.parameters import load_schema
 
     def has(package: str, node: str, pattern: str) -> bool:
-        return any(re.search(pattern, name) for name in load_schema(package, node).params)
+        return any(re.search(pattern, name) for name in load_schema(package, node).names())
 
     return {"world_kill": True, "driver_stop": True, "recorder_kill": True,
             "tracker_flood": has("ptz_tracking", "tracker", r"max_detections"),
