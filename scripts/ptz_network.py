@@ -10,6 +10,7 @@ There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user
     ./scripts/ptz sim --namespace a ... & ./scripts/ptz sim --namespace b ...   # two networks, one domain
     ./scripts/ptz eval [--scenario exercise] [--policies static,selective] [--out runs/eval]
     ./scripts/ptz run PACKAGE EXECUTABLE [--ros-args ...]   # one node, like `ros2 run`
+    ./scripts/ptz bag info BAG | ./scripts/ptz bag reindex BAG   # what a bag holds; finish a killed one
 
 Nodes start in dependency order, each waited for until it is in the ROS graph; every node gets
 its parameters as `--ros-args --params-file` (the package's config YAML, then a generated file of
@@ -103,6 +104,27 @@ def cmd_eval(args: argparse.Namespace) -> int:
     return eval_main(forwarded)
 
 
+def cmd_bag(args: argparse.Namespace) -> int:
+    """`ptz bag info BAG` (topics, counts, duration, whether finished) and `ptz bag reindex BAG`
+    (give an unfinished bag its MCAP summaries and metadata.yaml back), over ptz_bag.repair."""
+    from ptz_bag.errors import BagError
+    from ptz_bag.repair import describe, format_summary, reindex
+
+    try:
+        if args.action == "info":
+            summary = describe(args.bag)
+            print(format_summary(summary))
+            return 1 if summary.problems else 0
+        report = reindex(args.bag)
+    except BagError as exc:
+        print(f"[ptz] error: {exc}", file=sys.stderr, flush=True)
+        return 1
+    done = ", ".join(f"{r.name} ({r.messages} messages)" for r in report.rewritten) or "none needed it"
+    print(f"[ptz] reindexed {report.path}: {report.messages} messages on {report.topics} topics; "
+          f"summaries written: {done}; metadata.yaml rewritten")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The `ptz` command line: one subcommand per cmd_* function."""
     p = argparse.ArgumentParser(prog="ptz", description=__doc__.split("\n\n")[0])
@@ -166,6 +188,10 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("executable")
     sp.add_argument("node_args", nargs=argparse.REMAINDER, help="arguments, e.g. --ros-args -p a:=1")
     sp.set_defaults(func=cmd_run)
+    sp = sub.add_parser("bag", help="inspect a bag (info) or finish an unfinished one (reindex)")
+    sp.add_argument("action", choices=["info", "reindex"])
+    sp.add_argument("bag", help="bag folder (or, for info, a single .mcap/.db3)")
+    sp.set_defaults(func=cmd_bag)
     sp = sub.add_parser("eval", help="run a scenario per policy and write a report")
     sp.add_argument("--scenario", default="exercise")
     sp.add_argument("--seed", type=int, default=0)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sqlite3
 from pathlib import Path
+from typing import Any
 
 import pytest
 import yaml
@@ -80,3 +81,13 @@ def metadata_version(bag: Path) -> int | None:
     if meta is None or not meta.exists():
         return None
     return yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]["version"]
+
+
+def diagnostic_value(msg: Any, name: str, key: str) -> str | None:
+    """The value of `key` in the status `name` of a DiagnosticArray, None if absent."""
+    for status in msg.status:
+        if status.name == name:
+            for kv in status.values:
+                if kv.key == key:
+                    return kv.value
+    return None

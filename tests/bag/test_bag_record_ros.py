@@ -9,7 +9,7 @@ import sys
 
 import pytest
 import yaml
-from bagdata import payloads
+from bagdata import diagnostic_value, payloads
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.duration import Duration
 from rclpy.parameter import Parameter
@@ -142,15 +142,6 @@ def test_close_writes_the_messages_still_queued(ros, tmp_path):
         rec.destroy_node()
     b = open_bag(out)
     assert not b.problems and payloads(b) == sent
-
-
-def diagnostic_value(msg: DiagnosticArray, name: str, key: str) -> str | None:
-    for status in msg.status:
-        if status.name == name:
-            for kv in status.values:
-                if kv.key == key:
-                    return kv.value
-    return None
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from bagdata import payloads
 from mcap.reader import make_reader
-from rosbags.rosbag2 import Writer
+from mcap.writer import Writer as McapWriter
 
 import ptz_bag.recording as recording
 from ptz_bag import SplitBagWriter, open_bag
@@ -49,7 +49,7 @@ class Interrupter:
 
     def __call__(self, frame, event, arg):
         if frame.f_code.co_filename != RECORDING_PY:
-            return None  # rosbags, yaml, shutil: not traced (one of their calls is one step)
+            return None  # mcap, yaml, os: not traced (one of their calls is one step)
         if event == "line" and not self.fired:
             self.seen.append(frame.f_lineno)
             if frame.f_lineno == self.lineno:
@@ -128,7 +128,7 @@ def check_bag(s: Session, path: Path, where: str, declared_at_interruption: list
               interrupted: bytes | None) -> None:
     b = open_bag(path)
     assert not b.problems, (where, b.problems)
-    assert not list(path.glob(".split_*")), where
+    assert not [p for p in path.iterdir() if p.name.startswith(".")], where  # every file by its final name
     splits = split_topics(path)
     for i, topics in enumerate(splits):
         assert topics >= set(declared_at_interruption), (where, i, topics, declared_at_interruption)
@@ -145,7 +145,7 @@ def test_interruption_at_any_line_never_yields_a_split_without_declared_topics(t
     """KeyboardInterrupt at the first run of each line of the writer, then (as the node does after a
     Ctrl-C) close, or go on recording (a new topic, a message on each) and close."""
     recording, closing = lines_run(tmp_path)
-    assert len(recording) > 40 and len(closing) > 10
+    assert len(recording) > 40 and len(closing) >= 8
     # (going on after an interruption inside close() is the same as closing again)
     for lineno in recording + (closing if then == "close" else []):
         where = f"line {lineno} of recording.py"
@@ -162,20 +162,20 @@ def test_interruption_at_any_line_never_yields_a_split_without_declared_topics(t
         check_bag(s, s.w.path, where, declared_at_interruption, interrupted)
 
 
-def test_interrupted_first_open_with_the_old_lazy_writer_shape_is_recovered(tmp_path, monkeypatch):
-    """The CI failure: KeyboardInterrupt inside the first split's open, right after rosbags' open()
-    (connections not added yet). Here the first open is at construction; an interruption of a split's
-    connection adds leaves no half-set-up split behind: the next write starts the split again."""
+def test_interrupted_split_open_is_started_again(tmp_path, monkeypatch):
+    """The CI failure: KeyboardInterrupt inside a split's open, right after its file was created
+    (channels not registered yet). An interruption of a split's channel registrations leaves no
+    half-set-up split behind: the next write starts the split again (its file rewritten)."""
     w = SplitBagWriter(tmp_path / "bag", max_bytes=1)  # every message starts a new split
     w.add_topic("/proc/chat", "std_msgs/msg/String", STRING_DEF, STRING_HASH, [])
     w.write("/proc/chat", 1, cdr_string("0"))
-    real = Writer.add_connection
+    real = McapWriter.register_channel
 
     def interrupted(self, *a, **k):
-        monkeypatch.setattr(Writer, "add_connection", real)  # once
+        monkeypatch.setattr(McapWriter, "register_channel", real)  # once
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(Writer, "add_connection", interrupted)
+    monkeypatch.setattr(McapWriter, "register_channel", interrupted)
     with pytest.raises(KeyboardInterrupt):
         w.write("/proc/chat", 2, cdr_string("1"))  # split 1 opens, its add is interrupted
     assert w.split_index == 0  # the half-made split 1 was never made current

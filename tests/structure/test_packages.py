@@ -48,8 +48,9 @@ ROSDEP_KEYS = {
 PIP_ONLY = {"zstandard": "zstandard", "lz4": "lz4", "mcap": "mcap", "motmetrics": "motmetrics"}
 # declared, never imported by name: why
 NOT_IMPORTED = {"rosidl_default_runtime": "an interface package's generated code loads it"}
-# test folders that belong to no package: the whole graph and the code base (./scripts/test.sh runs them)
-REPO_LEVEL_TESTS = {"graph", "structure"}
+# test folders that belong to no package: the whole graph, its faults and the code base (./scripts/test.sh
+# runs them)
+REPO_LEVEL_TESTS = {"graph", "faults", "structure"}
 EXEC = ("depend", "exec_depend")
 PIP_NOTE = re.compile(r"^\s*pip (exec|test)_depend:\s*([A-Za-z0-9_.-]+)")
 

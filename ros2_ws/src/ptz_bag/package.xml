@@ -11,6 +11,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>  <!-- message definitions of the installed interface packages -->
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -26,7 +27,6 @@
   <!-- its tests (tests/ in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
   <test_depend>python3-pytest</test_depend>
   <test_depend>builtin_interfaces</test_depend>
-  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>tf2_msgs</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>test_msgs</test_depend>  <!-- the stock rosbag2 test bags' types -->

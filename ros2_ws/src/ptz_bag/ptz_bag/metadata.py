@@ -7,6 +7,7 @@ files (with a warning); a single .mcap/.db3 file is a bag of its own.
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path, PurePath
@@ -18,6 +19,7 @@ from .errors import BagError
 from .plugins import STORAGE_PLUGINS, STORAGE_SUFFIXES
 
 _COMPRESSED_SUFFIXES = (".db3.zstd", ".mcap.zstd")
+RECORDER_STATE = "recorder.yaml"  # written by ptz_bag's recorder beside metadata.yaml (recording.py)
 
 
 @dataclass
@@ -71,6 +73,13 @@ def _files_from_metadata(layout: BagLayout) -> None:
             layout.storage_files.append(p)
         else:
             layout.problems.append(f"storage file {p.name} listed in metadata.yaml is missing")
+    if (path / RECORDER_STATE).exists():
+        # ptz_bag's recorder creates a split's file, then lists it: a kill in between leaves it unlisted
+        listed = set(layout.storage_files)
+        for p in sorted((p for p in path.iterdir() if p.suffix == ".mcap" and p not in listed),
+                        key=_natural_key):
+            layout.storage_files.append(p)
+            layout.warnings.append(f"storage file {p.name} is not listed in metadata.yaml; reading it too")
     if not rel:
         # Some v4 bags list no files; fall back to the folder's storage files.
         layout.storage_files = sorted((p for p in path.iterdir() if p.suffix in STORAGE_SUFFIXES),
@@ -150,3 +159,85 @@ def declared_info(meta: dict[str, Any] | None, warnings: list[str]) -> DeclaredI
 def declared_custom_data(path: str | Path) -> dict[str, str]:
     """A bag's custom_data from its metadata.yaml alone (no storage file is read); {} without one."""
     return declared_info(find_layout(Path(path)).meta, []).custom_data
+
+
+# --- writing (the recorder and reindex) -------------------------------------------------------
+def fsync_dir(path: Path) -> None:
+    """Make a rename or a new file in folder `path` durable (power loss)."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def write_yaml_atomic(path: Path, doc: dict[str, Any]) -> None:
+    """Write `doc` to `path` through a temporary file, fsync'd and renamed over it: after a crash
+    the file is the old or the new one, never a part."""
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w") as fh:
+        fh.write(yaml.safe_dump(doc, sort_keys=False))
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    fsync_dir(path.parent)
+
+
+@dataclass(frozen=True)
+class FileEntry:
+    """One storage file as metadata.yaml (version 9) lists it."""
+
+    path: str
+    start_ns: int
+    duration_ns: int
+    message_count: int
+
+
+def bag_information(files: list[FileEntry], topics: list[dict[str, Any]],
+                    custom_data: dict[str, str]) -> dict[str, Any]:
+    """The metadata.yaml document (version 9, MCAP, as rosbag2 Jazzy writes it) of a bag.
+
+    topics: {"topic_metadata": {...}, "message_count": n} entries, in order.
+    """
+    counted = [f for f in files if f.message_count]
+    start = min((f.start_ns for f in counted), default=0)
+    end = max((f.start_ns + f.duration_ns for f in counted), default=0)
+    return {"rosbag2_bagfile_information": {
+        "version": 9,
+        "storage_identifier": "mcap",
+        "relative_file_paths": [f.path for f in files],
+        "duration": {"nanoseconds": max(0, end - start)},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": sum(f.message_count for f in files),
+        "topics_with_message_count": topics,
+        "compression_format": "",
+        "compression_mode": "",
+        "files": [{"path": f.path, "starting_time": {"nanoseconds_since_epoch": f.start_ns},
+                   "duration": {"nanoseconds": f.duration_ns}, "message_count": f.message_count}
+                  for f in files],
+        "custom_data": dict(custom_data) or None,
+        "ros_distro": "jazzy",
+    }}
+
+
+def file_entries(meta: dict[str, Any] | None) -> list[FileEntry]:
+    """The `files` entries of metadata.yaml (version >= 5); [] when it has none."""
+    out = []
+    for f in (meta or {}).get("files") or []:
+        try:
+            out.append(FileEntry(PurePath(str(f["path"])).name,
+                                 int(f["starting_time"]["nanoseconds_since_epoch"]),
+                                 int(f["duration"]["nanoseconds"]), int(f["message_count"])))
+        except (KeyError, TypeError, ValueError):
+            continue
+    return out
+
+
+def read_recorder_state(path: Path) -> dict[str, Any] | None:
+    """recorder.yaml of a bag folder (None when the bag was not written by ptz_bag's recorder)."""
+    f = Path(path) / RECORDER_STATE
+    try:
+        doc = yaml.safe_load(f.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    return doc if isinstance(doc, dict) else None

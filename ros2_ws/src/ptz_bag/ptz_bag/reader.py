@@ -9,7 +9,11 @@ log time, topic, file and locator (24 bytes); `payload(i)` / `messages()` read t
 storage file when asked, so memory does not grow with the payload size. Anything wrong (missing file,
 truncated/corrupt storage, counts below what metadata.yaml declares, unsupported serialization) is
 collected in `Bag.problems`: the readable part is still available, and a player reports the problems
-and exits non-zero at the end.
+and exits non-zero at the end. An *unfinished* bag (a recorder killed, the power lost: an MCAP file
+without its summary, metadata.yaml counting only the finished splits) opens with a warning naming
+what was recovered (`Bag.unfinished`); it is a problem only when metadata.yaml declares more messages
+than were recovered. Records with an impossible log time (negative, >= 2^63 ns) are skipped and
+counted (`Bag.impossible_times`, a problem); the rest plays.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from tempfile import TemporaryDirectory
 import numpy as np
 
 from .errors import BagError, UnknownStorageError
-from .metadata import BagLayout, declared_info, find_layout
+from .metadata import BagLayout, declared_info, file_entries, find_layout
 from .plugins import STORAGE_SUFFIXES, storage_plugin
 from .storage import FileIndex, StoragePlugin
 from .topics import TopicInfo, TopicTable
@@ -55,6 +59,8 @@ class Bag:
     ros_distro: str = ""
     declared_start_ns: int | None = None
     declared_duration_ns: int | None = None
+    unfinished: list[str] = field(default_factory=list)  # storage files without their summary
+    impossible_times: int = 0  # records skipped for a log time no bag can hold
     storages: list[StoragePlugin | None] = field(default_factory=list, repr=False)
     decompress: Callable[[bytes], bytes] | None = field(default=None, repr=False)  # message compression
     tmpdir: TemporaryDirectory | None = field(default=None, repr=False)
@@ -66,6 +72,11 @@ class Bag:
     @property
     def message_count(self) -> int:
         return len(self.t_ns)
+
+    @property
+    def finished(self) -> bool:
+        """Every storage file has its summary (nothing had to be recovered by a sequential read)."""
+        return not self.unfinished
 
     @property
     def start_ns(self) -> int:
@@ -171,6 +182,7 @@ def _index_files(layout: BagLayout) -> _Files:
         out.plugins.append(plugin)
     for ix in out.indexes:
         layout.problems.extend(ix.problems)
+        layout.warnings.extend(ix.warnings)
     return out
 
 
@@ -235,6 +247,24 @@ def _check_total(declared_total: int | None, n: int, problems: list[str]) -> Non
         problems.append(f"metadata.yaml declares {declared_total} messages, only {n} are readable")
 
 
+def _check_files(layout: BagLayout, indexes: list[FileIndex], problems: list[str]) -> list[str]:
+    """Per-file counts below metadata.yaml's `files` entries are problems; unfinished files are named
+    as a problem too when metadata.yaml declares messages that are missing (a finished bag cut short),
+    else they stay warnings (a killed recording: metadata.yaml counts only its finished splits).
+    Returns the unfinished files' names."""
+    declared = {e.path: e.message_count for e in file_entries(layout.meta)}
+    for ix in indexes:
+        n = declared.get(ix.path.name)
+        if n is not None and ix.message_count + ix.impossible_times < n:
+            problems.append(f"{ix.path.name}: metadata.yaml declares {n} messages in it, only "
+                            f"{ix.message_count} are readable")
+    unfinished = [ix.path.name for ix in indexes if ix.unfinished]
+    if unfinished and any("declares" in p for p in problems):
+        problems.append(f"unfinished storage file(s) {', '.join(unfinished)} although metadata.yaml "
+                        "declares more messages: the bag was cut short")
+    return unfinished
+
+
 def open_bag(path: str | Path) -> Bag:
     """Index a bag (its payloads stay on disk). Raises BagError only when nothing at all can be read."""
     layout = find_layout(Path(path))
@@ -250,10 +280,14 @@ def open_bag(path: str | Path) -> Bag:
     t_ns, tix, file_index, locator = _ordered_index(files.indexes, id_maps)
     table.count(tix)
     declared = declared_info(layout.meta, layout.warnings)
-    _check_total(declared.message_count, len(t_ns), layout.problems)
+    impossible = sum(ix.impossible_times for ix in files.indexes)
+    _check_total(None if declared.message_count is None else declared.message_count - impossible,
+                 len(t_ns), layout.problems)
+    unfinished = _check_files(layout, files.indexes, layout.problems)
     return Bag(path=layout.path, storage_id=_storage_id(layout, files.indexes), version=layout.version,
                topics=table.topics, t_ns=t_ns, topic_index=tix, file_index=file_index, locator=locator,
                files=list(layout.storage_files), problems=layout.problems, warnings=layout.warnings,
                custom_data=declared.custom_data, ros_distro=declared.ros_distro,
                declared_start_ns=declared.start_ns, declared_duration_ns=declared.duration_ns,
-               storages=files.plugins, decompress=decompress, tmpdir=files.tmpdir)
+               unfinished=unfinished, impossible_times=impossible, storages=files.plugins,
+               decompress=decompress, tmpdir=files.tmpdir)

@@ -4,11 +4,15 @@ Topics by exact names, a regex, or all; new topics are discovered periodically. 
 subscribed raw (`raw=True`, no deserialisation) with a QoS compatible with every publisher found, and
 its real offered QoS profiles (node.get_publishers_info_by_topic) go into the bag's metadata, so a
 replay re-offers them (latched topics stay latched). The scenario and any custom key=value pairs are
-stored in metadata custom_data. Splits by size or duration on request. Never loses messages silently:
-middleware message-lost events and publisher sequence-number gaps are counted as drops and reported
-(log at close, diagnostics), as are write failures. At close, every message still queued on a
-subscription is taken and written first (diagnostics `drained_at_close`). The process (main()) stops
-on SIGINT/SIGTERM between two callbacks, never with an exception inside a bag write.
+stored in metadata custom_data. Splits by size or duration on request. The bag is crash-safe
+(ptz_bag.recording): a SIGKILL loses at most the last flush_period_s. Never loses messages silently:
+a message is counted lost once (per topic the larger of the middleware's message-lost events and
+the publisher's sequence-number gaps, which see the same losses, plus write failures), in
+/diagnostics (`count.lost`), in recorder.yaml, in the last line of the log (`lost N messages`) and in
+the exit code (3). At close, every message still queued on a subscription is taken and written first
+(diagnostics `drained_at_close`). The process (main()) stops on SIGINT/SIGTERM between two callbacks,
+never with an exception inside a bag write. Restarted into its bag (resume), it continues it in a new
+split.
 """
 
 from __future__ import annotations
@@ -36,6 +40,7 @@ from ptz_common.params import declare_params
 from ptz_core.parameters import load_schema
 
 _INFINITE_NS = 2**62
+EXIT_LOST = 3  # exit code of a run that ended cleanly but lost messages (1: the recorder failed)
 
 
 def _ns(duration: Any) -> int | None:
@@ -80,6 +85,7 @@ def subscription_qos(offers: list[QosSpec], depth: int) -> QoSProfile:
 
 
 EARLY_KEEP_S = 10.0  # messages received this long (wall) before the first /clock are kept (written at it)
+# ... and those of latched (transient_local) topics whatever their age: a state, not a moment
 
 
 class RecordNode(Node):
@@ -116,7 +122,16 @@ class RecordNode(Node):
             max_bytes=p["max_bag_size_bytes"],
             max_duration_ns=round(p["max_bag_duration_s"] * 1e9),
             custom_data=custom_data,
+            resume=p["resume"],
+            flush_period_s=p["flush_period_s"],
+            fsync_period_s=p["fsync_period_s"],
         )
+        if self.writer.resumed is not None:
+            r = self.writer.resumed
+            fixed = ", ".join(f"{f.name} ({f.messages} messages)" for f in r.rewritten) or "none"
+            self.get_logger().warning(
+                f"continuing bag {path} in a new split (split {self.writer.split_index}): it held "
+                f"{r.messages} messages; unfinished splits given their summary: {fixed}")
         self.catalog = TypeCatalog()
         self.subs: dict[str, Any] = {}
         self.ignored: dict[str, str] = {}
@@ -133,6 +148,7 @@ class RecordNode(Node):
         self._lock = threading.RLock()
         self._last_seq: dict[str, int] = {}
         self._single_pub: set[str] = set()
+        self._latched: set[str] = set()  # topics subscribed transient_local
         self.received = 0
         self.before_clock = 0  # messages received on use_sim_time before the first /clock (skipped)
         self._early: deque = deque()  # (monotonic s, topic, data, info) received before the first /clock
@@ -142,6 +158,8 @@ class RecordNode(Node):
         # timer would first fire after the clock has run and miss the start of the data)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(p["discovery_period_s"], self._discover, clock=steady)
+        # the chunk being filled reaches the file within flush_period_s even when no message comes
+        self.create_timer(max(p["flush_period_s"] / 2, 0.02), self._flush, clock=steady)
         self.get_logger().info(f"recording to {self.writer.path}")
 
     # --- discovery --------------------------------------------------------------------------
@@ -177,17 +195,28 @@ class RecordNode(Node):
                 continue
             self.writer.add_topic(topic, msgtype, msgdef, rihs01, [to_rosbags_qos(o) for o in offers])
             events = SubscriptionEventCallbacks(message_lost=functools.partial(self._on_lost, topic))
+            qos = subscription_qos(offers, self.depth)
+            if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+                self._latched.add(topic)
             self.subs[topic] = self.create_subscription(
                 msg_cls,
                 topic,
                 functools.partial(self._on_msg_and_drain, topic),  # (data, MessageInfo): rclpy passes both
-                subscription_qos(offers, self.depth),
+                qos,
                 raw=True,
                 event_callbacks=events,
             )
             if len(infos) == 1:
                 self._single_pub.add(topic)
             self.get_logger().info(f"recording {topic} [{msgtype}] from {len(infos)} publisher(s)")
+
+    def _flush(self) -> None:
+        with self._lock:
+            if not self.writer.closed:
+                try:
+                    self.writer.flush_if_due()
+                except Exception as exc:  # noqa: BLE001 - e.g. disk full: counted, the recording goes on
+                    self.health.reject("flush_failed", repr(exc))
 
     # --- messages ---------------------------------------------------------------------------
     def _on_msg_and_drain(self, topic: str, data: bytes, info: Any) -> None:
@@ -215,8 +244,9 @@ class RecordNode(Node):
         if t_ns == 0:
             # On use_sim_time before the first /clock the node clock reads 0: such a message has no
             # place of its own on the bag's time line. Those received in the last EARLY_KEEP_S (wall)
-            # before the first /clock are written at its time (the nodes that got the first /clock a
-            # moment before this one already publish on it); older ones are skipped and reported.
+            # before the first /clock, and latched ones (e.g. /tf_static), are written at its time (the
+            # nodes that got the first /clock a moment before this one already publish on it); older
+            # ones are skipped and reported.
             self._early.append((time.monotonic(), topic, data, info))
             return
         if self._early:
@@ -227,7 +257,7 @@ class RecordNode(Node):
         keep_from = time.monotonic() - EARLY_KEEP_S
         early, self._early = self._early, deque()
         for mono, topic, data, info in early:
-            if mono < keep_from:
+            if mono < keep_from and topic not in self._latched:
                 self.before_clock += 1
                 self.health.reject("before_clock", f"{topic}: received before the first /clock; not recorded")
             else:
@@ -256,14 +286,21 @@ class RecordNode(Node):
         self.health.reject("dropped", f"{topic}: middleware reports {n} lost message(s)")
 
     @property
-    def dropped(self) -> int:
-        """Messages known lost: middleware events + sequence gaps + write failures."""
-        return sum(self.lost_events.values()) + sum(self.seq_gaps.values()) + self.write_errors
+    def lost(self) -> int:
+        """Messages known lost, each counted once: per topic the larger of the middleware's
+        message-lost events and the sequence gaps (on a single-publisher topic both see the same lost
+        samples; neither sees all of them always: the gaps miss a lost tail, the events losses in the
+        subscription's own queue), plus write failures."""
+        topics = set(self.lost_events) | set(self.seq_gaps)
+        per_topic = sum(max(self.lost_events.get(t, 0), self.seq_gaps.get(t, 0)) for t in topics)
+        return per_topic + self.write_errors
+
+    dropped = lost  # the name before issue 15
 
     @property
     def exit_code(self) -> int:
-        """The process's exit code after a clean run: 1 when messages were lost or left undrained."""
-        return 1 if self.dropped or self.undrained else 0
+        """The process's exit code after a clean run: EXIT_LOST when messages were lost or left undrained."""
+        return EXIT_LOST if self.lost or self.undrained else 0
 
     def _stats(self) -> dict[str, object]:
         with self._lock:
@@ -273,10 +310,10 @@ class RecordNode(Node):
         stats: dict[str, object] = {
             "recorded": self.writer.total,
             "topics": len(self.subs),
-            "dropped": self.dropped,
+            "count.lost": self.lost,
             "skipped_before_clock": self.before_clock,
             "drained_at_close": self.drained_at_close,
-            "files": self.writer.split_index + 1,
+            "files": self.writer.file_count,
             "path": str(self.writer.path),
         }
         stats.update({f"recorded.{t}": n for t, n in sorted(self.writer.counts.items())})
@@ -322,15 +359,16 @@ class RecordNode(Node):
             self._early.clear()
         for s in list(self.subs.values()):
             self.destroy_subscription(s)
-        path = self.writer.close()
+        path = self.writer.close({"lost": self.lost, "recorded": self.writer.total,
+                                  "undrained_topics": list(self.undrained)})
         log = self.get_logger()
         log.info(
             f"bag {path}: {self.writer.total} messages on {len(self.writer.counts)} topics in "
             f"{len(self.writer.files)} file(s) ({self.drained_at_close} of them still queued at close)"
         )
-        if self.dropped:
+        if self.lost:
             log.error(
-                f"{self.dropped} message(s) were lost: middleware {self.lost_events}, sequence gaps "
+                f"{self.lost} message(s) were lost: middleware {self.lost_events}, sequence gaps "
                 f"{self.seq_gaps}, write failures {self.write_errors}"
             )
         if self.undrained:
@@ -338,6 +376,8 @@ class RecordNode(Node):
                       f"on one topic): {self.undrained}")
         for topic, why in self.ignored.items():
             log.warning(f"topic {topic} was not recorded: {why}")
+        # the last line, for the orchestrator's summary
+        (log.error if self.lost else log.info)(f"lost {self.lost} messages")
 
     def destroy_node(self) -> None:
         try:
@@ -347,7 +387,8 @@ class RecordNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point (console script record_node); exit code 1 when messages were lost."""
+    """Entry point (console script record_node); exit code EXIT_LOST (3) when messages were lost, 1
+    when the recorder failed."""
     # stop_on_signal: Ctrl-C / SIGTERM end the spin between callbacks, so no KeyboardInterrupt lands
     # inside a bag write; destroy_node() then drains the subscriptions and closes the bag.
     return run_bag_node(RecordNode, args, stop_on_signal=True)

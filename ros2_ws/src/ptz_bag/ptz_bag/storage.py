@@ -32,6 +32,9 @@ class StorageTopic:
     type_description_hash: str = ""
 
 
+MAX_LOG_TIME_NS = 2**63 - 1  # log times are int64 ns (rosbag2, numpy); a record beyond is impossible
+
+
 @dataclass
 class FileIndex:
     """One storage file's topics (by storage id) and message index, in file order.
@@ -45,6 +48,9 @@ class FileIndex:
     t_ns: np.ndarray
     locators: np.ndarray
     problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    unfinished: bool = False  # its writer did not finish it (an MCAP without summary/footer)
+    impossible_times: int = 0  # records skipped: log time negative or >= 2^63 ns
 
     @property
     def message_count(self) -> int:
@@ -78,17 +84,27 @@ class IndexBuilder:
         self.t_ns = array("q")
         self.locators = array("q")
 
+        self.impossible_times = 0  # records skipped by add(): log time outside [0, 2^63)
+
     def __len__(self) -> int:
         return len(self.t_ns)
 
     def add(self, topic_id: int, t_ns: int, locator: int) -> None:
+        """One message; a log time no bag can hold (negative, >= 2^63 ns) is skipped and counted."""
+        if not 0 <= t_ns <= MAX_LOG_TIME_NS:
+            self.impossible_times += 1
+            return
         self.topic_ids.append(topic_id)
         self.t_ns.append(t_ns)
         self.locators.append(locator)
 
     def finish(self, path: Path, topics: dict[int, StorageTopic], problems: list[str],
                unknown_what: str) -> FileIndex:
-        """The FileIndex; messages of topic ids the file does not declare are dropped (a problem)."""
+        """The FileIndex; messages of topic ids the file does not declare are dropped (a problem), as
+        are records with an impossible log time (counted, a problem)."""
+        if self.impossible_times:
+            problems.append(f"{path.name}: {self.impossible_times} record(s) with an impossible log time "
+                            "(negative or >= 2^63 ns) skipped")
         ids = np.frombuffer(self.topic_ids, dtype=np.int64).copy()
         t_ns = np.frombuffer(self.t_ns, dtype=np.int64).copy()
         loc = np.frombuffer(self.locators, dtype=np.int64).copy()
@@ -97,7 +113,7 @@ class IndexBuilder:
             unknown = sorted({int(i) for i in ids[~known]})
             problems.append(f"{path.name}: {unknown_what} {unknown}")
             ids, t_ns, loc = ids[known], t_ns[known], loc[known]
-        return FileIndex(path, topics, ids, t_ns, loc, problems)
+        return FileIndex(path, topics, ids, t_ns, loc, problems, impossible_times=self.impossible_times)
 
 
 def normalize_type(type_name: str) -> str:

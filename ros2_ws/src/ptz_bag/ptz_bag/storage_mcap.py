@@ -2,6 +2,11 @@
 still give their data), with the checks of the mcap library's StreamReader (magic, chunk CRCs,
 data-section CRC).
 
+A file that ends before its footer is *unfinished* (its writer was killed, or the power went): every
+complete record is recovered, an incomplete last one dropped, and that is a warning, not a problem
+(the reader decides, against metadata.yaml, whether messages are missing). Any other read error
+(bad CRC, bad length, garbage) is a problem that stops the file.
+
 Locator of a message: inside chunk k at byte offset p of the decompressed chunk, k << 32 | p; a
 message record outside any chunk, -1 - (its file offset). A payload fetch decompresses its chunk
 again; the last chunks used stay in a small cache (CHUNK_CACHE_BYTES), so playing in log-time order
@@ -10,6 +15,7 @@ decompresses each chunk about once while memory stays bounded whatever the file'
 
 from __future__ import annotations
 
+import contextlib
 import struct
 import zlib
 from collections import OrderedDict
@@ -20,7 +26,7 @@ from typing import IO
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import EndOfFile, McapError, RecordLengthLimitExceeded
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, DataEnd, Schema, Statistics
+from mcap.records import Channel, Chunk, DataEnd, Header, Schema, Statistics
 from mcap.stream_reader import CRCValidationError, read_magic
 
 from .errors import BagError
@@ -62,25 +68,40 @@ def chunk_bytes(chunk: Chunk) -> bytes:
 
 
 class _Declarations:
-    """Schemas, channels and the statistics record met while indexing a file."""
+    """Header, schemas, channels and the statistics record met while indexing a file."""
 
     def __init__(self) -> None:
-        self.schemas: dict[int, str] = {}
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
         self.topics: dict[int, StorageTopic] = {}
         self.declared_count: int | None = None
+        self.profile = ""
 
     def add(self, op: int, body: bytes) -> None:
         if op == Opcode.SCHEMA:
             schema = Schema.read(ReadDataStream(BytesIO(body)))
-            self.schemas[schema.id] = schema.name
+            self.schemas[schema.id] = schema
         elif op == Opcode.CHANNEL:
             rec = Channel.read(ReadDataStream(BytesIO(body)))
-            typ = self.schemas.get(rec.schema_id, "")
+            self.channels[rec.id] = rec
+            schema = self.schemas.get(rec.schema_id)
+            typ = schema.name if schema is not None else ""
             self.topics[rec.id] = StorageTopic(
                 rec.topic, normalize_type(typ), rec.message_encoding,
                 rec.metadata.get("offered_qos_profiles", ""), rec.metadata.get("topic_type_hash", ""))
         elif op == Opcode.STATISTICS:
             self.declared_count = Statistics.read(ReadDataStream(BytesIO(body))).message_count
+        elif op == Opcode.HEADER:
+            self.profile = Header.read(ReadDataStream(BytesIO(body))).profile
+
+
+class _UnfinishedError(Exception):
+    """The file ends before its footer (offset: where the incomplete record began, or the end)."""
+
+    def __init__(self, offset: int, partial: bool) -> None:
+        super().__init__(offset)
+        self.offset = offset
+        self.partial = partial  # an incomplete record at the end was dropped
 
 
 class McapStorage:
@@ -92,16 +113,26 @@ class McapStorage:
         self._fh: IO[bytes] | None = None
         self._cache: OrderedDict[int, bytes] = OrderedDict()
         self._cache_bytes = 0
+        self.declarations = _Declarations()  # filled by index(): schemas, channels, profile
 
     # --- index ------------------------------------------------------------------------------
     def index(self) -> FileIndex:
-        """Topics and every message record; a read error stops the file (what was read is kept)."""
+        """Topics and every message record; a read error stops the file (what was read is kept), a
+        missing footer makes it unfinished (a warning, every complete record recovered)."""
         builder = IndexBuilder()
-        decl = _Declarations()
+        decl = self.declarations = _Declarations()
         problems: list[str] = []
+        warnings: list[str] = []
+        unfinished = False
         try:
             with self.path.open("rb") as fh:
                 self._scan(fh, builder, decl)
+        except _UnfinishedError as end:
+            unfinished = True
+            tail = ", an incomplete record at its end dropped" if end.partial else ""
+            warnings.append(f"{self.path.name}: unfinished (no MCAP summary/footer: its writer did not close "
+                            f"it); recovered {len(builder)} messages on {len(decl.topics)} topics by reading "
+                            f"its records in order{tail}")
         except (McapError, ValueError, EOFError, OSError, MemoryError, KeyError) as exc:
             detail = str(exc) or "unexpected end of file"
             problems.append(f"{self.path.name}: MCAP read stopped ({type(exc).__name__}: {detail}); "
@@ -110,23 +141,32 @@ class McapStorage:
             problems.append(f"{self.path.name}: MCAP read stopped ({type(exc).__name__}: {exc}); "
                             f"{len(builder)} messages read before it")
         out = builder.finish(self.path, decl.topics, problems, "messages on undeclared channel ids")
-        if decl.declared_count is not None and decl.declared_count != out.message_count and not problems:
+        out.warnings, out.unfinished = warnings, unfinished
+        found = out.message_count + builder.impossible_times
+        if decl.declared_count is not None and decl.declared_count != found and not problems:
             problems.append(f"{self.path.name}: statistics record says {decl.declared_count} messages, "
                             f"{out.message_count} found")
         return out
 
     def _scan(self, fh: IO[bytes], builder: IndexBuilder, decl: _Declarations) -> None:
-        """The mcap library's StreamReader loop, noting where each message is."""
+        """The mcap library's StreamReader loop, noting where each message is; _UnfinishedError at an
+        end of file before the footer."""
         stream = ReadDataStream(fh, calculate_crc=True)
-        read_magic(stream)
+        try:
+            read_magic(stream)
+        except EndOfFile:  # killed right after it was created
+            raise _UnfinishedError(0, stream.count > 0) from None
         while True:
             crc_before = stream.checksum()
             offset = stream.count
-            op = stream.read1()
-            length = stream.read8()
-            if length > RECORD_SIZE_LIMIT:
-                raise RecordLengthLimitExceeded(op, length, RECORD_SIZE_LIMIT)
-            body = _read_body(stream, length)
+            try:
+                op = stream.read1()
+                length = stream.read8()
+                if length > RECORD_SIZE_LIMIT:
+                    raise RecordLengthLimitExceeded(op, length, RECORD_SIZE_LIMIT)
+                body = _read_body(stream, length)
+            except (EndOfFile, struct.error):  # struct.error: a record head cut short
+                raise _UnfinishedError(offset, stream.count > offset) from None
             if op == Opcode.CHUNK:
                 self._index_chunk(Chunk.read(ReadDataStream(BytesIO(body))), offset, builder, decl)
             elif op == Opcode.MESSAGE:
@@ -137,7 +177,8 @@ class McapStorage:
                 if end.data_section_crc not in (0, crc_before):
                     raise CRCValidationError(end.data_section_crc, crc_before, end)
             elif op == Opcode.FOOTER:
-                read_magic(stream)
+                with contextlib.suppress(EndOfFile):  # the summary is whole: a cut closing magic is harmless
+                    read_magic(stream)
                 return
             else:
                 decl.add(op, body)
@@ -197,14 +238,20 @@ class McapStorage:
         return data
 
     def fetch(self, locator: int) -> bytes:
+        return self.fetch_record(locator)[3]
+
+    def fetch_record(self, locator: int) -> tuple[int, int, int, bytes]:
+        """(sequence, log time, publish time, data) of the Message record at `locator`."""
         try:
             if locator < 0:
                 _, body = self._read_record(-1 - locator)
-                return body[_MESSAGE_HEAD_BYTES:]
+                _, seq, log_t, pub_t = _MESSAGE_HEAD.unpack_from(body, 0)
+                return seq, log_t, pub_t, body[_MESSAGE_HEAD_BYTES:]
             data = self._chunk(locator >> _OFFSET_BITS)
             pos = locator & ((1 << _OFFSET_BITS) - 1)
             _, length = _RECORD_HEAD.unpack_from(data, pos)
-            return data[pos + 9 + _MESSAGE_HEAD_BYTES:pos + 9 + length]
+            _, seq, log_t, pub_t = _MESSAGE_HEAD.unpack_from(data, pos + 9)
+            return seq, log_t, pub_t, data[pos + 9 + _MESSAGE_HEAD_BYTES:pos + 9 + length]
         except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
             raise BagError(f"{self.path.name}: a message cannot be read any more "
                            f"({type(exc).__name__}: {exc})") from None

@@ -64,7 +64,11 @@ class Sqlite3Storage:
         try:
             cur = con.execute("SELECT id, topic_id, timestamp, data FROM messages ORDER BY id")
             for row_id, topic_id, t_ns, _data in cur:
-                builder.add(int(topic_id), int(t_ns), int(row_id))
+                try:
+                    t = int(t_ns)  # a REAL beyond 2^63 becomes an int the builder skips and counts
+                except (TypeError, ValueError, OverflowError):  # NULL, text, inf/nan
+                    t = -1
+                builder.add(int(topic_id), t, int(row_id))
                 last_id = row_id
         except sqlite3.Error as exc:
             where = f"after row id {last_id}" if last_id is not None else "before the first row"

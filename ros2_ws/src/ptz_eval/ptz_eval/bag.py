@@ -11,6 +11,7 @@ the messages' header stamps (the sim clock).
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,8 @@ from ptz_bag import Bag, open_bag, ptz_typestore
 from ptz_bag.player import recorded_namespace
 from ptz_core.names import normalize_namespace, strip_namespace
 from ptz_eval.runlog import RunLog, RunLogBuilder
+
+_LOG = logging.getLogger(__name__)  # unconfigured, its warnings go to stderr (logging's last resort)
 
 WANTED_TYPES = frozenset({
     "ptz_msgs/msg/GroundTruthArray", "ptz_msgs/msg/TrackArray", "ptz_msgs/msg/NetworkPlan",
@@ -75,10 +78,14 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
     camera_ids: the network's cameras in order (default: from the PtzState / DetectionArray messages,
     sorted).  meta: extra entries (scenario, seed, policy, max_hfov_rad...).  namespace: the network
     to read (default: the bag's recorded namespace, else every topic).  A damaged bag gives what is
-    readable, its problems listed in meta["bag_problems"].
+    readable, its problems listed in meta["bag_problems"]; an unfinished one (a killed recorder's) is
+    read as recovered, with a warning (meta["bag_warnings"]).
     """
     problems: list[str] = []
     with open_bag(path) as bag:
+        warnings = list(bag.warnings)
+        for w in warnings:
+            _LOG.warning("bag %s: %s", path, w)
         msgs = list(_deserialized(bag, WANTED_TYPES, network_namespace(bag, namespace), problems))
     if camera_ids is None:
         camera_ids = sorted({m.camera_id for k, m in msgs
@@ -124,6 +131,8 @@ def read_bag(path: str | Path, camera_ids: list[str] | None = None, meta: dict |
                         np.array([x.height_px for x in d]), np.array([x.width_px for x in d]))
     if problems:
         b.meta["bag_problems"] = problems
+    if warnings:
+        b.meta["bag_warnings"] = warnings
     if policy and "reported_policy" not in b.meta:
         b.meta["reported_policy"] = policy
     return b.finish()

@@ -6,7 +6,7 @@ record:
     type: string
     read_only: true
     default: ""
-    description: Bag folder to create (must not exist); empty = ./record_<UTC time>.
+    description: Bag folder to create (if it exists, see resume); empty = ./record_<UTC time>.
   topics:
     type: string_array
     read_only: true
@@ -68,3 +68,23 @@ record:
     min: 0
     max: 100000
     description: Subscription queue depth (keep_last N); 0 = keep_all (flow control).
+  resume:
+    type: string
+    read_only: true
+    default: own
+    choices: [never, own, any]
+    description: When output exists - never = refuse; own = continue it in a new split if this recorder's parent process (the ./scripts/ptz run restarting it) recorded it; any = continue any bag of this recorder. Unfinished splits are given their summary first; a bag another live recorder writes is never touched.
+  flush_period_s:
+    type: double
+    read_only: true
+    default: 0.2
+    min: 0.0
+    max: 10.0
+    description: The chunk being filled is written to the file at least this often (wall s), so a SIGKILL loses at most this much (0 = after every message).
+  fsync_period_s:
+    type: double
+    read_only: true
+    default: 1.0
+    min: 0.0
+    max: 3600.0
+    description: The file is fsync'd at most this long after a write (wall s), so a power loss loses at most about this much (0 = only when a split closes).

@@ -126,3 +126,48 @@ replay:
     min: 0.0
     max: 600.0
     description: Wall seconds to wait before playing (discovery).
+  ack_window:
+    type: int
+    read_only: true
+    default: 0
+    min: 0
+    max: 100000
+    description: At rate 0 without a consumer pacing it (pace_topic), wait for every subscriber's acknowledgement of a reliable topic after this many of its messages (0 = never); slow between loaded processes (an acknowledgement can take a second).
+  ack_timeout_s:
+    type: double
+    read_only: true
+    default: 5.0
+    min: 0.0
+    max: 600.0
+    description: Longest wait (wall s) for those acknowledgements, and at the end for each topic's; a timeout is counted.
+  pace_topic:
+    type: string
+    read_only: true
+    default: ""
+    description: At rate 0, hold messages back while this topic's latest header stamp (a consumer's output, e.g. tracks) is more than pace_lag_s of bag time behind; empty = no pacing. Relative names are in the node's namespace.
+  pace_lag_s:
+    type: double
+    read_only: true
+    default: 0.5
+    min: 0.0
+    max: 60.0
+    description: How far (bag s) the replay may run ahead of pace_topic's latest stamp.
+  pace_timeout_s:
+    type: double
+    read_only: true
+    default: 5.0
+    min: 0.1
+    max: 600.0
+    description: A consumer silent this long (wall s) is not waited for until it publishes again (counted).
+  check_counts:
+    type: string_array
+    read_only: true
+    default: [""]
+    description: "'NODE KEY TOPIC_REGEX' entries checked at the end - NODE's /diagnostics value KEY must reach the messages played on the topics REGEX matches (e.g. 'tracker count.gps_fixes /gps/[^/]+/fix$'); a shortfall is an error and exit code 3."
+  check_timeout_s:
+    type: double
+    read_only: true
+    default: 10.0
+    min: 0.0
+    max: 600.0
+    description: Longest wait (wall s) at the end for the check_counts values.
