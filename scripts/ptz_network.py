@@ -9,6 +9,8 @@ There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user
     ./scripts/ptz replay BAG [--rate 1] [--with-planner]
     ./scripts/ptz sim --namespace a ... & ./scripts/ptz sim --namespace b ...   # two networks, one domain
     ./scripts/ptz eval [--scenario exercise] [--policies static,selective] [--out runs/eval]
+    ./scripts/ptz sim --view                                # ... with the Foxglove view on ws://127.0.0.1:8765
+    ./scripts/ptz view --bag BAG --export out.mcap          # a bag's view as an MCAP for Foxglove
     ./scripts/ptz run PACKAGE EXECUTABLE [--ros-args ...]   # one node, like `ros2 run`
 
 Nodes start in dependency order, each waited for until it is in the ROS graph; every node gets
@@ -25,10 +27,11 @@ import os
 import sys
 from collections.abc import Sequence
 
-from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info
+from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info, view_spec
 from orchestrator.network import apply_network, bag_namespace, clock_topic, network_namespace
 from orchestrator.params import ParamError, check_node_args
 from orchestrator.supervision import NodeSpec, executable_path, run_graph
+from orchestrator.view import export_args, view_opts, view_parser
 
 
 def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, duration_s: float | None,
@@ -80,6 +83,18 @@ def cmd_replay(args: argparse.Namespace) -> int:
     for s in specs[1:]:
         s.params["use_sim_time"] = True
     return _run(specs, args, namespace, None, use_sim_time=True, label="replay")
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """`ptz view`: the view node alone, against a network already running (in --namespace), until Ctrl-C
+    or --duration; with --bag, the bag's view written to --export (ptz_view.export)."""
+    if args.bag or args.export:
+        from ptz_view.export import main as export_main  # the bag stack loads only for an export
+
+        return export_main(export_args(args))
+    args.scenario = args.scenario or "exercise"
+    return _run([view_spec(args, args.sim_time)], args, network_namespace(args), args.duration,
+                use_sim_time=args.sim_time, label="view")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -140,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--topics", nargs="*",
                         help="topics (names or regex, relative to the namespace) to record; default all "
                              "of the network's")
+        view_opts(sp)
         sp.add_argument("--max-restarts", type=int, default=3)
         sp.add_argument("--run-dir", help="where node logs and parameter files go (default: a temp dir)")
         sp.add_argument("--quiet", action="store_true", help="do not echo node output (it is still logged)")
@@ -161,6 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--rate", type=float, default=1.0, help="replay rate (0 = as fast as possible)")
     sp.add_argument("--with-planner", action="store_true")
     sp.set_defaults(func=cmd_replay)
+    sp = sub.add_parser("view", help="the Foxglove view of a running network, or a bag's as an MCAP (--bag)")
+    view_parser(sp)
+    sp.set_defaults(func=cmd_view)
     sp = sub.add_parser("run", help="run one node, like `ros2 run PACKAGE EXECUTABLE [args]`")
     sp.add_argument("package")
     sp.add_argument("executable")

@@ -126,7 +126,19 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                          "tracker.yaml"))
     if planner is not None:
         specs.append(planner)
+    if getattr(args, "view", False):
+        specs.append(view_spec(args, sim_time))
     return specs
+
+
+def view_spec(args: argparse.Namespace, use_sim_time: bool) -> NodeSpec:
+    """The Foxglove view (--view, `ptz view`): the network's scenario, --view-port; not critical (a view
+    that keeps failing never stops the run), and started early, so it sees the run from scenario t = 0."""
+    port = getattr(args, "view_port", None)
+    return _finish(NodeSpec("view", "ptz_view", "view_node", stage=1, critical=False,
+                            params={"use_sim_time": use_sim_time, "scenario": args.scenario,
+                                    "seed": args.seed, **({"port": int(port)} if port is not None else {})}),
+                   "view.yaml")
 
 
 def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:

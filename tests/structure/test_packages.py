@@ -45,7 +45,8 @@ ROSDEP_KEYS = {
     "filterpy": "python3-filterpy-pip",
 }
 # import name -> PyPI name, for the requirements rosdep has no key for
-PIP_ONLY = {"zstandard": "zstandard", "lz4": "lz4", "mcap": "mcap", "motmetrics": "motmetrics"}
+PIP_ONLY = {"zstandard": "zstandard", "lz4": "lz4", "mcap": "mcap", "motmetrics": "motmetrics",
+            "foxglove": "foxglove-sdk", "websockets": "websockets", "google": "protobuf"}
 # declared, never imported by name: why
 NOT_IMPORTED = {"rosidl_default_runtime": "an interface package's generated code loads it"}
 # test folders that belong to no package: the whole graph and the code base (./scripts/test.sh runs them)

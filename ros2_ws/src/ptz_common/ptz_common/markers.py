@@ -7,8 +7,6 @@ explicitly. Colours come from the id, not from a position in a list.
 
 from __future__ import annotations
 
-import colorsys
-import hashlib
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -18,7 +16,14 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ptz_core.camera import PtzCamera, quaternion_xyzw
+from ptz_core.camera import PtzCamera
+from ptz_core.view_geometry import (
+    covariance_ellipsoid,
+    frustum_segments_m,
+    ground_corners_m,
+    id_rgb,
+    view_reach_m,
+)
 
 
 class MarkerIds:
@@ -49,9 +54,8 @@ class MarkerIds:
 
 
 def id_color(key: str, alpha: float = 1.0, value: float = 0.9) -> ColorRGBA:
-    """A colour fixed by a key (a hue from its hash), the same in every message and every run."""
-    hue = int.from_bytes(hashlib.sha1(key.encode()).digest()[:2], "big") / 65536.0
-    r, g, b = colorsys.hsv_to_rgb(hue, 0.75, value)
+    """A colour fixed by a key (ptz_core.view_geometry.id_rgb), the same in every message and every run."""
+    r, g, b = id_rgb(key, value)
     return ColorRGBA(r=r, g=g, b=b, a=alpha)
 
 
@@ -79,15 +83,11 @@ class TrackMarkers:
         for t in tracks:
             k = self.ids.id_of(t.id)
             tentative = int(t.status) == tentative_status
-            w, V = np.linalg.eigh(np.asarray(t.covariance)[:3, :3])
-            if np.linalg.det(V) < 0:
-                V[:, 0] = -V[:, 0]
+            q, size = covariance_ellipsoid(t.covariance, self.sigma)
             ell = Marker(header=header, ns="track_covariance", id=k, type=Marker.SPHERE, action=Marker.ADD)
             ell.pose.position = _point(t.position_m)
-            q = quaternion_xyzw(V)
             ell.pose.orientation.x, ell.pose.orientation.y, ell.pose.orientation.z, ell.pose.orientation.w = q
-            s = 2.0 * self.sigma * np.sqrt(np.clip(w, 1e-8, None))
-            ell.scale.x, ell.scale.y, ell.scale.z = (float(v) for v in s)
+            ell.scale.x, ell.scale.y, ell.scale.z = size
             ell.color = id_color(t.id, 0.2 if tentative else 0.5)
             txt = Marker(header=header, ns="track_id", id=k, type=Marker.TEXT_VIEW_FACING, action=Marker.ADD)
             txt.pose.position = _point(np.asarray(t.position_m) + np.array([0.0, 0.0, 1.2]))
@@ -104,13 +104,12 @@ class PlanMarkers:
     (green while capturing, blue while moving) and each agency as a disc, coloured by agency id."""
 
     def __init__(self, extent_m: Sequence[float] | np.ndarray, ground_z_m: float = 0.0) -> None:
-        x0, x1, y0, y1 = (float(v) for v in extent_m)
-        self.corners_m = np.array([[x, y, ground_z_m] for x in (x0, x1) for y in (y0, y1)])
+        self.corners_m = ground_corners_m(extent_m, ground_z_m)
         self.cam_ids, self.agency_ids = MarkerIds(), MarkerIds()
 
     def depth_m(self, cam: PtzCamera) -> float:
         """How far a camera's pyramid reaches: to the scene's farthest ground corner."""
-        return max(1.0, float(np.linalg.norm(self.corners_m - cam.position_m, axis=1).max()))
+        return view_reach_m(cam, self.corners_m)
 
     def array(self, header: Header, views: Sequence[tuple[PtzCamera, float, float, float, bool]],
               agencies: Sequence[Any], lifetime_s: float) -> MarkerArray:
@@ -126,10 +125,7 @@ class PlanMarkers:
             mk.scale.x = 0.08
             mk.color = ColorRGBA(r=0.1, g=0.9, b=0.1, a=0.9) if capturing else ColorRGBA(r=0.2, g=0.4, b=1.0,
                                                                                          a=0.9)
-            corners = cam.frustum_corners_m(pan, tilt, zoom, self.depth_m(cam))
-            o = cam.position_m
-            for k, c in enumerate(corners):
-                mk.points += [_point(o), _point(c), _point(c), _point(corners[(k + 1) % 4])]
+            mk.points = [_point(p) for p in frustum_segments_m(cam, pan, tilt, zoom, self.depth_m(cam))]
             out.markers.append(mk)
         for a in agencies:
             mk = Marker(header=header, ns="agency", id=self.agency_ids.id_of(a.id), type=Marker.CYLINDER,
