@@ -22,6 +22,8 @@
 
   <!-- its tests (tests/view in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>ament_index_python</test_depend>
   <!-- pip test_depend: mcap -->
   <!-- pip test_depend: websockets -->
   <!-- pip test_depend: protobuf -->
