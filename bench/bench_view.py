@@ -165,6 +165,12 @@ def main() -> None:
             f"  change of the median: {100 * (np.median(view) / np.median(base) - 1):+.1f} %, of the mean: "
             f"{100 * (view.mean() / base.mean() - 1):+.1f} %"
         )
+    print("CPU per node, cores (CPU seconds / wall seconds from the nodes' start to the run's end):")
+    for with_view in (False, True):
+        names = sorted({n for c in cpus[with_view] for n in c})
+        per = ", ".join(f"{n} {np.mean([c.get(n, 0.0) for c in cpus[with_view]]):.2f}" for n in names)
+        print(f"  {'with view:   ' if with_view else 'without view:'} {per}")
+    print(f"load average at the end: {os.getloadavg()[0]:.1f} (other work on the machine adds noise)")
 
 
 if __name__ == "__main__":
