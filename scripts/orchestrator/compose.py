@@ -75,6 +75,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     replay = getattr(args, "command", "") == "replay"
     sensor = {"sensor_qos_reliability": "reliable"} if with_sim or replay else {}
     specs: list[NodeSpec] = []
+    viewed = bool(getattr(args, "view", False))
     cameras, _ = scenario_info(args.scenario, args.seed)
     lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
     if getattr(args, "lockstep", False) and not lockstep:
@@ -97,11 +98,13 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
             "use_sim_time": False, "start_hold_s": WORLD_HOLD_S, "resume_file": world_resume_file(args),
             # the tracker (and a recorder) must have matched the GPS publishers before the first fix
-            "start_subscribers": 1 + int(bool(getattr(args, "record", None))),
+            # (the view subscribes too: counted, so it never stands in for the tracker)
+            "start_subscribers": 1 + int(bool(getattr(args, "record", None))) + int(viewed),
             # ... and every node on the sim clock has matched /clock (drivers, camera_tf, tracker, planner,
             # recorder)
             "start_clock_subscribers": (len(cameras) + 2 + int(with_planner)
-                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0}),
+                                        + int(bool(getattr(args, "record", None))) + int(viewed))
+            if sim_time else 0}),
             "world.yaml")
         t0 = None
         if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
@@ -126,7 +129,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                          "tracker.yaml"))
     if planner is not None:
         specs.append(planner)
-    if getattr(args, "view", False):
+    if viewed:
         specs.append(view_spec(args, sim_time))
     return specs
 

@@ -50,3 +50,13 @@ def test_view_bag_forwards_to_the_exporter():
                                  "--namespace", "a"]
     with pytest.raises(SystemExit):
         export_args(build_parser().parse_args(["view", "--bag", "b"]))
+
+
+def test_the_world_waits_for_the_view_as_well():
+    """The view subscribes to the GPS fixes and /clock: counted, it never stands in for the tracker."""
+    worlds = {}
+    for argv in (["sim"], ["sim", "--view"]):
+        args = build_parser().parse_args(argv)
+        worlds[len(argv)] = next(s for s in compose(args, with_sim=True) if s.name == "world").params
+    assert worlds[2]["start_subscribers"] == worlds[1]["start_subscribers"] + 1
+    assert worlds[2]["start_clock_subscribers"] == worlds[1]["start_clock_subscribers"] + 1
