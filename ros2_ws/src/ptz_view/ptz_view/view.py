@@ -105,6 +105,9 @@ JSON_SCHEMAS = {
 }
 
 
+MAX_FRAMES = 1024  # TF frames kept (a publisher inventing frames cannot grow the view without bound)
+
+
 def camera_topic(camera_id: str, what: str) -> str:
     """A camera's Foxglove topic: image, calibration, preview/calibration or annotations."""
     return f"/{camera_id}/{what}"
@@ -162,7 +165,9 @@ class View:
         elif kind in ("tf", "tf_static"):
             table = self._tf if kind == "tf" else self._tf_static
             for tf in msg.transforms[:64]:
-                table[str(tf.child_frame_id)] = tf
+                child = str(tf.child_frame_id)
+                if child in table or len(table) < MAX_FRAMES:
+                    table[child] = tf
             self._tf_dirty = self._tf_dirty or kind == "tf"
         else:
             if kind == "detections":
