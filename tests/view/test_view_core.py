@@ -264,3 +264,13 @@ def test_the_shipped_layout_is_current_and_names_only_the_views_channels(net):
 def test_the_server_binds_to_localhost_unless_told_otherwise():
     specs = {s.name: s for s in load_schema("ptz_view", "view")}
     assert specs["host"].default == "127.0.0.1" and specs["port"].default == 8765
+
+
+def test_a_held_clock_does_not_hold_the_static_scene(net):
+    """The node measures the static period on its steady clock: with the sim clock held at 0 a client
+    that connects late still gets the site."""
+    builder, _, _ = net
+    view = View(builder, foxglove.Context(), static_period_s=1.0)
+    for k in range(31):
+        view.render(0, period_ns=k * 100_000_000)
+    assert view.logged[SCENE_TOPICS["site"]] == 4

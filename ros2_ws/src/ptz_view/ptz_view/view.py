@@ -213,13 +213,18 @@ class View:
         keys = [k for (kd, k) in self._dirty if kd == kind]
         return {k: latest[k] for k in keys}
 
-    def render(self, t_ns: int) -> int:
+    def render(self, t_ns: int, period_ns: int | None = None) -> int:
         """Log everything that changed since the last call (and the static scene every static period),
-        stamped `t_ns` (the view's clock: node time live, log time in a bag); the number logged."""
+        stamped `t_ns` (the view's clock: node time live, log time in a bag); the number logged.
+
+        period_ns: the time the static and stats periods are measured on (default `t_ns`); the node
+        passes its steady clock, so a late client gets the site while a sim clock is held at 0.
+        """
+        p_ns = t_ns if period_ns is None else period_ns
         n0 = sum(self.logged.values())
         b = self.builder
-        if self._last_static_ns is None or t_ns - self._last_static_ns >= self.static_period_ns:
-            self._last_static_ns = t_ns
+        if self._last_static_ns is None or p_ns - self._last_static_ns >= self.static_period_ns:
+            self._last_static_ns = p_ns
             self._log(SCENE_TOPICS["site"], lambda: b.site(t_ns), t_ns, "site")
             if self._tf_static:
                 static = _Transforms(list(self._tf_static.values()))
@@ -245,8 +250,8 @@ class View:
             self._log(TF_TOPIC, lambda: frame_transforms(moving), t_ns, "tf")
         self._render_cameras(t_ns)
         self._render_diagnostics(t_ns)
-        if self._last_stats_ns is None or t_ns - self._last_stats_ns >= self.stats_period_ns:
-            self._last_stats_ns = t_ns
+        if self._last_stats_ns is None or p_ns - self._last_stats_ns >= self.stats_period_ns:
+            self._last_stats_ns = p_ns
             self._log(STATS_TOPICS["frame_rates"], lambda: self.frame_rates.message(t_ns), t_ns, "detections")
         self._dirty.clear()
         return sum(self.logged.values()) - n0

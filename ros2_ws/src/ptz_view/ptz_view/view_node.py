@@ -95,9 +95,8 @@ class ViewNode(Node):
             self.create_subscription(
                 MESSAGE_TYPES[inp.msgtype], topic, partial(self.view.offer, inp.kind, key), input_qos(inp)
             )
-        self.create_timer(
-            1.0 / p["scene_rate_hz"], self._render, clock=Clock(clock_type=ClockType.STEADY_TIME)
-        )
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0 / p["scene_rate_hz"], self._render, clock=self._steady)
         h.set_value("host", p["host"])
         h.set_value("port", self.server.port)
         h.add_provider(lambda: {f"logged.{k}": v for k, v in sorted(self.view.logged.items())})
@@ -109,7 +108,7 @@ class ViewNode(Node):
     def _render(self) -> None:
         t_ns = self.get_clock().now().nanoseconds
         self.health.count("renders")
-        self.health.count("messages_logged", self.view.render(t_ns))
+        self.health.count("messages_logged", self.view.render(t_ns, period_ns=self._steady.now().nanoseconds))
         self.server.broadcast_time(t_ns)
 
     def destroy_node(self) -> None:
