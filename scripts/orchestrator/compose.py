@@ -98,6 +98,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     replay = getattr(args, "command", "") == "replay"
     sensor = {"sensor_qos_reliability": "reliable"} if with_sim or replay else {}
     specs: list[NodeSpec] = []
+    viewed = bool(getattr(args, "view", False))
     cameras, _ = scenario_info(args.scenario, args.seed)
     lockstep = with_sim and sim_time and getattr(args, "lockstep", False)
     if getattr(args, "lockstep", False) and not lockstep:
@@ -120,12 +121,13 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
             **({"rate": float(args.rate)} if sim_time else {}), "publish_clock": sim_time,
             "use_sim_time": False, "start_hold_s": WORLD_HOLD_S, "resume_file": world_resume_file(args),
             # the tracker (and a recorder of GPS fixes) must have matched the GPS publishers before the
-            # first fix
-            "start_subscribers": 1 + int(records_gps(args)),
+            # first fix (the view subscribes too: counted, so it never stands in for the tracker)
+            "start_subscribers": 1 + int(records_gps(args)) + int(viewed),
             # ... and every node on the sim clock has matched /clock (drivers, camera_tf, tracker, planner,
             # recorder)
             "start_clock_subscribers": (len(cameras) + 2 + int(with_planner)
-                                        + int(bool(getattr(args, "record", None)))) if sim_time else 0}),
+                                        + int(bool(getattr(args, "record", None))) + int(viewed))
+            if sim_time else 0}),
             "world.yaml")
         t0 = None
         if lockstep:  # every node agrees on the ROS time of scenario t = 0 (whole seconds: grids align)
@@ -150,7 +152,19 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                          "tracker.yaml"))
     if planner is not None:
         specs.append(planner)
+    if viewed:
+        specs.append(view_spec(args, sim_time))
     return specs
+
+
+def view_spec(args: argparse.Namespace, use_sim_time: bool) -> NodeSpec:
+    """The Foxglove view (--view, `ptz view`): the network's scenario, --view-port; not critical (a view
+    that keeps failing never stops the run), and started early, so it sees the run from scenario t = 0."""
+    port = getattr(args, "view_port", None)
+    return _finish(NodeSpec("view", "ptz_view", "view_node", stage=1, critical=False,
+                            params={"use_sim_time": use_sim_time, "scenario": args.scenario,
+                                    "seed": args.seed, **({"port": int(port)} if port is not None else {})}),
+                   "view.yaml")
 
 
 def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
