@@ -128,8 +128,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
 def cmd_bag(args: argparse.Namespace) -> int:
     """`ptz bag info BAG` (topics, counts, duration, whether finished) and `ptz bag reindex BAG`
     (give an unfinished bag its MCAP summaries and metadata.yaml back), over ptz_bag.repair."""
+    # the bag stack (rosbags, mcap) loads only for `ptz bag`, not for every `ptz` command
     from ptz_bag.errors import BagError
-    from ptz_bag.repair import describe, format_summary, reindex
+    from ptz_bag.repair import describe, format_summary, reindex  # (same: only for `ptz bag`)
 
     try:
         if args.action == "info":
