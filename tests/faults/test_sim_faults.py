@@ -210,6 +210,8 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         wait_until(lambda: "/world is up" in log_path.read_text() or proc.poll() is not None, 180,
                    "the graph to come up")
         assert proc.poll() is None, log_path.read_text()
+        # the world is in the graph before its constructor has written the file: wait for it
+        wait_until(lambda: (run_dir / "world.resume.json").is_file(), 60, "the world's resume file")
         resume = json.loads((run_dir / "world.resume.json").read_text())
         t0 = resume["t0_ns"] * 1e-9
         # the tracker holds every person (GPS on each) for a while before the kill

@@ -217,10 +217,12 @@ def test_two_namespaced_networks_share_a_domain(ros, tmp_path):
             return {"/a/world", "/b/world"} <= names
 
         wait_until(both_up, 180.0, "both networks up")
-        time.sleep(1.0)  # discovery of every node's endpoints
+        # discovery of every node's endpoints takes a while on a loaded machine: wait for the clocks'
+        wait_until(lambda: probe.count_publishers("/a/clock") == probe.count_publishers("/b/clock") == 1,
+                   60.0, "each network's /NS/clock publisher discovered")
+        time.sleep(1.0)  # ... and the rest of the endpoints
         assert _outside_own_network(probe) == []
         assert probe.count_publishers("/clock") == 0
-        assert probe.count_publishers("/a/clock") == probe.count_publishers("/b/clock") == 1
         for ns, cams in cameras.items():  # each network's planner, and no other, commands its drivers
             assert [probe.count_publishers(f"/{ns}/{c}/ptz/command") for c in cams] == [1] * len(cams)
         for ns, (p, _) in runs.items():  # 3: the run lost messages or restarted a node (its summary)
