@@ -68,9 +68,10 @@ REPLAY_DELAY_S = 3.0
 
 
 def world_resume_file(args: argparse.Namespace) -> str:
-    """The restarted world's resume state (world_node ``resume_file``) in the run directory: when no
-    --run-dir is given, compose names the temp dir run_graph then makes; a file an earlier run left
-    there is removed (a run starts at scenario t = 0, only a restarted world resumes)."""
+    """The restarted world's resume state (world_node ``resume_file``) in the run directory (ptz_network
+    prepares it before composing; a caller that did not, e.g. a test composing a graph, gets a temp
+    dir's name); a file an earlier run left there is removed (a run starts at scenario t = 0, only a
+    restarted world resumes)."""
     if not getattr(args, "run_dir", None):
         args.run_dir = str(Path(tempfile.gettempdir()) / f"ptz-run-{uuid.uuid4().hex[:12]}")
     path = Path(args.run_dir).resolve() / "world.resume.json"
