@@ -7,12 +7,12 @@ replay re-offers them (latched topics stay latched). The scenario and any custom
 stored in metadata custom_data. Splits by size or duration on request. The bag is crash-safe
 (ptz_bag.recording): a SIGKILL loses at most the last flush_period_s. Never loses messages silently:
 a message is counted lost once (per topic the larger of the middleware's message-lost events and
-the publisher's sequence-number gaps, which see the same losses, plus write failures), in
-/diagnostics (`count.lost`), in recorder.yaml, in the last line of the log (`lost N messages`) and in
-the exit code (3). At close, every message still queued on a subscription is taken and written first
-(diagnostics `drained_at_close`). The process (main()) stops on SIGINT/SIGTERM between two callbacks,
-never with an exception inside a bag write. Restarted into its bag (resume), it continues it in a new
-split.
+the publisher's sequence-number gaps, which see the same losses, plus write failures and messages
+that waited in vain for a first /clock), in /diagnostics (`count.lost`), in recorder.yaml, in the
+last line of the log (`lost N messages`) and in the exit code (3). At close, every message still
+queued on a subscription is taken and written first (diagnostics `drained_at_close`). The process
+(main()) stops on SIGINT/SIGTERM between two callbacks, never with an exception inside a bag write.
+Restarted into its bag (resume), it continues it in a new split.
 """
 
 from __future__ import annotations
@@ -138,6 +138,7 @@ class RecordNode(Node):
         self.lost_events: dict[str, int] = {}
         self.seq_gaps: dict[str, int] = {}
         self.write_errors = 0
+        self.unclocked = 0  # messages still waiting for a first /clock that never came, at close
         self.drain_max = 10_000  # messages taken per callback beyond the first
         self.drained = 0  # messages taken by draining (not through the executor)
         self.drained_at_close = 0  # messages still queued at close, taken and written by close()
@@ -290,10 +291,11 @@ class RecordNode(Node):
         """Messages known lost, each counted once: per topic the larger of the middleware's
         message-lost events and the sequence gaps (on a single-publisher topic both see the same lost
         samples; neither sees all of them always: the gaps miss a lost tail, the events losses in the
-        subscription's own queue), plus write failures."""
+        subscription's own queue), plus write failures and the messages still waiting at close for a
+        first /clock that never came."""
         topics = set(self.lost_events) | set(self.seq_gaps)
         per_topic = sum(max(self.lost_events.get(t, 0), self.seq_gaps.get(t, 0)) for t in topics)
-        return per_topic + self.write_errors
+        return per_topic + self.write_errors + self.unclocked
 
     dropped = lost  # the name before issue 15
 
@@ -354,9 +356,11 @@ class RecordNode(Node):
         if self.writer.closed:
             return
         self._drain_at_close()
-        if self._early:  # the clock never came
-            self.before_clock += len(self._early)
+        if self._early:  # the clock never came: received, never recorded
+            self.unclocked = len(self._early)
             self._early.clear()
+            self.get_logger().error(f"{self.unclocked} message(s) received while waiting for the first "
+                                    "/clock (which never came) were not recorded")
         for s in list(self.subs.values()):
             self.destroy_subscription(s)
         path = self.writer.close({"lost": self.lost, "recorded": self.writer.total,

@@ -209,7 +209,8 @@ class ReplayNode(Node):
             f"{', looping' if self.opts.loop else ''}{', paused' if self.opts.start_paused else ''}"
         )
         self._delay_s = p["delay_s"]
-        self._waiting = self._delay_s > 0  # in the initial delay: /clock stays at the bag's start
+        # in the initial delay (and the wait for the checked nodes): /clock stays at the bag's start
+        self._waiting = self._delay_s > 0 or bool(self.checks)
         self._ahead: tuple[int, bytes] | None = None  # (bag index, payload) read ahead of its time
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self._thread.start()
@@ -403,7 +404,7 @@ class ReplayNode(Node):
 
     # --- playback thread --------------------------------------------------------------------
     def _run(self) -> None:
-        if self._delay_s > 0:
+        if self._waiting:
             with self._cond:
                 self._cond.wait_for(lambda: self._stop, timeout=self._delay_s)
             self._wait_for_checked_subscribers()
