@@ -21,9 +21,9 @@ from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import Reader
 
 from ptz_bag import SplitBagWriter, open_bag
+from ptz_bag.delivery import Pacer, parse_count_checks, stamp_from_cdr
 from ptz_bag.errors import BagError
 from ptz_bag.metadata import read_recorder_state
-from ptz_bag.player import Pacer, parse_count_checks, stamp_from_cdr
 from ptz_bag.repair import describe, format_summary, reindex
 
 STRING_DEF = "string data\n"

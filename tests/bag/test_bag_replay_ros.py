@@ -24,7 +24,8 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ptz_bag import open_bag
-from ptz_bag.replay_node import ReplayNode, load_msg_type
+from ptz_bag.replay_node import ReplayNode
+from ptz_bag.typestore import load_msg_type
 from ptz_msgs.srv import Seek, SetRate
 
 pytestmark = pytest.mark.ros

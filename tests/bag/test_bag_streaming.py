@@ -25,7 +25,7 @@ from ptz_bag import STORAGE_PLUGINS, BagError, StoragePlugin, UnknownStorageErro
 STRING_DEF = "string data\n"
 STRING_HASH = "RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18"
 PACKAGE_DIR = Path(ptz_bag.__file__).resolve().parent
-ROS_MODULES = {"record_node", "replay_node"}  # the ROS adapters; the rest is the library
+ROS_MODULES = {"record_node", "replay_node", "replay_delivery_node"}  # the ROS adapters; the rest: library
 ROS_ROOTS = {"rclpy", "ptz_common", "ptz_msgs", "std_msgs", "std_srvs", "rosgraph_msgs", "builtin_interfaces"}
 
 
@@ -151,9 +151,10 @@ def test_fetch_error_while_streaming_is_a_problem(tmp_path):
 
 # --- ROS-free ------------------------------------------------------------------------------------
 def test_library_modules_never_import_rclpy():
-    """Every module but the two nodes is ROS-free: no rclpy, no ROS message package, even deferred."""
+    """Every module but the nodes' is ROS-free: no rclpy, no ROS message package, even deferred."""
     library = [p for p in PACKAGE_DIR.glob("*.py") if p.stem not in ROS_MODULES]
-    assert {p.stem for p in library} >= {"reader", "storage", "storage_mcap", "storage_sqlite3", "player"}
+    assert {p.stem for p in library} >= {"reader", "storage", "storage_mcap", "storage_sqlite3", "player",
+                                         "delivery", "recording", "repair"}
     for p in library:
         for node in ast.walk(ast.parse(p.read_text())):
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)

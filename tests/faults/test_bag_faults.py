@@ -228,8 +228,9 @@ def test_rate_0_paced_by_the_consumer_delivers_every_message_to_a_keep_last_subs
                   check_counts=["/consumer count.in ^/fault/in$"], check_timeout_s=20.0)
     assert rep.done.wait(180.0)
     assert consumer.got == stamps  # every one, in order
-    assert rep.exit_code == 0 and [(e, g) for _, e, g in rep.check_results] == [(400, 400)]
-    assert rep.pacer is not None and rep.pacer.timeouts == 0
+    assert rep.exit_code == 0
+    assert [(r.expected, r.reported) for r in rep.delivery.check_results] == [(400, 400)]
+    assert rep.delivery.pacer is not None and rep.delivery.pacer.timeouts == 0
 
 
 def test_rate_0_delivery_check_reports_what_an_unpaced_replay_overran(ros, tmp_path):
@@ -239,7 +240,8 @@ def test_rate_0_delivery_check_reports_what_an_unpaced_replay_overran(ros, tmp_p
     consumer = SlowConsumer(ros)
     rep = _replay(ros, tmp_path / "in", check_counts=["/consumer count.in ^/fault/in$"], check_timeout_s=5.0)
     assert rep.done.wait(120.0)
-    [(_, expected, reported)] = rep.check_results
+    [result] = rep.delivery.check_results
+    expected, reported = result.expected, result.reported
     assert expected == 400 and reported == len(consumer.got)
     assert rep.exit_code == (0 if reported == 400 else 3)
     print(f"unpaced rate 0: the slow subscriber got {reported} of 400")

@@ -32,8 +32,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ptz_bag.qos import QosSpec
 from ptz_bag.recording import SplitBagWriter, TopicFilter, to_rosbags_qos
-from ptz_bag.replay_node import load_msg_type, run_bag_node
-from ptz_bag.typestore import TypeCatalog
+from ptz_bag.replay_node import run_bag_node
+from ptz_bag.typestore import TypeCatalog, load_msg_type
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.drain import take_queued
 from ptz_common.params import declare_params

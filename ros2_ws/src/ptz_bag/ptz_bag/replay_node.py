@@ -27,7 +27,6 @@ own counts (`check_counts`, from their /diagnostics): a shortfall is an error an
 
 from __future__ import annotations
 
-import importlib
 import threading
 import time
 from collections import deque
@@ -36,10 +35,6 @@ from pathlib import Path
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock as RclpyClock
-from rclpy.clock import ClockType
-from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -47,21 +42,19 @@ from std_srvs.srv import Trigger
 
 from ptz_bag.errors import BagError, QosError
 from ptz_bag.player import (
-    CountCheck,
-    Pacer,
     PlaybackOptions,
     Player,
-    parse_count_checks,
     parse_remaps,
     plan_indices,
     published_name,
     recorded_namespace,
     select_topics,
-    stamp_from_cdr,
     window_ns,
 )
 from ptz_bag.qos import QosSpec, parse_qos_overrides, playback_qos
 from ptz_bag.reader import open_bag
+from ptz_bag.replay_delivery_node import ReplayDelivery
+from ptz_bag.typestore import load_msg_type
 from ptz_common.diagnostics import NodeHealth
 from ptz_common.node_main import run_node
 from ptz_common.params import declare_params
@@ -73,23 +66,6 @@ NS = 1_000_000_000
 PUBLISH_ATTEMPTS = 100  # tries of one message when the middleware refuses it (full reliable history)
 EXIT_PROBLEMS = 1  # the bag had problems (played what was readable) or nothing could be played
 EXIT_UNDELIVERED = 3  # played to the end, but a consumer's count says messages did not arrive
-
-
-def load_msg_type(type_name: str) -> Any:
-    """'pkg/msg/Type' (or 'pkg/srv/Type_Event', 'pkg/Type') -> the installed Python message class."""
-    parts = type_name.split("/")
-    if len(parts) == 2:
-        parts = [parts[0], "msg", parts[1]]
-    if len(parts) != 3 or not all(parts):
-        raise ImportError(f"malformed type name {type_name!r}")
-    pkg, kind, name = parts
-    module = importlib.import_module(f"{pkg}.{kind}")
-    if hasattr(module, name):
-        return getattr(module, name)
-    base, _, suffix = name.rpartition("_")
-    if base and hasattr(module, base) and hasattr(getattr(module, base), suffix):
-        return getattr(getattr(module, base), suffix)  # e.g. test_msgs.srv.BasicTypes.Event
-    raise ImportError(f"{pkg}.{kind} has no {name}")
 
 
 def qos_profile(spec: QosSpec) -> QoSProfile:
@@ -122,13 +98,6 @@ class ReplayNode(Node):
             start_offset_s=p["start_offset_s"], duration_s=p["duration_s"], until_ns=p["until_ns"],
             loop=p["loop"], rate=p["rate"], start_paused=p["start_paused"])
         self.publish_clock, self.exit_on_end = p["publish_clock"], p["exit_on_end"]
-        self.ack_window, self.ack_timeout_s = p["ack_window"], p["ack_timeout_s"]
-        self.check_timeout_s = p["check_timeout_s"]
-        try:
-            self.checks: list[CountCheck] = parse_count_checks(p["check_counts"], self.get_namespace())
-        except ValueError as exc:
-            h.reject("bad_parameter", str(exc))
-            self.checks = []
         try:
             self.opts.remap = parse_remaps(p["remap"])
         except ValueError as exc:
@@ -166,27 +135,12 @@ class ReplayNode(Node):
             begin_ns=begin_ns,
         )
         self.published = 0
-        self.published_by_topic: dict[int, int] = {}  # bag topic index -> messages published
-        self._since_ack: dict[int, int] = {}  # bag topic index -> published since the last ack wait
-        self.ack_wait_s = 0.0  # wall time spent waiting for acknowledgements
-        self.check_results: list[tuple[CountCheck, int, int | None]] = []  # (check, expected, reported)
-        self._diag: dict[str, dict[str, str]] = {}  # latest diagnostics values per status name
-        self._diag_lock = threading.Lock()
-        if self.checks:
-            self.create_subscription(DiagnosticArray, "diagnostics", self._on_diagnostics,
-                                     QoSProfile(depth=100))
         # (plan position, wall monotonic ns) of the latest publishes, for tests and the benchmark
         self.publish_log: deque[tuple[int, int]] = deque(maxlen=200_000)
         self.exit_code = 0
         self.done = threading.Event()
         self._cond = threading.Condition()
-        self.pacer = Pacer(round(p["pace_lag_s"] * NS), p["pace_timeout_s"], begin_ns) \
-            if p["pace_topic"] else None
-        self._pace_topic = p["pace_topic"]
-        self._pace_sub: Any = None
-        if self.pacer is not None:
-            self._find_pace_topic()
-            self.create_timer(0.5, self._find_pace_topic, clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
+        self.delivery = ReplayDelivery(self, p, begin_ns, h, self.publishers_by_topic, self._cond)
         self._stop = False
         self._last_clock_ns = 0
         self._clock_pub = (
@@ -210,147 +164,16 @@ class ReplayNode(Node):
         )
         self._delay_s = p["delay_s"]
         # in the initial delay (and the wait for the checked nodes): /clock stays at the bag's start
-        self._waiting = self._delay_s > 0 or bool(self.checks)
+        self._waiting = self._delay_s > 0 or bool(self.delivery.checks)
         self._ahead: tuple[int, bytes] | None = None  # (bag index, payload) read ahead of its time
         self._thread = threading.Thread(target=self._run, name="replay", daemon=True)
         self._thread.start()
 
     def _stats(self) -> dict[str, object]:
-        stats: dict[str, object] = {
-            "published": self.published,
-            "planned": len(self.plan),
-            "skipped_topics": len(self.skipped),
-            "skipped_records": self.bag.impossible_times,
-            "bag_problems": len(self.bag.problems),
-            "bag_unfinished": len(self.bag.unfinished),
-            "paused": self.player.paused,
-            "rate": self.player.rate,
-        }
-        if self.pacer is not None:
-            stats.update({"pace_timeouts": self.pacer.timeouts, "pace_wait_s": round(self.pacer.waited_s, 3)})
-        stats["ack_wait_s"] = round(self.ack_wait_s, 3)
-        for ti, n in sorted(self.published_by_topic.items()):
-            stats[f"published.{self.bag.topics[ti].name}"] = n
-        return stats
-
-    # --- consumers (rate 0 pacing, delivery checks) ------------------------------------------
-    def _find_pace_topic(self) -> None:
-        """Subscribe to pace_topic (raw, any stamped type) once it has a publisher; the pacer waits
-        for its output only while it has one."""
-        assert self.pacer is not None
-        name = self.resolve_topic_name(self._pace_topic)
-        active = self.count_publishers(name) > 0
-        with self._cond:
-            self.pacer.active = active
-        if not active or self._pace_sub is not None:
-            return
-        types = dict(self.get_topic_names_and_types()).get(name)
-        if not types:
-            return
-        try:
-            msg_type = load_msg_type(types[0])
-        except (ImportError, AttributeError, ValueError) as exc:
-            self.health.reject("bad_parameter", f"pace_topic {name}: type {types[0]} not loadable ({exc})")
-            self.pacer = None
-            return
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)  # matches any publisher
-        self._pace_sub = self.create_subscription(msg_type, name, self._on_pace_output, qos, raw=True)
-        self.get_logger().info(f"rate 0 paced by the output on {name} (at most "
-                               f"{self.pacer.lag_ns / NS:g} s of bag time ahead of it)")
-
-    def _on_pace_output(self, data: bytes) -> None:
-        stamp = stamp_from_cdr(data)
-        if stamp is None or self.pacer is None:
-            return
-        with self._cond:
-            self.pacer.on_output(stamp)
-            self._cond.notify_all()
-
-    def _pace_hold(self) -> bool:
-        """At rate 0: the next message waits for the consumer (call with self._cond held)."""
-        if self.pacer is None or self.player.rate > 0 or self.player.cursor >= len(self.plan):
-            return False
-        next_ns = int(self.bag.t_ns[self.plan[self.player.cursor]])
-        return self.pacer.hold(next_ns, time.monotonic())
-
-    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
-        with self._diag_lock:
-            for status in msg.status:
-                vals = self._diag.setdefault(status.name, {})
-                vals.update({kv.key: kv.value for kv in status.values})
-
-    def _reported(self, check: CountCheck) -> int | None:
-        with self._diag_lock:
-            value = self._diag.get(check.node, {}).get(check.key)
-        try:
-            return None if value is None else int(float(value))
-        except ValueError:
-            return None
-
-    def _wait_for_checked_subscribers(self) -> None:
-        """Before playing (after delay_s): every checked node subscribes to every topic its check
-        counts (at most check_timeout_s more): a volatile topic's messages sent before a subscriber
-        has matched never reach it."""
-        if not self.checks:
-            return
-        wanted = [(c.node, pub) for c in self.checks for pub in self.publishers_by_topic.values()
-                  if c.topics.search(pub.topic_name)]
-
-        def missing() -> list[str]:
-            out = []
-            for node, pub in wanted:
-                infos = self.get_subscriptions_info_by_topic(pub.topic_name)
-                subs = {i.node_namespace.rstrip("/") + "/" + i.node_name for i in infos}
-                # discovered in the graph, and matched by this publisher (only then does data flow)
-                if node not in subs or pub.get_subscription_count() < len(infos):
-                    out.append(f"{node} on {pub.topic_name}")
-            return out
-
-        deadline = time.monotonic() + self.check_timeout_s
-        while not self._stop and (left := missing()):
-            if time.monotonic() > deadline:
-                self.get_logger().warning(f"playing although not subscribed yet: {', '.join(left[:5])}"
-                                          f"{' ...' if len(left) > 5 else ''}")
-                return
-            time.sleep(0.1)
-
-    def _check_counts(self) -> bool:
-        """Wait (check_timeout_s at most) for every consumer count to reach what was played on its
-        topics; log each result. False when one falls short or never came."""
-        published = {self.publishers_by_topic[ti].topic_name: n for ti, n in self.published_by_topic.items()}
-        expected = [(c, c.expected(published)) for c in self.checks]
-        deadline = time.monotonic() + self.check_timeout_s
-        while not self._stop and time.monotonic() < deadline:
-            if all((self._reported(c) or 0) >= n for c, n in expected):
-                break
-            time.sleep(0.1)
-        ok, log = True, self.get_logger()
-        self.check_results = []
-        for c, n in expected:
-            got = self._reported(c)
-            self.check_results.append((c, n, got))
-            if got is None:
-                ok = False
-                log.error(f"delivery check: no {c.key} from {c.node} in /diagnostics within "
-                          f"{self.check_timeout_s:g} s (expected {n})")
-            elif got < n:
-                ok = False
-                log.error(f"delivery check: {c.node} {c.key} = {got}, but {n} messages were played on "
-                          f"its topics ({n - got} not received)")
-            else:
-                log.info(f"delivery check: {c.node} {c.key} = {got} of {n} played: ok")
-        return ok
-
-    def _report_delivery(self) -> None:
-        """Per topic: published, and whether every subscriber acknowledged all of it (reliable)."""
-        log = self.get_logger()
-        deadline = time.monotonic() + self.ack_timeout_s  # for all topics together
-        for ti, pub in self.publishers_by_topic.items():
-            n = self.published_by_topic.get(ti, 0)
-            acked = pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic())))
-            subs = pub.get_subscription_count()
-            how = "acknowledged by every subscriber" if acked else "NOT acknowledged by every subscriber"
-            log.info(f"delivered {pub.topic_name}: {n} published, {how} ({subs} subscriber(s))")
+        return {"published": self.published, "planned": len(self.plan), "skipped_topics": len(self.skipped),
+                "skipped_records": self.bag.impossible_times, "bag_problems": len(self.bag.problems),
+                "bag_unfinished": len(self.bag.unfinished), "paused": self.player.paused,
+                "rate": self.player.rate, **self.delivery.stats()}
 
     # --- configuration ----------------------------------------------------------------------
     def _set_namespaces(self, namespace: str, bag_namespace: str) -> None:
@@ -407,7 +230,7 @@ class ReplayNode(Node):
         if self._waiting:
             with self._cond:
                 self._cond.wait_for(lambda: self._stop, timeout=self._delay_s)
-            self._wait_for_checked_subscribers()
+            self.delivery.wait_for_checked_subscribers(lambda: self._stop)
             with self._cond:
                 if not self._stop:
                     self.player.seek(self.player.begin_ns)  # re-anchor after the delay
@@ -426,7 +249,9 @@ class ReplayNode(Node):
                 if wait > 0:
                     self._cond.wait(min(wait, 0.5))
                     continue
-                if self._pace_hold():  # rate 0: the consumer is behind
+                cursor = self.player.cursor  # rate 0: the next message waits while the consumer is behind
+                if cursor < len(self.plan) and self.delivery.hold(int(self.bag.t_ns[self.plan[cursor]]),
+                                                                  self.player.rate):
                     self._cond.wait(0.05)
                     continue
                 pos = self.player.pop()
@@ -478,28 +303,8 @@ class ReplayNode(Node):
                 time.sleep(0.002)
         self.publish_log.append((pos, time.monotonic_ns()))
         self.published += 1
-        self.published_by_topic[ti] = self.published_by_topic.get(ti, 0) + 1
-        self._pace_acks(ti, pub)
-
-    def _pace_acks(self, ti: int, pub: Any) -> None:
-        """At rate 0 on a reliable topic: every ack_window messages, wait until every subscriber has
-        acknowledged them (bounded by ack_timeout_s; a timeout is counted), so the publisher's own
-        keep-last history never drops a sample before its subscribers have it. Not while a consumer
-        paces the replay: its output bounds what is in flight more tightly, and an acknowledgement
-        round trip between two loaded processes costs up to tenths of a second."""
         reliable = self.qos_used[self.bag.topics[ti].name].reliability != "best_effort"
-        paced = self.pacer is not None and self.pacer.active
-        if self.ack_window <= 0 or self.player.rate > 0 or not reliable or paced:
-            return
-        n = self._since_ack[ti] = self._since_ack.get(ti, 0) + 1
-        if n >= self.ack_window:
-            self._since_ack[ti] = 0
-            t0 = time.monotonic()
-            acked = pub.wait_for_all_acked(Duration(seconds=self.ack_timeout_s))
-            self.ack_wait_s += time.monotonic() - t0
-            if not acked:
-                self.health.reject("ack_timeout", f"{pub.topic_name}: not acknowledged within "
-                                                  f"{self.ack_timeout_s:g} s")
+        self.delivery.published(ti, pub, reliable, self.player.rate)
 
     def _send_clock(self, bag_ns: int) -> None:
         bag_ns = max(bag_ns, self._last_clock_ns)  # /clock never goes back (except on seek/loop)
@@ -523,8 +328,8 @@ class ReplayNode(Node):
     def _finish(self) -> None:
         log = self.get_logger()
         log.info(f"playback finished: {self.published} messages published")
-        self._report_delivery()
-        delivered = self._check_counts() if self.checks else True
+        self.delivery.report()
+        delivered = self.delivery.check_counts(lambda: self._stop) if self.delivery.checks else True
         for name, why in self.skipped.items():
             log.warning(f"topic {name} was not played: {why}")
         if self.bag.unfinished:
@@ -542,9 +347,6 @@ class ReplayNode(Node):
             self.exit_code = EXIT_PROBLEMS
         elif not delivered:
             self.exit_code = EXIT_UNDELIVERED
-        if self.pacer is not None and self.pacer.timeouts:
-            log.warning(f"the consumer on {self._pace_topic} fell silent {self.pacer.timeouts} time(s) "
-                        f"for {self.pacer.timeout_s:g} s: not waited for then")
         self.done.set()
         if self.exit_on_end:
             rclpy.try_shutdown(context=self.context)
@@ -558,11 +360,7 @@ class ReplayNode(Node):
         end = int(self.bag.t_ns[self.plan[-1]]) if len(self.plan) else begin
         span = max(end - begin, 1)
         frac = min(max((now - begin) / span, 0.0), 1.0)
-        waits = ""
-        if rate <= 0:
-            waits = f", waited {self.ack_wait_s:.1f} s for acks"
-            if self.pacer is not None:
-                waits += f", {self.pacer.waited_s:.1f} s for {self._pace_topic}"
+        waits = self.delivery.waits_text() if rate <= 0 else ""
         self.get_logger().info(
             f"[{'paused' if paused else 'playing'}] bag time {(now - begin) / NS:8.2f} / {span / NS:.2f} s "
             f"({100 * frac:5.1f} %), {pos}/{len(self.plan)} msgs, rate {rate:g}x{waits}"

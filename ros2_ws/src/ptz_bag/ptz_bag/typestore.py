@@ -1,10 +1,12 @@
 """Message types without ROS: rosbags' Jazzy typestore, extended with the project's and any installed
 package's definitions. Deserialisation of recorded bytes (ptz_typestore().deserialize_cdr) and the
-definitions a recording stores (TypeCatalog.definition) both come from here.
+definitions a recording stores (TypeCatalog.definition) both come from here, as does the installed
+Python class of a type the nodes subscribe or publish raw (load_msg_type).
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -86,3 +88,20 @@ class TypeCatalog:
         self._ensure(msgtype)
         msgdef, _ = self.store.generate_msgdef(msgtype, ros_version=2)
         return msgdef, self.store.hash_rihs01(msgtype)
+
+
+def load_msg_type(type_name: str) -> Any:
+    """'pkg/msg/Type' (or 'pkg/srv/Type_Event', 'pkg/Type') -> the installed Python message class."""
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts = [parts[0], "msg", parts[1]]
+    if len(parts) != 3 or not all(parts):
+        raise ImportError(f"malformed type name {type_name!r}")
+    pkg, kind, name = parts
+    module = importlib.import_module(f"{pkg}.{kind}")
+    if hasattr(module, name):
+        return getattr(module, name)
+    base, _, suffix = name.rpartition("_")
+    if base and hasattr(module, base) and hasattr(getattr(module, base), suffix):
+        return getattr(getattr(module, base), suffix)  # e.g. test_msgs.srv.BasicTypes.Event
+    raise ImportError(f"{pkg}.{kind} has no {name}")
