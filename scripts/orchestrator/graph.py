@@ -22,6 +22,7 @@ from orchestrator.liveness import (
     exit_action,
     lost_from_values,
     restart_delay_s,
+    starved,
     summary,
 )
 from orchestrator.params import RunParams
@@ -198,11 +199,26 @@ class Graph:
         return True
 
     def _watchdog(self) -> None:
-        """Kill every running node silent past the deadline; the next pass restarts it."""
+        """Kill every running node silent past the deadline that is not merely starved of CPU; the next
+        pass restarts it."""
+        now = time.monotonic()
         running = {s.spec.fqn: s for s in self.procs
                    if s.up and not (s.stopping or s.failed or s.watchdog_kill) and s.poll() is None}
-        for fqn, silent_s in self.probe.silent(list(running)):  # type: ignore[union-attr]
+        for sup in running.values():
+            sup.sample_sched(now)
+        silent = dict(self.probe.silent(list(running)))  # type: ignore[union-attr]
+        for fqn, sup in running.items():
+            if fqn not in silent:
+                sup.spared = False
+        for fqn, silent_s in silent.items():
             sup = running[fqn]
+            sched = sup.sched_since(now - silent_s)
+            if sched is not None and starved(*sched, silent_s):
+                if not sup.spared:
+                    sup.spared = True
+                    log(f"watchdog: {fqn} sent no heartbeat for {silent_s:.1f} s but is waiting for a CPU "
+                        f"({sched[1]:.1f} s of it, load {os.getloadavg()[0]:.1f}): not restarting it")
+                continue
             sup.watchdog_kill = True
             sup.record.watchdog_actions += 1
             log(f"watchdog: {fqn} is alive but sent no heartbeat on {self.diagnostics_topic} for "

@@ -86,6 +86,23 @@ class Heartbeats:
         return [(f, age) for f, age in watched.items() if age > self.deadline_s]
 
 
+# A silent node whose main thread waited this fraction of its silence for a CPU, and ran less than
+# STARVED_CPU_S meanwhile, is starved by a loaded machine, not frozen: the watchdog spares it.
+STARVED_WAIT_FRACTION = 0.25
+STARVED_CPU_S = 1.0
+
+
+def starved(cpu_s: float, wait_s: float, silent_s: float) -> bool:
+    """Whether a node silent for `silent_s` is starved rather than frozen, from its main thread's CPU
+    time `cpu_s` and run-queue wait `wait_s` over its silence (Linux /proc/<pid>/schedstat).
+
+    Frozen (SIGSTOP, blocked in a lock): neither ran nor waited for a CPU. Hung in a callback: ran (a
+    heartbeat takes milliseconds; a second of CPU without one is a loop). Starved: wanted a CPU most
+    of the time and hardly got one: it beats again as soon as the load lets it.
+    """
+    return wait_s >= STARVED_WAIT_FRACTION * silent_s and cpu_s < STARVED_CPU_S
+
+
 @dataclass
 class ClockJump:
     """A /clock step the run's duration does not count."""

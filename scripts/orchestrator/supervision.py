@@ -13,6 +13,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -133,6 +134,8 @@ class Supervised:
         self.started_s = 0.0  # monotonic s of the last start
         self.restart_at_s: float | None = None  # a restart waiting for its back-off
         self.watchdog_kill = False  # the current process was killed by the watchdog
+        self.sched: deque[tuple[float, int, int]] = deque(maxlen=900)  # (monotonic s, cpu ns, wait ns)
+        self.spared = False  # the watchdog said it spares this silence (starved): said once
         self._reader: threading.Thread | None = None
         self.log_path = run_dir / f"{spec.label}.log"
 
@@ -158,6 +161,7 @@ class Supervised:
         cmd = self.command()
         self.record.new_run()
         self.up, self.watchdog_kill, self.started_s = False, False, time.monotonic()
+        self.sched.clear()
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                      env=self.env, start_new_session=True, text=True, bufsize=1)
         self._reader = threading.Thread(target=self._pump, args=(self.proc,), daemon=True)
@@ -176,6 +180,26 @@ class Supervised:
 
     def poll(self) -> int | None:
         return None if self.proc is None else self.proc.poll()
+
+    def sample_sched(self, now_s: float) -> None:
+        """Note the main thread's (CPU, run-queue wait) ns from /proc/<pid>/schedstat (Linux), about once
+        a second, for the watchdog to tell a starved node from a frozen one."""
+        if self.proc is None or (self.sched and now_s - self.sched[-1][0] < 1.0):
+            return
+        try:
+            fields = Path(f"/proc/{self.proc.pid}/schedstat").read_text().split()
+            cpu_ns, wait_ns = int(fields[0]), int(fields[1])
+        except (OSError, ValueError, IndexError):
+            return
+        self.sched.append((now_s, cpu_ns, wait_ns))
+
+    def sched_since(self, t_s: float) -> tuple[float, float] | None:
+        """(CPU s, run-queue wait s) of the main thread since about `t_s` (None without samples)."""
+        base = next((x for x in reversed(self.sched) if x[0] <= t_s), self.sched[0] if self.sched else None)
+        if base is None:
+            return None
+        last = self.sched[-1]
+        return (last[1] - base[1]) * 1e-9, (last[2] - base[2]) * 1e-9
 
     def kill(self) -> None:
         """SIGKILL the node's process group (a stopped or hung process takes no other signal) and reap it."""

@@ -20,6 +20,7 @@ from orchestrator.liveness import (
     lost_from_line,
     lost_from_values,
     restart_delay_s,
+    starved,
     summary,
 )
 
@@ -66,6 +67,13 @@ def test_heartbeats_watch_from_the_first_beat_and_spare_a_stalled_orchestrator()
     for t in range(44, 61):
         assert hb.silent(float(t), nodes) == []
     assert Heartbeats(deadline_s=0.0).silent(1e9, nodes) == []  # --watchdog-s 0: no watchdog
+
+
+def test_a_starved_node_is_told_from_a_frozen_or_hung_one():
+    assert starved(cpu_s=0.05, wait_s=12.0, silent_s=16.0)  # wanted a CPU, hardly got one: the load
+    assert not starved(cpu_s=0.0, wait_s=0.0, silent_s=16.0)  # SIGSTOP, or blocked in a lock
+    assert not starved(cpu_s=0.01, wait_s=0.5, silent_s=16.0)  # asleep: would have beaten if it could
+    assert not starved(cpu_s=3.0, wait_s=12.0, silent_s=16.0)  # ran 3 s without a heartbeat: hung in a loop
 
 
 def _run_clock(acc: SimClockAccount, t0: float, wall0: float, rate: float, wall_s: float,

@@ -83,8 +83,9 @@ def test_ctrl_c_stops_every_node_and_exits_cleanly(ros, tmp_path):
     try:
         wait_until(lambda: "/planner is up" in log_path.read_text() or proc.poll() is not None,
                    120.0, "the whole graph to come up")
+        # world, 4 drivers, camera_tf, tracker, planner (the world starts just after the planner is up)
+        wait_until(lambda: len(_children(proc.pid)) == 8, 60.0, "the world's process")
         nodes = [pid for pid, _ in _children(proc.pid)]
-        assert len(nodes) == 8, _children(proc.pid)  # world, 4 drivers, camera_tf, tracker, planner
         t0 = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C sends to the foreground group
         proc.wait(timeout=60)
