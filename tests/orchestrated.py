@@ -23,25 +23,44 @@ from ptz_testing import REPO_ROOT, wait_until
 ORCHESTRATOR = REPO_ROOT / "scripts" / "ptz_network.py"
 
 
-def node_processes(parent_pid: int) -> dict[str, int]:
-    """fqn -> pid of the node processes the orchestrator `parent_pid` started (its direct children, read
-    from /proc: each command line has ``-r __node:=NAME`` and, in a namespace, ``-r __ns:=NS``)."""
-    out: dict[str, int] = {}
+def _stat(pid: int) -> list[str] | None:
+    """/proc/<pid>/stat's fields after the command name (state, ppid, pgrp, ...; starttime is [19])."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
+def node_processes(parent_pid: int) -> dict[str, tuple[int, str]]:
+    """fqn -> (pid, start time) of the node processes the orchestrator `parent_pid` started (its direct
+    children, read from /proc: each command line has ``-r __node:=NAME`` and, in a namespace,
+    ``-r __ns:=NS``). Only meaningful while `parent_pid` is alive or not yet reaped: a reaped pid may be
+    another process's already."""
+    out: dict[str, tuple[int, str]] = {}
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
+        stat = _stat(int(entry.name))
+        if stat is None or len(stat) < 20 or stat[1] != str(parent_pid):
+            continue
         try:
-            stat = (entry / "stat").read_text()
-            if int(stat.rsplit(")", 1)[1].split()[1]) != parent_pid:
-                continue
             argv = (entry / "cmdline").read_bytes().decode(errors="replace").split("\0")
-        except (OSError, ValueError, IndexError):
+        except OSError:
             continue
         name = next((a.split(":=", 1)[1] for a in argv if a.startswith("__node:=")), None)
         ns = next((a.split(":=", 1)[1] for a in argv if a.startswith("__ns:=")), "")
         if name:
-            out[f"{ns.rstrip('/')}/{name}"] = int(entry.name)
+            out[f"{ns.rstrip('/')}/{name}"] = (int(entry.name), stat[19])
     return out
+
+
+def kill_if_same(pid: int, start_time: str, sig: int = signal.SIGKILL) -> None:
+    """Signal `pid`'s process group only while `pid` is still the process that started at `start_time`
+    and leads its group (a node: a session of its own); a pid reused by someone else is left alone."""
+    stat = _stat(pid)
+    if stat is not None and len(stat) > 19 and stat[19] == start_time and stat[2] == str(pid):
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(pid, sig)
 
 
 class OrchestratedRun:
@@ -77,7 +96,12 @@ class OrchestratedRun:
         return self.text()
 
     def pids(self) -> dict[str, int]:
-        return node_processes(self.popen.pid)
+        """fqn -> pid of its running nodes ({} once it has exited: its pid may be reused)."""
+        return {fqn: pid for fqn, (pid, _) in self._nodes().items()}
+
+    def _nodes(self) -> dict[str, tuple[int, str]]:
+        # alive at poll(), it stays at least a zombie (its pid ours) until the next poll() reaps it
+        return {} if self.popen.poll() is not None else node_processes(self.popen.pid)
 
     def pid(self, fqn: str, timeout_s: float = 30.0) -> int:
         return wait_until(lambda: self.pids().get(fqn), timeout_s, f"the process of {fqn}")
@@ -97,17 +121,16 @@ class OrchestratedRun:
 
     def close(self) -> None:
         """Stop it (and, should it have left any, its nodes) whatever state it is in."""
-        nodes = self.pids()
+        nodes = self._nodes()
         if self.popen.poll() is None:
             with contextlib.suppress(ProcessLookupError, AssertionError):
                 self.interrupt(60.0)
         if self.popen.poll() is None:
             os.killpg(self.popen.pid, signal.SIGKILL)
             self.popen.wait(10)
-        for pid in nodes.values():  # each node has a session of its own
-            with contextlib.suppress(ProcessLookupError, PermissionError):
-                os.killpg(pid, signal.SIGCONT)
-                os.killpg(pid, signal.SIGKILL)
+        for pid, start_time in nodes.values():  # a node the orchestrator left (it was SIGKILLed)
+            kill_if_same(pid, start_time, signal.SIGCONT)
+            kill_if_same(pid, start_time, signal.SIGKILL)
         self._log.close()
 
 
