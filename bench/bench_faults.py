@@ -336,7 +336,7 @@ def fault_input_cut(ros: RosHarness, work: Path, args: argparse.Namespace) -> Ro
     with graph(ros, work, "input_cut", "hallway", args.rate, "--watchdog-s", "0") as g:
         tracks = Timed()
         g.node.create_subscription(TrackArray, "/tracks", tracks, 10)
-        warm(g, min(args.warm_s, 6.0))
+        warm(g, min(args.warm_s, 4.0))  # hallway lasts 14 s: the cut ends with people in view
         drivers = [pid for fqn, pid in g.run.pids().items() if fqn.endswith("/driver")]
         t0 = time.monotonic()
         for pid in drivers:
@@ -364,6 +364,7 @@ FAULTS: dict[str, Callable[[RosHarness, Path, argparse.Namespace], Row]] = {
 def on_main() -> dict[str, bool]:
     """Which faults' handling the code base has (the others print NA unless --all)."""
     from ptz_core.parameters import load_schema
+    from ptz_tracking.tracker import Tracker
 
     def has(package: str, node: str, pattern: str) -> bool:
         return any(re.search(pattern, name) for name in load_schema(package, node).names())
@@ -371,7 +372,7 @@ def on_main() -> dict[str, bool]:
     return {"world_kill": True, "driver_stop": True, "recorder_kill": True,
             "tracker_flood": has("ptz_tracking", "tracker", r"max_detections"),
             "slow_slew": has("ptz_sim", "camera_driver", r"min_.*speed"),
-            "input_cut": has("ptz_tracking", "tracker", r"idle|tick")}
+            "input_cut": hasattr(Tracker, "advance_to")}  # coasting and deletion on the tracker's clock
 
 
 def fmt(x: float | None) -> str:
@@ -395,7 +396,7 @@ def run_faults(args: argparse.Namespace) -> None:
             print(f"{row.fault}: detected {fmt(row.detected_s)} s, recovered {fmt(row.recovered_s)} s, "
                   f"lost {row.lost}; {row.note}", flush=True)
             rows.append(row)
-    print(f"\n{args.scenario} at rate {args.rate:g}, {os.cpu_count()} cores, load "
+    print(f"\n{args.scenario} (input_cut: hallway) at rate {args.rate:g}, {os.cpu_count()} cores, load "
           f"{os.getloadavg()[0]:.1f}\n")
     print("| fault | detected after (s) | recovered after (s) | messages lost | notes |")
     print("|---|---|---|---|---|")
@@ -494,7 +495,8 @@ def main() -> None:
     p.add_argument("--rate", type=float, default=1.0)
     p.add_argument("--warm-s", type=float, default=10.0, help="sim time run before the fault")
     p.add_argument("--watchdog-s", type=float, default=10.0, help="the run's --watchdog-s (driver_stop)")
-    p.add_argument("--cut-s", type=float, default=10.0, help="input_cut: how long the drivers stay stopped")
+    p.add_argument("--cut-s", type=float, default=6.0,
+                   help="input_cut: how long the drivers stay stopped (hallway: delete_after_s 3 s)")
     p.add_argument("--transports", action="store_true", help="compare the DDS transports under SIGKILL")
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--kill-order", default=",".join(KILL_ORDER),
