@@ -204,6 +204,14 @@ def replay_exclusions(with_planner: bool, bag_namespace: str = "/") -> str:
     return "^" + re.escape(bag_namespace.rstrip("/")) + "(" + "|".join(topics) + ")$"
 
 
+# A replay into the re-run tracker never drops silently: at rate 0 it stays within pace_lag_s of the
+# tracker's /tracks (else acknowledgements every 10 messages), and at the end the tracker's own counts
+# must reach every detection array and GPS fix played.
+REPLAY_INTO_TRACKER: dict[str, object] = {
+    "pace_topic": "tracks", "ack_window": 10,
+    "check_counts": ["tracker count.detection_arrays /detections$", "tracker count.gps_fixes /gps/[^/]+/fix$"]}
+
+
 def replay_spec(args: argparse.Namespace, namespace: str = "/", bag_namespace: str = "/") -> NodeSpec:
     """The replay node of `ptz replay`: plays the bag on its own /clock, ends the run at the bag's end;
     the topics recorded in bag_namespace are published in the run's namespace."""
@@ -212,5 +220,5 @@ def replay_spec(args: argparse.Namespace, namespace: str = "/", bag_namespace: s
                             params={"bag_path": str(Path(args.bag).resolve()), "rate": float(args.rate),
                                     "publish_clock": True, "exit_on_end": True, "delay_s": REPLAY_DELAY_S,
                                     "exclude_regex": replay_exclusions(args.with_planner, bag_namespace),
-                                    **moved}),
+                                    **REPLAY_INTO_TRACKER, **moved}),
                    "replay.yaml")

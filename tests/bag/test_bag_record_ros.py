@@ -6,6 +6,7 @@ from __future__ import annotations
 import signal
 import subprocess
 import sys
+import time
 
 import pytest
 import yaml
@@ -181,17 +182,25 @@ def test_record_process_interrupted_while_writing_leaves_a_consistent_bag(ros, t
     matches the count the recorder logged (nothing half-written, nothing lost silently)."""
     out = tmp_path / "burst_bag"
     pub_node = ros.make_node("talker")
-    pub = pub_node.create_publisher(String, "/burst", QoSProfile(depth=3000))
+    pub = pub_node.create_publisher(String, "/burst", QoSProfile(depth=20000))  # never overwrites unread
     cmd = [sys.executable, "-m", "ptz_bag.record_node", "--ros-args", "-p", f"output:={out}",
            "-p", "topics:=[/burst]", "-p", "max_bag_size_bytes:=20000"]
     proc = subprocess.Popen(cmd, env=ros.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         ros.wait_for_subscribers(pub, 1, timeout_s=20.0)
-        for i in range(3000):
+        # SIGINT once the recorder is into its second split (a loaded recorder may lag far behind the
+        # publisher), then go on publishing: the signal lands in the middle of the burst
+        i, interrupted_at, deadline = 0, None, time.monotonic() + 120.0
+        while interrupted_at is None or i < interrupted_at + 2000:
             pub.publish(String(data=str(i)))
-            if i == 1000:
-                proc.send_signal(signal.SIGINT)
-        text, _ = proc.communicate(timeout=30)
+            i += 1
+            if interrupted_at is None and i % 100 == 0:
+                if len(list(out.glob("*.mcap"))) > 1 or time.monotonic() > deadline or i >= 15000:
+                    proc.send_signal(signal.SIGINT)
+                    interrupted_at = i
+                else:
+                    time.sleep(0.02)  # about 5,000 messages/s until then
+        text, _ = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -229,7 +230,8 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         old, new = clock_snapshot()[:split], clock_snapshot()[split:]
         last_before, first_after = max(v for v, _, _ in old), new[0][0]
         print(f"world: last /clock published {(old[-1][2] - t_kill_ns) * 1e-9:+.3f} s from its SIGKILL, the "
-              f"restarted world's first {(new[0][2] - t_kill_ns) * 1e-9:.2f} s after it, running "
+              f"restarted world's first (its publication {new[0][1]}) {(new[0][2] - t_kill_ns) * 1e-9:.2f} s after "
+                  f"it, running "
               f"{(next(ts for v, _, ts in new if v > first_after) - t_kill_ns) * 1e-9:.2f} s after it")
         # 4 s of sim time after the restart the tracker has the same people under the same ids
         wait_until(lambda: any(_clock_s_of(m) > first_after + 4.0 for _, m in tracks.snapshot()), 120,
@@ -239,7 +241,8 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         proc.wait(timeout=300)
         text = log_path.read_text()
         assert "/world exited with code -9; restarting it (1/3)" in text, text
-        assert "resuming from" in (run_dir / "world.log").read_text()
+        resumed = re.search(r"resuming from .* \(scenario t ([0-9.]+) s", (run_dir / "world.log").read_text())
+        assert resumed, (run_dir / "world.log").read_text()
         assert f"reached {DURATION_S:.1f} s; stopping" in text, text
     finally:
         if proc.poll() is None:
@@ -252,11 +255,13 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
     normal = np.delete(steps, split - 1).max()
     print(f"/clock steps: over the restart {restart_step:.3f} s (the resume bound "
           f"{bound_s - last_before:.3f} s past the last /clock received), elsewhere at most {normal:.3f} s")
-    # the restarted world continues at the bound its predecessor wrote, which is at most
-    # rate x RESUME_PERIOD_S past what that one published; the probe may not have received the last
-    # publications of the killed process (allowed: 1 s of wall time of them)
-    assert first_after == pytest.approx(bound_s, abs=2e-5)  # float s of a 1.8e9 s stamp
-    assert last_before <= bound_s and restart_step <= RATE * (2 * RESUME_PERIOD_S + 1.0), restart_step
+    # the restarted world continues at the bound its predecessor wrote (its log says where), which is
+    # at most rate x RESUME_PERIOD_S past what that one published; the probe may not have received the
+    # last publications of the killed process (allowed: 1 s of wall time of them), nor the first of the
+    # new one (it may match the new publisher after the world's own subscribers did, which end the hold)
+    assert t0 + float(resumed.group(1)) == pytest.approx(bound_s, abs=1e-3)  # logged to the ms
+    assert first_after >= bound_s - 2e-5  # float s of a 1.8e9 s stamp
+    assert last_before <= bound_s <= last_before + RATE * (2 * RESUME_PERIOD_S + 1.0), bound_s - last_before
     # the scenario went on: people at the scenario's positions for the restarted stamps, never back at
     # their starts, and the run lasted its duration of scenario time
     gts = [m for _, m in truth.snapshot()]

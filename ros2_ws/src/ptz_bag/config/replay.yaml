@@ -21,11 +21,11 @@
     progress_period_s: 1.0    # progress log line period (0 = off)
     exit_on_end: true         # exit when playback ends (exit code 1 if the bag had problems)
     delay_s: 0.0              # wait this long before playing (discovery)
-    ack_window: 10            # rate 0, no consumer pacing: wait for the acks every 10 messages of a topic
+    ack_window: 0             # rate 0, no consumer pacing: wait for the acks every N messages (0 = never)
     ack_timeout_s: 5.0
-    pace_topic: tracks        # rate 0: stay within pace_lag_s of the re-run tracker's output
+    pace_topic: ""            # rate 0: stay within pace_lag_s of this consumer output (`ptz replay`: tracks)
     pace_lag_s: 0.5
     pace_timeout_s: 5.0
-    # at the end: the re-run tracker must have received every detection array and GPS fix played
-    check_counts: ["tracker count.detection_arrays /detections$", "tracker count.gps_fixes /gps/[^/]+/fix$"]
+    # at the end: 'NODE KEY TOPIC_REGEX' consumer counts to check (`ptz replay` checks the re-run tracker's)
+    check_counts: [""]
     check_timeout_s: 10.0
