@@ -209,7 +209,8 @@ def replay_exclusions(with_planner: bool, bag_namespace: str = "/") -> str:
 # must reach every detection array and GPS fix played.
 REPLAY_INTO_TRACKER: dict[str, object] = {
     "pace_topic": "tracks", "ack_window": 10,
-    "check_counts": ["tracker count.detection_arrays /detections$", "tracker count.gps_fixes /gps/[^/]+/fix$"]}
+    "check_counts": ["tracker count.detection_arrays /detections$",
+                     "tracker count.gps_fixes /gps/[^/]+/fix$"]}
 
 
 def replay_spec(args: argparse.Namespace, namespace: str = "/", bag_namespace: str = "/") -> NodeSpec:

@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 
 from orchestrator.liveness import NodeRecord, lost_from_line
+from ptz_common.node_main import SUPERVISOR_PID_ENV
 
 _LOG_FILE: list[Any] = []  # the run directory's orchestrator.log, once open_run_log opened it
 
@@ -163,7 +164,8 @@ class Supervised:
         self.up, self.watchdog_kill, self.started_s = False, False, time.monotonic()
         self.sched.clear()
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     env=self.env, start_new_session=True, text=True, bufsize=1)
+                                     env={**self.env, SUPERVISOR_PID_ENV: str(os.getpid())},
+                                     start_new_session=True, text=True, bufsize=1)
         self._reader = threading.Thread(target=self._pump, args=(self.proc,), daemon=True)
         self._reader.start()
 

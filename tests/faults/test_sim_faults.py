@@ -229,10 +229,10 @@ def test_sigkilled_world_resumes_its_clock_and_scenario_and_the_tracks_keep_thei
         split = wait_until(lambda: _restart(clock_snapshot()), RESUME_WAIT_S, "the restarted world's clock")
         old, new = clock_snapshot()[:split], clock_snapshot()[split:]
         last_before, first_after = max(v for v, _, _ in old), new[0][0]
+        running_s = (next(ts for v, _, ts in new if v > first_after) - t_kill_ns) * 1e-9
         print(f"world: last /clock published {(old[-1][2] - t_kill_ns) * 1e-9:+.3f} s from its SIGKILL, the "
-              f"restarted world's first (its publication {new[0][1]}) {(new[0][2] - t_kill_ns) * 1e-9:.2f} s after "
-                  f"it, running "
-              f"{(next(ts for v, _, ts in new if v > first_after) - t_kill_ns) * 1e-9:.2f} s after it")
+              f"restarted world's first received (its publication {new[0][1]}) "
+              f"{(new[0][2] - t_kill_ns) * 1e-9:.2f} s after it, running {running_s:.2f} s after it")
         # 4 s of sim time after the restart the tracker has the same people under the same ids
         wait_until(lambda: any(_clock_s_of(m) > first_after + 4.0 for _, m in tracks.snapshot()), 120,
                    "tracks 4 s after the restart")

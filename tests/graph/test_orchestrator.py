@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from orchestrated import kill_if_same, node_processes
 from ptz_testing import REPO_ROOT, wait_until
 
 SCRIPT = REPO_ROOT / "scripts" / "ptz_network.py"
@@ -97,6 +98,36 @@ def test_ctrl_c_stops_every_node_and_exits_cleanly(ros, tmp_path):
             assert not Path(f"/proc/{pid}").exists() or "zombie" in Path(f"/proc/{pid}/status").read_text()
     finally:
         _stop(proc)
+
+
+def _gone(pid: int, start_time: str) -> bool:
+    """The process is gone (or a zombie), or its pid is another process's now."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return True
+    return fields[0] == "Z" or fields[19] != start_time
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_a_sigkilled_orchestrator_takes_every_node_with_it(ros, tmp_path):
+    """No orphans: SIGKILL reaches the orchestrator only (each node has a session of its own), and every
+    node stops by itself (PR_SET_PDEATHSIG, ptz_common.node_main.die_with_supervisor)."""
+    proc, log_path = _start(ros, tmp_path, "--rate", "1", "--duration", "600")
+    nodes: dict[str, tuple[int, str]] = {}
+    try:
+        wait_until(lambda: "/planner is up" in log_path.read_text() or proc.poll() is not None,
+                   120.0, "the whole graph to come up")
+        wait_until(lambda: len(node_processes(proc.pid)) == 8, 60.0, "the world's process")
+        nodes = node_processes(proc.pid)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+        wait_until(lambda: all(_gone(*n) for n in nodes.values()), 60.0, "every node to stop")
+    finally:
+        _stop(proc)
+        for pid, start_time in nodes.values():
+            kill_if_same(pid, start_time)
 
 
 def test_bad_node_parameter_override_syntax_is_refused(tmp_path):

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import ctypes
+import os
 import signal
+import sys
 import time
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -16,6 +19,31 @@ from rclpy.signals import SignalHandlerOptions
 STOP_POLL_S = 0.1  # with stop_on_signal: longest wait before a stop request is seen while idle
 FORCE_AFTER_S = 1.0  # a repeated signal this long after the first forces the stop (sooner: ignored)
 _STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+# Set by the orchestrator (scripts/orchestrator/supervision.py) in each node's environment: its pid.
+SUPERVISOR_PID_ENV = "PTZ_SUPERVISOR_PID"
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_supervisor() -> bool:
+    """A node the orchestrator started gets SIGTERM when the orchestrator's process dies, even by
+    SIGKILL (Linux PR_SET_PDEATHSIG), so no orphan keeps publishing into a graph nobody supervises.
+
+    Each node runs in a session of its own (the orchestrator signals nodes one by one), so a killed
+    orchestrator's process group does not reach them. Returns whether the request is in place; a
+    supervisor already gone by now (the race before prctl) stops the node at once.
+    """
+    expected = os.environ.get(SUPERVISOR_PID_ENV, "")
+    if not expected.isdigit() or not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0) != 0:
+            return False
+    except (OSError, AttributeError):
+        return False
+    if os.getppid() != int(expected):
+        os.kill(os.getpid(), signal.SIGTERM)
+    return True
 
 
 class _StopRequestedError(Exception):
@@ -68,9 +96,11 @@ def run_node(
     stop_on_signal (opt-in; the default keeps rclpy's handlers): SIGINT and SIGTERM only request a
     stop, which is taken between two callbacks (within STOP_POLL_S when idle); the context is still
     up while `destroy_node()` runs. A signal repeated FORCE_AFTER_S after the first raises
-    KeyboardInterrupt wherever the process is (forced stop).
+    KeyboardInterrupt wherever the process is (forced stop). Started by the orchestrator, the node
+    stops (SIGTERM) when the orchestrator's process dies (die_with_supervisor).
     """
     stop = _StopRequest() if stop_on_signal else None  # before init: no window for a KeyboardInterrupt
+    die_with_supervisor()
     try:
         rclpy.init(
             args=list(args) if args is not None else None,
