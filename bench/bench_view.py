@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import socket
 import subprocess
 import sys
@@ -62,10 +63,11 @@ NODES = ("tracker_node", "planner_node", "view_node")
 
 
 def run(
-    tmp: Path, label: str, duration_s: float, view: bool, env: dict[str, str]
+    tmp: Path, label: str, duration_s: float, view: bool, env: dict[str, str], client_niceness: int = 0
 ) -> tuple[np.ndarray, np.ndarray, int, dict[str, float], float]:
     """One graph run; (tracker latencies ms, planner cycle times ms, messages the client received, CPU
-    seconds per node, wall seconds the graph ran)."""
+    seconds per node and of this process (the client), wall seconds the graph ran)."""
+    own0 = resource.getrusage(resource.RUSAGE_SELF)
     bag = tmp / label
     port = free_port()
     cmd = [
@@ -93,6 +95,8 @@ def run(
                 client = FoxgloveClient(f"ws://127.0.0.1:{port}")
             except OSError:
                 time.sleep(0.5)
+        if client is not None and client.thread_id is not None and client_niceness > 0:
+            os.setpriority(os.PRIO_PROCESS, client.thread_id, client_niceness)
         cpu: dict[str, float] = {}
         t_up: float | None = None
         while proc.poll() is None:  # the nodes' CPU time, read until they stop
@@ -104,6 +108,8 @@ def run(
             }
             time.sleep(0.5)
         wall_s = time.monotonic() - t_up if t_up is not None else float("nan")
+    own1 = resource.getrusage(resource.RUSAGE_SELF)
+    cpu["client (bench process)"] = own1.ru_utime + own1.ru_stime - own0.ru_utime - own0.ru_stime
     received = len(client.messages) if client is not None else 0
     if client is not None:
         client.close()
@@ -129,6 +135,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pairs", type=int, default=2, help="runs without and with the view, alternating")
     ap.add_argument("--duration", type=float, default=40.0, help="sim seconds per run")
+    ap.add_argument("--client-niceness", type=int, default=0,
+                    help="niceness of the client's reading thread (it stands in for a Foxglove app, which "
+                    "usually runs on another machine; 0 = unchanged)")
     args = ap.parse_args()
     env = dict(
         os.environ,
@@ -141,7 +150,8 @@ def main() -> None:
         for k in range(args.pairs):
             for view in (False, True) if k % 2 == 0 else (True, False):
                 label = f"{'view' if view else 'plain'}{k}"
-                lat, cyc, got, cpu, wall_s = run(Path(d), label, args.duration, view, env)
+                lat, cyc, got, cpu, wall_s = run(Path(d), label, args.duration, view, env,
+                                                 args.client_niceness)
                 out[view].append((lat, cyc))
                 cpus[view].append({k: v / wall_s for k, v in cpu.items()})
                 extra = f", client received {got} messages" if view else ""

@@ -157,6 +157,11 @@ class FoxgloveClient:
                 return
             self.messages.append(Received(topic, log_time, decoded))
 
+    @property
+    def thread_id(self) -> int | None:
+        """The reading thread's native id (e.g. to renice it)."""
+        return self._thread.native_id
+
     def topics(self) -> set[str]:
         with self._lock:
             return {c["topic"] for c in self.channels.values()}

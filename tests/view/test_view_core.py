@@ -7,6 +7,8 @@ from __future__ import annotations
 import base64
 import json
 import math
+import subprocess
+import sys
 from types import SimpleNamespace
 from typing import Any
 
@@ -274,3 +276,23 @@ def test_a_held_clock_does_not_hold_the_static_scene(net):
     for k in range(31):
         view.render(0, period_ns=k * 100_000_000)
     assert view.logged[SCENE_TOPICS["site"]] == 4
+
+
+def test_renice_raises_every_thread_of_the_process_and_never_lowers_one():
+    """Niceness is per thread on Linux: the view's middleware and server threads must all yield."""
+    code = """
+import os, threading, time
+from pathlib import Path
+from ptz_view.view_node import renice_threads
+stop = threading.Event()
+t = threading.Thread(target=stop.wait); t.start()
+os.setpriority(os.PRIO_PROCESS, t.native_id, 15)  # already nicer than asked: left alone
+changed = renice_threads(10)
+nice = {int(p.name): os.getpriority(os.PRIO_PROCESS, int(p.name)) for p in Path('/proc/self/task').glob('*')}
+stop.set(); t.join()
+print(changed, nice[t.native_id], sorted(set(nice.values())))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    changed, worker, values = out.stdout.split(" ", 2)
+    assert int(changed) >= 1 and int(worker) == 15 and values.strip() == "[10, 15]", out.stdout

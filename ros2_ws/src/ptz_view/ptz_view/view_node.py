@@ -11,7 +11,9 @@ never makes the graph wait: logging only queues a message for each client, and a
 
 from __future__ import annotations
 
+import os
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 import foxglove
@@ -57,6 +59,22 @@ def input_qos(inp: Input) -> QoSProfile:
     return QoSProfile(depth=inp.depth, reliability=rel, durability=DurabilityPolicy.VOLATILE)
 
 
+def renice_threads(niceness: int) -> int:
+    """Raise the niceness of every thread of this process to `niceness` (Linux niceness is per thread:
+    the middleware's and the WebSocket server's threads exist by the time this runs). Returns how many
+    threads were changed; never lowers one."""
+    changed = 0
+    for task in Path("/proc/self/task").glob("*"):
+        try:
+            tid = int(task.name)
+            if os.getpriority(os.PRIO_PROCESS, tid) < niceness:
+                os.setpriority(os.PRIO_PROCESS, tid, niceness)
+                changed += 1
+        except (OSError, ValueError):
+            continue
+    return changed
+
+
 class ViewNode(Node):
     """Parameters, subscriptions -> View.offer, a steady timer -> View.render, the server's lifetime."""
 
@@ -97,6 +115,8 @@ class ViewNode(Node):
             )
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0 / p["scene_rate_hz"], self._render, clock=self._steady)
+        if p["niceness"] > 0:
+            renice_threads(p["niceness"])
         h.set_value("host", p["host"])
         h.set_value("port", self.server.port)
         h.add_provider(lambda: {f"logged.{k}": v for k, v in sorted(self.view.logged.items())})

@@ -49,6 +49,15 @@ view:
     description: >-
       How often the view converts and sends what changed (scene layers, images, annotations,
       calibrations, TF), Hz of wall time; the view's work follows this rate, not the graph's.
+  niceness:
+    type: int
+    default: 10
+    min: 0
+    max: 19
+    read_only: true
+    description: >-
+      CPU niceness of every thread of the view's process (Linux; 0 = unchanged): the view takes the CPU
+      the control loop leaves, so on a loaded machine the picture lags, not the tracker or the planner.
   static_period_s:
     type: double
     default: 1.0
