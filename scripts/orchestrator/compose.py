@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from orchestrator.network import namespace_regex, network_namespace, record_topics
-from orchestrator.params import RunParams
+from orchestrator.params import RunParams, schema_for
 from orchestrator.supervision import NodeSpec, log, package_config
 from ptz_core.names import in_namespace
 
@@ -84,6 +84,15 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in (("policy", args.policy), ("search_mode", args.search_mode)) if v is not None}
 
 
+def step_lead(planner: dict[str, Any]) -> dict[str, Any]:
+    """The drivers' max_step_lead_s when the planner's horizon (horizon_steps x cycle_period_s, plus two
+    cycles) reaches past the drivers' default: a driver refuses plan steps further ahead than that, so
+    a long horizon must widen it (else {}: the default stands)."""
+    need_s = (planner["horizon_steps"] + 2) * planner["cycle_period_s"]
+    default_s = schema_for("ptz_sim", "camera_driver_node").default("max_step_lead_s")
+    return {"max_step_lead_s": float(need_s)} if need_s > default_s else {}
+
+
 def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True) -> list[NodeSpec]:
     """The node list of a run, in dependency order: world, drivers, camera_tf, tracker, planner."""
     run_params = RunParams(args)
@@ -114,6 +123,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
     # lockstep: the world's barrier and the drivers' plan gate run on the planner's cycle, whatever set it
     # (its shipped config, a --params-file or --set)
     cycle = {} if planner is None else {"cycle_s": run_params.effective(planner)["cycle_period_s"]}
+    lead = {} if planner is None else step_lead(run_params.effective(planner))
     if with_sim:
         # The world owns the sim clock: it starts last, so scenario time 0 finds every node up
         # (nodes on use_sim_time see no time pass before the first /clock).
@@ -142,7 +152,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
                                                   "camera_id": cam,
                                                   **({"scenario_start_s": t0} if lockstep else {}),
                                                   **({"plan_cycle_s": cycle["cycle_s"]} if lockstep and cycle
-                                                     else {})}),
+                                                     else {}), **lead}),
                                  "camera_driver.yaml"))
     # TF of the network (map -> mounts from the scenario, heads from each ptz/state): sim, live, replay
     specs.append(_finish(NodeSpec("camera_tf", "ptz_tf", "camera_tf_node", stage=1,

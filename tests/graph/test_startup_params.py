@@ -229,3 +229,12 @@ def test_an_integer_rate_for_the_tracker_runs_it_at_20_hz(ros, tmp_path: Path):
     assert "publishing at 20.0 Hz" in log and "rejected parameter" not in log, log
     assert yaml.safe_load((run_dir / "tracker.params.yaml").read_text())["/tracker"]["ros__parameters"][
         "publish_rate_hz"] == 20.0
+
+
+def test_a_long_planner_horizon_widens_the_drivers_step_lead():
+    """A driver refuses plan steps further ahead than max_step_lead_s (60 s): a 60 x 2 s horizon must
+    reach the drivers, while the default horizon leaves their default alone."""
+    specs = composed("sim", "--scenario", "hallway", "--set", "planner.horizon_steps=60",
+                     "--set", "planner.cycle_period_s=2")
+    assert {specs[f"cam{k}.driver"].params["max_step_lead_s"] for k in range(1, 5)} == {124.0}
+    assert "max_step_lead_s" not in composed("sim", "--scenario", "hallway")["cam1.driver"].params
