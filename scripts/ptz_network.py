@@ -31,11 +31,20 @@ from pathlib import Path
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info, view_spec
 from orchestrator.graph import WATCHDOG_S, run_graph
-from orchestrator.network import apply_network, bag_namespace, clock_topic, network_namespace
+from orchestrator.network import (
+    BagPathError,
+    apply_network,
+    bag_namespace,
+    check_bag,
+    clock_topic,
+    network_namespace,
+    recorded_run,
+)
 from orchestrator.params import ParamError, check_node_args
 from orchestrator.supervision import NodeSpec, executable_path, prepare_run_dir
 from orchestrator.view import export_args, view_opts, view_parser
 from ptz_core.names import in_namespace
+from ptz_core.scenario import DEFAULT_SCENARIO, ScenarioError
 
 
 def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, duration_s: float | None,
@@ -82,6 +91,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
     (default: the namespace the bag was recorded in)."""
     args.rate_sim = True
     recorded = bag_namespace(args.bag)
+    if args.scenario is None or args.seed is None:  # the bag says what was run
+        data = recorded_run(args.bag)
+        for key, value in (("scenario", data.get("scenario") or DEFAULT_SCENARIO),
+                           ("seed", int(data["seed"]) if data.get("seed", "").isdigit() else 0)):
+            if getattr(args, key) is None:
+                setattr(args, key, value)
+                print(f"[ptz] replay: {key} {value!r}"
+                      f"{' (from the bag)' if key in data else ' (the bag does not say; the default)'}",
+                      flush=True)
     namespace = network_namespace(args) if args.namespace else recorded
     specs = [replay_spec(args, namespace, recorded)]
     specs += compose(args, with_sim=False, with_planner=args.with_planner)
@@ -153,8 +171,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     def graph_opts(sp: argparse.ArgumentParser, sim: bool) -> None:
-        sp.add_argument("--scenario", default="exercise", help="built-in name or scenario YAML path")
-        sp.add_argument("--seed", type=int, default=0)
+        replay = sp.prog.endswith(" replay")  # its defaults are the bag's (cmd_replay)
+        sp.add_argument("--scenario", default=None if replay else DEFAULT_SCENARIO,
+                        help="built-in name or scenario YAML path (default: "
+                        f"{'the one the bag was recorded from' if replay else DEFAULT_SCENARIO})")
+        sp.add_argument("--seed", type=int, default=None if replay else 0,
+                        help="seed of a generated scenario (default: " + ("the bag's)" if replay else "0)"))
         sp.add_argument("--policy", default=None,
                         help="planner policy (the planner node's `policy` parameter; default: its config's)")
         sp.add_argument("--search-mode", default=None,
@@ -242,8 +264,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         created = not (args.run_dir and Path(args.run_dir).exists())
         args.run_dir = str(prepare_run_dir(args.run_dir))
     try:
+        if getattr(args, "bag", None) and args.command == "replay":
+            check_bag(args.bag)  # before any node starts
         return int(args.func(args) or 0)
-    except ParamError as exc:
+    except (ParamError, ScenarioError, BagPathError) as exc:
         print(f"[ptz] error: {exc}", file=sys.stderr, flush=True)
         if created and not any(Path(args.run_dir).iterdir()):
             Path(args.run_dir).rmdir()  # nothing started: leave no empty run dir behind

@@ -181,8 +181,10 @@ def view_spec(args: argparse.Namespace, use_sim_time: bool) -> NodeSpec:
 def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
     """The recorder of --record: the network's topics (--topics relative to its namespace, default all of
     them); a namespaced network's bag says its namespace in custom_data (replay and ptz_eval read it)."""
-    params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": args.scenario,
-                              "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live"}
+    scenario = Path(args.scenario).resolve() if Path(args.scenario).is_file() else args.scenario
+    params: dict[str, Any] = {"output": str(Path(args.record).resolve()), "scenario": str(scenario),
+                              "use_sim_time": getattr(args, "rate", 0) > 0 and args.command != "live",
+                              "custom_data": [f"seed={args.seed}"]}  # replay re-runs the same layout
     names, patterns = record_topics(args.topics or [], namespace)
     if names:
         params["topics"] = names
@@ -194,7 +196,7 @@ def recorder_spec(args: argparse.Namespace, namespace: str = "/") -> NodeSpec:
         else:
             params["topics_regex"] = namespace_regex(namespace)
     if namespace != "/":
-        params["custom_data"] = [f"namespace={namespace}"]
+        params["custom_data"].append(f"namespace={namespace}")
     # not critical: a recorder that fails (again and again) never ends the network; restarted, it gets
     # the same output path (a new split of the same bag)
     return _finish(NodeSpec("record", "ptz_bag", "record_node", params=params, stage=-1, critical=False,

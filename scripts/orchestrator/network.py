@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import re
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 from typing import Any
 
 from ptz_core.names import in_namespace, normalize_namespace
@@ -66,6 +67,37 @@ def apply_network(specs: Iterable[Any], args: argparse.Namespace, namespace: str
     for spec in specs:
         spec.network = "" if namespace == "/" else namespace
         spec.ros_args = [*rules, *spec.ros_args]
+
+
+class BagPathError(ValueError):
+    """`ptz replay BAG`: BAG is no bag (said before any node starts)."""
+
+
+def check_bag(bag: str) -> None:
+    """BagPathError unless `bag` is a bag folder with a metadata.yaml or storage files, or a single
+    .mcap / .db3 file."""
+    from ptz_bag.errors import BagError  # the bag stack loads only for `ptz replay`
+    from ptz_bag.metadata import find_layout
+
+    path = Path(bag)
+    if not path.exists():
+        raise BagPathError(f"bag {bag}: no such file or directory")
+    try:
+        find_layout(path)
+    except (BagError, OSError, ValueError) as exc:
+        raise BagPathError(f"bag {bag}: {exc}") from None
+
+
+def recorded_run(bag: str) -> dict[str, str]:
+    """What the bag's custom_data says of the run that recorded it (scenario, seed, namespace...); {}
+    when it says nothing or cannot be read."""
+    from ptz_bag.errors import BagError
+    from ptz_bag.metadata import declared_custom_data
+
+    try:
+        return dict(declared_custom_data(bag))
+    except (BagError, OSError, ValueError):
+        return {}
 
 
 def bag_namespace(bag: str) -> str:

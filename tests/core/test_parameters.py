@@ -73,6 +73,9 @@ demo:
      "expected module:function"),
     ("type: string\ndefault: a\nread_only: yes please\ndescription: d", "p.read_only", "true or false"),
     ("type: string\ndefault: a\ndescription: ''", "p.description", "non-empty"),
+    ("type: int\ndefault: 1\nformat: regex\ndescription: d", "p.format", "on a string parameter"),
+    ("type: string\ndefault: a\nformat: glob\ndescription: d", "p.format", "expected one of regex"),
+    ("type: string\ndefault: '('\nformat: regex\ndescription: d", "p.default", "not a regular expression"),
 ])
 def test_a_bad_spec_is_an_error_naming_the_file_and_key(spec: str, key: str, why: str):
     with pytest.raises(SchemaError) as err:
@@ -183,3 +186,9 @@ def test_refusal_checks_dynamic_choices_given():
     assert "selective" in choices["policy"]
     assert schema.refusal("policy", "selectve", choices).startswith("policy: 'selectve' is not one of")
     assert schema.refusal("policy", "static", choices) is None
+
+
+def test_a_regex_parameter_refuses_text_that_is_no_regular_expression():
+    spec = parse_one("type: string\ndefault: ''\nformat: regex\ndescription: d")
+    assert spec.problem("^/cam[0-9]+/detections$") is None and spec.problem("") is None
+    assert "p: '(' is not a regular expression (missing )" in str(spec.problem("("))

@@ -103,7 +103,7 @@ def test_record_takes_the_namespaces_topics_and_says_its_namespace(monkeypatch, 
     _, specs, _ = _composed(monkeypatch, tmp_path, "record", str(tmp_path / "bag"), "--scenario", "hallway",
                             "--namespace", "a", "--topics", "/tracks", "plan", "cam[0-9]+/detections")
     p = specs["record"].params
-    assert p["topics"] == ["/a/tracks", "/a/plan"] and p["custom_data"] == ["namespace=/a"]
+    assert p["topics"] == ["/a/tracks", "/a/plan"] and p["custom_data"] == ["seed=0", "namespace=/a"]
     rx = re.compile(p["topics_regex"])
     assert rx.search("/a/cam1/detections") and not rx.search("/b/cam1/detections")
     assert not rx.search("/cam1/detections")
@@ -253,3 +253,26 @@ def test_two_namespaced_networks_share_a_domain(ros, tmp_path):
                    if not m.startswith(ENTRY_ZONE_PREFIX)}  # the planner's own entry-zone ROIs aside
         assert plans and members <= set(log.track_ids), (ns, members - set(log.track_ids))
         assert {cp.camera_id for pl in plans for cp in pl.plans} <= set(cameras[ns])
+
+
+def test_replay_re_runs_the_scenario_and_seed_the_bag_was_recorded_from(monkeypatch, tmp_path, capsys):
+    bag = tmp_path / "bag"
+    w = SplitBagWriter(bag, custom_data={"scenario": "hallway", "seed": "3"})
+    w.add_topic("/chat", "std_msgs/msg/String", "string data\n", "RIHS01_" + "0" * 64, [])
+    w.close()
+    _, specs, _ = _composed(monkeypatch, tmp_path, "replay", str(bag))
+    assert (specs["tracker"].params["scenario"], specs["camera_tf"].params["seed"]) == ("hallway", 3)
+    out = capsys.readouterr().out
+    assert "[ptz] replay: scenario 'hallway' (from the bag)" in out and "seed 3 (from the bag)" in out
+    _, specs, _ = _composed(monkeypatch, tmp_path, "replay", str(bag), "--scenario", "lab")  # the user's wins
+    assert specs["tracker"].params["scenario"] == "lab"
+
+
+def test_record_says_the_seed_and_the_scenario_file_by_its_absolute_path(monkeypatch, tmp_path):
+    scenario = tmp_path / "site.yaml"
+    scenario.write_text((REPO_ROOT / "ros2_ws/src/ptz_core/ptz_core/scenarios/hallway.yaml").read_text())
+    monkeypatch.chdir(tmp_path)
+    _, specs, _ = _composed(monkeypatch, tmp_path, "record", str(tmp_path / "bag"), "--scenario", "site.yaml",
+                            "--seed", "5")
+    p = specs["record"].params
+    assert p["scenario"] == str(scenario) and p["custom_data"] == ["seed=5"]

@@ -20,6 +20,7 @@ from ptz_network import build_parser
 
 from orchestrator.compose import compose
 from orchestrator.params import ParamError, RunParams, key_matches
+from ptz_bag import SplitBagWriter
 from ptz_testing import REPO_ROOT
 
 SCRIPT = REPO_ROOT / "scripts" / "ptz_network.py"
@@ -73,22 +74,48 @@ CASES = {
                  ["world: parameter rate = 1000.0 (from --rate) refused: 1000.0 is above the maximum 100.0"]),
     "record": (["record", "/nonexistent/bag", "--set", "tracker.confirm_hits=0"],
                ["tracker: parameter confirm_hits = 0", "below the minimum 1; allowed: int in [1, 100]"]),
-    "replay": (["replay", "/nonexistent/bag", "--with-planner", "--policy", "selectve"],
+    "replay": (["replay", "BAG", "--with-planner", "--policy", "selectve"],
                ["planner: parameter policy = 'selectve' (from --policy) refused"]),
-    "replay without a planner": (["replay", "/nonexistent/bag", "--set", "planner.horizon_steps=10"],
+    "replay without a planner": (["replay", "BAG", "--set", "planner.horizon_steps=10"],
                                  ["no node 'planner' in this run (its nodes: replay, camera_tf, tracker)"]),
+    "replay of a missing bag": (["replay", "/nonexistent/bag"], ["bag /nonexistent/bag: no such file or "
+                                                                 "directory"]),
+    "replay of a folder that is no bag": (["replay", "EMPTY"], ["bag ", ": "]),
+    "misspelt scenario file": (["sim", "--scenario", "misspelt.yaml"],
+                               ["[ptz] error: misspelt.yaml: cannot read (No such file or directory)"]),
+    "unknown built-in scenario": (["sim", "--scenario", "exercize"],
+                                  ["unknown scenario 'exercize': built-ins are ['exercise',"]),
+    "unknown scenario, replay": (["replay", "BAG", "--scenario", "exercize"],
+                                 ["unknown scenario 'exercize'"]),
     "run: -p out of range": (["run", "ptz_control", "planner_node", "--ros-args", "-p", "horizon_steps:=100"],
                              ["planner: parameter horizon_steps = 100 (from -p horizon_steps:=100) refused: "
                               "100 is above the maximum 60"]),
+    "run: a bad regex": (["run", "ptz_bag", "replay_node", "--ros-args", "-p", "topics_regex:=("],
+                         ["replay: parameter topics_regex = '(' (from -p topics_regex:=() refused: '(' "
+                          "is not a regular expression"]),
     "run: -p unknown": (["run", "ptz_tracking", "tracker_node", "--ros-args", "-r", "__node:=trk",
                          "-p", "nonexistent:=3"],
                         ["trk: unknown parameter nonexistent = 3 (from -p nonexistent:=3)"]),
 }
 
 
+def small_bag(path: Path, scenario: str = "hallway", seed: int = 0) -> str:
+    """A finished bag of one topic whose metadata says the run it came from."""
+    w = SplitBagWriter(path, custom_data={"scenario": scenario, "seed": str(seed)})
+    w.add_topic("/chat", "std_msgs/msg/String", "string data\n", "RIHS01_" + "0" * 64, [])
+    w.close()
+    return str(path)
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
-def test_a_bad_start_up_fails_with_one_line(case: str):
+def test_a_bad_start_up_fails_with_one_line(case: str, tmp_path: Path):
     argv, expected = CASES[case]
+    (tmp_path / "empty").mkdir()
+    given = {"BAG": small_bag(tmp_path / "bag"), "EMPTY": str(tmp_path / "empty")}
+    argv = [given.get(a, a) for a in argv]
+    for option, value in (("--scenario", "hallway"), ("--seed", "0")):
+        if argv[0] == "replay" and option not in argv:
+            argv += [option, value]  # (else a line says what the bag chose)
     line = one_line_error(ptz(*argv))
     for text in expected:
         assert text in line, line
@@ -109,7 +136,9 @@ def test_a_bad_start_up_fails_with_one_line(case: str):
 ])
 def test_a_bad_params_file_fails_with_one_line(tmp_path: Path, doc: dict, subcommand: str, expected: str):
     path = param_file(tmp_path, doc)
-    bag = [str(tmp_path / "bag")] if subcommand in ("record", "replay") else []
+    bag = [str(tmp_path / "bag")] if subcommand == "record" else []
+    if subcommand == "replay":
+        bag = [small_bag(tmp_path / "bag"), "--scenario", "hallway", "--seed", "0"]
     line = one_line_error(ptz(subcommand, *bag, "--params-file", path))
     assert expected in line and path in line, line
 

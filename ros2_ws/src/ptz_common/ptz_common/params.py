@@ -23,7 +23,7 @@ from rclpy.exceptions import InvalidParameterValueException, ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ptz_core.parameters import NodeSchema, ParamSpec, value_problem
+from ptz_core.parameters import NodeSchema, ParamSpec, format_problem, value_problem
 
 #: (values after the set) -> why the node refuses them together, or None (e.g. min <= max dwell)
 Validator = Callable[[Mapping[str, Any]], "str | None"]
@@ -47,10 +47,11 @@ def refuses_unbuildable(build: Callable[[Mapping[str, Any]], Any]) -> Validator:
 def declare(node: Node, name: str, default: Any, description: str, *,
             min_value: float | None = None, max_value: float | None = None,
             choices: Sequence[Any] | None = None, read_only: bool = False,
-            health: Any | None = None) -> Any:
+            health: Any | None = None, fmt: str | None = None) -> Any:
     """Declare a parameter with a description and range; return its (validated) value.
 
-    A user override that is out of range, of the wrong type or not one of `choices` is rejected with
+    A user override that is out of range, of the wrong type, not one of `choices` or not in its
+    format `fmt` (ptz_core.parameters.FORMATS) is rejected with
     an error log (and counted in `health`, a NodeHealth, when given); the default is used instead.
     An integer override of a double parameter is taken as that double.
     """
@@ -74,7 +75,8 @@ def declare(node: Node, name: str, default: Any, description: str, *,
         as_double = isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool)
         if as_double:
             value = float(value)
-        why = value_problem(name, value, default, min_value, max_value, choices)
+        why = value_problem(name, value, default, min_value, max_value, choices) or \
+            format_problem(name, fmt, value)
         if why is not None:
             node.get_logger().error(f"rejected parameter {why}; using the default {default!r}")
             if health is not None:
@@ -112,7 +114,7 @@ def declare_params(node: Node, specs: Iterable[ParamSpec], health: Any | None,
                          f"{sorted(dynamic)}")
     values = {s.name: _plain(s, declare(node, s.name, s.default, s.description, min_value=s.min,
                                         max_value=s.max, choices=given.get(s.name, s.choices),
-                                        read_only=s.read_only, health=health))
+                                        read_only=s.read_only, health=health, fmt=s.format))
               for s in specs}
     RuntimeParams(node, specs, values, health, given, validate, on_change)
     return values

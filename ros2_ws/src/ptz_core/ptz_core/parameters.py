@@ -18,12 +18,13 @@ order::
 Spec keys: ``type`` (one of TYPES), ``default`` and ``description`` are required; ``min`` / ``max``
 (int and double only, inclusive); ``choices`` (the values allowed); ``dynamic_choices`` (the choices
 are known only at run time: ``module:function`` names a function returning them, e.g.
-``ptz_control.registry:policy_names``, so the node and the orchestrator's start-up check ask the
-same one); ``read_only`` (true: fixed when the node starts, rclpy refuses a set at run time with the
-reason; false: the node applies a new value at its next cycle). An integer is accepted for a double
-(converted by ``ParamSpec.coerce``), as the nodes and the orchestrator accept one. The loader checks
-the schema itself: an unknown key or type, a default of the wrong type or outside its own bounds or
-choices is a SchemaError naming the file and the key.
+``ptz_control.registry:policy_names``, so the node and the orchestrator's start-up check ask the same
+one); ``format`` (``regex``: a string that must compile as a Python regular expression, so a bad
+pattern is refused naming its parameter, not a crash later); ``read_only`` (true: fixed when the node
+starts, rclpy refuses a set at run time with the reason; false: the node applies a new value at its
+next cycle). An integer is accepted for a double (converted by ``ParamSpec.coerce``), as the nodes and
+the orchestrator accept one. The loader checks the schema itself: an unknown key or type, a default of
+the wrong type or outside its own bounds or choices is a SchemaError naming the file and the key.
 
 Beyond one value (``ParamSpec.problem``), ``NodeSchema.refusal`` says why a node refuses a name and
 value (unknown, read-only at run time, wrong type, out of range, not a choice) and
@@ -47,7 +48,9 @@ import yaml
 SCALAR_TYPES: dict[str, tuple[type, ...]] = {"bool": (bool,), "int": (int,), "double": (float, int),
                                              "string": (str,)}
 TYPES = (*SCALAR_TYPES, *(f"{t}_array" for t in SCALAR_TYPES))
-SPEC_KEYS = ("type", "default", "description", "min", "max", "choices", "dynamic_choices", "read_only")
+SPEC_KEYS = ("type", "default", "description", "min", "max", "choices", "dynamic_choices", "read_only",
+             "format")
+FORMATS = ("regex",)  # string parameters whose text must also parse as one
 _REQUIRED = ("type", "default", "description")
 _NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 _PROVIDER = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*:[A-Za-z_][A-Za-z0-9_]*$")
@@ -77,6 +80,16 @@ def value_problem(name: str, value: Any, default: Any, min_value: float | None, 
             return f"{name}: {value} is above the maximum {max_value}"
     if choices is not None and value not in choices:
         return f"{name}: {value!r} is not one of {list(choices)}"
+    return None
+
+
+def format_problem(name: str, fmt: str | None, value: Any) -> str | None:
+    """Why a string `value` does not parse in its parameter's `format` (FORMATS), or None."""
+    if fmt == "regex" and isinstance(value, str) and value:
+        try:
+            re.compile(value)
+        except re.error as exc:
+            return f"{name}: {value!r} is not a regular expression ({exc})"
     return None
 
 
@@ -122,12 +135,16 @@ class ParamSpec:
     choices: tuple[Any, ...] | None = None
     dynamic_choices: str | None = None  # "module:function" giving the choices at run time
     read_only: bool = False
+    format: str | None = None  # one of FORMATS
 
     def problem(self, value: Any, choices: Sequence[Any] | None = None) -> str | None:
         """Why `value` is not acceptable for this parameter, or None; `choices` stands in for dynamic ones."""
         why = type_problem(self.type, value)
         if why is not None:
             return f"{self.name}: {why}"
+        why = format_problem(self.name, self.format, value)
+        if why is not None:
+            return why
         allowed = self.choices if choices is None else choices
         return value_problem(self.name, value, self.default, self.min, self.max, allowed)
 
@@ -297,8 +314,11 @@ def parse_spec(name: str, raw: Any, where: str) -> ParamSpec:
         default = float(default)
     if isinstance(default, list):
         default = list(default)
+    fmt = raw.get("format")
+    if fmt is not None and (fmt not in FORMATS or param_type != "string"):
+        raise fail("format", f"expected one of {', '.join(FORMATS)} on a string parameter, got {fmt!r}")
     spec = ParamSpec(name, param_type, default, raw["description"], lo, hi, _choices(raw, param_type, fail),
-                     _provider(raw, fail), _flag(raw, "read_only", fail))
+                     _provider(raw, fail), _flag(raw, "read_only", fail), fmt)
     why = spec.problem(default)  # dynamic choices are checked when the node passes them
     if why is not None:
         raise fail("default", why.removeprefix(f"{name}: "))

@@ -14,6 +14,7 @@ record:
     description: Topics to record (exact names).
   topics_regex:
     type: string
+    format: regex
     read_only: true
     default: ""
     description: Also record topics matching this regex (Python re).
@@ -24,6 +25,7 @@ record:
     description: Record every topic (except hidden ones unless include_hidden).
   exclude_regex:
     type: string
+    format: regex
     read_only: true
     default: ""
     description: Never record topics matching this regex (names given in `topics` are always recorded).

@@ -14,6 +14,7 @@ replay:
     description: Topics to play (exact names); empty = all.
   topics_regex:
     type: string
+    format: regex
     read_only: true
     default: ""
     description: Also play topics matching this regex (Python re).
@@ -24,6 +25,7 @@ replay:
     description: Topics never played.
   exclude_regex:
     type: string
+    format: regex
     read_only: true
     default: ""
     description: Do not play topics matching this regex.
