@@ -84,6 +84,14 @@ def _planner_options(args: argparse.Namespace) -> dict[str, Any]:
     return {k: v for k, v in (("policy", args.policy), ("search_mode", args.search_mode)) if v is not None}
 
 
+def lockstep_planner() -> dict[str, Any]:
+    """The planner of a lockstep run: cycles on the tracker's output, and the largest budget there is, so
+    the search mode never depends on the machine's load (the in-process run has no budget: the two
+    runs make the same plans; a user's --set or --params-file still wins)."""
+    return {"cycle_on_tracks": True,
+            "budget_s": schema_for("ptz_control", "planner_node")["budget_s"].max}
+
+
 def step_lead(planner: dict[str, Any]) -> dict[str, Any]:
     """The drivers' max_step_lead_s when the planner's horizon (horizon_steps x cycle_period_s, plus two
     cycles) reaches past the drivers' default: a driver refuses plan steps further ahead than that, so
@@ -118,7 +126,7 @@ def compose(args: argparse.Namespace, with_sim: bool, with_planner: bool = True)
         planner = _finish(NodeSpec("planner", "ptz_control", "planner_node", stage=3, network=network,
                                    params={**common, **sensor, "scenario": args.scenario,
                                            **_planner_options(args),
-                                           **({"cycle_on_tracks": True} if lockstep else {})}),
+                                           **(lockstep_planner() if lockstep else {})}),
                           "planner.yaml")
     # lockstep: the world's barrier and the drivers' plan gate run on the planner's cycle, whatever set it
     # (its shipped config, a --params-file or --set)

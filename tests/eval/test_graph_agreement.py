@@ -114,12 +114,11 @@ def _assert_same_run(g, ip) -> None:
 @pytest.mark.skipif(not all(p.exists() for p in NODES), reason="the whole node graph is not there yet")
 def test_graph_and_inprocess_runs_agree(ros, tmp_path):
     bag = tmp_path / "bag"
-    # the in-process run has no wall-clock budget: the graph's planner gets the largest one there is
+    # the in-process run has no wall-clock budget: --lockstep gives the graph's planner the largest there is
     cmd = [sys.executable, str(ROOT / "scripts/ptz_network.py"), "sim", "--scenario", "exercise",
            "--seed", "0", "--policy", "ilie_welch", "--search-mode", "selective", "--rate", str(RATE),
            "--lockstep", "--duration", str(DURATION_S + TAIL_S), "--record", str(bag), "--quiet",
-           "--run-dir", str(tmp_path / "run"), "--set", f"world.clock_start_s={T0_S}",
-           "--set", "planner.budget_s=60.0"]
+           "--run-dir", str(tmp_path / "run"), "--set", f"world.clock_start_s={T0_S}"]
     w0 = time.perf_counter()
     proc = subprocess.run(cmd, env=ros.env, capture_output=True, text=True,
                           timeout=(DURATION_S + TAIL_S) / RATE + 180)

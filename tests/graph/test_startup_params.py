@@ -267,3 +267,12 @@ def test_a_long_planner_horizon_widens_the_drivers_step_lead():
                      "--set", "planner.cycle_period_s=2")
     assert {specs[f"cam{k}.driver"].params["max_step_lead_s"] for k in range(1, 5)} == {124.0}
     assert "max_step_lead_s" not in composed("sim", "--scenario", "hallway")["cam1.driver"].params
+
+
+def test_lockstep_gives_the_planner_the_largest_budget_unless_the_user_sets_one():
+    """`ptz sim --lockstep` is the in-process run (no budget): on a loaded machine a wall-clock budget
+    would fall back to a cheaper search and change the plans."""
+    assert composed("sim", "--scenario", "hallway", "--lockstep")["planner"].params["budget_s"] == 60.0
+    assert "budget_s" not in composed("sim", "--scenario", "hallway")["planner"].params
+    mine = composed("sim", "--scenario", "hallway", "--lockstep", "--set", "planner.budget_s=0.5")
+    assert mine["planner"].params["budget_s"] == 0.5
