@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -144,6 +145,32 @@ def test_config_overrides_reach_the_run_and_bad_ones_are_refused(tmp_path, capsy
     assert summary["policies"]["static"]["num_matches"] == 0
     assert summary["policies"]["static"]["fn"] == summary["policies"]["static"]["num_objects"] > 0
     assert RunLog.load(tmp_path / "runs" / "static.npz").trk_row.size == 0
+    # the overrides are stated where the numbers are
+    assert summary["settings"] == {"tracker": {f"birth_{k}": False for k in ("from_gps", "triangulation",
+                                                                             "ground_plane")}}
+    text = (tmp_path / "report.md").read_text()
+    assert "Settings other than the defaults: `tracker.birth_from_gps=False`" in text
+
+
+def test_without_out_overrides_write_beside_the_main_jobs_report_never_over_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["--policies", "static", "--duration", "1", "--quiet", "--planner-set",
+                     "horizon_steps=5"]) == 0
+    assert not (tmp_path / "runs" / "eval").exists()
+    out = tmp_path / "runs" / "eval_planner.horizon_steps=5"
+    assert json.loads((out / "summary.json").read_text())["settings"] == {"planner": {"horizon_steps": 5}}
+    assert cli.default_out([], []) == "runs/eval"
+
+
+def test_a_single_policy_report_has_no_difference_plot(tmp_path):
+    (tmp_path / "metric_differences.png").write_bytes(b"an earlier report's")
+    comp = compare.run_comparison("hallway", 0, ["static"], tmp_path, duration_s=1.0, log=lambda _m: None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # matplotlib's "No artists with labels found" among them
+        report.write_report(comp, tmp_path)
+    assert not (tmp_path / "metric_differences.png").exists()
+    assert "metric_differences" not in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "metric_over_time.png").exists()
 
 
 def test_clock_start_runs_on_the_graphs_clock_and_a_negative_one_is_refused(tmp_path, capsys):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -24,6 +25,18 @@ from ptz_eval import compare, metrics, report, runner
 from ptz_eval.bag import read_bag, shift_times
 from ptz_tracking.tracker import TrackerConfig
 
+DEFAULT_OUT = "runs/eval"  # the main job's report (`./scripts/ptz eval`)
+
+
+def default_out(planner_set: Sequence[str], tracker_set: Sequence[str]) -> str:
+    """The output folder when --out is not given: runs/eval, or one named after the overrides (a run
+    with other settings must not replace the main job's report)."""
+    items = [f"planner.{s}" for s in planner_set] + [f"tracker.{s}" for s in tracker_set]
+    if not items:
+        return DEFAULT_OUT
+    slug = re.sub(r"[^A-Za-z0-9._=-]+", "-", "_".join(items)).strip("-")[:120]
+    return f"{DEFAULT_OUT}_{slug}"
+
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ptz_eval", description=__doc__.split("\n\n")[0])
@@ -36,7 +49,10 @@ def build_parser() -> argparse.ArgumentParser:
         "exhaustive and every registered policy",
     )
     p.add_argument(
-        "--out", default="runs/eval", help="output directory (report.md, summary.json, plots, runs/)"
+        "--out",
+        default=None,
+        help=f"output directory (report.md, summary.json, plots, runs/); default {DEFAULT_OUT}, or "
+        f"{DEFAULT_OUT}_<overrides> with --planner-set / --tracker-set (never over the main job's)",
     )
     p.add_argument(
         "--duration", type=float, default=None, help="sim seconds per run (default: the scenario's)"
@@ -230,7 +246,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ValueError, OSError, KeyError) as exc:  # a bad scenario name or file: say so, exit non-zero
         print(f"ptz_eval: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out)
+    out = Path(args.out or default_out(args.planner_set, args.tracker_set))
+    if args.out is None and out != Path(DEFAULT_OUT):
+        log(f"writing to {out} (--out not given; {DEFAULT_OUT} is the main job's)")
     try:
         comp = (
             _compare_bags(args, sc, params, out, log) if args.bag else _run_policies(args, params, out, log)

@@ -10,6 +10,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -59,6 +60,7 @@ class Comparison:
     params: metrics.EvalParams
     runs: dict[str, PolicyRun] = field(default_factory=dict)
     failures: dict[str, str] = field(default_factory=dict)  # policy -> error of a run that failed
+    settings: dict[str, Any] = field(default_factory=dict)  # what the runs were given beyond the defaults
 
     @property
     def policies(self) -> list[str]:
@@ -75,6 +77,19 @@ def score(log: RunLog, scenario: Scenario | None, params: metrics.EvalParams, po
     return PolicyRun(policy or str(log.meta.get("policy", "run")), log, row, series, log_path)
 
 
+def run_settings(rc: RunConfig) -> dict[str, Any]:
+    """The RunConfig choices a report must state: config overrides and the clock start (empty: all
+    defaults)."""
+    out: dict[str, Any] = {}
+    if rc.planner_overrides:
+        out["planner"] = dict(rc.planner_overrides)
+    if rc.tracker_overrides:
+        out["tracker"] = dict(rc.tracker_overrides)
+    if rc.clock_start_s is not None:
+        out["clock_start_s"] = rc.clock_start_s
+    return out
+
+
 def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: str | Path,
                    duration_s: float | None = None, params: metrics.EvalParams | None = None,
                    run_config: RunConfig | None = None, log: Callable[[str], None] = print) -> Comparison:
@@ -87,7 +102,7 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
     dur = float(rc.duration_s if rc.duration_s is not None else sc.duration_s)
     out = Path(out_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
-    comp = Comparison(sc.name, seed, dur, params)
+    comp = Comparison(sc.name, seed, dur, params, settings=run_settings(rc))
     for name in policies:
         log(f"running {name} on {sc.name} (seed {seed}, {dur:.0f} s of sim time)")
 

@@ -212,6 +212,7 @@ def summary_dict(comp: Comparison) -> dict:
         "reference_policy": reference_policy(comp) if comp.runs else None,
         "columns": [k for k, _, _ in TABLE_COLUMNS],
         "policies": {name: {k: clean(v) for k, v in run.row.items()} for name, run in comp.runs.items()},
+        "settings": dict(comp.settings),  # overrides of the runs' defaults ({}: none)
         "failures": dict(comp.failures),
         "run_logs": {name: (str(run.log_path) if run.log_path else None) for name, run in comp.runs.items()},
     }
@@ -256,13 +257,28 @@ _DEFINITIONS = """\
 """
 
 
+def settings_text(settings: dict) -> str:
+    """Comparison.settings as report text: `planner.horizon_steps=10`, `clock_start_s=1000.0`."""
+    items = []
+    for key, value in settings.items():
+        if isinstance(value, dict):
+            items += [f"`{key}.{k}={v!r}`" for k, v in value.items()]
+        else:
+            items.append(f"`{key}={value!r}`")
+    return ", ".join(items)
+
+
 def write_report(comp: Comparison, out_dir: str | Path, scenario: Scenario | None = None) -> Path:
     """Write plots, report.md and summary.json into out_dir; returns the report's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sc = scenario or load_scenario(comp.scenario, seed=comp.seed)
-    plots = {"metric": plot_metric_over_time(comp, out / "metric_over_time.png"),
-             "diff": plot_metric_differences(comp, out / "metric_differences.png")}
+    plots = {"metric": plot_metric_over_time(comp, out / "metric_over_time.png")}
+    stale = out / "metric_differences.png"
+    if len(comp.runs) > 1:  # one policy has nothing to differ from
+        plots["diff"] = plot_metric_differences(comp, stale)
+    else:
+        stale.unlink(missing_ok=True)  # an earlier report's in the same folder would mislead
     snaps = {name: plot_snapshots(run.log, sc, out / f"snapshots_{name}.png")
              for name, run in comp.runs.items()}
     summary = summary_dict(comp)
@@ -275,6 +291,8 @@ def write_report(comp: Comparison, out_dir: str | Path, scenario: Scenario | Non
         "each. Every number below is in [summary.json](summary.json) and is recomputed by `ptz_eval.metrics` "
         "from the run logs in [runs/](runs/).",
         "",
+        *([f"Settings other than the defaults: {settings_text(comp.settings)}.", ""]
+          if comp.settings else []),
         markdown_table(comp),
         "",
         *(["**Failed runs** (not in the table): "
@@ -283,8 +301,8 @@ def write_report(comp: Comparison, out_dir: str | Path, scenario: Scenario | Non
         "",
         "- Metric over time per policy (cf. Ilie & Welch 2012 Fig. 9): "
         f"![metric over time]({plots['metric'].name})",
-        f"- Differences to `{reference_policy(comp)}` (cf. Fig. 10): "
-        f"![metric differences]({plots['diff'].name})",
+        *([f"- Differences to `{reference_policy(comp)}` (cf. Fig. 10): "
+           f"![metric differences]({plots['diff'].name})"] if "diff" in plots else []),
         "- Top-down snapshots (cf. Figs. 6-8: occluders grey, cameras as squares in their agency's colour, "
         "field of view green while capturing and blue while transitioning, agencies as circles, ground "
         "truth as black rings, tracks as red crosses with 2-sigma circles):",
