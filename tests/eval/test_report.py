@@ -181,3 +181,14 @@ def test_clock_start_runs_on_the_graphs_clock_and_a_negative_one_is_refused(tmp_
     assert log.trk_t_s.min() >= 0.0 and log.trk_t_s.max() <= 2.0  # logged in scenario time
     assert cli.main(["--policies", "static", "--clock-start", "-1", "--out", str(tmp_path), "--quiet"]) == 2
     assert "--clock-start" in capsys.readouterr().err
+
+
+def test_list_policies_gives_each_a_one_line_description(capsys):
+    from ptz_control.registry import POLICIES
+
+    assert cli.main(["--list-policies"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == len(POLICIES)
+    for line in lines:
+        name, _, description = line.partition(" ")
+        assert name in POLICIES and len(description.strip()) > 10, line
