@@ -48,7 +48,8 @@ from ptz_core.scenario import DEFAULT_SCENARIO, ScenarioError
 
 
 def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, duration_s: float | None,
-         use_sim_time: bool, label: str, clock_rate: float | None = None) -> int:
+         use_sim_time: bool, label: str, clock_rate: float | None = None,
+         cameras: list[str] | None = None) -> int:
     """Every node into the run's namespace (with the remaps), then run the graph (its heartbeats on the
     network's diagnostics; clock_rate: the world's, whose /clock jumps are reported)."""
     apply_network(specs, args, namespace)
@@ -56,7 +57,8 @@ def _run(specs: list[NodeSpec], args: argparse.Namespace, namespace: str, durati
         label = f"{label} in {namespace}"
     return run_graph(specs, args, duration_s, use_sim_time=use_sim_time, label=label,
                      clock_topic=clock_topic(namespace),
-                     diagnostics_topic=in_namespace(namespace, "diagnostics"), clock_rate=clock_rate)
+                     diagnostics_topic=in_namespace(namespace, "diagnostics"), clock_rate=clock_rate,
+                     cameras={c: in_namespace(namespace, f"{c}/ptz/state") for c in cameras or []})
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
@@ -77,7 +79,8 @@ def cmd_live(args: argparse.Namespace) -> int:
     specs = compose(args, with_sim=False)
     if args.record:
         specs.append(recorder_spec(args, namespace))
-    return _run(specs, args, namespace, args.duration, use_sim_time=False, label="live")
+    cameras, _ = scenario_info(args.scenario, args.seed)
+    return _run(specs, args, namespace, args.duration, use_sim_time=False, label="live", cameras=cameras)
 
 
 def cmd_record(args: argparse.Namespace) -> int:

@@ -18,6 +18,7 @@ from orchestrator.liveness import (
     EXIT_LOSSES,
     EXIT_OK,
     Action,
+    CameraHearing,
     ClockJump,
     exit_action,
     lost_from_values,
@@ -245,12 +246,15 @@ class Graph:
 
 def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float | None,
               use_sim_time: bool, label: str, clock_topic: str = "/clock",
-              diagnostics_topic: str = "/diagnostics", clock_rate: float | None = None) -> int:
+              diagnostics_topic: str = "/diagnostics", clock_rate: float | None = None,
+              cameras: dict[str, str] | None = None) -> int:
     """Start, supervise until `duration_s` of (sim) time has passed (from the first /clock, jumps not
     counted), the run's end or Ctrl-C; stop; print the summary; the exit code (orchestrator.liveness:
     EXIT_OK, EXIT_FAILED, EXIT_LOSSES).
 
     Every node's parameters are checked first (orchestrator.params: a ParamError before any node starts).
+    cameras (camera id -> its ptz/state topic): drivers the run does not start (`live`): which are heard
+    is logged (liveness.CameraHearing).
     """
     RunParams(args).apply(specs)
     run_dir = prepare_run_dir(getattr(args, "run_dir", None))
@@ -272,7 +276,11 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
     jumps: list[ClockJump] = []
     try:
         graph.start()
-        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted)
+        hearing = None
+        if cameras and graph.probe is not None:
+            graph.probe.watch_cameras(cameras)
+            hearing = CameraHearing(list(cameras))
+        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted, hearing)
         if interrupted:
             log("interrupted; stopping the graph")
     except StartInterruptedError:
@@ -290,13 +298,18 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
 
 
 def _supervise(graph: Graph, duration_s: float | None, use_sim_time: bool, label: str,
-               interrupted: Callable[[], bool]) -> int:
+               interrupted: Callable[[], bool], hearing: CameraHearing | None = None) -> int:
     """The supervision loop until the duration, the run's end or Ctrl-C; EXIT_OK or EXIT_FAILED."""
     progress = Progress(duration_s, label) if duration_s else None
     t_wall0 = time.monotonic()
     while not interrupted():
         if not graph.supervise_once():
             return EXIT_OK if graph.finished and not graph.failure else EXIT_FAILED
+        if hearing is not None and graph.probe is not None:
+            for cam, t_s in graph.probe.cameras_heard().items():
+                hearing.heard(cam, t_s)
+            for line in hearing.report(time.monotonic()):
+                log(f"{label}: {line}")
         if progress is not None and duration_s:
             done = ((graph.probe.elapsed_s() or 0.0) if use_sim_time  # type: ignore[union-attr]
                     else time.monotonic() - t_wall0)

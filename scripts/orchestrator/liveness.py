@@ -4,8 +4,9 @@ and exit code.  The rclpy side (orchestrator.probe) feeds it; orchestrator.super
 
 from __future__ import annotations
 
+import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
@@ -249,3 +250,48 @@ def summary(records: Iterable[NodeRecord], jumps: Iterable[ClockJump]) -> tuple[
         lines.append(f"sim clock jumps not counted in the duration: {len(jumps)}")
     degraded = bool(restarted) or lost > 0 or any("kept failing" in r.left for r in records)
     return lines, degraded
+
+
+class CameraHearing:
+    """Which cameras of a live network the orchestrator hears (their ptz/state), said as it changes.
+
+    `ptz live` starts no drivers: a user starts them. Without this a network with no driver running
+    said nothing. report() gives the lines to log: each camera when first heard, one that falls
+    silent for `silent_s`, and while any is silent, every `every_s` a line naming those it waits for.
+    """
+
+    def __init__(self, cameras: Sequence[str], silent_s: float = 5.0, every_s: float = 5.0) -> None:
+        self.cameras = list(cameras)
+        self.silent_s, self.every_s = silent_s, every_s
+        self.last: dict[str, float] = {}  # camera -> monotonic s of its latest ptz/state
+        self._said_silent: set[str] = set()
+        self._announced: set[str] = set()
+        self._next_s: float | None = None
+
+    def heard(self, camera: str, now_s: float) -> None:
+        self.last[camera] = now_s
+
+    def silent(self, now_s: float) -> list[str]:
+        return [c for c in self.cameras if now_s - self.last.get(c, -math.inf) > self.silent_s]
+
+    def report(self, now_s: float) -> list[str]:
+        lines = []
+        for cam in self.cameras:
+            t = self.last.get(cam)
+            if t is not None and cam not in self._announced:
+                self._announced.add(cam)
+                lines.append(f"{cam} heard (its ptz/state)")
+            if t is not None and now_s - t > self.silent_s and cam not in self._said_silent:
+                self._said_silent.add(cam)
+                lines.append(f"{cam} is silent: no ptz/state for {now_s - t:.1f} s")
+            elif t is not None and now_s - t <= self.silent_s and cam in self._said_silent:
+                self._said_silent.discard(cam)
+                lines.append(f"{cam} heard again")
+        if self._next_s is None:
+            self._next_s = now_s + self.every_s  # the first summary after a first chance to hear them
+        waiting = self.silent(now_s)
+        if waiting and now_s >= self._next_s:
+            self._next_s = now_s + self.every_s
+            lines.append(f"heard {len(self.cameras) - len(waiting)} of {len(self.cameras)} cameras; waiting "
+                         f"for {', '.join(waiting)} (is its driver running, in this namespace and domain?)")
+        return lines

@@ -5,6 +5,7 @@ the network's /diagnostics (orchestrator.liveness.Heartbeats)."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import threading
 import time
 from collections.abc import Callable
@@ -35,6 +36,7 @@ class GraphProbe:
         self.clock = SimClockAccount(rate)
         self.heartbeats = Heartbeats(watchdog_s)
         self.values: dict[str, dict[str, str]] = {}  # the last diagnostics values of each node
+        self.camera_heard: dict[str, float] = {}  # watch_cameras: camera id -> monotonic s last heard
         self._on_jump = on_jump
         if use_sim_time:
             self.node.create_subscription(Clock, clock_topic, self._on_clock, qos_profile_sensor_data)
@@ -76,6 +78,26 @@ class GraphProbe:
     def clock_source_restarted(self) -> None:
         with self._lock:
             self.clock.source_restarted()
+
+    def watch_cameras(self, topics: dict[str, str]) -> None:
+        """Note when each camera's ptz/state (camera id -> topic) is heard (raw: nothing deserialised;
+        best effort: matches any driver)."""
+        from rclpy.qos import qos_profile_sensor_data
+
+        from ptz_msgs.msg import PtzState
+
+        for cam, topic in topics.items():
+            self.node.create_subscription(PtzState, topic, functools.partial(self._on_state, cam),
+                                          qos_profile_sensor_data, raw=True)
+
+    def _on_state(self, camera: str, _raw: bytes) -> None:
+        with self._lock:
+            self.camera_heard[camera] = time.monotonic()
+
+    def cameras_heard(self) -> dict[str, float]:
+        """camera id -> monotonic s of its latest ptz/state."""
+        with self._lock:
+            return dict(self.camera_heard)
 
     def silent(self, fqns: list[str]) -> list[tuple[str, float]]:
         with self._lock:

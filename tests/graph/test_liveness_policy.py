@@ -13,6 +13,7 @@ from orchestrator.compose import recorder_spec, records_gps
 from orchestrator.graph import TRANSPORT, node_env
 from orchestrator.liveness import (
     Action,
+    CameraHearing,
     Heartbeats,
     NodeRecord,
     SimClockAccount,
@@ -188,3 +189,22 @@ def test_nodes_get_the_chosen_transport_unless_the_user_chose(monkeypatch):
     assert env["PYTHONUNBUFFERED"] == "1"
     monkeypatch.setenv("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
     assert node_env()["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM"
+
+
+def test_camera_hearing_says_who_is_heard_who_is_waited_for_and_who_fell_silent():
+    h = CameraHearing(["cam1", "cam2"], silent_s=5.0, every_s=5.0)
+    assert h.report(0.0) == []  # a first chance to hear them
+    assert h.report(4.9) == []
+    assert h.report(5.0) == ["heard 0 of 2 cameras; waiting for cam1, cam2 (is its driver running, in this "
+                             "namespace and domain?)"]
+    h.heard("cam1", 6.0)
+    assert h.report(6.0) == ["cam1 heard (its ptz/state)"]
+    assert h.report(10.0) == ["heard 1 of 2 cameras; waiting for cam2 (is its driver running, in this "
+                              "namespace and domain?)"]
+    h.heard("cam2", 10.5)
+    assert h.report(10.5) == ["cam2 heard (its ptz/state)"]
+    h.heard("cam1", 11.0)
+    h.heard("cam2", 15.0)
+    assert h.report(15.9) == [] and h.report(16.2)[0] == "cam1 is silent: no ptz/state for 5.2 s"
+    h.heard("cam1", 17.0)
+    assert h.report(17.0) == ["cam1 heard again"]

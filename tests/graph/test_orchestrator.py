@@ -130,6 +130,35 @@ def test_a_sigkilled_orchestrator_takes_every_node_with_it(ros, tmp_path):
             kill_if_same(pid, start_time)
 
 
+@pytest.mark.ros
+@pytest.mark.slow
+def test_live_says_which_cameras_it_hears_and_which_it_waits_for(ros, tmp_path):
+    log_path = tmp_path / "orchestrator.log"
+    proc = subprocess.Popen(
+        [sys.executable, str(SCRIPT), "live", "--scenario", "hallway", "--duration", "600",
+         "--run-dir", str(tmp_path / "run")],
+        env=ros.env, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,  # noqa: SIM115
+        start_new_session=True)
+    driver = None
+    try:
+        waiting = "live: heard 0 of 4 cameras; waiting for cam1, cam2, cam3, cam4"
+        wait_until(lambda: waiting in log_path.read_text() or proc.poll() is not None, 180.0,
+                   "live to say it waits for the cameras")
+        assert proc.poll() is None, log_path.read_text()
+        driver = subprocess.Popen(  # one driver, as a user would start it
+            [sys.executable, str(SCRIPT), "run", "ptz_sim", "camera_driver_node", "--ros-args", "-r",
+             "__ns:=/cam1", "-r", "__node:=driver", "-p", "scenario:=hallway", "-p", "camera_id:=cam1"],
+            env=ros.env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, start_new_session=True)
+        wait_until(lambda: "live: cam1 heard (its ptz/state)" in log_path.read_text(), 120.0, "cam1 heard")
+        wait_until(lambda: "heard 1 of 4 cameras; waiting for cam2, cam3, cam4" in log_path.read_text(), 60.0,
+                   "the count to include cam1")
+    finally:
+        for p in (driver, proc):
+            if p is not None and p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait(10)
+
+
 def test_bad_node_parameter_override_syntax_is_refused(tmp_path):
     out = subprocess.run([sys.executable, str(SCRIPT), "sim", "--set", "noequals"],
                          capture_output=True, text=True, timeout=60)
