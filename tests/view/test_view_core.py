@@ -290,9 +290,14 @@ os.setpriority(os.PRIO_PROCESS, t.native_id, 15)  # already nicer than asked: le
 changed = renice_threads(10)
 nice = {int(p.name): os.getpriority(os.PRIO_PROCESS, int(p.name)) for p in Path('/proc/self/task').glob('*')}
 stop.set(); t.join()
-print(changed, nice[t.native_id], sorted(set(nice.values())))
+group = Path('/proc/self/autogroup')
+print(changed, nice[t.native_id], sorted(set(nice.values())), group.read_text().split()[-1])
 """
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    # a session of its own, as the orchestrator starts a node (its scheduler group is then its own)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         start_new_session=True)
     assert out.returncode == 0, out.stderr
-    changed, worker, values = out.stdout.split(" ", 2)
+    changed, worker, values = out.stdout.rsplit(" ", 1)[0].split(" ", 2)
+    group_nice = out.stdout.split()[-1]
     assert int(changed) >= 1 and int(worker) == 15 and values.strip() == "[10, 15]", out.stdout
+    assert group_nice == "10", out.stdout  # the session's scheduler group too (Linux autogroups)

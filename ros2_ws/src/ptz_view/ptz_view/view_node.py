@@ -11,6 +11,7 @@ never makes the graph wait: logging only queues a message for each client, and a
 
 from __future__ import annotations
 
+import contextlib
 import os
 from functools import partial
 from pathlib import Path
@@ -61,8 +62,19 @@ def input_qos(inp: Input) -> QoSProfile:
 
 def renice_threads(niceness: int) -> int:
     """Raise the niceness of every thread of this process to `niceness` (Linux niceness is per thread:
-    the middleware's and the WebSocket server's threads exist by the time this runs). Returns how many
-    threads were changed; never lowers one."""
+    the middleware's and the WebSocket server's threads exist by the time this runs), and of its
+    scheduler autogroup: with autogroups on (the default of desktop and many server kernels) each
+    session shares the CPU as one group whatever its threads' niceness, and every node the orchestrator
+    starts has a session of its own. The group only when this process leads its session (else the
+    group is a terminal's or a supervisor's, not the view's). Returns how many threads were changed;
+    never lowers one."""
+    with contextlib.suppress(OSError, ValueError):  # no autogroups (or not Linux): threads only
+        if os.getsid(0) != os.getpid():
+            raise ValueError("not a session leader")
+        group = Path("/proc/self/autogroup")
+        current = int(group.read_text().split("nice")[-1])
+        if current < niceness:
+            group.write_text(str(niceness))
     changed = 0
     for task in Path("/proc/self/task").glob("*"):
         try:
