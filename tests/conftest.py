@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 
+import ptz_testing
 from ptz_testing import RosHarness
 
 
@@ -33,3 +34,22 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     rep = outcome.get_result()
     setattr(item, f"rep_{rep.when}", rep)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._ptz_exitstatus = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    """After a middleware deadlock left nodes behind (ptz_testing.STUCK_SHUTDOWNS), end the process now
+    with the session's status: its exit handlers would block on the same lock and hang the run."""
+    if ptz_testing.STUCK_SHUTDOWNS:
+        import os
+        import sys
+
+        print(f"ptz tests: {len(ptz_testing.STUCK_SHUTDOWNS)} harness shutdown(s) deadlocked in Fast DDS "
+              f"({', '.join(ptz_testing.STUCK_SHUTDOWNS)}); exiting without the exit handlers",
+              file=sys.stderr)
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(getattr(config, "_ptz_exitstatus", 1))

@@ -272,9 +272,13 @@ def connect(port: int, proc: subprocess.Popen, log: Path, timeout_s: float = 120
 
 
 def start_sim(ros: RosHarness, run_dir: Path, *args: str) -> tuple[subprocess.Popen, Path]:
+    """`ptz sim ARGS` with the view at normal CPU priority: these tests check what the view serves, and
+    at its default niceness a loaded CI machine starves it (by design: the picture lags, not the graph;
+    bench/bench_view.py measures that side)."""
     log = run_dir / "orchestrator.log"
     proc = subprocess.Popen(
-        [sys.executable, str(SCRIPT), "sim", "--quiet", "--run-dir", str(run_dir / "run"), *args],
+        [sys.executable, str(SCRIPT), "sim", "--quiet", "--run-dir", str(run_dir / "run"),
+         "--set", "view.niceness=0", *args],
         env=ros.env,
         stdout=open(log, "w"),  # noqa: SIM115 - the file outlives this function, as the process does
         stderr=subprocess.STDOUT,

@@ -13,6 +13,7 @@ import fcntl
 import os
 import signal
 import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -156,6 +157,12 @@ def executable_path(package: str, executable: str) -> str:
     return str(path)
 
 
+SHUTDOWN_TIMEOUT_S = 60.0
+# Harness shutdowns that deadlocked in the middleware (see RosHarness.shutdown); the process then ends
+# with os._exit at the end of the session (conftest), as its exit handlers would deadlock the same way.
+STUCK_SHUTDOWNS: list[str] = []
+
+
 class RosHarness:
     """Per-test ROS environment: domain, context, background executor, managed node processes."""
 
@@ -261,10 +268,24 @@ class RosHarness:
         # The executor stops (its thread joined) before any node is destroyed: a node destroyed under a
         # spinning executor makes it raise InvalidHandle in its thread.
         self.stop_executor()
-        for node in self._nodes:
-            node.destroy_node()
-        self._nodes.clear()
-        rclpy.try_shutdown(context=self.context)
+
+        def destroy() -> None:
+            for node in self._nodes:
+                node.destroy_node()
+            self._nodes.clear()
+            rclpy.try_shutdown(context=self.context)
+
+        # Fast DDS 2.14 can deadlock destroying a publisher (its event thread and a receive thread on
+        # the discovery mutex: eProsima/Fast-DDS#6502, open); a test must not hang the run on it
+        closer = threading.Thread(target=destroy, daemon=True, name="harness-shutdown")
+        closer.start()
+        closer.join(timeout=SHUTDOWN_TIMEOUT_S)
+        if closer.is_alive():
+            STUCK_SHUTDOWNS.append(f"domain {self.env.get('ROS_DOMAIN_ID')}")
+            print(f"WARNING: the test's ROS nodes did not shut down within {SHUTDOWN_TIMEOUT_S:.0f} s (a "
+                  "Fast DDS deadlock, eProsima/Fast-DDS#6502); left behind, their domain kept",
+                  file=sys.stderr, flush=True)
+            return "\n".join(logs)
         self.lease.release()
         return "\n".join(logs)
 
