@@ -87,10 +87,12 @@ class Planner:
         extent_m: np.ndarray | None = None,
         ground_z_m: float = 0.0,
         seed: int = 0,
+        installed_ptz: dict[str, np.ndarray] | None = None,
     ) -> None:
         self.cameras = list(cameras)
         self.config = config or PlannerConfig()
-        self.site = Site(self.cameras, _occluders(occluders), extent_m, ground_z_m, scene_center_m)
+        installed = dict(installed_ptz or {})
+        self.site = Site(self.cameras, _occluders(occluders), extent_m, ground_z_m, scene_center_m, installed)
         self.policy = (
             policy if isinstance(policy, Policy) else make_policy(policy, self.config, self.site, seed)
         )
@@ -138,7 +140,8 @@ def scenario_planner(
     **planner_kw: Any,
 ) -> Planner:
     """A Planner for a scenario: its cameras, occluders, ground extent and height (the scene centre
-    is the extent's centre at 0.9 m), and with ``entry_zones`` its entry zones (section 5.4)."""
+    is the extent's centre at 0.9 m), installed views (the cameras' initial_ptz), and with
+    ``entry_zones`` its entry zones (section 5.4)."""
     ext = np.asarray(scenario.extent_m, float)
     center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
     zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
@@ -152,6 +155,7 @@ def scenario_planner(
         extent_m=ext,
         ground_z_m=scenario.ground_z_m,
         seed=seed,
+        installed_ptz={c.id: np.asarray(c.initial_ptz, float) for c in scenario.cameras},
         **planner_kw,
     )
 

@@ -34,7 +34,8 @@ class Site:
 
     extent_m: (xmin, xmax, ymin, ymax) of the ground, m (None: the cameras' extent +- 10 m);
     ground_z_m: ground height, m; scene_center_m (3,): where fixed cameras aim (None: the cameras'
-    horizontal centroid at a person's centre height, 0.9 m).
+    horizontal centroid at a person's centre height, 0.9 m); installed_ptz: camera id -> (3,) the
+    view each camera is installed at (the scenario's initial_ptz; the ``fixed`` baseline holds it).
     """
 
     cameras: list[PtzCamera]
@@ -42,6 +43,7 @@ class Site:
     extent_m: np.ndarray | None = None
     ground_z_m: float = 0.0
     scene_center_m: np.ndarray | None = None
+    installed_ptz: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.cameras = list(self.cameras)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ptz_control.baselines.fixed import HoldPolicy, RandomPolicy, StaticPolicy
+from ptz_control.baselines.fixed import HoldPolicy, InstalledViewPolicy, RandomPolicy, StaticPolicy
 from ptz_control.baselines.rules import ScanPolicy, TargetSelectionPolicy
 from ptz_control.ilie_welch.cycle import IlieWelchPolicy
 from ptz_control.model import SEARCH_MODES, PlannerConfig
@@ -47,6 +47,9 @@ def _search_mode(mode: str) -> PolicyEntry:
 POLICIES: dict[str, PolicyEntry] = {
     "static": PolicyEntry(
         StaticPolicy, "fixed cameras, zoomed out at the scene centre (Ilie & Welch 2012 section 6.1.2)"
+    ),
+    "fixed": PolicyEntry(
+        InstalledViewPolicy, "fixed cameras held at their installed views (the scenario's initial_ptz)"
     ),
     **{m: _search_mode(m) for m in SEARCH_MODES},
     "random": PolicyEntry(

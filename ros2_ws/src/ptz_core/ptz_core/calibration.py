@@ -1,20 +1,27 @@
 """Import real camera calibrations so a user can bring a calibrated network.
 
-Two formats:
+Files (every key below is read the same way from each):
 - ROS camera_info YAML (camera_calibration / camera_info_manager): image_width, image_height,
-  camera_name, camera_matrix {rows, cols, data}, distortion_model, distortion_coefficients, and
-  optionally rectification_matrix / projection_matrix (ignored: monocular).
-- OpenCV FileStorage XML or YAML (``cv2.FileStorage``): camera_matrix, distortion_coefficients, and
-  optionally image_width / image_height, rvec / tvec (the map -> camera extrinsics of a cv2.solvePnP or
-  calibrateCamera run, taken at a known pan/tilt).
+  camera_name, camera_matrix {rows, cols, data}, distortion_model, distortion_coefficients;
+  rectification_matrix / projection_matrix are ignored (monocular).
+- OpenCV FileStorage XML, or YAML with a ``%YAML`` header (``cv2.FileStorage``): camera_matrix (or
+  cameraMatrix), distortion_coefficients (or dist_coeffs / distCoeffs), optionally image_width and
+  image_height (or image_size [w, h]), rvec / tvec (the map -> camera extrinsics of a cv2.solvePnP or
+  calibrateCamera run, taken at a known pan/tilt) as opencv-matrix nodes or plain sequences.
 
-A calibration is taken at one zoom; ``camera_from_calibration`` turns it into a PtzCamera whose max
-hfov reproduces the measured fx at that zoom (hfov = max_hfov / zoom).
+The common layout of a calibrated network splits them: an intrinsics file and an extrinsics file (rvec,
+tvec) per camera (``load_calibration(intrinsics, extrinsics=..., tvec_units="cm")``); tvec is in
+``tvec_units`` (m, cm or mm). Every problem is a CalibrationError naming the file, the key and the
+problem (never a raw cv2.error).
+
+A calibration is taken at one zoom (and pan/tilt); ``camera_from_calibration`` turns it into a
+PtzCamera whose zoom model (ptz_core.camera.zoom) reproduces the measured fx at that zoom.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +30,16 @@ import yaml
 
 from ptz_core.camera import R_HEAD_OPTICAL, FloatArray, PtzCamera
 
+#: Metres per unit of an extrinsics file's tvec.
+TVEC_UNITS_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+
+# key -> the spellings accepted for it (the first is the one written and named in errors)
+_ALIASES = {
+    "camera_matrix": ("camera_matrix", "cameraMatrix"),
+    "distortion_coefficients": ("distortion_coefficients", "dist_coeffs", "distCoeffs"),
+    "image_size": ("image_size", "imageSize"),
+}
+
 
 class CalibrationError(ValueError):
     """A calibration file is missing, malformed or inconsistent (message names the file and key)."""
@@ -30,15 +47,15 @@ class CalibrationError(ValueError):
 
 @dataclass
 class Calibration:
-    """Intrinsics (and optionally extrinsics) of one camera from a calibration file."""
+    """Intrinsics (and optionally extrinsics) of one camera from calibration files."""
 
     K: FloatArray  # (3, 3)
     distortion: FloatArray  # (5,) plumb_bob k1 k2 p1 p2 k3
-    width_px: int
-    height_px: int
+    width_px: int | None  # None: the file gives no image size
+    height_px: int | None
     camera_name: str = ""
     R_cam_map: FloatArray | None = None  # (3, 3) map -> optical, from rvec
-    t_cam_map: FloatArray | None = None  # (3,) from tvec
+    t_cam_map: FloatArray | None = None  # (3,) from tvec, m
     source: str = ""
 
     @property
@@ -47,6 +64,29 @@ class Calibration:
         if self.R_cam_map is None or self.t_cam_map is None:
             return None
         return -self.R_cam_map.T @ self.t_cam_map
+
+    @property
+    def size_px(self) -> tuple[int, int] | None:
+        """(width, height) px of the calibrated image, None when the file has none."""
+        if self.width_px is None or self.height_px is None:
+            return None
+        return self.width_px, self.height_px
+
+    def at_size(self, width_px: int, height_px: int) -> Calibration:
+        """The calibration of the same camera delivering width x height px: fx, cx scale with the width
+        and fy, cy with the height (the image resized; distortion, on normalised coordinates, stays).
+        Without a calibrated size the intrinsics are taken as they are, at this size."""
+        K = self.K.copy()
+        if self.size_px is not None:
+            K[0] *= width_px / self.size_px[0]
+            K[1] *= height_px / self.size_px[1]
+        return replace(self, K=K, width_px=int(width_px), height_px=int(height_px))
+
+    def optical_elevation_rad(self) -> float:
+        """Elevation of the optical axis above the map's horizontal plane (needs extrinsics)."""
+        if self.R_cam_map is None:
+            raise CalibrationError(f"{self.source}: no extrinsics (rvec/tvec) to take the view's tilt from")
+        return float(math.asin(float(np.clip(self.R_cam_map[2, 2], -1.0, 1.0))))
 
 
 def _matrix(value: Any, rows: int, cols: int, where: str) -> FloatArray:
@@ -67,8 +107,15 @@ def _matrix(value: Any, rows: int, cols: int, where: str) -> FloatArray:
     return arr.reshape(rows, cols)
 
 
-def _distortion(values: FloatArray, where: str) -> FloatArray:
-    d = np.asarray(values, dtype=float).reshape(-1)
+def _distortion(value: Any, where: str) -> FloatArray:
+    if isinstance(value, dict):
+        value = value.get("data", [])
+    try:
+        d = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise CalibrationError(f"{where}: not numeric ({exc})") from None
+    if not np.all(np.isfinite(d)):
+        raise CalibrationError(f"{where}: values must be finite")
     if d.size in (4, 5):
         return np.concatenate([d, np.zeros(5 - d.size)])
     if d.size == 0:
@@ -85,109 +132,190 @@ def _check_K(K: FloatArray, where: str) -> None:
         )
 
 
-def load_camera_info_yaml(path: str | Path) -> Calibration:
-    """Read a ROS camera_info YAML (the camera_calibration package's output)."""
-    path = Path(path)
+def _is_opencv_storage(path: Path) -> bool:
+    """OpenCV FileStorage if XML or a YAML with the %YAML header (PyYAML cannot read its !!opencv-matrix)."""
     try:
-        doc = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise CalibrationError(f"{path}: cannot read camera_info YAML ({exc})") from None
-    if not isinstance(doc, dict):
-        raise CalibrationError(f"{path}: top level must be a mapping")
-    for key in ("image_width", "image_height", "camera_matrix"):
-        if key not in doc:
-            raise CalibrationError(f"{path}: missing key '{key}'")
-    model = str(doc.get("distortion_model", "plumb_bob"))
-    if model not in ("plumb_bob", "rational_polynomial"):
-        raise CalibrationError(f"{path}: distortion_model '{model}' is not supported (use plumb_bob)")
-    K = _matrix(doc["camera_matrix"], 3, 3, f"{path}: camera_matrix")
-    _check_K(K, f"{path}: camera_matrix")
-    dist_doc = doc.get("distortion_coefficients", {"data": []})
-    dist_data = dist_doc.get("data", []) if isinstance(dist_doc, dict) else dist_doc
-    D = _distortion(np.asarray(dist_data, dtype=float), f"{path}: distortion_coefficients")
-    return Calibration(
-        K=K,
-        distortion=D,
-        width_px=int(doc["image_width"]),
-        height_px=int(doc["image_height"]),
-        camera_name=str(doc.get("camera_name", "")),
-        source=str(path),
-    )
+        head = path.read_text(errors="replace")[:64].lstrip()
+    except OSError as exc:
+        raise CalibrationError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    return path.suffix.lower() == ".xml" or head.startswith("<?xml") or head.startswith("%YAML")
 
 
-def load_opencv_storage(path: str | Path) -> Calibration:
-    """Read an OpenCV FileStorage calibration (XML or YAML written by cv2.FileStorage)."""
-    import cv2  # local: keeps ptz_core importable without OpenCV for the geometry-only users
+def _fs_value(node: Any) -> Any:
+    """A cv2.FileNode as plain data: ndarray (opencv-matrix), list (sequence), dict, float, str, None."""
+    import cv2
 
+    if node.empty() or node.isNone():
+        return None
+    if node.isMap():
+        try:
+            m = node.mat()
+        except cv2.error:
+            m = None
+        if m is not None:
+            return np.asarray(m, dtype=float)
+        return {k: _fs_value(node.getNode(k)) for k in node.keys()}  # noqa: SIM118 - a cv2.FileNode
+    if node.isSeq():
+        return [_fs_value(node.at(i)) for i in range(node.size())]
+    if node.isString():
+        return node.string()
+    return float(node.real())
+
+
+def read_calibration_file(path: str | Path) -> dict[str, Any]:
+    """The top-level keys of a calibration file as plain data (OpenCV FileStorage or plain YAML)."""
     path = Path(path)
     if not path.is_file():
         raise CalibrationError(f"{path}: file not found")
+    if not _is_opencv_storage(path):
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise CalibrationError(f"{path}: cannot read as YAML ({exc})") from None
+        if doc is None:
+            return {}  # an empty file has no keys (each missing one is named where it is needed)
+        if not isinstance(doc, dict):
+            raise CalibrationError(f"{path}: top level must be a mapping")
+        return doc
+    import cv2  # local: keeps ptz_core importable without OpenCV for the geometry-only users
+
     try:
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except cv2.error as exc:
-        raise CalibrationError(f"{path}: not an OpenCV FileStorage file ({exc})") from None
+    except (cv2.error, SystemError) as exc:  # a parse error surfaces as either
+        raise CalibrationError(f"{path}: not an OpenCV FileStorage file ({_cv_message(exc)})") from None
     try:
         if not fs.isOpened():
             raise CalibrationError(f"{path}: not an OpenCV FileStorage file")
-
-        def mat(name: str) -> FloatArray | None:
-            node = fs.getNode(name)
-            if node.empty():
-                return None
-            m = node.mat()
-            if m is None:
-                vals = [node.at(i).real() for i in range(node.size())] if node.isSeq() else [node.real()]
-                return np.asarray(vals, dtype=float)
-            return np.asarray(m, dtype=float)
-
-        def scalar(name: str) -> float | None:
-            node = fs.getNode(name)
-            return None if node.empty() else float(node.real())
-
-        K_raw = mat("camera_matrix")
-        if K_raw is None:
-            raise CalibrationError(f"{path}: missing key 'camera_matrix'")
-        K = _matrix(K_raw, 3, 3, f"{path}: camera_matrix")
-        _check_K(K, f"{path}: camera_matrix")
-        D_raw = mat("distortion_coefficients")
-        D = _distortion(np.zeros(0) if D_raw is None else D_raw, f"{path}: distortion_coefficients")
-        width, height = scalar("image_width"), scalar("image_height")
-        if width is None or height is None:
-            # the common calibrateCamera sample writes no size: assume the principal point is central
-            width, height = round(2 * K[0, 2]), round(2 * K[1, 2])
-        rvec, tvec = mat("rvec"), mat("tvec")
-        R: FloatArray | None = None
-        t: FloatArray | None = None
-        if (rvec is None) != (tvec is None):
-            raise CalibrationError(f"{path}: rvec and tvec must be given together")
-        if rvec is not None and tvec is not None:
-            rvec = _matrix(rvec, 3, 1, f"{path}: rvec")
-            t = _matrix(tvec, 3, 1, f"{path}: tvec").reshape(3)
-            R = np.asarray(cv2.Rodrigues(rvec)[0], dtype=float)
-        return Calibration(
-            K=K,
-            distortion=D,
-            width_px=int(width),
-            height_px=int(height),
-            camera_name=str(fs.getNode("camera_name").string() or ""),
-            R_cam_map=R,
-            t_cam_map=t,
-            source=str(path),
-        )
+        root = fs.root()
+        out: dict[str, Any] = {}
+        for key in root.keys():  # noqa: SIM118 - a cv2.FileNode, not a dict
+            try:
+                out[key] = _fs_value(root.getNode(key))
+            except (cv2.error, SystemError) as exc:
+                raise CalibrationError(f"{path}: {key}: cannot read ({_cv_message(exc)})") from None
+        return out
     finally:
         fs.release()
 
 
-def load_calibration(path: str | Path) -> Calibration:
-    """Read a calibration in either format (OpenCV FileStorage if XML or starts with %YAML)."""
-    path = Path(path)
+def _cv_message(exc: BaseException) -> str:
+    """What an OpenCV error says (its parse error or assertion), without the source path; a
+    SystemError from cv2 carries the cv2.error as its cause."""
+    cause = exc.__cause__ or exc.__context__
+    if isinstance(exc, SystemError) and cause is not None:
+        exc = cause
+    text = " ".join(str(exc).split())
+    return text.split(" error: ", 1)[-1] if text else type(exc).__name__
+
+
+def _get(doc: dict[str, Any], key: str) -> tuple[str, Any]:
+    """(the spelling found, its value) of a key and its aliases; (key, None) when absent."""
+    for name in _ALIASES.get(key, (key,)):
+        if doc.get(name) is not None:
+            return name, doc[name]
+    return key, None
+
+
+def _int_px(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise CalibrationError(f"{where}: expected a whole number of pixels, got {value!r}")
+    if value <= 0 or value != int(value):
+        raise CalibrationError(f"{where}: expected a whole number of pixels > 0, got {value!r}")
+    return int(value)
+
+
+def _image_size(doc: dict[str, Any], path: Path) -> tuple[int | None, int | None]:
+    w, h = doc.get("image_width"), doc.get("image_height")
+    if w is not None or h is not None:
+        if w is None or h is None:
+            raise CalibrationError(f"{path}: image_width and image_height must be given together")
+        return _int_px(w, f"{path}: image_width"), _int_px(h, f"{path}: image_height")
+    name, size = _get(doc, "image_size")
+    if size is None:
+        return None, None
     try:
-        head = path.read_text(errors="replace")[:64].lstrip()
-    except OSError as exc:
-        raise CalibrationError(f"{path}: cannot read ({exc})") from None
-    if path.suffix.lower() == ".xml" or head.startswith("<?xml") or head.startswith("%YAML"):
-        return load_opencv_storage(path)
-    return load_camera_info_yaml(path)
+        wh = np.asarray(size, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        wh = np.zeros(0)
+    if wh.size != 2:
+        raise CalibrationError(f"{path}: {name}: expected [width, height], got {size!r}")
+    return _int_px(float(wh[0]), f"{path}: {name}"), _int_px(float(wh[1]), f"{path}: {name}")
+
+
+def _extrinsics(
+    doc: dict[str, Any], path: Path, tvec_units: str
+) -> tuple[FloatArray | None, FloatArray | None]:
+    """(R_cam_map, t_cam_map in m) from rvec / tvec, (None, None) when the file has neither."""
+    rvec, tvec = doc.get("rvec"), doc.get("tvec")
+    if rvec is None and tvec is None:
+        return None, None
+    if rvec is None or tvec is None:
+        missing = "rvec" if rvec is None else "tvec"
+        raise CalibrationError(f"{path}: {missing}: missing (rvec and tvec go together)")
+    if tvec_units not in TVEC_UNITS_M:
+        units = sorted(TVEC_UNITS_M)
+        raise CalibrationError(f"{path}: tvec: units must be one of {units}, got {tvec_units!r}")
+    r = _matrix(rvec, 3, 1, f"{path}: rvec")
+    t = _matrix(tvec, 3, 1, f"{path}: tvec").reshape(3) * TVEC_UNITS_M[tvec_units]
+    import cv2
+
+    return np.asarray(cv2.Rodrigues(r)[0], dtype=float), t
+
+
+def _intrinsics(doc: dict[str, Any], path: Path, require_size: bool) -> Calibration:
+    model = str(doc.get("distortion_model", "plumb_bob"))
+    if model not in ("plumb_bob", "rational_polynomial"):
+        raise CalibrationError(
+            f"{path}: distortion_model: '{model}' is not supported (use plumb_bob)"
+        )
+    name, K_raw = _get(doc, "camera_matrix")
+    if K_raw is None:
+        raise CalibrationError(f"{path}: camera_matrix: missing key")
+    K = _matrix(K_raw, 3, 3, f"{path}: {name}")
+    _check_K(K, f"{path}: {name}")
+    dname, D_raw = _get(doc, "distortion_coefficients")
+    D = _distortion([] if D_raw is None else D_raw, f"{path}: {dname}")
+    width, height = _image_size(doc, path)
+    if require_size and width is None:
+        raise CalibrationError(f"{path}: image_width: missing key")
+    cam_name = doc.get("camera_name", "")
+    return Calibration(K, D, width, height, str(cam_name or ""), source=str(path))
+
+
+def load_calibration(
+    path: str | Path, extrinsics: str | Path | None = None, tvec_units: str = "m"
+) -> Calibration:
+    """Read a camera's intrinsics file (either format) and its extrinsics (rvec / tvec, in
+    ``tvec_units``) from the same file or from ``extrinsics``; CalibrationError on any problem."""
+    path = Path(path)
+    doc = read_calibration_file(path)
+    calib = _intrinsics(doc, path, require_size=False)
+    R, t = _extrinsics(doc, path, tvec_units)
+    if extrinsics is not None:
+        ext = Path(extrinsics)
+        if R is not None:
+            raise CalibrationError(f"{path}: rvec: extrinsics given here and in {ext}; give them once")
+        R, t = _extrinsics(read_calibration_file(ext), ext, tvec_units)
+        if R is None:
+            raise CalibrationError(f"{ext}: rvec: missing key (an extrinsics file holds rvec and tvec)")
+        calib.source = f"{path} + {ext}"
+    calib.R_cam_map, calib.t_cam_map = R, t
+    return calib
+
+
+def load_camera_info_yaml(path: str | Path) -> Calibration:
+    """Read a ROS camera_info YAML (the camera_calibration package's output; image size required)."""
+    path = Path(path)
+    return _intrinsics(read_calibration_file(path), path, require_size=True)
+
+
+def load_opencv_storage(path: str | Path) -> Calibration:
+    """Read an OpenCV FileStorage calibration (XML or YAML written by cv2.FileStorage), with rvec/tvec
+    in metres when present."""
+    path = Path(path)
+    if path.is_file() and not _is_opencv_storage(path):
+        raise CalibrationError(f"{path}: not an OpenCV FileStorage file (no XML or %YAML header)")
+    return load_calibration(path)
 
 
 def camera_from_calibration(
@@ -199,21 +327,30 @@ def camera_from_calibration(
     calibrated_tilt_rad: float = 0.0,
     position_m: FloatArray | None = None,
     R_map_mount: FloatArray | None = None,
+    zoom_model: str = "hfov",
     **kwargs: Any,
 ) -> PtzCamera:
     """Build a PtzCamera from a calibration taken at ``calibrated_zoom`` (and pan/tilt, for extrinsics).
 
-    max_hfov = zoom * 2 atan(width / (2 fx)); pixel_aspect = fy / fx; skew must be ~0. When the
+    Zoom model ``hfov``: max_hfov = zoom * 2 atan(width / (2 fx)); ``focal``: fx(1) = fx / zoom
+    (``table``: give zoom_table in kwargs). pixel_aspect = fy / fx; skew must be ~0. When the
     calibration has extrinsics they define the mount pose (``R_map_mount`` undoes the pan/tilt at which
-    the calibration was taken); explicit ``position_m`` / ``R_map_mount`` override them. Other keyword
-    arguments (limits, speeds) go to PtzCamera.
+    the calibration was taken, so the head pans about the mount's axis, not the view's); explicit
+    ``position_m`` / ``R_map_mount`` override them. Other keyword arguments (limits, speeds) go to
+    PtzCamera. The calibration needs an image size (``Calibration.at_size``).
     """
     K = calib.K
+    if calib.size_px is None:
+        raise CalibrationError(f"{calib.source}: image_width: missing key (give the camera's image_size_px)")
+    width, height = calib.size_px
     if abs(K[0, 1]) > 1e-6 * K[0, 0]:
-        raise CalibrationError(f"{calib.source}: skewed camera_matrix (s = {K[0, 1]}) is not supported")
+        raise CalibrationError(f"{calib.source}: camera_matrix: skew s = {K[0, 1]} is not supported")
     fx, fy = K[0, 0], K[1, 1]
-    hfov_rad = 2.0 * np.arctan(calib.width_px / (2.0 * fx))
-    max_hfov_deg = float(np.degrees(hfov_rad * calibrated_zoom))
+    hfov_rad = 2.0 * np.arctan(width / (2.0 * fx))
+    if zoom_model == "focal":
+        max_hfov_deg = float(np.degrees(2.0 * np.arctan(width * calibrated_zoom / (2.0 * fx))))
+    else:
+        max_hfov_deg = float(np.degrees(hfov_rad * calibrated_zoom))
     if position_m is None:
         position_m = calib.position_m
     if R_map_mount is None and calib.R_cam_map is not None:
@@ -222,17 +359,21 @@ def camera_from_calibration(
         R_map_opt = calib.R_cam_map.T
         R_map_mount = R_map_opt @ R_mount_opt.T
     if position_m is None:
-        raise CalibrationError(f"{calib.source}: no extrinsics (rvec/tvec); give the camera position_m")
+        raise CalibrationError(f"{calib.source}: rvec: no extrinsics (rvec/tvec); give the camera position_m")
+    if zoom_model == "table":
+        kwargs.pop("max_hfov_deg", None)
+    else:
+        kwargs["max_hfov_deg"] = max_hfov_deg
     return PtzCamera(
         camera_id=camera_id,
         position_m=position_m,
         R_map_mount=np.eye(3) if R_map_mount is None else R_map_mount,
-        width_px=calib.width_px,
-        height_px=calib.height_px,
-        max_hfov_deg=max_hfov_deg,
+        width_px=width,
+        height_px=height,
         distortion=calib.distortion,
         principal_point_px=K[:2, 2],
         pixel_aspect=fy / fx,
+        zoom_model=zoom_model,
         **kwargs,
     )
 

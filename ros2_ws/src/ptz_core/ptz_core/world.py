@@ -92,6 +92,7 @@ class GpsSimulator:
             self.dropped += 1
             return None
         enu = state[0] + noise
+        assert self.scenario.datum is not None  # the loader refuses GPS units on a site without one
         lat, lon, alt = geodesy.enu_to_wgs84(enu, self.scenario.datum)
         cov = np.diag([unit.noise_std_m**2, unit.noise_std_m**2, unit.vertical_noise_std_m**2])
         return GpsFix(unit.id, unit.target_id, t_s, float(lat), float(lon), float(alt), enu, cov)

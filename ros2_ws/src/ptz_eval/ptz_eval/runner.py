@@ -168,7 +168,7 @@ class InProcessRun:
         self.tracker = TrackerFeed(
             self.cams,
             tcfg,
-            tuple(sc.datum),
+            None if sc.datum is None else tuple(sc.datum),
             rc.tracker_rate_hz,
             rc.tracker_input_delay_s,
             seed=None if rc.clock_start_s is None else seed,

@@ -108,6 +108,7 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
             p = pos[ids.index(unit.target_id)]
             sig = np.array([unit.noise_std_m, unit.noise_std_m, unit.vertical_noise_std_m])
             enu = p + sig * rng.standard_normal(3)
+            assert sc.datum is not None  # the loader refuses GPS units on a site without one
             lat, lon, alt = geodesy.enu_to_wgs84(enu, sc.datum)
             out.append(GpsFix(unit.id, t, float(lat), float(lon), float(alt), np.diag(sig**2),
                               COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, unit.target_id))
@@ -125,7 +126,8 @@ def evaluate(sc: Scenario, use_cameras: bool = True, use_gps: bool = True, seed:
     """Run the tracker on the scenario and score it (ptz_eval.mot: Euclidean distance, metres)."""
     cfg = config or TrackerConfig(seed=seed)
     settings = wide_static_settings(sc)
-    tr = Tracker([c.model for c in sc.cameras], cfg, datum=tuple(float(v) for v in sc.datum))
+    tr = Tracker([c.model for c in sc.cameras], cfg,
+                 datum=None if sc.datum is None else tuple(float(v) for v in sc.datum))
     stream = measurement_stream(sc, use_cameras, use_gps, seed, settings, duration_s)
     scorer = MotScorer(match_distance_m)
     T = float(duration_s if duration_s is not None else sc.duration_s)

@@ -127,7 +127,7 @@ class TrackerNode(Node):
         dat = None
         if len(datum) == 3 and all(math.isfinite(v) for v in datum):
             dat = _datum(datum)
-        elif self.sc is not None:
+        elif self.sc is not None and self.sc.datum is not None:
             dat = _datum(self.sc.datum)
         rank = {c.camera_id: i for i, c in enumerate(cams)}
         if self.sc is not None:

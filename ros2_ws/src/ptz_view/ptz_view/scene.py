@@ -280,13 +280,16 @@ class SceneBuilder:
 
     def gps(self, t_ns: int, fixes: dict[str, Any]) -> SceneUpdate:
         """The latest NavSatFix per GPS unit in map (ENU about the scenario's datum), a sphere of its
-        horizontal sigma; fixes without a position (status < 0, NaN) are not drawn."""
+        horizontal sigma; fixes without a position (status < 0, NaN), or on a site without a datum, are
+        not drawn."""
         ents, ids = [], []
+        datum = self.scenario.datum
         for unit, fx in sorted(fixes.items()):
             lat, lon, alt = float(fx.latitude), float(fx.longitude), float(fx.altitude)
-            if int(fx.status.status) < 0 or not all(math.isfinite(v) for v in (lat, lon, alt)):
+            finite = all(math.isfinite(v) for v in (lat, lon, alt))
+            if datum is None or int(fx.status.status) < 0 or not finite:
                 continue
-            p = np.asarray(wgs84_to_enu(lat, lon, alt, self.scenario.datum), dtype=float).reshape(3)
+            p = np.asarray(wgs84_to_enu(lat, lon, alt, datum), dtype=float).reshape(3)
             cov = np.asarray(fx.position_covariance, dtype=float)
             s = (
                 math.sqrt(max(float(cov[0]), float(cov[4]), 0.01))

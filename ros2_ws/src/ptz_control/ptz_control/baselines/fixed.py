@@ -1,6 +1,7 @@
 """Fixed-view baselines scored by the Ilie-Welch metric: static cameras (Ilie & Welch 2012 section
-6.1.2 (1): zoomed out, aimed at the scene centre), random views (a sanity check), and no planner
-at all (the cameras keep their initial settings, as a graph without a planner node)."""
+6.1.2 (1): zoomed out, aimed at the scene centre), the installed views of a real fixed network
+(``fixed``), random views (a sanity check), and no planner at all (the cameras keep their initial
+settings, as a graph without a planner node)."""
 
 from __future__ import annotations
 
@@ -54,6 +55,26 @@ class StaticPolicy(FixedViewPolicy):
 
     def views(self, problem: PlanningProblem, ctx: PlanningContext) -> list[np.ndarray]:
         return [default_setting(c, problem.scene_center_m) for c in ctx.cameras]
+
+
+class InstalledViewPolicy(FixedViewPolicy):
+    """Each camera held at its installed view (``Site.installed_ptz``, the scenario's initial_ptz), what
+    a real fixed network does; a camera without one aims zoomed out at the scene centre (as static).
+
+    Unlike ``hold`` it commands that view and is scored, so it is a baseline in the comparison."""
+
+    name = "fixed"
+
+    def views(self, problem: PlanningProblem, ctx: PlanningContext) -> list[np.ndarray]:
+        out = []
+        for c in ctx.cameras:
+            s = self.site.installed_ptz.get(c.camera_id)
+            if s is None:
+                out.append(default_setting(c, problem.scene_center_m))
+            else:
+                p, t, z = c.clip_setting(*np.asarray(s, dtype=float))
+                out.append(np.array([float(p), float(t), float(z)]))
+        return out
 
 
 class RandomPolicy(FixedViewPolicy):

@@ -47,7 +47,7 @@ def compute_settings(
     tx = np.max(np.abs(Pc[:, 0] / Z))
     ty = np.max(np.abs(Pc[:, 1] / Z)) * cam.width_px * cam.pixel_aspect / cam.height_px
     tan_half = max(tx, ty, 1e-6) * (1.0 + margin)
-    zoom = cam.max_hfov_rad / (2.0 * np.arctan(tan_half))
+    zoom = float(cam.zoom_for_hfov(2.0 * np.arctan(tan_half), clip=False))
     fits = fits and zoom >= cam.zoom_limits[0] - 1e-12
     zoom = float(np.clip(zoom, *cam.zoom_limits))
     return float(pan_c), float(tilt_c), zoom, fits
@@ -93,7 +93,7 @@ def compute_settings_table(
         ny = np.where(use, np.abs(Pc[..., 1] / Z), 0.0).max(axis=(2, 3))
     ty = ny * cam.width_px * cam.pixel_aspect / cam.height_px
     tan_half = np.maximum(np.maximum(nx, ty), 1e-6) * (1.0 + margin)
-    zoom = cam.max_hfov_rad / (2.0 * np.arctan(tan_half))
+    zoom = cam.zoom_for_hfov(2.0 * np.arctan(tan_half), clip=False)
     fits &= (zoom >= cam.zoom_limits[0] - 1e-12) & ~behind
     zoom = np.where(behind, cam.zoom_limits[0], np.clip(zoom, *cam.zoom_limits))
     return np.stack([pan_c, tilt_c, zoom], axis=-1), fits

@@ -2,7 +2,8 @@
 
 Pinhole projection ``Proj = K [Rot | Tr]`` (Ilie & Welch 2012, Eq. 9-13) with the camera's mounting pose
 and the pan/tilt rotation applied about the mount's axes, zoom as an x-factor
-(``hfov = max_hfov / zoom``), plumb_bob lens distortion (k1 k2 p1 p2 k3, OpenCV's model, so that real
+(``hfov = max_hfov / zoom`` by default; focal-linear or a per-zoom table with ``zoom_model``,
+ptz_core.camera.zoom), plumb_bob lens distortion (k1 k2 p1 p2 k3, OpenCV's model, so that real
 calibrations can be used; ptz_core.camera.distortion) and the analytic 2x3 measurement Jacobian
 ``H = d(u', v') / d(x, y, z)`` (Eq. 14) including the distortion.
 
@@ -11,7 +12,9 @@ Frames (docs/CONTRACTS.md):
 - mount: the fixed base of the camera; x forward (pan = tilt = 0 looks along +x), y left, z up.
   ``R_map_mount`` maps mount-frame vectors into the map frame (``v_map = R_map_mount @ v_mount``).
 - head: the mount rotated by pan about mount z (CCW seen from above), then by tilt about the panned y
-  axis with positive tilt looking up (REP-103): ``R_mount_head = Rz(pan) @ Ry(-tilt)``.
+  axis with positive tilt looking up (REP-103): ``R_mount_head = Rz(pan) @ Ry(-tilt)``. An
+  ``endless_pan`` head (a 360 deg slip-ring head) has no pan limits: pan wraps to [-pi, pi) and a move
+  takes the shorter way round.
 - optical: z forward, x right, y down (OpenCV). The optical centre sits at ``position_m`` (pan and tilt
   rotate about it; the small offset of a real PTZ head's nodal point is ignored).
 
@@ -30,6 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ptz_core.camera.distortion import distort, distortion_derivatives, on_monotonic_branch
 from ptz_core.camera.rotation import FloatArray, rot_y, rot_z
+from ptz_core.camera.zoom import ZOOM_MODELS, check_zoom_table, interp_linear, interp_linear_scalar
 
 #: Points closer than this in front of the optical centre (optical z, m) are treated as not projectable.
 MIN_DEPTH_M = 1e-6
@@ -52,6 +56,11 @@ def _as_vec(value: ArrayLike, n: int, name: str) -> FloatArray:
     return arr
 
 
+def wrap_pi(angle_rad: ArrayLike) -> FloatArray:
+    """Angles wrapped to [-pi, pi)."""
+    return (np.asarray(angle_rad, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def normalised_coordinates(Pc: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """(1 / Z, X / Z, Y / Z) of optical-frame points (..., 3); NaN where Z <= MIN_DEPTH_M (behind)."""
     Z = Pc[..., 2]
@@ -64,10 +73,12 @@ def normalised_coordinates(Pc: FloatArray) -> tuple[FloatArray, FloatArray, Floa
 class PtzCamera:
     """A pan-tilt-zoom camera: mounting pose, intrinsics as a function of zoom, limits and slew speeds.
 
-    Intrinsics at zoom ``z``: ``hfov = max_hfov / z``, ``fx = (width_px / 2) / tan(hfov / 2)``,
+    Intrinsics at zoom ``z`` (``zoom_model``, ptz_core.camera.zoom): ``hfov``: ``hfov = max_hfov / z``,
+    ``fx = (width_px / 2) / tan(hfov / 2)``; ``focal``: ``fx = z * fx(1)``; ``table``: fx interpolated
+    in ``zoom_table`` (rows [zoom, fx_px] from zoom 1; max_hfov_deg is then its zoom-1 view).
     ``fy = fx * pixel_aspect`` (fy / fx; 1 for square pixels), principal point (cx, cy) fixed
-    (default the image centre). The distortion coefficients are applied at every zoom (a calibration is
-    taken at one zoom; real zoom lenses change distortion, which this model ignores).
+    (default the image centre). The distortion coefficients and principal point are those of every
+    zoom (real zoom lenses change them a little, which this model ignores).
     """
 
     camera_id: str
@@ -85,6 +96,9 @@ class PtzCamera:
     distortion: FloatArray = field(default_factory=lambda: np.zeros(5))
     principal_point_px: FloatArray | None = None
     pixel_aspect: float = 1.0
+    zoom_model: str = "hfov"  # ZOOM_MODELS
+    zoom_table: FloatArray | None = None  # (n, 2) [zoom, fx_px] rows of zoom_model "table"
+    endless_pan: bool = False  # 360 deg head: pan wraps, no pan limits
 
     def __post_init__(self) -> None:
         self.camera_id = str(self.camera_id)
@@ -127,6 +141,26 @@ class PtzCamera:
         if self.principal_point_px is None:
             self.principal_point_px = np.array([self.width_px / 2.0, self.height_px / 2.0])
         self.principal_point_px = _as_vec(self.principal_point_px, 2, "principal_point_px")
+        self._check_zoom_model()
+        self.endless_pan = bool(self.endless_pan)
+        if self.endless_pan and not np.allclose(self.pan_limits_rad, [-np.pi, np.pi]):
+            raise ValueError("an endless_pan head has no pan limits (pan_limits_rad must stay [-pi, pi])")
+
+    def _check_zoom_model(self) -> None:
+        """zoom_model and zoom_table consistent; a table sets max_hfov_deg (its zoom-1 view) and must
+        cover the zoom limits."""
+        if self.zoom_model not in ZOOM_MODELS:
+            raise ValueError(f"zoom_model must be one of {list(ZOOM_MODELS)}, got {self.zoom_model!r}")
+        if (self.zoom_table is not None) != (self.zoom_model == "table"):
+            raise ValueError("zoom_model 'table' and a zoom_table go together")
+        self._table: tuple[list[float], list[float]] | None = None
+        if self.zoom_table is not None:
+            t = self.zoom_table = check_zoom_table(self.zoom_table)
+            if self.zoom_limits[1] > t[-1, 0] + 1e-9:
+                limits = self.zoom_limits.tolist()
+                raise ValueError(f"zoom_limits {limits} reach beyond the zoom_table's last zoom {t[-1, 0]}")
+            self._table = (t[:, 0].tolist(), t[:, 1].tolist())
+            self.max_hfov_deg = math.degrees(2.0 * math.atan(self.width_px / (2.0 * t[0, 1])))
 
     # ------------------------------------------------------------------ intrinsics
     @property
@@ -156,18 +190,33 @@ class PtzCamera:
         """True when any plumb_bob coefficient is non-zero."""
         return bool(np.count_nonzero(self.distortion))  # = distortion.any(), cheaper on every projection
 
+    @property
+    def focal1_px(self) -> float:
+        """Horizontal focal length at zoom 1, px."""
+        return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / 2.0)
+
     def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
-        """Horizontal field of view, rad, shape S: ``max_hfov / zoom``."""
-        return self.max_hfov_rad / np.asarray(zoom, dtype=float)
+        """Horizontal field of view, rad, shape S (``max_hfov / zoom`` in the ``hfov`` zoom model)."""
+        if self.zoom_model == "hfov":
+            return self.max_hfov_rad / np.asarray(zoom, dtype=float)
+        return 2.0 * np.arctan((self.width_px / 2.0) / self.focal_px(zoom))
 
     def focal_px(self, zoom: ArrayLike) -> FloatArray:
-        """Horizontal focal length fx, px, shape S: ``(width / 2) / tan(hfov / 2)``."""
-        return (self.width_px / 2.0) / np.tan(self.hfov_rad(zoom) / 2.0)
+        """Horizontal focal length fx, px, shape S (``(width / 2) / tan(hfov / 2)`` in the ``hfov`` model)."""
+        if self.zoom_model == "hfov":
+            return (self.width_px / 2.0) / np.tan(self.hfov_rad(zoom) / 2.0)
+        if self._table is None:
+            return self.focal1_px * np.asarray(zoom, dtype=float)
+        return interp_linear(zoom, np.asarray(self._table[0]), np.asarray(self._table[1]))
 
     def focal_px_scalar(self, zoom: float) -> float:
         """focal_px of one zoom with math.tan (the per-frame hot paths; the pixel values of every scalar
         projection and Jacobian are computed with it)."""
-        return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)
+        if self.zoom_model == "hfov":
+            return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)
+        if self._table is None:
+            return self.focal1_px * float(zoom)
+        return interp_linear_scalar(float(zoom), *self._table)
 
     def vfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Vertical field of view, rad, shape S (pinhole, from fy and the image height)."""
@@ -186,7 +235,14 @@ class PtzCamera:
 
     def zoom_for_hfov(self, hfov_rad: ArrayLike, clip: bool = True) -> FloatArray:
         """Zoom x-factor giving horizontal FoV ``hfov_rad`` (shape S); clipped to zoom_limits by default."""
-        zoom = self.max_hfov_rad / np.asarray(hfov_rad, dtype=float)
+        if self.zoom_model == "hfov":
+            zoom = self.max_hfov_rad / np.asarray(hfov_rad, dtype=float)
+        else:
+            fx = (self.width_px / 2.0) / np.tan(np.asarray(hfov_rad, dtype=float) / 2.0)
+            if self._table is None:
+                zoom = fx / self.focal1_px
+            else:
+                zoom = interp_linear(fx, np.asarray(self._table[1]), np.asarray(self._table[0]))
         return np.clip(zoom, *self.zoom_limits) if clip else zoom
 
     # ------------------------------------------------------------------ extrinsics
@@ -389,19 +445,32 @@ class PtzCamera:
     def clip_setting(
         self, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Clip a setting (shape S each) to the camera's pan, tilt and zoom limits."""
+        """Clip a setting (shape S each) to the camera's pan, tilt and zoom limits (an endless pan wraps)."""
         return (
-            np.clip(np.asarray(pan, dtype=float), *self.pan_limits_rad),
+            wrap_pi(pan) if self.endless_pan else np.clip(np.asarray(pan, dtype=float), *self.pan_limits_rad),
             np.clip(np.asarray(tilt, dtype=float), *self.tilt_limits_rad),
             np.clip(np.asarray(zoom, dtype=float), *self.zoom_limits),
         )
 
+    def clip_goal(self, setting: ArrayLike) -> tuple[FloatArray, bool]:
+        """A (3,) setting within the limits, and whether that clipped it (an endless pan's wrap is none)."""
+        goal = np.asarray(setting, dtype=float).reshape(3)
+        out = np.array([float(v) for v in self.clip_setting(*goal)])
+        moved = np.abs(out - goal) > 1e-12
+        if self.endless_pan:
+            moved[0] = False
+        return out, bool(moved.any())
+
     def within_limits(self, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, tol: float = 1e-9) -> NDArray:
         """True where the setting lies inside all limits (shape S)."""
         p, t, z = (np.asarray(a, dtype=float) for a in (pan, tilt, zoom))
+        pan_ok = (
+            np.isfinite(p)
+            if self.endless_pan
+            else (p >= self.pan_limits_rad[0] - tol) & (p <= self.pan_limits_rad[1] + tol)
+        )
         return (
-            (p >= self.pan_limits_rad[0] - tol)
-            & (p <= self.pan_limits_rad[1] + tol)
+            pan_ok
             & (t >= self.tilt_limits_rad[0] - tol)
             & (t <= self.tilt_limits_rad[1] + tol)
             & (z >= self.zoom_limits[0] - tol)
@@ -423,11 +492,19 @@ class PtzCamera:
     def transition_time_s(self, from_ptz: ArrayLike, to_ptz: ArrayLike) -> FloatArray:
         """Time of a move, s, shape S: max over axes of |distance| / max speed (axes move at once).
 
-        ``from_ptz`` and ``to_ptz`` are S + (3,) [pan_rad, tilt_rad, zoom]. Pan does not wrap (real
-        heads have end stops; the limits say where).
+        ``from_ptz`` and ``to_ptz`` are S + (3,) [pan_rad, tilt_rad, zoom]. Pan wraps only on an
+        ``endless_pan`` head (the shorter way round); others have end stops (the limits say where).
         """
         delta = np.abs(np.asarray(to_ptz, dtype=float) - np.asarray(from_ptz, dtype=float))
+        if self.endless_pan:
+            delta[..., 0] = np.abs(wrap_pi(delta[..., 0]))
         return np.max(delta / self.axis_speeds, axis=-1)
+
+    def pan_delta_rad(self, from_pan_rad: ArrayLike, to_pan_rad: ArrayLike) -> FloatArray:
+        """Signed pan move from one pan to another: the difference, or on an endless head the shorter
+        way round (in [-pi, pi))."""
+        d = np.asarray(to_pan_rad, dtype=float) - np.asarray(from_pan_rad, dtype=float)
+        return wrap_pi(d) if self.endless_pan else d
 
     # ------------------------------------------------------------------ (de)serialisation
     def to_dict(self) -> dict[str, Any]:
@@ -447,6 +524,9 @@ class PtzCamera:
             "distortion": self.distortion.tolist(),
             "principal_point_px": [self.cx, self.cy],
             "pixel_aspect": self.pixel_aspect,
+            "zoom_model": self.zoom_model,
+            "zoom_table": None if self.zoom_table is None else self.zoom_table.tolist(),
+            "endless_pan": self.endless_pan,
         }
 
     def opencv_extrinsics(self, pan: float, tilt: float) -> tuple[FloatArray, FloatArray]:

@@ -1,7 +1,8 @@
 """Scenario worlds: cameras, occluders, targets with trajectories, GPS units, entry zones.
 
 ``load_scenario(name_or_path, seed)`` loads a built-in scenario, a YAML file or a generated one and
-raises ScenarioError naming the file, the key and the problem.
+raises ScenarioError naming the file, the key and the problem (a ScenarioWarning, in the same form, for
+what loads but is probably not what was meant).
 
 - ``model``: the Scenario and its parts; ground truth at any time (``Scenario.target_states``).
 - ``parsing``: scenario files (validation, trajectory forms, loading by name); ``cameras`` and
@@ -20,6 +21,7 @@ from ptz_core.scenario.model import (
     GpsUnitSpec,
     Scenario,
     ScenarioError,
+    ScenarioWarning,
     TargetSpec,
 )
 from ptz_core.scenario.parsing import (
@@ -42,6 +44,7 @@ __all__ = [
     "GpsUnitSpec",
     "Scenario",
     "ScenarioError",
+    "ScenarioWarning",
     "TargetSpec",
     "builtin_scenario_path",
     "generate_scenario",

@@ -1,5 +1,6 @@
-"""The ``cameras`` entries of a scenario file: geometric model (plain or from a calibration file), limits,
-mounting pose, simulated sensor (frame rate, detection and noise model) and initial setting."""
+"""The ``cameras`` entries of a scenario file: geometric model (plain or from calibration files), zoom
+model, limits, mounting pose, simulated sensor (frame rate, detection and noise model) and initial
+(installed) setting."""
 
 from __future__ import annotations
 
@@ -9,19 +10,31 @@ from typing import Any
 
 import numpy as np
 
-from ptz_core.calibration import CalibrationError, camera_from_calibration, load_calibration
-from ptz_core.camera import FloatArray, PtzCamera, rotation_from_rpy
+from ptz_core.calibration import (
+    TVEC_UNITS_M,
+    Calibration,
+    CalibrationError,
+    camera_from_calibration,
+    load_calibration,
+)
+from ptz_core.camera import ZOOM_MODELS, FloatArray, PtzCamera, rotation_from_rpy
 from ptz_core.measurement import DetectionModel
 from ptz_core.scenario.model import CameraSpec, ScenarioError
 from ptz_core.scenario.reader import YamlReader
 
 CAMERA_KEYS = {
     "id", "position_m", "mount_rpy_deg", "mount_yaw_toward_m", "calibration", "calibrated_zoom",
+    "calibrated_pan_deg", "calibrated_tilt_deg", "zoom_model", "zoom_table", "endless_pan",
     "image_size_px", "max_hfov_deg", "pan_limits_deg", "tilt_limits_deg", "zoom_limits",
     "max_pan_speed_deg_s", "max_tilt_speed_deg_s", "zoom_speed_per_s", "frame_rate_hz", "pixel_noise_px",
     "distortion", "initial_ptz", "detection",
 }  # fmt: skip
 _DETECTION_KEYS = {f.name for f in fields(DetectionModel)}
+_CALIBRATION_KEYS = {"intrinsics", "extrinsics", "tvec_units"}
+_ZOOM_ENTRY_KEYS = {"zoom", "fx_px", "hfov_deg", "calibration"}
+#: A calibrated mount whose up axis leans more than this from the vertical gets a warning, deg.
+MOUNT_LEAN_WARN_DEG = 5.0
+_Base = tuple[float, Calibration] | None  # (calibrated_zoom, calibration) of a calibrated camera
 
 
 def parse_camera(
@@ -32,6 +45,9 @@ def parse_camera(
     spec = dict(defaults)
     spec.update(r.mapping(raw, where, CAMERA_KEYS))
     r.mapping(spec, where, CAMERA_KEYS)
+    if "calibration" in raw:
+        for key in sorted({"max_hfov_deg", "distortion"} & set(raw)):
+            r.warn(f"{where}.{key}", "ignored: the calibration gives the intrinsics")
     cid = r.string(spec, "id", where)
     pos = r.vec(spec, "position_m", where, 3, default=None)
     R = _mount_rotation(r, spec, where, pos)
@@ -84,6 +100,10 @@ def _limit_kwargs(r: YamlReader, spec: dict, where: str) -> dict[str, Any]:
             kwargs[arg] = np.radians(r.num(spec, key, where, lo=0, lo_open=True))
     if "zoom_speed_per_s" in spec:
         kwargs["zoom_speed_per_s"] = r.num(spec, "zoom_speed_per_s", where, lo=0, lo_open=True)
+    if r.boolean(spec, "endless_pan", where, False):
+        if "pan_limits_deg" in spec:
+            raise r.fail(f"{where}.endless_pan", "an endless pan head has no pan_limits_deg; remove them")
+        kwargs["endless_pan"] = True
     return kwargs
 
 
@@ -104,9 +124,10 @@ def _camera_model(
             return _calibrated_model(r, spec, where, cid, extrinsics_and_limits, base_dir)
         if pos is None:
             raise r.fail(where, "missing key 'position_m' (or a calibration with rvec/tvec)")
-        if "image_size_px" in spec:
-            w, h = r.vec(spec, "image_size_px", where, 2)
-            kwargs["width_px"], kwargs["height_px"] = int(w), int(h)
+        size = _image_size(r, spec, where)
+        if size is not None:
+            kwargs["width_px"], kwargs["height_px"] = size
+        kwargs.update(_zoom_kwargs(r, spec, where, base_dir, kwargs.get("width_px", 1280), None))
         if "max_hfov_deg" in spec:
             kwargs["max_hfov_deg"] = r.num(spec, "max_hfov_deg", where, lo=0, hi=179, lo_open=True)
         if "distortion" in spec:
@@ -118,23 +139,160 @@ def _camera_model(
         raise r.fail(where, str(exc)) from None
 
 
+def _image_size(r: YamlReader, spec: dict, where: str) -> tuple[int, int] | None:
+    """image_size_px as whole pixels (None when absent)."""
+    if "image_size_px" not in spec:
+        return None
+    w, h = r.vec(spec, "image_size_px", where, 2)
+    if w < 1 or h < 1 or w != int(w) or h != int(h):
+        raise r.fail(f"{where}.image_size_px", f"expected [width, height] in whole pixels >= 1, got {[w, h]}")
+    return int(w), int(h)
+
+
+def _path(r: YamlReader, d: dict, key: str, where: str, base_dir: Path) -> Path:
+    """A file named by ``d[key]``, relative to the scenario's folder unless absolute."""
+    path = Path(r.string(d, key, where))
+    return path if path.is_absolute() else base_dir / path
+
+
+def _load_calibration(r: YamlReader, spec: dict, where: str, base_dir: Path) -> Calibration:
+    """``calibration``: one file, or {intrinsics, extrinsics, tvec_units} (the two-file OpenCV layout)."""
+    raw = spec["calibration"]
+    w = f"{where}.calibration"
+    if isinstance(raw, dict):
+        c = r.mapping(raw, w, _CALIBRATION_KEYS)
+        intrinsics = _path(r, c, "intrinsics", w, base_dir)
+        extrinsics = _path(r, c, "extrinsics", w, base_dir) if "extrinsics" in c else None
+        units = r.string(c, "tvec_units", w, "m")
+        if units not in TVEC_UNITS_M:
+            raise r.fail(f"{w}.tvec_units", f"must be one of {sorted(TVEC_UNITS_M)}, got {units!r}")
+    else:
+        intrinsics, extrinsics, units = _path(r, spec, "calibration", where, base_dir), None, "m"
+    try:
+        return load_calibration(intrinsics, extrinsics, units)
+    except CalibrationError as exc:
+        raise r.fail(w, str(exc)) from None
+
+
 def _calibrated_model(
     r: YamlReader, spec: dict, where: str, cid: str, camera_kwargs: dict[str, Any], base_dir: Path
 ) -> PtzCamera:
-    """The camera of a calibration file (camera_info YAML or OpenCV storage) taken at calibrated_zoom;
-    camera_kwargs: position_m and R_map_mount (None: the calibration's extrinsics), limits."""
-    path = Path(r.string(spec, "calibration", where))
-    path = path if path.is_absolute() else base_dir / path
+    """The camera of its calibration files taken at calibrated_zoom / _pan_deg / _tilt_deg, at the image
+    size of image_size_px (else the calibration's); camera_kwargs: position_m and R_map_mount (None:
+    the calibration's extrinsics), limits."""
+    calib = _load_calibration(r, spec, where, base_dir)
+    size = _image_size(r, spec, where)
+    if size is not None:
+        if calib.size_px is not None and calib.size_px != size:
+            r.warn(
+                f"{where}.image_size_px",
+                f"{list(size)} differs from the calibration's {list(calib.size_px)} ({calib.source}): "
+                "its intrinsics are scaled to image_size_px",
+            )
+        calib = calib.at_size(*size)
+    elif calib.size_px is None:
+        raise r.fail(
+            f"{where}.image_size_px", f"missing key: the calibration {calib.source} gives no image size"
+        )
+    zoom = r.num(spec, "calibrated_zoom", where, 1.0, lo=1.0)
+    pan, tilt = _calibrated_pan_tilt(r, spec, where, calib)
+    assert calib.width_px is not None  # at_size or the file set it
+    kwargs = dict(camera_kwargs, **_zoom_kwargs(r, spec, where, base_dir, calib.width_px, (zoom, calib)))
     try:
-        calib = load_calibration(path)
-        return camera_from_calibration(
-            calib,
-            cid,
-            calibrated_zoom=r.num(spec, "calibrated_zoom", where, 1.0, lo=1.0),
-            **camera_kwargs,
+        cam = camera_from_calibration(
+            calib, cid, calibrated_zoom=zoom, calibrated_pan_rad=pan, calibrated_tilt_rad=tilt, **kwargs
         )
     except CalibrationError as exc:
         raise r.fail(f"{where}.calibration", str(exc)) from None
+    lean = float(np.degrees(np.arccos(np.clip(cam.R_map_mount[2, 2], -1.0, 1.0))))
+    if (
+        calib.R_cam_map is not None
+        and camera_kwargs.get("R_map_mount") is None
+        and "calibrated_tilt_deg" not in spec
+        and lean > MOUNT_LEAN_WARN_DEG
+    ):
+        r.warn(
+            where,
+            f"the mount's up axis leans {lean:.1f} deg from the vertical (the head would pan about its "
+            "calibrated view's axis): give calibrated_pan_deg / calibrated_tilt_deg, the head's pan/tilt "
+            "at calibration, or calibrated_tilt_deg: level",
+        )
+    return cam
+
+
+def _calibrated_pan_tilt(r: YamlReader, spec: dict, where: str, calib: Calibration) -> tuple[float, float]:
+    """(pan_rad, tilt_rad) of the head when the calibration was taken; ``calibrated_tilt_deg: level``
+    takes the tilt from the extrinsics' view, assuming a level mount."""
+    pan = float(np.radians(r.num(spec, "calibrated_pan_deg", where, 0.0)))
+    tilt = spec.get("calibrated_tilt_deg")
+    if isinstance(tilt, str) and tilt != "level":
+        raise r.fail(f"{where}.calibrated_tilt_deg", f"expected degrees or 'level', got {tilt!r}")
+    if tilt == "level":
+        if calib.R_cam_map is None:
+            raise r.fail(f"{where}.calibrated_tilt_deg", "'level' needs extrinsics (rvec/tvec) to level")
+        return pan, calib.optical_elevation_rad()
+    return pan, float(np.radians(r.num(spec, "calibrated_tilt_deg", where, 0.0, lo=-90.0, hi=90.0)))
+
+
+def _zoom_kwargs(
+    r: YamlReader, spec: dict, where: str, base_dir: Path, width_px: int, base: _Base
+) -> dict[str, Any]:
+    """zoom_model (hfov, the default; focal; table) and, for a table, zoom_table rows [zoom, fx_px] at
+    the camera's width (with ``base`` (zoom, calibration): that calibration's fx as a row) and the zoom
+    limits it covers when zoom_limits is not given."""
+    model = r.string(spec, "zoom_model", where, "table" if "zoom_table" in spec else "hfov")
+    if model not in ZOOM_MODELS:
+        raise r.fail(f"{where}.zoom_model", f"must be one of {list(ZOOM_MODELS)}, got {model!r}")
+    if (model == "table") != ("zoom_table" in spec):
+        raise r.fail(f"{where}.zoom_model", "zoom_model 'table' and a zoom_table go together")
+    if model != "table":
+        return {"zoom_model": model}
+    tw = f"{where}.zoom_table"
+    rows: dict[float, float] = {}
+    for i, raw in enumerate(r.seq(spec["zoom_table"], tw)):
+        ew = f"{tw}[{i}]"
+        e = r.mapping(raw, ew, _ZOOM_ENTRY_KEYS)
+        z = r.num(e, "zoom", ew, lo=1.0)
+        given = [k for k in ("fx_px", "hfov_deg", "calibration") if k in e]
+        if len(given) != 1:
+            raise r.fail(ew, "give exactly one of fx_px, hfov_deg or calibration")
+        if z in rows:
+            raise r.fail(f"{ew}.zoom", f"zoom {z:g} appears twice")
+        if given[0] == "fx_px":
+            rows[z] = r.num(e, "fx_px", ew, lo=0.0, lo_open=True)
+        elif given[0] == "hfov_deg":
+            hfov_deg = r.num(e, "hfov_deg", ew, lo=0, hi=179, lo_open=True)
+            rows[z] = width_px / 2.0 / float(np.tan(np.radians(hfov_deg) / 2))
+        else:
+            rows[z] = _table_calibration_fx(r, e, ew, base_dir, width_px, base)
+    if base is not None and base[0] not in rows:
+        rows[base[0]] = float(base[1].K[0, 0])
+    table = np.array(sorted(rows.items()), dtype=float)
+    kwargs: dict[str, Any] = {"zoom_model": "table", "zoom_table": table}
+    if "zoom_limits" not in spec:
+        kwargs["zoom_limits"] = np.array([1.0, table[-1, 0]])
+    return kwargs
+
+
+def _table_calibration_fx(
+    r: YamlReader, e: dict, where: str, base_dir: Path, width_px: int, base: _Base
+) -> float:
+    """fx, px at the camera's width, of a zoom_table entry's calibration file (its principal point and
+    distortion are not used: a warning when its principal point differs from the camera's)."""
+    try:
+        calib = load_calibration(_path(r, e, "calibration", where, base_dir))
+    except CalibrationError as exc:
+        raise r.fail(f"{where}.calibration", str(exc)) from None
+    if calib.size_px is None:
+        raise r.fail(f"{where}.calibration", f"{calib.source}: image_width: missing key")
+    calib = calib.at_size(width_px, round(calib.size_px[1] * width_px / calib.size_px[0]))
+    if base is not None and np.max(np.abs(calib.K[:2, 2] - base[1].K[:2, 2])) > 0.02 * width_px:
+        r.warn(
+            f"{where}.calibration",
+            f"principal point {calib.K[:2, 2].round(1).tolist()} differs from the camera's "
+            f"{base[1].K[:2, 2].round(1).tolist()}: the model keeps the camera's at every zoom",
+        )
+    return float(calib.K[0, 0])
 
 
 def _detection_model(r: YamlReader, spec: dict, where: str, noise_px: float) -> DetectionModel:

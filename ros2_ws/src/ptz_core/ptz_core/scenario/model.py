@@ -18,6 +18,10 @@ class ScenarioError(ValueError):
     """A scenario file is malformed; the message names the file, the key and the problem."""
 
 
+class ScenarioWarning(UserWarning):
+    """A scenario loads but something in it is probably not what was meant (file, key, problem)."""
+
+
 @dataclass
 class CameraSpec:
     """One camera of a scenario: the geometric model plus the simulated sensor's behaviour."""
@@ -45,13 +49,20 @@ class BoxOccluder:
 
 @dataclass
 class TargetSpec:
-    """A person: id, height and trajectory as timed ground-plane waypoints (K, 3) [t_s, x_m, y_m]."""
+    """A person: id, height and trajectory as timed ground-plane waypoints (K, 3) [t_s, x_m, y_m];
+    absent_s (A, 2) [from_s, to_s) intervals in which the person has left the site (and comes back)."""
 
     id: str
     height_m: float
     waypoints: FloatArray
     role: str = ""
     leaves_at_end: bool = True  # absent after the last waypoint (else stays there until the end)
+    absent_s: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+
+    def absent_at(self, t_s: float) -> bool:
+        """True inside one of the absence intervals [from_s, to_s)."""
+        a = self.absent_s
+        return bool(a.size and np.any((a[:, 0] <= t_s) & (t_s < a[:, 1])))
 
     @property
     def start_t_s(self) -> float:
@@ -92,7 +103,7 @@ class Scenario:
     name: str
     duration_s: float
     extent_m: FloatArray  # (xmin, xmax, ymin, ymax)
-    datum: FloatArray  # (lat_deg, lon_deg, alt_m)
+    datum: FloatArray | None  # (lat_deg, lon_deg, alt_m); None: a site that is not geo-registered
     cameras: list[CameraSpec]
     occluders: list[BoxOccluder]
     targets: list[TargetSpec]
@@ -166,7 +177,7 @@ class Scenario:
         """(centre (3,), velocity (3,)) of a target at t_s by linear interpolation of its waypoints."""
         wp = tg.waypoints
         t0, t1 = wp[0, 0], wp[-1, 0]
-        if t_s < t0 or (tg.leaves_at_end and t_s > t1):
+        if t_s < t0 or (tg.leaves_at_end and t_s > t1) or tg.absent_at(t_s):
             return None
         if t_s >= t1 or len(wp) == 1:
             xy, v = wp[-1, 1:3] if t_s >= t1 else wp[0, 1:3], np.zeros(2)

@@ -37,7 +37,7 @@ _TOP_KEYS = {
 }  # fmt: skip
 _TARGET_KEYS = {
     "id", "height_m", "role", "waypoints", "path", "speed_m_s", "speeds_m_s", "start_t_s", "start_m",
-    "segments", "leaves_at_end",
+    "segments", "leaves_at_end", "absent_s",
 }  # fmt: skip
 _GPS_KEYS = {"rate_hz", "noise_std_m", "vertical_noise_std_m", "dropout_prob"}
 
@@ -126,7 +126,22 @@ def _parse_target(r: YamlReader, raw: Any, where: str) -> TargetSpec:
         raise r.fail(where, "give exactly one trajectory: waypoints, path (+ speed_m_s) or segments")
     wp = _TRAJECTORY_FORMS[forms[0]](r, d, where)
     role = str(d.get("role", ""))
-    return TargetSpec(tid, height, wp, role, r.boolean(d, "leaves_at_end", where, True))
+    return TargetSpec(
+        tid, height, wp, role, r.boolean(d, "leaves_at_end", where, True), _absences(r, d, where)
+    )
+
+
+def _absences(r: YamlReader, d: dict, where: str) -> FloatArray:
+    """absent_s: [from_s, to_s] intervals (from < to, in time order, not overlapping) in which the
+    person is away (left the site and comes back)."""
+    rows = r.seq(d.get("absent_s", []), f"{where}.absent_s")
+    a = np.array([r.vec({f"absent_s[{i}]": row}, f"absent_s[{i}]", where, 2) for i, row in enumerate(rows)])
+    a = a.reshape(-1, 2)
+    if np.any(a[:, 1] <= a[:, 0]):
+        raise r.fail(f"{where}.absent_s", f"each interval needs from_s < to_s, got {a.tolist()}")
+    if np.any(a[1:, 0] < a[:-1, 1]):
+        raise r.fail(f"{where}.absent_s", f"intervals must be in time order, not overlapping: {a.tolist()}")
+    return a
 
 
 def _parse_gps_units(r: YamlReader, d: dict) -> list[GpsUnitSpec]:
@@ -178,6 +193,8 @@ def _cross_check(r: YamlReader, sc: Scenario) -> None:
         if dup:
             raise r.fail(kind, f"duplicate id(s) {dup}")
     tids = {t.id for t in sc.targets}
+    if sc.gps_units and sc.datum is None:
+        raise r.fail("datum", "missing key: GPS units report WGS-84 fixes, which need the site's datum")
     for i, g in enumerate(sc.gps_units):
         if g.target_id not in tids:
             raise r.fail(
@@ -201,8 +218,8 @@ def scenario_from_dict(
     extent = r.vec(d, "extent_m", "top level", 4)
     if extent[1] <= extent[0] or extent[3] <= extent[2]:
         raise r.fail("extent_m", f"must be [xmin, xmax, ymin, ymax] with max > min, got {extent.tolist()}")
-    datum = r.vec(d, "datum", "top level", 3)
-    if not (-90 <= datum[0] <= 90 and -180 <= datum[1] <= 180):
+    datum = r.vec(d, "datum", "top level", 3, default=None)  # None: not geo-registered
+    if datum is not None and not (-90 <= datum[0] <= 90 and -180 <= datum[1] <= 180):
         raise r.fail("datum", f"must be [lat_deg, lon_deg, alt_m], got {datum.tolist()}")
     ground_z = r.num(d, "ground_z_m", "top level", 0.0)
     base_dir = base_dir if base_dir is not None else Path(source).resolve().parent

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
 from ptz_core.camera import FloatArray
-from ptz_core.scenario.model import ScenarioError
+from ptz_core.scenario.model import ScenarioError, ScenarioWarning
 
 
 class YamlReader:
@@ -19,6 +20,10 @@ class YamlReader:
     def fail(self, where: str, problem: str) -> ScenarioError:
         """The error to raise: "<source>: <where>: <problem>"."""
         return ScenarioError(f"{self.source}: {where}: {problem}")
+
+    def warn(self, where: str, problem: str) -> None:
+        """Warn (ScenarioWarning) "<source>: <where>: <problem>"; the file still loads."""
+        warnings.warn(f"{self.source}: {where}: {problem}", ScenarioWarning, stacklevel=3)
 
     def mapping(self, value: Any, where: str, allowed: set[str] | None = None) -> dict[str, Any]:
         """``value`` as a mapping whose keys are all in ``allowed`` (a typo is an error, not ignored)."""

@@ -4,7 +4,8 @@ transition_start, then a dwell until dwell_end).
 
 The motion is analytic (axis position is a clamped linear function of time), so the transition takes
 exactly max over axes of |distance| / speed (``PtzCamera.transition_time_s``), independent of how often
-the driver samples it. No frames are captured while transitioning.
+the driver samples it. No frames are captured while transitioning. An ``endless_pan`` head pans the
+shorter way round (``PtzCamera.pan_delta_rad``) and reports its pan wrapped to [-pi, pi).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.camera import FloatArray, PtzCamera, wrap_pi
 
 MODE_IDLE = 0
 MODE_TRANSITIONING = 1
@@ -48,6 +49,7 @@ class PtzAxes:
         start = np.array([float(p), float(t), float(z)])
         self._from = start.copy()
         self._goal = start.copy()
+        self._to = start.copy()
         self._start_t_s = float(t_s)
         self._durations = np.zeros(3)
         self._speeds = cam.axis_speeds.copy()
@@ -75,9 +77,7 @@ class PtzAxes:
             raise ValueError(f"goal must be finite, got {goal.tolist()}")
         here = self.setting_at(t_now_s)
         self._prev_dwell_end_s = self._dwell_end_s if self._dwell_end_s > t_now_s else 0.0
-        p, t, z = self.cam.clip_setting(*goal)
-        clipped_goal = np.array([float(p), float(t), float(z)])
-        clipped = not np.allclose(clipped_goal, goal, rtol=0, atol=1e-12)
+        clipped_goal, clipped = self.cam.clip_goal(goal)
         vmax = self.cam.axis_speeds
         v = vmax.copy() if speeds is None else np.asarray(speeds, dtype=float).reshape(3)
         v = np.where(np.isfinite(v) & (v > 0), np.minimum(v, vmax), vmax)
@@ -86,9 +86,12 @@ class PtzAxes:
         )
         self._from = here
         self._goal = clipped_goal
+        self._to = clipped_goal.copy()  # the goal along the way the head moves (pan may pass +-pi)
+        if self.cam.endless_pan:
+            self._to[0] = here[0] + float(self.cam.pan_delta_rad(here[0], clipped_goal[0]))
         self._start_t_s = start
         self._speeds = v
-        self._durations = np.abs(clipped_goal - here) / v
+        self._durations = np.abs(self._to - here) / v
         self._dwell_end_s = float(dwell_end_s) if dwell_end_s is not None else 0.0
         return CommandResult(clipped_goal, clipped, start, float(self._durations.max()), v)
 
@@ -108,7 +111,10 @@ class PtzAxes:
     def setting_at(self, t_s: float) -> FloatArray:
         """Pan, tilt, zoom (3,) at time ``t_s`` (not before the last command's issue time)."""
         elapsed = np.clip(float(t_s) - self._start_t_s, 0.0, self._durations)
-        return self._from + np.sign(self._goal - self._from) * self._speeds * elapsed
+        out = self._from + np.sign(self._to - self._from) * self._speeds * elapsed
+        if self.cam.endless_pan:
+            out[0] = float(wrap_pi(out[0]))
+        return out
 
     def transitioning(self, t_s: float) -> bool:
         """True while any axis is moving (no frames are captured then)."""

@@ -141,8 +141,7 @@ class DriverHead:
         if self._stamped is not None:
             out.late = self._stamped.push(cmd.effective_s, [pan, tilt, zoom], cmd.speeds,
                                           cmd.transition_start_s, cmd.dwell_end_s)
-            clipped_goal = np.array([float(v) for v in self.cam.clip_setting(pan, tilt, zoom)])
-            clipped = not np.allclose(clipped_goal, [pan, tilt, zoom], rtol=0, atol=1e-12)
+            clipped_goal, clipped = self.cam.clip_goal([pan, tilt, zoom])
         else:
             res = self.axes.command([pan, tilt, zoom], now_s, cmd.speeds, cmd.transition_start_s,
                                     cmd.dwell_end_s)
