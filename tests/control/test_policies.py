@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 
 from ptz_control import api
 from ptz_control.baselines.rules import ScanPolicy, TargetSelectionPolicy
@@ -74,9 +75,9 @@ def test_every_policy_has_the_one_interface(exercise):
     states = {c.camera_id: CameraState(c.camera_id, 0.0, 0.0, 1.0) for c in cams}
     occ = Occluders.from_boxes(sc.occluders)
     site = Site(cams, occ, np.asarray(sc.extent_m, float), sc.ground_z_m)
-    assert set(policy_names()) == {"static", "heuristic", "selective", "exhaustive", "ilie_welch", "random",
-                                   "hold", "pss_2008", "mi_2010", "mi_2010_independent", "potential_game",
-                                   "scan", "fcfs", "random_target"}
+    assert set(policy_names()) == {"static", "fixed", "heuristic", "selective", "exhaustive", "ilie_welch",
+                                   "random", "hold", "pss_2008", "mi_2010", "mi_2010_independent",
+                                   "potential_game", "scan", "fcfs", "random_target"}
     for name in policy_names():
         pol = make_policy(name, site=site)
         assert isinstance(pol, Policy) and pol.name == name and POLICIES[name].description
@@ -107,8 +108,55 @@ def test_settings_policies_command_every_camera_each_cycle(exercise):
 def test_registry_is_explicit():
     """The comparison's policies are the registry's, in its order; an unknown name is refused."""
     names = comparison_policies()
-    assert names[:4] == ["static", "heuristic", "selective", "exhaustive"]
+    assert names[:5] == ["static", "fixed", "heuristic", "selective", "exhaustive"]
     assert "hold" not in names and "ilie_welch" not in names
     assert make_policy("exhaustive").config.search_mode == "exhaustive"
     with pytest.raises(ValueError, match="unknown policy"):
         make_policy("selectve")
+
+
+def test_fixed_holds_each_cameras_installed_view(tmp_path):
+    """``fixed`` commands and holds every camera's installed view (the scenario's initial_ptz), where
+    ``static`` aims all of them at the scene centre; a camera without one falls back to static's view."""
+    doc = {
+        "name": "installed", "duration_s": 20.0, "extent_m": [0, 40, 0, 30],
+        "cameras": [
+            {"id": "c1", "position_m": [0, 0, 6], "initial_ptz": {"pan_deg": 10, "tilt_deg": -20, "zoom": 3}},
+            {"id": "c2", "position_m": [40, 30, 6], "initial_ptz": {"pan_deg": -120, "tilt_deg": -35}},
+        ],
+        "targets": [{"id": "a", "waypoints": [[0, 10, 10], [20, 30, 20]]}],
+    }
+    path = tmp_path / "installed.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    sc = load_scenario(path)
+    installed = {c.id: c.initial_ptz for c in sc.cameras}
+    rois = [_roi("a", [10.0, 10.0, 0.9])]
+    fixed, static = api.scenario_planner(sc, policy="fixed"), api.scenario_planner(sc, policy="static")
+    for t in (0.0, 1.0, 2.0):
+        res = fixed.step(t, rois)
+        for cid, plan in res.plans.items():
+            assert all(np.allclose(s.setting, installed[cid]) for s in plan.steps)
+        assert np.isfinite(res.metric) and res.policy == "fixed"
+        assert set(res.commands) == ({"c1", "c2"} if t == 0.0 else set())  # commanded once, then held
+    st = static.step(0.0, rois)
+    assert not np.allclose(st.plans["c1"].steps[0].setting, installed["c1"])
+    bare = make_policy("fixed", site=Site([c.model for c in sc.cameras]))  # no installed views known
+    res = bare.plan(PlanningProblem(0.0, bare.cameras, rois, scene_center_m=np.array([20.0, 15.0, 0.9])))
+    for c in bare.cameras:
+        np.testing.assert_allclose(res.plans[c.camera_id].steps[0].setting, [*c.look_at([20, 15, 0.9]), 1.0])
+
+
+def test_planner_transition_time_takes_an_endless_pan_the_shorter_way():
+    """The planner's transition ticks come from the camera model: 20 deg through 180 deg on a 360 deg
+    head, 340 deg on an end-stopped one."""
+    from ptz_control.ilie_welch.context import PlanningContext
+    from ptz_control.model import PlannerConfig
+
+    cfg = PlannerConfig()
+    speed = np.radians(20.0)
+    cams = [PtzCamera("e", [0, 0, 5], endless_pan=True, max_pan_speed_rad_s=speed),
+            PtzCamera("s", [0, 0, 5], max_pan_speed_rad_s=speed)]
+    ctx = PlanningContext(cams, [], cfg)
+    a, b = np.array([np.radians(170.0), 0.0, 1.0]), np.array([np.radians(-170.0), 0.0, 1.0])
+    assert ctx.transition_ticks(0, a, b) == max(1, int(np.ceil(1.0 / cfg.dt_s - 1e-9)))
+    assert ctx.transition_ticks(1, a, b) == int(np.ceil(17.0 / cfg.dt_s - 1e-9))

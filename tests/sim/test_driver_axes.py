@@ -121,3 +121,20 @@ def test_plan_gate_opens_after_the_wait_and_reports_the_cycle():
     assert g.limit(5.7, wall_s=13.0) == (5.7, [])
     with pytest.raises(ValueError):
         PlanGate(0.0, 0.0, 1.0)
+
+
+def test_endless_pan_head_slews_the_shorter_way_through_180_deg():
+    """A 360 deg head commanded from 170 to -170 deg pans 20 deg through 180 (not 340 deg back), its
+    pan reported wrapped; the driver does not call the wrap a clipped goal."""
+    cam = PtzCamera("c", position_m=[0, 0, 5], max_pan_speed_rad_s=np.radians(10.0), endless_pan=True)
+    axes = PtzAxes(cam, [np.radians(170.0), 0.0, 1.0], t_s=0.0)
+    res = axes.command([np.radians(-170.0), 0.0, 1.0], t_now_s=0.0)
+    assert res.transition_time_s == pytest.approx(2.0) and not res.clipped
+    assert abs(axes.setting_at(1.0)[0]) == pytest.approx(np.pi)  # passing 180 deg
+    assert np.degrees(axes.setting_at(1.5)[0]) == pytest.approx(-175.0)
+    assert np.degrees(axes.setting_at(5.0)[0]) == pytest.approx(-170.0) and not axes.transitioning(2.0)
+    res = axes.command([np.radians(550.0), 0.0, 1.0], t_now_s=5.0)  # = 190 deg = -170 deg: no move
+    assert res.transition_time_s == pytest.approx(0.0) and not res.clipped
+    stop = PtzCamera("c", position_m=[0, 0, 5], max_pan_speed_rad_s=np.radians(10.0))
+    res = PtzAxes(stop, [np.radians(170.0), 0.0, 1.0]).command([np.radians(-170.0), 0.0, 1.0], 0.0)
+    assert res.transition_time_s == pytest.approx(34.0)  # an end-stopped head goes the long way
