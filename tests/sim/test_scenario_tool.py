@@ -37,3 +37,15 @@ def test_cli_list_and_validate(tmp_path, capsys):
     bad.write_text("name: bad\nduration_s: 10\nextent_m: [0, 1, 0, 1]\ndatum: [0, 0, 0]\ncameras: []\n")
     assert scenario_tool.main(["validate", str(bad)]) == 1
     assert "bad.yaml: cameras: needs at least one camera" in capsys.readouterr().err
+    (tmp_path / "c1.yaml").write_text(
+        "image_width: 640\nimage_height: 480\n"
+        "camera_matrix: {rows: 3, cols: 3, data: [500, 0, 320, 0, 500, 240, 0, 0, 1]}\n"
+    )
+    warn = tmp_path / "warn.yaml"
+    warn.write_text(
+        "name: w\nduration_s: 10\nextent_m: [0, 9, 0, 9]\n"
+        "cameras: [{id: c1, position_m: [0, 0, 5], calibration: c1.yaml, image_size_px: [320, 240]}]\n"
+    )
+    assert scenario_tool.main(["validate", str(warn)]) == 0  # a warning, not an error
+    out = capsys.readouterr()
+    assert "warn.yaml: ok" in out.out and "warning:" in out.err and "cameras[0].image_size_px" in out.err

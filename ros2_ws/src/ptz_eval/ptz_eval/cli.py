@@ -45,7 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policies",
         default=None,
-        help="comma-separated policy names; default (or 'all'): static, heuristic, selective, "
+        help="comma-separated policy names; default (or 'all'): static, fixed, heuristic, selective, "
         "exhaustive and every registered policy",
     )
     p.add_argument(

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ptz_core.measurement import simulate_frame
-from ptz_core.scenario import Scenario, ScenarioError, list_scenarios, load_scenario
+from ptz_core.scenario import Scenario, ScenarioError, ScenarioWarning, list_scenarios, load_scenario
 from ptz_core.world import World
 
 
@@ -174,7 +175,11 @@ def main(argv: list[str] | None = None) -> int:
             print("generated:cameras=N,targets=M,occluders=K,layout=ring|grid  (scale tests)")
         elif args.cmd == "validate":
             for s in args.scenario:
-                sc = load_scenario(s, seed=args.seed)
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always", ScenarioWarning)
+                    sc = load_scenario(s, seed=args.seed)
+                for w in caught:
+                    print(f"warning: {w.message}", file=sys.stderr)
                 print(
                     f"{s}: ok ({len(sc.cameras)} cameras, {len(sc.targets)} targets, "
                     f"{len(sc.occluders)} occluders,"
