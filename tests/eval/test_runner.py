@@ -119,3 +119,45 @@ def test_batched_frames_give_the_per_camera_log():
             continue
         np.testing.assert_array_equal(v, b.arrays[k], err_msg=k)
     assert a.meta["track_ids"] == b.meta["track_ids"]
+
+
+def test_a_real_site_format_runs_in_process(tmp_path):
+    """A site without a datum, an endless-pan focal-zoom camera, a person who leaves and comes back:
+    the in-process run takes it, ``fixed`` holds the installed views, and nobody is seen while away."""
+    import yaml
+
+    doc = {
+        "name": "realsite",
+        "duration_s": 4.0,
+        "extent_m": [0, 20, 0, 20],
+        "cameras": [
+            {
+                "id": "c1",
+                "position_m": [0, 0, 4],
+                "endless_pan": True,
+                "zoom_model": "focal",
+                "initial_ptz": {"pan_deg": 45, "tilt_deg": -12, "zoom": 1.5},
+            },
+            {
+                "id": "c2",
+                "position_m": [20, 0, 4],
+                "initial_ptz": {"pan_deg": 135, "tilt_deg": -12, "zoom": 1},
+            },
+        ],
+        "targets": [
+            {"id": "a", "height_m": 1.6, "waypoints": [[0, 8, 8], [4, 12, 10]], "absent_s": [[1.0, 2.5]]}
+        ],
+    }
+    path = tmp_path / "realsite.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    sc = load_scenario(path)
+    assert sc.datum is None
+    log = run_inprocess(str(path), "fixed", 0, RunConfig(duration_s=4.0))
+    for c, spec in enumerate(sc.cameras):
+        sel = log.cs_cam == c
+        np.testing.assert_allclose(log.cs_pan_rad[sel], spec.initial_ptz[0], atol=1e-12)
+        np.testing.assert_allclose(log.cs_zoom[sel], spec.initial_ptz[2], atol=1e-12)
+    away = (log.gt_t_s >= 1.0) & (log.gt_t_s < 2.5)
+    assert all(len(log.gt_at(k)[0]) == (0 if away[k] else 1) for k in range(log.gt_t_s.size))
+    seen_t = log.fr_t_s[log.det_frame[log.det_gt >= 0]]
+    assert seen_t.size and not np.any((seen_t >= 1.0) & (seen_t < 2.5))
