@@ -467,3 +467,13 @@ def test_each_target_has_its_own_height_in_the_simulated_frames(tmp_path):
     assert h["adult"] / h["child"] == pytest.approx(1.9 / 1.1, rel=0.05)
     with pytest.raises(ScenarioError, match=r"targets\[0\]\.height_m: must be <= 2\.5"):
         load_scenario(write_site(tmp_path, PLAIN_CAM, targets=[dict(targets[0], height_m=3.0)]))
+
+
+def test_opencv_yaml_without_its_header_is_still_read(tmp_path):
+    write_intrinsics(tmp_path / "with_header.yml")
+    text = (tmp_path / "with_header.yml").read_text()
+    (tmp_path / "no_header.yml").write_text(text.split("---\n", 1)[1])  # hand-edited: header lost
+    np.testing.assert_allclose(load_calibration(tmp_path / "no_header.yml").K, K_TRUE)
+    (tmp_path / "broken.yml").write_text("camera_matrix: [1, 2\n")
+    with pytest.raises(CalibrationError, match=r"broken\.yml: cannot read as YAML"):
+        load_calibration(tmp_path / "broken.yml")

@@ -170,13 +170,23 @@ def read_calibration_file(path: str | Path) -> dict[str, Any]:
     if not _is_opencv_storage(path):
         try:
             doc = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise CalibrationError(f"{path}: cannot read as YAML ({exc})") from None
+        except OSError as exc:
+            raise CalibrationError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        except yaml.YAMLError as exc:
+            if "opencv-matrix" not in path.read_text(errors="replace"):
+                why = " ".join(str(exc).split())
+                raise CalibrationError(f"{path}: cannot read as YAML ({why})") from None
+            return _read_storage(path)  # OpenCV YAML whose %YAML header was lost
         if doc is None:
             return {}  # an empty file has no keys (each missing one is named where it is needed)
         if not isinstance(doc, dict):
             raise CalibrationError(f"{path}: top level must be a mapping")
         return doc
+    return _read_storage(path)
+
+
+def _read_storage(path: Path) -> dict[str, Any]:
+    """The top-level keys of an OpenCV FileStorage file as plain data."""
     import cv2  # local: keeps ptz_core importable without OpenCV for the geometry-only users
 
     try:
