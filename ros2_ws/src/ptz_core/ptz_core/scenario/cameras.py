@@ -127,7 +127,8 @@ def _camera_model(
         size = _image_size(r, spec, where)
         if size is not None:
             kwargs["width_px"], kwargs["height_px"] = size
-        kwargs.update(_zoom_kwargs(r, spec, where, base_dir, kwargs.get("width_px", 1280), None))
+        width_px = kwargs.get("width_px", PtzCamera.width_px)
+        kwargs.update(_zoom_kwargs(r, spec, where, base_dir, width_px, None))
         if "max_hfov_deg" in spec:
             kwargs["max_hfov_deg"] = r.num(spec, "max_hfov_deg", where, lo=0, hi=179, lo_open=True)
         if "distortion" in spec:
