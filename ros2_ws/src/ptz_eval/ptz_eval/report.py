@@ -229,9 +229,9 @@ _DEFINITIONS = """\
   surrogate cubes. Mean over cycles with at least one track. **metric / target**: the same divided by the
   number of tracks.
 - **reported objective**: mean of what the policy itself reported per cycle (`NetworkPlan.metric`): for the
-  Ilie-Welch policies and static, the predicted Eq. 32 value of its chosen plans over the planning horizon
-  (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable across
-  policies).
+  Ilie-Welch policies, static and fixed, the predicted Eq. 32 value of its chosen plans over the planning
+  horizon (incl. entry-zone ROIs); for the other papers' policies, their own objective (not comparable
+  across policies).
 - **MOTA / MOTP / IDSW / FP / FN**: CLEAR-MOT with py-motmetrics on a {P} s grid over the whole run (start-up
   included), 3D Euclidean distance threshold {D} m between a target's centre at half height and a track's
   position (the tracker's own evaluation, `ptz_eval.tracker_eval`, uses 2 m too; GPS-only tracks carry
@@ -239,7 +239,8 @@ _DEFINITIONS = """\
   the tracks the tracker reports (`/tracks`: confirmed and coasting; tentative tracks are never reported),
   extrapolated at constant velocity from the latest tracker output; ground truth interpolated. MOTA depends
   strongly on where the cameras look: `static` is the paper's baseline (zoom 1, aimed at the scene centre),
-  not the activity-aimed "wide static" cameras of the tracker's evaluation. **RMSE**: root mean square 3D
+  `fixed` a real fixed network's (each camera held at its installed view, the scenario's `initial_ptz`),
+  neither the activity-aimed "wide static" cameras of the tracker's evaluation. **RMSE**: root mean square 3D
   position error of the matched pairs.
 - **coverage >=2**: share of target-seconds seen by at least two cameras, from ground truth `visible_from`
   (gt) or from the detection log (det: a camera detected the target within the last {S} s).
