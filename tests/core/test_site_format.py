@@ -477,3 +477,41 @@ def test_opencv_yaml_without_its_header_is_still_read(tmp_path):
     (tmp_path / "broken.yml").write_text("camera_matrix: [1, 2\n")
     with pytest.raises(CalibrationError, match=r"broken\.yml: cannot read as YAML"):
         load_calibration(tmp_path / "broken.yml")
+
+
+def test_filestorage_reader_reads_what_cv2_writes(tmp_path):
+    """ptz_core.filestorage (no OpenCV) reads cv2.FileStorage's XML and YAML: matrices of any dt,
+    plain sequences, maps, sequences of maps, strings, numbers; and equals cv2.Rodrigues."""
+    from ptz_core.camera import rotation_from_rodrigues
+    from ptz_core.filestorage import read_storage
+
+    for suffix in (".xml", ".yml"):
+        path = tmp_path / f"all{suffix}"
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_WRITE)
+        fs.write("image_width", 1920)
+        fs.write("camera_name", "cam 1")
+        fs.write("f", 1.5e-7)
+        fs.write("camera_matrix", K_TRUE)
+        fs.write("dist", D_TRUE.astype(np.float32).reshape(1, -1))
+        fs.startWriteStruct("rvec", cv2.FileNode_SEQ)
+        for v in (0.1, -0.2, 0.3):
+            fs.write("", v)
+        fs.endWriteStruct()
+        fs.startWriteStruct("m", cv2.FileNode_MAP)
+        fs.write("a", 2)
+        fs.endWriteStruct()
+        fs.startWriteStruct("sm", cv2.FileNode_SEQ)
+        fs.startWriteStruct("", cv2.FileNode_MAP)
+        fs.write("b", 3)
+        fs.endWriteStruct()
+        fs.endWriteStruct()
+        fs.release()
+        d = read_storage(path)
+        assert d["image_width"] == 1920 and d["camera_name"] == "cam 1" and d["f"] == 1.5e-7
+        np.testing.assert_array_equal(d["camera_matrix"], K_TRUE)
+        np.testing.assert_allclose(d["dist"], D_TRUE.astype(np.float32).reshape(1, -1))
+        assert d["rvec"] == [0.1, -0.2, 0.3] and d["m"] == {"a": 2} and d["sm"] == [{"b": 3}]
+    for rvec in ([0.1, -0.2, 0.3], [1.2, 2.9, -0.4], [0.0, 0.0, 0.0], [1e-14, 0, 0], [np.pi, 0, 0]):
+        np.testing.assert_allclose(
+            rotation_from_rodrigues(rvec), cv2.Rodrigues(np.array(rvec))[0], atol=1e-14
+        )

@@ -12,7 +12,8 @@ Files (every key below is read the same way from each):
 The common layout of a calibrated network splits them: an intrinsics file and an extrinsics file (rvec,
 tvec) per camera (``load_calibration(intrinsics, extrinsics=..., tvec_units="cm")``); tvec is in
 ``tvec_units`` (m, cm or mm). Every problem is a CalibrationError naming the file, the key and the
-problem (never a raw cv2.error).
+problem; FileStorage files are parsed by ptz_core.filestorage, not by OpenCV (whose parser raises raw
+errors and can abort the process on malformed files).
 
 A calibration is taken at one zoom (and pan/tilt); ``camera_from_calibration`` turns it into a
 PtzCamera whose zoom model (ptz_core.camera.zoom) reproduces the measured fx at that zoom.
@@ -28,7 +29,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ptz_core.camera import R_HEAD_OPTICAL, FloatArray, PtzCamera
+from ptz_core.camera import R_HEAD_OPTICAL, FloatArray, PtzCamera, rotation_from_rodrigues
+from ptz_core.filestorage import StorageError, is_storage_file, read_opencv_yaml, read_storage
 
 #: Metres per unit of an extrinsics file's tvec.
 TVEC_UNITS_M = {"m": 1.0, "cm": 0.01, "mm": 0.001}
@@ -132,90 +134,32 @@ def _check_K(K: FloatArray, where: str) -> None:
         )
 
 
-def _is_opencv_storage(path: Path) -> bool:
-    """OpenCV FileStorage if XML or a YAML with the %YAML header (PyYAML cannot read its !!opencv-matrix)."""
-    try:
-        head = path.read_text(errors="replace")[:64].lstrip()
-    except OSError as exc:
-        raise CalibrationError(f"{path}: cannot read ({exc.strerror or exc})") from None
-    return path.suffix.lower() == ".xml" or head.startswith("<?xml") or head.startswith("%YAML")
-
-
-def _fs_value(node: Any) -> Any:
-    """A cv2.FileNode as plain data: ndarray (opencv-matrix), list (sequence), dict, float, str, None."""
-    import cv2
-
-    if node.empty() or node.isNone():
-        return None
-    if node.isMap():
-        try:
-            m = node.mat()
-        except cv2.error:
-            m = None
-        if m is not None:
-            return np.asarray(m, dtype=float)
-        return {k: _fs_value(node.getNode(k)) for k in node.keys()}  # noqa: SIM118 - a cv2.FileNode
-    if node.isSeq():
-        return [_fs_value(node.at(i)) for i in range(node.size())]
-    if node.isString():
-        return node.string()
-    return float(node.real())
-
-
 def read_calibration_file(path: str | Path) -> dict[str, Any]:
-    """The top-level keys of a calibration file as plain data (OpenCV FileStorage or plain YAML)."""
+    """The top-level keys of a calibration file as plain data: OpenCV FileStorage (XML, or YAML with
+    its %YAML header; read by ptz_core.filestorage, not by OpenCV) or plain YAML."""
     path = Path(path)
     if not path.is_file():
         raise CalibrationError(f"{path}: file not found")
-    if not _is_opencv_storage(path):
+    try:
+        text = path.read_text(errors="replace")
+        if is_storage_file(path, text[:64]):
+            return read_storage(path)
         try:
-            doc = yaml.safe_load(path.read_text())
-        except OSError as exc:
-            raise CalibrationError(f"{path}: cannot read ({exc.strerror or exc})") from None
+            doc = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            if "opencv-matrix" not in path.read_text(errors="replace"):
+            if "opencv-matrix" not in text:
                 why = " ".join(str(exc).split())
                 raise CalibrationError(f"{path}: cannot read as YAML ({why})") from None
-            return _read_storage(path)  # OpenCV YAML whose %YAML header was lost
-        if doc is None:
-            return {}  # an empty file has no keys (each missing one is named where it is needed)
-        if not isinstance(doc, dict):
-            raise CalibrationError(f"{path}: top level must be a mapping")
-        return doc
-    return _read_storage(path)
-
-
-def _read_storage(path: Path) -> dict[str, Any]:
-    """The top-level keys of an OpenCV FileStorage file as plain data."""
-    import cv2  # local: keeps ptz_core importable without OpenCV for the geometry-only users
-
-    try:
-        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except (cv2.error, SystemError) as exc:  # a parse error surfaces as either
-        raise CalibrationError(f"{path}: not an OpenCV FileStorage file ({_cv_message(exc)})") from None
-    try:
-        if not fs.isOpened():
-            raise CalibrationError(f"{path}: not an OpenCV FileStorage file")
-        root = fs.root()
-        out: dict[str, Any] = {}
-        for key in root.keys():  # noqa: SIM118 - a cv2.FileNode, not a dict
-            try:
-                out[key] = _fs_value(root.getNode(key))
-            except (cv2.error, SystemError) as exc:
-                raise CalibrationError(f"{path}: {key}: cannot read ({_cv_message(exc)})") from None
-        return out
-    finally:
-        fs.release()
-
-
-def _cv_message(exc: BaseException) -> str:
-    """What an OpenCV error says (its parse error or assertion), without the source path; a
-    SystemError from cv2 carries the cv2.error as its cause."""
-    cause = exc.__cause__ or exc.__context__
-    if isinstance(exc, SystemError) and cause is not None:
-        exc = cause
-    text = " ".join(str(exc).split())
-    return text.split(" error: ", 1)[-1] if text else type(exc).__name__
+            return read_opencv_yaml(path, text)  # OpenCV YAML whose %YAML header was lost
+    except OSError as exc:
+        raise CalibrationError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    except StorageError as exc:
+        raise CalibrationError(str(exc)) from None
+    if doc is None:
+        return {}  # an empty file has no keys (each missing one is named where it is needed)
+    if not isinstance(doc, dict):
+        raise CalibrationError(f"{path}: top level must be a mapping")
+    return doc
 
 
 def _get(doc: dict[str, Any], key: str) -> tuple[str, Any]:
@@ -267,9 +211,7 @@ def _extrinsics(
         raise CalibrationError(f"{path}: tvec: units must be one of {units}, got {tvec_units!r}")
     r = _matrix(rvec, 3, 1, f"{path}: rvec")
     t = _matrix(tvec, 3, 1, f"{path}: tvec").reshape(3) * TVEC_UNITS_M[tvec_units]
-    import cv2
-
-    return np.asarray(cv2.Rodrigues(r)[0], dtype=float), t
+    return rotation_from_rodrigues(r), t
 
 
 def _intrinsics(doc: dict[str, Any], path: Path, require_size: bool) -> Calibration:
@@ -323,7 +265,7 @@ def load_opencv_storage(path: str | Path) -> Calibration:
     """Read an OpenCV FileStorage calibration (XML or YAML written by cv2.FileStorage), with rvec/tvec
     in metres when present."""
     path = Path(path)
-    if path.is_file() and not _is_opencv_storage(path):
+    if path.is_file() and not is_storage_file(path, path.read_text(errors="replace")[:64]):
         raise CalibrationError(f"{path}: not an OpenCV FileStorage file (no XML or %YAML header)")
     return load_calibration(path)
 

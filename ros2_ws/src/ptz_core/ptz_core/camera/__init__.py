@@ -18,6 +18,7 @@ from ptz_core.camera.rotation import (
     rot_y,
     rot_z,
     rotation_from_quaternion,
+    rotation_from_rodrigues,
     rotation_from_rpy,
 )
 from ptz_core.camera.zoom import ZOOM_MODELS
@@ -36,6 +37,7 @@ __all__ = [
     "rot_z",
     "rotation_cached",
     "rotation_from_quaternion",
+    "rotation_from_rodrigues",
     "rotation_from_rpy",
     "wrap_pi",
 ]

@@ -80,3 +80,14 @@ def rotation_from_quaternion(q_xyzw: ArrayLike) -> FloatArray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+def rotation_from_rodrigues(rvec: ArrayLike) -> FloatArray:
+    """Rotation matrix (3, 3) of a Rodrigues vector (axis * angle, rad), as cv2.Rodrigues."""
+    r = np.asarray(rvec, dtype=float).reshape(3)
+    theta = float(np.linalg.norm(r))
+    K = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    if theta < 1e-12:
+        return np.eye(3) + K
+    K /= theta
+    return np.eye(3) + np.sin(theta) * K + (1.0 - np.cos(theta)) * (K @ K)
