@@ -515,3 +515,49 @@ def test_filestorage_reader_reads_what_cv2_writes(tmp_path):
         np.testing.assert_allclose(
             rotation_from_rodrigues(rvec), cv2.Rodrigues(np.array(rvec))[0], atol=1e-14
         )
+
+
+def test_mangled_calibration_files_only_ever_raise_scenario_errors(tmp_path):
+    """Random deletions, insertions and truncations of a two-file calibration (OpenCV YAML intrinsics,
+    XML extrinsics): the loader either loads or raises ScenarioError, nothing else (cv2's own parser,
+    fed such a run, aborted the process)."""
+    import random
+
+    true = true_camera()
+    rvec, tvec = calibrated_view(true)
+    write_intrinsics(tmp_path / "i.yml")
+    fs = cv2.FileStorage(str(tmp_path / "e.xml"), cv2.FILE_STORAGE_WRITE)
+    fs.write("rvec", rvec.reshape(3, 1))
+    fs.write("tvec", 100 * tvec.reshape(3, 1))
+    fs.release()
+    originals = {name: (tmp_path / name).read_text() for name in ("i.yml", "e.xml")}
+    cam = {"id": "cam", "calibration": {"intrinsics": "m_i.yml", "extrinsics": "m_e.xml", "tvec_units": "cm"}}
+    site = write_site(tmp_path, cam)
+    rng = random.Random(16)
+    chars = '0123456789-.e []{}:,<>/\n abcxyz!%"'
+    loaded = refused = 0
+    for _ in range(400):
+        texts = dict(originals)
+        for _ in range(rng.randint(1, 4)):
+            name = rng.choice(sorted(texts))
+            t = texts[name]
+            pos = rng.randrange(max(len(t), 1))
+            op = rng.random()
+            if op < 0.4:
+                t = t[:pos] + t[pos + rng.randint(1, 8) :]
+            elif op < 0.8:
+                t = t[:pos] + "".join(rng.choice(chars) for _ in range(rng.randint(1, 4))) + t[pos:]
+            else:
+                t = t[:pos]
+            texts[name] = t
+        (tmp_path / "m_i.yml").write_text(texts["i.yml"])
+        (tmp_path / "m_e.xml").write_text(texts["e.xml"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ScenarioWarning)
+            try:
+                load_scenario(site)
+                loaded += 1
+            except ScenarioError as exc:
+                assert "site.yaml: cameras[0]" in str(exc)
+                refused += 1
+    assert loaded > 10 and refused > 300
