@@ -382,7 +382,6 @@ def test_endless_pan_wraps_and_takes_the_shorter_way():
     assert cam.within_limits(np.radians(400.0), 0.0, 1.0) and not stop.within_limits(np.radians(400.0), 0, 1)
     goal, clipped = cam.clip_goal([np.radians(190.0), 0.0, 1.0])
     assert not clipped and goal[0] == pytest.approx(np.radians(-170.0))
-    assert float(cam.pan_delta_rad(a, b)) == pytest.approx(np.radians(20.0))
     with pytest.raises(ValueError, match="no pan limits"):
         PtzCamera("c", [0, 0, 5], endless_pan=True, pan_limits_rad=np.radians([-170, 170]))
 

@@ -12,9 +12,8 @@ Frames (docs/CONTRACTS.md):
 - mount: the fixed base of the camera; x forward (pan = tilt = 0 looks along +x), y left, z up.
   ``R_map_mount`` maps mount-frame vectors into the map frame (``v_map = R_map_mount @ v_mount``).
 - head: the mount rotated by pan about mount z (CCW seen from above), then by tilt about the panned y
-  axis with positive tilt looking up (REP-103): ``R_mount_head = Rz(pan) @ Ry(-tilt)``. An
-  ``endless_pan`` head (a 360 deg slip-ring head) has no pan limits: pan wraps to [-pi, pi) and a move
-  takes the shorter way round.
+  axis with positive tilt looking up (REP-103): ``R_mount_head = Rz(pan) @ Ry(-tilt)``; an
+  ``endless_pan`` head has no pan limits, pan wraps to [-pi, pi) and moves the shorter way round.
 - optical: z forward, x right, y down (OpenCV). The optical centre sits at ``position_m`` (pan and tilt
   rotate about it; the small offset of a real PTZ head's nodal point is ignored).
 
@@ -33,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ptz_core.camera.distortion import distort, distortion_derivatives, on_monotonic_branch
 from ptz_core.camera.rotation import FloatArray, rot_y, rot_z
-from ptz_core.camera.zoom import ZOOM_MODELS, check_zoom_table, interp_linear, interp_linear_scalar
+from ptz_core.camera.zoom import focal_zoom
 
 #: Points closer than this in front of the optical centre (optical z, m) are treated as not projectable.
 MIN_DEPTH_M = 1e-6
@@ -141,26 +140,12 @@ class PtzCamera:
         if self.principal_point_px is None:
             self.principal_point_px = np.array([self.width_px / 2.0, self.height_px / 2.0])
         self.principal_point_px = _as_vec(self.principal_point_px, 2, "principal_point_px")
-        self._check_zoom_model()
+        self._zoom, self.zoom_table, self.max_hfov_deg = focal_zoom(
+            self.zoom_model, self.zoom_table, self.width_px, self.max_hfov_deg, self.zoom_limits
+        )
         self.endless_pan = bool(self.endless_pan)
         if self.endless_pan and not np.allclose(self.pan_limits_rad, [-np.pi, np.pi]):
             raise ValueError("an endless_pan head has no pan limits (pan_limits_rad must stay [-pi, pi])")
-
-    def _check_zoom_model(self) -> None:
-        """zoom_model and zoom_table consistent; a table sets max_hfov_deg (its zoom-1 view) and must
-        cover the zoom limits."""
-        if self.zoom_model not in ZOOM_MODELS:
-            raise ValueError(f"zoom_model must be one of {list(ZOOM_MODELS)}, got {self.zoom_model!r}")
-        if (self.zoom_table is not None) != (self.zoom_model == "table"):
-            raise ValueError("zoom_model 'table' and a zoom_table go together")
-        self._table: tuple[list[float], list[float]] | None = None
-        if self.zoom_table is not None:
-            t = self.zoom_table = check_zoom_table(self.zoom_table)
-            if self.zoom_limits[1] > t[-1, 0] + 1e-9:
-                limits = self.zoom_limits.tolist()
-                raise ValueError(f"zoom_limits {limits} reach beyond the zoom_table's last zoom {t[-1, 0]}")
-            self._table = (t[:, 0].tolist(), t[:, 1].tolist())
-            self.max_hfov_deg = math.degrees(2.0 * math.atan(self.width_px / (2.0 * t[0, 1])))
 
     # ------------------------------------------------------------------ intrinsics
     @property
@@ -190,33 +175,24 @@ class PtzCamera:
         """True when any plumb_bob coefficient is non-zero."""
         return bool(np.count_nonzero(self.distortion))  # = distortion.any(), cheaper on every projection
 
-    @property
-    def focal1_px(self) -> float:
-        """Horizontal focal length at zoom 1, px."""
-        return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / 2.0)
-
     def hfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Horizontal field of view, rad, shape S (``max_hfov / zoom`` in the ``hfov`` zoom model)."""
-        if self.zoom_model == "hfov":
+        if self._zoom is None:
             return self.max_hfov_rad / np.asarray(zoom, dtype=float)
-        return 2.0 * np.arctan((self.width_px / 2.0) / self.focal_px(zoom))
+        return 2.0 * np.arctan((self.width_px / 2.0) / self._zoom.focal_px(zoom))
 
     def focal_px(self, zoom: ArrayLike) -> FloatArray:
         """Horizontal focal length fx, px, shape S (``(width / 2) / tan(hfov / 2)`` in the ``hfov`` model)."""
-        if self.zoom_model == "hfov":
+        if self._zoom is None:
             return (self.width_px / 2.0) / np.tan(self.hfov_rad(zoom) / 2.0)
-        if self._table is None:
-            return self.focal1_px * np.asarray(zoom, dtype=float)
-        return interp_linear(zoom, np.asarray(self._table[0]), np.asarray(self._table[1]))
+        return self._zoom.focal_px(zoom)
 
     def focal_px_scalar(self, zoom: float) -> float:
         """focal_px of one zoom with math.tan (the per-frame hot paths; the pixel values of every scalar
         projection and Jacobian are computed with it)."""
-        if self.zoom_model == "hfov":
+        if self._zoom is None:
             return (self.width_px / 2.0) / math.tan(self.max_hfov_rad / float(zoom) / 2.0)
-        if self._table is None:
-            return self.focal1_px * float(zoom)
-        return interp_linear_scalar(float(zoom), *self._table)
+        return self._zoom.focal_px_scalar(float(zoom))
 
     def vfov_rad(self, zoom: ArrayLike) -> FloatArray:
         """Vertical field of view, rad, shape S (pinhole, from fy and the image height)."""
@@ -235,14 +211,11 @@ class PtzCamera:
 
     def zoom_for_hfov(self, hfov_rad: ArrayLike, clip: bool = True) -> FloatArray:
         """Zoom x-factor giving horizontal FoV ``hfov_rad`` (shape S); clipped to zoom_limits by default."""
-        if self.zoom_model == "hfov":
+        if self._zoom is None:
             zoom = self.max_hfov_rad / np.asarray(hfov_rad, dtype=float)
         else:
             fx = (self.width_px / 2.0) / np.tan(np.asarray(hfov_rad, dtype=float) / 2.0)
-            if self._table is None:
-                zoom = fx / self.focal1_px
-            else:
-                zoom = interp_linear(fx, np.asarray(self._table[1]), np.asarray(self._table[0]))
+            zoom = self._zoom.zoom_for_focal(fx)
         return np.clip(zoom, *self.zoom_limits) if clip else zoom
 
     # ------------------------------------------------------------------ extrinsics
@@ -456,19 +429,13 @@ class PtzCamera:
         """A (3,) setting within the limits, and whether that clipped it (an endless pan's wrap is none)."""
         goal = np.asarray(setting, dtype=float).reshape(3)
         out = np.array([float(v) for v in self.clip_setting(*goal)])
-        moved = np.abs(out - goal) > 1e-12
-        if self.endless_pan:
-            moved[0] = False
-        return out, bool(moved.any())
+        return out, bool(np.any(np.abs(out - goal)[int(self.endless_pan) :] > 1e-12))
 
     def within_limits(self, pan: ArrayLike, tilt: ArrayLike, zoom: ArrayLike, tol: float = 1e-9) -> NDArray:
         """True where the setting lies inside all limits (shape S)."""
         p, t, z = (np.asarray(a, dtype=float) for a in (pan, tilt, zoom))
-        pan_ok = (
-            np.isfinite(p)
-            if self.endless_pan
-            else (p >= self.pan_limits_rad[0] - tol) & (p <= self.pan_limits_rad[1] + tol)
-        )
+        lo, hi = self.pan_limits_rad
+        pan_ok = np.isfinite(p) if self.endless_pan else (p >= lo - tol) & (p <= hi + tol)
         return (
             pan_ok
             & (t >= self.tilt_limits_rad[0] - tol)
@@ -499,12 +466,6 @@ class PtzCamera:
         if self.endless_pan:
             delta[..., 0] = np.abs(wrap_pi(delta[..., 0]))
         return np.max(delta / self.axis_speeds, axis=-1)
-
-    def pan_delta_rad(self, from_pan_rad: ArrayLike, to_pan_rad: ArrayLike) -> FloatArray:
-        """Signed pan move from one pan to another: the difference, or on an endless head the shorter
-        way round (in [-pi, pi))."""
-        d = np.asarray(to_pan_rad, dtype=float) - np.asarray(from_pan_rad, dtype=float)
-        return wrap_pi(d) if self.endless_pan else d
 
     # ------------------------------------------------------------------ (de)serialisation
     def to_dict(self) -> dict[str, Any]:

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import bisect
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -53,3 +54,50 @@ def interp_linear_scalar(x: float, xp: list[float], fp: list[float]) -> float:
     """interp_linear of one value over Python lists (the per-frame hot paths)."""
     k = min(max(bisect.bisect_right(xp, x) - 1, 0), len(xp) - 2)
     return fp[k] + (fp[k + 1] - fp[k]) / (xp[k + 1] - xp[k]) * (x - xp[k])
+
+
+class FocalZoom:
+    """fx(zoom) of the ``focal`` (``table`` None: fx = zoom * focal1_px) and ``table`` models, and back."""
+
+    def __init__(self, focal1_px: float, table: FloatArray | None = None) -> None:
+        self.focal1_px = float(focal1_px)
+        self._zooms = [] if table is None else table[:, 0].tolist()
+        self._fx = [] if table is None else table[:, 1].tolist()
+
+    def focal_px(self, zoom: ArrayLike) -> FloatArray:
+        """fx, px, shape of zoom."""
+        if not self._zooms:
+            return self.focal1_px * np.asarray(zoom, dtype=float)
+        return interp_linear(zoom, np.asarray(self._zooms), np.asarray(self._fx))
+
+    def focal_px_scalar(self, zoom: float) -> float:
+        """fx, px, of one zoom (the per-frame hot paths)."""
+        if not self._zooms:
+            return self.focal1_px * zoom
+        return interp_linear_scalar(zoom, self._zooms, self._fx)
+
+    def zoom_for_focal(self, fx_px: ArrayLike) -> FloatArray:
+        """The zoom of a focal length (unclipped), shape of fx_px."""
+        if not self._zooms:
+            return np.asarray(fx_px, dtype=float) / self.focal1_px
+        return interp_linear(fx_px, np.asarray(self._fx), np.asarray(self._zooms))
+
+
+def focal_zoom(
+    model: str, table: ArrayLike | None, width_px: int, max_hfov_deg: float, zoom_limits: FloatArray
+) -> tuple[FocalZoom | None, FloatArray | None, float]:
+    """(FocalZoom or None for ``hfov``, the checked table, max_hfov_deg) of a camera's zoom model: a
+    table sets max_hfov_deg (its zoom-1 view) and must cover the zoom limits; ValueError otherwise."""
+    if model not in ZOOM_MODELS:
+        raise ValueError(f"zoom_model must be one of {list(ZOOM_MODELS)}, got {model!r}")
+    if (table is not None) != (model == "table"):
+        raise ValueError("zoom_model 'table' and a zoom_table go together")
+    if model == "hfov":
+        return None, None, max_hfov_deg
+    if table is None:
+        return FocalZoom((width_px / 2.0) / math.tan(math.radians(max_hfov_deg) / 2.0)), None, max_hfov_deg
+    t = check_zoom_table(table)
+    if zoom_limits[1] > t[-1, 0] + 1e-9:
+        limits = zoom_limits.tolist()
+        raise ValueError(f"zoom_limits {limits} reach beyond the zoom_table's last zoom {t[-1, 0]}")
+    return FocalZoom(t[0, 1], t), t, math.degrees(2.0 * math.atan(width_px / (2.0 * t[0, 1])))

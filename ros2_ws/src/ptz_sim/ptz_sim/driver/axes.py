@@ -5,7 +5,7 @@ transition_start, then a dwell until dwell_end).
 The motion is analytic (axis position is a clamped linear function of time), so the transition takes
 exactly max over axes of |distance| / speed (``PtzCamera.transition_time_s``), independent of how often
 the driver samples it. No frames are captured while transitioning. An ``endless_pan`` head pans the
-shorter way round (``PtzCamera.pan_delta_rad``) and reports its pan wrapped to [-pi, pi).
+shorter way round and reports its pan wrapped to [-pi, pi).
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ class PtzAxes:
         self._goal = clipped_goal
         self._to = clipped_goal.copy()  # the goal along the way the head moves (pan may pass +-pi)
         if self.cam.endless_pan:
-            self._to[0] = here[0] + float(self.cam.pan_delta_rad(here[0], clipped_goal[0]))
+            self._to[0] = here[0] + float(wrap_pi(clipped_goal[0] - here[0]))
         self._start_t_s = start
         self._speeds = v
         self._durations = np.abs(self._to - here) / v
