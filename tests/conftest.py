@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-import ptz_testing
-from ptz_testing import RosHarness
+from ptz_testing import STUCK_SHUTDOWNS, RosHarness
 
 
 def pytest_configure(config):
@@ -41,14 +40,14 @@ def pytest_sessionfinish(session, exitstatus):
 
 
 def pytest_unconfigure(config):
-    """After a middleware deadlock left nodes behind (ptz_testing.STUCK_SHUTDOWNS), end the process now
+    """After a middleware deadlock left nodes behind (STUCK_SHUTDOWNS), end the process now
     with the session's status: its exit handlers would block on the same lock and hang the run."""
-    if ptz_testing.STUCK_SHUTDOWNS:
+    if STUCK_SHUTDOWNS:
         import os
         import sys
 
-        print(f"ptz tests: {len(ptz_testing.STUCK_SHUTDOWNS)} harness shutdown(s) deadlocked in Fast DDS "
-              f"({', '.join(ptz_testing.STUCK_SHUTDOWNS)}); exiting without the exit handlers",
+        print(f"ptz tests: {len(STUCK_SHUTDOWNS)} harness shutdown(s) deadlocked in Fast DDS "
+              f"({', '.join(STUCK_SHUTDOWNS)}); exiting without the exit handlers",
               file=sys.stderr)
         sys.stdout.flush()
         sys.stderr.flush()

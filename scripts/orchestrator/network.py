@@ -91,7 +91,7 @@ def check_bag(bag: str) -> None:
 def recorded_run(bag: str) -> dict[str, str]:
     """What the bag's custom_data says of the run that recorded it (scenario, seed, namespace...); {}
     when it says nothing or cannot be read."""
-    from ptz_bag.errors import BagError
+    from ptz_bag.errors import BagError  # the bag stack loads only for `ptz replay`
     from ptz_bag.metadata import declared_custom_data
 
     try:
