@@ -36,7 +36,7 @@ def _composed(monkeypatch, tmp_path, *argv: str) -> tuple[dict[str, list[str]], 
     seen = {}
 
     def fake_run_graph(specs, args, duration_s, use_sim_time, label, clock_topic="/clock",
-                       diagnostics_topic="/diagnostics", clock_rate=None):
+                       diagnostics_topic="/diagnostics", clock_rate=None, cameras=None):
         RunParams(args).apply(specs)  # what run_graph does first: the checked parameter layers
         seen.update(specs=specs, clock=clock_topic, diagnostics=diagnostics_topic)
         return 0
