@@ -303,3 +303,26 @@ def test_default_mot_threshold_is_the_tracker_evaluations():
 
     default = inspect.signature(tracker_eval.evaluate).parameters["match_distance_m"].default
     assert metrics.EvalParams().max_distance_m == default == 2.0
+
+
+def test_mot_metrics_do_not_depend_on_the_logs_target_numbering():
+    """A bag numbers the targets by first appearance, the in-process run by the scenario: scored in the
+    scenario's order (summarize passes it) the same run scores the same to the last bit (MOTP and RMSE
+    sum the matched distances in that order)."""
+    rng = np.random.default_rng(0)
+    names = [f"p{i}" for i in range(7)]
+    truth = {n: np.array([5.0 * i, 0.0, 0.9]) for i, n in enumerate(names)}
+    off = {n: rng.normal(0.0, 0.3, (6, 3)) for n in names}
+
+    def log(order: list[str]) -> RunLog:
+        b = RunLogBuilder(["c1"], meta={"max_hfov_rad": [math.pi / 2]})
+        for k in range(6):
+            pos = np.array([truth[n] for n in order])
+            b.add_ground_truth(0.2 * k, order, pos, np.zeros((7, 3)), [[]] * 7)
+            _tracks(b, 0.2 * k, [(f"t_{n}", tuple(truth[n] + off[n][k])) for n in names])
+        return b.finish()
+
+    a, b = log(names), log(names[::-1])
+    assert a.target_ids != b.target_ids
+    ma, mb = metrics.mot_metrics(a, target_order=names), metrics.mot_metrics(b, target_order=names)
+    assert ma == mb and ma["num_matches"] == 42

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from ptz_core import geodesy
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, FeedCounts, SequenceGaps, TrackerFeed
@@ -146,16 +147,19 @@ def test_gps_fixes_far_from_the_datum_are_rejected_and_near_ones_taken():
 
 
 # ------------------------------------------------------------------ track management on the clock
-def test_with_all_input_cut_tracks_coast_and_are_deleted_on_schedule():
-    cfg = TrackerConfig()
-    feed = _feed()
+@pytest.mark.parametrize("hold_s", [None, 3.0])
+def test_with_all_input_cut_tracks_coast_and_are_deleted_on_schedule(hold_s):
+    """The people carry GPS units: their tracks are held gps_hold_s (default 30 s) through the silence,
+    or delete_after_s when the hold is that short."""
+    cfg = TrackerConfig() if hold_s is None else TrackerConfig(gps_hold_s=hold_s)
+    feed = _feed() if hold_s is None else _feed(gps_hold_s=hold_s)
     w = _world()
     out = _run(feed, w, 3.0)
     assert len(_confirmed(out[-1][1])) == 2
     last_input_s = w.t  # the last frames were stamped at 3.0 s; nothing comes after
     coast_at, gone_at = {}, None
     period = 1.0 / RATE_HZ
-    for k in range(1, 120):  # only the clock runs: 6 s more
+    for k in range(1, round((cfg.gps_hold_s + 3.0) / 0.05)):  # only the clock runs: 3 s past the hold
         now = last_input_s + 0.05 * k
         for t_ns, tracks in feed.due(_ns(now)):
             for t in tracks:
@@ -166,7 +170,7 @@ def test_with_all_input_cut_tracks_coast_and_are_deleted_on_schedule():
     # the published tracks at t_k hold the inputs <= t_k - delay: their silence is measured there
     slack = period + cfg.housekeeping_period_s + 1e-6
     expect_coast = last_input_s + cfg.coast_after_s + DELAY_S
-    expect_gone = last_input_s + cfg.delete_after_s + DELAY_S
+    expect_gone = last_input_s + max(cfg.gps_hold_s, cfg.delete_after_s) + DELAY_S
     assert len(coast_at) == 2
     assert all(expect_coast <= t <= expect_coast + slack for t in coast_at.values()), coast_at
     assert gone_at is not None and expect_gone <= gone_at <= expect_gone + slack, gone_at

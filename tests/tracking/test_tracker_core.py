@@ -130,7 +130,8 @@ def test_gps_edge_cases():
     (t,) = tr.tracks()
     sig = np.sqrt(np.diag(t.covariance)[:3])
     np.testing.assert_allclose(sig[:2], TrackerConfig().gps_default_sigma_m)
-    assert sig[2] < TrackerConfig().center_height_sigma_m  # altitude fused with the centre-height prior
+    # gps_altitude ground (default): z from the centre-height prior, not the altitude
+    assert sig[2] == pytest.approx(TrackerConfig().center_height_sigma_m)
     # a 2D fix (NaN altitude) updates x, y only
     w.step(1.0)
     twod = w.gps(0)
@@ -142,18 +143,22 @@ def test_gps_edge_cases():
     assert tr.stats["gps_updates"] == 1
 
 
-def test_datum_from_first_fix():
+@pytest.mark.parametrize("mode", ["3d", "ground"])
+def test_datum_from_first_fix(mode):
     cams, w = _world(n_targets=1)
-    tr = Tracker(cams, TrackerConfig(seed=0))  # no datum
+    tr = Tracker(cams, TrackerConfig(seed=0, gps_altitude=mode))  # no datum
     w.step(DT)
     fix = w.gps(0)
     tr.add_gps_fix(fix)
     assert tr.datum == pytest.approx((fix.lat_deg, fix.lon_deg, fix.alt_m))
     p = tr.tracks()[0].position_m
     np.testing.assert_allclose(p[:2], 0.0, atol=1e-6)  # the fix is the origin of the map
-    # z: GPS altitude 0 (the datum) fused with the centre-height prior, weighted by their variances
-    vh, vg = TrackerConfig().center_height_sigma_m ** 2, w.gps_sigma_m**2
-    assert p[2] == pytest.approx(TrackerConfig().target_center_height_m * vg / (vh + vg), abs=1e-6)
+    h = TrackerConfig().target_center_height_m
+    if mode == "3d":  # z: GPS altitude 0 (the datum) fused with the centre-height prior, by their variances
+        vh, vg = TrackerConfig().center_height_sigma_m ** 2, w.gps_sigma_m**2
+        assert p[2] == pytest.approx(h * vg / (vh + vg), abs=1e-6)
+    else:  # the altitude is not used: the prior alone
+        assert p[2] == h
 
 
 def test_out_of_order_within_lag_equals_in_order():

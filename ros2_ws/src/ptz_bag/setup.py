@@ -28,5 +28,7 @@ setup(
             "record_node = ptz_bag.record_node:main",
             "replay_node = ptz_bag.replay_node:main",
         ],
+        # the reader of bag-backed GPS units of a scenario (ptz_core.gps.read_track_bag)
+        "ptz.recorded_gps": ["bag = ptz_bag.navsat:read_navsatfix_track"],
     },
 )

@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -117,15 +118,23 @@ def eval_grid(log: RunLog, period_s: float) -> np.ndarray:
 # ----------------------------------------------------------------------------------------------
 # MOT metrics and RMSE
 # ----------------------------------------------------------------------------------------------
-def mot_metrics(log: RunLog, params: EvalParams = EvalParams()) -> dict[str, float]:
+def mot_metrics(log: RunLog, params: EvalParams = EvalParams(),
+                target_order: Sequence[str] | None = None) -> dict[str, float]:
     """CLEAR-MOT metrics (ptz_eval.mot) of the tracks against ground truth on the evaluation grid, and the
     RMSE of matched track positions (sqrt(mean squared matched distance), m); the ids are the targets'
-    and tracks' indices in the log. Metrics undefined without ground truth (or matches) are NaN."""
+    and tracks' indices in the log. Metrics undefined without ground truth (or matches) are NaN.
+
+    target_order (summarize: the scenario's targets): the order the targets are scored in, whatever the
+    log's numbering (a bag numbers them by first appearance); MOTP and RMSE sum the matched distances in
+    it, so the same run scores the same to the last bit."""
     grid = eval_grid(log, params.eval_period_s)
     present, gpos = gt_on_grid(log, grid)
     scorer = MotScorer(params.max_distance_m)
+    ids = log.target_ids
+    rank = {t: i for i, t in enumerate(target_order or ())}
+    order = np.array(sorted(range(len(ids)), key=lambda i: (rank.get(ids[i], len(rank)), i)), dtype=int)
     for k, t in enumerate(grid):
-        oids = np.flatnonzero(present[k])
+        oids = order[present[k, order]] if order.size else np.flatnonzero(present[k])
         hids, hpos = tracks_on_grid(log, float(t), params)
         scorer.add_frame(oids.tolist(), gpos[k, oids], hids.tolist(), hpos)
     s = scorer.score(extra_metrics=("num_fragmentations", "idf1"))
@@ -418,7 +427,7 @@ def summarize(log: RunLog, scenario: Scenario | None = None, params: EvalParams 
         has = s["n_rois"] > 0
         row["metric_mean"] = float(np.mean(s["metric"][has])) if has.any() else float("nan")
         row["metric_per_target_mean"] = float(np.nanmean(s["per_target"])) if has.any() else float("nan")
-    row.update(mot_metrics(log, params))
+    row.update(mot_metrics(log, params, scenario.target_ids if scenario is not None else None))
     row.update(coverage(log, params))
     row.update(resolution(log))
     row.update(latency(log))

@@ -54,7 +54,7 @@ from ptz_eval.runlog import RunLog, RunLogBuilder
 from ptz_sim.driver.axes import MODE_TRANSITIONING, PtzAxes
 from ptz_sim.driver.schedule import FIRST_FRAME_SLOT, TimeGrid
 from ptz_tracking.feed import KIND_FRAME, KIND_GPS, TrackerFeed
-from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
+from ptz_tracking.measurements import CameraFrame, GpsFix
 from ptz_tracking.tracker import TrackerConfig
 
 SEARCH_MODE_CODE = {"heuristic": 0, "selective": 1, "exhaustive": 2}
@@ -208,7 +208,9 @@ class InProcessRun:
         push(TimeGrid(0.0, rc.ground_truth_rate_hz), "gt")
         for i, spec in enumerate(self.sc.cameras):
             push(TimeGrid(0.0, spec.frame_rate_hz), "frame", i, FIRST_FRAME_SLOT)
-        gps = [TimeGrid(0.0, g.rate_hz).times_until(t_end) for g in self.sc.gps_units if g.rate_hz > 0]
+        gps = [TimeGrid(0.0, g.rate_hz).times_until(t_end) if g.recorded is None
+               else self.world.gps.fix_times_until(i, t_end)  # a recorded unit's fixes at their times
+               for i, g in enumerate(self.sc.gps_units) if g.rate_hz > 0]
         for t in np.unique(np.concatenate(gps)) if gps else ():
             events.append((float(t), ORDER["gps"], len(events), "gps", 0, 0))
         push(TimeGrid(0.0, rc.tracker_rate_hz), "tracks")
@@ -334,7 +336,7 @@ class InProcessRun:
                     fix.lon_deg,
                     fix.alt_m,
                     fix.covariance_enu_m2,
-                    COVARIANCE_TYPE_DIAGONAL_KNOWN,
+                    fix.covariance_type,
                     0,
                     "",
                 ),

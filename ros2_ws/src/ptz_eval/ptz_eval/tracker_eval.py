@@ -2,7 +2,8 @@
 
 Detections come from the simulator's ROS-free ptz_core.measurement.simulate_frame (the driver node
 uses the same function), GPS fixes from the scenario's GpsUnitSpec (rate, horizontal/vertical noise,
-dropout).  Cameras are "wide static": zoom 1, each fixed where it sees the most of the scenario's activity.
+dropout, the error processes of ptz_core.gps; a recorded unit's fixes as recorded).  Cameras are "wide
+static": zoom 1, each fixed where it sees the most of the scenario's activity.
 Scores: position RMSE over matched (track, target) pairs and CLEAR-MOT (MOTA, MOTP, IDSW, FP, FN)
 against ground truth, by the shared scorer ptz_eval.mot.
 """
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ptz_core import geodesy
+from ptz_core.gps import GpsErrorProcess, error_rng
 from ptz_core.measurement import simulate_frame
 from ptz_core.occlusion import segments_hit_boxes
 from ptz_core.scenario import Scenario
@@ -86,8 +88,14 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
             phase = rng.uniform(0, 1.0 / spec.frame_rate_hz)
             for k, t in enumerate(np.arange(phase, T, 1.0 / spec.frame_rate_hz)):
                 events.append((float(t), ci, ("cam", spec, k, pan, tilt, zoom)))
+    errors = {u.id: GpsErrorProcess(u.errors, u.noise_std_m, u.vertical_noise_std_m, error_rng(seed, ui))
+              for ui, u in enumerate(sc.gps_units)}
     if use_gps:
         for ui, unit in enumerate(sc.gps_units):
+            if unit.recorded is not None:  # its fixes at their recorded times
+                times = unit.recorded.t_s
+                events += [(float(t), 1000 + ui, ("rec", unit, j)) for j, t in enumerate(times) if t < T]
+                continue
             phase = rng.uniform(0, 1.0 / unit.rate_hz)
             for t in np.arange(phase, T, 1.0 / unit.rate_hz):
                 events.append((float(t), 1000 + ui, ("gps", unit)))
@@ -101,16 +109,22 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
                                 sc.occluder_min_m, sc.occluder_max_m, rng)
             out.append(CameraFrame(spec.id, t, pan, tilt, zoom, fd.uv_px, fd.covariance_px2,
                                    list(fd.ground_truth_ids), k))
+        elif ev[0] == "rec":
+            _, unit, j = ev
+            rec = unit.recorded
+            out.append(GpsFix(unit.id, t, float(rec.lat_deg[j]), float(rec.lon_deg[j]), float(rec.alt_m[j]),
+                              rec.cov_enu_m2[j].copy(), int(rec.covariance_type[j]), 0, unit.target_id))
         else:
             unit = ev[1]
-            if unit.target_id not in ids or rng.random() < unit.dropout_prob:
+            err = errors[unit.id].at(t)  # its own stream: the draws below are those of an iid unit
+            if unit.target_id not in ids or rng.random() < unit.dropout_prob or err.outage:
                 continue
             p = pos[ids.index(unit.target_id)]
             sig = np.array([unit.noise_std_m, unit.noise_std_m, unit.vertical_noise_std_m])
-            enu = p + sig * rng.standard_normal(3)
+            enu = p + sig * rng.standard_normal(3) + err.offset_m
             assert sc.datum is not None  # the loader refuses GPS units on a site without one
             lat, lon, alt = geodesy.enu_to_wgs84(enu, sc.datum)
-            out.append(GpsFix(unit.id, t, float(lat), float(lon), float(alt), np.diag(sig**2),
+            out.append(GpsFix(unit.id, t, float(lat), float(lon), float(alt), err.reported_cov_m2,
                               COVARIANCE_TYPE_DIAGONAL_KNOWN, 0, unit.target_id))
     return out
 

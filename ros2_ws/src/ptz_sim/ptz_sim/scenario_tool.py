@@ -4,6 +4,7 @@ ros2 run ptz_sim scenario_tool list
 ros2 run ptz_sim scenario_tool validate my_site.yaml
 ros2 run ptz_sim scenario_tool plot exercise -o /tmp/exercise.png [--time 60]
 ros2 run ptz_sim scenario_tool run exercise [--rate-hz 2]      # headless: static cameras, prints stats
+ros2 run ptz_sim scenario_tool gps-csv gps_drift -o /tmp/tracks  # each unit's simulated fixes as a CSV track
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ptz_core.gps import write_track_csv
 from ptz_core.measurement import simulate_frame
 from ptz_core.scenario import Scenario, ScenarioError, ScenarioWarning, list_scenarios, load_scenario
-from ptz_core.world import World
+from ptz_core.world import World, recorded_track
 
 
 def plot_scenario(
@@ -117,7 +119,8 @@ def dry_run(sc: Scenario, rate_hz: float = 2.0, seed: int = 0) -> dict[str, dict
     for t in np.arange(0.0, sc.duration_s + 1e-9, 1.0 / rate_hz):
         truth = world.ground_truth(float(t))
         for f in world.gps.fixes_until(float(t)):
-            stats[f.target_id]["gps_fixes"] += 1
+            if f.target_id:  # (a recorded unit standing alone has no target)
+                stats[f.target_id]["gps_fixes"] += 1
         for c in sc.cameras:
             pan, tilt, zoom = (float(v) for v in c.initial_ptz)
             fr = simulate_frame(
@@ -140,6 +143,15 @@ def dry_run(sc: Scenario, rate_hz: float = 2.0, seed: int = 0) -> dict[str, dict
     return stats
 
 
+def write_gps_tracks(sc: Scenario, out_dir: str | Path, seed: int = 0) -> list[Path]:
+    """Write each GPS unit's fixes over the scenario (the world's, seed) as <out_dir>/<unit>.csv in the
+    recorded-track format a unit can replay (``recorded: {csv: ...}``)."""
+    fixes = World(sc, seed=seed).gps.fixes_until(sc.duration_s)
+    return [write_track_csv(Path(out_dir) / f"{u.id}.csv",
+                            recorded_track([f for f in fixes if f.unit_id == u.id], f"{sc.name}:{u.id}"))
+            for u in sc.gps_units]
+
+
 def main(argv: list[str] | None = None) -> int:
     # ros2 run appends --ros-args when launched from a launch file; ignore it
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -160,7 +172,10 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="headless dry run with static cameras; prints per-target statistics")
     r.add_argument("scenario")
     r.add_argument("--rate-hz", type=float, default=2.0)
-    for sp in (p, r, v):
+    g = sub.add_parser("gps-csv", help="write each GPS unit's simulated fixes as a recorded-track CSV")
+    g.add_argument("scenario")
+    g.add_argument("-o", "--output", default=".", help="folder of the <unit>.csv files")
+    for sp in (p, r, v, g):
         sp.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     try:
@@ -198,6 +213,10 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{'target':18s} {'cam-frames':>10s} {'detections':>10s} {'gps fixes':>10s}")
             for tid, st in stats.items():
                 print(f"{tid:18s} {st['frames_present']:10d} {st['detections']:10d} {st['gps_fixes']:10d}")
+        elif args.cmd == "gps-csv":
+            sc = load_scenario(args.scenario, seed=args.seed)
+            for path in write_gps_tracks(sc, args.output, args.seed):
+                print(f"wrote {path}")
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1

@@ -351,7 +351,7 @@ class WorldNode(Node):
         msg.status.service = NavSatStatus.SERVICE_GPS
         msg.latitude, msg.longitude, msg.altitude = fix.lat_deg, fix.lon_deg, fix.alt_m
         msg.position_covariance = [float(v) for v in fix.covariance_enu_m2.ravel()]
-        msg.position_covariance_type = NavSatFix.COVARIANCE_TYPE_DIAGONAL_KNOWN
+        msg.position_covariance_type = fix.covariance_type  # a recorded unit's as recorded
         self.gps_pubs[fix.unit_id].publish(msg)
         self.health.count("gps_fixes_published")
 

@@ -20,12 +20,14 @@
     center_height_sigma_m: 0.15
     gate_probability: 0.9973
     gps_gate_probability: 0.9999
+    gps_altitude: ground          # east/north only, z held by the ground prior | horizontal | 3d (as reported)
     confirm_hits: 3
     confirm_window: 5
     coast_after_s: 0.5
     delete_after_s: 3.0
     tentative_delete_after_s: 0.5
     max_position_sigma_m: 5.0
+    gps_hold_s: 30.0              # a GPS unit's track outlives the receiver's outages this long
     max_lag_s: 0.5
     max_future_s: 0.5
     max_age_s: 5.0

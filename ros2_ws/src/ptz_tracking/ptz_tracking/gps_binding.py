@@ -1,11 +1,18 @@
 """GPS fix -> track: the ENU measurement, the sticky unit binding and the linear update.
 
 A fix is converted from WGS-84 to local ENU about the datum (the first good fix if none is given)
-and updates, linearly (H selects the position, Ilie & Welch 2012 section 3.1.2; 2D when the
-altitude is NaN), the track that carries the unit: bound on first association, by gating or by
-birth.  A unit's binding is sticky: another unit takes it over only after
-``gps_takeover_min_fixes`` fixes and once the holder's own fix left the track's gate; two units
-exchange their tracks when the exchanged pairing scores ``gps_swap_margin`` better.
+and updates, linearly (H selects the position, Ilie & Welch 2012 section 3.1.2), the track that
+carries the unit: bound on first association, by gating or by birth.  What the altitude does is
+``gps_altitude``: a real receiver's altitude wanders tens of metres over minutes (a slowly varying
+bias far above its horizontal noise) while its horizontal track stays good, so by default ("ground")
+a fix is gated, scored and applied on east/north alone and z is held by the ground-plane prior (the
+carrier's centre at ``target_center_height_m`` +- ``center_height_sigma_m``: ``ground_prior_update``);
+"horizontal" leaves z to the cameras and the motion model; "3d" uses the altitude as reported (a
+vertical excursion then fails the 3D gate and starts a new track, and a slow drift drags z along).  A
+2D fix (NaN altitude) and the ground-plane motion model update east/north only.
+A unit's binding is sticky: another unit takes it over only after ``gps_takeover_min_fixes`` fixes and
+once the holder's own fix left the track's gate; two units exchange their tracks when the exchanged
+pairing scores ``gps_swap_margin`` better.
 """
 
 from __future__ import annotations
@@ -25,14 +32,16 @@ from ptz_tracking.tracker_config import TrackerConfig, chi2_quantile
 
 @dataclass
 class GpsMeasurement:
-    """A fix in the map frame: the ENU position and covariance, and the rows the update uses."""
+    """A fix in the map frame: the ENU position and covariance, the rows the gate and the update use, and
+    the ground-plane prior applied after the update (gps_altitude ground)."""
 
     enu_m: np.ndarray  # (3,)
     cov_m2: np.ndarray  # (3, 3) ENU covariance
-    has_alt: bool  # False: NaN altitude, a 2D fix
-    z: np.ndarray  # (m,) measured position rows (m = 3, or 2 for a 2D fix or the ground-plane model)
+    has_alt: bool  # whether the altitude is used (False: a 2D fix, or gps_altitude ground / horizontal)
+    z: np.ndarray  # (m,) measured position rows (m = 3 with the altitude, else 2: east, north)
     R: np.ndarray  # (m, m)
     H: np.ndarray  # (m, n)
+    ground_prior: tuple[float, float] | None = None  # (centre height m, its sigma m)
 
 
 def gps_measurement(fix: GpsFix, state: TrackState, config: TrackerConfig, model: MotionModel
@@ -41,8 +50,8 @@ def gps_measurement(fix: GpsFix, state: TrackState, config: TrackerConfig, model
     if state.datum is None:
         alt0 = fix.alt_m if np.isfinite(fix.alt_m) else 0.0
         state.datum = (fix.lat_deg, fix.lon_deg, alt0)
-    has_alt = bool(np.isfinite(fix.alt_m))
-    alt = fix.alt_m if has_alt else state.datum[2]
+    finite_alt = bool(np.isfinite(fix.alt_m))
+    alt = fix.alt_m if finite_alt else state.datum[2]
     enu = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, alt, state.datum)
     if fix.covariance_type == COVARIANCE_TYPE_UNKNOWN:
         C = np.eye(3) * config.gps_default_sigma_m**2
@@ -50,9 +59,13 @@ def gps_measurement(fix: GpsFix, state: TrackState, config: TrackerConfig, model
         C = np.asarray(fix.cov_enu_m2, dtype=float).reshape(3, 3)
         if fix.covariance_type == COVARIANCE_TYPE_DIAGONAL_KNOWN:
             C = np.diag(np.diag(C))
-    rows = [0, 1, 2] if has_alt and model.ground_plane_z is None else [0, 1]
+    free_z = model.ground_plane_z is None
+    rows = [0, 1, 2] if free_z and config.gps_altitude == "3d" and finite_alt else [0, 1]
     H = model.H_from_position(np.eye(3)[rows])  # (m, n)
-    return GpsMeasurement(enu, C, has_alt, enu[rows], C[np.ix_(rows, rows)], H)
+    prior = None
+    if free_z and config.gps_altitude == "ground":
+        prior = (config.target_center_height_m, config.center_height_sigma_m)
+    return GpsMeasurement(enu, C, len(rows) == 3, enu[rows], C[np.ix_(rows, rows)], H, prior)
 
 
 def gps_distance_m(fix: GpsFix, datum: tuple[float, float, float] | None) -> float:
@@ -65,9 +78,30 @@ def gps_distance_m(fix: GpsFix, datum: tuple[float, float, float] | None) -> flo
 
 
 def gps_update(state: TrackState, idx: int, gm: GpsMeasurement) -> None:
-    """Kalman update of track idx with the fix (Eq. 17-19, linear H)."""
+    """Kalman update of track idx with the fix (Eq. 17-19, linear H), then its ground-plane prior."""
     X, P = state.X, state.P
     xs, Ps, _, _ = kalman.update(X[idx], P[idx], gm.z, gm.H @ X[idx], gm.H, gm.R)
+    X[idx], P[idx] = xs, Ps
+    if gm.ground_prior is not None:
+        ground_prior_update(state, idx, *gm.ground_prior)
+
+
+def ground_prior_update(state: TrackState, idx: int, height_m: float, sigma_m: float) -> None:
+    """People stand on the ground: their centre lies at height_m +- sigma_m.  When track idx's z variance
+    has grown beyond sigma_m^2 (its z random walk with no vertical measurement, a GPS-only track), a
+    pseudo-measurement z = height_m brings it back to exactly sigma_m^2 (measurement variance
+    P sigma^2 / (P - sigma^2)): the prior bounds z's uncertainty without ever claiming more than it
+    knows, which repeating it as an independent measurement at every fix would (and a z held by a
+    camera, below sigma_m, is left alone)."""
+    X, P = state.X, state.P
+    var = sigma_m**2
+    Pzz = float(P[idx, 2, 2])
+    if not Pzz > var * (1.0 + 1e-9):
+        return
+    H = np.zeros((1, X.shape[1]))
+    H[0, 2] = 1.0
+    R = np.array([[Pzz * var / (Pzz - var)]])
+    xs, Ps, _, _ = kalman.update(X[idx], P[idx], np.array([height_m]), H @ X[idx], H, R)
     X[idx], P[idx] = xs, Ps
 
 

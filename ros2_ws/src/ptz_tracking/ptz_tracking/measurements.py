@@ -12,12 +12,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-# sensor_msgs/NavSatStatus and NavSatFix constants (kept here so the core needs no ROS import)
+from ptz_core.gps import (  # NavSatFix's covariance types, re-exported (the core needs no ROS import)
+    COVARIANCE_TYPE_APPROXIMATED,
+    COVARIANCE_TYPE_DIAGONAL_KNOWN,
+    COVARIANCE_TYPE_KNOWN,
+    COVARIANCE_TYPE_UNKNOWN,
+)
+
+# sensor_msgs/NavSatStatus constant (kept here so the core needs no ROS import)
 NAVSAT_STATUS_NO_FIX = -1
-COVARIANCE_TYPE_UNKNOWN = 0
-COVARIANCE_TYPE_APPROXIMATED = 1
-COVARIANCE_TYPE_DIAGONAL_KNOWN = 2
-COVARIANCE_TYPE_KNOWN = 3
 
 
 @dataclass

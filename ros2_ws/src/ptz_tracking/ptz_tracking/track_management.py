@@ -67,17 +67,28 @@ class TrackManager:
         self._housekeeping(state, t_s)
 
     def _housekeeping(self, state: TrackState, t_s: float) -> None:
-        """Set coasting, delete silent tracks and those too uncertain to be useful (SqrtMaxDiag)."""
+        """Set coasting, delete silent tracks and those too uncertain to be useful (SqrtMaxDiag).
+
+        A track a GPS unit is bound to is held through the receiver's outages (bursts of lost fixes): deleted
+        after gps_hold_s of silence, and not for its uncertainty before (no hold with gps_hold_s <=
+        delete_after_s: such a track is deleted as any other)."""
         cfg = self.config
         sigma2 = np.max(np.diagonal(state.P[:, :3, :3], axis1=1, axis2=2), axis=1)
-        keep = np.ones(state.n, dtype=bool)
+        keep = sigma2 <= cfg.max_position_sigma_m**2
+        held = set(state.units.track_of.values()) if cfg.gps_hold_s > cfg.delete_after_s else set()
         for i, m in enumerate(state.meta):
             silent = t_s - m.last_update_s
-            if silent > (cfg.tentative_delete_after_s if m.candidate else cfg.delete_after_s):
+            if m.candidate:
+                limit = cfg.tentative_delete_after_s
+            elif m.id in held:
+                limit = cfg.gps_hold_s
+                keep[i] = True  # whatever its sigma
+            else:
+                limit = cfg.delete_after_s
+            if silent > limit:
                 keep[i] = False
             elif silent > cfg.coast_after_s and m.status != STATUS_TENTATIVE:
                 m.status = STATUS_COASTING
-        keep &= sigma2 <= cfg.max_position_sigma_m**2
         if not keep.all():
             self.delete(state, ~keep)
 

@@ -28,6 +28,9 @@ FIXED_FIELDS = ("motion_order", "q_horizontal_m2_s3", "q_vertical_m2_s3", "verti
                 "vertical_velocity_sigma_m_s", "ground_plane", "target_center_height_m",
                 "center_height_sigma_m", "seed")
 
+#: how a GPS fix's altitude is used (TrackerConfig.gps_altitude; ptz_tracking.gps_binding.gps_measurement)
+GPS_ALTITUDE_MODES = ("ground", "horizontal", "3d")
+
 BIG_COST = 1e9  # assignment cost of a pair outside its gate (linear_sum_assignment needs finite costs)
 
 
@@ -60,13 +63,18 @@ class TrackerConfig:
     gate_probability: float = _d("gate_probability")  # chi-square gate for camera innovations (2 dof)
     # a detection this close to a track never births
     birth_suppress_probability: float = _d("birth_suppress_probability")
-    gps_gate_probability: float = _d("gps_gate_probability")  # chi-square gate for GPS association (3 dof)
+    gps_gate_probability: float = _d("gps_gate_probability")  # chi-square gate for GPS association
+    # "ground": east/north only, z held by the ground-plane prior; "horizontal": east/north only; "3d": the
+    # altitude as reported
+    gps_altitude: str = _d("gps_altitude")
     confirm_hits: int = _d("confirm_hits")  # M
     confirm_window: int = _d("confirm_window")  # N
     coast_after_s: float = _d("coast_after_s")
     delete_after_s: float = _d("delete_after_s")
     tentative_delete_after_s: float = _d("tentative_delete_after_s")
     max_position_sigma_m: float = _d("max_position_sigma_m")
+    # a GPS unit's track is kept this long through its receiver's outages (not deleted for its sigma then)
+    gps_hold_s: float = _d("gps_hold_s")
     max_lag_s: float = _d("max_lag_s")
     max_future_s: float = _d("max_future_s")
     max_age_s: float = _d("max_age_s")  # with a clock (now_s): stamps older than now - max_age_s are dropped
@@ -138,6 +146,8 @@ class TrackerConfig:
     seed: int | None = None  # UUID generator seed (None: OS entropy); tests fix it
 
     def __post_init__(self) -> None:
+        if self.gps_altitude not in GPS_ALTITUDE_MODES:
+            raise ValueError(f"gps_altitude {self.gps_altitude!r} is not one of {GPS_ALTITUDE_MODES}")
         lo, hi = self.birth_z_range_m
         if lo > hi:
             raise ValueError(f"birth_z_min_m {lo} is above birth_z_max_m {hi}")

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.gps import GpsErrorModel, RecordedTrack
 from ptz_core.measurement import DetectionModel
 
 
@@ -77,7 +78,11 @@ class TargetSpec:
 
 @dataclass
 class GpsUnitSpec:
-    """A GPS receiver carried by a target (it reports the carrier's reference point, its centre)."""
+    """A GPS receiver carried by a target (it reports the carrier's reference point, its centre), or one
+    that replays a recorded track (``recorded``; target_id "" when it stands alone: no ground truth).
+
+    A simulated unit's errors beyond its white noise are ``errors`` (ptz_core.gps); a recorded unit's
+    rate_hz and noise are its track's mean rate and stated horizontal sigma (what the planner expects)."""
 
     id: str
     target_id: str
@@ -85,6 +90,8 @@ class GpsUnitSpec:
     noise_std_m: float = 1.5  # horizontal, per axis
     vertical_noise_std_m: float = 3.0
     dropout_prob: float = 0.0
+    errors: GpsErrorModel = field(default_factory=GpsErrorModel)
+    recorded: RecordedTrack | None = None
 
 
 @dataclass

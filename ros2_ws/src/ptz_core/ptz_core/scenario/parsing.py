@@ -17,10 +17,10 @@ import yaml
 from ptz_core.camera import FloatArray
 from ptz_core.scenario.cameras import CAMERA_KEYS, parse_camera
 from ptz_core.scenario.generated import generated_from_spec
+from ptz_core.scenario.gps_units import parse_gps_units
 from ptz_core.scenario.model import (
     BoxOccluder,
     EntryZone,
-    GpsUnitSpec,
     Scenario,
     ScenarioError,
     TargetSpec,
@@ -28,7 +28,7 @@ from ptz_core.scenario.model import (
 from ptz_core.scenario.reader import YamlReader
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-BUILTIN_SCENARIOS = ("exercise", "lab", "hallway")
+BUILTIN_SCENARIOS = ("exercise", "lab", "hallway", "gps_drift")
 DEFAULT_SCENARIO = "exercise"
 
 _TOP_KEYS = {
@@ -39,7 +39,6 @@ _TARGET_KEYS = {
     "id", "height_m", "role", "waypoints", "path", "speed_m_s", "speeds_m_s", "start_t_s", "start_m",
     "segments", "leaves_at_end", "absent_s",
 }  # fmt: skip
-_GPS_KEYS = {"rate_hz", "noise_std_m", "vertical_noise_std_m", "dropout_prob"}
 
 
 def _parse_occluder(r: YamlReader, raw: Any, where: str, k: int, ground_z: float) -> BoxOccluder:
@@ -144,27 +143,6 @@ def _absences(r: YamlReader, d: dict, where: str) -> FloatArray:
     return a
 
 
-def _parse_gps_units(r: YamlReader, d: dict) -> list[GpsUnitSpec]:
-    """gps_units, each completed from gps_defaults."""
-    gdef = r.mapping(d.get("gps_defaults", {}), "gps_defaults", _GPS_KEYS)
-    gps = []
-    for i, g in enumerate(r.seq(d.get("gps_units", []), "gps_units")):
-        w = f"gps_units[{i}]"
-        gd = dict(gdef)
-        gd.update(r.mapping(g, w, {"id", "target_id"} | _GPS_KEYS))
-        gps.append(
-            GpsUnitSpec(
-                id=r.string(gd, "id", w),
-                target_id=r.string(gd, "target_id", w),
-                rate_hz=r.num(gd, "rate_hz", w, 1.0, lo=0.0, hi=100.0, lo_open=True),
-                noise_std_m=r.num(gd, "noise_std_m", w, 1.5, lo=0.0),
-                vertical_noise_std_m=r.num(gd, "vertical_noise_std_m", w, 3.0, lo=0.0),
-                dropout_prob=r.num(gd, "dropout_prob", w, 0.0, lo=0.0, hi=1.0),
-            )
-        )
-    return gps
-
-
 def _parse_entry_zones(r: YamlReader, d: dict, ground_z: float) -> list[EntryZone]:
     """entry_zones; a 2-D centre lies on the ground."""
     zones = []
@@ -196,7 +174,7 @@ def _cross_check(r: YamlReader, sc: Scenario) -> None:
     if sc.gps_units and sc.datum is None:
         raise r.fail("datum", "missing key: GPS units report WGS-84 fixes, which need the site's datum")
     for i, g in enumerate(sc.gps_units):
-        if g.target_id not in tids:
+        if g.target_id not in tids and (g.target_id or g.recorded is None):  # a recorded unit may stand alone
             raise r.fail(
                 f"gps_units[{i}].target_id", f"unknown target '{g.target_id}' (targets: {sorted(tids)})"
             )
@@ -240,7 +218,8 @@ def scenario_from_dict(
     ]
     sc = Scenario(
         name=name, duration_s=duration, extent_m=extent, datum=datum, cameras=cameras, occluders=occluders,
-        targets=targets, gps_units=_parse_gps_units(r, d), entry_zones=_parse_entry_zones(r, d, ground_z),
+        targets=targets, gps_units=parse_gps_units(r, d, base_dir, duration),
+        entry_zones=_parse_entry_zones(r, d, ground_z),
         description=str(d.get("description", "")), seed=int(seed), ground_z_m=ground_z, source=source,
     )
     _cross_check(r, sc)

@@ -138,7 +138,18 @@ tracker:
     default: 0.9999
     min: 0.5
     max: 0.9999999
-    description: Chi-square gate of GPS association.
+    description: >-
+      Chi-square gate of GPS association (2 dof east/north, 3 with the altitude: gps_altitude 3d).
+  gps_altitude:
+    type: string
+    default: "ground"
+    choices: ["ground", "horizontal", "3d"]
+    description: >-
+      What a GPS fix's altitude does. ground: nothing - the fix is gated, scored and applied on
+      east/north alone (a receiver's altitude wanders tens of metres) and z is held by the
+      ground-plane prior (z variance brought back to center_height_sigma_m^2 about
+      target_center_height_m when it grew beyond); horizontal: east/north only, z left to the
+      cameras and the motion model; 3d: the altitude as reported, gated in 3D.
   confirm_hits:
     type: int
     default: 3
@@ -175,6 +186,15 @@ tracker:
     min: 0.1
     max: 10000.0
     description: Delete a track whose position sigma (sqrt max diagonal) exceeds this, m.
+  gps_hold_s:
+    type: double
+    default: 30.0
+    min: 0.1
+    max: 600.0
+    description: >-
+      A track a GPS unit is bound to outlives that receiver's outages: it is deleted only after this
+      long without any update, and not for its position sigma meanwhile, s (at most delete_after_s:
+      no hold, such a track is deleted as any other).
   max_lag_s:
     type: double
     default: 0.5
