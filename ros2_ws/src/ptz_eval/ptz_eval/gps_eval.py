@@ -94,7 +94,10 @@ def gps_only_tracks(sc: Scenario, seed: int = 0, config: TrackerConfig | None = 
                     fresh_s: float = 1.5) -> tuple[dict[str, CarrierTrack], Tracker]:
     """Track the scenario's GPS fixes alone (config: the tracker's defaults, seeded); score each carrier
     every second from settle_s after it appears (its first fixes confirm a track)."""
-    tr = Tracker([c.model for c in sc.cameras], config or TrackerConfig(seed=seed), datum=tuple(sc.datum))
+    if sc.datum is None:
+        raise ValueError(f"scenario {sc.name} has no datum (and so no GPS units)")
+    datum = sc.datum
+    tr = Tracker([c.model for c in sc.cameras], config or TrackerConfig(seed=seed), datum=tuple(datum))
     stream = measurement_stream(sc, use_cameras=False, use_gps=True, seed=seed)
     runs = {g.target_id: CarrierTrack(fresh_s=fresh_s) for g in sc.gps_units if g.target_id}
     last_fix_s: dict[str, float] = {}
@@ -108,7 +111,7 @@ def gps_only_tracks(sc: Scenario, seed: int = 0, config: TrackerConfig | None = 
             last_fix_s[fix.gt_id] = fix.t_s
             truth = sc.target_state(fix.gt_id, fix.t_s)
             if truth is not None:
-                e = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, fix.alt_m, sc.datum) - truth[0]
+                e = geodesy.wgs84_to_enu(fix.lat_deg, fix.lon_deg, fix.alt_m, datum) - truth[0]
                 runs[fix.gt_id].fix_err_h_m.append(float(np.hypot(e[0], e[1])))
                 runs[fix.gt_id].fix_err_up_m.append(float(e[2]))
         tr.advance_to(float(t))
