@@ -59,7 +59,7 @@ def bench_frames(log, sc, repeat: int, seed: int) -> None:
         specs = [sc.cameras[int(log.fr_cam[r])] for r in rows]
         setts = [(float(log.fr_pan_rad[r]), float(log.fr_tilt_rad[r]), float(log.fr_zoom[r])) for r in rows]
         groups.append((float(t), specs, setts, sc.target_states_with_heights(float(t))))
-    occ = (sc.occluder_min_m, sc.occluder_max_m)
+    occ = (sc.static_occluders,)
 
     def per_camera() -> None:
         for t, specs, setts, (ids, pos, _v, h) in groups:

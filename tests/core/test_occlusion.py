@@ -54,10 +54,11 @@ def test_cube_visibility_static_and_dynamic():
     tgts = np.array([[5.0, 5.0, 1.0], [10.0, 0.0, 1.0], [10.0, 10.0, 1.0]])
     wall_min = np.array([[7.0, -1.0, 0.0]])
     wall_max = np.array([[8.0, 1.0, 5.0]])
-    vis = occlusion.cube_visibility(cam, tgts, wall_min, wall_max, dynamic=True)
+    wall = occlusion.StaticOccluders(wall_min, wall_max)
+    vis = occlusion.cube_visibility(cam, tgts, wall, dynamic=True)
     assert vis.shape == (1, 3, 2)
     assert np.allclose(vis[0, 0], 1.0)
     assert np.allclose(vis[0, 1], 0.0)
     assert (vis[0, 2] < 0.75).all()  # hidden by target 0's cubes
-    vis_static = occlusion.cube_visibility(cam, tgts, wall_min, wall_max, dynamic=False)
+    vis_static = occlusion.cube_visibility(cam, tgts, wall, dynamic=False)
     assert np.allclose(vis_static[0, 2], 1.0)

@@ -157,14 +157,12 @@ def test_builtin_targets_never_walk_through_an_occluder(name):
     """People walk round containers and walls: no target's foot point enters a standing occluder's
     footprint (sampled every 0.1 s; a person inside a box is invisible and untrackable)."""
     sc = load_scenario(name)
-    lo, hi = sc.occluder_min_m, sc.occluder_max_m
-    standing = lo[:, 2] <= sc.ground_z_m + 0.5
     inside = []
     for t in np.arange(0.0, sc.duration_s, 0.1):
         ids, pos, _ = sc.target_states(float(t))
-        if not len(ids) or not standing.any():
+        if not len(ids):
             continue
-        xy = pos[:, None, :2]
-        hit = np.all((xy > lo[None, standing, :2]) & (xy < hi[None, standing, :2]), axis=-1)
-        inside += [(round(float(t), 1), ids[i]) for i in np.flatnonzero(hit.any(axis=1))]
+        feet = np.column_stack([pos[:, :2], np.full(len(ids), sc.ground_z_m + 0.1)])
+        hit = sc.static_occluders.contains(feet)
+        inside += [(round(float(t), 1), ids[i]) for i in np.flatnonzero(hit)]
     assert not inside, f"{name}: targets inside an occluder (t_s, id): {inside[:10]} ({len(inside)} samples)"

@@ -66,7 +66,7 @@ def test_game_nodes_converge_and_command_their_cameras(ros):
     current = np.array([c.initial_ptz for c in sc.cameras], float)
     rois = [ROIEstimate(i, np.r_[p, v], P) for i, p, v in zip(ids, pos, vel, strict=True)]
     game = build_game(
-        cams, rois, GameConfig(max_rounds=10), 1.0, current, None, sc.occluder_min_m, sc.occluder_max_m
+        cams, rois, GameConfig(max_rounds=10), 1.0, current, None, sc.static_occluders
     )
     choice, values, converged = game.best_response_rounds([0] * len(cams))
     assert converged and np.all(np.diff(values) >= -1e-9)

@@ -155,7 +155,7 @@ def test_players_in_process_reach_the_centralised_equilibrium(exercise, t_s):
     rois = [ROIEstimate(i, np.r_[p, v], P) for i, p, v in zip(ids, pos, vel, strict=True)]
     current = np.array([c.initial_ptz for c in s.cameras], float)
     cfg = GameConfig(max_rounds=10)
-    game = build_game(cams, rois, cfg, 1.0, current, None, s.occluder_min_m, s.occluder_max_m)
+    game = build_game(cams, rois, cfg, 1.0, current, None, s.static_occluders)
     choice, values, converged = game.best_response_rounds([0] * len(cams))
     built = []
     out = play_in_process(s.camera_ids, current, lambda cur: built.append(cur) or game, cfg.max_rounds)

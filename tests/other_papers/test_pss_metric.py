@@ -77,7 +77,7 @@ def _rises_then_falls(y):
 
 def test_hallway_pss_vs_zoom_rises_then_falls(hallway):
     s, cams, pos = hallway
-    metric = PssMetric(cams, PssConfig(), s.occluder_min_m, s.occluder_max_m)
+    metric = PssMetric(cams, PssConfig(), s.static_occluders)
     zooms = [1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0]
     res = metric.evaluate(np.stack([_aim(cams, pos.mean(axis=0), z) for z in zooms]), pos)
     assert _rises_then_falls(res.score), res.score
@@ -87,7 +87,7 @@ def test_hallway_pss_vs_zoom_rises_then_falls(hallway):
 
 def test_hallway_pss_vs_focus_rises_then_falls(hallway):
     s, cams, pos = hallway
-    metric = PssMetric(cams, PssConfig(), s.occluder_min_m, s.occluder_max_m)
+    metric = PssMetric(cams, PssConfig(), s.static_occluders)
     focus = np.array([0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 30.0])
     st = np.stack([_aim(cams, pos.mean(axis=0), 3.0)] * focus.size)
     score = metric(st, pos, focus_m=np.repeat(focus[:, None], len(cams), axis=1))

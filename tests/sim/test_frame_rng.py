@@ -24,7 +24,7 @@ def test_simulated_frames_repeat_for_the_same_exposure_slot_in_any_order():
 
     def frame(k):
         return simulate_frame(spec.model, spec.detection, pan, tilt, zoom, ids, pos, heights,
-                              sc.occluder_min_m, sc.occluder_max_m, frame_rng(3, spec.id, k))
+                              sc.static_occluders, frame_rng(3, spec.id, k))
 
     first = [frame(k) for k in (5, 6, 7)]
     again = [frame(k) for k in (7, 5, 6)]

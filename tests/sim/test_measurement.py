@@ -14,6 +14,7 @@ from ptz_core.measurement import (
     simulate_frame,
     target_visibility,
 )
+from ptz_core.occlusion import StaticOccluders
 
 NO_FP = {"false_positives_per_frame": 0.0}
 
@@ -26,13 +27,13 @@ def test_target_behind_box_not_detected_and_detected_again_when_out():
     """A person walks along y at x = 20 behind a 4 m wide, 3 m tall box at x = 10."""
     cam = cam_at_origin()
     model = DetectionModel(p_detect_max=1.0, **NO_FP)
-    box_min, box_max = np.array([[9.0, -2.0, 0.0]]), np.array([[11.0, 2.0, 3.5]])
+    occ = StaticOccluders(np.array([[9.0, -2.0, 0.0]]), np.array([[11.0, 2.0, 3.5]]))
     rng = np.random.default_rng(0)
     detected = {}
     for y in np.arange(-8.0, 8.01, 0.5):
         pos = np.array([[20.0, y, 0.9]])
         pan, tilt = cam.look_at([20.0, 0.0, 0.9])
-        fr = simulate_frame(cam, model, pan, tilt, 1.5, ["p"], pos, [1.8], box_min, box_max, rng)
+        fr = simulate_frame(cam, model, pan, tilt, 1.5, ["p"], pos, [1.8], occ, rng)
         detected[float(y)] = len(fr) == 1
         if abs(y) <= 2.0:  # fully hidden (box spans y +-2 at half the distance: shadow +-4 m)
             assert fr.visibility[0] == 0.0
@@ -64,7 +65,7 @@ def test_frustum_clipping_reduces_visibility_and_centre_outside_is_not_detected(
     # looking away: not visible at all and never detected
     model = DetectionModel(p_detect_max=1.0, **NO_FP)
     fr = simulate_frame(
-        cam, model, pan + np.pi, tilt, 1.0, ["p"], p, [1.8], None, None, np.random.default_rng(1)
+        cam, model, pan + np.pi, tilt, 1.0, ["p"], p, [1.8], None, np.random.default_rng(1)
     )
     assert len(fr) == 0 and fr.visibility[0] == 0
 
@@ -86,7 +87,7 @@ def test_detection_probability_falls_with_size_and_visibility():
             sum(
                 len(
                     simulate_frame(
-                        cam, DetectionModel(**NO_FP), pan, tilt, 1.0, ["p"], pos, [1.8], None, None, rng
+                        cam, DetectionModel(**NO_FP), pan, tilt, 1.0, ["p"], pos, [1.8], None, rng
                     )
                 )
                 for _ in range(300)
@@ -108,7 +109,7 @@ def test_pixel_error_std_matches_model_prediction_over_10000_detections():
     ids = [f"p{i}" for i in range(50)]
     while sum(len(e) for e in errors) < 10_000:
         fr = simulate_frame(
-            cam, model, pan, tilt, 1.0, ids, pos, np.full(50, 1.8), None, None, rng, focus_distance_m=20.0
+            cam, model, pan, tilt, 1.0, ids, pos, np.full(50, 1.8), None, rng, focus_distance_m=20.0
         )
         k = fr.target_index
         errors.append(fr.uv_px - fr.truth_uv_px[k])
@@ -145,7 +146,7 @@ def test_false_positives_have_no_ground_truth_and_rate_is_poisson():
     rng = np.random.default_rng(4)
     n = 0
     for _ in range(2000):
-        fr = simulate_frame(cam, m, 0.0, 0.0, 1.0, [], np.zeros((0, 3)), np.zeros(0), None, None, rng)
+        fr = simulate_frame(cam, m, 0.0, 0.0, 1.0, [], np.zeros((0, 3)), np.zeros(0), None, rng)
         assert all(g == "" for g in fr.ground_truth_ids) and np.all(fr.target_index == -1)
         assert np.all((fr.uv_px >= 0) & (fr.uv_px <= [1280, 720]))
         n += len(fr)
@@ -162,8 +163,8 @@ def test_culled_dynamic_occlusion_equals_the_shared_all_pairs_test():
         pos = np.column_stack([rng.uniform(3, 20, 25), rng.uniform(-6, 6, 25), np.full(25, 0.9)])
         bmin, bmax = np.array([[8.0, -1.0, 0.0]]), np.array([[9.0, 1.0, 2.0]])
         pan, tilt = cam.look_at([10.0, 0.0, 0.9])
-        ours = target_visibility(cam, pan, tilt, 1.0, pos, bmin, bmax, dynamic=True)
-        ref = occlusion.cube_visibility(cam.position_m[None], pos, bmin, bmax, dynamic=True)[0].mean(-1)
+        ours = target_visibility(cam, pan, tilt, 1.0, pos, StaticOccluders(bmin, bmax), dynamic=True)
+        ref = occlusion.cube_visibility(cam.position_m[None], pos, StaticOccluders(bmin, bmax))[0].mean(-1)
         in_view = cam.in_frustum(surrogate.sample_points_m(pos).reshape(-1, 3), pan, tilt, 1.0)
         in_view = in_view.reshape(25, 14).all(-1)
         np.testing.assert_allclose(ours[in_view], ref[in_view])
@@ -178,9 +179,9 @@ def test_one_pass_visibility_equals_separate_calls():
     pos = np.column_stack([rng.uniform(3, 30, 20), rng.uniform(-15, 15, 20), np.full(20, 0.9)])
     bmin, bmax = np.array([[8.0, -1.0, 0.0]]), np.array([[9.0, 1.0, 2.0]])
     pan, tilt = cam.look_at([15.0, 0.0, 0.9])
-    c_in, vis = centre_in_view_and_visibility(cam, pan, tilt, 1.2, pos, bmin, bmax)
+    c_in, vis = centre_in_view_and_visibility(cam, pan, tilt, 1.2, pos, StaticOccluders(bmin, bmax))
     np.testing.assert_array_equal(c_in, cam.in_frustum(pos, pan, tilt, 1.2))
-    np.testing.assert_allclose(vis, target_visibility(cam, pan, tilt, 1.2, pos, bmin, bmax))
+    np.testing.assert_allclose(vis, target_visibility(cam, pan, tilt, 1.2, pos, StaticOccluders(bmin, bmax)))
     assert c_in.any() and not c_in.all()
 
 
@@ -222,15 +223,15 @@ def test_simulate_frames_equals_simulate_frame_per_camera(seed):
     pos[: M // 3, :2] *= 0.2  # a dense group: people hide each other
     heights = rng.uniform(1.5, 1.95, M)
     ids = [f"t{i}" for i in range(M)]
-    occ_min = np.array([[-3.0, -3.0, 0.0], [6.0, -12.0, 0.0]])
-    occ_max = np.array([[1.0, 2.0, 3.0], [8.0, -4.0, 6.0]])
+    occ: StaticOccluders | None = StaticOccluders(np.array([[-3.0, -3.0, 0.0], [6.0, -12.0, 0.0]]),
+                                                  np.array([[1.0, 2.0, 3.0], [8.0, -4.0, 6.0]]))
     if seed % 7 == 6:
-        occ_min = occ_max = None
-    batch = simulate_frames(cams, models, settings, ids, pos, heights, occ_min, occ_max,
+        occ = None
+    batch = simulate_frames(cams, models, settings, ids, pos, heights, occ,
                             [frame_rng(seed, c.camera_id, 7) for c in cams])
     n_det = 0
     for k, cam in enumerate(cams):
-        one = simulate_frame(cam, models[k], *settings[k], ids, pos, heights, occ_min, occ_max,
+        one = simulate_frame(cam, models[k], *settings[k], ids, pos, heights, occ,
                              frame_rng(seed, cam.camera_id, 7))
         got = batch[k]
         assert got.ground_truth_ids == one.ground_truth_ids
@@ -249,10 +250,10 @@ def test_centre_in_view_and_visibility_many_equals_per_camera(seed):
     rng = np.random.default_rng(100 + seed)
     cams, _, settings = _random_network(rng)
     pos = np.column_stack([rng.uniform(-6, 6, (12, 2)), np.full(12, 0.9)])
-    occ_min, occ_max = np.array([[-3.0, -3.0, 0.0]]), np.array([[1.0, 2.0, 3.0]])
-    inside, vis = centre_in_view_and_visibility_many(cams, settings, pos, occ_min, occ_max)
+    occ = StaticOccluders(np.array([[-3.0, -3.0, 0.0]]), np.array([[1.0, 2.0, 3.0]]))
+    inside, vis = centre_in_view_and_visibility_many(cams, settings, pos, occ)
     for k, cam in enumerate(cams):
-        i1, v1 = centre_in_view_and_visibility(cam, *settings[k], pos, occ_min, occ_max)
+        i1, v1 = centre_in_view_and_visibility(cam, *settings[k], pos, occ)
         assert np.array_equal(inside[k], i1) and np.array_equal(vis[k], v1)
     assert 0 < np.count_nonzero(vis) < vis.size
 
@@ -281,7 +282,7 @@ def test_world_visible_from_equals_the_per_camera_test():
         for cid, (pan, tilt, zoom) in settings.items():
             cam = sc.camera(cid).model
             inside, vis = centre_in_view_and_visibility(cam, pan, tilt, zoom, truth.positions_m,
-                                                        sc.occluder_min_m, sc.occluder_max_m)
+                                                        sc.static_occluders)
             for i in np.flatnonzero(inside & (vis >= 0.75)):
                 want[i].append(cid)
         assert got == want
@@ -317,7 +318,7 @@ def test_simulator_noise_and_detection_come_from_the_shared_model():
     # a frame's detection probabilities are the shared ramp of the detected people's apparent heights
     pos = np.array([[12.0, 1.0, 0.9], [30.0, -2.0, 0.9], [60.0, 0.0, 0.9]])
     fr = simulate_frame(cam, DetectionModel(p_detect_max=1.0, **NO_FP), 0.0, -0.05, 1.0, ["a", "b", "c"], pos,
-                        np.full(3, 1.8), None, None, np.random.default_rng(1))
+                        np.full(3, 1.8), None, np.random.default_rng(1))
     k = fr.target_index
     assert len(k) > 0
     expect_p = detection_probability(fr.height_px, 1.0, 12.0, 40.0, visibility_ramp(fr.visibility[k], 0.25))

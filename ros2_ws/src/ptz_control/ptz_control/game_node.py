@@ -47,7 +47,7 @@ class GameNode(Node):
         self.me = self.ids.index(self.camera_id)
         self.config = GameConfig(max_rounds=p["max_rounds"], pixel_noise_px=p["pixel_noise_px"],
                                  p_bar=p["p_bar"], seed=p["seed"])
-        self.box_min, self.box_max = sc.occluder_min_m, sc.occluder_max_m
+        self.occluders = sc.static_occluders
         initial = {c.id: np.asarray(c.initial_ptz, float) for c in sc.cameras}
         self.protocol = GameProtocol(self.ids, self.camera_id, initial, p["max_rounds"], p["round_timeout_s"])
         self.view_angles = ViewAngleMemory(self.cameras, self.config)
@@ -82,7 +82,7 @@ class GameNode(Node):
 
         def build(current: np.ndarray) -> GameState:
             return build_game(self.cameras, rois, self.config, self.dt_s, current,
-                              self.view_angles.best_angle_rad, self.box_min, self.box_max)
+                              self.view_angles.best_angle_rad, self.occluders)
 
         self._rois[cycle] = rois
         self._act(self.protocol.start_cycle(cycle, build, time.monotonic()))  # may finish the one before

@@ -16,6 +16,7 @@ import numpy as np
 
 from ptz_core.measurement import DetectionModel
 from ptz_core.motion import MotionModel
+from ptz_core.occlusion import StaticOccluders
 from ptz_core.parameters import load_schema
 
 PURPOSE_CAPTURE = 0
@@ -25,24 +26,8 @@ PURPOSE_PARK = 2
 SETTING_TOL = np.array([1e-3, 1e-3, 1e-2])  # pan rad, tilt rad, zoom: "the same setting"
 
 
-@dataclass
-class Occluders:
-    """Static axis-aligned box occluders: box_min_m, box_max_m (B, 3)."""
-
-    box_min_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    box_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-
-    @classmethod
-    def from_boxes(cls, boxes: Iterable[Any]) -> Occluders:
-        """From objects with min_m / max_m (ptz_core.scenario.BoxOccluder) or (min, max) pairs."""
-        mins, maxs = [], []
-        for b in boxes:
-            lo, hi = (b.min_m, b.max_m) if hasattr(b, "min_m") else b
-            mins.append(np.asarray(lo, float))
-            maxs.append(np.asarray(hi, float))
-        if not mins:
-            return cls()
-        return cls(np.array(mins).reshape(-1, 3), np.array(maxs).reshape(-1, 3))
+#: the site's static occluders (boxes and extruded polygon footprints) with their one segment test
+Occluders = StaticOccluders
 
 
 #: the planner node's parameters (params/planner.yaml): every PlannerConfig default is declared there

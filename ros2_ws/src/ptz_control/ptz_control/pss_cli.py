@@ -75,7 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 np.array([_parse_setting(given.get(c.camera_id, "aim"), c, centroid, z) for c in cams])
             )
         metric = PssMetric(
-            cams, PssConfig(points=args.points, q=args.q), sc.occluder_min_m, sc.occluder_max_m
+            cams, PssConfig(points=args.points, q=args.q), sc.static_occluders
         )
         focus = None if args.focus is None else np.full((len(configs), len(cams)), args.focus)
         res = metric.evaluate(np.stack(configs), people, focus)

@@ -134,8 +134,7 @@ def plot_snapshots(log: RunLog, scenario: Scenario, path: Path, times: list[floa
     cmap = plt.get_cmap("tab10")
     for ax, t in zip(axs[0], times, strict=False):
         for o in scenario.occluders:
-            ax.add_patch(Rectangle((o.min_m[0], o.min_m[1]), o.max_m[0] - o.min_m[0], o.max_m[1] - o.min_m[1],
-                                   color="0.6", alpha=0.7))
+            ax.add_patch(Polygon(o.footprint_m, closed=True, color="0.6", alpha=0.7))
         # agencies of the latest plan at or before t
         k = int(np.searchsorted(log.plan_t_s, t + 1e-9, side="right")) - 1
         cam_color = {}

@@ -281,11 +281,11 @@ class InProcessRun:
         cams = [self.cams[i] for i, _, _ in shots]
         if self.rc.batch_frames:
             fds = simulate_frames(
-                cams, models, setts, ids, pos, heights, sc.occluder_min_m, sc.occluder_max_m, rngs
+                cams, models, setts, ids, pos, heights, sc.static_occluders, rngs
             )
         else:
             fds = [
-                simulate_frame(c, m, *st, ids, pos, heights, sc.occluder_min_m, sc.occluder_max_m, r)
+                simulate_frame(c, m, *st, ids, pos, heights, sc.static_occluders, r)
                 for c, m, st, r in zip(cams, models, setts, rngs, strict=True)
             ]
         for (i, _, t_k), (p, ti, z), fd in zip(shots, setts, fds, strict=True):

@@ -16,7 +16,6 @@ import numpy as np
 
 from ptz_core import geodesy
 from ptz_core.measurement import simulate_frame
-from ptz_core.occlusion import segments_hit_boxes
 from ptz_core.scenario import Scenario
 from ptz_eval.mot import MotScorer
 from ptz_tracking.measurements import COVARIANCE_TYPE_DIAGONAL_KNOWN, CameraFrame, GpsFix
@@ -36,9 +35,7 @@ def wide_static_settings(sc: Scenario, sample_period_s: float = 2.0) -> dict[str
     for spec in sc.cameras:
         cam = spec.model
         if len(sc.occluders):
-            hidden = segments_hit_boxes(np.broadcast_to(cam.position_m, P.shape), P, sc.occluder_min_m,
-                                        sc.occluder_max_m)
-            Pv = P[~np.asarray(hidden, dtype=bool)]
+            Pv = P[~sc.static_occluders.segments_blocked(np.broadcast_to(cam.position_m, P.shape), P)]
         else:
             Pv = P
         pans = np.arange(cam.pan_limits_rad[0], cam.pan_limits_rad[1] + 1e-9, np.radians(10.0))
@@ -98,7 +95,7 @@ def measurement_stream(sc: Scenario, use_cameras: bool, use_gps: bool, seed: int
         if ev[0] == "cam":
             _, spec, k, pan, tilt, zoom = ev
             fd = simulate_frame(spec.model, spec.detection, pan, tilt, zoom, ids, pos, heights,
-                                sc.occluder_min_m, sc.occluder_max_m, rng)
+                                sc.static_occluders, rng)
             out.append(CameraFrame(spec.id, t, pan, tilt, zoom, fd.uv_px, fd.covariance_px2,
                                    list(fd.ground_truth_ids), k))
         else:

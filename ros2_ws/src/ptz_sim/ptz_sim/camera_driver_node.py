@@ -159,7 +159,7 @@ class CameraDriverNode(Node):
             self.preview_info_pub = self.create_publisher(CameraInfo, cam_topic("preview/camera_info"), 2)
             self.create_timer(1.0 / p["image_rate_hz"], self._publish_image)
         assert self.scenario is not None  # the spec came from it
-        self._static = (self.scenario.occluder_min_m, self.scenario.occluder_max_m)
+        self._static = self.scenario.static_occluders
         h.add_provider(lambda: {"frame_index": self.frame_index, "mode": self.axes.mode_at(self._now_s())})
         self.get_logger().info(
             f"camera '{self.camera_id}' of '{self.scenario.name}' at {self.cam.position_m.tolist()}, "
@@ -282,7 +282,7 @@ class CameraDriverNode(Node):
             ids,
             pos,
             heights,
-            *self._static,
+            self._static,
             rng,
             autofocus=self.params["autofocus"],
         )
@@ -328,7 +328,7 @@ class CameraDriverNode(Node):
             pos,
             heights,
             ids,
-            *self._static,
+            self._static,
             scale=self.params["image_scale"],
             transitioning=self.axes.transitioning(t),
         )

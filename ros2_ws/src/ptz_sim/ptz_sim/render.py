@@ -1,6 +1,6 @@
 """A rough rendered view of what a simulated camera sees (for people to look at, not for measuring):
-occluder boxes as filled silhouettes and people as boxes around their surrogate cubes, painted far to
-near. ROS-free (OpenCV drawing)."""
+static occluders (boxes, building prisms) as filled silhouettes and people as boxes around their
+surrogate cubes, painted far to near. ROS-free (OpenCV drawing)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import numpy as np
 from ptz_core import surrogate
 from ptz_core.calibration import scaled_size_px
 from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.occlusion import StaticOccluders
 
 _CORNERS = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)], dtype=float)
 
@@ -28,8 +29,7 @@ def render_view(
     positions_m: FloatArray,
     heights_m: FloatArray,
     ids: list[str],
-    occluder_min_m: FloatArray,
-    occluder_max_m: FloatArray,
+    occluders: StaticOccluders,
     scale: float = 0.5,
     transitioning: bool = False,
 ) -> np.ndarray:
@@ -50,8 +50,7 @@ def render_view(
             poly = np.array([p1, p2, [p2[0], -1e5], [p1[0], -1e5]])
             cv2.fillPoly(img, [np.clip(poly, -1e5, 1e5).astype(np.int32)], (200, 170, 120))
     items: list[tuple[float, str, Any]] = []  # (depth, kind, data: uv, or (uv, label) for a person)
-    for k in range(len(occluder_min_m)):
-        corners = _box_corners(occluder_min_m[k], occluder_max_m[k])
+    for corners in occluders.solid_corners_m():
         uv, depth = cam.project(corners, pan, tilt, zoom)
         ok = depth > 0.1
         if ok.sum() >= 3:

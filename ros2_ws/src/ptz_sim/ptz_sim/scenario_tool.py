@@ -33,18 +33,18 @@ def plot_scenario(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon, Rectangle
+    from matplotlib.patches import Circle, Polygon
 
     xmin, xmax, ymin, ymax = sc.extent_m
     span = max(xmax - xmin, ymax - ymin)
     rng_m = fov_range_m or 0.35 * span
     fig, ax = plt.subplots(figsize=(10, 10 * (ymax - ymin) / (xmax - xmin) + 0.8), dpi=110)
-    for o in sc.occluders:
-        (x0, y0), (w, h) = o.min_m[:2], o.max_m[:2] - o.min_m[:2]
-        ax.add_patch(Rectangle((float(x0), float(y0)), float(w), float(h), color="firebrick", alpha=0.55))
+    for o in sc.occluders:  # boxes and building footprints alike
+        ax.add_patch(Polygon(o.footprint_m, closed=True, color="firebrick", alpha=0.55))
+        cx, cy = o.footprint_m.mean(axis=0)
         ax.text(
-            float(x0 + w / 2),
-            float(y0 + h / 2),
+            float(cx),
+            float(cy),
             f"{o.id}\n{o.max_m[2] - o.min_m[2]:.1f} m",
             ha="center",
             va="center",
@@ -129,8 +129,7 @@ def dry_run(sc: Scenario, rate_hz: float = 2.0, seed: int = 0) -> dict[str, dict
                 truth.ids,
                 truth.positions_m,
                 truth.heights_m,
-                sc.occluder_min_m,
-                sc.occluder_max_m,
+                sc.static_occluders,
                 rng,
             )
             for i in truth.ids:

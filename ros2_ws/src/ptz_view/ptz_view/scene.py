@@ -33,10 +33,12 @@ from foxglove.messages import (
     SpherePrimitive,
     TextPrimitive,
     Timestamp,
+    TriangleListPrimitive,
     Vector3,
 )
 
 from ptz_core.camera import PtzCamera
+from ptz_core.footprint import prism_triangles_m
 from ptz_core.frames import MAP_FRAME
 from ptz_core.geodesy import wgs84_to_enu
 from ptz_core.scenario import Scenario
@@ -95,6 +97,36 @@ def _xyz(p: Any) -> np.ndarray:  # a geometry_msgs/Point or Vector3-like
     return np.array([float(p.x), float(p.y), float(p.z)])
 
 
+def _occluder_prims(o: Any) -> dict[str, Any]:
+    """A box occluder as a brown cube; a building (polygon footprint extruded) as its walls and roof in
+    triangles with its outline at roof and base."""
+    rgb = (0.55, 0.45, 0.35)
+    if not hasattr(o, "z_min_m"):
+        lo, hi = np.asarray(o.min_m, float), np.asarray(o.max_m, float)
+        cube = CubePrimitive(pose=pose((lo + hi) / 2.0), size=vec(hi - lo), color=color(rgb, 0.8))
+        return {"cubes": [cube]}
+    tris = prism_triangles_m(o.footprint_m, o.z_min_m, o.z_max_m).reshape(-1, 3)
+    outline = [
+        LinePrimitive(
+            type=LinePrimitiveLineType.LineLoop,
+            thickness=0.1,
+            points=[Point3(x=float(x), y=float(y), z=float(z)) for x, y in o.footprint_m],
+            color=color((0.3, 0.25, 0.2), 1.0),
+        )
+        for z in (o.z_min_m, o.z_max_m)
+    ]
+    return {
+        "triangles": [
+            TriangleListPrimitive(
+                pose=pose((0.0, 0.0, 0.0)),
+                points=[Point3(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in tris],
+                color=color(rgb, 0.8),
+            )
+        ],
+        "lines": outline,
+    }
+
+
 class Layer:
     """One SceneUpdate channel's entities: the ids of the last update, so the next deletes the gone."""
 
@@ -151,20 +183,7 @@ class SceneBuilder:
             )
         ]
         for o in self.scenario.occluders:
-            lo, hi = np.asarray(o.min_m, float), np.asarray(o.max_m, float)
-            ents.append(
-                self._entity(
-                    t_ns,
-                    f"occluder/{o.id}",
-                    cubes=[
-                        CubePrimitive(
-                            pose=pose((lo + hi) / 2.0),
-                            size=vec(hi - lo),
-                            color=color((0.55, 0.45, 0.35), 0.8),
-                        )
-                    ],
-                )
-            )
+            ents.append(self._entity(t_ns, f"occluder/{o.id}", **_occluder_prims(o)))
         for cid, cam in self.cameras.items():
             p = cam.position_m
             ents.append(

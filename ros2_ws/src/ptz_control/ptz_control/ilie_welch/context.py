@@ -194,7 +194,7 @@ class PlanningContext:
         o = self.cameras[cam].position_m
         pts = pts_all[:, rois]  # (T, M, 2, 7, 3)
         blocked = np.zeros(pts.shape[:-1], dtype=bool)
-        if self.occluders.box_min_m.size:
+        if not self.occluders.empty:
             blocked |= visibility.static_blocked(o, self.occluders, pos_t[:, rois], pts)
         if self.dynamic_occlusion and R > 1:
             blocked |= visibility.dynamic_blocked(o, pos_t, pts, dmin, dmax, rois)

@@ -15,10 +15,11 @@ from ptz_core import occlusion
 
 
 def static_blocked(o: np.ndarray, occluders: Occluders, pos_t: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Sample points (T, M, 2, 7) hidden by a static box, testing only the (tick, target, box)
-    triples whose bounding spheres can overlap the line of sight (as ``dynamic_blocked``):
-    exactly occlusion.segments_hit_boxes at a fraction of the cost.  pos_t (T, M, 3) centres."""
-    bmin, bmax = occluders.box_min_m, occluders.box_max_m
+    """Sample points (T, M, 2, 7) hidden by a static solid (box or building prism), testing only the
+    (tick, target, solid) triples whose bounding spheres can overlap the line of sight (as
+    ``dynamic_blocked``): exactly Occluders.segments_blocked at a fraction of the cost.  pos_t (T, M, 3)
+    centres."""
+    bmin, bmax = occluders.bounds_m()
     rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))  # target sample points lie within this of the centre
     b_c = 0.5 * (bmin + bmax)  # (B, 3)
     b_r = 0.5 * np.linalg.norm(bmax - bmin, axis=-1)  # (B,)
@@ -36,9 +37,7 @@ def static_blocked(o: np.ndarray, occluders: Occluders, pos_t: np.ndarray, pts: 
     t_i, i_i, b_i = np.nonzero(near & in_front)
     blocked = np.zeros(pts.shape[:-1], dtype=bool)
     if t_i.size:
-        hits = occlusion.segment_box_hits(
-            o, pts[t_i, i_i], bmin[b_i][:, None, None, None], bmax[b_i][:, None, None, None]
-        ).any(axis=-1)  # (P, 2, 7)
+        hits = occluders.pair_hits(o, pts[t_i, i_i], b_i)  # (P, 2, 7)
         np.logical_or.at(blocked, (t_i, i_i), hits)
     return blocked
 

@@ -34,7 +34,7 @@ import numpy as np
 from ptz_control.model import ROIEstimate
 from ptz_control.settings_policy import SettingsPolicy
 from ptz_control.views import ground_grid, zoom_onto_person
-from ptz_core import kalman, occlusion
+from ptz_core import kalman
 from ptz_core.motion import MotionModel
 
 GROUND_IDX = np.array([0, 1, 3, 4])
@@ -194,13 +194,10 @@ class MiPolicy(SettingsPolicy):
         self.grid = ExplorationGrid(self.extent_m, self.cell_m, self.ground_z_m, cfg.birth_rate_hz)
         G = self.grid.cells_m.shape[0]
         self._cell_hidden = np.zeros((len(self.cameras), G), bool)
-        if self.occluders.box_min_m.shape[0]:
+        if not self.occluders.empty:
             for k, cam in enumerate(self.cameras):
-                self._cell_hidden[k] = occlusion.segments_hit_boxes(
-                    cam.position_m,
-                    self.grid.cells_m + np.array([0.0, 0.0, 0.9]),
-                    self.occluders.box_min_m,
-                    self.occluders.box_max_m,
+                self._cell_hidden[k] = self.occluders.segments_blocked(
+                    cam.position_m, self.grid.cells_m + np.array([0.0, 0.0, 0.9])
                 )
         self._lattice = ground_grid(self.extent_m, self.look_spacing_m, self.ground_z_m + 0.9)
 
@@ -274,10 +271,8 @@ class MiPolicy(SettingsPolicy):
         for k, cam in enumerate(self.cameras):
             cands = self.candidates(k, pos)
             hidden = np.zeros(samples.shape[:2], bool)
-            if M and self.occluders.box_min_m.shape[0]:
-                hidden = occlusion.segments_hit_boxes(
-                    cam.position_m, samples, self.occluders.box_min_m, self.occluders.box_max_m
-                )
+            if M and not self.occluders.empty:
+                hidden = self.occluders.segments_blocked(cam.position_m, samples)
             w = self._visibility(k, cands, samples, hidden) if M else np.zeros((cands.shape[0], 0))
             H = np.zeros((cands.shape[0], M, 2, 4))
             if M:

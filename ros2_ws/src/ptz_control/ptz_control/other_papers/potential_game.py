@@ -36,9 +36,10 @@ from ptz_control.model import ROIEstimate
 from ptz_control.other_papers.game_protocol import play_in_process
 from ptz_control.settings_policy import SettingsPolicy
 from ptz_control.views import zoom_onto_person
-from ptz_core import kalman, occlusion
+from ptz_core import kalman
 from ptz_core.camera import PtzCamera
 from ptz_core.motion import MotionModel
+from ptz_core.occlusion import StaticOccluders
 
 GROUND_IDX = np.array([0, 1, 3, 4])  # [x, y, vx, vy] of the tracker state (the paper's 2D state)
 
@@ -205,8 +206,7 @@ def build_game(
     dt_s: float,
     current: np.ndarray | None = None,
     best_angle_rad: dict[str, float] | None = None,
-    box_min_m: np.ndarray | None = None,
-    box_max_m: np.ndarray | None = None,
+    occluders: StaticOccluders | None = None,
     heights_m: np.ndarray | None = None,
 ) -> GameState:
     """Precompute every camera's terms for one cycle (each node does this for all cameras: it needs the
@@ -250,8 +250,8 @@ def build_game(
             continue
         flat = samples.reshape(-1, 3)
         seen = cam.in_frustum(flat, cands[:, 0], cands[:, 1], cands[:, 2]).reshape(A, M, K)
-        if box_min_m is not None and box_max_m is not None and np.size(box_min_m):
-            hidden = occlusion.segments_hit_boxes(cam.position_m, samples, box_min_m, box_max_m)
+        if occluders is not None and not occluders.empty:
+            hidden = occluders.segments_blocked(cam.position_m, samples)
             seen &= ~hidden[None]
         J = cam.jacobian(flat, cands[:, 0], cands[:, 1], cands[:, 2]).reshape(A, M, K, 2, 3)[..., :2]
         J = np.where(np.isfinite(J), J, 0.0)
@@ -337,8 +337,7 @@ class PotentialGamePolicy(SettingsPolicy):
         def build(settings: np.ndarray) -> GameState:
             if not games:  # every player builds the same game: build it once
                 games.append(build_game(self.cameras, rois, self.game, self.dt_s, settings,
-                                        self.view_angles.best_angle_rad, self.occluders.box_min_m,
-                                        self.occluders.box_max_m))
+                                        self.view_angles.best_angle_rad, self.occluders))
             return games[0]
 
         outcomes = play_in_process(self.camera_ids, current, build, self.game.max_rounds)

@@ -33,6 +33,7 @@ from ptz_core import occlusion, surrogate
 from ptz_core.camera import PtzCamera
 from ptz_core.measurement import NoiseConstants, NoiseFactors, circle_of_confusion_px, noise_variance_px2
 from ptz_core.motion import MotionModel
+from ptz_core.occlusion import StaticOccluders
 
 # ----------------------------------------------------------------------------- DARE (Eq. 4-8)
 
@@ -186,24 +187,18 @@ class PssResult:
 class PssMetric:
     """PSS of camera configurations for a fixed set of people (positions) and occluders.
 
-    cameras: list of PtzCamera (C); box_min_m, box_max_m (B, 3) static occluders.
+    cameras: list of PtzCamera (C); occluders: the site's static solids (boxes, building prisms).
     """
 
     def __init__(
         self,
         cameras: list[PtzCamera],
         config: PssConfig | None = None,
-        box_min_m: ArrayLike | None = None,
-        box_max_m: ArrayLike | None = None,
+        occluders: StaticOccluders | None = None,
     ) -> None:
         self.cameras = list(cameras)
         self.config = config or PssConfig()
-        self.box_min_m = (
-            np.zeros((0, 3)) if box_min_m is None else np.asarray(box_min_m, float).reshape(-1, 3)
-        )
-        self.box_max_m = (
-            np.zeros((0, 3)) if box_max_m is None else np.asarray(box_max_m, float).reshape(-1, 3)
-        )
+        self.occluders = occluders if occluders is not None else StaticOccluders()
         model = self.config.motion
         assert model is not None  # PssConfig.__post_init__ sets it
         self.A = model.F(self.config.dt_s)
@@ -220,8 +215,8 @@ class PssMetric:
         if cfg.self_occlusion:
             hidden |= np.einsum("ni,ni->n", normals, cam.position_m - pts) < 0.0
         if cfg.occlusion:
-            if self.box_min_m.shape[0]:
-                hidden |= occlusion.segments_hit_boxes(cam.position_m, pts, self.box_min_m, self.box_max_m)
+            if not self.occluders.empty:
+                hidden |= self.occluders.segments_blocked(cam.position_m, pts)
             M = people_m.shape[0]
             if M > 1:
                 dmin, dmax = surrogate.cube_boxes_m(people_m)  # (M, 2, 3)

@@ -31,7 +31,7 @@ class PssPolicy(SettingsPolicy):
 
     def reset(self) -> None:
         super().reset()
-        self.metric = PssMetric(self.cameras, self.pss, self.occluders.box_min_m, self.occluders.box_max_m)
+        self.metric = PssMetric(self.cameras, self.pss, self.occluders)
 
     def candidates(self, k: int, people_m: np.ndarray, current: np.ndarray) -> np.ndarray:
         """(A, 3): the current setting, then a look at each person and at their centroid per zoom."""

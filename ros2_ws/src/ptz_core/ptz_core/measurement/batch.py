@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ptz_core import occlusion, surrogate
+from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera, camera_origins, project_in_frustum_many
 from ptz_core.measurement.detector import DetectionModel
 from ptz_core.measurement.frames import PERSON_WIDTH_M, FrameDetections, draw_frame, simulate_frame
 from ptz_core.measurement.visibility import dynamic_pairs, paired_segment_box_hits
+from ptz_core.occlusion import StaticOccluders
 
 
 def _geometry_many(
@@ -18,8 +19,7 @@ def _geometry_many(
     settings: list[tuple[float, float, float]],
     pos: FloatArray,
     heights: FloatArray | None,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     dynamic: list[bool],
 ) -> dict[str, np.ndarray]:
     """Per-camera geometry of M >= 1 people from C cameras at one instant, each value bit-identical to
@@ -54,14 +54,13 @@ def _geometry_many(
     # people have no sample in view, so their blocked flags do not matter), dynamic pairs culled per camera
     seen = inside[:, s0:].reshape(C, M, 2, 7)
     active = np.asarray(seen.any(axis=(2, 3)))  # (C, M): some sample in the frustum (before any occlusion)
-    if occluder_min_m is not None and occluder_max_m is not None and np.size(occluder_min_m) > 0:
+    if occluders is not None and not occluders.empty:
         flat = seen.reshape(-1)
         sel = np.flatnonzero(flat)  # only the samples in the frustum can be hidden
         if len(sel):
             flat = flat.copy()
             cam_of, sample_of = np.divmod(sel, 14 * M)
-            flat[sel] = ~occlusion.segments_hit_boxes(origins[cam_of], pts.reshape(-1, 3)[sample_of],
-                                                      occluder_min_m, occluder_max_m)
+            flat[sel] = ~occluders.segments_blocked(origins[cam_of], pts.reshape(-1, 3)[sample_of])
             seen = flat.reshape(C, M, 2, 7)
     if M > 1 and any(dynamic):
         pc, pi, pj = [], [], []
@@ -93,8 +92,7 @@ def simulate_frames(
     target_ids: list[str],
     positions_m: FloatArray,
     heights_m: FloatArray,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     rngs: list[np.random.Generator],
     autofocus: bool = True,
 ) -> list[FrameDetections]:
@@ -104,12 +102,10 @@ def simulate_frames(
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     M = len(pos)
     if M == 0 or not cams:
-        return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluder_min_m, occluder_max_m, r,
-                               autofocus=autofocus)
+        return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluders, r, autofocus=autofocus)
                 for c, m, s, r in zip(cams, models, settings, rngs, strict=True)]
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
-    g = _geometry_many(cams, settings, pos, heights, occluder_min_m, occluder_max_m,
-                       [m.dynamic_occlusion for m in models])
+    g = _geometry_many(cams, settings, pos, heights, occluders, [m.dynamic_occlusion for m in models])
     focus: list[float | None] = [None] * len(cams)
     if autofocus:  # autofocus_from for every camera at once (it draws nothing)
         pp = np.array([c.principal_point_px for c in cams])[:, None, :]  # (C, 1, 2)
@@ -132,8 +128,7 @@ def centre_in_view_and_visibility_many(
     cams: list[PtzCamera],
     settings: list[tuple[float, float, float]],
     positions_m: FloatArray,
-    occluder_min_m: FloatArray | None = None,
-    occluder_max_m: FloatArray | None = None,
+    occluders: StaticOccluders | None = None,
     dynamic: bool = True,
 ) -> tuple[np.ndarray, FloatArray]:
     """centre_in_view_and_visibility for C cameras at once: (centre in frustum (C, M) bool, visibility
@@ -142,5 +137,5 @@ def centre_in_view_and_visibility_many(
     C, M = len(cams), len(pos)
     if M == 0 or C == 0:
         return np.zeros((C, M), dtype=bool), np.zeros((C, M))
-    g = _geometry_many(cams, settings, pos, None, occluder_min_m, occluder_max_m, [dynamic] * C)
+    g = _geometry_many(cams, settings, pos, None, occluders, [dynamic] * C)
     return g["centre_in"], g["vis"]

@@ -17,6 +17,7 @@ from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera
 from ptz_core.measurement.detector import DetectionModel, noise_covariance_px2
 from ptz_core.measurement.visibility import visibility_from_samples
+from ptz_core.occlusion import StaticOccluders
 
 PERSON_WIDTH_M = 0.5  # shoulder width used for the apparent width of a detection
 DIAG = np.array([0, 1])  # R[:, DIAG, DIAG]: the (K, 2) diagonals of K 2x2 covariances
@@ -75,15 +76,15 @@ def simulate_frame(
     target_ids: list[str],
     positions_m: FloatArray,
     heights_m: FloatArray,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     rng: np.random.Generator,
     focus_distance_m: float | None = None,
     autofocus: bool = True,
 ) -> FrameDetections:
     """Simulate one frame's detections (module doc, steps 1-5). positions_m (M, 3) are the people's
-    centres at exposure, heights_m (M,). With autofocus, focus_distance_m=None focuses on the visible
-    person nearest the image centre (so only the others blur); without it, None means all in focus."""
+    centres at exposure, heights_m (M,); occluders: the site's static solids (None: none). With
+    autofocus, focus_distance_m=None focuses on the visible person nearest the image centre (so only the
+    others blur); without it, None means all in focus."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     M = len(pos)
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
@@ -104,8 +105,7 @@ def simulate_frame(
             pos,
             pts,
             inside[3 * M :].reshape(M, 2, 7),
-            occluder_min_m,
-            occluder_max_m,
+            occluders,
             model.dynamic_occlusion,
         )
         p = np.where(centre_in, model.detection_probability(h_px, vis), 0.0)

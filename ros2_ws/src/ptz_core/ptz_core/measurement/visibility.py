@@ -1,24 +1,25 @@
 """Visibility of people from a camera (Ilie & Welch 2012 section 6.1.1): the weighted fraction of each
 person's surrogate sample points (two stacked 1 m cubes, 7 points each) that lie in the frustum and are
-hidden neither by static boxes nor (optionally) by other people's cubes."""
+hidden neither by static solids nor (optionally) by other people's cubes."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from ptz_core import occlusion, surrogate
+from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.occlusion import StaticOccluders
 
 
 def target_visibility(
     cam: PtzCamera, pan: float, tilt: float, zoom: float, positions_m: FloatArray,
-    occluder_min_m: FloatArray | None = None, occluder_max_m: FloatArray | None = None, dynamic: bool = True,
+    occluders: StaticOccluders | None = None, dynamic: bool = True,
 ) -> FloatArray:
     """Visible fraction in [0, 1] of each person's surrogate (M,) from one camera setting.
 
     Both cubes' 7 sample points count with the section 6.1.1 weights (each cube's weights sum to 1;
     the two cubes are averaged); a sample is visible when it is inside the frustum, not behind a
-    static box and (dynamic=True) not behind another person's cubes.
+    static solid (occluders: boxes, buildings) and (dynamic=True) not behind another person's cubes.
     """
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     M = len(pos)
@@ -26,12 +27,11 @@ def target_visibility(
         return np.zeros(0)
     pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
     seen = cam.in_frustum(pts.reshape(-1, 3), pan, tilt, zoom).reshape(M, 2, 7)
-    return visibility_from_samples(cam, pos, pts, seen, occluder_min_m, occluder_max_m, dynamic)
+    return visibility_from_samples(cam, pos, pts, seen, occluders, dynamic)
 
 
 def centre_in_view_and_visibility(cam: PtzCamera, pan: float, tilt: float, zoom: float,
-                                  positions_m: FloatArray, occluder_min_m: FloatArray | None = None,
-                                  occluder_max_m: FloatArray | None = None,
+                                  positions_m: FloatArray, occluders: StaticOccluders | None = None,
                                   dynamic: bool = True) -> tuple[np.ndarray, FloatArray]:
     """(centre in frustum (M,) bool, target_visibility (M,)) with one projection (world's visible_from)."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
@@ -41,7 +41,7 @@ def centre_in_view_and_visibility(cam: PtzCamera, pan: float, tilt: float, zoom:
     pts = surrogate.sample_points_m(pos)
     _, _, inside = cam.project_in_frustum(np.concatenate([pos, pts.reshape(-1, 3)]), pan, tilt, zoom)
     seen = inside[M:].reshape(M, 2, 7)
-    vis = visibility_from_samples(cam, pos, pts, seen, occluder_min_m, occluder_max_m, dynamic)
+    vis = visibility_from_samples(cam, pos, pts, seen, occluders, dynamic)
     return inside[:M], vis
 
 
@@ -50,8 +50,7 @@ def visibility_from_samples(
     pos: FloatArray,
     pts: FloatArray,
     seen: np.ndarray,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     dynamic: bool,
 ) -> FloatArray:
     """Visibility (M,) from the sample points pts (M, 2, 7, 3) and their in-frustum flags seen (M, 2, 7)."""
@@ -62,8 +61,8 @@ def visibility_from_samples(
         idx = np.flatnonzero(active)
         sub = pts[idx]  # (A, 2, 7, 3)
         blocked = np.zeros(sub.shape[:-1], dtype=bool)
-        if occluder_min_m is not None and occluder_max_m is not None and np.size(occluder_min_m) > 0:
-            blocked |= occlusion.segments_hit_boxes(cam.position_m, sub, occluder_min_m, occluder_max_m)
+        if occluders is not None and not occluders.empty:
+            blocked |= occluders.segments_blocked(cam.position_m, sub)
         if dynamic and M > 1:
             blocked |= _dynamic_occlusion(cam.position_m, pos, idx, sub)
         seen[idx] &= ~blocked

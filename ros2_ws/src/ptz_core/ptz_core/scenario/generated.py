@@ -71,7 +71,7 @@ def generate_scenario(
         pan, tilt = c.look_at(centre)
         initial = np.array([*c.clip_setting(pan, tilt, 1.0)], dtype=float)
         cameras.append(model.CameraSpec(c, initial_ptz=initial))
-    occ = []
+    occ: list[model.BoxOccluder | model.PolygonOccluder] = []
     for k in range(n_occluders):
         mid = rng.uniform(-0.6 * half, 0.6 * half, 2)
         s = rng.uniform(2.0, 10.0, 2)

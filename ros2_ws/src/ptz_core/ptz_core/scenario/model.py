@@ -12,6 +12,7 @@ import numpy as np
 
 from ptz_core.camera import FloatArray, PtzCamera
 from ptz_core.measurement import DetectionModel
+from ptz_core.occlusion import StaticOccluders
 
 
 class ScenarioError(ValueError):
@@ -45,6 +46,33 @@ class BoxOccluder:
     id: str
     min_m: FloatArray
     max_m: FloatArray
+
+    @property
+    def footprint_m(self) -> FloatArray:
+        """Ground outline (4, 2), counter-clockwise (for drawing; the occlusion test uses the box)."""
+        (x0, y0), (x1, y1) = self.min_m[:2], self.max_m[:2]
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+
+
+@dataclass
+class PolygonOccluder:
+    """A building: a ground footprint polygon (N, 2), counter-clockwise and simple, any shape, extruded
+    from z_min_m to z_max_m (map frame, m)."""
+
+    id: str
+    footprint_m: FloatArray
+    z_min_m: float
+    z_max_m: float
+
+    @property
+    def min_m(self) -> FloatArray:
+        """Bounding box corner (3,)."""
+        return np.array([*self.footprint_m.min(axis=0), self.z_min_m])
+
+    @property
+    def max_m(self) -> FloatArray:
+        """Bounding box corner (3,)."""
+        return np.array([*self.footprint_m.max(axis=0), self.z_max_m])
 
 
 @dataclass
@@ -105,7 +133,7 @@ class Scenario:
     extent_m: FloatArray  # (xmin, xmax, ymin, ymax)
     datum: FloatArray | None  # (lat_deg, lon_deg, alt_m); None: a site that is not geo-registered
     cameras: list[CameraSpec]
-    occluders: list[BoxOccluder]
+    occluders: list[BoxOccluder | PolygonOccluder]
     targets: list[TargetSpec]
     gps_units: list[GpsUnitSpec]
     entry_zones: list[EntryZone]
@@ -118,9 +146,8 @@ class Scenario:
         self._build_tables()
 
     def _build_tables(self) -> None:
-        """Array views of the occluders and targets that the per-frame code reads."""
-        self.occluder_min_m = np.array([o.min_m for o in self.occluders], dtype=float).reshape(-1, 3)
-        self.occluder_max_m = np.array([o.max_m for o in self.occluders], dtype=float).reshape(-1, 3)
+        """The occluders' solids and the targets' arrays that the per-frame code reads."""
+        self.static_occluders = StaticOccluders.from_boxes(self.occluders)
         self.target_ids = [t.id for t in self.targets]
         self.target_heights_m = np.array([t.height_m for t in self.targets], dtype=float)
 

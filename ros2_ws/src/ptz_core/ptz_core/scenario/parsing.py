@@ -14,13 +14,16 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ptz_core import footprint
 from ptz_core.camera import FloatArray
+from ptz_core.occlusion import StaticOccluders
 from ptz_core.scenario.cameras import CAMERA_KEYS, parse_camera
 from ptz_core.scenario.generated import generated_from_spec
 from ptz_core.scenario.model import (
     BoxOccluder,
     EntryZone,
     GpsUnitSpec,
+    PolygonOccluder,
     Scenario,
     ScenarioError,
     TargetSpec,
@@ -42,10 +45,25 @@ _TARGET_KEYS = {
 _GPS_KEYS = {"rate_hz", "noise_std_m", "vertical_noise_std_m", "dropout_prob"}
 
 
-def _parse_occluder(r: YamlReader, raw: Any, where: str, k: int, ground_z: float) -> BoxOccluder:
-    """A box given by min_m / max_m corners or by a ground footprint (center_m, size_m) and height_m."""
-    d = r.mapping(raw, where, {"id", "min_m", "max_m", "center_m", "size_m", "height_m"})
+def _parse_occluder(
+    r: YamlReader, raw: Any, where: str, k: int, ground_z: float
+) -> BoxOccluder | PolygonOccluder:
+    """A box given by min_m / max_m corners or by a ground footprint (center_m, size_m) and height_m; or
+    a building: a polygon footprint_m [[x_m, y_m], ...] extruded from the ground to height_m."""
+    d = r.mapping(raw, where, {"id", "min_m", "max_m", "center_m", "size_m", "height_m", "footprint_m"})
     oid = r.string(d, "id", where, f"occluder{k + 1}")
+    if "footprint_m" in d:
+        extra = sorted({"min_m", "max_m", "center_m", "size_m"} & set(d))
+        if extra:
+            raise r.fail(where, f"footprint_m takes height_m, not {extra}")
+        rows = r.seq(d["footprint_m"], f"{where}.footprint_m")
+        pts = [r.vec({"p": row}, "p", f"{where}.footprint_m[{i}]", 2) for i, row in enumerate(rows)]
+        try:
+            xy = footprint.normalise_footprint(np.array(pts).reshape(-1, 2))
+        except ValueError as exc:
+            raise r.fail(f"{where}.footprint_m", str(exc)) from None
+        h = r.num(d, "height_m", where, lo=0.0, lo_open=True)
+        return PolygonOccluder(oid, xy, ground_z, ground_z + h)
     if "min_m" in d or "max_m" in d:
         lo, hi = r.vec(d, "min_m", where, 3), r.vec(d, "max_m", where, 3)
     else:
@@ -203,7 +221,7 @@ def _cross_check(r: YamlReader, sc: Scenario) -> None:
     for i, c in enumerate(sc.cameras):
         p = c.model.position_m
         for o in sc.occluders:
-            if np.all(p > o.min_m) and np.all(p < o.max_m):
+            if StaticOccluders.from_boxes([o]).contains(p):
                 raise r.fail(f"cameras[{i}].position_m", f"camera '{c.id}' is inside occluder '{o.id}'")
 
 
