@@ -69,15 +69,13 @@ def bench_run(scenario: str, policy: str, duration_s: float, seed: int) -> None:
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     finally:
         runner_mod.simulate_frames = orig
-    n_frames = len(run.builder.meta.get("frame_rate_hz", []))
     print(f"in-process run: '{sc.name}', {len(sc.cameras)} cameras, {len(sc.targets)} people, "
           f"{len(sc.occluders)} occluders, policy {policy}, {duration_s:g} sim s")
     print(f"  wall {wall:.2f} s, CPU {cpu:.2f} s: {duration_s / wall:.2f} sim s per wall s "
           f"({duration_s / cpu:.2f} per CPU s)")
     rest = wall - sum(spent.values())
-    for label, s in sorted(spent.items(), key=lambda kv: -kv[1]) + [("rest (truth, states, log)", rest)]:
+    for label, s in [*sorted(spent.items(), key=lambda kv: -kv[1]), ("rest (truth, states, log)", rest)]:
         print(f"  {label:<32}{s:8.2f} s  {100 * s / wall:5.1f} %  {1e3 * s / duration_s:7.1f} ms per sim s")
-    del n_frames
 
 
 def scaled_people(sc, n: int):
@@ -96,9 +94,39 @@ def scaled_people(sc, n: int):
     return replace(sc, targets=out, gps_units=[])
 
 
+def _groups(sc, cams, instants: int, seed: int) -> list[tuple]:
+    """(t, ids, positions, heights, settings) at ``instants`` times, every camera aimed at a random person."""
+    rng = np.random.default_rng(seed)
+    groups = []
+    for t in np.linspace(5.0, sc.duration_s - 5.0, instants):
+        ids, pos, _v, h = sc.target_states_with_heights(float(t))
+        if not ids:
+            continue
+        setts = []
+        for c in cams:
+            pan, tilt = c.look_at(pos[rng.integers(len(ids))])
+            p, ti, z = c.clip_setting(pan, tilt, rng.uniform(1.0, 3.0))
+            setts.append((float(p), float(ti), float(z)))
+        groups.append((float(t), ids, pos, h, setts))
+    return groups
+
+
+def _frames(sc, cams, models, groups, seed: int) -> None:
+    from ptz_core.measurement import frame_rng, simulate_frames
+
+    for t, ids, pos, h, setts in groups:
+        simulate_frames(cams, models, setts, ids, pos, h, sc.static_occluders,
+                        [frame_rng(seed, c.camera_id, round(t * 15)) for c in cams])
+
+
+def _visible(sc, cams, groups) -> None:
+    from ptz_core.measurement import centre_in_view_and_visibility_many
+
+    for _t, _ids, pos, _h, setts in groups:
+        centre_in_view_and_visibility_many(cams, setts, pos, sc.static_occluders)
+
+
 def bench_scaling(scenario: str, people: list[int], instants: int, seed: int) -> None:
-    from ptz_core.measurement import centre_in_view_and_visibility_many, frame_rng, simulate_frames
-    from ptz_core.measurement import visibility as vis_mod
     from ptz_core.scenario import load_scenario
 
     sc0 = load_scenario(scenario, seed=seed)
@@ -107,53 +135,16 @@ def bench_scaling(scenario: str, people: list[int], instants: int, seed: int) ->
     print(f"\nsimulator cost per frame: '{sc0.name}', {len(cams)} cameras, {len(sc0.occluders)} occluders "
           f"({sc0.static_occluders.n_solids} solids), {instants} instants, CPU time, best of 3")
     print(f"{'people':>7}{'frames ms':>11}{'per cam-frame ms':>18}{'per person us':>15}"
-          f"{'visible_from ms':>17}{'per person us':>15}{'pairs/cam-frame':>17}")
-    base = None
+          f"{'visible_from ms':>17}{'per person us':>15}")
     for n in people:
         sc = scaled_people(sc0, n)
-        rng = np.random.default_rng(seed)
-        groups = []
-        for t in np.linspace(5.0, sc.duration_s - 5.0, instants):
-            ids, pos, _v, h = sc.target_states_with_heights(float(t))
-            if not ids:
-                continue
-            setts = []
-            for c in cams:
-                pan, tilt = c.look_at(pos[rng.integers(len(ids))])
-                p, ti, z = c.clip_setting(pan, tilt, rng.uniform(1.0, 3.0))
-                setts.append((float(p), float(ti), float(z)))
-            groups.append((float(t), ids, pos, h, setts))
-        pairs = [0]
-        count = getattr(vis_mod, "dynamic_pairs", None)
-
-        def counting(*a, **kw):
-            out = count(*a, **kw)
-            pairs[0] += len(out[0])
-            return out
-
-        def frames() -> None:
-            for t, ids, pos, h, setts in groups:
-                simulate_frames(cams, models, setts, ids, pos, h, sc.static_occluders,
-                                [frame_rng(seed, c.camera_id, round(t * 15)) for c in cams])
-
-        def visible() -> None:
-            for _t, _ids, pos, _h, setts in groups:
-                centre_in_view_and_visibility_many(cams, setts, pos, sc.static_occluders)
-
-        best = {}
-        for fn in (frames, visible):
-            best[fn.__name__] = min(_cpu(fn) for _ in range(3))
-        if count is not None:
-            vis_mod.dynamic_pairs = counting
-            try:
-                visible()
-            finally:
-                vis_mod.dynamic_pairs = count
+        groups = _groups(sc, cams, instants, seed)
+        fr = min(_cpu(lambda: _frames(sc, cams, models, groups, seed)) for _ in range(3))  # noqa: B023
+        vf = min(_cpu(lambda: _visible(sc, cams, groups)) for _ in range(3))  # noqa: B023
         G = len(groups)
-        fr_ms, vf_ms = 1e3 * best["frames"] / G, 1e3 * best["visible"] / G
-        base = base or (fr_ms / n, vf_ms / n)
+        fr_ms, vf_ms = 1e3 * fr / G, 1e3 * vf / G
         print(f"{n:7d}{fr_ms:11.2f}{fr_ms / len(cams):18.3f}{1e3 * fr_ms / n:15.1f}"
-              f"{vf_ms:17.2f}{1e3 * vf_ms / n:15.1f}{pairs[0] / max(G * len(cams), 1):17.1f}", flush=True)
+              f"{vf_ms:17.2f}{1e3 * vf_ms / n:15.1f}", flush=True)
 
 
 def _cpu(fn) -> float:

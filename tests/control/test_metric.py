@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from cases import ring_cameras, roi
+from cases import camera, ring_cameras, roi
 
 from ptz_control.ilie_welch import metric
 from ptz_control.ilie_welch.context import PlanningContext
@@ -139,3 +139,33 @@ def test_planner_noise_and_success_probability_come_from_the_shared_model():
     vis = ctx.visible_rows(1, idx)[None, ..., 1:]
     expect_ms = detection_probability(h_px, 0.8, det.min_height_px, det.full_height_px, vis)
     np.testing.assert_array_equal(ctx.success_probability(1, f, idx), expect_ms)
+
+
+class _Building:
+    def __init__(self, fp, height_m):
+        self.footprint_m, self.z_min_m, self.z_max_m = np.asarray(fp, float), 0.0, float(height_m)
+
+
+def test_planner_static_occlusion_culls_to_the_exact_answer_with_buildings():
+    """The planner's horizon occlusion (ilie_welch.visibility.static_blocked, bounding-sphere culling)
+    equals Occluders.segments_blocked on every sample point, with boxes and polygon buildings; a building
+    between a camera and an ROI hides it from the planner's visibility."""
+    from ptz_control.ilie_welch import visibility
+    from ptz_core import surrogate
+
+    occ = Occluders.from_boxes([([5.0, -6.0, 0.0], [7.0, -2.0, 4.0]),
+                                _Building([[-4, 3], [4, 3], [4, 5], [-2, 5], [-2, 9], [-4, 9]], 8.0)])
+    rng = np.random.default_rng(4)
+    o = np.array([0.0, -20.0, 6.0])
+    pos_t = np.column_stack([rng.uniform(-12, 12, (6 * 40, 2)), np.full(240, 0.9)]).reshape(6, 40, 3)
+    pts = surrogate.sample_points_m(pos_t)  # (T, M, 2, 7, 3)
+    got = visibility.static_blocked(o, occ, pos_t, pts)
+    want = occ.segments_blocked(o, pts)
+    assert np.array_equal(got, want) and 50 < want.sum() < want.size - 50
+    cam = camera("c", 20.0, 0.0, 6.0, yaw_deg=180.0)
+    rois = [roi("hidden", 0.0, 12.0), roi("open", 10.0, -10.0)]
+    wall = np.array([10.0, 6.0]) + np.array([[-3, -2], [3, -2], [3, 2], [-3, 2]])
+    ctx = PlanningContext([cam], rois, PlannerConfig(horizon_steps=2),
+                          Occluders.from_boxes([_Building(wall, 30.0)]))
+    vis = ctx.visibility_rows(0, [0, 1])  # (R, 2, T)
+    assert np.all(vis[0] == 0.0) and np.all(vis[1] == 1.0)

@@ -6,6 +6,8 @@ import yaml
 
 from ptz_core.scenario import (
     BUILTIN_SCENARIOS,
+    BoxOccluder,
+    PolygonOccluder,
     ScenarioError,
     generate_scenario,
     list_scenarios,
@@ -102,6 +104,14 @@ def test_path_with_speeds_and_pauses_and_segments(tmp_path):
         ({"targets": [{"id": "a"}]}, r"targets\[0\]: give exactly one trajectory"),
         ({"gps_units": [{"id": "g", "target_id": "nobody"}]}, r"gps_units\[0\]\.target_id: unknown target"),
         ({"occluders": [{"min_m": [-1, -1, 0], "max_m": [1, 1, 9]}]}, r"inside occluder"),
+        ({"occluders": [{"footprint_m": [[-1, -1], [2, -1], [-1, 2]], "height_m": 9}]}, r"c1' is inside"),
+        ({"occluders": [{"footprint_m": [[5, 5], [8, 8], [8, 5], [5, 8]], "height_m": 3}]},
+         r"occluders\[0\]\.footprint_m: footprint edges 0 and 2 cross"),
+        ({"occluders": [{"footprint_m": [[5, 5], [8, 5]], "height_m": 3}]}, r"footprint_m: a footprint"),
+        ({"occluders": [{"footprint_m": [[5, 5], [8, 5], [8, 8]]}]}, r"occluders\[0\]: missing key"),
+        ({"occluders": [{"footprint_m": [[5, 5], [8, 5], [8, 8]], "height_m": 3, "min_m": [0, 0, 0]}]},
+         r"footprint_m takes height_m, not \['min_m'\]"),
+        ({"occluders": [{"footprint_m": [[5, 5], [8, 5], [8]], "height_m": 3}]}, r"footprint_m\[2\]: expec"),
         ({"cameras": []}, r"cameras: needs at least one"),
         ({"extent_m": [5, 0, 0, 1]}, r"extent_m"),
     ],
@@ -166,3 +176,24 @@ def test_builtin_targets_never_walk_through_an_occluder(name):
         hit = sc.static_occluders.contains(feet)
         inside += [(round(float(t), 1), ids[i]) for i in np.flatnonzero(hit)]
     assert not inside, f"{name}: targets inside an occluder (t_s, id): {inside[:10]} ({len(inside)} samples)"
+
+
+def test_polygon_footprint_occluders_load_beside_boxes(tmp_path):
+    """A building as a polygon footprint extruded to height_m from the ground (an L, given clockwise and
+    closed), beside the box forms; the site's static solids hold both and hide what is behind them."""
+    doc = dict(MINIMAL, ground_z_m=1.0, occluders=[
+        {"id": "hall", "height_m": 6.0,
+         "footprint_m": [[4, 2], [4, 8], [6, 8], [6, 4], [9, 4], [9, 2], [4, 2]]},
+        {"id": "crate", "center_m": [15, 5], "size_m": [1, 1], "height_m": 1.0},
+    ])
+    sc = load_scenario(write(tmp_path, doc))
+    hall, crate = sc.occluders
+    assert isinstance(hall, PolygonOccluder) and isinstance(crate, BoxOccluder)
+    assert len(hall.footprint_m) == 6 and hall.z_min_m == 1.0 and hall.z_max_m == 7.0
+    np.testing.assert_allclose(hall.min_m, [4, 2, 1]) and np.testing.assert_allclose(hall.max_m, [9, 8, 7])
+    occ = sc.static_occluders
+    assert occ.n_boxes == 1 and occ.n_solids == 3  # the L is two convex pieces
+    cam = np.array([12.0, 12.0, 5.0])
+    # behind the L's long arm, in the notch of the L (free), over the roof (free), behind the crate
+    pts = np.array([[2.0, 5.0, 2.0], [8.0, 7.0, 2.0], [0.0, 0.0, 20.0], [16.0, 2.0, 0.5]])
+    assert occ.segments_blocked(cam, pts).tolist() == [True, False, False, True]

@@ -23,6 +23,36 @@ def cam_at_origin(**kw):
     return PtzCamera("c", position_m=[0.0, 0.0, 3.0], width_px=1280, height_px=720, **kw)
 
 
+def test_cameras_do_not_see_through_the_walls_of_a_polygon_building():
+    """A U-shaped building 10-20 m in front of the camera, open toward it: the person behind it is hidden
+    (visibility 0, never detected), the one in its courtyard is seen through the open side and the one
+    beside the building is seen; the same with simulate_frames."""
+    from ptz_core.measurement import simulate_frames
+    from ptz_core.scenario import PolygonOccluder
+
+    cam = cam_at_origin()
+    u = np.array([[10, -8], [20, -8], [20, 8], [10, 8], [10, 4], [17, 4], [17, -4], [10, -4]], dtype=float)
+    occ = StaticOccluders.from_boxes([PolygonOccluder("hall", u, 0.0, 9.0)])
+    model = DetectionModel(p_detect_max=1.0, **NO_FP)
+    pos = np.array([[25.0, 6.0, 0.9], [14.0, 0.0, 0.9], [25.0, -30.0, 0.9]])  # behind, courtyard, beside
+    for zoom, aim in ((1.0, [20.0, -5.0, 0.9]), (2.0, [20.0, 2.0, 0.9])):
+        pan, tilt = cam.look_at(aim)
+        vis = target_visibility(cam, pan, tilt, zoom, pos, occ, dynamic=False)
+        inside = cam.in_frustum(pos, pan, tilt, zoom)
+        assert vis[0] == 0.0 and (not inside[1] or vis[1] == 1.0) and (not inside[2] or vis[2] == 1.0)
+        assert inside[0] and (inside[1] or inside[2])
+        hits = 0
+        for k in range(20):
+            fr = simulate_frame(cam, model, pan, tilt, zoom, ["arm", "court", "beside"], pos, np.full(3, 1.8),
+                                occ, np.random.default_rng(k))
+            assert "arm" not in fr.ground_truth_ids
+            hits += len(fr)
+            batch = simulate_frames([cam], [model], [(pan, tilt, zoom)], ["arm", "court", "beside"], pos,
+                                    np.full(3, 1.8), occ, [np.random.default_rng(k)])[0]
+            assert batch.ground_truth_ids == fr.ground_truth_ids
+        assert hits > 0
+
+
 def test_target_behind_box_not_detected_and_detected_again_when_out():
     """A person walks along y at x = 20 behind a 4 m wide, 3 m tall box at x = 10."""
     cam = cam_at_origin()
@@ -169,6 +199,61 @@ def test_culled_dynamic_occlusion_equals_the_shared_all_pairs_test():
         in_view = in_view.reshape(25, 14).all(-1)
         np.testing.assert_allclose(ours[in_view], ref[in_view])
         assert np.any(ref[in_view] < 1)  # some people really hide others
+
+
+def _brute_force_visibility(cams, settings, pos, occ):
+    """Every sample against every solid and every other person's cubes, no culling: (C, M)."""
+    from ptz_core import occlusion, surrogate
+
+    M = len(pos)
+    pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
+    dmin, dmax = surrogate.cube_boxes_m(pos)
+    out = np.zeros((len(cams), M))
+    for k, (cam, (pan, tilt, zoom)) in enumerate(zip(cams, settings, strict=True)):
+        seen = cam.in_frustum(pts.reshape(-1, 3), pan, tilt, zoom).reshape(M, 2, 7)
+        hidden = occ.segments_blocked(cam.position_m, pts)
+        hits = occlusion.segment_box_hits(cam.position_m, pts, dmin.reshape(-1, 3), dmax.reshape(-1, 3))
+        hits = hits.reshape(M, 2, 7, M, 2).any(axis=-1)  # (M, 2, 7, occluder)
+        hits[np.arange(M), :, :, np.arange(M)] = False  # own cubes
+        free = seen & ~hidden & ~hits.any(axis=-1)
+        out[k] = surrogate.cube_visibility_from_samples(free).mean(axis=-1)
+    return out
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_culled_visibility_equals_brute_force_on_random_crowds(seed):
+    """The simulator's culled occlusion (azimuth-binned person pairs, bounding-box culled buildings;
+    batched and per camera) equals the all-pairs test on random crowds of up to 200 people, dense
+    clusters, people right under a ceiling camera, low near-horizontal views, boxes and buildings."""
+    from ptz_core.measurement import centre_in_view_and_visibility_many
+    from ptz_core.scenario import PolygonOccluder
+
+    rng = np.random.default_rng(50 + seed)
+    M = [12, 40, 200, 90, 150, 60][seed]
+    pos = np.column_stack([rng.uniform(-30, 30, (M, 2)), np.full(M, 0.9)])
+    pos[: M // 4, :2] = rng.normal(0, 2.0, (M // 4, 2))  # a dense crowd at the centre
+    pos[M // 4 : M // 4 + 3, :2] = rng.normal([0.0, 0.0], 0.5, (3, 2))  # right under the ceiling camera
+    ring = zip(rng.uniform(0, 2 * np.pi, 5), [2.2, 3.0, 6.0, 8.0, 12.0], strict=True)
+    cams = [PtzCamera(f"r{i}", position_m=[32 * np.cos(a), 32 * np.sin(a), z], max_hfov_deg=100)
+            for i, (a, z) in enumerate(ring)]
+    cams.append(PtzCamera("ceiling", position_m=[0.0, 0.0, 6.0], tilt_limits_rad=(-np.pi / 2, 0.0)))
+    settings = []
+    for c in cams:
+        pan, tilt = c.look_at(pos[rng.integers(M)])
+        settings.append((float(pan), float(tilt), float(rng.uniform(1.0, 2.5))))
+    settings[-1] = (0.0, -np.pi / 2 + 0.01, 1.0)  # the ceiling camera looks straight down
+    occ = StaticOccluders.from_boxes([
+        (np.array([8.0, -1.0, 0.0]), np.array([9.0, 3.0, 2.0])),
+        PolygonOccluder("u", np.array([[-20, 10], [-8, 10], [-8, 20], [-11, 20], [-11, 13], [-17, 13],
+                                       [-17, 20], [-20, 20]], dtype=float), 0.0, 7.0),
+    ])
+    ref = _brute_force_visibility(cams, settings, pos, occ)
+    _, got = centre_in_view_and_visibility_many(cams, settings, pos, occ)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+    for k, cam in enumerate(cams[::2]):
+        np.testing.assert_allclose(target_visibility(cam, *settings[2 * k], pos, occ), ref[2 * k], atol=1e-12)
+    partly = (ref > 0) & (ref < 1)
+    assert partly.sum() >= 3  # some people really hide others or stand behind walls
 
 
 def test_one_pass_visibility_equals_separate_calls():

@@ -138,6 +138,21 @@ def test_agencies_gps_and_site(net):
     assert sum(i.startswith("occluder/") for i in ids) == len(builder.scenario.occluders) > 0
 
 
+def test_buildings_are_drawn_as_their_walls_and_roof():
+    """campus: a polygon building is one entity with its walls and roof as triangles (two per wall, a fan
+    per convex roof piece) and its outline at base and roof; a box stays one cube."""
+    builder, _, _ = network_view("campus")
+    by_id = {e.id: e for e in _decode(builder.site(0)).entities}
+    hall = next(o for o in builder.scenario.occluders if o.id == "lecture_hall")  # a U: 8 walls, 3 pieces
+    ent = by_id["occluder/lecture_hall"]
+    pts = ent.triangles[0].points
+    assert len(pts) == 3 * (2 * 8 + (2 + 2 + 2))
+    assert {round(p.z, 6) for p in pts} == {0.0, round(hall.z_max_m, 6)}
+    assert len(ent.lines) == 2 and len(ent.lines[1].points) == 8
+    assert len(by_id["occluder/kiosk"].cubes) == 1
+    assert sum(i.startswith("occluder/") for i in by_id) == len(builder.scenario.occluders) == 10
+
+
 def test_detections_are_drawn_at_the_preview_scale():
     det = NS(
         header=_hdr(1.0),

@@ -97,7 +97,7 @@ def plot_scenario(
     ax.set_ylabel("y north, m")
     ax.set_title(f"{sc.name}: {sc.description}" if sc.description else sc.name, fontsize=9)
     ax.grid(alpha=0.3)
-    if sc.targets:
+    if 0 < len(sc.targets) <= 12:  # a crowd's legend would cover the site
         ax.legend(fontsize=7, loc="upper right")
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -10,7 +10,7 @@ from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera, camera_origins, project_in_frustum_many
 from ptz_core.measurement.detector import DetectionModel
 from ptz_core.measurement.frames import PERSON_WIDTH_M, FrameDetections, draw_frame, simulate_frame
-from ptz_core.measurement.visibility import dynamic_pairs, paired_segment_box_hits
+from ptz_core.measurement.visibility import visible_samples
 from ptz_core.occlusion import StaticOccluders
 
 
@@ -27,8 +27,8 @@ def _geometry_many(
     (C, M, 2) centres, ``centre_in`` (C, M), ``vis`` (C, M) and, with heights (M,), ``h_px``,
     ``w_px`` (C, M) px.
 
-    Only elementwise operations run batched (their results do not depend on the batch); the two
-    matrix products (camera points, dynamic-occlusion culling) run per camera as in the single path.
+    Only elementwise operations run batched (their results do not depend on the batch); the matrix
+    products of the camera points run per camera as in the single path.
     """
     C, M = len(cams), len(pos)
     pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
@@ -50,37 +50,9 @@ def _geometry_many(
         f_np = np.array([cam.focal_px(s[2]) for cam, s in zip(cams, settings, strict=True)])[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
             out["w_px"] = np.nan_to_num(np.where(d > 0, f_np * PERSON_WIDTH_M / d, 0.0), nan=0.0)
-    # visibility (visibility_from_samples): static boxes for every camera and person at once (inactive
-    # people have no sample in view, so their blocked flags do not matter), dynamic pairs culled per camera
-    seen = inside[:, s0:].reshape(C, M, 2, 7)
-    active = np.asarray(seen.any(axis=(2, 3)))  # (C, M): some sample in the frustum (before any occlusion)
-    if occluders is not None and not occluders.empty:
-        flat = seen.reshape(-1)
-        sel = np.flatnonzero(flat)  # only the samples in the frustum can be hidden
-        if len(sel):
-            flat = flat.copy()
-            cam_of, sample_of = np.divmod(sel, 14 * M)
-            flat[sel] = ~occluders.segments_blocked(origins[cam_of], pts.reshape(-1, 3)[sample_of])
-            seen = flat.reshape(C, M, 2, 7)
-    if M > 1 and any(dynamic):
-        pc, pi, pj = [], [], []
-        for k in range(C):
-            if not dynamic[k] or not active[k].any():
-                continue
-            idx = np.flatnonzero(active[k])
-            a, b = dynamic_pairs(cams[k].position_m, pos, idx)
-            pc.append(np.full(len(a), k))
-            pi.append(idx[a])
-            pj.append(b)
-        if pc:
-            kc, ki, kj = np.concatenate(pc), np.concatenate(pi), np.concatenate(pj)
-            if len(kc):
-                dmin, dmax = surrogate.cube_boxes_m(pos[kj])  # (P, 2, 3)
-                hits = paired_segment_box_hits(origins[kc][:, None, None, :], pts[ki].reshape(-1, 14, 3),
-                                                dmin, dmax)
-                blocked = np.zeros((C, M, 14), dtype=bool)
-                np.logical_or.at(blocked, (kc, ki), hits)
-                seen = seen & ~blocked.reshape(C, M, 2, 7)
+    # visibility (visibility_from_samples) of every camera at once
+    in_view = inside[:, s0:].reshape(C, M, 2, 7)
+    seen = visible_samples(origins, pos, pts, in_view, occluders, np.array(dynamic))
     out["vis"] = surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
     return out
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ptz_core import surrogate
+from ptz_core import occlusion, surrogate
 from ptz_core.camera import FloatArray, PtzCamera
 from ptz_core.occlusion import StaticOccluders
 
@@ -54,73 +54,122 @@ def visibility_from_samples(
     dynamic: bool,
 ) -> FloatArray:
     """Visibility (M,) from the sample points pts (M, 2, 7, 3) and their in-frustum flags seen (M, 2, 7)."""
-    M = len(pos)
-    seen = seen.copy()
-    active = seen.any(axis=(1, 2))
-    if np.any(active):
-        idx = np.flatnonzero(active)
-        sub = pts[idx]  # (A, 2, 7, 3)
-        blocked = np.zeros(sub.shape[:-1], dtype=bool)
-        if occluders is not None and not occluders.empty:
-            blocked |= occluders.segments_blocked(cam.position_m, sub)
-        if dynamic and M > 1:
-            blocked |= _dynamic_occlusion(cam.position_m, pos, idx, sub)
-        seen[idx] &= ~blocked
-    return surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
+    free = visible_samples(cam.position_m[None], pos, pts, seen[None], occluders, np.array([dynamic]))[0]
+    return surrogate.cube_visibility_from_samples(free).mean(axis=-1)
+
+
+def visible_samples(
+    origins_m: FloatArray,
+    pos: FloatArray,
+    pts: FloatArray,
+    seen: np.ndarray,
+    occluders: StaticOccluders | None,
+    dynamic: np.ndarray,
+) -> np.ndarray:
+    """Which in-frustum samples ``seen`` (C, M, 2, 7) of M people (centres pos (M, 3), sample points pts
+    (M, 2, 7, 3)) have a free line of sight from the C optical centres origins_m (C, 3): hidden neither
+    by a static solid nor (cameras with dynamic (C,) True) by another person's cubes.
+
+    Only samples in the frustum are tested; person pairs come from occlusion_pairs (linear in people),
+    each then gets the exact slab test (occlusion.segment_box_hits' semantics). A camera's answer does
+    not depend on the other cameras passed with it.
+    """
+    C, M = seen.shape[:2]
+    out = seen.copy()
+    flat = out.reshape(-1)
+    sel = np.flatnonzero(flat)
+    if len(sel) == 0:
+        return out
+    if occluders is not None and not occluders.empty:
+        cam_of, sample_of = np.divmod(sel, 14 * M)
+        flat[sel] = ~occluders.segments_blocked(origins_m[cam_of], pts.reshape(-1, 3)[sample_of])
+    if M > 1 and np.any(dynamic):
+        active = seen.any(axis=(2, 3)) & np.asarray(dynamic, dtype=bool)[:, None]
+        k, i, j = occlusion_pairs(origins_m, pos, active)
+        if len(k):
+            dmin, dmax = surrogate.cube_boxes_m(pos[j])  # (P, 2, 3)
+            hits = paired_segment_box_hits(origins_m[k][:, None, :], pts[i].reshape(-1, 14, 3), dmin, dmax)
+            blocked = np.zeros((C, M, 14), dtype=bool)
+            np.logical_or.at(blocked, (k, i), hits)
+            out &= ~blocked.reshape(C, M, 2, 7)
+    return out
 
 
 # Bounds used to cull person pairs before the exact slab test: sample points lie within this distance
-# of a person's reference point, and a person's cubes within _BOX_REACH_M of it.
+# of a person's reference point, and a person's cubes within _BOX_REACH_M of it. A pair (hidden i,
+# occluder j) can only hit when j's centre lies within _PAIR_REACH_M of the line of sight to i's
+# centre, in front of the camera and not beyond i.
 _SAMPLE_REACH_M = float(np.sqrt(0.5**2 + 1.0**2))
 _BOX_REACH_M = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))
-_PAIR_REACH_M = _SAMPLE_REACH_M + _BOX_REACH_M
+_PAIR_REACH_M = (_SAMPLE_REACH_M + _BOX_REACH_M) * (1.0 + 1e-9)  # a hair wide of round-off
+_AZIMUTH_BINS_MIN = 32
 
 
-def _dynamic_occlusion(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray, sub: FloatArray) -> np.ndarray:
-    """Which sample points (A, 2, 7) of the people ``idx`` are hidden by other people's cubes.
+def occlusion_pairs(origins_m: FloatArray, pos: FloatArray, active: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Candidate (camera k, hidden person i, occluder j) triples, each (P,): i active for k (active
+    (C, M)), j != i in front of k with its centre within _PAIR_REACH_M of the line of sight k -> i and
+    not beyond i (a superset of the pairs whose exact test can hit).
 
-    Pairs (hidden i, occluder j) whose occluder cannot touch the cone of i's lines of sight (it lies
-    behind i or too far from the line to i's centre) are culled first; the rest get the exact slab test
-    (the same semantics as occlusion.segment_box_hits: end points do not count).
+    Linear in people: per camera the people are binned by azimuth, each occluder j entered in the bins
+    its reach can cover (half-width asin(reach / horizontal distance), and the opposite bins: the
+    ground-plane distance of j to the line of sight is at most its 3-D distance), and each hidden
+    person i meets only the occluders of its own bin; the exact distance test then runs on those.
     """
-    A = len(idx)
-    pi, pj = dynamic_pairs(origin_m, pos, idx)
-    blocked = np.zeros((A, 14), dtype=bool)
-    if len(pi):
-        dmin, dmax = surrogate.cube_boxes_m(pos[pj])  # (P, 2, 3)
-        pts = sub[pi].reshape(len(pi), 14, 3)
-        hits = paired_segment_box_hits(origin_m, pts, dmin, dmax)  # (P, 14)
-        np.logical_or.at(blocked, pi, hits)
-    return blocked.reshape(A, 2, 7)
+    C, M = active.shape
+    empty = np.zeros(0, dtype=np.intp)
+    kc, ki = np.nonzero(active)
+    if len(kc) == 0 or M < 2:
+        return empty, empty, empty
+    R = _PAIR_REACH_M
+    rel = pos[None, :, :] - origins_m[:, None, :]  # (C, M, 3)
+    rel2 = np.add.reduce(rel * rel, axis=-1)
+    dist = np.maximum(np.sqrt(rel2), 1e-9)
+    reach = np.full(C, -np.inf)
+    np.maximum.at(reach, kc, dist[kc, ki] + R)
+    oc, oj = np.nonzero(dist - R < reach[:, None])  # occluders that can lie in front of an active person
+    nb = max(_AZIMUTH_BINS_MIN, 1 << int(np.ceil(np.log2(max(M, 1)))))
+    scale = nb / (2.0 * np.pi)
+    phi = np.arctan2(rel[..., 1], rel[..., 0]) + np.pi  # (C, M) in [0, 2 pi]
+    h = np.hypot(rel[..., 0], rel[..., 1])
+    w = np.arcsin(np.minimum(R / np.maximum(h[oc, oj], 1e-12), 1.0))
+    full = w >= 0.25 * np.pi
+    centre = phi[oc, oj]
+    lo = np.floor((centre - w) * scale).astype(np.intp) - 1  # one bin of margin for round-off
+    n = np.floor((centre + w) * scale).astype(np.intp) + 1 - lo + 1
+    full |= 2 * n >= nb
+    # each occluder's bin ranges: the wedge round its azimuth and the opposite one, or every bin
+    start = np.concatenate([np.where(full, 0, lo), (lo + nb // 2)[~full]])
+    count = np.concatenate([np.where(full, nb, n), n[~full]])
+    owner = np.concatenate([np.arange(len(oc)), np.flatnonzero(~full)])
+    e_own, e_off = _expand(count)
+    e_bin = (start[owner[e_own]] + e_off) % nb
+    e_cam, e_j = oc[owner[e_own]], oj[owner[e_own]]
+    key = e_cam * nb + e_bin
+    order = np.argsort(key, kind="stable")
+    key, e_j = key[order], e_j[order]
+    qkey = kc * nb + np.minimum(np.floor(phi[kc, ki] * scale).astype(np.intp), nb - 1)
+    first = np.searchsorted(key, qkey, side="left")
+    q_own, q_off = _expand(np.searchsorted(key, qkey, side="right") - first)
+    k, i, j = kc[q_own], ki[q_own], e_j[first[q_own] + q_off]
+    u = rel[k, i] / dist[k, i][:, None]
+    along = np.add.reduce(u * rel[k, j], axis=-1)
+    perp2 = np.maximum(rel2[k, j] - along * along, 0.0)
+    keep = (j != i) & (along > -1e-9) & (along < dist[k, i] + R) & (perp2 < R * R)
+    return k[keep], i[keep], j[keep]
 
 
-def dynamic_pairs(origin_m: FloatArray, pos: FloatArray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Candidate pairs of _dynamic_occlusion: (row into idx (P,), occluder index into pos (P,))."""
-    A = len(idx)
-    rel = pos - origin_m  # (M, 3)
-    rel2 = np.add.reduce(rel * rel, axis=-1)  # (M,) squared distances
-    dist = np.maximum(np.sqrt(rel2), 1e-9)  # np.linalg.norm's own formula
-    u = rel[idx] / dist[idx, None]  # (A, 3)
-    along = u @ rel.T  # (A, M)
-    perp2 = np.maximum(rel2[None, :] - along * along, 0.0)
-    cand = (along > 0.0) & (along < dist[idx, None] + _PAIR_REACH_M) & (perp2 < _PAIR_REACH_M**2)
-    cand[np.arange(A), idx] = False  # a person's own cubes never hide it
-    return cand.nonzero()
+def _expand(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For counts (N,): (owner (sum,), offset (sum,)): row r repeated counts[r] times with 0, 1, ..."""
+    owner = np.repeat(np.arange(len(counts)), counts)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
+    return owner, offset
 
 
 def paired_segment_box_hits(
     origin: FloatArray, points: FloatArray, box_min: FloatArray, box_max: FloatArray, eps: float = 1e-6
 ) -> np.ndarray:
-    """Slab test of segments origin -> points (P, K, 3) against each pair's own boxes (P, Q, 3) -> (P, K)."""
-    o = np.asarray(origin, dtype=float)
-    d = points[:, :, None, :] - o  # (P, K, 1, 3)
-    parallel = np.abs(d) < 1e-9
-    safe_d = np.where(parallel, 1.0, d)
-    bmin, bmax = box_min[:, None, :, :], box_max[:, None, :, :]  # (P, 1, Q, 3)
-    t1 = (bmin - o) / safe_d
-    t2 = (bmax - o) / safe_d
-    inside_slab = (o >= bmin) & (o <= bmax)
-    lo = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
-    hi = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    t_near, t_far = lo.max(axis=-1), hi.min(axis=-1)
-    return ((t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps)).any(axis=-1)
+    """Slab test of segments origin -> points (P, K, 3) against each pair's own boxes (P, Q, 3) -> (P, K);
+    origin (3,) or (P, 1, 3)."""
+    hits = occlusion.segment_box_hits(origin, points, box_min[:, None], box_max[:, None], eps)  # (P, K, Q)
+    return np.asarray(hits.any(axis=-1))

@@ -31,7 +31,7 @@ from ptz_core.scenario.model import (
 from ptz_core.scenario.reader import YamlReader
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-BUILTIN_SCENARIOS = ("exercise", "lab", "hallway")
+BUILTIN_SCENARIOS = ("exercise", "lab", "hallway", "campus")
 DEFAULT_SCENARIO = "exercise"
 
 _TOP_KEYS = {
@@ -57,7 +57,7 @@ def _parse_occluder(
         if extra:
             raise r.fail(where, f"footprint_m takes height_m, not {extra}")
         rows = r.seq(d["footprint_m"], f"{where}.footprint_m")
-        pts = [r.vec({"p": row}, "p", f"{where}.footprint_m[{i}]", 2) for i, row in enumerate(rows)]
+        pts = [r.vec({f"footprint_m[{i}]": row}, f"footprint_m[{i}]", where, 2) for i, row in enumerate(rows)]
         try:
             xy = footprint.normalise_footprint(np.array(pts).reshape(-1, 2))
         except ValueError as exc:
