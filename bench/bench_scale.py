@@ -111,19 +111,28 @@ def _groups(sc, cams, instants: int, seed: int) -> list[tuple]:
     return groups
 
 
+def _occluder_args(sc) -> tuple:
+    """The static occluders as the simulator takes them (a tree before StaticOccluders: two arrays)."""
+    if hasattr(sc, "static_occluders"):
+        return (sc.static_occluders,)
+    return (sc.occluder_min_m, sc.occluder_max_m)
+
+
 def _frames(sc, cams, models, groups, seed: int) -> None:
     from ptz_core.measurement import frame_rng, simulate_frames
 
+    occ = _occluder_args(sc)
     for t, ids, pos, h, setts in groups:
-        simulate_frames(cams, models, setts, ids, pos, h, sc.static_occluders,
+        simulate_frames(cams, models, setts, ids, pos, h, *occ,
                         [frame_rng(seed, c.camera_id, round(t * 15)) for c in cams])
 
 
 def _visible(sc, cams, groups) -> None:
     from ptz_core.measurement import centre_in_view_and_visibility_many
 
+    occ = _occluder_args(sc)
     for _t, _ids, pos, _h, setts in groups:
-        centre_in_view_and_visibility_many(cams, setts, pos, sc.static_occluders)
+        centre_in_view_and_visibility_many(cams, setts, pos, *occ)
 
 
 def bench_scaling(scenario: str, people: list[int], instants: int, seed: int) -> None:
@@ -132,8 +141,8 @@ def bench_scaling(scenario: str, people: list[int], instants: int, seed: int) ->
     sc0 = load_scenario(scenario, seed=seed)
     cams = [c.model for c in sc0.cameras]
     models = [c.detection for c in sc0.cameras]
-    print(f"\nsimulator cost per frame: '{sc0.name}', {len(cams)} cameras, {len(sc0.occluders)} occluders "
-          f"({sc0.static_occluders.n_solids} solids), {instants} instants, CPU time, best of 3")
+    print(f"\nsimulator cost per frame: '{sc0.name}', {len(cams)} cameras, {len(sc0.occluders)} occluders, "
+          f"{instants} instants, CPU time, best of 3")
     print(f"{'people':>7}{'frames ms':>11}{'per cam-frame ms':>18}{'per person us':>15}"
           f"{'visible_from ms':>17}{'per person us':>15}")
     for n in people:

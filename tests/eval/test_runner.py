@@ -161,3 +161,20 @@ def test_a_real_site_format_runs_in_process(tmp_path):
     assert all(len(log.gt_at(k)[0]) == (0 if away[k] else 1) for k in range(log.gt_t_s.size))
     seen_t = log.fr_t_s[log.det_frame[log.det_gt >= 0]]
     assert seen_t.size and not np.any((seen_t >= 1.0) & (seen_t < 2.5))
+
+
+def test_campus_loads_and_a_short_in_process_run_works():
+    """The large built-in (14 cameras, 100 people, polygon buildings and boxes) loads and runs in
+    process: every person in the ground truth, frames from every camera (detections from those not
+    slewing to the planner's first settings), plans every cycle, and some people seen by no camera."""
+    sc = load_scenario("campus")
+    assert len(sc.cameras) >= 14 and len(sc.targets) == 100
+    assert sum(hasattr(o, "z_min_m") for o in sc.occluders) >= 5 and sc.static_occluders.n_boxes >= 1
+    log = run_inprocess("campus", "ilie_welch", 0, RunConfig(duration_s=4.0))
+    tgt, _, _ = log.gt_at(len(log.gt_t_s) - 1)
+    assert len(tgt) == 100
+    assert set(log.fr_cam.tolist()) == set(range(len(sc.cameras)))  # every camera exposes
+    with_det = {int(log.fr_cam[f]) for f in np.unique(log.det_frame)}
+    assert len(with_det) >= 2 and np.count_nonzero(log.det_gt >= 0) > 50
+    np.testing.assert_allclose(log.plan_t_s, np.arange(5.0))
+    assert (~log.gt_visible.any(axis=1)).any() and log.gt_visible.any(axis=1).sum() > 100
