@@ -5,9 +5,10 @@
     python bench/bench_scale.py --skip-run --people 25,50,100,200     # the scaling table only
 
 1. The in-process run (ptz_eval.runner.InProcessRun, policy --policy) of --scenario for --duration sim
-   seconds: sim s per wall s, and the wall time of each part: the evaluation-only visibility
-   (World.visible_from at the log's ground-truth rate), the cameras' frames (measurement.simulate_frames),
-   the tracker feed (receive + due), GPS, the planner cycle, the rest (ground truth, states, logging).
+   seconds: sim s per wall s (and per CPU s of this process), and the CPU time of each part: the
+   evaluation-only visibility (World.visible_from at the log's ground-truth rate), the cameras' frames
+   (measurement.simulate_frames), the tracker feed (receive + due), GPS, the planner cycle, the rest
+   (ground truth, states, logging).
 2. The simulator's per-frame cost against the number of people (--people): the scenario's cameras and
    static occluders with N people (the scenario's first N, then its people again walking their paths
    backwards), every camera aimed at a random person at zoom 1-3 at --instants instants: CPU time of
@@ -32,17 +33,17 @@ def bench_run(scenario: str, policy: str, duration_s: float, seed: int) -> None:
 
     sc = load_scenario(scenario, seed=seed)
     run = InProcessRun(sc, policy, seed, RunConfig(duration_s=duration_s))
-    spent: dict[str, float] = defaultdict(float)
+    spent: dict[str, float] = defaultdict(float)  # CPU time (the machine is shared)
 
     def timed(obj, name: str, label: str) -> None:
         fn = getattr(obj, name)
 
         def wrapper(*a, **kw):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             try:
                 return fn(*a, **kw)
             finally:
-                spent[label] += time.perf_counter() - t0
+                spent[label] += time.process_time() - t0
 
         setattr(obj, name, wrapper)
 
@@ -56,11 +57,11 @@ def bench_run(scenario: str, policy: str, duration_s: float, seed: int) -> None:
     orig = runner_mod.simulate_frames
 
     def sim_frames(*a, **kw):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         try:
             return orig(*a, **kw)
         finally:
-            spent["frames (simulate_frames)"] += time.perf_counter() - t0
+            spent["frames (simulate_frames)"] += time.process_time() - t0
 
     runner_mod.simulate_frames = sim_frames
     try:
@@ -73,9 +74,10 @@ def bench_run(scenario: str, policy: str, duration_s: float, seed: int) -> None:
           f"{len(sc.occluders)} occluders, policy {policy}, {duration_s:g} sim s")
     print(f"  wall {wall:.2f} s, CPU {cpu:.2f} s: {duration_s / wall:.2f} sim s per wall s "
           f"({duration_s / cpu:.2f} per CPU s)")
-    rest = wall - sum(spent.values())
+    rest = cpu - sum(spent.values())
+    print("  CPU time of each part:")
     for label, s in [*sorted(spent.items(), key=lambda kv: -kv[1]), ("rest (truth, states, log)", rest)]:
-        print(f"  {label:<32}{s:8.2f} s  {100 * s / wall:5.1f} %  {1e3 * s / duration_s:7.1f} ms per sim s")
+        print(f"  {label:<32}{s:8.2f} s  {100 * s / cpu:5.1f} %  {1e3 * s / duration_s:7.1f} ms per sim s")
 
 
 def scaled_people(sc, n: int):

@@ -24,6 +24,76 @@ _EPS = 1e-9
 _CULL_MIN_SOLIDS = 6
 
 
+# The tests run per axis (or per prism edge) on arrays whose last, contiguous dimension is the long one
+# (segments, or pairs): numpy broadcasting with a short inner dimension (3 axes, 2 boxes) is an order of
+# magnitude slower for the same arithmetic.  Every value is computed as a plain elementwise expression,
+# so the answers do not depend on the layout.
+
+
+def _rows(x: np.ndarray, L: tuple[int, ...], S: int) -> list[np.ndarray]:
+    """The 3 coordinate rows of x (..., 3) broadcast to the segment shape L, each (S,) (a single point's
+    rows stay scalars)."""
+    if x.ndim == 1:
+        return [x[0], x[1], x[2]]
+    xb = np.broadcast_to(x, (*L, 3)).reshape(S, 3)
+    return [xb[:, 0], xb[:, 1], xb[:, 2]]
+
+
+def _slab_interval(oa: Any, da: Any, lo_a: Any, hi_a: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Parameter interval (t_lo, t_hi) of o + t d inside lo_a <= x <= hi_a along one axis, elementwise
+    (a segment parallel to the slab: everything or nothing)."""
+    parallel = np.abs(da) < _EPS
+    if np.any(parallel):
+        safe = np.where(parallel, 1.0, da)
+        t1, t2 = (lo_a - oa) / safe, (hi_a - oa) / safe
+        inside = (oa >= lo_a) & (oa <= hi_a)
+        return (np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2)),
+                np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2)))
+    t1, t2 = (lo_a - oa) / da, (hi_a - oa) / da
+    return np.minimum(t1, t2), np.maximum(t1, t2)
+
+
+def _box_test(o: list, d: list, lo: list, hi: list, eps: float) -> np.ndarray:
+    """Slab test from coordinate rows: o, d (segments), lo, hi (boxes), each broadcastable."""
+    t_near, t_far = _slab_interval(o[0], d[0], lo[0], hi[0])
+    for a in (1, 2):
+        t0, t1 = _slab_interval(o[a], d[a], lo[a], hi[a])
+        t_near, t_far = np.maximum(t_near, t0), np.minimum(t_far, t1)
+    return np.asarray((t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps))
+
+
+def _prism_test(o: list, d: list, normals: np.ndarray, offsets: np.ndarray, z_lo: Any, z_hi: Any,
+                eps: float) -> np.ndarray:
+    """Convex-prism test from coordinate rows; normals (..., K, 2) and offsets (..., K) with the prism on
+    the leading axes, broadcast against the rows by a trailing axis."""
+    t_near, t_far = _slab_interval(o[2], d[2], z_lo, z_hi)
+    for k in range(normals.shape[-2]):
+        nx, ny, c = normals[..., k, 0, None], normals[..., k, 1, None], offsets[..., k, None]
+        f0 = nx * o[0] + ny * o[1] - c  # <= 0: the origin is inside this edge's half-plane
+        nd = nx * d[0] + ny * d[1]
+        parallel = np.abs(nd) < _EPS
+        t = -f0 / np.where(parallel, 1.0, nd)
+        inside = f0 <= 0.0
+        t_near = np.maximum(t_near, np.where(parallel, np.where(inside, -np.inf, np.inf),
+                                             np.where(nd < 0.0, t, -np.inf)))
+        t_far = np.minimum(t_far, np.where(parallel, np.where(inside, np.inf, -np.inf),
+                                           np.where(nd > 0.0, t, np.inf)))
+    return np.asarray((t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps))
+
+
+def _segments(origins: np.ndarray, points: np.ndarray, lead: tuple[int, ...] = ()
+              ) -> tuple[tuple[int, ...], int, list, list]:
+    """(L, S, origin rows, direction rows) of the segments origins -> points (broadcast with lead)."""
+    o = np.asarray(origins, dtype=float)
+    p = np.asarray(points, dtype=float)
+    L = np.broadcast_shapes(o.shape[:-1], p.shape[:-1], lead)
+    S = int(np.prod(L, dtype=int))
+    orow, prow = _rows(o, L, S), _rows(p, L, S)
+    if o.ndim == 1 and p.ndim == 1:
+        orow, prow = [np.full(S, v) for v in orow], [np.full(S, v) for v in prow]
+    return L, S, orow, [pa - oa for pa, oa in zip(prow, orow, strict=True)]
+
+
 def segment_box_hits(
     origins: np.ndarray, points: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, eps: float = 1e-6
 ) -> np.ndarray:
@@ -35,29 +105,42 @@ def segment_box_hits(
     themselves (within eps of the segment parameter 0 or 1) do not count, so a point on a box face
     is not hidden by that box; a point strictly inside a box is hidden by it.
     """
-    o = np.asarray(origins, dtype=float)[..., None, :]
-    d = np.asarray(points, dtype=float)[..., None, :] - o
+    hits, L = _box_hits(origins, points, box_min, box_max, eps)
+    return hits.T.reshape(*L, hits.shape[0])
+
+
+def _box_hits(origins: np.ndarray, points: np.ndarray, box_min: np.ndarray, box_max: np.ndarray,
+              eps: float) -> tuple[np.ndarray, tuple[int, ...]]:
+    """segment_box_hits as (B, S) with the segment shape L."""
     bmin = np.asarray(box_min, dtype=float)
     bmax = np.asarray(box_max, dtype=float)
     if bmin.ndim < 2:
         bmin, bmax = bmin.reshape(-1, 3), bmax.reshape(-1, 3)
-    parallel = np.abs(d) < _EPS
-    if parallel.any():
-        safe_d = np.where(parallel, 1.0, d)
-        t1 = (bmin - o) / safe_d
-        t2 = (bmax - o) / safe_d
-        inside_slab = (o >= bmin) & (o <= bmax)
-        lo = np.where(parallel, np.where(inside_slab, -np.inf, np.inf), np.minimum(t1, t2))
-        hi = np.where(parallel, np.where(inside_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    else:  # the common case (hot path): no axis-parallel segment, no masking needed
-        t1 = (bmin - o) / d
-        t2 = (bmax - o) / d
-        lo = np.minimum(t1, t2)
-        hi = np.maximum(t1, t2)
-    # max / min over the 3 axes as two elementwise ops (a reduce over a length-3 axis is slow)
-    t_near = np.maximum(np.maximum(lo[..., 0], lo[..., 1]), lo[..., 2])
-    t_far = np.minimum(np.minimum(hi[..., 0], hi[..., 1]), hi[..., 2])
-    return (t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps)
+    B = bmin.shape[-2]
+    L, S, o, d = _segments(origins, points, bmin.shape[:-2])
+    if bmin.ndim == 2:  # one set of boxes for every segment
+        lo, hi = [bmin[:, a, None] for a in range(3)], [bmax[:, a, None] for a in range(3)]
+    else:  # per segment group: (B, S) rows
+        lo = [np.broadcast_to(bmin[..., a], (*L, B)).reshape(S, B).T for a in range(3)]
+        hi = [np.broadcast_to(bmax[..., a], (*L, B)).reshape(S, B).T for a in range(3)]
+    return _box_test(o, d, lo, hi, eps), L
+
+
+def paired_box_hits(
+    origins: np.ndarray, points: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, eps: float = 1e-6
+) -> np.ndarray:
+    """Segments origin -> points (P, K, 3) against each pair's own boxes (P, Q, 3): whether any of its Q
+    boxes is crossed, (P, K).  origins (3,) or (P, 3).  segment_box_hits' test, laid out (K, P)."""
+    p = np.asarray(points, dtype=float)
+    o = np.asarray(origins, dtype=float)
+    prow = [p[:, :, a].T for a in range(3)]  # (K, P)
+    orow = [o[a] for a in range(3)] if o.ndim == 1 else [o.reshape(-1, 3)[:, a] for a in range(3)]
+    drow = [pa - oa for pa, oa in zip(prow, orow, strict=True)]
+    hit = np.zeros(prow[0].shape, dtype=bool)
+    for q in range(box_min.shape[1]):
+        lo, hi = [box_min[:, q, a] for a in range(3)], [box_max[:, q, a] for a in range(3)]
+        hit |= _box_test(orow, drow, lo, hi, eps)
+    return np.asarray(hit.T)
 
 
 def segments_hit_boxes(
@@ -69,7 +152,8 @@ def segments_hit_boxes(
         box_min = box_min.reshape(-1, 3)
     if box_min.shape[-2] == 0:
         return np.zeros(np.broadcast_shapes(np.shape(origins), np.shape(points))[:-1], dtype=bool)
-    return np.asarray(segment_box_hits(origins, points, box_min, box_max, eps).any(axis=-1))
+    hits, L = _box_hits(origins, points, box_min, box_max, eps)
+    return np.asarray(hits.any(axis=0).reshape(L))
 
 
 def segment_prism_hits(
@@ -83,30 +167,13 @@ def segment_prism_hits(
     """Which convex prisms each open segment origin -> point crosses (segment_box_hits for prisms).
 
     A prism is K half-planes n . (x, y) <= c (normals (P, K, 2) outward and unit, offsets (P, K)) between
-    z_m (P, 2) = (base, roof); leading dimensions broadcastable against the segment shape L as in
-    segment_box_hits.  Returns bool L + (P,), with segment_box_hits' end-point semantics (a point on a
-    face is not hidden by it).  An axis-aligned box as a 4-edge prism gives segment_box_hits' answer.
+    z_m (P, 2) = (base, roof).  Returns bool L + (P,), with segment_box_hits' end-point semantics (a
+    point on a face is not hidden by it).  An axis-aligned box as a 4-edge prism gives
+    segment_box_hits' answer.
     """
-    o = np.asarray(origins, dtype=float)[..., None, :]
-    d = np.asarray(points, dtype=float)[..., None, :] - o  # (..., 1, 3)
-    nx, ny = normals[..., 0], normals[..., 1]  # (..., P, K)
-    f0 = nx * o[..., None, 0] + ny * o[..., None, 1] - offsets  # <= 0: the origin is inside the plane
-    nd = nx * d[..., None, 0] + ny * d[..., None, 1]
-    parallel = np.abs(nd) < _EPS
-    t = -f0 / np.where(parallel, 1.0, nd)
-    inside = f0 <= 0.0
-    lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.where(nd < 0.0, t, -np.inf)).max(axis=-1)
-    hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.where(nd > 0.0, t, np.inf)).min(axis=-1)
-    oz, dz = o[..., 2], d[..., 2]  # (..., 1)
-    z0, z1 = z_m[..., 0], z_m[..., 1]  # (..., P)
-    flat = np.abs(dz) < _EPS
-    safe = np.where(flat, 1.0, dz)
-    t1, t2 = (z0 - oz) / safe, (z1 - oz) / safe
-    in_slab = (oz >= z0) & (oz <= z1)
-    lo_z = np.where(flat, np.where(in_slab, -np.inf, np.inf), np.minimum(t1, t2))
-    hi_z = np.where(flat, np.where(in_slab, np.inf, -np.inf), np.maximum(t1, t2))
-    t_near, t_far = np.maximum(lo, lo_z), np.minimum(hi, hi_z)
-    return (t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps)
+    L, _, o, d = _segments(origins, points)
+    hits = _prism_test(o, d, normals, offsets, z_m[:, 0, None], z_m[:, 1, None], eps)  # (P, S)
+    return hits.T.reshape(*L, len(z_m))
 
 
 def _no_prisms() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -129,6 +196,7 @@ class StaticOccluders:
     prism_min_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (P, 3) bounding boxes
     prism_max_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     prism_footprints_m: list[np.ndarray] = field(default_factory=list)  # P convex (n_i, 2), for drawing
+    prism_n_edges: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))  # (P,) real edges
 
     def __post_init__(self) -> None:
         self.box_min_m = np.asarray(self.box_min_m, dtype=float).reshape(-1, 3)
@@ -153,6 +221,7 @@ class StaticOccluders:
             out.prism_normals, out.prism_offsets = footprint.half_planes(pieces)
             out.prism_z_m = np.array(zs)
             out.prism_footprints_m = pieces
+            out.prism_n_edges = np.array([len(p) for p in pieces])
             out.prism_min_m = np.array([[*p.min(axis=0), z[0]] for p, z in zip(pieces, zs, strict=True)])
             out.prism_max_m = np.array([[*p.max(axis=0), z[1]] for p, z in zip(pieces, zs, strict=True)])
         return out
@@ -194,61 +263,114 @@ class StaticOccluders:
 
     def segments_blocked(self, origins: np.ndarray, points: np.ndarray, eps: float = 1e-6) -> np.ndarray:
         """True where the open segment origin -> point crosses a solid; origins, points (..., 3)
-        broadcast to L -> bool L.  Many solids: (segment, solid) pairs whose bounding boxes are
-        disjoint are culled before the exact test (the same answer)."""
+        broadcast to L -> bool L.  Many solids: (segment, solid) pairs that cannot meet (``_cull``) are
+        left out of the exact test (the same answer)."""
         o = np.asarray(origins, dtype=float)
         p = np.asarray(points, dtype=float)
         shape = np.broadcast_shapes(o.shape, p.shape)[:-1]
         if self.empty:
             return np.zeros(shape, dtype=bool)
         if self.n_solids < _CULL_MIN_SOLIDS:
-            out = np.zeros(shape, dtype=bool)
+            L, S, orow, drow = _segments(o, p)
+            out = np.zeros(S, dtype=bool)
             if self.n_boxes:
-                out |= segments_hit_boxes(o, p, self.box_min_m, self.box_max_m, eps)
+                bmin, bmax = self.box_min_m, self.box_max_m
+                out |= _box_test(orow, drow, [bmin[:, a, None] for a in range(3)],
+                                 [bmax[:, a, None] for a in range(3)], eps).any(axis=0)
             if self.n_solids > self.n_boxes:
-                out |= segment_prism_hits(o, p, self.prism_normals, self.prism_offsets, self.prism_z_m,
-                                          eps).any(axis=-1)
-            return out
+                z = self.prism_z_m
+                out |= _prism_test(orow, drow, self.prism_normals, self.prism_offsets, z[:, 0, None],
+                                   z[:, 1, None], eps).any(axis=0)
+            return out.reshape(L)
         o2 = np.broadcast_to(o, (*shape, 3)).reshape(-1, 3)
         p2 = np.broadcast_to(p, (*shape, 3)).reshape(-1, 3)
-        smin, smax = np.minimum(o2, p2), np.maximum(o2, p2)
-        bmin, bmax = self.bounds_m()
-        near = np.ones((len(o2), len(bmin)), dtype=bool)
-        for a in range(3):  # bounding boxes overlap on every axis
-            near &= (smin[:, None, a] <= bmax[None, :, a]) & (smax[:, None, a] >= bmin[None, :, a])
-        seg, solid = near.nonzero()
+        solid, seg = self._cull(o2, p2)
         hit = np.zeros(len(o2), dtype=bool)
         if len(seg):
             np.logical_or.at(hit, seg, self.pair_hits(o2[seg], p2[seg], solid, eps))
         return hit.reshape(shape)
 
+    def _cull(self, o: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(solid, segment) pairs (each (Q,)) of segments o -> p (S, 3) that can cross the solid: their
+        bounding boxes overlap and the segment's line passes the solid's box in the ground plane (the
+        separating axis normal to the segment); conservative by a hair of round-off."""
+        bmin, bmax = self.bounds_m()
+        smin, smax = np.minimum(o, p), np.maximum(o, p)
+        near = np.ones((len(bmin), len(o)), dtype=bool)  # (N, S): long rows
+        for a in range(3):
+            near &= (smin[:, a] <= bmax[:, a, None]) & (smax[:, a] >= bmin[:, a, None])
+        solid, seg = near.nonzero()
+        dx, dy = p[seg, 0] - o[seg, 0], p[seg, 1] - o[seg, 1]
+        cx, cy = 0.5 * (bmin[solid, 0] + bmax[solid, 0]), 0.5 * (bmin[solid, 1] + bmax[solid, 1])
+        hx, hy = 0.5 * (bmax[solid, 0] - bmin[solid, 0]), 0.5 * (bmax[solid, 1] - bmin[solid, 1])
+        off = np.abs(dx * (cy - o[seg, 1]) - dy * (cx - o[seg, 0]))
+        reach = np.abs(dy) * hx + np.abs(dx) * hy
+        keep = off <= reach * (1.0 + 1e-9) + 1e-9 * (np.abs(dx) + np.abs(dy))
+        return solid[keep], seg[keep]
+
+    def _prism_elements(self, o: list, d: list, q: np.ndarray, eps: float) -> np.ndarray:
+        """Segments (coordinate rows o, d, each (E,)) against prisms q (E,) -> (E,): the base/roof slab
+        first, then each edge half-plane only for the segments still crossing, prisms with more edges
+        first (so edge k runs on a prefix of them; a prism's padding edges are never tested)."""
+        z = self.prism_z_m[q]
+        t_near, t_far = _slab_interval(o[2], d[2], z[:, 0], z[:, 1])
+        alive = np.flatnonzero((t_near <= t_far) & (t_far > eps) & (t_near < 1.0 - eps))
+        hit = np.zeros(len(q), dtype=bool)
+        if not len(alive):
+            return hit
+        ne = self.prism_n_edges[q[alive]]
+        alive = alive[np.argsort(-ne, kind="stable")]
+        counts = np.bincount(self.prism_n_edges[q[alive]], minlength=self.prism_normals.shape[1] + 1)
+        left = len(alive) - np.cumsum(counts)  # left[k]: how many have more than k edges
+        qa = q[alive]
+        nrm, off = self.prism_normals[qa], self.prism_offsets[qa]
+        ox, oy = (v[alive] if np.ndim(v) else v for v in (o[0], o[1]))
+        dx, dy = d[0][alive], d[1][alive]
+        near, far = t_near[alive], t_far[alive]
+        for k in range(nrm.shape[1]):
+            m = int(left[k])
+            if m == 0:
+                break
+            nx, ny = nrm[:m, k, 0], nrm[:m, k, 1]
+            f0 = nx * ox[:m] + ny * oy[:m] - off[:m, k] if np.ndim(ox) else nx * ox + ny * oy - off[:m, k]
+            nd = nx * dx[:m] + ny * dy[:m]
+            parallel = np.abs(nd) < _EPS
+            t = -f0 / np.where(parallel, 1.0, nd)
+            inside = f0 <= 0.0
+            near[:m] = np.maximum(near[:m], np.where(parallel, np.where(inside, -np.inf, np.inf),
+                                                     np.where(nd < 0.0, t, -np.inf)))
+            far[:m] = np.minimum(far[:m], np.where(parallel, np.where(inside, np.inf, -np.inf),
+                                                   np.where(nd > 0.0, t, np.inf)))
+        hit[alive] = (near <= far) & (far > eps) & (near < 1.0 - eps)
+        return hit
+
     def pair_hits(self, origins: np.ndarray, points: np.ndarray, solid: np.ndarray,
                   eps: float = 1e-6) -> np.ndarray:
         """Segment test of pair-wise solids: points (Q, *S, 3), origins broadcastable to them, solid (Q,)
         solid indices -> bool (Q, *S): whether each pair's segments cross that pair's solid."""
-        o = np.asarray(origins, dtype=float)
         p = np.asarray(points, dtype=float)
+        o = np.asarray(origins, dtype=float)
         solid = np.asarray(solid, dtype=int)
-        extra = (1,) * (p.ndim - 2)
-        out = np.zeros(p.shape[:-1], dtype=bool)
+        Q = p.shape[0]
+        o = (o if o.shape == p.shape else np.broadcast_to(o, p.shape)).reshape(Q, -1, 3)
+        p = p.reshape(Q, -1, 3)
+        out = np.zeros(p.shape[:2], dtype=bool)
         is_box = solid < self.n_boxes
         for sel, box in ((np.flatnonzero(is_box), True), (np.flatnonzero(~is_box), False)):
             if not len(sel):
                 continue
-            ps = p[sel]
-            os_ = o[sel] if o.ndim == p.ndim and o.shape[0] == p.shape[0] else o
+            orow = [o[sel, :, a] for a in range(3)]
+            drow = [p[sel, :, a] - orow[a] for a in range(3)]
             if box:
                 b = solid[sel]
-                hits = segment_box_hits(os_, ps, self.box_min_m[b].reshape(len(sel), *extra, 1, 3),
-                                        self.box_max_m[b].reshape(len(sel), *extra, 1, 3), eps)
+                out[sel] = _box_test(orow, drow, [self.box_min_m[b, a, None] for a in range(3)],
+                                     [self.box_max_m[b, a, None] for a in range(3)], eps)
             else:
-                q = solid[sel] - self.n_boxes
-                K = self.prism_normals.shape[1]
-                hits = segment_prism_hits(os_, ps, self.prism_normals[q].reshape(len(sel), *extra, 1, K, 2),
-                                          self.prism_offsets[q].reshape(len(sel), *extra, 1, K),
-                                          self.prism_z_m[q].reshape(len(sel), *extra, 1, 2), eps)
-            out[sel] = hits[..., 0]
-        return out
+                N = p.shape[1]
+                q = np.repeat(solid[sel] - self.n_boxes, N)  # one element per (pair, sample)
+                flat = [r.reshape(-1) for r in orow], [r.reshape(-1) for r in drow]
+                out[sel] = self._prism_elements(*flat, q, eps).reshape(len(sel), N)
+        return out.reshape(np.shape(points)[:-1])
 
 
 def cube_visibility(

@@ -1,9 +1,9 @@
 """Occlusion of the ROIs' surrogate sample points along the horizon (the paper's precomputed
 ``c.Visib.``, Algorithm 5, and the dynamic occlusions of Algorithm 4; section 6.1.1's 7 sample points).
 
-Both tests cull first with bounding spheres (only the (tick, target, occluder) triples whose spheres
-can overlap the line of sight reach the exact slab test, ptz_core.occlusion), so they equal the
-all-pairs test at a fraction of its cost.
+Both tests cull first (only the (tick, target, occluder) triples whose occluder can meet the lines of
+sight reach the exact slab test, ptz_core.occlusion: bounding boxes grown by the samples' reach for
+static solids, bounding spheres for people), so they equal the all-pairs test at a fraction of its cost.
 """
 
 from __future__ import annotations
@@ -16,25 +16,13 @@ from ptz_core import occlusion
 
 def static_blocked(o: np.ndarray, occluders: Occluders, pos_t: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Sample points (T, M, 2, 7) hidden by a static solid (box or building prism), testing only the
-    (tick, target, solid) triples whose bounding spheres can overlap the line of sight (as
-    ``dynamic_blocked``): exactly Occluders.segments_blocked at a fraction of the cost.  pos_t (T, M, 3)
-    centres."""
+    (tick, target, solid) triples whose solid's bounding box, grown by the samples' reach, the line of
+    sight to the target's centre crosses (every sight line to a sample lies within that reach of it):
+    exactly Occluders.segments_blocked at a fraction of the cost.  pos_t (T, M, 3) centres."""
     bmin, bmax = occluders.bounds_m()
-    rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2))  # target sample points lie within this of the centre
-    b_c = 0.5 * (bmin + bmax)  # (B, 3)
-    b_r = 0.5 * np.linalg.norm(bmax - bmin, axis=-1)  # (B,)
-    ray = pos_t - o  # (T, M, 3)
-    d = np.maximum(np.linalg.norm(ray, axis=-1), 1e-9)  # (T, M)
-    u = ray / d[..., None]
-    bray = b_c - o  # (B, 3)
-    bd = np.maximum(np.linalg.norm(bray, axis=-1), 1e-9)
-    bu = bray / bd[:, None]
-    cosang = np.clip(u @ bu.T, -1.0, 1.0)  # (T, M, B)
-    half_t = np.arcsin(np.clip(rad / d, 0.0, 1.0))
-    half_b = np.where(bd <= b_r, np.pi, np.arcsin(np.clip(b_r / bd, 0.0, 1.0)))  # camera inside: all
-    near = np.arccos(cosang) <= half_t[..., None] + half_b + 1e-6
-    in_front = bd - b_r < d[..., None] + rad + 1e-6
-    t_i, i_i, b_i = np.nonzero(near & in_front)
+    rad = float(np.sqrt(0.5**2 + 0.5**2 + 1.0**2)) + 1e-6  # the samples lie within this of the centre
+    near = occlusion.segment_box_hits(o, pos_t, bmin - rad, bmax + rad, eps=-1e-9)  # (T, M, B), closed
+    t_i, i_i, b_i = np.nonzero(near)
     blocked = np.zeros(pts.shape[:-1], dtype=bool)
     if t_i.size:
         hits = occluders.pair_hits(o, pts[t_i, i_i], b_i)  # (P, 2, 7)

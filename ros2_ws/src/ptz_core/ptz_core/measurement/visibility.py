@@ -88,7 +88,7 @@ def visible_samples(
         k, i, j = occlusion_pairs(origins_m, pos, active)
         if len(k):
             dmin, dmax = surrogate.cube_boxes_m(pos[j])  # (P, 2, 3)
-            hits = paired_segment_box_hits(origins_m[k][:, None, :], pts[i].reshape(-1, 14, 3), dmin, dmax)
+            hits = occlusion.paired_box_hits(origins_m[k], pts[i].reshape(-1, 14, 3), dmin, dmax)
             blocked = np.zeros((C, M, 14), dtype=bool)
             np.logical_or.at(blocked, (k, i), hits)
             out &= ~blocked.reshape(C, M, 2, 7)
@@ -133,17 +133,16 @@ def occlusion_pairs(origins_m: FloatArray, pos: FloatArray, active: np.ndarray
     phi = np.arctan2(rel[..., 1], rel[..., 0]) + np.pi  # (C, M) in [0, 2 pi]
     h = np.hypot(rel[..., 0], rel[..., 1])
     w = np.arcsin(np.minimum(R / np.maximum(h[oc, oj], 1e-12), 1.0))
-    full = w >= 0.25 * np.pi
     centre = phi[oc, oj]
     lo = np.floor((centre - w) * scale).astype(np.intp) - 1  # one bin of margin for round-off
     n = np.floor((centre + w) * scale).astype(np.intp) + 1 - lo + 1
-    full |= 2 * n >= nb
+    full = 2 * n >= nb
     # each occluder's bin ranges: the wedge round its azimuth and the opposite one, or every bin
     start = np.concatenate([np.where(full, 0, lo), (lo + nb // 2)[~full]])
     count = np.concatenate([np.where(full, nb, n), n[~full]])
     owner = np.concatenate([np.arange(len(oc)), np.flatnonzero(~full)])
     e_own, e_off = _expand(count)
-    e_bin = (start[owner[e_own]] + e_off) % nb
+    e_bin = (start[e_own] + e_off) % nb
     e_cam, e_j = oc[owner[e_own]], oj[owner[e_own]]
     key = e_cam * nb + e_bin
     order = np.argsort(key, kind="stable")
@@ -164,12 +163,3 @@ def _expand(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     owner = np.repeat(np.arange(len(counts)), counts)
     offset = np.arange(len(owner)) - np.repeat(np.cumsum(counts) - counts, counts)
     return owner, offset
-
-
-def paired_segment_box_hits(
-    origin: FloatArray, points: FloatArray, box_min: FloatArray, box_max: FloatArray, eps: float = 1e-6
-) -> np.ndarray:
-    """Slab test of segments origin -> points (P, K, 3) against each pair's own boxes (P, Q, 3) -> (P, K);
-    origin (3,) or (P, 1, 3)."""
-    hits = occlusion.segment_box_hits(origin, points, box_min[:, None], box_max[:, None], eps)  # (P, K, Q)
-    return np.asarray(hits.any(axis=-1))
