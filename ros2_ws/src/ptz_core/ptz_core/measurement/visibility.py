@@ -142,15 +142,15 @@ def occlusion_pairs(origins_m: FloatArray, pos: FloatArray, active: np.ndarray
     count = np.concatenate([np.where(full, nb, n), n[~full]])
     owner = np.concatenate([np.arange(len(oc)), np.flatnonzero(~full)])
     e_own, e_off = _expand(count)
-    e_bin = (start[e_own] + e_off) % nb
-    e_cam, e_j = oc[owner[e_own]], oj[owner[e_own]]
-    key = e_cam * nb + e_bin
-    order = np.argsort(key, kind="stable")
-    key, e_j = key[order], e_j[order]
-    qkey = kc * nb + np.minimum(np.floor(phi[kc, ki] * scale).astype(np.intp), nb - 1)
-    first = np.searchsorted(key, qkey, side="left")
-    q_own, q_off = _expand(np.searchsorted(key, qkey, side="right") - first)
-    k, i, j = kc[q_own], ki[q_own], e_j[first[q_own] + q_off]
+    e_key = oc[owner[e_own]] * nb + (start[e_own] + e_off) % nb  # (camera, bin) of every entry
+    # the hidden people by (camera, bin); each entry meets the hidden people of its bin
+    q_key = kc * nb + np.minimum(np.floor(phi[kc, ki] * scale).astype(np.intp), nb - 1)
+    order = np.argsort(q_key, kind="stable")
+    q_key = q_key[order]
+    first = np.searchsorted(q_key, e_key, side="left")
+    p_own, p_off = _expand(np.searchsorted(q_key, e_key, side="right") - first)
+    q = order[first[p_own] + p_off]
+    k, i, j = kc[q], ki[q], oj[owner[e_own[p_own]]]
     u = rel[k, i] / dist[k, i][:, None]
     along = np.add.reduce(u * rel[k, j], axis=-1)
     perp2 = np.maximum(rel2[k, j] - along * along, 0.0)
