@@ -147,7 +147,7 @@ class World:
             cids.append(cid)
         # all cameras in one pass (the same values as centre_in_view_and_visibility per camera)
         centre_in, vis = centre_in_view_and_visibility_many(
-            cams, setts, truth.positions_m, sc.static_occluders
+            cams, setts, truth.positions_m, sc.static_occluders, centre_only=True
         )
         ok = centre_in & (vis >= threshold)  # (C, M)
         for k, i in zip(*np.nonzero(ok.T), strict=True):  # target-major: each list in camera order

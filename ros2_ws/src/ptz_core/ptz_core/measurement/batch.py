@@ -21,11 +21,13 @@ def _geometry_many(
     heights: FloatArray | None,
     occluders: StaticOccluders | None,
     dynamic: list[bool],
+    centre_only: bool = False,
 ) -> dict[str, np.ndarray]:
     """Per-camera geometry of M >= 1 people from C cameras at one instant, each value bit-identical to
     the per-camera code (project_in_frustum's scalar path, visibility_from_samples): keys ``uv``
     (C, M, 2) centres, ``centre_in`` (C, M), ``vis`` (C, M) and, with heights (M,), ``h_px``,
-    ``w_px`` (C, M) px.
+    ``w_px`` (C, M) px.  centre_only: visibility only of the people whose centre is in the frustum (0
+    for the others).
 
     Only elementwise operations run batched (their results do not depend on the batch); the matrix
     products of the camera points run per camera as in the single path.
@@ -52,6 +54,8 @@ def _geometry_many(
             out["w_px"] = np.nan_to_num(np.where(d > 0, f_np * PERSON_WIDTH_M / d, 0.0), nan=0.0)
     # visibility (visibility_from_samples) of every camera at once
     in_view = inside[:, s0:].reshape(C, M, 2, 7)
+    if centre_only:
+        in_view = in_view & inside[:, :M, None, None]
     seen = visible_samples(origins, pos, pts, in_view, occluders, np.array(dynamic))
     out["vis"] = surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
     return out
@@ -102,12 +106,14 @@ def centre_in_view_and_visibility_many(
     positions_m: FloatArray,
     occluders: StaticOccluders | None = None,
     dynamic: bool = True,
+    centre_only: bool = False,
 ) -> tuple[np.ndarray, FloatArray]:
     """centre_in_view_and_visibility for C cameras at once: (centre in frustum (C, M) bool, visibility
-    (C, M)), the same values as C calls."""
+    (C, M)), the same values as C calls; with centre_only the visibility only where the centre is in
+    the frustum (0 elsewhere: World.visible_from needs no more)."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     C, M = len(cams), len(pos)
     if M == 0 or C == 0:
         return np.zeros((C, M), dtype=bool), np.zeros((C, M))
-    g = _geometry_many(cams, settings, pos, None, occluders, [dynamic] * C)
+    g = _geometry_many(cams, settings, pos, None, occluders, [dynamic] * C, centre_only)
     return g["centre_in"], g["vis"]
