@@ -112,9 +112,10 @@ def occlusion_pairs(origins_m: FloatArray, pos: FloatArray, active: np.ndarray
     not beyond i (a superset of the pairs whose exact test can hit).
 
     Linear in people: per camera the people are binned by azimuth, each occluder j entered in the bins
-    its reach can cover (half-width asin(reach / horizontal distance), and the opposite bins: the
-    ground-plane distance of j to the line of sight is at most its 3-D distance), and each hidden
-    person i meets only the occluders of its own bin; the exact distance test then runs on those.
+    its reach can cover (half-width asin(reach / horizontal distance): the ground-plane distance of j
+    to the line of sight is at most its 3-D distance; and the opposite bins when j, beside a high
+    camera, can still lie in front), and each hidden person i meets only the occluders of its own bin;
+    the exact distance test then runs on those.
     """
     C, M = active.shape
     empty = np.zeros(0, dtype=np.intp)
@@ -130,17 +131,26 @@ def occlusion_pairs(origins_m: FloatArray, pos: FloatArray, active: np.ndarray
     oc, oj = np.nonzero(dist - R < reach[:, None])  # occluders that can lie in front of an active person
     nb = max(_AZIMUTH_BINS_MIN, 1 << int(np.ceil(np.log2(max(M, 1)))))
     scale = nb / (2.0 * np.pi)
-    phi = np.arctan2(rel[..., 1], rel[..., 0]) + np.pi  # (C, M) in [0, 2 pi]
+    phi = np.arctan2(rel[..., 1], rel[..., 0]) + np.pi  # (C, M) in [0, 2 pi)
+    phi = np.where(phi >= 2.0 * np.pi, 0.0, phi)
     h = np.hypot(rel[..., 0], rel[..., 1])
-    w = np.arcsin(np.minimum(R / np.maximum(h[oc, oj], 1e-12), 1.0))
+    hj = h[oc, oj]
+    w = np.arcsin(np.minimum(R / np.maximum(hj, 1e-12), 1.0)) * (1.0 + 1e-9) + 1e-12
     centre = phi[oc, oj]
-    lo = np.floor((centre - w) * scale).astype(np.intp) - 1  # one bin of margin for round-off
-    n = np.floor((centre + w) * scale).astype(np.intp) + 1 - lo + 1
+    lo = np.floor((centre - w) * scale).astype(np.intp)
+    n = np.floor((centre + w) * scale).astype(np.intp) - lo + 1
     full = 2 * n >= nb
-    # each occluder's bin ranges: the wedge round its azimuth and the opposite one, or every bin
-    start = np.concatenate([np.where(full, 0, lo), (lo + nb // 2)[~full]])
-    count = np.concatenate([np.where(full, nb, n), n[~full]])
-    owner = np.concatenate([np.arange(len(oc)), np.flatnonzero(~full)])
+    # the opposite wedge (j on the far side of the camera, seen from above) only when j can still be in
+    # front of some active i: along > 0 there needs |z_i z_j| > h_i h_j cos(w)
+    z = np.abs(rel[..., 2])
+    z_max, h_min = np.zeros(C), np.full(C, np.inf)
+    np.maximum.at(z_max, kc, z[kc, ki])
+    np.minimum.at(h_min, kc, h[kc, ki])
+    back = ~full & (hj * h_min[oc] * np.cos(w) <= z_max[oc] * z[oc, oj] * (1.0 + 1e-9) + 1e-6)
+    # each occluder's bin ranges: the wedge round its azimuth (and the opposite one), or every bin
+    start = np.concatenate([np.where(full, 0, lo), (lo + nb // 2)[back]])
+    count = np.concatenate([np.where(full, nb, n), n[back]])
+    owner = np.concatenate([np.arange(len(oc)), np.flatnonzero(back)])
     e_own, e_off = _expand(count)
     e_key = oc[owner[e_own]] * nb + (start[e_own] + e_off) % nb  # (camera, bin) of every entry
     # the hidden people by (camera, bin); each entry meets the hidden people of its bin
