@@ -263,8 +263,8 @@ class StaticOccluders:
 
     def segments_blocked(self, origins: np.ndarray, points: np.ndarray, eps: float = 1e-6) -> np.ndarray:
         """True where the open segment origin -> point crosses a solid; origins, points (..., 3)
-        broadcast to L -> bool L.  Many solids: (segment, solid) pairs that cannot meet (``_cull``) are
-        left out of the exact test (the same answer)."""
+        broadcast to L -> bool L.  Many solids: a segment meets the exact test of a solid only while no
+        other has blocked it and when it can cross it (``_blocked_one_by_one``; the same answer)."""
         o = np.asarray(origins, dtype=float)
         p = np.asarray(points, dtype=float)
         shape = np.broadcast_shapes(o.shape, p.shape)[:-1]
@@ -284,29 +284,33 @@ class StaticOccluders:
             return out.reshape(L)
         o2 = np.broadcast_to(o, (*shape, 3)).reshape(-1, 3)
         p2 = np.broadcast_to(p, (*shape, 3)).reshape(-1, 3)
-        solid, seg = self._cull(o2, p2)
-        hit = np.zeros(len(o2), dtype=bool)
-        if len(seg):
-            np.logical_or.at(hit, seg, self.pair_hits(o2[seg], p2[seg], solid, eps))
-        return hit.reshape(shape)
+        return self._blocked_one_by_one(o2, p2, eps).reshape(shape)
 
-    def _cull(self, o: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(solid, segment) pairs (each (Q,)) of segments o -> p (S, 3) that can cross the solid: their
-        bounding boxes overlap and the segment's line passes the solid's box in the ground plane (the
-        separating axis normal to the segment); conservative by a hair of round-off."""
+    def _blocked_one_by_one(self, o: np.ndarray, p: np.ndarray, eps: float) -> np.ndarray:
+        """segments_blocked of segments o -> p (S, 3), one solid after the other (largest first), each on
+        the segments no solid has blocked yet that can cross it: their bounding boxes overlap and the
+        segment's line passes the solid's box in the ground plane (the separating axis normal to the
+        segment; conservative by a hair of round-off)."""
         bmin, bmax = self.bounds_m()
+        c, half = 0.5 * (bmin + bmax), 0.5 * (bmax - bmin)
         smin, smax = np.minimum(o, p), np.maximum(o, p)
-        near = np.ones((len(bmin), len(o)), dtype=bool)  # (N, S): long rows
-        for a in range(3):
-            near &= (smin[:, a] <= bmax[:, a, None]) & (smax[:, a] >= bmin[:, a, None])
-        solid, seg = near.nonzero()
-        dx, dy = p[seg, 0] - o[seg, 0], p[seg, 1] - o[seg, 1]
-        cx, cy = 0.5 * (bmin[solid, 0] + bmax[solid, 0]), 0.5 * (bmin[solid, 1] + bmax[solid, 1])
-        hx, hy = 0.5 * (bmax[solid, 0] - bmin[solid, 0]), 0.5 * (bmax[solid, 1] - bmin[solid, 1])
-        off = np.abs(dx * (cy - o[seg, 1]) - dy * (cx - o[seg, 0]))
-        reach = np.abs(dy) * hx + np.abs(dx) * hy
-        keep = off <= reach * (1.0 + 1e-9) + 1e-9 * (np.abs(dx) + np.abs(dy))
-        return solid[keep], seg[keep]
+        d = p - o
+        hit = np.zeros(len(o), dtype=bool)
+        alive = np.arange(len(o))
+        for s in np.argsort(-np.prod(bmax - bmin, axis=1), kind="stable"):
+            a = alive
+            near = np.ones(len(a), dtype=bool)
+            for ax in range(3):
+                near &= (smin[a, ax] <= bmax[s, ax]) & (smax[a, ax] >= bmin[s, ax])
+            a = a[near]
+            dx, dy = d[a, 0], d[a, 1]
+            off = np.abs(dx * (c[s, 1] - o[a, 1]) - dy * (c[s, 0] - o[a, 0]))
+            reach = np.abs(dy) * half[s, 0] + np.abs(dx) * half[s, 1]
+            a = a[off <= reach * (1.0 + 1e-9) + 1e-9 * (np.abs(dx) + np.abs(dy))]
+            if len(a):
+                hit[a[self.pair_hits(o[a], p[a], np.full(len(a), s), eps)]] = True
+                alive = alive[~hit[alive]]
+        return hit
 
     def _prism_elements(self, o: list, d: list, q: np.ndarray, eps: float) -> np.ndarray:
         """Segments (coordinate rows o, d, each (E,)) against prisms q (E,) -> (E,): the base/roof slab
