@@ -356,24 +356,27 @@ class StaticOccluders:
         o = np.asarray(origins, dtype=float)
         solid = np.asarray(solid, dtype=int)
         Q = p.shape[0]
-        o = (o if o.shape == p.shape else np.broadcast_to(o, p.shape)).reshape(Q, -1, 3)
         p = p.reshape(Q, -1, 3)
+        one = o.ndim == 1  # one origin for every pair (the planner's camera)
+        if not one:
+            o = (o if o.shape == np.shape(points) else np.broadcast_to(o, np.shape(points))).reshape(Q, -1, 3)
         out = np.zeros(p.shape[:2], dtype=bool)
         is_box = solid < self.n_boxes
         for sel, box in ((np.flatnonzero(is_box), True), (np.flatnonzero(~is_box), False)):
             if not len(sel):
                 continue
-            orow = [o[sel, :, a] for a in range(3)]
-            drow = [p[sel, :, a] - orow[a] for a in range(3)]
+            # rows (N, pairs): the pairs innermost
+            orow = [o[a] if one else o[sel, :, a].T for a in range(3)]
+            drow = [p[sel, :, a].T - orow[a] for a in range(3)]
             if box:
                 b = solid[sel]
-                out[sel] = _box_test(orow, drow, [self.box_min_m[b, a, None] for a in range(3)],
-                                     [self.box_max_m[b, a, None] for a in range(3)], eps)
+                out[sel] = _box_test(orow, drow, [self.box_min_m[b, a] for a in range(3)],
+                                     [self.box_max_m[b, a] for a in range(3)], eps).T
             else:
                 N = p.shape[1]
-                q = np.repeat(solid[sel] - self.n_boxes, N)  # one element per (pair, sample)
-                flat = [r.reshape(-1) for r in orow], [r.reshape(-1) for r in drow]
-                out[sel] = self._prism_elements(*flat, q, eps).reshape(len(sel), N)
+                q = np.tile(solid[sel] - self.n_boxes, N)  # one element per (sample, pair)
+                flat = ([r if one else r.reshape(-1) for r in orow], [r.reshape(-1) for r in drow])
+                out[sel] = self._prism_elements(*flat, q, eps).reshape(N, len(sel)).T
         return out.reshape(np.shape(points)[:-1])
 
 

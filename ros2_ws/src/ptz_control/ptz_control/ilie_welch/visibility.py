@@ -60,11 +60,7 @@ def dynamic_blocked(
     blocked = np.zeros((T, M, 2, 7), dtype=bool)
     t_i, i_i, j_i = np.nonzero(cand)
     if t_i.size:
-        hits = occlusion.segment_box_hits(
-            o,
-            pts[t_i, i_i][:, :, :, None, :].reshape(-1, 2, 7, 3),
-            dmin[t_i, j_i][:, None, None],
-            dmax[t_i, j_i][:, None, None],
-        ).any(axis=-1)  # (P, 2, 7)
+        hits = occlusion.paired_box_hits(o, pts[t_i, i_i].reshape(-1, 14, 3), dmin[t_i, j_i], dmax[t_i, j_i])
+        hits = hits.reshape(-1, 2, 7)  # (P, 2, 7)
         np.logical_or.at(blocked, (t_i, i_i), hits)
     return blocked
