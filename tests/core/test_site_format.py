@@ -460,7 +460,7 @@ def test_each_target_has_its_own_height_in_the_simulated_frames(tmp_path):
     pan, tilt = cam.look_at(np.array([10.0, 5.0, 0.9]))
     model = DetectionModel(p_detect_max=1.0, false_positives_per_frame=0.0)
     fd = simulate_frame(
-        cam, model, float(pan), float(tilt), 1.0, ids, pos, heights, None, None, np.random.default_rng(0)
+        cam, model, float(pan), float(tilt), 1.0, ids, pos, heights, None, np.random.default_rng(0)
     )
     h = dict(zip(fd.ground_truth_ids, fd.height_px, strict=True))
     assert h["adult"] / h["child"] == pytest.approx(1.9 / 1.1, rel=0.05)
