@@ -84,7 +84,7 @@ CASES = {
     "misspelt scenario file": (["sim", "--scenario", "misspelt.yaml"],
                                ["[ptz] error: misspelt.yaml: cannot read (No such file or directory)"]),
     "unknown built-in scenario": (["sim", "--scenario", "exercize"],
-                                  ["unknown scenario 'exercize': built-ins are ['exercise',"]),
+                                  ["unknown scenario 'exercize': built-ins are ['campus', 'exercise',"]),
     "unknown scenario, replay": (["replay", "BAG", "--scenario", "exercize"],
                                  ["unknown scenario 'exercize'"]),
     "run: -p out of range": (["run", "ptz_control", "planner_node", "--ros-args", "-p", "horizon_steps:=100"],
