@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ptz_core import occlusion, surrogate
+from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera, camera_origins, project_in_frustum_many
 from ptz_core.measurement.detector import DetectionModel
 from ptz_core.measurement.frames import PERSON_WIDTH_M, FrameDetections, draw_frame, simulate_frame
-from ptz_core.measurement.visibility import dynamic_pairs, paired_segment_box_hits
+from ptz_core.measurement.visibility import visible_samples
+from ptz_core.occlusion import StaticOccluders
 
 
 def _geometry_many(
@@ -18,17 +19,18 @@ def _geometry_many(
     settings: list[tuple[float, float, float]],
     pos: FloatArray,
     heights: FloatArray | None,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     dynamic: list[bool],
+    centre_only: bool = False,
 ) -> dict[str, np.ndarray]:
     """Per-camera geometry of M >= 1 people from C cameras at one instant, each value bit-identical to
     the per-camera code (project_in_frustum's scalar path, visibility_from_samples): keys ``uv``
     (C, M, 2) centres, ``centre_in`` (C, M), ``vis`` (C, M) and, with heights (M,), ``h_px``,
-    ``w_px`` (C, M) px.
+    ``w_px`` (C, M) px.  centre_only: visibility only of the people whose centre is in the frustum (0
+    for the others).
 
-    Only elementwise operations run batched (their results do not depend on the batch); the two
-    matrix products (camera points, dynamic-occlusion culling) run per camera as in the single path.
+    Only elementwise operations run batched (their results do not depend on the batch); the matrix
+    products of the camera points run per camera as in the single path.
     """
     C, M = len(cams), len(pos)
     pts = surrogate.sample_points_m(pos)  # (M, 2, 7, 3)
@@ -50,38 +52,11 @@ def _geometry_many(
         f_np = np.array([cam.focal_px(s[2]) for cam, s in zip(cams, settings, strict=True)])[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
             out["w_px"] = np.nan_to_num(np.where(d > 0, f_np * PERSON_WIDTH_M / d, 0.0), nan=0.0)
-    # visibility (visibility_from_samples): static boxes for every camera and person at once (inactive
-    # people have no sample in view, so their blocked flags do not matter), dynamic pairs culled per camera
-    seen = inside[:, s0:].reshape(C, M, 2, 7)
-    active = np.asarray(seen.any(axis=(2, 3)))  # (C, M): some sample in the frustum (before any occlusion)
-    if occluder_min_m is not None and occluder_max_m is not None and np.size(occluder_min_m) > 0:
-        flat = seen.reshape(-1)
-        sel = np.flatnonzero(flat)  # only the samples in the frustum can be hidden
-        if len(sel):
-            flat = flat.copy()
-            cam_of, sample_of = np.divmod(sel, 14 * M)
-            flat[sel] = ~occlusion.segments_hit_boxes(origins[cam_of], pts.reshape(-1, 3)[sample_of],
-                                                      occluder_min_m, occluder_max_m)
-            seen = flat.reshape(C, M, 2, 7)
-    if M > 1 and any(dynamic):
-        pc, pi, pj = [], [], []
-        for k in range(C):
-            if not dynamic[k] or not active[k].any():
-                continue
-            idx = np.flatnonzero(active[k])
-            a, b = dynamic_pairs(cams[k].position_m, pos, idx)
-            pc.append(np.full(len(a), k))
-            pi.append(idx[a])
-            pj.append(b)
-        if pc:
-            kc, ki, kj = np.concatenate(pc), np.concatenate(pi), np.concatenate(pj)
-            if len(kc):
-                dmin, dmax = surrogate.cube_boxes_m(pos[kj])  # (P, 2, 3)
-                hits = paired_segment_box_hits(origins[kc][:, None, None, :], pts[ki].reshape(-1, 14, 3),
-                                                dmin, dmax)
-                blocked = np.zeros((C, M, 14), dtype=bool)
-                np.logical_or.at(blocked, (kc, ki), hits)
-                seen = seen & ~blocked.reshape(C, M, 2, 7)
+    # visibility (visibility_from_samples) of every camera at once
+    in_view = inside[:, s0:].reshape(C, M, 2, 7)
+    if centre_only:
+        in_view = in_view & inside[:, :M, None, None]
+    seen = visible_samples(origins, pos, pts, in_view, occluders, np.array(dynamic))
     out["vis"] = surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
     return out
 
@@ -93,8 +68,7 @@ def simulate_frames(
     target_ids: list[str],
     positions_m: FloatArray,
     heights_m: FloatArray,
-    occluder_min_m: FloatArray | None,
-    occluder_max_m: FloatArray | None,
+    occluders: StaticOccluders | None,
     rngs: list[np.random.Generator],
     autofocus: bool = True,
 ) -> list[FrameDetections]:
@@ -104,12 +78,10 @@ def simulate_frames(
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     M = len(pos)
     if M == 0 or not cams:
-        return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluder_min_m, occluder_max_m, r,
-                               autofocus=autofocus)
+        return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluders, r, autofocus=autofocus)
                 for c, m, s, r in zip(cams, models, settings, rngs, strict=True)]
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
-    g = _geometry_many(cams, settings, pos, heights, occluder_min_m, occluder_max_m,
-                       [m.dynamic_occlusion for m in models])
+    g = _geometry_many(cams, settings, pos, heights, occluders, [m.dynamic_occlusion for m in models])
     focus: list[float | None] = [None] * len(cams)
     if autofocus:  # autofocus_from for every camera at once (it draws nothing)
         pp = np.array([c.principal_point_px for c in cams])[:, None, :]  # (C, 1, 2)
@@ -132,15 +104,16 @@ def centre_in_view_and_visibility_many(
     cams: list[PtzCamera],
     settings: list[tuple[float, float, float]],
     positions_m: FloatArray,
-    occluder_min_m: FloatArray | None = None,
-    occluder_max_m: FloatArray | None = None,
+    occluders: StaticOccluders | None = None,
     dynamic: bool = True,
+    centre_only: bool = False,
 ) -> tuple[np.ndarray, FloatArray]:
     """centre_in_view_and_visibility for C cameras at once: (centre in frustum (C, M) bool, visibility
-    (C, M)), the same values as C calls."""
+    (C, M)), the same values as C calls; with centre_only the visibility only where the centre is in
+    the frustum (0 elsewhere: World.visible_from needs no more)."""
     pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     C, M = len(cams), len(pos)
     if M == 0 or C == 0:
         return np.zeros((C, M), dtype=bool), np.zeros((C, M))
-    g = _geometry_many(cams, settings, pos, None, occluder_min_m, occluder_max_m, [dynamic] * C)
+    g = _geometry_many(cams, settings, pos, None, occluders, [dynamic] * C, centre_only)
     return g["centre_in"], g["vis"]
