@@ -36,8 +36,9 @@ EAGER_VISIBILITY_MAX_ROIS = 12
 
 
 class TermStore:
-    """Camera terms of every setting seen this cycle for one (camera, ROI subset): rows of
-    J (N, R', 2, H, 2, 3) px/m (zero where ms = 0) and ms (N, R', 2, H), indexed by the setting."""
+    """Camera terms of every setting seen this cycle for one (camera, ROI subset), indexed by the
+    setting: ms (N, R', 2, H) and the Jacobians batch-last, J (6, N, R' * 2 * H) px/m (row-major
+    2 x 3 per point and tick), so the metric gathers a filter's entries with one ``np.take``."""
 
     def __init__(self) -> None:
         self.index: dict[bytes, int] = {}
@@ -46,15 +47,17 @@ class TermStore:
         self.ms: np.ndarray | None = None
 
     def add(self, J: np.ndarray, ms: np.ndarray) -> None:
+        """Append m settings' terms: J (m, R', 2, H, 2, 3), ms (m, R', 2, H)."""
         m = len(J)
-        if self.J is None or self.ms is None or self.n + m > len(self.J):  # grow by doubling
+        L = int(np.prod(ms.shape[1:]))
+        if self.J is None or self.ms is None or self.n + m > self.ms.shape[0]:  # grow by doubling
             cap = max(2 * (self.n + m), 16)
-            Jn = np.empty((cap, *J.shape[1:]))
+            Jn = np.empty((6, cap, L))
             msn = np.empty((cap, *ms.shape[1:]))
             if self.J is not None and self.ms is not None:
-                Jn[: self.n], msn[: self.n] = self.J[: self.n], self.ms[: self.n]
+                Jn[:, : self.n], msn[: self.n] = self.J[:, : self.n], self.ms[: self.n]
             self.J, self.ms = Jn, msn
-        self.J[self.n : self.n + m] = J
+        self.J[:, self.n : self.n + m] = J.reshape(m, L, 6).transpose(2, 0, 1)
         self.ms[self.n : self.n + m] = ms
         self.n += m
 

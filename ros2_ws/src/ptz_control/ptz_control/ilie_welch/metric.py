@@ -66,7 +66,8 @@ def _setting_rows(
 ) -> tuple[TermStore, np.ndarray]:
     """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
     ROIs ``roi_idx``: the camera model (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent
-    size) are evaluated once per setting per cycle.  Returns (store, rows)."""
+    size) are evaluated once per setting per cycle.  Returns (store, rows).  The Jacobians of
+    points with ms = 0 are left as they come (the metric never reads them)."""
     camera = ctx.cameras[cam]
     store = ctx.term_store(cam, roi_idx)
     keys = [u.tobytes() for u in uniq]
@@ -89,22 +90,11 @@ def _setting_rows(
         ms, kbar = frames_success(ms, ctx.config.frames_per_cycle)
         if ctx.config.frames_per_cycle > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
             J = J * np.sqrt(kbar)[..., None, None]
-        J = np.where((ms > 0)[..., None, None], J, 0.0)
         for n_i, i in enumerate(missing):
             if keys[i] not in idx:  # (duplicate rows in uniq keep the first)
                 idx[keys[i]] = store.n + n_i
         store.add(J, ms)
     return store, np.array([idx[k] for k in keys], dtype=np.intp)
-
-
-def _setting_terms(
-    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """Per distinct setting (U, 3): Jacobians (U, R', 2, H, 2, 3) (zero where ms = 0) and ms
-    (U, R', 2, H) (frustum, occlusion and apparent size, before capture).  Cached per cycle."""
-    store, rows = _setting_rows(ctx, np.asarray(roi_idx, dtype=int), cam, uniq)
-    assert store.J is not None and store.ms is not None  # _setting_rows stored every setting's terms
-    return store.J[rows], store.ms[rows]
 
 
 def measurement_terms(
@@ -118,12 +108,14 @@ def measurement_terms(
     K, H = capture.shape
     roi_idx = np.asarray(roi_idx, dtype=int)
     uniq, inv = np.unique(settings.reshape(-1, 3), axis=0, return_inverse=True)
-    inv = inv.reshape(K, H)
-    J, ms_u = _setting_terms(ctx, roi_idx, cam, uniq)
+    store, rows = _setting_rows(ctx, roi_idx, cam, uniq)
+    assert store.J is not None and store.ms is not None  # _setting_rows stored every setting's terms
+    row = rows[inv.reshape(K, H)]
     t_idx = np.arange(H)[None, :]
-    Jg = J[inv, :, :, t_idx]  # (K, H, R', 2, 2, 3)
-    ms = ms_u[inv, :, :, t_idx] * capture[:, :, None, None]  # (K, H, R', 2)
-    return Jg, ms
+    ms = store.ms[row, :, :, t_idx] * capture[:, :, None, None]  # (K, H, R', 2)
+    J = store.J.reshape(6, store.J.shape[1], roi_idx.size, 2, H)[:, row, :, :, t_idx]  # (K, H, 6, R', 2)
+    J = np.moveaxis(J, 2, -1).reshape(*ms.shape, 2, 3)
+    return np.where((ms > 0)[..., None, None], J, 0.0), ms
 
 
 @dataclass
@@ -133,8 +125,8 @@ class _Filters:
     One filter per (plan k, ROI r, model point p); filters with identical measurement sequences
     are run once (``inverse`` maps the K * R' * 2 filters to the F distinct ones).  An entry is one
     camera's zero-innovation update of one filter at one tick: e_f (E,) filter, e_t (E,) tick 0..H-1,
-    e_rank (E,) the camera's order among the filter's cameras at that tick, e_jac (E, 2, 3) px/m,
-    e_r (E,) px^2, e_ms (E,) success probability (Eq. 30).
+    e_rank (E,) the camera's order among the filter's cameras at that tick, e_jac (6, E) px/m (the
+    2 x 3 Jacobian, row-major), e_r (E,) px^2, e_ms (E,) success probability (Eq. 30).
     """
 
     K: int
@@ -149,72 +141,146 @@ class _Filters:
     e_ms: np.ndarray
 
 
+@dataclass
+class _CameraTerms:
+    """One camera's measurements in one evaluate call, per distinct timeline u of it among the plans:
+    ``row_tl`` (K,) the plans' timeline (-1: the camera captures nothing in that plan), and the
+    measurement list of every (u, ROI-point rp) in ``seg_start`` / ``seg_len`` (U * RP,), slices of
+    m_t (tick), m_lin (row of the store's J), m_ms (ms > 0 only), sorted by tick."""
+
+    store: TermStore
+    row_tl: np.ndarray
+    seg_start: np.ndarray
+    seg_len: np.ndarray
+    m_t: np.ndarray
+    m_lin: np.ndarray
+    m_ms: np.ndarray
+
+
+def _camera_terms(
+    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, settings: np.ndarray, capture: np.ndarray
+) -> _CameraTerms:
+    """The measurements of camera ``cam`` in K plans: settings (K, H, 3), capture (K, H)."""
+    K, H = capture.shape
+    RP = roi_idx.size * 2
+    row_tl = np.full(K, -1, dtype=np.intp)
+    ks = np.flatnonzero(capture.any(axis=1))
+    cap = capture[ks]
+    # plans whose camera captures at the same ticks with the same settings there share a timeline
+    tl = np.concatenate([np.where(cap[..., None], settings[ks], 0.0).reshape(ks.size, -1), cap], axis=1)
+    first, inv = _unique_rows(tl)
+    row_tl[ks] = inv
+    U = first.size
+    uu, tt = np.nonzero(cap[first])  # captured (timeline, tick), by timeline then tick
+    flat = settings[ks[first[uu]], tt]  # (M, 3)
+    f2, inv2 = _unique_rows(flat)
+    store, rows = _setting_rows(ctx, roi_idx, cam, flat[f2])
+    sid = rows[inv2]  # (M,) store row of each captured (timeline, tick)
+    assert store.ms is not None  # _setting_rows stored every setting's terms
+    ms = np.zeros((U, RP, H))
+    ms[uu, :, tt] = store.ms[sid, :, :, tt].reshape(-1, RP)
+    sid_t = np.zeros((U, H), dtype=np.intp)
+    sid_t[uu, tt] = sid
+    mu, mrp, mt = np.nonzero(ms)  # by timeline, ROI-point, tick
+    seg_len = np.bincount(mu * RP + mrp, minlength=U * RP)
+    seg_start = np.cumsum(seg_len) - seg_len
+    m_lin = (sid_t[mu, mt] * RP + mrp) * H + mt  # row of J (6, N * R' * 2 * H)
+    return _CameraTerms(store, row_tl, seg_start, seg_len, mt, m_lin, ms[mu, mrp, mt])
+
+
 def _filters(
     ctx: PlanningContext, roi_idx: np.ndarray, cam_idx: np.ndarray, settings: np.ndarray, capture: np.ndarray
 ) -> _Filters:
-    """Distinct filters and measurement entries of K plans (see ``evaluate`` for the shapes)."""
+    """Distinct filters and measurement entries of K plans (see ``evaluate`` for the shapes).
+
+    Each camera's plans are reduced to its distinct timelines first (most plans of a batch share
+    most cameras' plans), so the camera terms and the measurement lists are built once per
+    timeline; a filter (plan, ROI-point) is then identified by the timeline of each camera that
+    measures it, and its entries are those cameras' lists, ranked in camera order per tick.
+    """
     K, H, Rr = settings.shape[0], ctx.H, roi_idx.size
+    RP = Rr * 2
     # a camera that captures in no plan measures nothing: leave it out (same order for the others)
     live_cam = capture.any(axis=(0, 2)) if capture.size else np.zeros(cam_idx.size, dtype=bool)
-    cam_idx, settings, capture = cam_idx[live_cam], settings[:, live_cam], capture[:, live_cam]
+    cam_idx = cam_idx[live_cam]
     Cn = cam_idx.size
-    ms_all = np.zeros((Cn, K, H, Rr, 2))
-    sid_all = np.full((Cn, K, H, Rr, 2), -1, dtype=np.intp)  # store row of the setting where measured
-    stores: list[np.ndarray] = []  # per camera: its store's J
-    t_idx = np.arange(H)[None, :]
-    for j, c in enumerate(cam_idx):
-        flat = settings[:, j].reshape(-1, 3)
-        first, inv = _unique_rows(flat)
-        store, rows = _setting_rows(ctx, roi_idx, int(c), flat[first])
-        row = rows[inv].reshape(K, H)
-        assert store.ms is not None  # _setting_rows stored every setting's terms
-        ms = store.ms[row, :, :, t_idx] * capture[:, j, :, None, None]  # (K, H, R', 2)
-        ms_all[j] = ms
-        sid_all[j] = np.where(ms > 0, row[:, :, None, None], -1)
-        assert store.J is not None
-        stores.append(store.J)
-    # J, ms and R of an update are functions of (camera, setting, ROI, point, tick), so a filter's
-    # measurement sequence is identified by its ROI-point and its settings where it is measured.
-    keys = sid_all.transpose(1, 3, 4, 0, 2).reshape(K * Rr * 2, Cn * H)
-    rp = np.broadcast_to(np.arange(Rr * 2)[None, :], (K, Rr * 2)).reshape(-1, 1)
-    first, inverse = _unique_rows(np.concatenate([rp, keys + 1], axis=1).astype(float))
-    f_k, f_rp = np.divmod(first, Rr * 2)
-    f_r, f_p = np.divmod(f_rp, 2)
-    ms_f = ms_all[:, f_k, :, f_r, f_p]  # (F, C', H) (advanced indices first)
-    live = ms_f > 0
-    rank = np.cumsum(live, axis=1) - 1  # order of each camera among a filter's cameras
-    e_f, e_c, e_t = np.nonzero(live)
-    e_sid = sid_all[e_c, f_k[e_f], e_t, f_r[e_f], f_p[e_f]]
-    e_jac = np.empty((e_f.size, 2, 3))
-    for j in range(Cn):
-        m = e_c == j
-        if m.any():
-            e_jac[m] = stores[j][e_sid[m], f_r[e_f[m]], f_p[e_f[m]], e_t[m]]
-    e_r = ctx.r_px2[cam_idx[e_c], roi_idx[f_r[e_f]], f_p[e_f], e_t + 1]
+    terms = [
+        _camera_terms(ctx, roi_idx, int(c), settings[:, j], capture[:, j])
+        for j, c in zip(np.flatnonzero(live_cam), cam_idx, strict=True)
+    ]
+    # per (plan, ROI-point) and camera: its timeline if it measures that point at all, else -1
+    seen = np.full((K, RP, Cn), -1, dtype=np.intp)
+    for j, ct in enumerate(terms):
+        u = ct.row_tl
+        ok = u >= 0
+        measured = ct.seg_len.reshape(-1, RP)[u[ok]] > 0  # (K', RP)
+        seen[ok, :, j] = np.where(measured, u[ok, None], -1)
+    keys = np.concatenate([np.broadcast_to(np.arange(RP)[None, :, None], (K, RP, 1)), seen], axis=2)
+    first, inverse = _unique_rows(keys.reshape(K * RP, Cn + 1).astype(float))
+    f_rp = first % RP
+    f_tl = seen.reshape(K * RP, Cn)[first]  # (F, Cn)
+    F = first.size
+    e_f, e_t, e_rank, e_jac, e_r, e_ms = [], [], [], [], [], []
+    count = np.zeros((F, H), dtype=np.intp)  # cameras applied so far per filter and tick
+    for j, ct in enumerate(terms):
+        fs = np.flatnonzero(f_tl[:, j] >= 0)
+        if fs.size == 0:
+            continue
+        seg = f_tl[fs, j] * RP + f_rp[fs]
+        lens = ct.seg_len[seg]
+        f_e = np.repeat(fs, lens)
+        m = np.repeat(ct.seg_start[seg] - (np.cumsum(lens) - lens), lens) + np.arange(f_e.size)
+        t_e = ct.m_t[m]
+        rank = count[f_e, t_e]
+        count[f_e, t_e] += 1
+        assert ct.store.J is not None
+        e_f.append(f_e)
+        e_t.append(t_e)
+        e_rank.append(rank)
+        e_jac.append(np.take(ct.store.J.reshape(6, -1), ct.m_lin[m], axis=1))
+        e_r.append(ctx.r_px2[cam_idx[j], roi_idx[f_rp[f_e] // 2], f_rp[f_e] % 2, t_e + 1])
+        e_ms.append(ct.m_ms[m])
+    if not e_f:
+        z = np.zeros(0, dtype=np.intp)
+        return _Filters(K, roi_idx, roi_idx[f_rp // 2], inverse.reshape(-1), z, z, z, np.zeros((6, 0)),
+                        np.zeros(0), np.zeros(0))
     return _Filters(
         K,
         roi_idx,
-        roi_idx[f_r],
+        roi_idx[f_rp // 2],
         inverse.reshape(-1),
-        e_f,
-        e_t,
-        rank[e_f, e_c, e_t],
-        e_jac,
-        e_r,
-        ms_f[e_f, e_c, e_t],
+        np.concatenate(e_f),
+        np.concatenate(e_t),
+        np.concatenate(e_rank),
+        np.concatenate(e_jac, axis=1),
+        np.concatenate(e_r),
+        np.concatenate(e_ms),
     )
 
 
+#: filters stepped together: a block's covariances (n x n x FILTER_BLOCK doubles, 0.3 MB for a 6-state
+#: filter) and the update's temporaries stay in the L2 cache; a run over all filters at once spills it
+#: and costs about three times as much per update once it passes a few thousand filters
+FILTER_BLOCK = 1024
+#: a round that measures at least this share of a block's filters updates the whole block (the others
+#: with ms = 0, which leaves their P unchanged bit for bit) instead of gathering and scattering the
+#: covariances it updates
+DENSE_ROUND_SHARE = 0.6
+
+
 def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
-    """Step all distinct filters of all parts over the horizon at once (Algorithm 1): (F_total,)
+    """Step all distinct filters of all parts over the horizon (Algorithm 1): (F_total,)
     sum_t v_t SqrtMaxDiag(P+_t) per filter, in metres.
 
-    One batch-last covariance array holds every filter; each tick predicts all of them (Eq. 16),
-    then applies the camera updates in rounds (round q: every filter's q-th camera, Eq. 29-31, so
-    each filter sees its cameras in order), then the GPS updates due at that tick.
+    The filters are independent, so they run in blocks of FILTER_BLOCK; within a block one batch-last
+    covariance array holds them, and each tick predicts all of them (Eq. 16), then applies the camera
+    updates in rounds (round q: every filter's q-th camera, Eq. 29-31, so each filter sees its cameras
+    in order), then the GPS updates due at that tick.  Every filter's arithmetic is the same whatever
+    the blocks and rounds: the values do not depend on what else is evaluated with it.
     """
     model = ctx.model
     H = ctx.H
+    n = model.state_dim
     pos_i = model.position_index
     pos_sl = slice(int(pos_i[0]), int(pos_i[-1]) + 1) if np.all(np.diff(pos_i) == 1) else pos_i
     offs = np.cumsum([0] + [p.f_roi.size for p in parts])
@@ -223,55 +289,65 @@ def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
     e_f = np.concatenate([p.e_f + o for p, o in zip(parts, offs[:-1], strict=True)])
     e_t = np.concatenate([p.e_t for p in parts])
     e_rank = np.concatenate([p.e_rank for p in parts])
-    order = np.lexsort((e_f, e_rank, e_t))  # by tick, then round, then filter
-    e_f, e_t, e_rank = e_f[order], e_t[order], e_rank[order]
-    e_jac = np.ascontiguousarray(
-        np.concatenate([p.e_jac for p in parts])[order].transpose(1, 2, 0)
-    )  # (2, 3, E)
+    B = FILTER_BLOCK
+    n_q = int(e_rank.max()) + 1 if e_rank.size else 1
+    # by block, tick and round (a radix sort when the keys fit 16 bits)
+    key = ((e_f // B) * H + e_t) * n_q + e_rank
+    small = key.size > 0 and int(key.max()) < 65536
+    order = np.argsort(key.astype(np.uint16) if small else key, kind="stable")
+    key = key[order]
+    e_f = e_f[order]
+    e_jac = np.take(np.concatenate([p.e_jac for p in parts], axis=1), order, axis=1).reshape(2, 3, -1)
     e_r = np.concatenate([p.e_r for p in parts])[order]
     e_ms = np.concatenate([p.e_ms for p in parts])[order]
-    if e_f.size:
-        gkey = e_t * (int(e_rank.max()) + 1) + e_rank
-        starts = np.flatnonzero(np.r_[True, gkey[1:] != gkey[:-1]])
-        bounds = list(
-            zip(e_t[starts].tolist(), starts.tolist(), np.r_[starts[1:], e_f.size].tolist(), strict=True)
-        )
-    else:
-        bounds = []
-    P = np.ascontiguousarray(ctx.P0[f_roi].transpose(1, 2, 0))  # (n, n, F)
-    gps_mask = ctx.gps_mask[f_roi]  # (F, H)
-    var_gps = np.ascontiguousarray((ctx.gps_sigma3_m[f_roi] ** 2).T)  # (3, F) m^2
-    gps_all = gps_mask.all(axis=0).tolist()
-    gps_any = gps_mask.any(axis=0).tolist()
-    if any(a and not b for a, b in zip(gps_any, gps_all, strict=True)):
-        # ticks where only some filters get a fix: every filter is updated, those without one with an
-        # infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
-        var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, F)
-    diag_max = np.empty((H, Ft))
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if key.size else np.zeros(0, dtype=int)
+    ends = np.r_[starts[1:], key.size].astype(int) if key.size else starts
+    g_bt = (key[starts] // n_q).tolist()  # block * H + tick of each group
+    groups = list(zip(g_bt, starts.tolist(), ends.tolist(), strict=True))
     F_kron = kalman.transition_operator(ctx.F)
-    n = model.state_dim
     diag_rows = np.asarray(pos_i) * (n + 1)  # rows of P_xx, P_yy, P_zz in the (n^2, F) view
+    out = np.empty(Ft)
     gi = 0
-    for t in range(H):
-        P = kalman.predict_covariance_batch_last(P, ctx.F, ctx.Q, F_kron)
-        while gi < len(bounds) and bounds[gi][0] == t:
-            _, s, e = bounds[gi]
-            gi += 1
-            if e - s == Ft:  # every filter (sorted): no gather
-                P = kalman.update_covariance_position_batch_last(
-                    P, e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
-                )
-            else:
-                f = e_f[s:e]
-                P[:, :, f] = kalman.update_covariance_position_batch_last(
-                    P[:, :, f], e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
-                )
-        if gps_all[t]:
-            P = kalman.update_covariance_direct_batch_last(P, var_gps, pos_sl)
-        elif gps_any[t]:
-            P = kalman.update_covariance_direct_batch_last(P, var_t[t], pos_sl)
-        diag_max[t] = P.reshape(n * n, Ft)[diag_rows].max(axis=0)
-    return (np.sqrt(diag_max) * ctx.v[:, None]).sum(axis=0)
+    for b0 in range(0, Ft, B):
+        b1 = min(b0 + B, Ft)
+        nb = b1 - b0
+        fr = f_roi[b0:b1]
+        P = np.ascontiguousarray(ctx.P0[fr].transpose(1, 2, 0))  # (n, n, nb)
+        gps_mask = ctx.gps_mask[fr]  # (nb, H)
+        var_gps = np.ascontiguousarray((ctx.gps_sigma3_m[fr] ** 2).T)  # (3, nb) m^2
+        gps_all = gps_mask.all(axis=0).tolist()
+        gps_any = gps_mask.any(axis=0).tolist()
+        if any(a and not b for a, b in zip(gps_any, gps_all, strict=True)):
+            # ticks where only some filters get a fix: every filter is updated, those without one with
+            # an infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
+            var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, nb)
+        diag_max = np.empty((H, nb))
+        bt0 = (b0 // B) * H
+        for t in range(H):
+            P = kalman.predict_covariance_batch_last(P, ctx.F, ctx.Q, F_kron)
+            while gi < len(groups) and groups[gi][0] == bt0 + t:
+                _, s, e = groups[gi]
+                gi += 1
+                f = e_f[s:e] - b0
+                if e - s >= DENSE_ROUND_SHARE * nb:  # the whole block, the others with ms = 0
+                    J = np.zeros((2, 3, nb))
+                    r = np.ones(nb)
+                    ms = np.zeros(nb)
+                    J[..., f] = e_jac[..., s:e]
+                    r[f] = e_r[s:e]
+                    ms[f] = e_ms[s:e]
+                    P = kalman.update_covariance_position_batch_last(P, J, r, ms, pos_sl)
+                else:
+                    P[:, :, f] = kalman.update_covariance_position_batch_last(
+                        P[:, :, f], e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
+                    )
+            if gps_all[t]:
+                P = kalman.update_covariance_direct_batch_last(P, var_gps, pos_sl)
+            elif gps_any[t]:
+                P = kalman.update_covariance_direct_batch_last(P, var_t[t], pos_sl)
+            diag_max[t] = P.reshape(n * n, nb)[diag_rows].max(axis=0)
+        out[b0:b1] = (np.sqrt(diag_max) * ctx.v[:, None]).sum(axis=0)
+    return out
 
 
 def evaluate_many(
