@@ -107,11 +107,11 @@ def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations(
     ctx = PlanningContext(cams, rois, PlannerConfig())
     fs = {c.camera_id: default_setting(c, np.array([10.0, 0.0, 0.9])) for c in cams}
     plans = {
-        "cam0": build_plan(ctx, 0, (0, 1), "A", 0, fs["cam0"]),
-        "cam1": build_plan(ctx, 1, (0, 1), "A", 0, fs["cam1"]),
-        "cam2": build_plan(ctx, 2, (2,), "B", 0, fs["cam2"]),
+        "cam0": build_plan(ctx, 0, (0,), "A", 0, fs["cam0"]),
+        "cam1": build_plan(ctx, 1, (0,), "A", 0, fs["cam1"]),
+        "cam2": build_plan(ctx, 2, (1, 2), "B", 0, fs["cam2"]),
     }
-    rows = [((0, 1), {"cam0": plans["cam0"], "cam1": plans["cam1"]}), ((2,), {"cam2": plans["cam2"]})]
+    rows = [((0,), {"cam0": plans["cam0"], "cam1": plans["cam1"]}), ((1, 2), {"cam2": plans["cam2"]})]
     ids = ctx.camera_ids
     holds = [fs[c] for c in ids]
     per_roi, obj = network_and_agencies_metrics(ctx, [plans[c] for c in ids], holds, rows)
@@ -119,7 +119,8 @@ def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations(
     want_obj = agencies_metrics(ctx, rows, fs)
     np.testing.assert_allclose(per_roi, want_net, atol=1e-12)
     np.testing.assert_allclose(obj, want_obj, atol=1e-12)
-    assert per_roi[:2].sum() < obj[0]  # in the network metric cam2 also helps agency A's ROIs
+    # the network metric counts every camera: cam2 (agency B's) also measures a, A's cameras also b
+    assert per_roi[0] < obj[0] - 1e-3 and per_roi[1:].sum() < obj[1] - 1e-3
 
 
 def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transition():

@@ -20,6 +20,10 @@ from ptz_control.ilie_welch.build_plan import plan_for
 from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.model import CameraPlan, Step
 
+#: cameras scored per round of GreedyAssignment after the first (the same choices for any value:
+#: each camera's choice reads only its own rows and every agency's metric)
+GREEDY_LOOKAHEAD = 4
+
 
 def is_close(ctx: PlanningContext, cam: int, roi_idx: tuple[int, ...]) -> bool:
     """IsClose(c, a, H): the agency is within range and visible from the camera at some tick."""
@@ -195,8 +199,14 @@ class _Greedy:
         pending = self.candidates()
         n_eval = 0
         m_cur_total = m_greedy_total = None
+        n_next = len(pending)  # the first round scores every candidate at once
         while pending and time.perf_counter() <= self.deadline_s:
-            rows, keys = self.batch(pending)
+            # a camera's choice needs only every agency's metric and its own options' rows: score the
+            # next few cameras' (rows of agencies a move left unchanged come from the cache), not every
+            # pending camera's rows on the agencies the last move changed, most of which the next
+            # move would change again
+            window, n_next = pending[:n_next], GREEDY_LOOKAHEAD
+            rows, keys = self.batch(window)
             m = agencies_metrics(self.ctx, rows, self.from_settings, self.deadline_s)
             if m is None:  # out of budget inside the batch: keep the decisions taken so far
                 break
@@ -216,7 +226,7 @@ class _Greedy:
                 m_cur_total = total
             m_greedy_total = total
             consumed = 0
-            for c in pending:  # the first camera that changes option ends the round
+            for c in window:  # the first camera that changes option ends the round
                 consumed += 1
                 best, m_best = self.choose(c, total, base_m, without, with_c)
                 if best != self.assign[c]:
