@@ -36,30 +36,44 @@ EAGER_VISIBILITY_MAX_ROIS = 12
 
 
 class TermStore:
-    """Camera terms of every setting seen this cycle for one (camera, ROI subset), indexed by the
-    setting: ms (N, R', 2, H) and the Jacobians batch-last, J (6, N, R' * 2 * H) px/m (row-major
-    2 x 3 per point and tick), so the metric gathers a filter's entries with one ``np.take``."""
+    """Camera terms of the settings seen this cycle for one (camera, ROI subset), a row per setting
+    (``index``: setting bytes -> row), filled per tick on demand (``done`` (N, H)): a setting is
+    mostly used at the few ticks of its dwell.  ms (N, R', 2, H) and the Jacobians batch-last,
+    J (6, N, R' * 2 * H) px/m (row-major 2 x 3 per point and tick), so the metric gathers a filter's
+    entries with one ``np.take``."""
 
-    def __init__(self) -> None:
+    def __init__(self, n_points: int, horizon: int) -> None:
         self.index: dict[bytes, int] = {}
         self.n = 0
-        self.J: np.ndarray | None = None
-        self.ms: np.ndarray | None = None
+        self.shape = (n_points, horizon)  # (R' * 2, H)
+        self.J = np.empty((6, 0, n_points * horizon))
+        self.ms = np.empty((0, n_points // 2, 2, horizon))
+        self.done = np.zeros((0, horizon), dtype=bool)
 
-    def add(self, J: np.ndarray, ms: np.ndarray) -> None:
-        """Append m settings' terms: J (m, R', 2, H, 2, 3), ms (m, R', 2, H)."""
-        m = len(J)
-        L = int(np.prod(ms.shape[1:]))
-        if self.J is None or self.ms is None or self.n + m > self.ms.shape[0]:  # grow by doubling
-            cap = max(2 * (self.n + m), 16)
-            Jn = np.empty((6, cap, L))
-            msn = np.empty((cap, *ms.shape[1:]))
-            if self.J is not None and self.ms is not None:
-                Jn[:, : self.n], msn[: self.n] = self.J[:, : self.n], self.ms[: self.n]
-            self.J, self.ms = Jn, msn
-        self.J[:, self.n : self.n + m] = J.reshape(m, L, 6).transpose(2, 0, 1)
-        self.ms[self.n : self.n + m] = ms
-        self.n += m
+    def rows(self, keys: list[bytes]) -> np.ndarray:
+        """The rows of these settings (new ones appended, nothing computed yet)."""
+        for k in keys:
+            if k not in self.index:
+                self.index[k] = self.n
+                self.n += 1
+        if self.n > len(self.done):  # grow by doubling
+            cap = max(2 * self.n, 16)
+            J = np.empty((6, cap, self.J.shape[2]))
+            ms = np.zeros((cap, *self.ms.shape[1:]))
+            done = np.zeros((cap, self.shape[1]), dtype=bool)
+            m = len(self.done)
+            J[:, :m], ms[:m], done[:m] = self.J, self.ms, self.done
+            self.J, self.ms, self.done = J, ms, done
+        return np.array([self.index[k] for k in keys], dtype=np.intp)
+
+    def write(self, rows: np.ndarray, ticks: np.ndarray, J: np.ndarray, ms: np.ndarray) -> None:
+        """Store the terms of settings ``rows`` (m,) at ticks ``ticks`` (T',) (0-based, metric ticks
+        1..H): J (m, R', 2, T', 2, 3), ms (m, R', 2, T')."""
+        m, RP, T = rows.size, self.shape[0], ticks.size
+        r, t = rows[:, None], ticks[None, :]
+        self.J.reshape(6, -1, RP, self.shape[1])[:, r, :, t] = J.reshape(m, RP, T, 6).transpose(0, 2, 3, 1)
+        self.ms.reshape(-1, RP, self.shape[1])[r, :, t] = ms.reshape(m, RP, T).transpose(0, 2, 1)
+        self.done[r, t] = True
 
 
 class PlanningContext:
@@ -143,20 +157,23 @@ class PlanningContext:
         self._agency_rows: dict[int, dict[tuple, float]] = {}
 
     def success_probability(
-        self, cam: int, focal_px: np.ndarray, roi_idx: ArrayLike, need: np.ndarray | None = None
+        self,
+        cam: int,
+        focal_px: np.ndarray,
+        roi_idx: ArrayLike,
+        need: np.ndarray | None = None,
+        ticks: np.ndarray | None = None,
     ) -> np.ndarray:
         """ms of Eq. 30-31 for in-frustum, dwelling points: detection probability by apparent height
         (person_height * focal / range, the simulator's ramp) times the occlusion test.
-        focal_px (U,) -> (U, R', 2, H) for ticks 1..H.  ``need`` (R',) bool: only those ROIs' visibility
-        is computed (the others, e.g. outside every frustum, get ms = 0).
+        focal_px (U,) -> (U, R', 2, T') at ``ticks`` (T',) (default 1..H).  ``need`` (R',) bool: only
+        those ROIs' visibility is computed (the others, e.g. outside every frustum, get ms = 0).
         """
         det = self.config.detection
         roi_idx = np.asarray(roi_idx, dtype=int).reshape(-1)
-        h_px = (
-            focal_px[:, None, None, None]
-            * self.config.person_height_m
-            / self.range_m[cam][roi_idx][None, ..., 1:]
-        )
+        tk = slice(1, None) if ticks is None else ticks
+        range_m = self.range_m[cam][roi_idx][..., tk]
+        h_px = focal_px[:, None, None, None] * self.config.person_height_m / range_m
         if need is None:
             vis = self.visible_rows(cam, roi_idx)
         else:
@@ -164,7 +181,7 @@ class PlanningContext:
             if need.any():
                 vis[need] = self.visible_rows(cam, roi_idx[need])
         return detection_probability(h_px, det.p_detect_max, det.min_height_px, det.full_height_px,
-                                     vis[None, ..., 1:])
+                                     vis[None, ..., tk])
 
     # ------------------------------------------------------------------ visibility
     def _occlusion_inputs(self) -> tuple[np.ndarray, ...]:
@@ -299,7 +316,7 @@ class PlanningContext:
         key = (cam, np.asarray(roi_idx).tobytes())
         store = self._term_stores.get(key)
         if store is None:
-            store = self._term_stores[key] = TermStore()
+            store = self._term_stores[key] = TermStore(2 * np.asarray(roi_idx).size, self.H)
         return store
 
     def agency_row_metrics(self) -> dict[tuple, float]:

@@ -62,39 +62,42 @@ def frames_success(ms: np.ndarray | float, n_frames: int) -> tuple[np.ndarray, n
 
 
 def _setting_rows(
-    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray
+    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, uniq: np.ndarray, ticks: np.ndarray | None = None
 ) -> tuple[TermStore, np.ndarray]:
     """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
-    ROIs ``roi_idx``: the camera model (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent
-    size) are evaluated once per setting per cycle.  Returns (store, rows).  The Jacobians of
-    points with ms = 0 are left as they come (the metric never reads them)."""
+    ROIs ``roi_idx``, with their terms at ``ticks`` (U, H) bool (default every tick): the camera model
+    (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent size) are evaluated once per setting and
+    tick per cycle, settings wanting the same missing ticks in one batch.  Returns (store, rows).
+    The Jacobians of points with ms = 0 are left as they come (the metric never reads them)."""
     camera = ctx.cameras[cam]
     store = ctx.term_store(cam, roi_idx)
-    keys = [u.tobytes() for u in uniq]
-    idx = store.index
-    missing = [i for i, k in enumerate(keys) if k not in idx]
-    if missing:
-        sub = uniq[missing]
-        pts = ctx.points[roi_idx][:, :, 1:, :]  # (R', 2, H, 3)
-        Rr, H = pts.shape[0], pts.shape[2]
-        flat = pts.reshape(-1, 3)
-        inf = camera.in_frustum(flat, sub[:, 0], sub[:, 1], sub[:, 2]).reshape(len(sub), Rr, 2, H)
+    rows = store.rows([u.tobytes() for u in uniq])
+    want = np.ones((len(uniq), ctx.H), dtype=bool) if ticks is None else ticks
+    missing = want & ~store.done[rows]
+    groups: dict[bytes, list[int]] = {}
+    for i in np.flatnonzero(missing.any(axis=1)).tolist():
+        groups.setdefault(missing[i].tobytes(), []).append(i)
+    fpc = ctx.config.frames_per_cycle
+    for ii in groups.values():
+        tk = np.flatnonzero(missing[ii[0]])
+        sub = uniq[ii]
+        pts = ctx.points[roi_idx][:, :, 1 + tk, :]  # (R', 2, T', 3)
+        Rr, T = pts.shape[0], tk.size
+        inf = camera.in_frustum(pts.reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2])
+        inf = inf.reshape(len(ii), Rr, 2, T)
         # only ROIs some setting frames need occlusion and Jacobians
         need = np.asarray(inf.any(axis=(0, 2, 3)))
-        J = np.zeros((len(sub), Rr, 2, H, 2, 3))
+        J = np.zeros((len(ii), Rr, 2, T, 2, 3))
         if need.any():
             J[:, need] = camera.jacobian(pts[need].reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2]).reshape(
-                len(sub), int(need.sum()), 2, H, 2, 3
+                len(ii), int(need.sum()), 2, T, 2, 3
             )
-        ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need) * inf
-        ms, kbar = frames_success(ms, ctx.config.frames_per_cycle)
-        if ctx.config.frames_per_cycle > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
+        ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need, 1 + tk) * inf
+        ms, kbar = frames_success(ms, fpc)
+        if fpc > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
             J = J * np.sqrt(kbar)[..., None, None]
-        for n_i, i in enumerate(missing):
-            if keys[i] not in idx:  # (duplicate rows in uniq keep the first)
-                idx[keys[i]] = store.n + n_i
-        store.add(J, ms)
-    return store, np.array([idx[k] for k in keys], dtype=np.intp)
+        store.write(rows[ii], tk, J, ms)
+    return store, rows
 
 
 def measurement_terms(
@@ -109,11 +112,10 @@ def measurement_terms(
     roi_idx = np.asarray(roi_idx, dtype=int)
     uniq, inv = np.unique(settings.reshape(-1, 3), axis=0, return_inverse=True)
     store, rows = _setting_rows(ctx, roi_idx, cam, uniq)
-    assert store.J is not None and store.ms is not None  # _setting_rows stored every setting's terms
     row = rows[inv.reshape(K, H)]
     t_idx = np.arange(H)[None, :]
     ms = store.ms[row, :, :, t_idx] * capture[:, :, None, None]  # (K, H, R', 2)
-    J = store.J.reshape(6, store.J.shape[1], roi_idx.size, 2, H)[:, row, :, :, t_idx]  # (K, H, 6, R', 2)
+    J = store.J.reshape(6, -1, roi_idx.size, 2, H)[:, row, :, :, t_idx]  # (K, H, 6, R', 2)
     J = np.moveaxis(J, 2, -1).reshape(*ms.shape, 2, 3)
     return np.where((ms > 0)[..., None, None], J, 0.0), ms
 
@@ -174,9 +176,10 @@ def _camera_terms(
     uu, tt = np.nonzero(cap[first])  # captured (timeline, tick), by timeline then tick
     flat = settings[ks[first[uu]], tt]  # (M, 3)
     f2, inv2 = _unique_rows(flat)
-    store, rows = _setting_rows(ctx, roi_idx, cam, flat[f2])
+    ticks = np.zeros((f2.size, H), dtype=bool)
+    ticks[inv2, tt] = True
+    store, rows = _setting_rows(ctx, roi_idx, cam, flat[f2], ticks)
     sid = rows[inv2]  # (M,) store row of each captured (timeline, tick)
-    assert store.ms is not None  # _setting_rows stored every setting's terms
     ms = np.zeros((U, RP, H))
     ms[uu, :, tt] = store.ms[sid, :, :, tt].reshape(-1, RP)
     sid_t = np.zeros((U, H), dtype=np.intp)
@@ -233,7 +236,6 @@ def _filters(
         t_e = ct.m_t[m]
         rank = count[f_e, t_e]
         count[f_e, t_e] += 1
-        assert ct.store.J is not None
         e_f.append(f_e)
         e_t.append(t_e)
         e_rank.append(rank)
