@@ -68,11 +68,13 @@ class TermStore:
 
     def write(self, rows: np.ndarray, ticks: np.ndarray, J: np.ndarray, ms: np.ndarray) -> None:
         """Store the terms of settings ``rows`` (m,) at ticks ``ticks`` (T',) (0-based, metric ticks
-        1..H): J (m, R', 2, T', 2, 3), ms (m, R', 2, T')."""
-        m, RP, T = rows.size, self.shape[0], ticks.size
-        r, t = rows[:, None], ticks[None, :]
-        self.J.reshape(6, -1, RP, self.shape[1])[:, r, :, t] = J.reshape(m, RP, T, 6).transpose(0, 2, 3, 1)
-        self.ms.reshape(-1, RP, self.shape[1])[r, :, t] = ms.reshape(m, RP, T).transpose(0, 2, 1)
+        1..H), J (m, R', 2, T', 2, 3), ms (m, R', 2, T'), where not stored yet: a value once used
+        is never replaced (a recomputation in another batch may differ in the last bit)."""
+        m, RP, T, H = rows.size, self.shape[0], ticks.size, self.shape[1]
+        pr, pt = np.nonzero(~self.done[rows[:, None], ticks[None, :]])
+        r, t = rows[pr], ticks[pt]
+        self.J.reshape(6, -1, RP, H)[:, r, :, t] = J.reshape(m, RP, T, 6)[pr, :, pt].transpose(0, 2, 1)
+        self.ms.reshape(-1, RP, H)[r, :, t] = ms.reshape(m, RP, T)[pr, :, pt]
         self.done[r, t] = True
 
 

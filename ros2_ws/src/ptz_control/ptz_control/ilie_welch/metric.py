@@ -67,31 +67,31 @@ def _setting_rows(
     """Store rows (U,) of the distinct settings uniq (U, 3) [pan, tilt, zoom] of camera ``cam`` for
     ROIs ``roi_idx``, with their terms at ``ticks`` (U, H) bool (default every tick): the camera model
     (Jacobian, frustum) and ms (Eq. 30, occlusion, apparent size) are evaluated once per setting and
-    tick per cycle, settings wanting the same missing ticks in one batch.  Returns (store, rows).
+    tick per cycle, not at the ticks no plan uses the setting (most of them).  Returns (store, rows).
     The Jacobians of points with ms = 0 are left as they come (the metric never reads them)."""
     camera = ctx.cameras[cam]
     store = ctx.term_store(cam, roi_idx)
     rows = store.rows([u.tobytes() for u in uniq])
     want = np.ones((len(uniq), ctx.H), dtype=bool) if ticks is None else ticks
     missing = want & ~store.done[rows]
-    groups: dict[bytes, list[int]] = {}
-    for i in np.flatnonzero(missing.any(axis=1)).tolist():
-        groups.setdefault(missing[i].tobytes(), []).append(i)
-    fpc = ctx.config.frames_per_cycle
-    for ii in groups.values():
-        tk = np.flatnonzero(missing[ii[0]])
+    ii = np.flatnonzero(missing.any(axis=1))
+    if ii.size:
+        # one camera-model batch: the settings missing some tick, at every tick one of them misses
+        # (each batch costs about as much in call overhead as in arithmetic)
+        tk = np.flatnonzero(missing[ii].any(axis=0))
         sub = uniq[ii]
         pts = ctx.points[roi_idx][:, :, 1 + tk, :]  # (R', 2, T', 3)
         Rr, T = pts.shape[0], tk.size
         inf = camera.in_frustum(pts.reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2])
-        inf = inf.reshape(len(ii), Rr, 2, T)
+        inf = inf.reshape(ii.size, Rr, 2, T)
         # only ROIs some setting frames need occlusion and Jacobians
         need = np.asarray(inf.any(axis=(0, 2, 3)))
-        J = np.zeros((len(ii), Rr, 2, T, 2, 3))
+        J = np.zeros((ii.size, Rr, 2, T, 2, 3))
         if need.any():
             J[:, need] = camera.jacobian(pts[need].reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2]).reshape(
-                len(ii), int(need.sum()), 2, T, 2, 3
+                ii.size, int(need.sum()), 2, T, 2, 3
             )
+        fpc = ctx.config.frames_per_cycle
         ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need, 1 + tk) * inf
         ms, kbar = frames_success(ms, fpc)
         if fpc > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
