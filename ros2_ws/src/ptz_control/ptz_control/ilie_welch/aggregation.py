@@ -49,24 +49,29 @@ def _agency_calls(
     rows: list[tuple[tuple[int, ...], dict[str, CameraPlan]]],
     holds: dict[str, np.ndarray],
 ) -> tuple[list[tuple], list]:
-    """metric.evaluate calls of agencies_metrics' rows, one per agency, and how to combine them."""
-    ids = ctx.camera_ids
+    """metric.evaluate calls of agencies_metrics' rows, one per agency, and how to combine them.
+
+    A call lists only the cameras its rows plan (in the network's order, the order of the sequential
+    updates); a camera no row of the agency has measures nothing there, so leaving it out changes no
+    value.  A plan's timeline is built once per call (descent rows share all but one plan)."""
     groups: dict[tuple[int, ...], list[int]] = {}
     for k, (rr, _) in enumerate(rows):
         groups.setdefault(tuple(rr), []).append(k)
+    timelines: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     calls, meta = [], []
     for rr, ks in groups.items():
         g_used = sorted(set(rr))
-        S = np.empty((len(ks), len(ids), ctx.H, 3))
-        cap = np.zeros((len(ks), len(ids), ctx.H), dtype=bool)
+        cams = sorted({ctx.cam_index[c] for k in ks for c in rows[k][1]})
+        col = {ctx.camera_ids[j]: i for i, j in enumerate(cams)}
+        S = np.zeros((len(ks), len(cams), ctx.H, 3))
+        cap = np.zeros((len(ks), len(cams), ctx.H), dtype=bool)
         for i, k in enumerate(ks):
-            row = rows[k][1]
-            for j, c in enumerate(ids):
-                if c in row:
-                    S[i, j], cap[i, j] = row[c].timeline(ctx.H, holds[c])
-                else:
-                    S[i, j] = holds[c]
-        calls.append((g_used, np.arange(len(ids)), S, cap))
+            for c, plan in rows[k][1].items():
+                tl = timelines.get(id(plan))
+                if tl is None:
+                    tl = timelines[id(plan)] = plan.timeline(ctx.H, holds[c])
+                S[i, col[c]], cap[i, col[c]] = tl
+        calls.append((g_used, np.array(cams, dtype=int), S, cap))
         meta.append((rr, ks, g_used))
     return calls, meta
 
@@ -79,13 +84,31 @@ def _agency_sums(K: int, meta: list, per_all: list[np.ndarray]) -> np.ndarray:
     return out
 
 
-def _row_key(row: tuple[tuple[int, ...], dict[str, CameraPlan]], holds: dict[str, np.ndarray]) -> tuple:
-    """What a row's metric depends on: the agency's ROIs and each of its cameras' steps and hold."""
+class _RowKey:
+    """What a row's metric depends on: the agency's ROIs and each of its cameras' steps and hold, with
+    its hash computed once (it holds every step of the row: hashing it again at each look-up of the
+    row cache cost more than some metric runs)."""
+
+    __slots__ = ("hash", "key")
+
+    def __init__(self, key: tuple) -> None:
+        self.key = key
+        self.hash = hash(key)
+
+    def __hash__(self) -> int:
+        return self.hash
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _RowKey) and self.hash == other.hash and self.key == other.key
+
+
+def _row_key(row: tuple[tuple[int, ...], dict[str, CameraPlan]], holds: dict[str, np.ndarray]) -> _RowKey:
+    """The cache key of a row (see _RowKey)."""
     rr, plans = row
-    return (
+    return _RowKey((
         tuple(rr),
         tuple(sorted((c, p.steps, np.asarray(holds[c], dtype=float).tobytes()) for c, p in plans.items())),
-    )
+    ))
 
 
 def agencies_metrics(
@@ -115,7 +138,7 @@ def agencies_metrics(
 
 def _evaluate_rows(
     ctx: PlanningContext,
-    rows: dict[tuple, tuple],
+    rows: dict[_RowKey, tuple],
     holds: dict[str, np.ndarray],
     cache: dict,
     extra: tuple = (),

@@ -156,7 +156,7 @@ class PlanningContext:
         self._settings_tables: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, np.ndarray]] = {}
         self._settings: dict[tuple[int, tuple[int, ...], int, int], np.ndarray] = {}
         self._term_stores: dict[tuple[int, bytes], TermStore] = {}
-        self._agency_rows: dict[int, dict[tuple, float]] = {}
+        self._agency_rows: dict[int, dict[Any, float]] = {}
 
     def success_probability(
         self,
@@ -321,7 +321,7 @@ class PlanningContext:
             store = self._term_stores[key] = TermStore(2 * np.asarray(roi_idx).size, self.H)
         return store
 
-    def agency_row_metrics(self) -> dict[tuple, float]:
+    def agency_row_metrics(self) -> dict[Any, float]:
         """Metric({a}, P_a) of every agency row evaluated so far this cycle under the current objective,
         by ilie_welch.aggregation's row key (greedy assignment and local planning ask many again)."""
         return self._agency_rows.setdefault(id(self.objective), {})
