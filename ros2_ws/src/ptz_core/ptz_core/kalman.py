@@ -124,6 +124,9 @@ _TRANSPOSE_ROWS: dict[int, np.ndarray] = {}
 #: columns per BLAS product of the batch-last predict: OpenBLAS runs a GEMM single-threaded while
 #: M N K <= 4 * 65536, i.e. up to 202 columns for a 6-state filter's (36, 36) operator
 PREDICT_CHUNK = 192
+#: CovarianceBatch pads its lanes to a multiple of this: a GEMM computes its last columns (past a
+#: multiple of its kernel's width, 4 to 16) with an edge kernel that rounds differently
+LANE_ALIGN = 16
 
 
 def predict_covariance_batch_last(
@@ -136,26 +139,11 @@ def predict_covariance_batch_last(
     round-off.  Why batch-last: the planner's metric steps a few tens to thousands of filters per
     tick, and with the batch on the last axis the whole predict is one BLAS product of the
     (n^2, n^2) operator with the (n^2, E) covariances, and the updates below run on lanes.
+    (CovarianceBatch.predict, on a copy of P.)
     """
-    P = np.asarray(P, dtype=float)
-    n = P.shape[0]
-    if F_kron is None:
-        F_kron = transition_operator(F)
-    P2 = P.reshape(n * n, -1)
-    E = P2.shape[1]
-    # at most PREDICT_CHUNK columns per product: OpenBLAS multi-threads larger ones, which on a busy
-    # machine costs milliseconds per call instead of tens of microseconds
-    if E <= PREDICT_CHUNK:
-        out = F_kron @ P2  # (n^2, E)
-    else:
-        out = np.empty_like(P2)
-        for s in range(0, E, PREDICT_CHUNK):
-            np.matmul(F_kron, P2[:, s : s + PREDICT_CHUNK], out=out[:, s : s + PREDICT_CHUNK])
-    sym = out[_transpose_rows(n)]
-    sym += out  # (P^T + P) / 2 + Q in place: the same sums as (P + P^T) * 0.5 + Q
-    sym *= 0.5
-    sym += np.asarray(Q, dtype=float).reshape(n * n, 1)
-    return sym.reshape(P.shape)
+    batch = CovarianceBatch(P, F, Q, F_kron)
+    batch.predict()
+    return np.ascontiguousarray(batch.P)
 
 
 def update_covariance_position_batch_last(
@@ -169,55 +157,130 @@ def update_covariance_position_batch_last(
 
     H = [J 0] with the (2, 3) image Jacobian J in the position columns and R = r_var * I_2 (px^2),
     in the batch-last layout: P (n, n, E), J (2, 3, E), r_var (E,), success_prob (E,) or None
-    -> P+ (n, n, E) = P - ms P H^T S^-1 H P, exactly symmetric.  Why: the metric applies hundreds
-    of such updates per planning cycle to batches of a few to a few hundred 6x6 filters, where the
-    general form's stacked matmuls and inverses cost more in per-call overhead than in arithmetic.
-    Here U = P H^T = P[:, pos] J^T, S = J P_pp J^T + R is 2x2, and with its Cholesky factor
-    S = C C^T, K S K^T = U S^-1 U^T = v0 v0^T + v1 v1^T for V = U C^-T (the two image coordinates
-    as sequential scalar updates), so P - ms (v0 v0^T + v1 v1^T) needs no inverse and no
-    symmetrisation.  Equal to ``update_covariance`` with the padded H to round-off
+    -> P+ (n, n, E) = P - ms P H^T S^-1 H P, exactly symmetric (CovarianceBatch.update_position, on
+    a copy of P).  Equal to ``update_covariance`` with the padded H to round-off
     (tests/core/test_kalman.py).
     """
-    P = np.asarray(P, dtype=float)
-    J = np.asarray(J, dtype=float)
-    r = np.asarray(r_var, dtype=float)
-    U = np.einsum("ije,kje->ike", P[:, position_index], J)  # (n, 2, E): P H^T
-    S = np.einsum("kie,ile->kle", J, U[position_index])  # (2, 2, E): J P_pp J^T
-    ia = 1.0 / (S[0, 0] + r)  # 1 / S_00
-    b = S[0, 1]  # = S_10 (J P_pp J^T is symmetric)
-    l2 = S[1, 1] + r - b * b * ia  # Schur complement: S_11 - S_01^2 / S_00
-    w0, w1 = ia, 1.0 / l2
-    if success_prob is not None:
-        ms = np.asarray(success_prob, dtype=float)
-        w0, w1 = ms * w0, ms * w1
-    v0 = U[:, 0] * np.sqrt(w0)  # (n, E)
-    v1 = (U[:, 1] - (b * ia) * U[:, 0]) * np.sqrt(w1)
-    # P - (v0 v0^T + v1 v1^T), accumulated in one new (n, n, E) array (fewer large temporaries)
-    X = v0[:, None] * v0[None]
-    X += v1[:, None] * v1[None]
-    return np.subtract(P, X, out=X)
+    batch = CovarianceBatch(P, position_index=position_index)
+    batch.update_position(J, r_var, success_prob)
+    return np.ascontiguousarray(batch.P)
 
 
 def update_covariance_direct_batch_last(
     P: ArrayLike, var: ArrayLike, position_index: slice | np.ndarray = slice(0, 3)
 ) -> np.ndarray:
     """``update_covariance`` for a direct measurement of the position (GPS: H = [I 0]) with a
-    diagonal R = diag(var), batch-last: P (n, n, E), var (m, E) per-axis variances -> P+ (n, n, E).
+    diagonal R = diag(var), batch-last: P (n, n, E), var (m, E) per-axis variances -> P+ (n, n, E)
+    (CovarianceBatch.update_direct, on a copy of P)."""
+    batch = CovarianceBatch(P, position_index=position_index)
+    batch.update_direct(var)
+    return np.ascontiguousarray(batch.P)
 
-    With a diagonal R the stacked update equals m sequential scalar updates (Eq. 20-28), each
-    P -= v v^T with v = P[:, i] / sqrt(P_ii + var_i): no inverse, exactly symmetric.  An infinite
-    variance (no fix for that filter) gives v = 0: its P is returned bit for bit unchanged.
+
+class CovarianceBatch:
+    """The covariances of E independent filters, batch-last P (n, n, E), stepped in place: the
+    metric's inner loop (the ``*_batch_last`` functions above run one step on a copy).
+
+    Why in place: the steps are a few passes of arithmetic over P, and a fresh temporary of a few
+    hundred kB per pass (its allocation and first-touch page faults) cost as much again; the work
+    arrays here are allocated once per batch.  Every step is exactly symmetric and each lane's
+    arithmetic does not depend on the others.
     """
-    P = np.asarray(P, dtype=float)
-    var = np.asarray(var, dtype=float)
-    axes = range(P.shape[0])[position_index] if isinstance(position_index, slice) else position_index
-    for a, i in enumerate(axes):
-        v = P[:, i] / np.sqrt(P[i, i] + var[a])  # (n, E)
-        if a == 0:
-            P = P - v[:, None] * v[None]  # a new array: the caller's P is left as it is
+
+    def __init__(
+        self,
+        P: ArrayLike,
+        F: ArrayLike | None = None,
+        Q: ArrayLike | None = None,
+        F_kron: np.ndarray | None = None,
+        position_index: slice | np.ndarray = slice(0, 3),
+    ) -> None:
+        P = np.asarray(P, dtype=float)
+        n, _, E = P.shape
+        self.n, self.E = n, E
+        # lanes padded to a multiple of LANE_ALIGN (identity covariances, never read): BLAS computes
+        # every lane with the same kernel, so a lane's predict does not depend on where it sits
+        Ep = -(-E // LANE_ALIGN) * LANE_ALIGN
+        self._P = np.empty((n, n, Ep))
+        self._P[..., E:] = np.eye(n)[..., None]
+        self._P[..., :E] = P
+        self.Q = None if Q is None else np.asarray(Q, dtype=float).reshape(n * n, 1)
+        self.F_kron = F_kron if F_kron is not None or F is None else transition_operator(F)
+        self.pos = position_index
+        self._X = np.empty((n, n, Ep))
+        self._X2 = np.empty((n, n, Ep))
+        self._U = np.empty((n, 2, E))
+        self._S = np.empty((2, 2, E))
+        self._v = np.empty((n, E))
+
+    @property
+    def P(self) -> np.ndarray:
+        """The covariances (n, n, E) (a view)."""
+        return self._P[..., : self.E]
+
+    def predict(self) -> None:
+        """P- = F P F^T + Q (Eq. 16): one BLAS product of the (n^2, n^2) operator per at most
+        PREDICT_CHUNK lanes (OpenBLAS multi-threads larger ones, which on a busy machine costs
+        milliseconds per call instead of tens of microseconds), then (P^T + P) / 2 + Q."""
+        assert self.F_kron is not None and self.Q is not None, "predict needs F and Q"
+        n, E = self.n, self._P.shape[2]
+        P2 = self._P.reshape(n * n, E)
+        prod = self._X.reshape(n * n, E)
+        if E <= PREDICT_CHUNK:
+            np.matmul(self.F_kron, P2, out=prod)
         else:
-            P -= v[:, None] * v[None]
-    return P
+            for s in range(0, E, PREDICT_CHUNK):
+                np.matmul(self.F_kron, P2[:, s : s + PREDICT_CHUNK], out=prod[:, s : s + PREDICT_CHUNK])
+        np.take(prod, _transpose_rows(n), axis=0, out=P2)
+        P2 += prod
+        P2 *= 0.5
+        P2 += self.Q
+
+    def update_position(self, J: ArrayLike, r_var: ArrayLike, success_prob: ArrayLike | None = None) -> None:
+        """The zero-innovation update of a 2-D image measurement of the position (Eq. 29, Eq. 31),
+        H = [J 0], R = r_var I_2: J (2, 3, E) px/m, r_var (E,) px^2, success_prob (E,) or None.
+
+        U = P H^T = P[:, pos] J^T, S = J P_pp J^T + R is 2x2, and with its Cholesky factor S = C C^T,
+        K S K^T = U S^-1 U^T = v0 v0^T + v1 v1^T for V = U C^-T (the two image coordinates as
+        sequential scalar updates), so P - ms (v0 v0^T + v1 v1^T) needs no inverse and no
+        symmetrisation.  A lane with ms = 0, J = 0 and r_var > 0 is left unchanged bit for bit.
+        """
+        P, U = self.P, self._U
+        J = np.asarray(J, dtype=float)
+        r = np.asarray(r_var, dtype=float)
+        pos = self.pos
+        np.einsum("ije,kje->ike", P[:, pos], J, out=U)  # (n, 2, E): P H^T
+        S = np.einsum("kie,ile->kle", J, U[pos], out=self._S)  # (2, 2, E): J P_pp J^T
+        ia = 1.0 / (S[0, 0] + r)  # 1 / S_00
+        b = S[0, 1]  # = S_10 (J P_pp J^T is symmetric)
+        l2 = S[1, 1] + r - b * b * ia  # Schur complement: S_11 - S_01^2 / S_00
+        w0, w1 = ia, 1.0 / l2
+        if success_prob is not None:
+            ms = np.asarray(success_prob, dtype=float)
+            w0, w1 = ms * w0, ms * w1
+        v0, v1 = U[:, 0], U[:, 1]
+        tmp = np.multiply(b * ia, v0, out=self._v)
+        v1 -= tmp
+        v1 *= np.sqrt(w1)  # (U_1 - (b / S_00) U_0) sqrt(w1)
+        v0 *= np.sqrt(w0)
+        X, X2 = self._X[..., : self.E], self._X2[..., : self.E]
+        np.multiply(v0[:, None], v0[None], out=X)
+        np.multiply(v1[:, None], v1[None], out=X2)
+        X += X2
+        P -= X
+
+    def update_direct(self, var: ArrayLike) -> None:
+        """A direct measurement of the position (GPS: H = [I 0]) with a diagonal R = diag(var),
+        var (m, E) per-axis variances: m sequential scalar updates (Eq. 20-28), each
+        P -= v v^T with v = P[:, i] / sqrt(P_ii + var_i): no inverse, exactly symmetric.  An infinite
+        variance (no fix for that filter) gives v = 0: its P is left unchanged bit for bit."""
+        P, X = self.P, self._X[..., : self.E]
+        var = np.asarray(var, dtype=float)
+        axes = range(self.n)[self.pos] if isinstance(self.pos, slice) else self.pos
+        for a, i in enumerate(axes):
+            v = np.divide(P[:, i], np.sqrt(P[i, i] + var[a]), out=self._v)  # (n, E)
+            np.multiply(v[:, None], v[None], out=X)
+            P -= X
 
 
 def mahalanobis_sq(y: ArrayLike, S: ArrayLike) -> np.ndarray:

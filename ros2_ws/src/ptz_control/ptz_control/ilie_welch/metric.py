@@ -264,21 +264,19 @@ def _filters(
 #: filter) and the update's temporaries stay in the L2 cache; a run over all filters at once spills it
 #: and costs about three times as much per update once it passes a few thousand filters
 FILTER_BLOCK = 1024
-#: a round that measures at least this share of a block's filters updates the whole block (the others
-#: with ms = 0, which leaves their P unchanged bit for bit) instead of gathering and scattering the
-#: covariances it updates
-DENSE_ROUND_SHARE = 0.6
 
 
 def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
     """Step all distinct filters of all parts over the horizon (Algorithm 1): (F_total,)
     sum_t v_t SqrtMaxDiag(P+_t) per filter, in metres.
 
-    The filters are independent, so they run in blocks of FILTER_BLOCK; within a block one batch-last
-    covariance array holds them, and each tick predicts all of them (Eq. 16), then applies the camera
-    updates in rounds (round q: every filter's q-th camera, Eq. 29-31, so each filter sees its cameras
-    in order), then the GPS updates due at that tick.  Every filter's arithmetic is the same whatever
-    the blocks and rounds: the values do not depend on what else is evaluated with it.
+    The filters are independent, so they run in blocks of FILTER_BLOCK, each in one in-place
+    covariance batch (ptz_core.kalman.CovarianceBatch).  Each tick predicts all of them (Eq. 16),
+    then applies the camera updates in rounds (round q: every filter's q-th camera, Eq. 29-31, so
+    each filter sees its cameras in order; the block's other filters get ms = 0, which leaves them
+    unchanged bit for bit, cheaper than gathering and scattering the covariances a round updates),
+    then the GPS updates due at that tick.  Every filter's arithmetic is the same whatever the
+    blocks, lanes and rounds: its values do not depend on what else is evaluated with it.
     """
     model = ctx.model
     H = ctx.H
@@ -314,40 +312,43 @@ def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
         b1 = min(b0 + B, Ft)
         nb = b1 - b0
         fr = f_roi[b0:b1]
-        P = np.ascontiguousarray(ctx.P0[fr].transpose(1, 2, 0))  # (n, n, nb)
-        gps_mask = ctx.gps_mask[fr]  # (nb, H)
-        var_gps = np.ascontiguousarray((ctx.gps_sigma3_m[fr] ** 2).T)  # (3, nb) m^2
-        gps_all = gps_mask.all(axis=0).tolist()
-        gps_any = gps_mask.any(axis=0).tolist()
-        if any(a and not b for a, b in zip(gps_any, gps_all, strict=True)):
-            # ticks where only some filters get a fix: every filter is updated, those without one with
-            # an infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
-            var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, nb)
-        diag_max = np.empty((H, nb))
+        # lanes padded to a multiple of kalman.LANE_ALIGN with inert filters (no camera, no GPS), so
+        # the batch needs no padding of its own and every array of the block is contiguous
+        npad = -(-nb // kalman.LANE_ALIGN) * kalman.LANE_ALIGN
+        P0 = np.empty((n, n, npad))
+        P0[..., :nb] = ctx.P0[fr].transpose(1, 2, 0)
+        P0[..., nb:] = np.eye(n)[..., None]
+        batch = kalman.CovarianceBatch(P0, ctx.F, ctx.Q, F_kron, pos_sl)
+        gps_mask = np.zeros((npad, H), dtype=bool)
+        gps_mask[:nb] = ctx.gps_mask[fr]
+        var_gps = np.full((3, npad), np.inf)  # m^2
+        var_gps[:, :nb] = (ctx.gps_sigma3_m[fr] ** 2).T
+        gps_any: list[bool] = gps_mask.any(axis=0).tolist()
+        # every filter of the block is updated at a tick with a fix, those without one with an
+        # infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
+        var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, npad)
+        J = np.zeros((2, 3, npad))
+        r = np.ones(npad)
+        ms = np.zeros(npad)
+        diag_max = np.empty((H, npad))
         bt0 = (b0 // B) * H
         for t in range(H):
-            P = kalman.predict_covariance_batch_last(P, ctx.F, ctx.Q, F_kron)
+            batch.predict()
             while gi < len(groups) and groups[gi][0] == bt0 + t:
                 _, s, e = groups[gi]
                 gi += 1
                 f = e_f[s:e] - b0
-                if e - s >= DENSE_ROUND_SHARE * nb:  # the whole block, the others with ms = 0
-                    J = np.zeros((2, 3, nb))
-                    r = np.ones(nb)
-                    ms = np.zeros(nb)
-                    J[..., f] = e_jac[..., s:e]
-                    r[f] = e_r[s:e]
-                    ms[f] = e_ms[s:e]
-                    P = kalman.update_covariance_position_batch_last(P, J, r, ms, pos_sl)
-                else:
-                    P[:, :, f] = kalman.update_covariance_position_batch_last(
-                        P[:, :, f], e_jac[..., s:e], e_r[s:e], e_ms[s:e], pos_sl
-                    )
-            if gps_all[t]:
-                P = kalman.update_covariance_direct_batch_last(P, var_gps, pos_sl)
-            elif gps_any[t]:
-                P = kalman.update_covariance_direct_batch_last(P, var_t[t], pos_sl)
-            diag_max[t] = P.reshape(n * n, nb)[diag_rows].max(axis=0)
+                J[...] = 0.0
+                r[...] = 1.0
+                ms[...] = 0.0
+                J[..., f] = e_jac[..., s:e]
+                r[f] = e_r[s:e]
+                ms[f] = e_ms[s:e]
+                batch.update_position(J, r, ms)
+            if gps_any[t]:
+                batch.update_direct(var_t[t])
+            diag_max[t] = batch.P.reshape(n * n, npad)[diag_rows].max(axis=0)
+        diag_max = diag_max[:, :nb]
         out[b0:b1] = (np.sqrt(diag_max) * ctx.v[:, None]).sum(axis=0)
     return out
 
