@@ -323,7 +323,7 @@ def _run_filters(ctx: PlanningContext, parts: list[_Filters]) -> np.ndarray:
         gps_mask[:nb] = ctx.gps_mask[fr]
         var_gps = np.full((3, npad), np.inf)  # m^2
         var_gps[:, :nb] = (ctx.gps_sigma3_m[fr] ** 2).T
-        gps_any = [bool(g) for g in gps_mask.any(axis=0)]
+        gps_any = np.any(gps_mask, axis=0).tolist()
         # every filter of the block is updated at a tick with a fix, those without one with an
         # infinite variance (v = 0, P unchanged bit for bit), cheaper than gathering the others
         var_t = np.where(gps_mask.T[:, None, :], var_gps[None], np.inf)  # (H, 3, npad)
