@@ -84,16 +84,17 @@ def _setting_rows(
         Rr, T = pts.shape[0], tk.size
         inf = camera.in_frustum(pts.reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2])
         inf = inf.reshape(ii.size, Rr, 2, T)
-        # only ROIs some setting frames need occlusion and Jacobians
+        # only ROIs some setting frames need occlusion, and only points some setting measures
+        # (ms > 0) Jacobians
         need = np.asarray(inf.any(axis=(0, 2, 3)))
-        J = np.zeros((ii.size, Rr, 2, T, 2, 3))
-        if need.any():
-            J[:, need] = camera.jacobian(pts[need].reshape(-1, 3), sub[:, 0], sub[:, 1], sub[:, 2]).reshape(
-                ii.size, int(need.sum()), 2, T, 2, 3
-            )
         fpc = ctx.config.frames_per_cycle
         ms = ctx.success_probability(cam, camera.focal_px(sub[:, 2]), roi_idx, need, 1 + tk) * inf
         ms, kbar = frames_success(ms, fpc)
+        J = np.zeros((ii.size, Rr * 2 * T, 2, 3))
+        use = np.flatnonzero((ms > 0).any(axis=0))  # of the R' * 2 * T points
+        if use.size:
+            J[:, use] = camera.jacobian(pts.reshape(-1, 3)[use], sub[:, 0], sub[:, 1], sub[:, 2])
+        J = J.reshape(ii.size, Rr, 2, T, 2, 3)
         if fpc > 1:  # R / kbar, folded into J: (sqrt(k) J) P (sqrt(k) J)' + R
             J = J * np.sqrt(kbar)[..., None, None]
         store.write(rows[ii], tk, J, ms)
