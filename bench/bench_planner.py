@@ -8,14 +8,28 @@
    asserted equal (1e-9).  Bar: >= 20x.
 3. Scale sweep up to 32 cameras x 64 ROIs (ptz_core.scenario.generate_scenario) with selective
    search and the time budget: cycle time and whether the budget held (cycle <= 1 s).
+4. Scale sweep without a budget (selective search, no fallback: every cycle the full search),
+   this tree beside the planner of ``--baseline`` (a git revision, default the one before the
+   speed work of issue 19), each size run in a subprocess, the two one after the other: median
+   and max cycle time, the speed-up, and whether both made the same plans.  Bars: 32 x 64 median
+   < 1 s, 16 x 32 median < 0.3 s.
 
 Run: python bench/bench_planner.py [--cycles 40] [--quick] [--lazy off|on|both] [--modes-only]
+     [--scale-only] [--scale-cycles 8] [--baseline REV | --baseline none]
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -107,14 +121,7 @@ def bench_metric(n_plans: int, n_ref: int) -> None:
 def bench_scale(sizes, n_cycles: int, budget_s: float) -> None:
     print(f"[3] scale sweep, selective + budget {budget_s:.2f} s, cycle 1 s, {n_cycles} cycles each")
     for n_cam, n_roi in sizes:
-        sc = generate_scenario(
-            n_cameras=n_cam,
-            n_targets=n_roi,
-            n_occluders=4,
-            seed=1,
-            duration_s=60.0,
-            size_m=max(40.0, 8.0 * np.sqrt(n_roi)),
-        )
+        sc = _scale_scenario(n_cam, n_roi)
         cfg = PlannerConfig(horizon_steps=20, budget_s=budget_s)
         pl = api.scenario_planner(sc, cfg)
         recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=5.0)
@@ -128,13 +135,113 @@ def bench_scale(sizes, n_cycles: int, budget_s: float) -> None:
         )
 
 
+#: the planner before the speed work of issue 19 (main 39996a3): the baseline of [4]
+BASELINE_REV = "39996a3"
+REPO = Path(__file__).resolve().parents[1]
+SCALE_SIZES = [(2, 4), (4, 8), (8, 16), (16, 32), (32, 64)]
+SCALE_BARS_S = {(16, 32): 0.3, (32, 64): 1.0}
+
+
+def _scale_scenario(n_cam: int, n_roi: int):
+    """The generated ring scenario of the scale sweeps ([3], [4])."""
+    return generate_scenario(
+        n_cameras=n_cam,
+        n_targets=n_roi,
+        n_occluders=4,
+        seed=1,
+        duration_s=60.0,
+        size_m=max(40.0, 8.0 * np.sqrt(n_roi)),
+    )
+
+
+def scale_worker(n_cam: int, n_roi: int, n_cycles: int) -> None:
+    """One size of [4] in this process (whichever ptz_control PYTHONPATH gives): prints JSON with the
+    cycle times and a digest of every cycle's plans and metric."""
+    sc = _scale_scenario(n_cam, n_roi)
+    pl = api.scenario_planner(sc, PlannerConfig(horizon_steps=20, budget_s=1e9))
+    recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=5.0)
+    plans = [(sorted((c, p.steps) for c, p in r.result.plans.items()), r.result.metric) for r in recs]
+    print(json.dumps({
+        "times_s": [r.result.compute_time_s for r in recs],
+        "fallbacks": sum(r.result.budget_fallback for r in recs),
+        "plans": hashlib.sha1(repr(plans).encode()).hexdigest(),
+    }))
+
+
+def _baseline_tree(rev: str, dest: Path) -> Path:
+    """ptz_control and ptz_core of git revision ``rev`` under dest; returns the PYTHONPATH entries'
+    parent (dest/ros2_ws/src)."""
+    paths = ["ros2_ws/src/ptz_control/ptz_control", "ros2_ws/src/ptz_core/ptz_core"]
+    archive = dest / "baseline.tar"
+    with archive.open("wb") as f:
+        subprocess.run(["git", "-C", str(REPO), "archive", rev, *paths], stdout=f, check=True)
+    with tarfile.open(archive) as tar:
+        tar.extractall(dest, filter="data")
+    return dest / "ros2_ws" / "src"
+
+
+def _run_worker(n_cam: int, n_roi: int, n_cycles: int, pythonpath: list[str]) -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([*pythonpath, env.get("PYTHONPATH", "")])
+    out = subprocess.run(
+        [sys.executable, __file__, "--scale-worker", str(n_cam), str(n_roi), str(n_cycles)],
+        env=env, check=True, capture_output=True, text=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def bench_scale_no_budget(sizes, n_cycles: int, baseline: str | None) -> None:
+    load0 = os.getloadavg()
+    print(
+        f"[4] scale sweep, selective, no budget (no fallback), horizon 20, {n_cycles} cycles each, this tree"
+        + (f" beside {baseline}" if baseline else "")
+        + f"; load average {load0[0]:.1f} {load0[1]:.1f} {load0[2]:.1f} ({os.cpu_count()} cores)"
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        base_src = _baseline_tree(baseline, Path(tmp)) if baseline else None
+        for n_cam, n_roi in sizes:
+            new = _run_worker(n_cam, n_roi, n_cycles, [])
+            t = np.array(new["times_s"])
+            line = (
+                f"    {n_cam:3d} cameras x {n_roi:3d} ROIs: median {1e3 * np.median(t):7.1f} ms,"
+                f" max {1e3 * t.max():7.1f} ms"
+            )
+            if base_src is not None:
+                paths = [str(base_src / "ptz_control"), str(base_src / "ptz_core")]
+                old = _run_worker(n_cam, n_roi, n_cycles, paths)
+                tb = np.array(old["times_s"])
+                same = "same plans" if old["plans"] == new["plans"] else "PLANS DIFFER"
+                line += (
+                    f" | {baseline}: median {1e3 * np.median(tb):7.1f} ms, max {1e3 * tb.max():7.1f} ms"
+                    f" | median speed-up {np.median(tb) / np.median(t):4.1f}x, {same}"
+                )
+            bar = SCALE_BARS_S.get((n_cam, n_roi))
+            if bar is not None:
+                line += f" | median < {bar:g} s: {'YES' if np.median(t) < bar else 'NO'}"
+            print(line + (f", fallbacks {new['fallbacks']}" if new["fallbacks"] else ""), flush=True)
+    load1 = os.getloadavg()
+    print(f"    load average after: {load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cycles", type=int, default=40)
     ap.add_argument("--quick", action="store_true", help="fewer cycles / sizes")
     ap.add_argument("--lazy", choices=("off", "on", "both"), default="on", help="PlannerConfig.lazy in [1]")
     ap.add_argument("--modes-only", action="store_true", help="only [1], the cycle times of the modes")
+    ap.add_argument("--scale-only", action="store_true", help="only [4], the scale sweep without a budget")
+    ap.add_argument("--scale-cycles", type=int, default=8, help="cycles per size in [4]")
+    ap.add_argument("--baseline", default=BASELINE_REV, help="git revision [4] compares with, or 'none'")
+    ap.add_argument("--scale-worker", nargs=3, type=int, metavar=("CAMERAS", "ROIS", "CYCLES"),
+                    help=argparse.SUPPRESS)
     a = ap.parse_args()
+    if a.scale_worker:
+        scale_worker(*a.scale_worker)
+        return
+    baseline = None if a.baseline == "none" else a.baseline
+    if a.scale_only:
+        bench_scale_no_budget(SCALE_SIZES, a.scale_cycles, baseline)
+        return
     n = 10 if a.quick else a.cycles
     for lazy in {"off": (False,), "on": (True,), "both": (True, False)}[a.lazy]:
         bench_modes(n, lazy)
@@ -143,6 +250,7 @@ def main() -> None:
     bench_metric(200, 3 if a.quick else 10)
     sizes = [(6, 6), (12, 16), (32, 64)] if a.quick else [(6, 6), (8, 12), (16, 32), (32, 64)]
     bench_scale(sizes, 4 if a.quick else 8, 0.8)
+    bench_scale_no_budget([(16, 32), (32, 64)] if a.quick else SCALE_SIZES, a.scale_cycles, baseline)
 
 
 if __name__ == "__main__":
