@@ -156,6 +156,7 @@ class PlanningContext:
         self._settings_tables: dict[tuple[int, tuple[int, ...]], tuple[np.ndarray, np.ndarray]] = {}
         self._settings: dict[tuple[int, tuple[int, ...], int, int], np.ndarray] = {}
         self._term_stores: dict[tuple[int, bytes], TermStore] = {}
+        self._timeline_terms: dict[tuple[int, bytes], dict[bytes, tuple]] = {}
         self._agency_rows: dict[int, dict[Any, float]] = {}
 
     def success_probability(
@@ -320,6 +321,11 @@ class PlanningContext:
         if store is None:
             store = self._term_stores[key] = TermStore(2 * np.asarray(roi_idx).size, self.H)
         return store
+
+    def timeline_terms(self, cam: int, roi_idx: np.ndarray) -> dict[bytes, tuple]:
+        """The metric's measurement lists of camera ``cam``'s timelines for ROIs ``roi_idx``, by timeline
+        (ilie_welch.metric fills it)."""
+        return self._timeline_terms.setdefault((cam, np.asarray(roi_idx).tobytes()), {})
 
     def agency_row_metrics(self) -> dict[Any, float]:
         """Metric({a}, P_a) of every agency row evaluated so far this cycle under the current objective,

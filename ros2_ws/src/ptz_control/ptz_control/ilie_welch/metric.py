@@ -160,22 +160,16 @@ class _CameraTerms:
     m_ms: np.ndarray
 
 
-def _camera_terms(
+def _timeline_terms(
     ctx: PlanningContext, roi_idx: np.ndarray, cam: int, settings: np.ndarray, capture: np.ndarray
-) -> _CameraTerms:
-    """The measurements of camera ``cam`` in K plans: settings (K, H, 3), capture (K, H)."""
-    K, H = capture.shape
+) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """Measurement lists of U distinct timelines of camera ``cam`` (settings (U, H, 3), capture
+    (U, H)): per timeline (seg_len (RP,), m_t, m_lin, m_ms), the lists of its ROI-points one after
+    the other, each by tick."""
+    U, H = capture.shape
     RP = roi_idx.size * 2
-    row_tl = np.full(K, -1, dtype=np.intp)
-    ks = np.flatnonzero(capture.any(axis=1))
-    cap = capture[ks]
-    # plans whose camera captures at the same ticks with the same settings there share a timeline
-    tl = np.concatenate([np.where(cap[..., None], settings[ks], 0.0).reshape(ks.size, -1), cap], axis=1)
-    first, inv = _unique_rows(tl)
-    row_tl[ks] = inv
-    U = first.size
-    uu, tt = np.nonzero(cap[first])  # captured (timeline, tick), by timeline then tick
-    flat = settings[ks[first[uu]], tt]  # (M, 3)
+    uu, tt = np.nonzero(capture)  # captured (timeline, tick), by timeline then tick
+    flat = settings[uu, tt]  # (M, 3)
     f2, inv2 = _unique_rows(flat)
     ticks = np.zeros((f2.size, H), dtype=bool)
     ticks[inv2, tt] = True
@@ -186,10 +180,44 @@ def _camera_terms(
     sid_t = np.zeros((U, H), dtype=np.intp)
     sid_t[uu, tt] = sid
     mu, mrp, mt = np.nonzero(ms)  # by timeline, ROI-point, tick
-    seg_len = np.bincount(mu * RP + mrp, minlength=U * RP)
-    seg_start = np.cumsum(seg_len) - seg_len
+    seg_len = np.bincount(mu * RP + mrp, minlength=U * RP).reshape(U, RP)
     m_lin = (sid_t[mu, mt] * RP + mrp) * H + mt  # row of J (6, N * R' * 2 * H)
-    return _CameraTerms(store, row_tl, seg_start, seg_len, mt, m_lin, ms[mu, mrp, mt])
+    m_ms = ms[mu, mrp, mt]
+    ends = np.cumsum(seg_len.sum(axis=1))
+    return [
+        (seg_len[u], mt[lo:hi], m_lin[lo:hi], m_ms[lo:hi])
+        for u, (lo, hi) in enumerate(zip(np.r_[0, ends[:-1]].tolist(), ends.tolist(), strict=True))
+    ]
+
+
+def _camera_terms(
+    ctx: PlanningContext, roi_idx: np.ndarray, cam: int, settings: np.ndarray, capture: np.ndarray
+) -> _CameraTerms:
+    """The measurements of camera ``cam`` in K plans: settings (K, H, 3), capture (K, H).  Each
+    distinct timeline's measurement list is built once per cycle (PlanningContext.timeline_terms):
+    greedy assignment's rounds and local planning's descent ask most of them again."""
+    K = capture.shape[0]
+    row_tl = np.full(K, -1, dtype=np.intp)
+    ks = np.flatnonzero(capture.any(axis=1))
+    cap = capture[ks]
+    # plans whose camera captures at the same ticks with the same settings there share a timeline
+    tl = np.concatenate([np.where(cap[..., None], settings[ks], 0.0).reshape(ks.size, -1), cap], axis=1)
+    first, inv = _unique_rows(tl)
+    row_tl[ks] = inv
+    memo = ctx.timeline_terms(cam, roi_idx)
+    keys = [tl[i].tobytes() for i in first.tolist()]
+    todo = [u for u, k in enumerate(keys) if k not in memo]
+    if todo:
+        rows = ks[first[todo]]
+        new = _timeline_terms(ctx, roi_idx, cam, settings[rows], capture[rows])
+        for u, terms in zip(todo, new, strict=True):
+            memo[keys[u]] = terms
+    parts = [memo[k] for k in keys]
+    seg_len = np.concatenate([p[0] for p in parts]) if parts else np.zeros(0, dtype=np.intp)
+    seg_start = np.cumsum(seg_len) - seg_len
+    m_t, m_lin, m_ms = (np.concatenate([p[i] for p in parts]) if parts else np.zeros(0) for i in (1, 2, 3))
+    store = ctx.term_store(cam, roi_idx)
+    return _CameraTerms(store, row_tl, seg_start, seg_len, m_t.astype(np.intp), m_lin.astype(np.intp), m_ms)
 
 
 def _filters(
