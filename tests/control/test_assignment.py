@@ -148,3 +148,32 @@ def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transitio
     covering = Step(-9, -8, 1, *map(float, on), "A")
     kept = build_plan(ctx, 0, (0,), "A", 0, np.array(on), prolong_step=covering)
     assert kept.steps[0].dwell_start == -8 and kept.steps[0].dwell_end > 1  # prolonged, not dropped
+
+
+def test_greedy_scoring_a_few_cameras_per_round_makes_the_same_choices(monkeypatch):
+    """GreedyAssignment scores GREEDY_LOOKAHEAD cameras per round after the first: one camera per round
+    and every pending camera per round (the earlier way) give the same assignments and plans, over
+    cycles where some cameras move and others stay (so the rounds really differ)."""
+    import ptz_control.ilie_welch.assignment as assignment
+    from ptz_control import api, offline
+    from ptz_core.scenario import generate_scenario
+
+    sc = generate_scenario(n_cameras=8, n_targets=14, n_occluders=3, seed=6, duration_s=30.0, size_m=40.0)
+    rounds = {}
+    batch = assignment._Greedy.batch
+
+    def counted(self, pending):
+        rounds[key] += 1
+        return batch(self, pending)
+
+    monkeypatch.setattr(assignment._Greedy, "batch", counted)
+    results = []
+    for key in (1, 4, 10**6):
+        rounds[key] = 0
+        monkeypatch.setattr(assignment, "GREEDY_LOOKAHEAD", key)
+        pl = api.scenario_planner(sc, PlannerConfig(budget_s=1e9, cluster_diameter_m=15.0))
+        recs = offline.run_loop(sc, pl, n_cycles=4, t0_s=6.0)
+        results.append([({a.id: sorted(a.camera_ids) for a in r.result.agencies},
+                         {c: p.steps for c, p in r.result.plans.items()}, r.result.metric) for r in recs])
+    assert rounds[1] > rounds[10**6]  # fewer cameras per round: more rounds
+    assert results[0] == results[1] == results[2]

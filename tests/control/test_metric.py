@@ -95,7 +95,9 @@ def test_evaluate_many_equals_separate_calls_and_the_filterpy_loop():
     for (r, c, s, k), got in zip(calls, many, strict=True):
         assert got.shape == (s.shape[0], len(r))
         if r:
-            np.testing.assert_allclose(got, metric.evaluate(ctx, r, c, s, k, per_roi=True), atol=1e-12)
+            # bit for bit: a filter's value does not depend on what else is evaluated with it
+            fresh = PlanningContext(ctx.cameras, ctx.rois, ctx.config, ctx.occluders)
+            assert np.array_equal(got, metric.evaluate(fresh, r, c, s, k, per_roi=True))
             ref = metric.metric_reference(ctx, r, c, s, k)
             assert np.all(np.abs(got.sum(axis=1) - ref) <= 1e-9)
 

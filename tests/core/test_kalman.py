@@ -141,3 +141,44 @@ def test_batch_last_direct_position_update_equals_stacked_gps_update():
     got = np.moveaxis(kalman.update_covariance_direct_batch_last(P_bl, var.T), -1, 0)
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
     assert np.all(np.diagonal(got, axis1=-2, axis2=-1)[:, :3] < np.diagonal(P, axis1=-2, axis2=-1)[:, :3])
+
+
+def test_covariance_batch_lanes_do_not_depend_on_their_neighbours():
+    """CovarianceBatch (the metric's in-place steps) equals the *_batch_last functions bit for bit, and a
+    lane's result is the same whatever the batch's size and order (its lanes are padded so BLAS runs
+    every lane of the predict with one kernel): the planner's metric values do not depend on what
+    else is evaluated with them."""
+    rng = np.random.default_rng(9)
+    m = MotionModel("PV", q=0.7)
+    F, Q = m.F(1.0), m.Q(1.0)
+    E = 203  # not a multiple of the lane alignment
+    P = np.ascontiguousarray(np.moveaxis(_spd(rng, 6, (E,)), 0, -1))
+    J = rng.normal(scale=200.0, size=(2, 3, E))
+    r = rng.uniform(0.5, 20.0, size=E)
+    ms = rng.uniform(0.0, 1.0, size=E)
+    var = rng.uniform(0.5, 4.0, size=(3, E))
+
+    def steps(idx):
+        b = kalman.CovarianceBatch(P[..., idx], F, Q)
+        for _ in range(3):
+            b.predict()
+            b.update_position(J[..., idx], r[idx], ms[idx])
+            b.update_direct(var[:, idx])
+        return b.P.copy()
+
+    full = steps(np.arange(E))
+    perm = rng.permutation(E)
+    assert np.array_equal(steps(perm), full[..., perm])
+    assert np.array_equal(steps(perm[:37]), full[..., perm[:37]])
+    b = kalman.CovarianceBatch(P, F, Q)
+    b.predict()
+    assert np.array_equal(b.P, kalman.predict_covariance_batch_last(P, F, Q))
+    b.update_position(J, r, ms)
+    predicted = kalman.predict_covariance_batch_last(P, F, Q)
+    want = kalman.update_covariance_position_batch_last(predicted, J, r, ms)
+    assert np.array_equal(b.P, want)
+    # a lane with ms = 0, J = 0 (the metric's idle lanes) or an infinite GPS variance is left as it is
+    before = b.P.copy()
+    b.update_position(np.zeros_like(J), np.ones(E), np.zeros(E))
+    b.update_direct(np.full((3, E), np.inf))
+    assert np.array_equal(b.P, before)
