@@ -135,8 +135,8 @@ def bench_scale(sizes, n_cycles: int, budget_s: float) -> None:
         )
 
 
-#: the planner before the speed work of issue 19 (main 39996a3): the baseline of [4]
-BASELINE_REV = "39996a3"
+#: the planner before the speed work of issue 19 (main 301f37a): the baseline of [4]
+BASELINE_REV = "301f37a"
 REPO = Path(__file__).resolve().parents[1]
 SCALE_SIZES = [(2, 4), (4, 8), (8, 16), (16, 32), (32, 64)]
 SCALE_BARS_S = {(16, 32): 0.3, (32, 64): 1.0}

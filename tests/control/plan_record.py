@@ -2,8 +2,9 @@
 
 ``record`` runs the offline closed loop (ptz_control.offline.run_loop, no budget) on each case and
 keeps every cycle's plans, agencies, metric and objective.  ``data/planner_plans.json`` holds the
-record made with the planner before its speed work (main 39996a3, issue 19); the test checks the
-planner still makes exactly those plans.  Regenerate it only for a deliberate change of behaviour:
+record made with the planner before its speed work (main 39996a3, issue 19; main 301f37a makes the
+same plans); the test checks the planner still makes exactly those plans.  Regenerate it only for a
+deliberate change of behaviour:
 ``python tests/control/plan_record.py``.
 """
 
