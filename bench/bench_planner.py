@@ -11,7 +11,8 @@
 4. Scale sweep without a budget (selective search, no fallback: every cycle the full search),
    this tree beside the planner of ``--baseline`` (a git revision, default the one before the
    speed work of issue 19), each size run in a subprocess, the two one after the other: median
-   and max cycle time, the speed-up, and whether both made the same plans.  Bars: 32 x 64 median
+   and max cycle time (and the median CPU time, less sensitive to other load), the speed-up, and
+   whether both made the same plans.  Bars: 32 x 64 median
    < 1 s, 16 x 32 median < 0.3 s.
 
 Run: python bench/bench_planner.py [--cycles 40] [--quick] [--lazy off|on|both] [--modes-only]
@@ -159,9 +160,20 @@ def scale_worker(n_cam: int, n_roi: int, n_cycles: int) -> None:
     cycle times and a digest of every cycle's plans and metric."""
     sc = _scale_scenario(n_cam, n_roi)
     pl = api.scenario_planner(sc, PlannerConfig(horizon_steps=20, budget_s=1e9))
+    cpu_s: list[float] = []
+    step = pl.step
+
+    def timed_step(*args, **kw):  # the cycle's CPU time too: less sensitive to other load than wall time
+        c0 = time.process_time()
+        out = step(*args, **kw)
+        cpu_s.append(time.process_time() - c0)
+        return out
+
+    pl.step = timed_step  # type: ignore[method-assign]
     recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=5.0)
     plans = [(sorted((c, p.steps) for c, p in r.result.plans.items()), r.result.metric) for r in recs]
     print(json.dumps({
+        "cpu_s": cpu_s,
         "times_s": [r.result.compute_time_s for r in recs],
         "fallbacks": sum(r.result.budget_fallback for r in recs),
         "plans": hashlib.sha1(repr(plans).encode()).hexdigest(),
@@ -203,8 +215,8 @@ def bench_scale_no_budget(sizes, n_cycles: int, baseline: str | None) -> None:
             new = _run_worker(n_cam, n_roi, n_cycles, [])
             t = np.array(new["times_s"])
             line = (
-                f"    {n_cam:3d} cameras x {n_roi:3d} ROIs: median {1e3 * np.median(t):7.1f} ms,"
-                f" max {1e3 * t.max():7.1f} ms"
+                f"    {n_cam:3d} cameras x {n_roi:3d} ROIs: median {1e3 * np.median(t):7.1f} ms"
+                f" (CPU {1e3 * np.median(new['cpu_s']):6.1f}), max {1e3 * t.max():7.1f} ms"
             )
             if base_src is not None:
                 paths = [str(base_src / "ptz_control"), str(base_src / "ptz_core")]
@@ -212,7 +224,8 @@ def bench_scale_no_budget(sizes, n_cycles: int, baseline: str | None) -> None:
                 tb = np.array(old["times_s"])
                 same = "same plans" if old["plans"] == new["plans"] else "PLANS DIFFER"
                 line += (
-                    f" | {baseline}: median {1e3 * np.median(tb):7.1f} ms, max {1e3 * tb.max():7.1f} ms"
+                    f" | {baseline}: median {1e3 * np.median(tb):7.1f} ms"
+                    f" (CPU {1e3 * np.median(old['cpu_s']):6.1f}), max {1e3 * tb.max():7.1f} ms"
                     f" | median speed-up {np.median(tb) / np.median(t):4.1f}x, {same}"
                 )
             bar = SCALE_BARS_S.get((n_cam, n_roi))
