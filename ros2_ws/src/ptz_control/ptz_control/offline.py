@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ptz_control import api
-from ptz_control.ilie_welch import metric
+from ptz_control.ilie_welch import camera_terms
 from ptz_control.ilie_welch.context import PlanningContext
 from ptz_control.model import CameraState, Occluders, PlannerConfig, PlanResult, ROIEstimate, setting_tuple
 from ptz_core import kalman
@@ -115,7 +115,7 @@ def _propagate(cams: list[PtzCamera], occluders: Occluders, cfg: PlannerConfig, 
     _, P = kalman.predict(np.zeros(n), P, ctx.F, ctx.Q)
     R_pix = ctx.r_px2[..., 1:, None, None] * np.eye(2)  # (C, R, 2, 1, 2, 2)
     for j in range(len(ids)):
-        J, ms = metric.measurement_terms(ctx, np.arange(len(rois)), j, S[:, j], cap[:, j])
+        J, ms = camera_terms.measurement_terms(ctx, np.arange(len(rois)), j, S[:, j], cap[:, j])
         if not ms.any():
             continue
         Hs = np.zeros((*J.shape[:-1], n))
