@@ -107,11 +107,11 @@ def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations(
     ctx = PlanningContext(cams, rois, PlannerConfig())
     fs = {c.camera_id: default_setting(c, np.array([10.0, 0.0, 0.9])) for c in cams}
     plans = {
-        "cam0": build_plan(ctx, 0, (0, 1), "A", 0, fs["cam0"]),
-        "cam1": build_plan(ctx, 1, (0, 1), "A", 0, fs["cam1"]),
-        "cam2": build_plan(ctx, 2, (2,), "B", 0, fs["cam2"]),
+        "cam0": build_plan(ctx, 0, (0,), "A", 0, fs["cam0"]),
+        "cam1": build_plan(ctx, 1, (0,), "A", 0, fs["cam1"]),
+        "cam2": build_plan(ctx, 2, (1, 2), "B", 0, fs["cam2"]),
     }
-    rows = [((0, 1), {"cam0": plans["cam0"], "cam1": plans["cam1"]}), ((2,), {"cam2": plans["cam2"]})]
+    rows = [((0,), {"cam0": plans["cam0"], "cam1": plans["cam1"]}), ((1, 2), {"cam2": plans["cam2"]})]
     ids = ctx.camera_ids
     holds = [fs[c] for c in ids]
     per_roi, obj = network_and_agencies_metrics(ctx, [plans[c] for c in ids], holds, rows)
@@ -119,7 +119,8 @@ def test_final_network_and_agency_metrics_in_one_run_equal_separate_evaluations(
     want_obj = agencies_metrics(ctx, rows, fs)
     np.testing.assert_allclose(per_roi, want_net, atol=1e-12)
     np.testing.assert_allclose(obj, want_obj, atol=1e-12)
-    assert per_roi[:2].sum() < obj[0]  # in the network metric cam2 also helps agency A's ROIs
+    # the network metric counts every camera: cam2 (agency B's) also measures a, A's cameras also b
+    assert per_roi[0] < obj[0] - 1e-3 and per_roi[1:].sum() < obj[1] - 1e-3
 
 
 def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transition():
@@ -147,3 +148,32 @@ def test_build_plan_drops_a_spent_capture_instead_of_delaying_the_next_transitio
     covering = Step(-9, -8, 1, *map(float, on), "A")
     kept = build_plan(ctx, 0, (0,), "A", 0, np.array(on), prolong_step=covering)
     assert kept.steps[0].dwell_start == -8 and kept.steps[0].dwell_end > 1  # prolonged, not dropped
+
+
+def test_greedy_scoring_a_few_cameras_per_round_makes_the_same_choices(monkeypatch):
+    """GreedyAssignment scores GREEDY_LOOKAHEAD cameras per round after the first: one camera per round
+    and every pending camera per round (the earlier way) give the same assignments and plans, over
+    cycles where some cameras move and others stay (so the rounds really differ)."""
+    import ptz_control.ilie_welch.assignment as assignment
+    from ptz_control import api, offline
+    from ptz_core.scenario import generate_scenario
+
+    sc = generate_scenario(n_cameras=8, n_targets=14, n_occluders=3, seed=6, duration_s=30.0, size_m=40.0)
+    rounds = {}
+    batch = assignment._Greedy.batch
+
+    def counted(self, pending):
+        rounds[key] += 1
+        return batch(self, pending)
+
+    monkeypatch.setattr(assignment._Greedy, "batch", counted)
+    results = []
+    for key in (1, 4, 10**6):
+        rounds[key] = 0
+        monkeypatch.setattr(assignment, "GREEDY_LOOKAHEAD", key)
+        pl = api.scenario_planner(sc, PlannerConfig(budget_s=1e9, cluster_diameter_m=15.0))
+        recs = offline.run_loop(sc, pl, n_cycles=4, t0_s=6.0)
+        results.append([({a.id: sorted(a.camera_ids) for a in r.result.agencies},
+                         {c: p.steps for c, p in r.result.plans.items()}, r.result.metric) for r in recs])
+    assert rounds[1] > rounds[10**6]  # fewer cameras per round: more rounds
+    assert results[0] == results[1] == results[2]
