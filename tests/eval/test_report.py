@@ -192,3 +192,21 @@ def test_list_policies_gives_each_a_one_line_description(capsys):
     for line in lines:
         name, _, description = line.partition(" ")
         assert name in POLICIES and len(description.strip()) > 10, line
+
+
+def test_snapshot_panels_label_their_axes_and_draw_cameras_in_points(eval_dir):
+    """Issue 22 item 7: a camera is a marker of a size in points (a 2.4 m square covered a small room's
+    people), every panel names its axes."""
+    import matplotlib.pyplot as plt
+
+    log = RunLog.load(eval_dir / "runs" / "selective.npz")
+    fig = report.snapshot_figure(log, load_scenario("exercise"))
+    try:
+        assert len(fig.axes) == 3
+        for ax in fig.axes:
+            assert (ax.get_xlabel(), ax.get_ylabel()) == ("x east, m", "y north, m")
+            assert not any(type(p).__name__ == "Rectangle" for p in ax.patches)
+            cams = [ln for ln in ax.lines if ln.get_marker() == "s"]
+            assert len(cams) == 6 and all(ln.get_markersize() <= 6 for ln in cams)
+    finally:
+        plt.close(fig)

@@ -49,3 +49,26 @@ def test_cli_list_and_validate(tmp_path, capsys):
     assert scenario_tool.main(["validate", str(warn)]) == 0  # a warning, not an error
     out = capsys.readouterr()
     assert "warn.yaml: ok" in out.out and "warning:" in out.err and "cameras[0].image_size_px" in out.err
+
+
+@pytest.mark.parametrize("name", ["hallway", "campus"])
+def test_the_plot_legend_lists_people_only_while_it_fits(name):
+    """Issue 22 item 7: one legend entry per person ran off the figure on a large site (318 entries);
+    above LEGEND_MAX_TARGETS the title counts the people instead."""
+    import matplotlib.pyplot as plt
+
+    from ptz_core.scenario import load_scenario
+
+    sc = load_scenario(name)
+    fig = scenario_tool.scenario_figure(sc, t_s=5.0)
+    try:
+        ax = fig.axes[0]
+        legend = ax.get_legend()
+        if len(sc.targets) <= scenario_tool.LEGEND_MAX_TARGETS:
+            assert legend is not None and len(legend.get_texts()) == len(sc.targets)
+        else:
+            assert legend is None
+        assert f"{len(sc.targets)} people, {len(sc.cameras)} cameras" in ax.get_title()
+        assert (ax.get_xlabel(), ax.get_ylabel()) == ("x east, m", "y north, m")
+    finally:
+        plt.close(fig)

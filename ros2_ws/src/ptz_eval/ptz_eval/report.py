@@ -122,9 +122,19 @@ def snapshot_times(log: RunLog, n: int = 3) -> list[float]:
 
 
 def plot_snapshots(log: RunLog, scenario: Scenario, path: Path, times: list[float] | None = None) -> Path:
-    """Top-down views (Figs. 6-8): occluders, cameras and their fields of view, agencies, targets, tracks."""
+    """Top-down views (Figs. 6-8) as a PNG: see snapshot_figure."""
     plt = _plt()
-    from matplotlib.patches import Circle, Polygon, Rectangle
+    fig = snapshot_figure(log, scenario, times)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def snapshot_figure(log: RunLog, scenario: Scenario, times: list[float] | None = None) -> Figure:
+    """Top-down views (Figs. 6-8): occluders, cameras and their fields of view, agencies, targets, tracks.
+    Cameras are drawn as markers of a fixed size in points, so they never cover a small room's people."""
+    plt = _plt()
+    from matplotlib.patches import Circle, Polygon
 
     times = times or snapshot_times(log)
     fig, axs = plt.subplots(1, max(len(times), 1), figsize=(5.2 * max(len(times), 1), 4.6), squeeze=False)
@@ -154,7 +164,7 @@ def plot_snapshots(log: RunLog, scenario: Scenario, path: Path, times: list[floa
             p, ti, z = settings[0, li]
             pos = cam.position_m
             moving = mode[0, li] == MODE_TRANSITIONING
-            ax.add_patch(Rectangle((pos[0] - 1.2, pos[1] - 1.2), 2.4, 2.4, color=cam_color.get(li, "0.2")))
+            ax.plot(pos[0], pos[1], "s", ms=5, color=cam_color.get(li, "0.2"))
             Rcm = cam.R_cam_map(p, ti)
             half = math.tan(0.5 * float(cam.hfov_rad(z)))
             L = 0.35 * span
@@ -182,15 +192,16 @@ def plot_snapshots(log: RunLog, scenario: Scenario, path: Path, times: list[floa
                 s = 2.0 * math.sqrt(max(float(np.max(np.diag(log.trk_cov[r])[:2])), 0.0))
                 ax.add_patch(Circle((log.trk_pos_m[r, 0], log.trk_pos_m[r, 1]), s, fill=False, ec="tab:red",
                                     lw=0.5, alpha=0.6))
-        ax.set_xlim(ext[0] - 5, ext[1] + 5)
-        ax.set_ylim(ext[2] - 5, ext[3] + 5)
+        margin = 0.05 * span
+        ax.set_xlim(ext[0] - margin, ext[1] + margin)
+        ax.set_ylim(ext[2] - margin, ext[3] + margin)
         ax.set_aspect("equal")
+        ax.set_xlabel("x east, m", fontsize=8)
+        ax.set_ylabel("y north, m", fontsize=8)
         ax.set_title(f"{log.meta.get('policy', '')}  t = {t:.0f} s", fontsize=9)
         ax.legend(fontsize=6, loc="upper right")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def summary_dict(comp: Comparison) -> dict:

@@ -13,6 +13,7 @@ import argparse
 import sys
 import warnings
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,12 @@ from ptz_core.gps import write_track_csv
 from ptz_core.measurement import simulate_frame
 from ptz_core.scenario import Scenario, ScenarioError, ScenarioWarning, list_scenarios, load_scenario
 from ptz_core.world import World, recorded_track
+
+if TYPE_CHECKING:  # matplotlib is imported where a plot is drawn (import cost)
+    from matplotlib.figure import Figure
+
+
+LEGEND_MAX_TARGETS = 12  # above it a legend of people would run off the figure: the title counts them
 
 
 def plot_scenario(
@@ -29,8 +36,26 @@ def plot_scenario(
     fov_range_m: float | None = None,
     settings: dict[str, tuple[float, float, float]] | None = None,
 ) -> Path:
-    """Write a top-down PNG: occluders, camera positions with their fields of view (at the initial or
-    given settings), target trajectories (with positions at t_s when given) and entry zones."""
+    """Write a top-down PNG (scenario_figure)."""
+    import matplotlib.pyplot as plt
+
+    fig = scenario_figure(sc, t_s, fov_range_m, settings)
+    out = Path(out_path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out)
+    plt.close(fig)
+    return out
+
+
+def scenario_figure(
+    sc: Scenario,
+    t_s: float | None = None,
+    fov_range_m: float | None = None,
+    settings: dict[str, tuple[float, float, float]] | None = None,
+) -> Figure:
+    """Top-down: occluders, camera positions with their fields of view (at the initial or given
+    settings), target trajectories (with positions at t_s when given) and entry zones. Markers have a
+    size in points, not metres, so a camera never covers a small room's people."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -97,16 +122,13 @@ def plot_scenario(
     ax.set_aspect("equal")
     ax.set_xlabel("x east, m")
     ax.set_ylabel("y north, m")
-    ax.set_title(f"{sc.name}: {sc.description}" if sc.description else sc.name, fontsize=9)
+    title = f"{sc.name}: {sc.description}" if sc.description else sc.name
+    ax.set_title(f"{title}\n{len(sc.targets)} people, {len(sc.cameras)} cameras", fontsize=9)
     ax.grid(alpha=0.3)
-    if 0 < len(sc.targets) <= 12:  # a crowd's legend would cover the site
+    if 0 < len(sc.targets) <= LEGEND_MAX_TARGETS:
         ax.legend(fontsize=7, loc="upper right")
-    out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return fig
 
 
 def dry_run(sc: Scenario, rate_hz: float = 2.0, seed: int = 0) -> dict[str, dict[str, int]]:
