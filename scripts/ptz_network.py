@@ -31,6 +31,7 @@ from pathlib import Path
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info, view_spec
 from orchestrator.graph import WATCHDOG_S, run_graph
+from orchestrator.hosts import HostsError
 from orchestrator.network import (
     BagPathError,
     apply_network,
@@ -210,6 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="topics (names or regex, relative to the namespace) to record; default all "
                              "of the network's")
         view_opts(sp)
+        sp.add_argument("--hosts", metavar="FILE",
+                        help="a hosts file naming which nodes run on which host (docs/running.md, "
+                             "\"Several hosts\"); this host starts and supervises its own group")
+        sp.add_argument("--host", metavar="NAME",
+                        help="which host of --hosts this is (default: this machine's host name)")
         sp.add_argument("--max-restarts", type=int, default=3,
                         help="restarts of a crashed (or frozen) node before giving up on it; a critical "
                              "node given up on ends the run, the recorder does not")
@@ -270,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "bag", None) and args.command == "replay":
             check_bag(args.bag)  # before any node starts
         return int(args.func(args) or 0)
-    except (ParamError, ScenarioError, BagPathError) as exc:
+    except (ParamError, ScenarioError, BagPathError, HostsError) as exc:
         print(f"[ptz] error: {exc}", file=sys.stderr, flush=True)
         if created and not any(Path(args.run_dir).iterdir()):
             Path(args.run_dir).rmdir()  # nothing started: leave no empty run dir behind

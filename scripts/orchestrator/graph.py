@@ -13,6 +13,7 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from orchestrator.hosts import HostWatch, host_placement
 from orchestrator.liveness import (
     EXIT_FAILED,
     EXIT_LOSSES,
@@ -257,9 +258,15 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
     is logged (liveness.CameraHearing).
     """
     RunParams(args).apply(specs)
+    placement = host_placement(specs, args)
+    if placement is not None:
+        specs = placement.mine
     run_dir = prepare_run_dir(getattr(args, "run_dir", None))
     open_run_log(run_dir)
     log(f"run directory (node logs, parameters): {run_dir}")
+    if placement is not None:
+        log(f"host {placement.host}: starting {', '.join(s.label for s in specs)}; the other hosts run "
+            f"{', '.join(sorted(placement.others)) or 'nothing of this run'}")
     graph = Graph(specs, run_dir, use_sim_time, max_restarts=args.max_restarts, quiet=args.quiet,
                   clock_topic=clock_topic, diagnostics_topic=diagnostics_topic,
                   watchdog_s=getattr(args, "watchdog_s", WATCHDOG_S), clock_rate=clock_rate)
@@ -280,7 +287,8 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
         if cameras and graph.probe is not None:
             graph.probe.watch_cameras(cameras)
             hearing = CameraHearing(list(cameras))
-        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted, hearing)
+        watch = HostWatch(placement.others) if placement is not None and placement.others else None
+        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted, hearing, watch)
         if interrupted:
             log("interrupted; stopping the graph")
     except StartInterruptedError:
@@ -298,13 +306,19 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
 
 
 def _supervise(graph: Graph, duration_s: float | None, use_sim_time: bool, label: str,
-               interrupted: Callable[[], bool], hearing: CameraHearing | None = None) -> int:
+               interrupted: Callable[[], bool], hearing: CameraHearing | None = None,
+               watch: HostWatch | None = None) -> int:
     """The supervision loop until the duration, the run's end or Ctrl-C; EXIT_OK or EXIT_FAILED."""
     progress = Progress(duration_s, label) if duration_s else None
     t_wall0 = time.monotonic()
+    next_watch_s = 0.0
     while not interrupted():
         if not graph.supervise_once():
             return EXIT_OK if graph.finished and not graph.failure else EXIT_FAILED
+        if watch is not None and graph.probe is not None and time.monotonic() >= next_watch_s:
+            next_watch_s = time.monotonic() + 1.0  # the graph's node list: once a second is enough
+            for line in watch.report(graph.probe.node_fqns(), time.monotonic()):
+                log(f"{label}: {line}")
         if hearing is not None and graph.probe is not None:
             for cam, t_s in graph.probe.cameras_heard().items():
                 hearing.heard(cam, t_s)

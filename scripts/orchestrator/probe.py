@@ -114,11 +114,12 @@ class GraphProbe:
             return dict(self.values.get(fqn, {}))
 
     def node_up(self, fqn: str) -> bool:
-        for name, ns in self.node.get_node_names_and_namespaces():
-            full = (ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
-            if full == fqn:
-                return True
-        return False
+        return fqn in self.node_fqns()
+
+    def node_fqns(self) -> set[str]:
+        """The fully qualified names of the nodes on the ROS graph now (this host's and others')."""
+        return {(ns.rstrip("/") + "/" + name) if ns != "/" else "/" + name
+                for name, ns in self.node.get_node_names_and_namespaces()}
 
     def close(self) -> None:
         self._rclpy.try_shutdown()  # ends the spin thread with ExternalShutdownException

@@ -326,3 +326,14 @@ def test_mot_metrics_do_not_depend_on_the_logs_target_numbering():
     assert a.target_ids != b.target_ids
     ma, mb = metrics.mot_metrics(a, target_order=names), metrics.mot_metrics(b, target_order=names)
     assert ma == mb and ma["num_matches"] == 42
+
+
+def test_a_log_without_cameras_holds_its_tracks():
+    """A bag of /tracks and /plan only (a compute host's recording) has no camera: its per-camera columns
+    are empty rows, not an error."""
+    b = RunLogBuilder([])
+    _tracks(b, 0.0, [("a", (1.0, 2.0, 0.9))])
+    _tracks(b, 0.2, [("a", (1.1, 2.0, 0.9))])
+    b.add_ground_truth(0.0, ["t1"], np.array([[1.0, 2.0, 0.9]]), np.zeros((1, 3)), [[]])
+    log = b.finish()
+    assert log.trk_pos_m.shape == (2, 3) and log.gt_visible.shape == (1, 0)

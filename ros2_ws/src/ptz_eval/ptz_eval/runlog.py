@@ -304,7 +304,8 @@ class RunLogBuilder:
         for name, (dtype, shape) in _FIELDS.items():
             shp = tuple(C if s == "C" else s for s in shape)
             col = self._cols[name]
-            arrays[name] = (np.array(col, dtype=dtype).reshape((-1, *shp)) if col
+            # one entry per row: len(col) rows, also when a row is empty (a bag with no camera: C = 0)
+            arrays[name] = (np.array(col, dtype=dtype).reshape((len(col), *shp)) if col
                             else np.zeros((0, *shp), dtype=dtype))
         meta = dict(self.meta)
         meta["camera_ids"] = list(self.camera_ids)
