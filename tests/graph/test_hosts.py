@@ -159,7 +159,8 @@ def test_two_hosts_make_one_graph_and_a_link_cut_heals(ros, tmp_path, two_hosts)
     `ptz` in its own network namespace over UDP only: tracks flow (confirmed tracks of the scenario's
     people in B's bag), /plan reaches B's probe; a 5 s cut of the link heals without any node
     restarted."""
-    hosts = _hosts(tmp_path, "hosts:\n  cams: [world, driver, camera_tf]\n  compute: [tracker, planner, record]\n")
+    hosts = _hosts(tmp_path, "hosts:\n  cams: [world, driver, camera_tf]\n"
+                             "  compute: [tracker, planner, record]\n")
     env = dict(ros.env, FASTDDS_BUILTIN_TRANSPORTS="UDPv4", ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET",
                ROS_LOCALHOST_ONLY="0")
     common = ["sim", "--scenario", "hallway", "--duration", "60", "--hosts", str(hosts), "--quiet"]
