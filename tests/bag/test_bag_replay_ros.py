@@ -314,3 +314,23 @@ def test_namespace_moves_the_recorded_network(ros, tmp_path):
     bad = make_replay(ros, tmp_path / "ns", start_paused=True, namespace="1b")
     assert bad.health.rejections.get("bad_parameter") == 1
     assert "/a/tracks" in [p.topic_name for p in bad.publishers_by_topic.values()]  # names as recorded
+
+
+def test_delivery_checks_that_pass_and_fail_are_both_logged_and_counted(ros):
+    """A replay's delivery checks, one met and one short: both are said (info, then error) and the result
+    is False. rclpy refuses two severities from one call site; that once killed the playback thread
+    after a full bag, and the replay ran on forever (the getting-started `replay --rate 0` hung)."""
+    import threading
+
+    from ptz_bag.replay_delivery_node import ReplayDelivery
+    from ptz_common.diagnostics import NodeHealth
+
+    node = ros.make_node("replay_checks")
+    params = {"ack_window": 0, "ack_timeout_s": 0.1, "check_timeout_s": 0.2, "pace_topic": "",
+              "pace_lag_s": 0.5, "pace_timeout_s": 1.0,
+              "check_counts": ["tracker count.a /cam1/detections$", "tracker count.b /cam2/detections$"]}
+    d = ReplayDelivery(node, params, 0, NodeHealth(node), {}, threading.Condition())
+    d._reported = lambda check: 0 if check.key == "count.a" else None  # type: ignore[method-assign]
+    assert d.check_counts(lambda: False) is False
+    assert [r.ok for r in d.check_results] == [True, False]
+    assert d.check_counts(lambda: False) is False  # and again: the same call sites, no error

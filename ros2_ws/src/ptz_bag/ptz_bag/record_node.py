@@ -381,7 +381,10 @@ class RecordNode(Node):
         for topic, why in self.ignored.items():
             log.warning(f"topic {topic} was not recorded: {why}")
         # the last line, for the orchestrator's summary
-        (log.error if self.lost else log.info)(f"lost {self.lost} messages")
+        if self.lost:  # one call site per severity (rclpy refuses to mix them at one)
+            log.error(f"lost {self.lost} messages")
+        else:
+            log.info("lost 0 messages")
 
     def destroy_node(self) -> None:
         try:

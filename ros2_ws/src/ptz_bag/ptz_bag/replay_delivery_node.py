@@ -182,8 +182,11 @@ class ReplayDelivery:
             time.sleep(0.1)
         self.check_results = check_results(self.checks, published, self._reported)
         log = self.node.get_logger()
-        for r in self.check_results:
-            (log.info if r.ok else log.error)(r.text(self.check_timeout_s))
+        for r in self.check_results:  # one call site per severity: rclpy refuses to mix them at one
+            if r.ok:
+                log.info(r.text(self.check_timeout_s))
+            else:
+                log.error(r.text(self.check_timeout_s))
         return all(r.ok for r in self.check_results)
 
     def report(self) -> None:

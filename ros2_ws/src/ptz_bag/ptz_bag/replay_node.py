@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import threading
 import time
+import traceback
 from collections import deque
 from collections.abc import Callable
 from pathlib import Path
@@ -227,6 +228,18 @@ class ReplayNode(Node):
 
     # --- playback thread --------------------------------------------------------------------
     def _run(self) -> None:
+        """The playback thread: an error in it ends the replay with EXIT_PROBLEMS, never a node that
+        runs on with nothing left to do (done set, the node shut down as at the bag's end)."""
+        try:
+            self._play()
+        except Exception:  # noqa: BLE001 - whatever broke playback, the run must end and say why
+            self.get_logger().error("playback failed:\n" + traceback.format_exc())
+            self.exit_code = EXIT_PROBLEMS
+            self.done.set()
+            if self.exit_on_end:
+                rclpy.try_shutdown(context=self.context)
+
+    def _play(self) -> None:
         if self._waiting:
             with self._cond:
                 self._cond.wait_for(lambda: self._stop, timeout=self._delay_s)
