@@ -68,22 +68,23 @@ def test_a_sigkilled_recorder_leaves_a_bag_that_replays_all_it_wrote_a_second_be
                                                        "discovery_period_s": 0.1})
     ros.wait_for_subscribers(pub, 1, timeout_s=30.0)
     i, first_diag_s = 0, None
-    while True:  # ~200 Hz until the recorder has reported for 4 s, then SIGKILL it mid-stream
-        pub.publish(String(data=str(i)))
+    while True:  # ~200 Hz until the recorder has reported for 4 s, and more than 100 written a second
+        pub.publish(String(data=str(i)))  # ago (a loaded machine publishes slower), then SIGKILL it
         i += 1
         time.sleep(0.005)
+        now = time.monotonic()
         with lock:
             if diags and first_diag_s is None:
                 first_diag_s = diags[0][0]
-        if first_diag_s is not None and time.monotonic() - first_diag_s > 4.0:
-            kill_s = time.monotonic()
+            before = [n for t, n in diags if t <= now - 1.0]
+        if first_diag_s is not None and now - first_diag_s > 4.0 and before and max(before) > 100:
+            kill_s = now
             os.killpg(rec.popen.pid, signal.SIGKILL)
             break
-        assert time.monotonic() < (first_diag_s or time.monotonic()) + 60, "no diagnostics from the recorder"
+        assert now < (first_diag_s or now) + 120, "the recorder reported no diagnostics, or wrote too little"
     rec.popen.wait(10)
     with lock:
         written = max(n for t, n in diags if t <= kill_s - 1.0)  # written by then: reported before
-    assert written > 100
     got = _strings(out, "/fault/chat")
     assert got[:written] == [str(k) for k in range(written)], (written, len(got))
     b = open_bag(out)
