@@ -21,7 +21,7 @@ from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import Reader
 
 from ptz_bag import SplitBagWriter, open_bag
-from ptz_bag.delivery import Pacer, parse_count_checks, stamp_from_cdr
+from ptz_bag.delivery import Pacer, check_results, parse_count_checks, stamp_from_cdr
 from ptz_bag.errors import BagError
 from ptz_bag.metadata import read_recorder_state
 from ptz_bag.repair import describe, format_summary, reindex
@@ -258,6 +258,13 @@ def test_count_checks():
     assert [c.node for c in checks] == ["/a/tracker", "/abs/node"]
     published = {"/a/gps/u1/fix": 3, "/a/gps/u2/fix": 4, "/a/cam1/detections": 9}
     assert checks[0].expected(published) == 7
+    # a bag without GPS: nothing played on the check's topics needs no report of the node's counter
+    none = check_results(checks[:1], {"/a/cam1/detections": 9}, lambda c: None)[0]
+    assert none.expected == 0 and none.ok and "nothing played" in none.text(10.0)
+    short = check_results(checks[:1], published, lambda c: 5)[0]
+    assert not short.ok and "2 not received" in short.text(10.0)
+    missing = check_results(checks[:1], published, lambda c: None)[0]
+    assert not missing.ok and "no count.gps_fixes from /a/tracker" in missing.text(10.0)
     with pytest.raises(ValueError, match="NODE KEY TOPIC_REGEX"):
         parse_count_checks(["tracker count.gps_fixes"])
     with pytest.raises(ValueError, match="bad regex"):

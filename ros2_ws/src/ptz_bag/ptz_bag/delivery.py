@@ -113,10 +113,14 @@ class CheckResult:
 
     @property
     def ok(self) -> bool:
-        return self.reported is not None and self.reported >= self.expected
+        """Every message played reached the node; nothing played needs no report (a node counts a kind
+        of input from its first one: a bag without GPS gives a tracker no count.gps_fixes)."""
+        return self.expected == 0 or (self.reported is not None and self.reported >= self.expected)
 
     def text(self, timeout_s: float) -> str:
         c = self.check
+        if self.expected == 0:
+            return f"delivery check: {c.node} {c.key}: nothing played on its topics: ok"
         if self.reported is None:
             return (f"delivery check: no {c.key} from {c.node} in /diagnostics within {timeout_s:g} s "
                     f"(expected {self.expected})")
