@@ -15,8 +15,13 @@
    whether both made the same plans.  Bars: 32 x 64 median
    < 1 s, 16 x 32 median < 0.3 s.
 
+5. Where a cycle's CPU time goes (``--shares SCENARIO``): the share of global assignment (Algorithm 3),
+   local planning (Algorithms 5-7, the part the paper plans per agency in parallel), the final
+   network evaluation (Eq. 32) and the rest, over 8 cycles without a budget; what bounds a planner
+   that plans agencies in parallel.
+
 Run: python bench/bench_planner.py [--cycles 40] [--quick] [--lazy off|on|both] [--modes-only]
-     [--scale-only] [--scale-cycles 8] [--baseline REV | --baseline none]
+     [--scale-only] [--scale-cycles 8] [--baseline REV | --baseline none] [--shares SCENARIO]
 """
 
 from __future__ import annotations
@@ -236,6 +241,46 @@ def bench_scale_no_budget(sizes, n_cycles: int, baseline: str | None) -> None:
     print(f"    load average after: {load1[0]:.1f} {load1[1]:.1f} {load1[2]:.1f}")
 
 
+def bench_shares(scenario: str, n_cycles: int = 8) -> None:
+    """[5] The CPU time of each part of the Ilie-Welch cycle (wrapped where cycle.py calls them)."""
+    from ptz_control.ilie_welch import cycle as cy
+
+    acc: dict[str, float] = {}
+
+    def timed(obj: object, attr: str, key: str) -> None:
+        f = getattr(obj, attr)
+
+        def g(*args, **kw):
+            t = time.process_time()
+            try:
+                return f(*args, **kw)
+            finally:
+                acc[key] = acc.get(key, 0.0) + time.process_time() - t
+
+        setattr(obj, attr, g)
+
+    timed(cy, "greedy_assignment", "global assignment (Alg. 3)")
+    timed(cy.IlieWelchPolicy, "_local_planning", "local planning (Alg. 5-7)")
+    timed(cy.IlieWelchPolicy, "_result", "final evaluation (Eq. 32)")
+    sc = load_scenario(scenario)
+    pl = api.scenario_planner(sc, PlannerConfig(horizon_steps=20, budget_s=1e9))
+    t0 = time.process_time()
+    recs = offline.run_loop(sc, pl, n_cycles=n_cycles, t0_s=min(20.0, 0.5 * sc.duration_s))
+    total = time.process_time() - t0
+    agencies = [len(r.result.agencies) for r in recs]
+    print(f"\n[5] {scenario}: {len(sc.cameras)} cameras, {len(sc.targets)} people, {n_cycles} cycles, "
+          f"{np.median(agencies):.0f} agencies per cycle (median); CPU {total / n_cycles:.2f} s per cycle")
+    for key, v in acc.items():
+        print(f"  {key:28s} {100 * v / total:5.1f} %")
+    print(f"  {'the rest':28s} {100 * (total - sum(acc.values())) / total:5.1f} %")
+    local = acc.get("local planning (Alg. 5-7)", 0.0) / total
+    if np.median(agencies) < 2:
+        print("  one agency per cycle: local planning has nothing to spread over workers")
+    else:
+        print(f"  local planning spread over workers, the whole cycle at best: {1 / (1 - local / 2):.2f}x "
+              f"(2 workers), {1 / (1 - local):.2f}x (any number)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--cycles", type=int, default=40)
@@ -247,7 +292,11 @@ def main() -> None:
     ap.add_argument("--baseline", default=BASELINE_REV, help="git revision [4] compares with, or 'none'")
     ap.add_argument("--scale-worker", nargs=3, type=int, metavar=("CAMERAS", "ROIS", "CYCLES"),
                     help=argparse.SUPPRESS)
+    ap.add_argument("--shares", metavar="SCENARIO", help="only [5]: where a cycle's CPU time goes")
     a = ap.parse_args()
+    if a.shares:
+        bench_shares(a.shares)
+        return
     if a.scale_worker:
         scale_worker(*a.scale_worker)
         return
