@@ -9,6 +9,7 @@ There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user
     ./scripts/ptz replay BAG [--rate 1] [--with-planner]
     ./scripts/ptz sim --namespace a ... & ./scripts/ptz sim --namespace b ...   # two networks, one domain
     ./scripts/ptz eval [--scenario exercise] [--policies static,selective] [--out runs/eval]
+    ./scripts/ptz eval --seeds 0-9 | --suite [--jobs N | --cluster tcp://HOST:PORT]
     ./scripts/ptz sim --view                                # ... with the Foxglove view on ws://127.0.0.1:8765
     ./scripts/ptz view --bag BAG --export out.mcap          # a bag's view as an MCAP for Foxglove
     ./scripts/ptz run PACKAGE EXECUTABLE [--ros-args ...]   # one node, like `ros2 run`
@@ -139,12 +140,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
     """`ptz eval`: the in-process evaluation (ptz_eval.cli) of each policy."""
     from ptz_eval.cli import main as eval_main  # the evaluation stack loads only for `ptz eval`
 
-    forwarded = ["--scenario", args.scenario, "--seed", str(args.seed), "--out", args.out]
-    if args.policies:
-        forwarded += ["--policies", args.policies]
-    if args.duration:
-        forwarded += ["--duration", str(args.duration)]
-    return eval_main(forwarded)
+    forwarded = ["--scenario", args.scenario, "--seed", str(args.seed)]
+    for flag, value in (("--out", args.out), ("--policies", args.policies), ("--duration", args.duration),
+                        ("--seeds", args.seeds), ("--scenarios", args.scenarios), ("--jobs", args.jobs),
+                        ("--cluster", args.cluster)):
+        if value:
+            forwarded += [flag, str(value)]
+    return eval_main(forwarded + (["--suite"] if args.suite else []))
 
 
 def cmd_bag(args: argparse.Namespace) -> int:
@@ -260,7 +262,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=int, default=0)
     sp.add_argument("--policies", default=None, help="comma-separated; default: every policy")
     sp.add_argument("--duration", type=float, default=None)
-    sp.add_argument("--out", default="runs/eval")
+    sp.add_argument("--out", default=None, help="default runs/eval (runs/sweep, runs/suite for a grid)")
+    sp.add_argument("--seeds", default=None, help="e.g. 0-9: a sweep, merged (mean, 95 %% interval)")
+    sp.add_argument("--suite", action="store_true", help="every built-in scenario x policy x seed")
+    sp.add_argument("--scenarios", default=None, help="comma-separated, for a sweep or the suite")
+    sp.add_argument("--jobs", type=int, default=None, help="local processes (default: the cores)")
+    sp.add_argument("--cluster", default=None, help="a Dask scheduler, tcp://HOST:PORT")
     sp.set_defaults(func=cmd_eval)
     return p
 

@@ -18,6 +18,8 @@
   <exec_depend>ptz_control</exec_depend>
   <!-- pip only: rosdep has no key for these (requirements.txt pins them) -->
   <!-- pip exec_depend: motmetrics (CLEAR-MOT) -->
+  <exec_depend>python3-scipy</exec_depend>  <!-- the sweeps' t-intervals -->
+  <!-- pip exec_depend: distributed (sweeps on a Dask cluster) -->
 
   <!-- its tests (tests/ in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
   <test_depend>python3-pytest</test_depend>

@@ -4,6 +4,9 @@ ptz_eval --scenario exercise --seed 0 --policies static,selective --out runs/eva
 ptz_eval --scenario exercise --bag runs/bag1 --out runs/eval_bag          # a recorded graph run
 ptz_eval --policies selective --clock-start 1000       # = ptz sim --lockstep --set world.clock_start_s=1000
 ptz_eval --list-policies
+ptz_eval --seeds 0-9 --jobs 2 --out runs/sweep                 # every policy x ten seeds, merged (sweep)
+ptz_eval --suite --seeds 0-2 --duration 60                    # every built-in scenario x policy x seed
+ptz_eval --suite --cluster tcp://10.0.0.5:8786                # the same grid on a Dask cluster
 """
 
 from __future__ import annotations
@@ -21,27 +24,70 @@ import yaml
 from ptz_control.model import PlannerConfig
 from ptz_control.registry import POLICIES, comparison_policies, policy_names
 from ptz_core.scenario import Scenario, load_scenario
-from ptz_eval import compare, metrics, report, runner
+from ptz_eval import compare, metrics, report, runner, suite, sweep
 from ptz_eval.bag import read_bag, shift_times
 from ptz_tracking.tracker import TrackerConfig
 
 DEFAULT_OUT = "runs/eval"  # the main job's report (`./scripts/ptz eval`)
+SWEEP_OUT = "runs/sweep"  # a merged report over seeds / scenarios (never over the main job's)
+SUITE_OUT = "runs/suite"  # the suite's report (`--suite`)
 
 
-def default_out(planner_set: Sequence[str], tracker_set: Sequence[str]) -> str:
-    """The output folder when --out is not given: runs/eval, or one named after the overrides (a run
-    with other settings must not replace the main job's report)."""
+def default_out(planner_set: Sequence[str], tracker_set: Sequence[str], base: str = DEFAULT_OUT) -> str:
+    """The output folder when --out is not given: ``base`` (runs/eval), or one named after the overrides
+    (a run with other settings must not replace the main job's report)."""
     items = [f"planner.{s}" for s in planner_set] + [f"tracker.{s}" for s in tracker_set]
     if not items:
-        return DEFAULT_OUT
+        return base
     slug = re.sub(r"[^A-Za-z0-9._=-]+", "-", "_".join(items)).strip("-")[:120]
-    return f"{DEFAULT_OUT}_{slug}"
+    return f"{base}_{slug}"
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="ptz_eval", description=__doc__.split("\n\n")[0])
     p.add_argument("--scenario", default="exercise", help="built-in scenario name or YAML path")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--seeds",
+        default=None,
+        metavar="SPEC",
+        help="several seeds, e.g. 0-9, 0,3,5 or 0-2,7: one merged report with the mean and 95 %% "
+        f"interval over them (default --out {SWEEP_OUT}); one seed is the same as --seed",
+    )
+    p.add_argument(
+        "--suite",
+        action="store_true",
+        help="every built-in scenario x every compared policy x seeds (default 0-9) into one report "
+        f"(default --out {SUITE_OUT}); narrow it with --scenarios, --policies, --seeds, --duration",
+    )
+    p.add_argument(
+        "--scenarios",
+        default=None,
+        help="comma-separated scenarios (names or YAML paths) of a sweep or the suite (default with "
+        "--suite: every built-in one)",
+    )
+    p.add_argument(
+        "--vary",
+        action="append",
+        default=[],
+        metavar="PART.FIELD=V1,V2",
+        help="a parameter axis of the grid (planner.FIELD or tracker.FIELD; repeatable: every "
+        "combination), each value its own row in the merged report",
+    )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="local worker processes for the runs (default: the cores, here "
+        f"{sweep.default_jobs()}; 1: one after another in this process)",
+    )
+    p.add_argument(
+        "--cluster",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="run the grid on a Dask distributed cluster (the scheduler's address; `dask scheduler`, "
+        "`dask worker tcp://HOST:PORT` on each host, from scripts/env.sh)",
+    )
     p.add_argument(
         "--policies",
         default=None,
@@ -156,6 +202,7 @@ def _range_error(args: argparse.Namespace) -> str | None:
         ("--seen-hold", args.seen_hold, args.seen_hold > 0),
         ("--duration", args.duration, args.duration is None or args.duration > 0),
         ("--clock-start", args.clock_start, args.clock_start is None or args.clock_start >= 0),
+        ("--jobs", args.jobs, args.jobs is None or args.jobs >= 1),
     ):
         if not ok:
             return f"{name} out of range: {v}"
@@ -205,10 +252,8 @@ def _compare_bags(
     return compare.compare_logs(args.scenario, args.seed, logs, params, paths)
 
 
-def _run_policies(
-    args: argparse.Namespace, params: metrics.EvalParams, out: Path, log: Callable[[str], None]
-) -> compare.Comparison:
-    """Run the chosen policies in process (ValueError for unknown names or overrides)."""
+def _policy_names(args: argparse.Namespace) -> list[str]:
+    """The chosen policies (ValueError for unknown names)."""
     if args.policies in (None, "", "all"):
         names = comparison_policies()
     else:
@@ -216,12 +261,76 @@ def _run_policies(
     bad = [n for n in names if n not in POLICIES]
     if bad:
         raise ValueError(f"unknown policies {bad}; known: {', '.join(policy_names())}")
-    rc = runner.RunConfig(
+    return names
+
+
+def _run_config(args: argparse.Namespace) -> runner.RunConfig:
+    """The runs' configuration from the overrides (ValueError for bad ones)."""
+    return runner.RunConfig(
         planner_overrides=_overrides(args.planner_set, PlannerConfig),
         tracker_overrides=_overrides(args.tracker_set, TrackerConfig),
         clock_start_s=args.clock_start,
+        duration_s=args.duration,
     )
-    return compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc, log=log)
+
+
+def _jobs(args: argparse.Namespace) -> int:
+    return args.jobs if args.jobs is not None else sweep.default_jobs()
+
+
+def _run_policies(
+    args: argparse.Namespace, params: metrics.EvalParams, out: Path, log: Callable[[str], None]
+) -> compare.Comparison:
+    """Run the chosen policies in process (ValueError for unknown names or overrides)."""
+    names = _policy_names(args)
+    rc = _run_config(args)
+    return compare.run_comparison(args.scenario, args.seed, names, out, args.duration, params, rc, log=log,
+                                  jobs=_jobs(args), cluster=args.cluster)
+
+
+def _grid_scenarios(args: argparse.Namespace) -> list[str]:
+    if args.scenarios:
+        return [s.strip() for s in args.scenarios.split(",") if s.strip()]
+    return suite.builtin_scenarios() if args.suite else [args.scenario]
+
+
+def _is_sweep(args: argparse.Namespace) -> bool:
+    """A merged report over a grid (the suite, several seeds or scenarios, a --vary axis) rather than
+    one scenario and seed's comparison."""
+    seeds = sweep.parse_seeds(args.seeds) if args.seeds else [args.seed]
+    return bool(args.suite or len(seeds) > 1 or len(_grid_scenarios(args)) > 1 or args.vary)
+
+
+def _run_sweep(args: argparse.Namespace, params: metrics.EvalParams, log: Callable[[str], None]) -> int:
+    """The grid of --suite / --seeds / --scenarios / --vary, merged into one report."""
+    scenarios = _grid_scenarios(args)
+    for name in scenarios:
+        try:
+            load_scenario(name, seed=0)
+        except (ValueError, OSError, KeyError) as exc:
+            print(f"ptz_eval: cannot load scenario {name!r}: {exc}", file=sys.stderr)
+            return 2
+    try:
+        seeds = sweep.parse_seeds(args.seeds) if args.seeds else ([*range(10)] if args.suite else [args.seed])
+        rc = _run_config(args)
+        grid = suite.build_grid(scenarios, _policy_names(args), seeds, rc, params,
+                                suite.parse_variants(args.vary))
+    except ValueError as exc:
+        print(f"ptz_eval: {exc}", file=sys.stderr)
+        return 2
+    base = SUITE_OUT if args.suite else SWEEP_OUT
+    out = Path(args.out or default_out(args.planner_set, args.tracker_set, base))
+    settings = compare.run_settings(rc)
+    if args.vary:
+        settings["vary"] = list(args.vary)
+    result = suite.run_suite(grid, out, _jobs(args), args.cluster, settings, log)
+    path = suite.write_suite_report(result, out)
+    log(f"report: {path}")
+    fails = [r for r in result.records if r.error is not None]
+    if fails:
+        print(f"ptz_eval: {len(fails)} of {len(grid)} runs failed (see {path})", file=sys.stderr)
+        return 1
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -241,6 +350,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         metric_horizon_steps=args.metric_horizon,
         seen_hold_s=args.seen_hold,
     )
+    try:
+        if not args.bag and _is_sweep(args):
+            return _run_sweep(args, params, log)
+        if args.seeds:
+            args.seed = sweep.parse_seeds(args.seeds)[0]
+        if args.scenarios:
+            args.scenario = _grid_scenarios(args)[0]
+    except ValueError as exc:
+        print(f"ptz_eval: {exc}", file=sys.stderr)
+        return 2
     try:
         sc = load_scenario(args.scenario, seed=args.seed)
     except (ValueError, OSError, KeyError) as exc:  # a bad scenario name or file: say so, exit non-zero

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ptz_core.scenario import Scenario, load_scenario
-from ptz_eval import metrics
+from ptz_eval import metrics, sweep
 from ptz_eval.runlog import RunLog
 from ptz_eval.runner import RunConfig, run_inprocess
 
@@ -90,10 +90,57 @@ def run_settings(rc: RunConfig) -> dict[str, Any]:
     return out
 
 
+# row keys measured on the machine's clock: every other number of a run is fixed by its seed
+TIMING_KEYS = ("wall_time_s", "sim_per_wall", "cycle_time_median_s", "cycle_time_p90_s", "cycle_time_max_s",
+               "plan_compute_mean_s")
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of an evaluation grid: a policy on a scenario and seed with a run configuration.
+
+    ``label`` names the run in reports (the policy, or the policy and its parameter variant)."""
+
+    scenario: str
+    policy: str
+    seed: int
+    run_config: RunConfig
+    params: metrics.EvalParams
+    label: str = ""
+
+    @property
+    def name(self) -> str:
+        return self.label or self.policy
+
+
+@dataclass
+class JobResult:
+    """A job's scored run, or the error that stopped it (and where: the traceback's last frames)."""
+
+    job: Job
+    run: PolicyRun | None = None
+    error: tuple[str, str] | None = None
+
+
+def run_job(job: Job, progress: Callable[[float, float], None] | None = None) -> JobResult:
+    """Run and score one job (in any process: everything it needs is in the job); a failure is returned,
+    not raised, so that one broken run never loses the others."""
+    try:
+        run = run_inprocess(job.scenario, job.policy, job.seed, job.run_config, progress=progress)
+        sc = load_scenario(job.scenario, seed=job.seed)
+        return JobResult(job, score(run, sc, job.params, job.name))
+    except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
+        return JobResult(job, error=(f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=3)))
+
+
 def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: str | Path,
                    duration_s: float | None = None, params: metrics.EvalParams | None = None,
-                   run_config: RunConfig | None = None, log: Callable[[str], None] = print) -> Comparison:
-    """Run every policy in-process on the same scenario and seed; save each log; score each."""
+                   run_config: RunConfig | None = None, log: Callable[[str], None] = print,
+                   jobs: int = 1, cluster: str | None = None) -> Comparison:
+    """Run every policy in-process on the same scenario and seed; save each log; score each.
+
+    ``jobs`` > 1 (or a Dask ``cluster`` address) runs the policies in parallel (ptz_eval.sweep), with the
+    same numbers; 1 runs them here, one after another."""
     params = params or metrics.EvalParams()
     sc = load_scenario(scenario_name, seed=seed)
     rc = run_config or RunConfig()
@@ -103,22 +150,45 @@ def run_comparison(scenario_name: str, seed: int, policies: list[str], out_dir: 
     out = Path(out_dir)
     (out / "runs").mkdir(parents=True, exist_ok=True)
     comp = Comparison(sc.name, seed, dur, params, settings=run_settings(rc))
-    for name in policies:
-        log(f"running {name} on {sc.name} (seed {seed}, {dur:.0f} s of sim time)")
+    grid = [Job(scenario_name, name, seed, rc, params) for name in policies]
 
-        def progress(t, total, name=name):
-            log(f"  {name}: {t:5.0f}/{total:.0f} s")
+    def keep(res: JobResult) -> None:
+        name = res.job.name
+        if res.error is not None or res.run is None:
+            comp.failures[name], trace = res.error or ("no result", "")
+            log(f"  {name}: FAILED: {comp.failures[name]}\n{trace}")
+            return
+        res.run.log_path = res.run.log.save(out / "runs" / f"{name}.npz")
+        comp.runs[name] = res.run
 
-        try:
-            run = run_inprocess(scenario_name, name, seed, rc, progress=progress)
-        except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
-            comp.failures[name] = f"{type(exc).__name__}: {exc}"
-            log(f"  {name}: FAILED: {comp.failures[name]}\n{traceback.format_exc(limit=3)}")
-            continue
-        path = run.save(out / "runs" / f"{name}.npz")
-        comp.runs[name] = score(run, sc, params, name, path)
-        log(f"  {name}: done in {run.meta['wall_time_s']:.1f} s wall "
-            f"(x{run.meta['sim_per_wall']:.1f} real time)")
+    if jobs <= 1 and cluster is None:
+        for job in grid:
+            log(f"running {job.name} on {sc.name} (seed {seed}, {dur:.0f} s of sim time)")
+
+            def progress(t, total, name=job.name):
+                log(f"  {name}: {t:5.0f}/{total:.0f} s")
+
+            res = run_job(job, progress)
+            keep(res)
+            if res.run is not None:
+                meta = res.run.log.meta
+                log(f"  {job.name}: done in {meta['wall_time_s']:.1f} s wall "
+                    f"(x{meta['sim_per_wall']:.1f} real time)")
+        return comp
+    where = f"the cluster at {cluster}" if cluster else f"{min(jobs, len(grid))} processes"
+    log(f"running {len(grid)} policies on {sc.name} (seed {seed}, {dur:.0f} s of sim time) on {where}")
+    bar = sweep.ProgressBar(len(grid))
+
+    def tick(_i: int, res: JobResult) -> JobResult:
+        bar.step(f"{res.job.name} {'ok' if res.run else 'FAILED'}")
+        return res
+
+    try:
+        results = sweep.execute(run_job, grid, jobs, cluster, on_done=tick)
+    finally:
+        bar.close()
+    for res in results:  # in the grid's order, whatever order they finished in
+        keep(res)
     return comp
 
 

@@ -18,7 +18,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +49,9 @@ class EvalParams:
     track_statuses: tuple[int, ...] = (STATUS_CONFIRMED, STATUS_COASTING)
     seen_hold_s: float = 0.5  # a detection makes its target "seen" for this long (fragmentation, coverage)
     metric_horizon_steps: int = 1  # horizon of the realised Ilie-Welch metric (cycles)
+    # > 0: also the realised metric over this many cycles of executed settings (the planner's horizon,
+    # horizon_steps; the suite's second definition) and its ratio to the policy's predicted metric
+    plan_horizon_steps: int = 0
     metric_dt_s: float = 1.0  # cycle of the realised metric
 
 
@@ -427,6 +430,8 @@ def summarize(log: RunLog, scenario: Scenario | None = None, params: EvalParams 
         has = s["n_rois"] > 0
         row["metric_mean"] = float(np.mean(s["metric"][has])) if has.any() else float("nan")
         row["metric_per_target_mean"] = float(np.nanmean(s["per_target"])) if has.any() else float("nan")
+        if params.plan_horizon_steps > 0:
+            row.update(_horizon_metric(log, scenario, params, planner_config, series))
     row.update(mot_metrics(log, params, scenario.target_ids if scenario is not None else None))
     row.update(coverage(log, params))
     row.update(resolution(log))
@@ -436,6 +441,30 @@ def summarize(log: RunLog, scenario: Scenario | None = None, params: EvalParams 
     if log.plan_compute_s.size:
         row["budget_fallbacks"] = int(np.sum(log.plan_budget_fallback))
     return row, series
+
+
+def _horizon_metric(log: RunLog, scenario: Scenario, params: EvalParams, planner_config: PlannerConfig | None,
+                    series: dict[str, np.ndarray]) -> dict[str, float]:
+    """The realised metric over the planner's horizon (``plan_horizon_steps`` cycles of the settings the
+    cameras executed, the same ilie_welch_series) and the prediction calibration: per cycle, that against
+    the policy's reported metric of the plan it chose (its prediction over the same horizon, for the
+    Ilie-Welch policies, static and fixed); ``calibration_median_ratio`` is the median of realised /
+    predicted over the cycles where both are positive.  Adds the series to ``series``."""
+    hp = replace(params, metric_horizon_steps=params.plan_horizon_steps)
+    s = ilie_welch_series(log, scenario, hp, planner_config)
+    series.update({"metric_horizon_t_s": s["t_s"], "metric_horizon": s["metric"],
+                   "metric_horizon_n_rois": s["n_rois"]})
+    has = s["n_rois"] > 0
+    out = {"metric_horizon_mean": float(np.mean(s["metric"][has])) if has.any() else float("nan"),
+           "calibration_median_ratio": float("nan"), "calibration_cycles": 0}
+    if log.plan_t_s.size and s["t_s"].size == log.plan_t_s.size:  # the cycles are the plan times
+        pred = np.asarray(log.plan_metric, dtype=float)
+        ok = has & np.isfinite(pred) & (pred > 0) & (s["metric"] > 0)
+        series["calibration_predicted"], series["calibration_realised"] = pred[ok], s["metric"][ok]
+        if ok.any():
+            out["calibration_median_ratio"] = float(np.median(s["metric"][ok] / pred[ok]))
+            out["calibration_cycles"] = int(ok.sum())
+    return out
 
 
 def cycle_time(log: RunLog) -> dict[str, float]:
