@@ -176,3 +176,27 @@ def test_one_implementation_of_the_realised_metric():
     assert (series["metric_horizon"] == series["metric"]).all()
     row20, _ = metrics.summarize(log, load_scenario("exercise"), metrics.EvalParams(plan_horizon_steps=20))
     assert row20["metric_horizon_mean"] != row["metric_mean"]
+
+
+def test_the_readmes_eval_commands_parse():
+    """Every `./scripts/ptz eval ...` and `ptz_eval ...` line of the README parses with its options."""
+    import importlib.util
+    import re
+    import shlex
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("ptz_network", root / "scripts" / "ptz_network.py")
+    assert spec is not None and spec.loader is not None
+    ptz_network = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ptz_network)  # the `ptz` command's parser (a script, not a package)
+
+    readme = (root / "README.md").read_text()
+    lines = re.findall(r"^(?:\./scripts/ptz eval|ptz_eval)\b[^\n#]*", readme, flags=re.M)
+    assert any("--cluster" in ln for ln in lines) and any("--suite" in ln for ln in lines)
+    for line in lines:
+        argv = shlex.split(line)
+        if argv[0] == "ptz_eval":
+            cli.build_parser().parse_args(argv[1:])
+        else:
+            ptz_network.build_parser().parse_args(argv[1:])

@@ -143,6 +143,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="cycles of executed settings the realised metric looks ahead (>= 1)",
     )
     p.add_argument(
+        "--horizon-metric",
+        action="store_true",
+        help="also the realised metric over the planner's horizon and the prediction calibration (always "
+        "in a sweep or the suite; off in one comparison, which it makes a little slower)",
+    )
+    p.add_argument(
         "--seen-hold",
         type=float,
         default=0.5,
@@ -350,6 +356,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         metric_horizon_steps=args.metric_horizon,
         seen_hold_s=args.seen_hold,
     )
+    if args.horizon_metric:  # a sweep's grid sets it per run (its planner's horizon_steps)
+        try:
+            horizon = PlannerConfig().with_(**_overrides(args.planner_set, PlannerConfig)).horizon_steps
+        except ValueError as exc:
+            print(f"ptz_eval: {exc}", file=sys.stderr)
+            return 2
+        params = dataclasses.replace(params, plan_horizon_steps=horizon)
     try:
         if not args.bag and _is_sweep(args):
             return _run_sweep(args, params, log)

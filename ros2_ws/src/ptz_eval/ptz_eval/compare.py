@@ -6,6 +6,7 @@ those logs by ptz_eval.metrics.summarize only, so anyone can recompute the table
 
 from __future__ import annotations
 
+import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -120,15 +121,17 @@ class JobResult:
     job: Job
     run: PolicyRun | None = None
     error: tuple[str, str] | None = None
+    cpu_s: float = 0.0  # the process's CPU time for the job (run and score): what a sweep costs
 
 
 def run_job(job: Job, progress: Callable[[float, float], None] | None = None) -> JobResult:
     """Run and score one job (in any process: everything it needs is in the job); a failure is returned,
     not raised, so that one broken run never loses the others."""
+    cpu0 = time.process_time()
     try:
         run = run_inprocess(job.scenario, job.policy, job.seed, job.run_config, progress=progress)
         sc = load_scenario(job.scenario, seed=job.seed)
-        return JobResult(job, score(run, sc, job.params, job.name))
+        return JobResult(job, score(run, sc, job.params, job.name), cpu_s=time.process_time() - cpu0)
     except Exception as exc:  # noqa: BLE001 - one broken policy must not lose the others' results
         return JobResult(job, error=(f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=3)))
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -98,6 +99,7 @@ class RunRecord:
     realised: np.ndarray | None = None
     log_path: str | None = None
     error: str | None = None
+    cpu_s: float = 0.0
 
 
 def _clean(v: Any) -> Any:
@@ -187,7 +189,8 @@ def run_suite(grid: Sequence[Job], out_dir: str | Path, jobs: int = 1, cluster: 
 
     def keep(_i: int, res: JobResult) -> RunRecord:
         j = res.job
-        rec = RunRecord(j.scenario, j.name, j.policy, j.seed, error=res.error[0] if res.error else None)
+        rec = RunRecord(j.scenario, j.name, j.policy, j.seed, error=res.error[0] if res.error else None,
+                        cpu_s=res.cpu_s)
         if res.run is not None:
             d = out / "runs" / Path(j.scenario).stem
             d.mkdir(parents=True, exist_ok=True)
@@ -201,10 +204,13 @@ def run_suite(grid: Sequence[Job], out_dir: str | Path, jobs: int = 1, cluster: 
     where = f"the cluster at {cluster}" if cluster else (
         f"{min(jobs, len(grid))} processes" if jobs > 1 else "this process")
     log(f"running {len(grid)} runs on {where}")
+    wall0 = time.perf_counter()
     try:
         records = sweep.execute(run_job, grid, jobs, cluster, on_done=keep)
     finally:
         bar.close()
+    cpu_s, wall_s = sum(r.cpu_s for r in records), time.perf_counter() - wall0
+    log(f"{len(grid)} runs: {cpu_s:.0f} s of CPU in {wall_s:.0f} s")
     for r in records:
         if r.error is not None:
             log(f"  {r.scenario} {r.label} seed {r.seed}: FAILED: {r.error}")
