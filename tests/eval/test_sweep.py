@@ -95,6 +95,13 @@ def test_variants_are_the_cartesian_product():
         suite.parse_variants(["horizon_steps=5"])
 
 
+def test_a_bad_variant_stops_the_sweep_before_any_run(tmp_path, capsys):
+    rc = cli.main(["--policies", "static", "--seeds", "0-1", "--vary", "planner.no_such_field=1,2",
+                   "--out", str(tmp_path), "--quiet"])
+    assert rc == 2 and "no_such_field" in capsys.readouterr().err
+    assert not (tmp_path / "summary.json").exists()
+
+
 def test_parallel_comparison_equals_the_serial_one(tmp_path):
     args = ["--policies", "static,selective,fcfs", "--duration", DURATION, "--quiet"]
     assert cli.main([*args, "--jobs", "1", "--out", str(tmp_path / "serial")]) == 0
@@ -191,8 +198,8 @@ def test_the_readmes_eval_commands_parse():
     ptz_network = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ptz_network)  # the `ptz` command's parser (a script, not a package)
 
-    readme = (root / "README.md").read_text()
-    lines = re.findall(r"^(?:\./scripts/ptz eval|ptz_eval)\b[^\n#]*", readme, flags=re.M)
+    blocks = "\n".join(re.findall(r"```bash\n(.*?)```", (root / "README.md").read_text(), flags=re.S))
+    lines = re.findall(r"^(?:\./scripts/ptz eval|ptz_eval)\b[^\n#]*", blocks, flags=re.M)
     assert any("--cluster" in ln for ln in lines) and any("--suite" in ln for ln in lines)
     for line in lines:
         argv = shlex.split(line)

@@ -25,6 +25,7 @@ from ptz_core.scenario import BUILTIN_SCENARIOS
 from ptz_eval import metrics, sweep
 from ptz_eval.compare import TIMING_KEYS, Job, JobResult, format_cell, run_job
 from ptz_eval.runner import RunConfig
+from ptz_tracking.tracker import TrackerConfig
 
 F3 = "{:.3f}"
 # (row key, column header, format) of the suite's per-scenario tables, each cell "mean [lo, hi]"
@@ -81,7 +82,11 @@ def build_grid(scenarios: Sequence[str], policies: Sequence[str], seeds: Sequenc
     for sc, (suffix, p_over, t_over), pol, seed in itertools.product(scenarios, variants, policies, seeds):
         rc = replace(base, planner_overrides={**base.planner_overrides, **p_over},
                      tracker_overrides={**base.tracker_overrides, **t_over})
-        horizon = PlannerConfig().with_(**rc.planner_overrides).horizon_steps
+        try:  # a bad field or value stops the sweep before any run, not each run
+            horizon = PlannerConfig().with_(**rc.planner_overrides).horizon_steps
+            replace(TrackerConfig(), **rc.tracker_overrides)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"bad override {rc.planner_overrides} / {rc.tracker_overrides}: {exc}") from None
         grid.append(Job(sc, pol, int(seed), rc, replace(params, plan_horizon_steps=horizon), pol + suffix))
     return grid
 
