@@ -195,8 +195,8 @@ def test_the_readmes_eval_commands_parse():
     root = Path(__file__).resolve().parents[2]
     spec = importlib.util.spec_from_file_location("ptz_network", root / "scripts" / "ptz_network.py")
     assert spec is not None and spec.loader is not None
-    ptz_network = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ptz_network)  # the `ptz` command's parser (a script, not a package)
+    network_cli = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(network_cli)  # the `ptz` command's parser (a script, not a package)
 
     blocks = "\n".join(re.findall(r"```bash\n(.*?)```", (root / "README.md").read_text(), flags=re.S))
     lines = re.findall(r"^(?:\./scripts/ptz eval|ptz_eval)\b[^\n#]*", blocks, flags=re.M)
@@ -206,4 +206,4 @@ def test_the_readmes_eval_commands_parse():
         if argv[0] == "ptz_eval":
             cli.build_parser().parse_args(argv[1:])
         else:
-            ptz_network.build_parser().parse_args(argv[1:])
+            network_cli.build_parser().parse_args(argv[1:])
