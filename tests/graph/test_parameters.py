@@ -29,6 +29,8 @@ from ptz_control.model import PlannerConfig
 from ptz_control.planner_node import PlannerNode
 from ptz_control.registry import policy_names
 from ptz_core.parameters import NodeSchema, ParamSpec, load_schema
+from ptz_drivers.detection_adapter_node import DetectionAdapterNode
+from ptz_drivers.driver_node import PtzDriverNode
 from ptz_msgs.srv import SetRate
 from ptz_sim.camera_driver_node import CameraDriverNode
 from ptz_sim.world_node import WorldNode
@@ -48,6 +50,8 @@ NODES = {
     "record": ("ptz_bag", RecordNode),
     "replay": ("ptz_bag", ReplayNode),
     "camera_tf": ("ptz_tf", CameraTfNode),
+    "ptz_driver": ("ptz_drivers", PtzDriverNode),
+    "detection_adapter": ("ptz_drivers", DetectionAdapterNode),
 }
 DYNAMIC_CHOICES = {"planner": {"policy": policy_names()}}
 ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,

@@ -46,7 +46,9 @@ ROSDEP_KEYS = {
 }
 # import name -> PyPI name, for the requirements rosdep has no key for
 PIP_ONLY = {"zstandard": "zstandard", "lz4": "lz4", "mcap": "mcap", "motmetrics": "motmetrics",
-            "foxglove": "foxglove-sdk", "websockets": "websockets", "google": "protobuf"}
+            "foxglove": "foxglove-sdk", "websockets": "websockets", "google": "protobuf",
+            "onvif": "onvif-zeep-async", "zeep": "zeep", "aiohttp": "aiohttp", "onnx": "onnx",
+            "onnxruntime": "onnxruntime"}
 # declared, never imported by name: why
 NOT_IMPORTED = {"rosidl_default_runtime": "an interface package's generated code loads it"}
 # test folders that belong to no package: the whole graph, its faults and the code base (./scripts/test.sh

@@ -17,12 +17,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "ros2_ws" / "src"
 FIRST_PARTY = ("ptz_core", "ptz_common", "ptz_sim", "ptz_tracking", "ptz_control", "ptz_eval", "ptz_bag",
-               "ptz_tf")
+               "ptz_tf", "ptz_drivers")
 MAX_LINES = 500
 # what a ROS-free module may not reach: rclpy itself, the ROS helpers, generated message packages
 ROS_ROOTS = ("rclpy", "ptz_common", "ptz_msgs", "sensor_msgs", "geometry_msgs", "std_msgs", "std_srvs",
              "visualization_msgs", "diagnostic_msgs", "rosgraph_msgs", "builtin_interfaces", "rcl_interfaces",
-             "tf2_msgs")
+             "tf2_msgs", "vision_msgs")
 
 
 def _modules() -> dict[str, Path]:

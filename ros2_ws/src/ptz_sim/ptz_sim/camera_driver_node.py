@@ -35,20 +35,16 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 
-from ptz_common.conversions import camera_info_msg, ptz_setting_msg, s_to_stamp, stamp_to_ns, stamp_to_s
-from ptz_common.diagnostics import NodeHealth
+from ptz_common.conversions import camera_info_msg, ptz_setting_msg, s_to_stamp, stamp_to_s
 from ptz_common.drain import take_queued
+from ptz_common.driver_messages import camera_node_setup, command_request, state_messages
 from ptz_common.node_main import run_node
-from ptz_common.params import declare_params
 from ptz_common.qos import LATCHED_QOS
 from ptz_core.measurement import frame_rng, simulate_frame
-from ptz_core.names import camera_namespace
-from ptz_core.parameters import load_schema
 from ptz_core.scenario import CameraSpec, Scenario, ScenarioError, load_scenario
 from ptz_msgs.msg import (
     Detection,
@@ -56,30 +52,11 @@ from ptz_msgs.msg import (
     GroundTruthArray,
     NetworkPlan,
     PtzCommand,
-    PtzSetting,
     PtzState,
 )
 from ptz_sim.driver.axes import MODE_FAULT, PlanGate
-from ptz_sim.driver.commands import CommandBounds, CommandRequest, DriverHead
+from ptz_sim.driver.commands import CommandBounds, DriverHead
 from ptz_sim.driver.schedule import LockstepSchedule
-
-
-def _setting(m: PtzSetting) -> tuple[float, float, float, float]:
-    return (m.pan_rad, m.tilt_rad, m.zoom, m.hfov_rad)
-
-
-def _stamp_or_none(stamp: Time) -> float | None:
-    """A stamp in s, None when unset (zero)."""
-    return stamp_to_s(stamp) if stamp_to_ns(stamp) > 0 else None
-
-
-def command_request(msg: PtzCommand) -> CommandRequest:
-    """PtzCommand -> the plain values ptz_sim.driver.commands interprets."""
-    step = msg.step
-    return CommandRequest(msg.camera_id, _setting(msg.goal), _setting(step.setting),
-                          (msg.pan_speed_rad_s, msg.tilt_speed_rad_s, msg.zoom_speed_per_s),
-                          _stamp_or_none(step.transition_start), _stamp_or_none(step.dwell_end),
-                          _stamp_or_none(msg.header.stamp))
 
 
 class CameraDriverNode(Node):
@@ -87,13 +64,8 @@ class CameraDriverNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("camera_driver", **kwargs)
-        # the network's topics (diagnostics among them) are the parent namespace's when this node runs in
-        # its camera's namespace: the camera_id override is needed before the declarations
-        override = self._parameter_overrides.get("camera_id")
-        cam_param = override.value if override is not None and isinstance(override.value, str) else ""
-        self.names = camera_namespace(self.get_namespace(), cam_param)
-        self.health = h = NodeHealth(self, topic=self.names.network("diagnostics"))
-        self.params = p = declare_params(self, load_schema("ptz_sim", "camera_driver"), h)
+        self.names, self.health, self.params = camera_node_setup(self, "ptz_sim", "camera_driver")
+        h, p = self.health, self.params
         self.seed, self.scenario_start_s = p["seed"], p["scenario_start_s"]
         self.camera_id = self.names.camera_id
         self.fault_reason = ""
@@ -134,7 +106,6 @@ class CameraDriverNode(Node):
         self.goal_hfov = float(self.cam.hfov_rad(self.axes.goal_ptz[2]))
         self._truth: GroundTruthArray | None = None
         self._truth_t_s = 0.0
-        self.joint_names = [f"{self.camera_id}_pan", f"{self.camera_id}_tilt", f"{self.camera_id}_zoom"]
         self.joint_pub = self.create_publisher(JointState, cam_topic("joint_states"), 10)
         self.info_pub = self.create_publisher(CameraInfo, cam_topic("camera_info"), 10)
         self.det_pub = self.create_publisher(DetectionArray, cam_topic("detections"), 10)
@@ -227,23 +198,14 @@ class CameraDriverNode(Node):
     def _publish_state(self, t_s: float | None = None) -> None:
         now = self._now_s() if t_s is None else t_s
         stamp = s_to_stamp(now) if now > 0 else self.get_clock().now().to_msg()
-        pan, tilt, zoom = (float(v) for v in self.axes.setting_at(now))
-        goal = self.axes.goal_ptz
-        msg = PtzState(camera_id=self.camera_id, mode=self.axes.mode_at(now))
-        msg.header.stamp = stamp
-        msg.header.frame_id = f"{self.camera_id}_mount"
-        msg.current = ptz_setting_msg(pan, tilt, zoom, float(self.cam.hfov_rad(zoom)))
-        msg.goal = ptz_setting_msg(goal[0], goal[1], goal[2], self.goal_hfov)
-        msg.time_to_goal_s = self.axes.time_to_goal_s(now)
-        if msg.mode == 2 and self.axes.dwell_end_s > 0:
-            msg.dwell_end = s_to_stamp(self.axes.dwell_end_s)
-        self.state_pub.publish(msg)
         dt = 1e-3
         vel = (self.axes.setting_at(now + dt) - self.axes.setting_at(now)) / dt
-        js = JointState(name=self.joint_names, position=[pan, tilt, zoom], velocity=[float(v) for v in vel])
-        js.header.stamp = stamp
+        msg, js, info = state_messages(self.camera_id, self.cam, stamp, self.axes.setting_at(now),
+                                       self.axes.goal_ptz, self.goal_hfov, self.axes.mode_at(now),
+                                       self.axes.time_to_goal_s(now), self.axes.dwell_end_s, vel)
+        self.state_pub.publish(msg)
         self.joint_pub.publish(js)
-        self.info_pub.publish(camera_info_msg(self.cam, zoom, stamp))
+        self.info_pub.publish(info)
 
     def _truth_at(self, t_s: float) -> tuple[list[str], np.ndarray, np.ndarray]:
         msg = self._truth
