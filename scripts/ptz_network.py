@@ -4,7 +4,7 @@
 There is no `ros2 launch` in a PyPI install of Jazzy, so this script is the user's entry point:
 
     ./scripts/ptz sim [--scenario exercise] [--rate 4] [--duration S] [--policy selective]
-    ./scripts/ptz live --scenario my_network.yaml          # tracker + planner for real drivers
+    ./scripts/ptz live --scenario my_network.yaml          # real cameras (its devices:), tracker, planner
     ./scripts/ptz record --out runs/bag1 [--topics ...] sim ...
     ./scripts/ptz replay BAG [--rate 1] [--with-planner]
     ./scripts/ptz sim --namespace a ... & ./scripts/ptz sim --namespace b ...   # two networks, one domain
@@ -30,6 +30,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from orchestrator.compose import compose, recorder_spec, replay_spec, scenario_info, view_spec
+from orchestrator.devices import device_specs
 from orchestrator.graph import WATCHDOG_S, run_graph
 from orchestrator.hosts import HostsError
 from orchestrator.network import (
@@ -75,12 +76,14 @@ def cmd_sim(args: argparse.Namespace) -> int:
 
 
 def cmd_live(args: argparse.Namespace) -> int:
-    """`ptz live`: tracker and planner for real drivers, until --duration or Ctrl-C."""
+    """`ptz live`: tracker and planner, and a driver and detection adapter per device of the network
+    file (orchestrator.devices), until --duration or Ctrl-C."""
     namespace = network_namespace(args)
     specs = compose(args, with_sim=False)
+    cameras, _ = scenario_info(args.scenario, args.seed)
+    specs += device_specs(args, cameras)  # the network file's real cameras: a driver and an adapter each
     if args.record:
         specs.append(recorder_spec(args, namespace))
-    cameras, _ = scenario_info(args.scenario, args.seed)
     return _run(specs, args, namespace, args.duration, use_sim_time=False, label="live", cameras=cameras)
 
 

@@ -322,6 +322,8 @@ def _supervise(graph: Graph, duration_s: float | None, use_sim_time: bool, label
         if hearing is not None and graph.probe is not None:
             for cam, t_s in graph.probe.cameras_heard().items():
                 hearing.heard(cam, t_s)
+            for cam, reason in graph.probe.camera_faults().items():
+                hearing.fault(cam, reason)
             for line in hearing.report(time.monotonic()):
                 log(f"{label}: {line}")
         if progress is not None and duration_s:

@@ -267,15 +267,25 @@ class CameraHearing:
         self._said_silent: set[str] = set()
         self._announced: set[str] = set()
         self._next_s: float | None = None
+        self.faults: dict[str, str] = {}
+        self._fault_lines: list[str] = []
 
     def heard(self, camera: str, now_s: float) -> None:
         self.last[camera] = now_s
+
+    def fault(self, camera: str, reason: str) -> None:
+        """The camera's driver reports its device in fault (``reason``) or answering (""): said when it
+        changes (a real camera's driver is heard while its device is not)."""
+        if reason != self.faults.get(camera, ""):
+            self.faults[camera] = reason
+            self._fault_lines.append(f"{camera}: its device does not answer: {reason}" if reason
+                                     else f"{camera}: its device answers")
 
     def silent(self, now_s: float) -> list[str]:
         return [c for c in self.cameras if now_s - self.last.get(c, -math.inf) > self.silent_s]
 
     def report(self, now_s: float) -> list[str]:
-        lines = []
+        lines, self._fault_lines = self._fault_lines, []
         for cam in self.cameras:
             t = self.last.get(cam)
             if t is not None and cam not in self._announced:

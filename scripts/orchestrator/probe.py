@@ -37,6 +37,7 @@ class GraphProbe:
         self.heartbeats = Heartbeats(watchdog_s)
         self.values: dict[str, dict[str, str]] = {}  # the last diagnostics values of each node
         self.camera_heard: dict[str, float] = {}  # watch_cameras: camera id -> monotonic s last heard
+        self.camera_fault: dict[str, str] = {}  # watch_cameras: camera id -> fault reason ("" when none)
         self._on_jump = on_jump
         if use_sim_time:
             self.node.create_subscription(Clock, clock_topic, self._on_clock, qos_profile_sensor_data)
@@ -88,11 +89,18 @@ class GraphProbe:
 
         for cam, topic in topics.items():
             self.node.create_subscription(PtzState, topic, functools.partial(self._on_state, cam),
-                                          qos_profile_sensor_data, raw=True)
+                                          qos_profile_sensor_data)
 
-    def _on_state(self, camera: str, _raw: bytes) -> None:
+    def _on_state(self, camera: str, msg: Any) -> None:
         with self._lock:
             self.camera_heard[camera] = time.monotonic()
+            # a driver in fault mode is heard, but its device is not: say why (the driver's reason)
+            self.camera_fault[camera] = (msg.fault_reason or "fault") if msg.mode == msg.MODE_FAULT else ""
+
+    def camera_faults(self) -> dict[str, str]:
+        """camera id -> the fault reason of its latest ptz/state ("" when not in fault)."""
+        with self._lock:
+            return dict(self.camera_fault)
 
     def cameras_heard(self) -> dict[str, float]:
         """camera id -> monotonic s of its latest ptz/state."""

@@ -37,6 +37,7 @@ DEFAULT_SCENARIO = "exercise"
 _TOP_KEYS = {
     "name", "description", "duration_s", "extent_m", "datum", "ground_z_m", "camera_defaults", "cameras",
     "occluders", "targets", "gps_units", "gps_defaults", "entry_zones",
+    "devices",  # a live network's real cameras: read by ptz_drivers.network, not part of the Scenario
 }  # fmt: skip
 _TARGET_KEYS = {
     "id", "height_m", "role", "waypoints", "path", "speed_m_s", "speeds_m_s", "start_t_s", "start_m",
