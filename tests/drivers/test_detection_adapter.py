@@ -16,13 +16,13 @@ from ament_index_python.packages import get_package_share_directory
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import CameraInfo
-from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
+from vision_msgs.msg import Detection2DArray
 
 from ptz_common.conversions import camera_info_msg, ptz_setting_msg, s_to_stamp, stamp_to_s
 from ptz_core.scenario import load_scenario
 from ptz_drivers.core.history import StateHistory
 from ptz_drivers.detection_adapter import AdapterConfig, Box, adapt_frame
-from ptz_drivers.detection_adapter_node import DetectionAdapterNode
+from ptz_drivers.detection_adapter_node import DetectionAdapterNode, box_array
 from ptz_drivers.sim_boxes import boxes_seen
 from ptz_msgs.msg import DetectionArray, PtzState, TrackArray
 
@@ -89,20 +89,6 @@ PEOPLE_M = np.array([[3.5, 1.2, 0.9], [5.5, 4.2, 0.85]])  # centres; both in vie
 HEIGHTS_M = np.array([1.8, 1.7])
 
 
-def box_array(boxes, stamp_s):
-    msg = Detection2DArray()
-    msg.header.stamp = s_to_stamp(stamp_s)
-    for b in boxes:
-        d = Detection2D()
-        d.bbox.center.position.x, d.bbox.center.position.y = b.cx_px, b.cy_px
-        d.bbox.size_x, d.bbox.size_y = b.w_px, b.h_px
-        hyp = ObjectHypothesisWithPose()
-        hyp.hypothesis.class_id, hyp.hypothesis.score = b.class_id, b.score
-        d.results = [hyp]
-        msg.detections.append(d)
-    return msg
-
-
 def state_msg(cam, ptz, stamp_s, mode):
     msg = PtzState(camera_id=CAMERA, mode=mode)
     msg.header.stamp = s_to_stamp(stamp_s)
@@ -143,7 +129,7 @@ def test_boxes_of_known_people_make_tracks_at_them_and_moving_frames_are_dropped
             info_pub.publish(camera_info_msg(cam, float(ptz[2]), s_to_stamp(now)))
             if k % 2 == 1:  # 10 Hz frames, exposed between two states
                 boxes = boxes_seen(cam, model, PTZ, ["a", "b"], PEOPLE_M, HEIGHTS_M, sc.static_occluders, rng)
-                box_pub.publish(box_array(boxes, now - 0.025))
+                box_pub.publish(box_array(boxes, s_to_stamp(now - 0.025)))
             k += 1
             time.sleep(0.05)
 

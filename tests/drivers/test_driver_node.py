@@ -27,14 +27,6 @@ PASSWORD = "pw-7c1e9b2d"  # distinctive: searched for in every output
 POLL_HZ = 10.0
 
 
-def native_speeds(cam) -> tuple[float, float, float]:
-    """The fake's native speeds (per s at speed 1) that match the camera model's slew speeds under the
-    linear calibration over [-1, 1] x [-1, 1] x [0, 1]."""
-    lim = (cam.pan_limits_rad, cam.tilt_limits_rad, cam.zoom_limits)
-    span = (2.0, 2.0, 1.0)
-    return tuple(float(v * s / (hi - lo)) for v, s, (lo, hi) in zip(cam.axis_speeds, span, lim, strict=True))
-
-
 @pytest.fixture
 def cam():
     return load_scenario("hallway").camera("cam1").model
@@ -42,7 +34,7 @@ def cam():
 
 @pytest.fixture
 def fake(cam):
-    f = FakeOnvifCamera("operator", PASSWORD, max_speed=native_speeds(cam), initial=(0.0, 0.0, 0.0)).start()
+    f = FakeOnvifCamera.like(cam, "operator", PASSWORD).start()
     yield f
     f.stop()
 

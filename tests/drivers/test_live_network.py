@@ -17,11 +17,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import yaml
-from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
+from vision_msgs.msg import Detection2DArray
 
 from ptz_common.conversions import s_to_stamp, stamp_to_s
 from ptz_core.scenario import load_scenario
 from ptz_drivers.calibration import PtzCalibration
+from ptz_drivers.detection_adapter_node import box_array
 from ptz_drivers.fake_onvif import FakeOnvifCamera
 from ptz_drivers.sim_boxes import boxes_seen
 from ptz_msgs.msg import PtzState, TrackArray
@@ -53,29 +54,9 @@ def network_file(tmp_path, ports):
     return path
 
 
-def native_speeds(cam):
-    lim = (cam.pan_limits_rad, cam.tilt_limits_rad, cam.zoom_limits)
-    return tuple(float(v * s / (hi - lo)) for v, s, (lo, hi) in zip(cam.axis_speeds, (2.0, 2.0, 1.0), lim,
-                                                                      strict=True))
-
-
-def box_array(boxes, stamp_s):
-    msg = Detection2DArray()
-    msg.header.stamp = s_to_stamp(stamp_s)
-    for b in boxes:
-        d = Detection2D()
-        d.bbox.center.position.x, d.bbox.center.position.y = b.cx_px, b.cy_px
-        d.bbox.size_x, d.bbox.size_y = b.w_px, b.h_px
-        hyp = ObjectHypothesisWithPose()
-        hyp.hypothesis.class_id, hyp.hypothesis.score = b.class_id, b.score
-        d.results = [hyp]
-        msg.detections.append(d)
-    return msg
-
-
 def test_live_brings_two_fake_onvif_cameras_into_the_loop(ros, tmp_path):
     base = load_scenario("hallway")
-    fakes = {c: FakeOnvifCamera("operator", PASSWORD, max_speed=native_speeds(base.camera(c).model)).start()
+    fakes = {c: FakeOnvifCamera.like(base.camera(c).model, "operator", PASSWORD).start()
              for c in CAMS}
     path = network_file(tmp_path, [fakes[c].port for c in CAMS])
     sc = load_scenario(str(path))
@@ -117,7 +98,7 @@ def test_live_brings_two_fake_onvif_cameras_into_the_loop(ros, tmp_path):
                 native, _moving = fakes[c].state()
                 boxes = boxes_seen(cams[c], model[c], cal[c].to_ptz(native), ids, pos, heights,
                                    sc.static_occluders, rng)
-                pubs[c].publish(box_array(boxes, now - 0.03))
+                pubs[c].publish(box_array(boxes, s_to_stamp(now - 0.03)))
             if tracks.messages and now - t0 > 20.0:
                 arr = tracks.messages[-1]
                 _ids, p_true, _h = people_at(stamp_to_s(arr.header.stamp))

@@ -123,6 +123,13 @@ class PtzCalibration:
         return np.array([float(self.pan.to_native(pan)), float(self.tilt.to_native(p[1])),
                          float(self.zoom.to_native(p[2]))])
 
+    def native_speed_per_s(self) -> FloatArray:
+        """(3,) each axis's max speed in native units / s (over the table's whole range): what a device
+        following this calibration slews at native speed 1 (the fake ONVIF camera's speeds)."""
+        rows = (self.pan, self.tilt, self.zoom)
+        slope = np.array([abs((r.native[-1] - r.native[0]) / (r.value[-1] - r.value[0])) for r in rows])
+        return slope * self.max_speed
+
     def native_speeds(self, speeds: ArrayLike) -> FloatArray:
         """(3,) speeds (rad/s, rad/s, x/s; 0 = the max) -> native fractions in (0, 1]."""
         v = np.asarray(speeds, dtype=float).reshape(3)

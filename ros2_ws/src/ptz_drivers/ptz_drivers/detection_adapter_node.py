@@ -12,8 +12,9 @@ from __future__ import annotations
 
 from typing import Any
 
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
-from vision_msgs.msg import Detection2DArray
+from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
 
 from ptz_common.conversions import ptz_setting_msg, stamp_to_s
 from ptz_common.driver_messages import camera_node_setup
@@ -34,6 +35,21 @@ def boxes_of(msg: Detection2DArray) -> list[Box]:
         c = d.bbox.center.position
         out.append(Box(float(c.x), float(c.y), float(d.bbox.size_x), float(d.bbox.size_y), score, cls))
     return out
+
+
+def box_array(boxes: list[Box], stamp: Time) -> Detection2DArray:
+    """Boxes -> the Detection2DArray a detector publishes (one hypothesis each); the inverse of boxes_of."""
+    msg = Detection2DArray()
+    msg.header.stamp = stamp
+    for b in boxes:
+        d = Detection2D()
+        d.bbox.center.position.x, d.bbox.center.position.y = b.cx_px, b.cy_px
+        d.bbox.size_x, d.bbox.size_y = b.w_px, b.h_px
+        hyp = ObjectHypothesisWithPose()
+        hyp.hypothesis.class_id, hyp.hypothesis.score = b.class_id, b.score
+        d.results = [hyp]
+        msg.detections.append(d)
+    return msg
 
 
 class DetectionAdapterNode(Node):

@@ -25,6 +25,9 @@ from dataclasses import dataclass, field
 
 from aiohttp import web
 
+from ptz_core.camera import PtzCamera
+from ptz_drivers.calibration import PtzCalibration
+
 NS = {"s": "http://www.w3.org/2003/05/soap-envelope", "tt": "http://www.onvif.org/ver10/schema",
       "tds": "http://www.onvif.org/ver10/device/wsdl", "trt": "http://www.onvif.org/ver10/media/wsdl",
       "tptz": "http://www.onvif.org/ver20/ptz/wsdl", "ter": "http://www.onvif.org/ver10/error",
@@ -94,6 +97,12 @@ class FakeOnvifCamera:
         self._runner: web.AppRunner | None = None
         self._ready = threading.Event()
         self._thread: threading.Thread | None = None
+
+    @classmethod
+    def like(cls, cam: PtzCamera, user: str = "", password: str = "", port: int = 0) -> FakeOnvifCamera:
+        """A fake slewing at ``cam``'s speeds under the linear calibration (the driver's default)."""
+        speeds = PtzCalibration.linear(cam).native_speed_per_s()
+        return cls(user, password, port, (float(speeds[0]), float(speeds[1]), float(speeds[2])))
 
     # ------------------------------------------------------------------ state
     def state(self) -> tuple[list[float], bool]:
