@@ -24,7 +24,7 @@ def cam():
 
 
 def test_the_simulated_and_real_drivers_share_the_command_bounds():
-    sim, real = load_schema("ptz_sim", "camera_driver"), load_schema("ptz_drivers", "ptz_driver")
+    sim, real = load_schema("ptz_sim", "camera_driver"), load_schema("ptz_drivers", "device_driver")
     for name in ("min_speed_fraction", "max_step_lead_s"):
         assert (sim[name].default, sim[name].min, sim[name].max) == \
             (real[name].default, real[name].min, real[name].max)

@@ -115,13 +115,15 @@ def test_a_plan_step_drives_the_device_and_silence_is_a_fault(ros, cam, fake, mo
     t_silent = time.time()
     ros.wait_until(lambda: states.messages[-1].mode == PtzState.MODE_FAULT, 20, "fault mode")
     fault = states.messages[-1]
-    assert "not answering" in fault.fault_reason and stamp_to_s(fault.header.stamp) >= t_silent + 1.5 - 0.05
+    # fault_after_s (1.5) after the last answer, which came at most a poll period before the silence
+    assert "not answering" in fault.fault_reason
+    assert stamp_to_s(fault.header.stamp) >= t_silent + 1.5 - 1.0 / POLL_HZ - 0.05
     time.sleep(1.0)
     fake.silent = False
     ros.wait_until(lambda: states.messages[-1].mode == PtzState.MODE_IDLE, 30, "recovered (idle)")
     assert drv.loop.stats.connects == connects + 1
     assert drv.loop.stats.failures.get("timeout", 0) >= 1
-    ros.wait_until(lambda: any(s.values for s in _statuses(diags, "ptz_driver")), 10, "driver diagnostics")
+    ros.wait_until(lambda: any(s.values for s in _statuses(diags, "device_driver")), 10, "driver diagnostics")
 
     # acceptance 5: the password is nowhere: not in the node's log or diagnostics, not in the process list
     diag_text = " ".join(f"{kv.key}={kv.value}" for s in _statuses(diags, "") for kv in s.values)

@@ -30,6 +30,7 @@ from ptz_control.planner_node import PlannerNode
 from ptz_control.registry import policy_names
 from ptz_core.parameters import NodeSchema, ParamSpec, load_schema
 from ptz_drivers.detection_adapter_node import DetectionAdapterNode
+from ptz_drivers.detector_node import DetectorNode
 from ptz_drivers.driver_node import PtzDriverNode
 from ptz_msgs.srv import SetRate
 from ptz_sim.camera_driver_node import CameraDriverNode
@@ -50,8 +51,9 @@ NODES = {
     "record": ("ptz_bag", RecordNode),
     "replay": ("ptz_bag", ReplayNode),
     "camera_tf": ("ptz_tf", CameraTfNode),
-    "ptz_driver": ("ptz_drivers", PtzDriverNode),
+    "device_driver": ("ptz_drivers", PtzDriverNode),
     "detection_adapter": ("ptz_drivers", DetectionAdapterNode),
+    "detector": ("ptz_drivers", DetectorNode),
 }
 DYNAMIC_CHOICES = {"planner": {"policy": policy_names()}}
 ROS_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,

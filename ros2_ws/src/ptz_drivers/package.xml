@@ -16,9 +16,13 @@
   <exec_depend>ptz_common</exec_depend>
   <exec_depend>ptz_msgs</exec_depend>
   <exec_depend>vision_msgs</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <!-- pip exec_depend: onvif-zeep-async -->
   <!-- pip exec_depend: aiohttp -->
   <!-- pip exec_depend: zeep -->
+  <exec_depend>python3-opencv</exec_depend>  <!-- the detector node's frames -->
+  <!-- pip exec_depend: onnxruntime -->
+  <!-- pip test_depend: onnx -->
 
   <!-- its tests (tests/drivers in the repo, see setup.cfg [tool:pytest]) and their shared helpers -->
   <test_depend>python3-pytest</test_depend>

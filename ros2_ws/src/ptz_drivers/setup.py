@@ -25,10 +25,11 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "ptz_driver_node = ptz_drivers.driver_node:main",
+            "device_driver_node = ptz_drivers.driver_node:main",
             "fake_onvif = ptz_drivers.fake_onvif:main",
             "ptz_calibrate = ptz_drivers.calibration_tool:main",
             "detection_adapter_node = ptz_drivers.detection_adapter_node:main",
+            "detector_node = ptz_drivers.detector_node:main",
         ],
     },
 )

@@ -77,3 +77,8 @@ def camera_node_setup(node: Node, package: str,
     names = camera_namespace(node.get_namespace(), cam_param)
     health = NodeHealth(node, topic=names.network("diagnostics"))
     return names, health, declare_params(node, load_schema(package, schema), health)
+
+
+def camera_topic(names: CameraNames, topic: str) -> str:
+    """A topic parameter's name: absolute as given, relative in the camera's namespace."""
+    return topic if topic.startswith("/") else names.camera(topic)

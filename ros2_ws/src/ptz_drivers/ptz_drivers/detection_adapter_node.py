@@ -17,7 +17,7 @@ from rclpy.node import Node
 from vision_msgs.msg import Detection2D, Detection2DArray, ObjectHypothesisWithPose
 
 from ptz_common.conversions import ptz_setting_msg, stamp_to_s
-from ptz_common.driver_messages import camera_node_setup
+from ptz_common.driver_messages import camera_node_setup, camera_topic
 from ptz_common.node_main import run_node
 from ptz_core.scenario import ScenarioError, load_scenario
 from ptz_drivers.core.history import StateHistory
@@ -74,7 +74,7 @@ class DetectionAdapterNode(Node):
             h.reject("bad_configuration", str(exc))
             h.set_value("fault", str(exc))
             return
-        topic = p["input_topic"] if p["input_topic"].startswith("/") else self.names.camera(p["input_topic"])
+        topic = camera_topic(self.names, p["input_topic"])
         self.pub = self.create_publisher(DetectionArray, self.names.camera("detections"), 10)
         self.create_subscription(PtzState, self.names.camera("ptz/state"), self._on_state, 50)
         self.create_subscription(Detection2DArray, topic, self._on_boxes, 10)

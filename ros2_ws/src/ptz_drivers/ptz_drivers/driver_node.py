@@ -49,8 +49,8 @@ class PtzDriverNode(Node):
     """Thin adapter: parameters, messages <-> DeviceHead, the device thread, diagnostics."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("ptz_driver", **kwargs)
-        self.names, self.health, self.params = camera_node_setup(self, "ptz_drivers", "ptz_driver")
+        super().__init__("device_driver", **kwargs)
+        self.names, self.health, self.params = camera_node_setup(self, "ptz_drivers", "device_driver")
         h, p = self.health, self.params
         self.camera_id = self.names.camera_id
         cam_topic = self.names.camera

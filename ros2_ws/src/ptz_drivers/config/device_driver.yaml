@@ -1,4 +1,4 @@
-# Parameters of ptz_drivers ptz_driver_node; one node per real camera, namespaced by camera id
+# Parameters of ptz_drivers device_driver_node; one node per real camera, namespaced by camera id
 # (`ptz live` starts them from the network file's `devices:` block, scripts/orchestrator/devices.py).
 /**:
   ros__parameters:

@@ -1,8 +1,8 @@
-# Parameters of ptz_drivers ptz_driver_node (a real PTZ camera's driver): each declared once, here; the
+# Parameters of ptz_drivers device_driver_node (a real PTZ camera's driver): each declared once, here; the
 # node declares them from this file (ptz_common.params.declare_params; format: ptz_core.parameters).
-# The values the orchestrator passes are in config/ptz_driver.yaml. Credentials are never parameters
+# The values the orchestrator passes are in config/device_driver.yaml. Credentials are never parameters
 # (ptz_drivers.credentials: the environment or a file only its owner can read).
-ptz_driver:
+device_driver:
   scenario:
     type: string
     read_only: true
