@@ -130,7 +130,7 @@ def test_a_plan_step_drives_the_device_and_silence_is_a_fault(ros, cam, fake, mo
     assert "connects" in diag_text and PASSWORD not in diag_text
     out, err = capfd.readouterr()
     assert PASSWORD not in out + err
-    ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True, check=True).stdout
+    ps = subprocess.run(["ps", "-eww", "-o", "args"], capture_output=True, text=True, check=True).stdout
     assert PASSWORD not in ps
     assert fake.auth_failures == 0  # and the device saw it, as a digest
 

@@ -66,7 +66,8 @@ def test_live_brings_two_fake_onvif_cameras_into_the_loop(ros, tmp_path):
     log_path = tmp_path / "live.log"
     env = {**ros.env, "PTZ_CAMERA_USER": "operator", "PTZ_CAMERA_PASSWORD": PASSWORD}
     proc = subprocess.Popen([sys.executable, str(SCRIPT), "live", "--scenario", str(path),
-                             "--duration", "600", "--run-dir", str(tmp_path / "run")],
+                             "--duration", "600", "--run-dir", str(tmp_path / "run"),
+                             "--record", str(tmp_path / "bag")],
                             env=env, stdout=open(log_path, "w"), stderr=subprocess.STDOUT,  # noqa: SIM115
                             start_new_session=True)
     probe = ros.make_node("probe")
@@ -125,9 +126,14 @@ def test_live_brings_two_fake_onvif_cameras_into_the_loop(ros, tmp_path):
                    "live to report cam2's device silent")
         fakes["cam2"].silent = False
         wait_until(lambda: "cam2: its device answers" in log_path.read_text(), 90.0, "cam2 back")
+        # acceptance 5: the password is in no log, parameter file, bag (diagnostics, states, every topic
+        # recorded) or command line of the run
+        ps = subprocess.run(["ps", "-eww", "-o", "args"], capture_output=True, text=True, check=True).stdout
+        assert "device_driver_node" in ps and PASSWORD not in ps
         assert PASSWORD not in log_path.read_text()
-        assert all(PASSWORD not in f.read_text(errors="replace") for f in (tmp_path / "run").rglob("*")
-                   if f.is_file())
+        files = [f for d in ("run", "bag") for f in (tmp_path / d).rglob("*") if f.is_file()]
+        assert any(f.suffix == ".mcap" for f in files)
+        assert all(PASSWORD.encode() not in f.read_bytes() for f in files)
     except BaseException:
         print(log_path.read_text()[-6000:])
         raise
