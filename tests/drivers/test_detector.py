@@ -13,8 +13,9 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.parameter import Parameter
 from vision_msgs.msg import Detection2DArray
 
+from ptz_drivers.credentials import CredentialsError
 from ptz_drivers.detector import NO_MODEL, DetectorConfig, DetectorError, OnnxDetector, decode
-from ptz_drivers.detector_node import DetectorNode
+from ptz_drivers.detector_node import DetectorNode, stream_url
 
 W_IN, H_IN = 64, 48
 BOX_IN = (8.0, 6.0, 24.0, 30.0)  # x1, y1, x2, y2 in model input pixels
@@ -111,3 +112,15 @@ def test_the_node_without_a_model_stays_up_and_reports_it(ros):
     ros.wait_until(lambda: any(kv.key == "fault" and "no ONNX model" in kv.value
                                for arr in list(diags.messages) for s in arr.status for kv in s.values),
                    20, "the detector's fault")
+
+
+def test_a_streams_login_comes_from_the_credentials_never_the_parameter(monkeypatch):
+    src = "rtsp://{user}:{password}@10.0.0.1/stream1"
+    monkeypatch.setenv("PTZ_CAM1_USER", "op")
+    monkeypatch.setenv("PTZ_CAM1_PASSWORD", "p@ss:w")
+    assert stream_url(src, "cam1", "") == "rtsp://op:p%40ss%3Aw@10.0.0.1/stream1"
+    assert stream_url("clip.avi", "cam1", "") == "clip.avi"
+    monkeypatch.delenv("PTZ_CAM1_USER")
+    monkeypatch.delenv("PTZ_CAM1_PASSWORD")
+    with pytest.raises(CredentialsError, match="PTZ_CAM1_USER"):
+        stream_url(src, "cam1", "")

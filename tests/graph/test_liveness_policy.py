@@ -208,3 +208,15 @@ def test_camera_hearing_says_who_is_heard_who_is_waited_for_and_who_fell_silent(
     assert h.report(15.9) == [] and h.report(16.2)[0] == "cam1 is silent: no ptz/state for 5.2 s"
     h.heard("cam1", 17.0)
     assert h.report(17.0) == ["cam1 heard again"]
+
+
+def test_camera_hearing_says_when_a_heard_cameras_device_stops_and_starts_answering():
+    h = CameraHearing(["cam1"], silent_s=5.0, every_s=5.0)
+    h.heard("cam1", 0.0)
+    h.fault("cam1", "")  # answering from the start: nothing to say
+    assert h.report(0.0) == ["cam1 heard (its ptz/state)"]
+    h.fault("cam1", "device not answering for 2.0 s")
+    h.fault("cam1", "device not answering for 2.0 s")  # said once
+    assert h.report(1.0) == ["cam1: its device does not answer: device not answering for 2.0 s"]
+    h.fault("cam1", "")
+    assert h.report(2.0) == ["cam1: its device answers"]

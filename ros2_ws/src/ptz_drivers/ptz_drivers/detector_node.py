@@ -10,6 +10,7 @@ it in diagnostics (``fault``) and stays up; a source that cannot be opened or en
 from __future__ import annotations
 
 from typing import Any
+from urllib.parse import quote
 
 import cv2
 from rclpy.node import Node
@@ -17,8 +18,22 @@ from vision_msgs.msg import Detection2DArray
 
 from ptz_common.driver_messages import camera_node_setup, camera_topic
 from ptz_common.node_main import run_node
+from ptz_drivers.credentials import CredentialsError, env_prefix, load_credentials
 from ptz_drivers.detection_adapter_node import box_array
 from ptz_drivers.detector import DetectorConfig, DetectorError, OnnxDetector
+
+
+def stream_url(source: str, camera_id: str, credentials_file: str) -> str:
+    """The source with ``{user}`` / ``{password}`` filled from the camera's credentials
+    (ptz_drivers.credentials), so a stream's password is never a parameter or on the command line."""
+    if "{user}" not in source and "{password}" not in source:
+        return source
+    creds = load_credentials(camera_id, credentials_file)
+    if creds is None:
+        raise CredentialsError(f"source needs credentials: set {env_prefix(camera_id)}_USER / _PASSWORD "
+                               "or credentials_file")
+    return source.replace("{user}", quote(creds.user, safe="")).replace("{password}",
+                                                                         quote(creds.password, safe=""))
 
 
 class DetectorNode(Node):
@@ -55,9 +70,14 @@ class DetectorNode(Node):
         if not src:
             self._fault("no source: set `source` to a video file or an rtsp:// URL")
             return False
-        cap = cv2.VideoCapture(src)
+        try:
+            url = stream_url(src, self.names.camera_id, self.p["credentials_file"])
+        except CredentialsError as exc:
+            self._fault(str(exc))
+            return False
+        cap = cv2.VideoCapture(url)
         if not cap.isOpened():
-            self._fault(f"cannot open the source {src.split('@')[-1]}")  # never a URL's user:password
+            self._fault(f"cannot open the source {src}")  # the template: never the credentials
             return False
         self.capture = cap
         return True

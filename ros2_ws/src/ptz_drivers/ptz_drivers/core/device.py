@@ -201,9 +201,10 @@ class DeviceHead:
     def on_failure(self, now_s: float, error: DeviceError) -> None:
         with self._lock:
             self._last_failure = str(error)
-            since = self._last_ok_s if self._last_ok_s is not None else self._created_s
-            if now_s - since >= self.fault_after_s or self._last_ok_s is None:
-                self._fault = f"device not answering for {now_s - since:.1f} s ({error})"
+            if self._last_ok_s is None:  # never connected: say why at once
+                self._fault = f"cannot connect to the device ({error})"
+            elif now_s - self._last_ok_s >= self.fault_after_s:
+                self._fault = f"device not answering for {now_s - self._last_ok_s:.1f} s ({error})"
 
     def check_silence(self, now_s: float) -> None:
         """Fault mode when nothing has answered for fault_after_s (a request hung, not failed)."""

@@ -10,7 +10,16 @@ detector:
     type: string
     read_only: true
     default: ""
-    description: Video file path or stream URL (rtsp://...) opened with cv2.VideoCapture.
+    description: >-
+      Video file path or stream URL opened with cv2.VideoCapture; a stream's login as placeholders
+      (rtsp://{user}:{password}@host/path), filled from the camera's credentials, never written here.
+  credentials_file:
+    type: string
+    read_only: true
+    default: ""
+    description: >-
+      Credentials file for the source's {user} / {password} (ptz_drivers.credentials: owner-only);
+      empty = the environment (PTZ_<CAMERA_ID>_USER / _PASSWORD, then PTZ_CAMERA_USER / _PASSWORD).
   model:
     type: string
     read_only: true
