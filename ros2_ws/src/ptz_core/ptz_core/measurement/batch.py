@@ -117,3 +117,19 @@ def centre_in_view_and_visibility_many(
         return np.zeros((C, M), dtype=bool), np.zeros((C, M))
     g = _geometry_many(cams, settings, pos, None, occluders, [dynamic] * C, centre_only)
     return g["centre_in"], g["vis"]
+
+
+def frame_geometry(cam: PtzCamera, model: DetectionModel, pan: float, tilt: float, zoom: float,
+                   positions_m: FloatArray, heights_m: FloatArray, occluders: StaticOccluders | None
+                   ) -> tuple[np.ndarray, FloatArray, FloatArray]:
+    """One frame's deterministic half (no draws): (centre in frustum (M,), visibility (M,), detection
+    probability (M,)), the values simulate_frames draws its detections from (evaluation and
+    diagnosis re-evaluate logged frames with it)."""
+    pos = np.asarray(positions_m, dtype=float).reshape(-1, 3)
+    M = len(pos)
+    if M == 0:
+        return np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
+    heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
+    g = _geometry_many([cam], [(pan, tilt, zoom)], pos, heights, occluders, [model.dynamic_occlusion])
+    p = np.where(g["centre_in"][0], model.detection_probability(g["h_px"][0], g["vis"][0]), 0.0)
+    return g["centre_in"][0], g["vis"][0], p
