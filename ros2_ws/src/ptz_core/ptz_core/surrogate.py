@@ -57,6 +57,19 @@ def cube_boxes_m(positions_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return c - half, c + half
 
 
+def body_boxes_m(positions_m: np.ndarray, width_m: float | np.ndarray = CUBE_SIZE_M
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Both cubes' boxes narrowed to a body width_m across (x and y; broadcast against positions_m's
+    leading shape), e.g. a person as a dynamic occluder: (min (..., 2, 3), max (..., 2, 3)).  width_m =
+    CUBE_SIZE_M gives cube_boxes_m; a person's shoulders are about 0.5 m across, and 1 m cubes make
+    people a metre apart hide each other from every oblique view."""
+    c = cube_centers_m(positions_m)
+    w = np.asarray(width_m, dtype=float)[..., None, None]
+    half = np.concatenate([np.broadcast_to(0.5 * w, (*w.shape[:-1], 2)),
+                           np.full((*w.shape[:-1], 1), 0.5 * CUBE_SIZE_M)], axis=-1)
+    return c - half, c + half
+
+
 def top_bottom_points_m(positions_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Top of the upper cube and bottom of the lower cube (Algorithm 8). (..., 3) -> two (..., 3)."""
     p = np.asarray(positions_m, dtype=float)

@@ -9,7 +9,13 @@ import numpy as np
 from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera, camera_origins, project_in_frustum_many
 from ptz_core.measurement.detector import DetectionModel
-from ptz_core.measurement.frames import PERSON_WIDTH_M, FrameDetections, draw_frame, simulate_frame
+from ptz_core.measurement.frames import (
+    PERSON_WIDTH_M,
+    FrameDetections,
+    draw_frame,
+    simulate_frame,
+    view_size_px,
+)
 from ptz_core.measurement.visibility import visible_samples
 from ptz_core.occlusion import StaticOccluders
 
@@ -22,6 +28,7 @@ def _geometry_many(
     occluders: StaticOccluders | None,
     dynamic: list[bool],
     centre_only: bool = False,
+    models: list[DetectionModel] | None = None,
 ) -> dict[str, np.ndarray]:
     """Per-camera geometry of M >= 1 people from C cameras at one instant, each value bit-identical to
     the per-camera code (project_in_frustum's scalar path, visibility_from_samples): keys ``uv``
@@ -48,6 +55,9 @@ def _geometry_many(
     if heights is not None:
         du, dv = u[:, M : 2 * M] - u[:, 2 * M : 3 * M], v[:, M : 2 * M] - v[:, 2 * M : 3 * M]
         out["h_px"] = np.nan_to_num(np.linalg.norm(np.stack([du, dv], axis=-1), axis=-1), nan=0.0)
+        if models is not None:
+            rows = zip(cams, models, settings, out["h_px"], strict=True)
+            out["h_px"] = np.stack([view_size_px(cam, m, s[2], pos, h) for cam, m, s, h in rows])
         d = Z[:, :M]
         f_np = np.array([cam.focal_px(s[2]) for cam, s in zip(cams, settings, strict=True)])[:, None]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -56,7 +66,8 @@ def _geometry_many(
     in_view = inside[:, s0:].reshape(C, M, 2, 7)
     if centre_only:
         in_view = in_view & inside[:, :M, None, None]
-    seen = visible_samples(origins, pos, pts, in_view, occluders, np.array(dynamic))
+    widths = None if models is None else np.array([m.occluder_width_m for m in models])
+    seen = visible_samples(origins, pos, pts, in_view, occluders, np.array(dynamic), widths)
     out["vis"] = surrogate.cube_visibility_from_samples(seen).mean(axis=-1)
     return out
 
@@ -81,7 +92,8 @@ def simulate_frames(
         return [simulate_frame(c, m, *s, target_ids, pos, heights_m, occluders, r, autofocus=autofocus)
                 for c, m, s, r in zip(cams, models, settings, rngs, strict=True)]
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
-    g = _geometry_many(cams, settings, pos, heights, occluders, [m.dynamic_occlusion for m in models])
+    g = _geometry_many(cams, settings, pos, heights, occluders, [m.dynamic_occlusion for m in models],
+                       models=models)
     focus: list[float | None] = [None] * len(cams)
     if autofocus:  # autofocus_from for every camera at once (it draws nothing)
         pp = np.array([c.principal_point_px for c in cams])[:, None, :]  # (C, 1, 2)
@@ -130,6 +142,7 @@ def frame_geometry(cam: PtzCamera, model: DetectionModel, pan: float, tilt: floa
     if M == 0:
         return np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0)
     heights = np.broadcast_to(np.asarray(heights_m, dtype=float), (M,))
-    g = _geometry_many([cam], [(pan, tilt, zoom)], pos, heights, occluders, [model.dynamic_occlusion])
+    g = _geometry_many([cam], [(pan, tilt, zoom)], pos, heights, occluders, [model.dynamic_occlusion],
+                       models=[model])
     p = np.where(g["centre_in"][0], model.detection_probability(g["h_px"][0], g["vis"][0]), 0.0)
     return g["centre_in"][0], g["vis"][0], p

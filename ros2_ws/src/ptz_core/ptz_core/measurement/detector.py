@@ -39,6 +39,11 @@ class DetectionModel:
     f_number: float = 2.0  # R3: aperture a = f / N (Eq. 14)
     focal_length_mm_wide: float = 4.7  # R3: physical focal length at zoom 1 (scales with zoom)
     dynamic_occlusion: bool = True
+    # the view geometry (detection.apparent_size_px, visibility.visible_samples): the top-down extent of a
+    # person's head and shoulders that a steep view sees instead of the height, m (0: height only), and
+    # the width of a person as an occluder of others, m (1.0: the surrogate's 1 m cubes)
+    top_width_m: float = 0.0
+    occluder_width_m: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -53,6 +58,8 @@ class DetectionModel:
             raise ValueError(f"min_visibility must be < 1, got {self.min_visibility}")
         if self.full_height_px <= self.min_height_px:
             raise ValueError("full_height_px must be greater than min_height_px")
+        if self.occluder_width_m <= 0:
+            raise ValueError(f"occluder_width_m must be > 0, got {self.occluder_width_m}")
         if self.f_number <= 0 or self.focal_length_mm_wide <= 0:
             raise ValueError("f_number and focal_length_mm_wide must be > 0")
 

@@ -15,6 +15,7 @@ import numpy as np
 
 from ptz_core import surrogate
 from ptz_core.camera import FloatArray, PtzCamera
+from ptz_core.measurement.detection import apparent_size_px
 from ptz_core.measurement.detector import DetectionModel, noise_covariance_px2
 from ptz_core.measurement.visibility import visibility_from_samples
 from ptz_core.occlusion import StaticOccluders
@@ -41,6 +42,17 @@ class FrameDetections:
 
     def __len__(self) -> int:
         return len(self.ground_truth_ids)
+
+
+def view_size_px(cam: PtzCamera, model: DetectionModel, zoom: float, pos: FloatArray, height_px: FloatArray
+                 ) -> FloatArray:
+    """The apparent size the detector sees of people at pos (M, 3) whose projected height is height_px
+    (M,) (detection.apparent_size_px with the model's top_width_m)."""
+    if model.top_width_m <= 0:
+        return height_px
+    ray = pos - cam.position_m
+    return apparent_size_px(height_px, cam.focal_px(zoom), np.linalg.norm(ray, axis=-1), -ray[:, 2],
+                            model.top_width_m)
 
 
 def autofocus_from(cam: PtzCamera, pos: FloatArray, uv: FloatArray, visibility: FloatArray) -> float | None:
@@ -97,6 +109,7 @@ def simulate_frame(
         uv_all, depth_all, inside = cam.project_in_frustum(allp, pan, tilt, zoom)
         uv_true, centre_in = uv_all[:M], inside[:M]
         h_px = np.nan_to_num(np.linalg.norm(uv_all[M : 2 * M] - uv_all[2 * M : 3 * M], axis=-1), nan=0.0)
+        h_px = view_size_px(cam, model, zoom, pos, h_px)
         d = depth_all[:M]
         with np.errstate(divide="ignore", invalid="ignore"):
             w_px = np.nan_to_num(np.where(d > 0, cam.focal_px(zoom) * PERSON_WIDTH_M / d, 0.0), nan=0.0)
@@ -107,6 +120,7 @@ def simulate_frame(
             inside[3 * M :].reshape(M, 2, 7),
             occluders,
             model.dynamic_occlusion,
+            model.occluder_width_m,
         )
         p = np.where(centre_in, model.detection_probability(h_px, vis), 0.0)
     else:

@@ -52,9 +52,12 @@ def visibility_from_samples(
     seen: np.ndarray,
     occluders: StaticOccluders | None,
     dynamic: bool,
+    occluder_width_m: float = surrogate.CUBE_SIZE_M,
 ) -> FloatArray:
-    """Visibility (M,) from the sample points pts (M, 2, 7, 3) and their in-frustum flags seen (M, 2, 7)."""
-    free = visible_samples(cam.position_m[None], pos, pts, seen[None], occluders, np.array([dynamic]))[0]
+    """Visibility (M,) from the sample points pts (M, 2, 7, 3) and their in-frustum flags seen (M, 2, 7);
+    other people occlude as boxes occluder_width_m across (surrogate.body_boxes_m)."""
+    free = visible_samples(cam.position_m[None], pos, pts, seen[None], occluders, np.array([dynamic]),
+                           np.array([occluder_width_m]))[0]
     return surrogate.cube_visibility_from_samples(free).mean(axis=-1)
 
 
@@ -65,10 +68,12 @@ def visible_samples(
     seen: np.ndarray,
     occluders: StaticOccluders | None,
     dynamic: np.ndarray,
+    occluder_width_m: np.ndarray | None = None,
 ) -> np.ndarray:
     """Which in-frustum samples ``seen`` (C, M, 2, 7) of M people (centres pos (M, 3), sample points pts
     (M, 2, 7, 3)) have a free line of sight from the C optical centres origins_m (C, 3): hidden neither
-    by a static solid nor (cameras with dynamic (C,) True) by another person's cubes.
+    by a static solid nor (cameras with dynamic (C,) True) by another person's body: its cubes narrowed
+    to the camera's occluder_width_m (C,) across (None: the 1 m cubes; surrogate.body_boxes_m).
 
     Only samples in the frustum are tested; person pairs come from occlusion_pairs (linear in people),
     each then gets the exact slab test (occlusion.segment_box_hits' semantics). A camera's answer does
@@ -87,7 +92,10 @@ def visible_samples(
         active = seen.any(axis=(2, 3)) & np.asarray(dynamic, dtype=bool)[:, None]
         k, i, j = occlusion_pairs(origins_m, pos, active)
         if len(k):
-            dmin, dmax = surrogate.cube_boxes_m(pos[j])  # (P, 2, 3)
+            if occluder_width_m is None:
+                dmin, dmax = surrogate.cube_boxes_m(pos[j])  # (P, 2, 3)
+            else:
+                dmin, dmax = surrogate.body_boxes_m(pos[j], np.asarray(occluder_width_m, dtype=float)[k])
             hits = occlusion.paired_box_hits(origins_m[k], pts[i].reshape(-1, 14, 3), dmin, dmax)
             blocked = np.zeros((C, M, 14), dtype=bool)
             np.logical_or.at(blocked, (k, i), hits)
