@@ -140,10 +140,13 @@ def scenario_planner(
     **planner_kw: Any,
 ) -> Planner:
     """A Planner for a scenario: its cameras, occluders, ground extent and height (the scene centre
-    is the extent's centre at 0.9 m), installed views (the cameras' initial_ptz), and with
+    is the scenario's scene_center_m, else the extent's centre, at 0.9 m), installed views (the
+    cameras' initial_ptz), and with
     ``entry_zones`` its entry zones (section 5.4)."""
     ext = np.asarray(scenario.extent_m, float)
-    center = np.array([(ext[0] + ext[1]) / 2, (ext[2] + ext[3]) / 2, 0.9])
+    xy = scenario.scene_center_m if scenario.scene_center_m is not None else ((ext[0] + ext[1]) / 2,
+                                                                            (ext[2] + ext[3]) / 2)
+    center = np.array([xy[0], xy[1], 0.9])
     zones = [EntryZoneSpec(z.id, z.center_m, z.radius_m) for z in scenario.entry_zones] if entry_zones else []
     return Planner(
         [c.model for c in scenario.cameras],

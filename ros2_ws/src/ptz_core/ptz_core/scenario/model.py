@@ -148,6 +148,7 @@ class Scenario:
     seed: int = 0
     ground_z_m: float = 0.0
     source: str = ""
+    scene_center_m: FloatArray | None = None  # (x, y) where fixed cameras aim (None: the extent's centre)
 
     def __post_init__(self) -> None:
         self._build_tables()

@@ -31,12 +31,12 @@ from ptz_core.scenario.model import (
 from ptz_core.scenario.reader import YamlReader
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
-BUILTIN_SCENARIOS = ("exercise", "lab", "hallway", "gps_drift", "campus")
+BUILTIN_SCENARIOS = ("exercise", "lab", "hallway", "gps_drift", "campus", "plaza")
 DEFAULT_SCENARIO = "exercise"
 
 _TOP_KEYS = {
     "name", "description", "duration_s", "extent_m", "datum", "ground_z_m", "camera_defaults", "cameras",
-    "occluders", "targets", "gps_units", "gps_defaults", "entry_zones",
+    "occluders", "targets", "gps_units", "gps_defaults", "entry_zones", "scene_center_m",
     "devices",  # a live network's real cameras: read by ptz_drivers.network, not part of the Scenario
 }  # fmt: skip
 _TARGET_KEYS = {
@@ -220,7 +220,12 @@ def scenario_from_dict(
         raise r.fail("datum", f"must be [lat_deg, lon_deg, alt_m], got {datum.tolist()}")
     ground_z = r.num(d, "ground_z_m", "top level", 0.0)
     base_dir = base_dir if base_dir is not None else Path(source).resolve().parent
-    site_center = np.array([(extent[0] + extent[1]) / 2, (extent[2] + extent[3]) / 2, ground_z + 1.0])
+    # where fixed cameras aim (static, default initial views): the tracked area's centre, else the extent's
+    aim = r.vec(d, "scene_center_m", "top level", 2, default=None)
+    if aim is not None and not (extent[0] <= aim[0] <= extent[1] and extent[2] <= aim[1] <= extent[3]):
+        raise r.fail("scene_center_m", f"must be [x, y] inside extent_m, got {aim.tolist()}")
+    centre_xy = aim if aim is not None else np.array([extent[0] + extent[1], extent[2] + extent[3]]) / 2
+    site_center = np.array([centre_xy[0], centre_xy[1], ground_z + 1.0])
     defaults = r.mapping(d.get("camera_defaults", {}), "camera_defaults", CAMERA_KEYS - {"id"})
     cameras = [
         parse_camera(r, c, f"cameras[{i}]", defaults, base_dir, site_center)
@@ -240,6 +245,7 @@ def scenario_from_dict(
         targets=targets, gps_units=parse_gps_units(r, d, base_dir, duration),
         entry_zones=_parse_entry_zones(r, d, ground_z),
         description=str(d.get("description", "")), seed=int(seed), ground_z_m=ground_z, source=source,
+        scene_center_m=aim,
     )
     _cross_check(r, sc)
     return sc
