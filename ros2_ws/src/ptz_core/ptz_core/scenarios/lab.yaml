@@ -6,7 +6,8 @@
 # Eight Axis 233D PTZ cameras on the 7 m ceiling round the room, fixed ones aimed at the centre of the
 # tracked area (the taped street and alley, scene_center_m), not the room's. Four Marines patrol the
 # street, cross the danger zone at the alley's mouth and cordon (about a metre apart) and search a
-# civilian who comes down the alley to join two waiting civilians. The OptiTrack positions served as 3D
+# civilian who comes down the alley to join two waiting civilians; then the Marines leave down the street
+# the way they came (after the search nobody passes closer than 0.6 m). The OptiTrack positions served as 3D
 # "GPS" in the paper: here GPS units with 5 cm noise on the Marines and the first civilian; the two
 # waiting civilians are tracked by the cameras alone.
 name: lab
@@ -52,12 +53,12 @@ occluders:
   - {id: front_east, min_m: [4.6, 3.5, 0.0], max_m: [7.5, 3.6, 2.0]}
 
 targets:
-  - {id: marine1, role: marine, height_m: 1.80, waypoints: [[0, 0.4, 1.6], [12, 2.6, 1.6], [14, 4.9, 1.6], [22, 6.2, 1.0], [60, 6.2, 1.0], [75, 7.3, 2.6]]}
-  - {id: marine2, role: marine, height_m: 1.75, waypoints: [[2, 0.4, 2.4], [14, 2.6, 2.4], [16, 4.9, 2.4], [24, 5.4, 3.1], [60, 5.4, 3.1], [77, 7.3, 1.8]]}
-  - {id: marine3, role: marine, height_m: 1.85, waypoints: [[4, 0.4, 1.2], [16, 2.6, 1.2], [18, 4.9, 1.2], [26, 6.3, 3.3], [60, 6.3, 3.3], [79, 7.3, 1.0]]}
-  - {id: marine4, role: marine, height_m: 1.78, waypoints: [[6, 0.4, 2.0], [18, 2.6, 2.0], [20, 4.9, 2.0], [28, 5.6, 1.4], [60, 5.6, 1.4], [81, 7.3, 0.5]]}
+  - {id: marine1, role: marine, height_m: 1.80, waypoints: [[0, 0.4, 1.6], [12, 2.6, 1.6], [14, 4.9, 1.6], [22, 6.2, 1.0], [60, 6.2, 1.0], [75, 0.4, 0.6]]}
+  - {id: marine2, role: marine, height_m: 1.75, waypoints: [[2, 0.4, 2.4], [14, 2.6, 2.4], [16, 4.9, 2.4], [24, 5.4, 3.1], [60, 5.4, 3.1], [77, 0.4, 3.2]]}
+  - {id: marine3, role: marine, height_m: 1.85, waypoints: [[4, 0.4, 1.2], [16, 2.6, 1.2], [18, 4.9, 1.2], [26, 6.3, 3.3], [60, 6.3, 3.3], [79, 0.4, 2.4]]}
+  - {id: marine4, role: marine, height_m: 1.78, waypoints: [[6, 0.4, 2.0], [18, 2.6, 2.0], [20, 4.9, 2.0], [28, 5.6, 1.4], [60, 5.6, 1.4], [81, 0.4, 2.0]]}
   # the civilian comes down the alley and heads for the two waiting civilians; searched at (6.2, 2.3)
-  - {id: civilian1, role: civilian, height_m: 1.70, waypoints: [[0, 3.75, 8.8], [14, 3.75, 3.2], [20, 6.2, 2.3], [62, 6.2, 2.3], [72, 6.8, 2.4], [90, 6.9, 2.2]]}
+  - {id: civilian1, role: civilian, height_m: 1.70, waypoints: [[0, 3.75, 8.8], [14, 3.75, 3.2], [20, 6.2, 2.3], [62, 6.2, 2.3], [72, 6.4, 1.6], [90, 6.4, 1.6]]}
   - {id: civilian2, role: civilian, height_m: 1.65, waypoints: [[0, 6.8, 2.9], [90, 6.8, 2.9]], leaves_at_end: false}
   - {id: civilian3, role: civilian, height_m: 1.72, waypoints: [[0, 7.1, 1.9], [90, 7.1, 1.9]], leaves_at_end: false}
 

@@ -1,0 +1,38 @@
+"""Floors under the camera tracking figures of the README's "Tracking without GPS" tables (issues 21 and
+16): the in-process run of the built-in lab and plaza, scored as ptz_eval scores them.  The floors sit
+below the measured figures (lab: MOTA 0.93-0.96 over seeds 0-2 at 90 s, 0-4 id switches; plaza: see the
+README) so that seeds and load do not flake; the id-switch ceiling is the issues' one per person-minute.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from ptz_core.scenario import load_scenario
+from ptz_eval import metrics
+from ptz_eval.runner import RunConfig, run_inprocess
+
+
+def _person_minutes(sc, duration_s: float, period_s: float = 1.0) -> float:
+    """Person-minutes present in [0, duration_s] (the ground truth's people, sampled each period_s)."""
+    n = 0
+    t = 0.0
+    while t <= duration_s:
+        n += len(sc.target_states(t)[0])
+        t += period_s
+    return n * period_s / 60.0
+
+
+def _score(name: str, policy: str, seed: int, duration_s: float) -> tuple[dict, float]:
+    sc = load_scenario(name, seed=seed)
+    lg = run_inprocess(name, policy, seed, RunConfig(duration_s=duration_s))
+    return metrics.mot_metrics(lg, metrics.EvalParams(), sc.target_ids), _person_minutes(sc, duration_s)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("policy", ["static", "selective"])
+def test_lab_tracks_everyone_camera_only_civilians_included(policy):
+    m, pm = _score("lab", policy, 0, 90.0)
+    assert m["mota"] >= 0.88, m
+    assert m["idsw"] <= pm, (m, pm)
+
