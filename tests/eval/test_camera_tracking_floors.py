@@ -36,3 +36,17 @@ def test_lab_tracks_everyone_camera_only_civilians_included(policy):
     assert m["mota"] >= 0.88, m
     assert m["idsw"] <= pm, (m, pm)
 
+
+
+#: plaza, static, seed 0, first 30 s: measured MOTA 0.904, 38 id switches over 13.5 person-minutes (2.8 per
+#: person-minute). The MOTA floor is the issue's 0.85; the id-switch ceiling only guards against getting
+#: worse: issue 16's one per person-minute is not met yet (README "Tracking without GPS")
+PLAZA_MOTA_FLOOR = 0.85
+PLAZA_IDSW_PER_PERSON_MINUTE = 4.0
+
+
+@pytest.mark.slow
+def test_plaza_crowd_floor():
+    m, pm = _score("plaza", "static", 0, 30.0)
+    assert m["mota"] >= PLAZA_MOTA_FLOOR, m
+    assert m["idsw"] <= PLAZA_IDSW_PER_PERSON_MINUTE * pm, (m, pm)
