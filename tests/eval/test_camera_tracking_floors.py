@@ -1,7 +1,8 @@
 """Floors under the camera tracking figures of the README's "Tracking without GPS" tables (issues 21 and
 16): the in-process run of the built-in lab and plaza, scored as ptz_eval scores them.  The floors sit
-below the measured figures (lab: MOTA 0.93-0.96 over seeds 0-2 at 90 s, 0-4 id switches; plaza: see the
-README) so that seeds and load do not flake; the id-switch ceiling is the issues' one per person-minute.
+below the measured figures (lab seed 0 at 90 s: static 0.934, selective 0.887, 2 and 4 id switches;
+plaza: see the README) so that seeds and load do not flake; the lab's id-switch ceiling is the issue's one
+per person-minute.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ def _score(name: str, policy: str, seed: int, duration_s: float) -> tuple[dict, 
 @pytest.mark.parametrize("policy", ["static", "selective"])
 def test_lab_tracks_everyone_camera_only_civilians_included(policy):
     m, pm = _score("lab", policy, 0, 90.0)
-    assert m["mota"] >= 0.88, m
+    assert m["mota"] >= 0.85, m  # the issue's per-seed minimum
     assert m["idsw"] <= pm, (m, pm)
 
 

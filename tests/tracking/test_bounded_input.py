@@ -223,34 +223,3 @@ def test_sequence_gaps_count_lost_messages_of_single_publishers_only():
     assert g.missed("cam:cam1", 10) == 0
     assert isinstance(FeedCounts().rejections, dict)
 
-
-def test_a_gps_hold_ends_when_the_cameras_see_the_carrier_gone():
-    """A carrier who leaves: their unit goes silent and the cameras, still looking, no longer detect
-    them. The track is deleted after delete_after_s, not held gps_hold_s in plain view; the other
-    person's track stays."""
-    cfg = TrackerConfig()
-    feed = _feed()
-    w = _world()
-    _run(feed, w, 3.0)
-    gone = w.ids[0]
-
-    def without(fr: CameraFrame) -> CameraFrame:
-        keep = [i for i, g in enumerate(fr.gt_ids or []) if g != gone]
-        return dataclasses.replace(fr, uv_px=fr.uv_px[keep], cov_px2=fr.cov_px2[keep],
-                                   gt_ids=[fr.gt_ids[i] for i in keep] if fr.gt_ids else None)
-
-    t_left = w.t
-    out = []
-    k = 0
-    while w.t < t_left + cfg.delete_after_s + 2.0:
-        w.step(0.05)
-        k += 1
-        if k % 2 == 0:
-            for c in CAMS:
-                feed.receive(_ns(w.t), KIND_FRAME, c.camera_id, without(w.frame(c)), now_s=w.t)
-            if k % 20 == 0:
-                feed.receive(_ns(w.t), KIND_GPS, "gps2", w.gps(1), now_s=w.t)
-        out += feed.due(_ns(w.t))
-    assert cfg.gps_hold_s > cfg.delete_after_s + 2.0
-    last = out[-1][1]
-    assert [t.ground_truth_id for t in last] == [w.ids[1]]

@@ -71,9 +71,7 @@ class TrackManager:
 
         A track a GPS unit is bound to is held through the receiver's outages (bursts of lost fixes): deleted
         after gps_hold_s of silence, and not for its uncertainty before (no hold with gps_hold_s <=
-        delete_after_s: such a track is deleted as any other).  The hold ends when cameras look at the
-        track and see nobody (its last confirm_window opportunities all camera misses, ``_seen_empty``): a
-        carrier who left the site is not kept as a track for gps_hold_s in plain view."""
+        delete_after_s: such a track is deleted as any other)."""
         cfg = self.config
         sigma2 = np.max(np.diagonal(state.P[:, :3, :3], axis1=1, axis2=2), axis=1)
         keep = sigma2 <= cfg.max_position_sigma_m**2
@@ -82,7 +80,7 @@ class TrackManager:
             silent = t_s - m.last_update_s
             if m.candidate:
                 limit = cfg.tentative_delete_after_s
-            elif m.id in held and not _seen_empty(m, cfg.confirm_window):
+            elif m.id in held:
                 limit = cfg.gps_hold_s
                 keep[i] = True  # whatever its sigma
             else:
@@ -214,13 +212,6 @@ class TrackManager:
         if m.status == STATUS_TENTATIVE:
             return float(min(0.5, frac * min(1.0, m.n_hits / max(cfg.confirm_hits, 1))))
         return float(max(0.5, frac) * math.exp(-max(0.0, t_s - m.last_update_s) / cfg.delete_after_s))
-
-
-def _seen_empty(m: TrackMeta, window: int) -> bool:
-    """The track's last ``window`` observation opportunities were all misses (cameras had it in view and
-    detected nothing there; a GPS fix is a hit)."""
-    h = m.history
-    return len(h) >= window and not any(h[-window:])
 
 
 def _absorb(survivor: TrackMeta, dup: TrackMeta) -> None:
