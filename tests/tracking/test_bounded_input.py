@@ -222,3 +222,4 @@ def test_sequence_gaps_count_lost_messages_of_single_publishers_only():
     g.set_single("cam:cam1", False)
     assert g.missed("cam:cam1", 10) == 0
     assert isinstance(FeedCounts().rejections, dict)
+
