@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Write README.md's parameter table of every node from the parameter schemas (ROS-free).
+"""Write docs/parameters.md's parameter table of every node from the parameter schemas (ROS-free).
 
 Every ``ros2_ws/src/<pkg>/<pkg>/params/<node>.yaml`` gives one table (name, type, default, range or
-choices, whether it may change at run time, description) between the README's markers, so a node
-added with a schema gets its table here. ``--check`` only compares (exit 1 when README.md differs);
+choices, whether it may change at run time, description) between the page's markers, so a node
+added with a schema gets its table here. ``--check`` only compares (exit 1 when the page differs);
 tests/graph/test_readme.py runs the same comparison.
 
     source scripts/env.sh && python scripts/param_tables.py [--check]
@@ -19,7 +19,7 @@ from typing import Any
 from ptz_core.parameters import NodeSchema, ParamSpec, parse_schema
 
 ROOT = Path(__file__).resolve().parents[1]
-README = ROOT / "README.md"
+PAGE = ROOT / "docs" / "parameters.md"
 BEGIN = "<!-- BEGIN parameter tables: written by scripts/param_tables.py from the schemas, do not edit -->"
 END = "<!-- END parameter tables -->"
 
@@ -55,7 +55,7 @@ def _range(spec: ParamSpec) -> str:
 
 def table(package: str, schema: NodeSchema) -> str:
     """One node's table, with a heading naming the node and its schema file."""
-    lines = [f"#### `{schema.node}` ({package}, `{schema.source}`)", "",
+    lines = [f"### `{schema.node}` ({package}, `{schema.source}`)", "",
              "| parameter | type | default | range / choices | at run time | description |",
              "| --- | --- | --- | --- | --- | --- |"]
     for s in schema:
@@ -70,30 +70,31 @@ def generated() -> str:
     return "\n\n".join(table(package, schema) for package, schema in schemas())
 
 
-def readme_with_tables(text: str) -> str:
-    """README text with the generated part replaced (ValueError when the markers are missing)."""
+def page_with_tables(text: str) -> str:
+    """The page's text with the generated part replaced (ValueError when the markers are missing)."""
     head, sep, rest = text.partition(BEGIN)
     _, sep2, tail = rest.partition(END)
     if not sep or not sep2:
-        raise ValueError(f"README.md needs the lines {BEGIN!r} and {END!r}")
+        raise ValueError(f"docs/parameters.md needs the lines {BEGIN!r} and {END!r}")
     return f"{head}{BEGIN}\n\n{generated()}\n\n{END}{tail}"
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--check", action="store_true", help="only compare; exit 1 when README.md differs")
+    p.add_argument("--check", action="store_true", help="only compare; exit 1 when the page differs")
     args = p.parse_args(argv)
-    text = README.read_text()
-    new = readme_with_tables(text)
+    text = PAGE.read_text()
+    new = page_with_tables(text)
     if args.check:
         if new != text:
-            print("README.md's parameter tables differ from the schemas: run scripts/param_tables.py",
+            print("docs/parameters.md's parameter tables differ from the schemas: run "
+                  "scripts/param_tables.py",
                   file=sys.stderr)
             return 1
         return 0
     if new != text:
-        README.write_text(new)
-        print("README.md: parameter tables written")
+        PAGE.write_text(new)
+        print("docs/parameters.md: parameter tables written")
     return 0
 
 

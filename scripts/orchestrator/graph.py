@@ -44,7 +44,7 @@ from orchestrator.supervision import (
 # which a running node is taken as frozen and restarted; generous, so a loaded machine is not a freeze.
 WATCHDOG_S = 15.0
 # Fast DDS's transports for every node (FASTDDS_BUILTIN_TRANSPORTS): UDP on loopback, no shared memory,
-# so a process killed while holding a shared-memory port cannot freeze another (README "Reliability").
+# so a process killed while holding a shared-memory port cannot freeze another (docs/reliability.md).
 TRANSPORT = "UDPv4"
 
 

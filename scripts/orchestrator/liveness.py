@@ -10,7 +10,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from enum import Enum
 
-# Exit codes of a supervised run (README "Reliability").
+# Exit codes of a supervised run (docs/reliability.md).
 EXIT_OK = 0  # the run ended as asked (duration, the replay's end, Ctrl-C) and nothing was lost
 EXIT_FAILED = 1  # it could not start, a critical node kept failing, or the replay failed
 EXIT_LOSSES = 3  # it ran to its end, but the recorder lost messages or a node had to be restarted

@@ -10,8 +10,8 @@ import argparse
 def view_opts(sp: argparse.ArgumentParser) -> None:
     """--view and --view-port of sim, live, record and replay."""
     sp.add_argument("--view", action="store_true",
-                    help="also run the Foxglove view: a Foxglove WebSocket server on 127.0.0.1 (README "
-                         "'Watching it live (Foxglove)'; --set view.host=0.0.0.0 to serve other machines)")
+                    help="also run the Foxglove view: a Foxglove WebSocket server on 127.0.0.1 "
+                         "(docs/view.md; --set view.host=0.0.0.0 to serve other machines)")
     sp.add_argument("--view-port", type=int, default=None,
                     help="port of the view's server (default 8765, config/view.yaml; 0: any free port)")
 

@@ -67,7 +67,7 @@ def test_killed_tracker_is_restarted_and_the_run_completes(ros, tmp_path):
         assert text.count("/tracker is up") == 2, text
         assert "reached 12.0 s; stopping" in text, text
         # The restarted tracker kept working: its log shows it started twice and the run ended cleanly,
-        # with exit code 3: its output was lost while it restarted (README "Reliability")
+        # with exit code 3: its output was lost while it restarted (docs/reliability.md)
         assert proc.returncode == 3, text
         assert "restarted during the run: /tracker x1" in text
         assert "[ptz] summary: restarts: /tracker x1 (exit -9)" in text

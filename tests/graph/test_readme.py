@@ -1,4 +1,5 @@
-"""The README stays true: its planner API example runs, and the commands it names exist."""
+"""The documentation stays true: README.md and the reference pages in docs/ (their planner API example
+runs, the commands, scripts and benchmarks they name exist, the parameter tables are the schemas')."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import param_tables
 
 from ptz_testing import REPO_ROOT
 
-README = (REPO_ROOT / "README.md").read_text()
+PAGES = [REPO_ROOT / "README.md", *sorted((REPO_ROOT / "docs").glob("*.md"))]
+README = "\n".join(p.read_text() for p in PAGES)  # every page: the getting-started one and the reference
 
 
 def _python_blocks() -> list[str]:
@@ -49,8 +51,9 @@ def test_readme_console_commands_run_after_sourcing_env():
 
 
 def test_readme_parameter_tables_are_the_schemas():
-    """README.md's table of every node's parameters is what scripts/param_tables.py makes of the schemas
-    (run it after changing a schema); every schema has its table."""
-    assert param_tables.readme_with_tables(README) == README, "run: python scripts/param_tables.py"
+    """docs/parameters.md's table of every node's parameters is what scripts/param_tables.py makes of the
+    schemas (run it after changing a schema); every schema has its table."""
+    page = param_tables.PAGE.read_text()
+    assert param_tables.page_with_tables(page) == page, "run: python scripts/param_tables.py"
     for package, schema in param_tables.schemas():
-        assert f"#### `{schema.node}` ({package}, " in README
+        assert f"### `{schema.node}` ({package}, " in page

@@ -1,6 +1,7 @@
 """The developer documents name only what exists: every first-party dotted name (``ptz_pkg.module``,
 ``ptz_pkg.module.Name``, ``ptz_pkg.module.Class.member``) and every module path (``dir/module.py``)
-written in backticks in README.md, docs/ARCHITECTURE.md and docs/CONTRACTS.md resolves in the sources;
+written in backticks in README.md and the pages of docs/ (the reference pages, ARCHITECTURE.md,
+CONTRACTS.md) resolves in the sources;
 so does every first-party dotted name a source file's docstrings and comments write.
 
 Names are resolved with ``ast`` (nothing is imported): the longest prefix that is a module, then a
@@ -18,7 +19,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "ros2_ws" / "src"
-DOCS = [ROOT / "README.md", ROOT / "docs" / "ARCHITECTURE.md", ROOT / "docs" / "CONTRACTS.md"]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 CODE_SPAN = re.compile(r"`([^`\n]+)`")
 DOTTED = re.compile(r"(?<![\w/.])ptz_[a-z]+(?:\.[A-Za-z_][A-Za-z0-9_]*)+(?![\w/])")
 MODULE_PATH = re.compile(r"(?<![\w/.*])((?:[a-z_][a-z0-9_]*/)*[a-z_][a-z0-9_]*\.py)\b")

@@ -68,7 +68,7 @@ class PlannerConfig:
     fov_margin: float = _d("fov_margin")  # fractional FoV margin of ComputeSettings (Algorithm 8)
     # D of Algorithm 2 (the paper varied it over 2.5-25 m without a default).  Agencies are exclusive
     # (one camera, one agency), so D must let several cameras share a group: 90 deg cameras 30-80 m
-    # away see about 60 m (the README's evaluation shows what smaller D does)
+    # away see about 60 m (docs/planner.md shows what smaller D does)
     cluster_diameter_m: float = _d("cluster_diameter_m")
     cluster_hysteresis: float = _d("cluster_hysteresis")  # an agency splits only beyond D (1 + hysteresis)
     # IsClose(): cameras farther than this from an agency are not tried
@@ -91,7 +91,7 @@ class PlannerConfig:
     chunk_plans: int = _d("chunk_plans")  # metric batch size (memory vs overhead)
     # lazy planning (section 4.3, ptz_control.ilie_welch.lazy): a camera's keep-or-transition decision
     # is made at the first cycle of its planning step and left in place until it is due again; False
-    # re-decides every camera Algorithm 3 finds available at every cycle (the README compares both)
+    # re-decides every camera Algorithm 3 finds available at every cycle (docs/planner.md compares both)
     lazy: bool = _d("lazy")
     # camera frames a dwelling camera delivers per planning cycle (frame rate x dt_s).  Each frame
     # detects the person independently with ms, so the cycle's measurement succeeds when any frame

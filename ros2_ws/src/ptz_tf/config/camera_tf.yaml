@@ -1,4 +1,4 @@
-# Parameters of ptz_tf camera_tf_node (schema: ptz_tf/params/camera_tf.yaml; README "TF").
+# Parameters of ptz_tf camera_tf_node (schema: ptz_tf/params/camera_tf.yaml; docs/topics.md "TF").
 /**/camera_tf:
   ros__parameters:
     scenario: exercise            # the camera network: scenario name or live network YAML

@@ -1,4 +1,4 @@
-# Parameters of ptz_tracking/tracker_node (see the node's docstring and README).
+# Parameters of ptz_tracking/tracker_node (see the node's docstring and docs/tracker.md).
 /**/tracker:
   ros__parameters:
     scenario: exercise            # camera models and datum; "" for none

@@ -1,4 +1,4 @@
-# Parameters of ptz_view view_node (schema: ptz_view/params/view.yaml; README "Watching it live (Foxglove)").
+# Parameters of ptz_view view_node (schema: ptz_view/params/view.yaml; docs/view.md).
 /**/view:
   ros__parameters:
     scenario: exercise            # the network shown: scenario name or live network YAML

@@ -20,7 +20,7 @@ from typing import Any
 from ptz_view.network import network_view
 from ptz_view.view import SCENE_TOPICS, STATS_TOPICS, TF_TOPIC, camera_topic
 
-# rejection reasons of the tracker worth a line by default (README "Tracker"; others: add a series)
+# rejection reasons of the tracker worth a line by default (docs/tracker.md; others: add a series)
 TRACKER_REASONS = ("too_old", "future_stamp", "nan_pixel", "bad_covariance", "unknown_camera", "gps_no_fix")
 
 
