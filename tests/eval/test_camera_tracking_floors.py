@@ -41,7 +41,7 @@ def test_lab_tracks_everyone_camera_only_civilians_included(policy):
 
 #: plaza, static, seed 0, first 30 s: measured MOTA 0.904, 38 id switches over 13.5 person-minutes (2.8 per
 #: person-minute). The MOTA floor is the issue's 0.85; the id-switch ceiling only guards against getting
-#: worse: issue 16's one per person-minute is not met yet (README "Tracking without GPS")
+#: worse: issue 16's one per person-minute is not met yet (docs/tracker.md "Tracking without GPS")
 PLAZA_MOTA_FLOOR = 0.85
 PLAZA_IDSW_PER_PERSON_MINUTE = 4.0
 

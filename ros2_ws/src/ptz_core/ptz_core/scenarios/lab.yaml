@@ -2,7 +2,7 @@
 # with part of a street (south, y < 3.5) and an alley between two buildings (north). The building walls
 # were cloth on waist-high posts (Fig. 13): here 2 m boxes, tall enough to hide a person behind them from
 # the far side, low enough that the 7 m ceiling cameras see over them (6.5 m walls hid the street from
-# the four cameras over the buildings: they detected nobody, README "Tracking without GPS").
+# the four cameras over the buildings: they detected nobody, docs/tracker.md "Tracking without GPS").
 # Eight Axis 233D PTZ cameras on the 7 m ceiling round the room, fixed ones aimed at the centre of the
 # tracked area (the taped street and alley, scene_center_m), not the room's. Four Marines patrol the
 # street, cross the danger zone at the alley's mouth and cordon (about a metre apart) and search a

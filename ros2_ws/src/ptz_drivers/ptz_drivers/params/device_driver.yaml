@@ -18,7 +18,7 @@ device_driver:
     read_only: true
     default: "onvif"
     choices: ["onvif"]
-    description: Device protocol (the back-end; README "Connect your cameras" says how to add one).
+    description: Device protocol (the back-end; docs/cameras.md says how to add one).
   address:
     type: string
     read_only: true
