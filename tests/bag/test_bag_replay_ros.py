@@ -330,7 +330,8 @@ def test_delivery_checks_that_pass_and_fail_are_both_logged_and_counted(ros):
               "pace_lag_s": 0.5, "pace_timeout_s": 1.0,
               "check_counts": ["tracker count.a /cam1/detections$", "tracker count.b /cam2/detections$"]}
     d = ReplayDelivery(node, params, 0, NodeHealth(node), {}, threading.Condition())
-    d._reported = lambda check: 0 if check.key == "count.a" else None  # type: ignore[method-assign]
+    d.published_counts = lambda: {"/cam1/detections": 3, "/cam2/detections": 4}  # type: ignore[method-assign]
+    d._reported = lambda check: 3 if check.key == "count.a" else None  # type: ignore[method-assign]
     assert d.check_counts(lambda: False) is False
     assert [r.ok for r in d.check_results] == [True, False]
     assert d.check_counts(lambda: False) is False  # and again: the same call sites, no error
