@@ -186,7 +186,8 @@ def test_one_implementation_of_the_realised_metric():
 
 
 def test_the_readmes_eval_commands_parse():
-    """Every `./scripts/ptz eval ...` and `ptz_eval ...` line of the README parses with its options."""
+    """Every `./scripts/ptz eval ...` and `ptz_eval ...` line of the README and its reference pages
+    (docs/*.md) parses with its options."""
     import importlib.util
     import re
     import shlex
@@ -198,7 +199,8 @@ def test_the_readmes_eval_commands_parse():
     network_cli = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(network_cli)  # the `ptz` command's parser (a script, not a package)
 
-    blocks = "\n".join(re.findall(r"```bash\n(.*?)```", (root / "README.md").read_text(), flags=re.S))
+    text = "\n".join(p.read_text() for p in [root / "README.md", *sorted((root / "docs").glob("*.md"))])
+    blocks = "\n".join(re.findall(r"```bash\n(.*?)```", text, flags=re.S))
     lines = re.findall(r"^(?:\./scripts/ptz eval|ptz_eval)\b[^\n#]*", blocks, flags=re.M)
     assert any("--cluster" in ln for ln in lines) and any("--suite" in ln for ln in lines)
     for line in lines:
