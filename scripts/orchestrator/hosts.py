@@ -68,6 +68,7 @@ class Placement:
     host: str
     mine: list[NodeSpec]
     others: dict[str, str]
+    clock_source: str | None = None  # the other host's node owning the sim clock (world, replay)
 
 
 def _owner(spec: NodeSpec, hosts: dict[str, list[str]]) -> list[str]:
@@ -82,6 +83,7 @@ def place(
         raise HostsError(f"{source}: no host {host!r} (hosts: {', '.join(hosts)})")
     mine: list[NodeSpec] = []
     others: dict[str, str] = {}
+    clock_source = None
     for spec in specs:
         owners = _owner(spec, hosts)
         if not owners:
@@ -93,9 +95,11 @@ def place(
             mine.append(spec)
         else:
             others[spec.fqn] = owners[0]
+            if spec.name in ("world", "replay"):
+                clock_source = spec.fqn
     if not mine:
         raise HostsError(f"{source}: host {host!r} runs none of this run's nodes")
-    return Placement(host, mine, others)
+    return Placement(host, mine, others, clock_source)
 
 
 class HostWatch:
@@ -106,11 +110,13 @@ class HostWatch:
         self.others = dict(others)
         self.every_s = every_s
         self.seen: set[str] = set()
+        self.ever: set[str] = set()
         self._next_s: float | None = None
 
     def report(self, on_graph: Iterable[str], now_s: float) -> list[str]:
         """Lines to log, given the fqns of the nodes on the graph now."""
         present = set(on_graph) & set(self.others)
+        self.ever |= present
         lines = [f"{f} (host {self.others[f]}) is on the graph" for f in sorted(present - self.seen)]
         lines += [f"{f} (host {self.others[f]}) left the graph" for f in sorted(self.seen - present)]
         self.seen = present
@@ -128,6 +134,10 @@ class HostWatch:
 
     def all_seen(self) -> bool:
         return self.seen == set(self.others)
+
+    def gone(self, fqn: str) -> bool:
+        """True once `fqn`, seen on the graph before, has left it (the other host's run ended)."""
+        return fqn in self.ever and fqn not in self.seen
 
 
 def host_placement(specs: Sequence[NodeSpec], args: Any) -> Placement | None:

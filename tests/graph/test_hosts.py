@@ -42,7 +42,8 @@ def test_each_node_goes_to_the_one_host_that_names_it(tmp_path):
     hosts = load_hosts(_hosts(tmp_path, "hosts:\n  cams: [world, driver, camera_tf]\n"
                                         "  compute: [tracker, planner, record]\n"))
     pl = place(_specs(), hosts, "compute")
-    assert [s.label for s in pl.mine] == ["tracker", "planner"]
+    assert [s.label for s in pl.mine] == ["tracker", "planner"] and pl.clock_source == "/a/world"
+    assert place(_specs(), hosts, "cams").clock_source is None  # its own world
     assert pl.others == {"/a/world": "cams", "/a/cam1/driver": "cams", "/a/cam2/driver": "cams",
                          "/a/camera_tf": "cams"}
     # a driver by its label; `record` names no node of this run, which is fine
@@ -93,7 +94,9 @@ def test_the_other_hosts_nodes_are_reported_as_they_come_and_go():
                                          "this domain, with the same hosts file?)"]
     assert w.report({"/world", "/cam1/driver"}, 6.0) == ["/cam1/driver (host cams) is on the graph"]
     assert w.all_seen()
+    assert not w.gone("/world")
     assert w.report({"/cam1/driver"}, 7.0) == ["/world (host cams) left the graph"]
+    assert w.gone("/world") and not w.gone("/cam1/driver") and not w.gone("/never/seen")
 
 
 def test_the_command_line_refuses_a_bad_hosts_file_before_any_node_starts(tmp_path):
@@ -209,7 +212,10 @@ def test_two_hosts_make_one_graph_and_a_link_cut_heals(ros, tmp_path, two_hosts)
     for host, code in codes.items():
         assert code in (0, 3), texts[host][-3000:]
         assert "restarted during the run" not in texts[host], texts[host][-3000:]
-        assert "reached 60.0 s; stopping" in texts[host], texts[host][-3000:]
+        # the compute host ends at its duration or, having counted less of the clock across the cut,
+        # when the world's host ends its run
+        assert ("reached 60.0 s; stopping" in texts[host]
+                or "the sim clock's source, left the graph" in texts[host]), texts[host][-3000:]
     assert "/world (host cams) is on the graph" in texts["compute"]
     assert "/tracker (host compute) is on the graph" in texts["cams"]
     from ptz_eval.bag import read_bag
