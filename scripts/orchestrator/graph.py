@@ -287,9 +287,9 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
         if cameras and graph.probe is not None:
             graph.probe.watch_cameras(cameras)
             hearing = CameraHearing(list(cameras))
-        watch = HostWatch(placement.others) if placement is not None and placement.others else None
-        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted, hearing, watch,
-                          placement.clock_source if placement is not None else None)
+        watch = (HostWatch(placement.others, clock_source=placement.clock_source)
+                 if placement is not None and placement.others else None)
+        code = _supervise(graph, duration_s, use_sim_time, label, lambda: interrupted, hearing, watch)
         if interrupted:
             log("interrupted; stopping the graph")
     except StartInterruptedError:
@@ -308,7 +308,7 @@ def run_graph(specs: list[NodeSpec], args: argparse.Namespace, duration_s: float
 
 def _supervise(graph: Graph, duration_s: float | None, use_sim_time: bool, label: str,
                interrupted: Callable[[], bool], hearing: CameraHearing | None = None,
-               watch: HostWatch | None = None, clock_source: str | None = None) -> int:
+               watch: HostWatch | None = None) -> int:
     """The supervision loop until the duration, the run's end or Ctrl-C; EXIT_OK or EXIT_FAILED. On a
     host whose sim clock comes from another host's node, the run also ends when that node leaves the
     graph (its host's run is over: this host may have counted less of the clock, e.g. across a link
@@ -323,9 +323,9 @@ def _supervise(graph: Graph, duration_s: float | None, use_sim_time: bool, label
             next_watch_s = time.monotonic() + 1.0  # the graph's node list: once a second is enough
             for line in watch.report(graph.probe.node_fqns(), time.monotonic()):
                 log(f"{label}: {line}")
-            if clock_source is not None and watch.gone(clock_source):
-                log(f"{label}: {clock_source}, the sim clock's source, left the graph: its host's run is "
-                    "over; stopping")
+            if watch.clock_source_gone():
+                log(f"{label}: {watch.clock_source}, the sim clock's source, left the graph: its host's run "
+                    "is over; stopping")
                 break
         if hearing is not None and graph.probe is not None:
             for cam, t_s in graph.probe.cameras_heard().items():

@@ -106,8 +106,9 @@ class HostWatch:
     """The other hosts' nodes as this host sees them on the ROS graph, said as it changes: each node
     when first seen and when it leaves, and while any is missing, every `every_s` a line naming them."""
 
-    def __init__(self, others: dict[str, str], every_s: float = 5.0) -> None:
+    def __init__(self, others: dict[str, str], every_s: float = 5.0, clock_source: str | None = None) -> None:
         self.others = dict(others)
+        self.clock_source = clock_source  # the other host's node owning the sim clock, if any
         self.every_s = every_s
         self.seen: set[str] = set()
         self.ever: set[str] = set()
@@ -138,6 +139,10 @@ class HostWatch:
     def gone(self, fqn: str) -> bool:
         """True once `fqn`, seen on the graph before, has left it (the other host's run ended)."""
         return fqn in self.ever and fqn not in self.seen
+
+    def clock_source_gone(self) -> bool:
+        """The sim clock's source on another host has left the graph: that host's run is over."""
+        return self.clock_source is not None and self.gone(self.clock_source)
 
 
 def host_placement(specs: Sequence[NodeSpec], args: Any) -> Placement | None:

@@ -87,7 +87,7 @@ def test_host_defaults_to_this_machines_name_and_needs_a_file(tmp_path):
 
 
 def test_the_other_hosts_nodes_are_reported_as_they_come_and_go():
-    w = HostWatch({"/world": "cams", "/cam1/driver": "cams"}, every_s=5.0)
+    w = HostWatch({"/world": "cams", "/cam1/driver": "cams"}, every_s=5.0, clock_source="/world")
     assert w.report(set(), 0.0) == []  # a first chance to see them
     assert w.report({"/world", "/tracker"}, 1.0) == ["/world (host cams) is on the graph"]
     assert w.report({"/world"}, 5.5) == ["waiting for host cams: /cam1/driver (is `ptz` running there, in "
@@ -97,6 +97,7 @@ def test_the_other_hosts_nodes_are_reported_as_they_come_and_go():
     assert not w.gone("/world")
     assert w.report({"/cam1/driver"}, 7.0) == ["/world (host cams) left the graph"]
     assert w.gone("/world") and not w.gone("/cam1/driver") and not w.gone("/never/seen")
+    assert w.clock_source_gone()
 
 
 def test_the_command_line_refuses_a_bad_hosts_file_before_any_node_starts(tmp_path):
