@@ -235,9 +235,7 @@ class ReplayNode(Node):
         except Exception:  # noqa: BLE001 - whatever broke playback, the run must end and say why
             self.get_logger().error("playback failed:\n" + traceback.format_exc())
             self.exit_code = EXIT_PROBLEMS
-            self.done.set()
-            if self.exit_on_end:
-                rclpy.try_shutdown(context=self.context)
+            self._end()
 
     def _play(self) -> None:
         if self._waiting:
@@ -360,6 +358,10 @@ class ReplayNode(Node):
             self.exit_code = EXIT_PROBLEMS
         elif not delivered:
             self.exit_code = EXIT_UNDELIVERED
+        self._end()
+
+    def _end(self) -> None:
+        """Playback is over (to the end, or failed): say so and, with exit_on_end, end the node."""
         self.done.set()
         if self.exit_on_end:
             rclpy.try_shutdown(context=self.context)
